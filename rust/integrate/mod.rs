@@ -1,0 +1,1 @@
+//! Whole-trajectory integrators (owned by the integrator work).
