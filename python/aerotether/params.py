@@ -1,0 +1,669 @@
+"""Model parameters: validation, the uniform-tether builder, TOML in and out.
+
+The model (SPEC §4) is described by one dictionary with the sections
+``planet``, ``atmosphere`` (optional), ``probe``, ``orbiter`` and ``tether``.
+All quantities are SI: m, kg, s, rad; vectors and matrices are in the body
+frame of the body they belong to.
+
+:func:`validate` turns what a user wrote into the *canonical* dictionary
+(docs/dev-interfaces.md): a fresh deep copy made only of ``dict``, ``list``,
+``float`` and ``str``, every default filled in, optional sections omitted
+when absent. The canonical form is what files store, what
+``aerotether.System.from_dict`` hands to the Rust core, and it is a fixed
+point: ``validate(validate(p)) == validate(p)``. Every problem raises
+:class:`~aerotether.errors.ModelError` with a message that starts with the
+path of the offending field (``tether.segments[2].stiffness: ...``) and says
+what to give instead.
+
+Schema (SPEC §4)::
+
+    planet      mu > 0 [m^3/s^2], radius > 0 [m], rotation_rate [rad/s about e3]
+    atmosphere  kind = "exponential", rho_ref >= 0 [kg/m^3], h_ref [m],
+                scale_height > 0 [m]
+                rho(r) = rho_ref exp(-(r - radius - h_ref) / scale_height)
+                (section absent or None: vacuum)
+    probe,      mass > 0 [kg]
+    orbiter     inertia [kg m^2]: the 3x3 inertia about the c.m., body frame,
+                    symmetric (relative tolerance 1e-9; stored symmetrized)
+                    positive definite. Shorthand: a list of 3 numbers is the
+                    diagonal of a principal-axis inertia.
+                attach [m] (default [0,0,0]): probe: c.m. -> tether foot;
+                    orbiter: tether top -> c.m. (SPEC §2)
+                attach_rate [m/s] (default [0,0,0]): r(t) = attach + attach_rate t
+                sphere = {cd >= 0, area >= 0 [m^2]}                  optional
+                plate  = {area >= 0 [m^2], normal (non-zero; any length, the
+                          core uses its direction), center [m] from the c.m.}
+                                                                     optional
+    tether      cd >= 0
+                segments = [{mass > 0 [kg], length > 0 [m] (rod, y_i),
+                             diameter >= 0 [m], unstretched >= 0 [m] (u_i),
+                             stiffness >= 0 [N/m] (k_i), damping >= 0 [N s/m] (c_i)},
+                            ...]      at least one; segment 1 is at the probe
+                or, instead of cd and segments, uniform = {arguments of
+                :func:`uniform_tether`}, expanded into canonical segments.
+
+Numbers may be ``int``, ``float`` or numpy scalars (never ``bool``);
+vectors and matrices may be lists, tuples or numpy arrays.
+"""
+
+from __future__ import annotations
+
+import copy
+import difflib
+import math
+import numbers
+import re
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from aerotether.errors import ModelError
+
+__all__ = [
+    "MODEL_SECTIONS",
+    "validate",
+    "uniform_tether",
+    "load_toml",
+    "split_scenario",
+    "to_toml",
+]
+
+#: The top-level tables that describe the model; everything else in a
+#: scenario file (``orbit``, ``initial``, ``simulation``, ...) belongs to the
+#: simulation layer (see :func:`split_scenario`).
+MODEL_SECTIONS = ("planet", "atmosphere", "probe", "orbiter", "tether")
+
+_SIM_SECTIONS = ("orbit", "initial", "simulation")
+
+# Relative tolerance for the symmetry of an inertia matrix.
+_SYM_RTOL = 1e-9
+
+# ---------------------------------------------------------------------------
+# Field descriptions: the "how to fix it" half of every message.
+# ---------------------------------------------------------------------------
+
+_PLANET = {
+    "mu": "the planet's gravitational parameter in m^3/s^2 (Mars: 4.2828e13)",
+    "radius": "the planet's reference radius in m (Mars: 3397.0e3)",
+    "rotation_rate": "the planet's spin rate about e3 in rad/s (0 for none; Mars: 7.0882e-5)",
+}
+_ATMOSPHERE = {
+    "kind": 'the density model; only "exponential" exists',
+    "rho_ref": "the density at h_ref in kg/m^3 (>= 0)",
+    "h_ref": "the reference altitude above radius in m",
+    "scale_height": "the density scale height in m (Mars: 11.1e3)",
+}
+_BODY_REQUIRED = {
+    "mass": "the body's mass in kg",
+    "inertia": (
+        "the 3x3 inertia about the c.m. in kg m^2, body frame "
+        "(or a list of 3 principal moments)"
+    ),
+}
+_BODY_OPTIONAL = {
+    "attach": "the attachment offset, a 3-vector in m, body frame",
+    "attach_rate": "the attachment offset rate, a 3-vector in m/s, body frame",
+    "sphere": "a table {cd, area} for sphere drag",
+    "plate": "a table {area, normal, center} for flat-plate drag",
+}
+_SPHERE = {
+    "cd": "the sphere's drag coefficient (>= 0)",
+    "area": "the sphere's reference area in m^2 (>= 0)",
+}
+_PLATE = {
+    "area": "the plate area in m^2 (>= 0)",
+    "normal": "the plate normal, a non-zero 3-vector in the body frame",
+    "center": "the plate's centre of pressure from the c.m., a 3-vector in m, body frame",
+}
+_TETHER = {
+    "cd": "the tether's drag coefficient (>= 0; 2.2 near free-molecular flow)",
+    "segments": "a non-empty list of segment tables, segment 1 at the probe",
+}
+_TETHER_UNIFORM = {
+    "uniform": "a table of uniform_tether() arguments instead of cd and segments",
+}
+_SEGMENT = {
+    "mass": "the segment's mass in kg (> 0)",
+    "length": "the rod length y_i in m (> 0)",
+    "diameter": "the tether diameter in m (>= 0)",
+    "unstretched": "the spring's unstretched length u_i in m (>= 0)",
+    "stiffness": "the spring stiffness k_i in N/m (>= 0)",
+    "damping": "the damper coefficient c_i in N s/m (>= 0)",
+}
+_UNIFORM_REQUIRED = {
+    "length": "the total unstretched tether length in m (> 0)",
+    "diameter": "the tether diameter in m (> 0)",
+    "youngs_modulus": "Young's modulus in Pa (> 0; carbon fibre ~230e9)",
+    "damping_ratio": "the axial damping ratio zeta (>= 0)",
+    "n_rods": "the number of rods, an integer >= 1",
+}
+_UNIFORM_OPTIONAL = {
+    "mass": "the total tether mass in kg (> 0); give mass or density",
+    "density": "the material density in kg/m^3 (> 0); give mass or density",
+    "cd": "the tether's drag coefficient (>= 0, default 2.2)",
+    "unstretched_fraction": "the fraction of each segment's length in its spring, 0 <= f < 1",
+    "end_mass": (
+        "the end-body mass for the damping: a reduced mass in kg, or the pair "
+        "[probe mass, orbiter mass]"
+    ),
+}
+
+
+# ---------------------------------------------------------------------------
+# Primitive checks
+# ---------------------------------------------------------------------------
+
+
+def _fail(path: str, problem: str, fix: str) -> ModelError:
+    return ModelError(f"{path}: {problem}; give {fix}")
+
+
+def _join(path: str, key: str) -> str:
+    return f"{path}.{key}" if path else key
+
+
+def _type_name(value: Any) -> str:
+    return type(value).__name__
+
+
+def _check_keys(
+    section: Mapping, path: str, required: Mapping[str, str], optional: Mapping[str, str]
+) -> None:
+    """Unknown keys first (a typo also shows up as a missing key), then missing."""
+    allowed = list(required) + list(optional)
+    for key in section:
+        if key in allowed:
+            continue
+        where = _join(path, str(key))
+        if not isinstance(key, str):
+            raise ModelError(f"{where}: keys must be strings; allowed keys: {', '.join(allowed)}")
+        close = difflib.get_close_matches(key, allowed, n=1, cutoff=0.6)
+        if close:
+            raise ModelError(f"{where}: unknown key; did you mean {close[0]!r}?")
+        raise ModelError(f"{where}: unknown key; allowed keys: {', '.join(allowed)}")
+    for key, fix in required.items():
+        if key not in section:
+            raise _fail(_join(path, key), "missing", fix)
+
+
+def _section(value: Any, path: str, fix: str) -> Mapping:
+    if not isinstance(value, Mapping):
+        raise _fail(path, f"expected a table (mapping), got {_type_name(value)}", fix)
+    return value
+
+
+def _is_number(value: Any) -> bool:
+    if isinstance(value, (bool, np.bool_)):
+        return False
+    if isinstance(value, np.ndarray):
+        return value.ndim == 0 and value.dtype.kind in "iuf"
+    return isinstance(value, numbers.Real)
+
+
+_CONSTRAINTS = {
+    None: (lambda v: True, ""),
+    "pos": (lambda v: v > 0.0, "must be > 0"),
+    "nonneg": (lambda v: v >= 0.0, "must be >= 0"),
+}
+
+
+def _number(value: Any, path: str, fix: str, constraint: str | None = None) -> float:
+    if not _is_number(value):
+        what = "a bool" if isinstance(value, (bool, np.bool_)) else _type_name(value)
+        raise _fail(path, f"expected a number, got {what}", fix)
+    x = float(value)
+    if not math.isfinite(x):
+        raise _fail(path, f"not finite ({x})", fix)
+    ok, problem = _CONSTRAINTS[constraint]
+    if not ok(x):
+        raise _fail(path, f"{problem} (got {x!r})", fix)
+    return x
+
+
+def _vector(value: Any, path: str, fix: str, n: int = 3) -> list[float]:
+    if isinstance(value, np.ndarray):
+        if value.shape != (n,):
+            raise _fail(path, f"expected shape ({n},), got {value.shape}", fix)
+    elif isinstance(value, (list, tuple)):
+        if len(value) != n:
+            raise _fail(path, f"expected {n} numbers, got {len(value)}", fix)
+    else:
+        raise _fail(path, f"expected a list of {n} numbers, got {_type_name(value)}", fix)
+    return [_number(v, f"{path}[{i}]", fix) for i, v in enumerate(value)]
+
+
+def _is_sequence(value: Any) -> bool:
+    return isinstance(value, (list, tuple, np.ndarray)) and not (
+        isinstance(value, np.ndarray) and value.ndim == 0
+    )
+
+
+def _inertia(value: Any, path: str) -> list[list[float]]:
+    fix = _BODY_REQUIRED["inertia"]
+    if isinstance(value, np.ndarray) and value.ndim not in (1, 2):
+        raise _fail(path, f"expected shape (3, 3) or (3,), got {value.shape}", fix)
+    if not _is_sequence(value):
+        raise _fail(path, f"expected a 3x3 matrix, got {_type_name(value)}", fix)
+    if len(value) != 3:
+        raise _fail(path, f"expected 3 rows (or 3 principal moments), got {len(value)}", fix)
+    if all(not _is_sequence(v) for v in value):
+        diag = _vector(value, path, fix)
+        m = np.diag(diag)
+    else:
+        m = np.array([_vector(row, f"{path}[{i}]", fix) for i, row in enumerate(value)])
+    scale = float(np.max(np.abs(m)))
+    asym = float(np.max(np.abs(m - m.T)))
+    if asym > _SYM_RTOL * scale:
+        i, j = np.unravel_index(int(np.argmax(np.abs(m - m.T))), m.shape)
+        raise _fail(
+            path,
+            f"not symmetric ([{i}][{j}] = {m[i, j]!r} but [{j}][{i}] = {m[j, i]!r})",
+            "the 3x3 inertia about the c.m. in kg m^2",
+        )
+    m = 0.5 * (m + m.T)  # exact no-op on an exactly symmetric matrix
+    eig = np.linalg.eigvalsh(m)
+    if not eig[0] > 0.0:
+        raise _fail(
+            path,
+            f"not symmetric positive definite (eigenvalues {np.array2string(eig, precision=6)})",
+            "the 3x3 inertia about the c.m. in kg m^2",
+        )
+    return [[float(x) for x in row] for row in m]
+
+
+# ---------------------------------------------------------------------------
+# Sections
+# ---------------------------------------------------------------------------
+
+
+def _planet(sec: Any) -> dict:
+    sec = _section(sec, "planet", "a table {mu, radius, rotation_rate}")
+    _check_keys(sec, "planet", _PLANET, {})
+    return {
+        "mu": _number(sec["mu"], "planet.mu", _PLANET["mu"], "pos"),
+        "radius": _number(sec["radius"], "planet.radius", _PLANET["radius"], "pos"),
+        "rotation_rate": _number(
+            sec["rotation_rate"], "planet.rotation_rate", _PLANET["rotation_rate"]
+        ),
+    }
+
+
+def _atmosphere(sec: Any) -> dict:
+    sec = _section(sec, "atmosphere", "a table {kind, rho_ref, h_ref, scale_height}")
+    _check_keys(sec, "atmosphere", _ATMOSPHERE, {})
+    kind = sec["kind"]
+    if not isinstance(kind, str) or kind != "exponential":
+        raise _fail("atmosphere.kind", f"unknown model {kind!r}", 'kind = "exponential"')
+    return {
+        "kind": "exponential",
+        "rho_ref": _number(sec["rho_ref"], "atmosphere.rho_ref", _ATMOSPHERE["rho_ref"], "nonneg"),
+        "h_ref": _number(sec["h_ref"], "atmosphere.h_ref", _ATMOSPHERE["h_ref"]),
+        "scale_height": _number(
+            sec["scale_height"], "atmosphere.scale_height", _ATMOSPHERE["scale_height"], "pos"
+        ),
+    }
+
+
+def _body(sec: Any, name: str) -> dict:
+    sec = _section(sec, name, "a table {mass, inertia, attach, ...}")
+    _check_keys(sec, name, _BODY_REQUIRED, _BODY_OPTIONAL)
+    out = {
+        "mass": _number(sec["mass"], f"{name}.mass", f"the {name} mass in kg", "pos"),
+        "inertia": _inertia(sec["inertia"], f"{name}.inertia"),
+    }
+    for key in ("attach", "attach_rate"):
+        value = sec.get(key)
+        out[key] = (
+            [0.0, 0.0, 0.0]
+            if value is None
+            else _vector(value, f"{name}.{key}", _BODY_OPTIONAL[key])
+        )
+    sphere = sec.get("sphere")
+    if sphere is not None:
+        p = f"{name}.sphere"
+        sphere = _section(sphere, p, _BODY_OPTIONAL["sphere"])
+        _check_keys(sphere, p, _SPHERE, {})
+        out["sphere"] = {
+            "cd": _number(sphere["cd"], f"{p}.cd", _SPHERE["cd"], "nonneg"),
+            "area": _number(sphere["area"], f"{p}.area", _SPHERE["area"], "nonneg"),
+        }
+    plate = sec.get("plate")
+    if plate is not None:
+        p = f"{name}.plate"
+        plate = _section(plate, p, _BODY_OPTIONAL["plate"])
+        _check_keys(plate, p, _PLATE, {})
+        normal = _vector(plate["normal"], f"{p}.normal", _PLATE["normal"])
+        if not any(normal):
+            raise _fail(f"{p}.normal", "is the zero vector", _PLATE["normal"])
+        out["plate"] = {
+            "area": _number(plate["area"], f"{p}.area", _PLATE["area"], "nonneg"),
+            "normal": normal,
+            "center": _vector(plate["center"], f"{p}.center", _PLATE["center"]),
+        }
+    return out
+
+
+def _segment(sec: Any, path: str) -> dict:
+    sec = _section(sec, path, "a table {" + ", ".join(_SEGMENT) + "}")
+    _check_keys(sec, path, _SEGMENT, {})
+    positive = ("mass", "length")
+    return {
+        key: _number(sec[key], f"{path}.{key}", fix, "pos" if key in positive else "nonneg")
+        for key, fix in _SEGMENT.items()
+    }
+
+
+def _tether(sec: Any) -> dict:
+    sec = _section(sec, "tether", "a table {cd, segments} or {uniform}")
+    if "uniform" in sec:
+        for key in sec:
+            if key != "uniform":
+                raise ModelError(
+                    f"tether.{key}: not allowed next to tether.uniform; put cd inside "
+                    f"[tether.uniform] and give either uniform or segments, not both"
+                )
+        return _uniform_from_table(sec["uniform"], "tether.uniform")
+    _check_keys(sec, "tether", _TETHER, _TETHER_UNIFORM)
+    segs = sec["segments"]
+    if isinstance(segs, Mapping) or not isinstance(segs, (list, tuple)):
+        raise _fail(
+            "tether.segments", f"expected a list of tables, got {_type_name(segs)}",
+            _TETHER["segments"],
+        )
+    if len(segs) == 0:
+        raise _fail("tether.segments", "is empty: the tether needs at least one rod",
+                    _TETHER["segments"])
+    return {
+        "cd": _number(sec["cd"], "tether.cd", _TETHER["cd"], "nonneg"),
+        "segments": [_segment(s, f"tether.segments[{i}]") for i, s in enumerate(segs)],
+    }
+
+
+def validate(params: Mapping) -> dict:
+    """Check a model parameter dictionary and return its canonical form.
+
+    Parameters
+    ----------
+    params : Mapping
+        The sections ``planet``, ``probe``, ``orbiter``, ``tether`` and
+        optionally ``atmosphere`` (module docstring for the schema and units).
+
+    Returns
+    -------
+    dict
+        A new dictionary (nothing shared with ``params``) with floats, lists of
+        floats, defaults filled in (``attach``, ``attach_rate`` = [0, 0, 0]),
+        the inertia as a symmetric 3x3, a ``tether.uniform`` table expanded into
+        ``cd`` and ``segments``, and absent optional sections (``atmosphere``,
+        ``sphere``, ``plate``) omitted. ``validate`` of its result is equal to it.
+
+    Raises
+    ------
+    ModelError
+        On the first problem found; the message starts with the field path.
+    """
+    params = _section(params, "params", "a mapping with the sections " + ", ".join(MODEL_SECTIONS))
+    for key in params:
+        if key in _SIM_SECTIONS:
+            raise ModelError(
+                f"{key}: not a model section; separate the model from the simulation "
+                f"settings with aerotether.params.split_scenario(raw)"
+            )
+    required = {k: f"the [{k}] section" for k in ("planet", "probe", "orbiter", "tether")}
+    _check_keys(params, "", required, {"atmosphere": "the [atmosphere] section"})
+    out = {"planet": _planet(params["planet"])}
+    if params.get("atmosphere") is not None:
+        out["atmosphere"] = _atmosphere(params["atmosphere"])
+    out["probe"] = _body(params["probe"], "probe")
+    out["orbiter"] = _body(params["orbiter"], "orbiter")
+    out["tether"] = _tether(params["tether"])
+    return out
+
+
+# ---------------------------------------------------------------------------
+# Uniform tether
+# ---------------------------------------------------------------------------
+
+
+def uniform_tether(
+    *,
+    mass: float | None = None,
+    density: float | None = None,
+    length: float,
+    diameter: float,
+    youngs_modulus: float,
+    damping_ratio: float,
+    n_rods: int,
+    cd: float = 2.2,
+    unstretched_fraction: float = 0.0,
+    end_mass: float | tuple[float, float] | None = None,
+) -> dict:
+    """The canonical ``tether`` section of a uniform tether cut into N rods.
+
+    Each of the N segments gets an equal share of the mass and of the length
+    ``L / N``, split between the rigid rod and the spring's natural length by
+    the unstretched fraction f::
+
+        m_i = M / N                      M = mass, or density * A * L
+        y_i = L (1 - f) / N              rod length
+        u_i = L f / N                    spring natural length
+        k_i = E A / (y_i + u_i) = E A N / L,     A = pi d^2 / 4
+        c_i = 2 zeta sqrt(k_i m_eff)
+
+    With the default f = 0 the rods carry all the length and the springs have
+    zero natural length, so segment i spans ``y_i + x_i`` at stretch x_i;
+    ``k_i`` is the axial stiffness of a ``L/N`` piece of tether in either case.
+
+    Choice of m_eff (the mass the damping ratio refers to):
+
+    * ``end_mass`` not given: ``m_eff = m_i``. zeta is the damping ratio of one
+      segment's mass on one segment's spring — a local, material-like
+      property that does not depend on what hangs at the ends.
+    * ``end_mass`` given (a reduced mass m_r, or the pair [m_probe, m_orbiter]
+      giving m_r = m_p m_o / (m_p + m_o)): ``m_eff = N m_r``. Then zeta is the
+      damping ratio of the tether's fundamental axial mode, the two end
+      bodies bouncing against each other (the mode that sets the tension
+      peaks). Derivation, for a tether much lighter than the end bodies: N
+      identical spring-dampers in series act as one with k = k_i / N and
+      c = c_i / N; that mode has omega^2 = k / m_r and
+      zeta = c / (2 sqrt(k m_r)) = c_i / (2 sqrt(k_i N m_r)).
+
+    Parameters
+    ----------
+    mass : float, optional
+        Total tether mass in kg. Give exactly one of ``mass`` and ``density``.
+    density : float, optional
+        Material density in kg/m^3 (carbon fibre ~1800).
+    length : float
+        Total unstretched length L in m.
+    diameter : float
+        Tether diameter d in m (> 0).
+    youngs_modulus : float
+        Young's modulus E in Pa.
+    damping_ratio : float
+        zeta >= 0 (see m_eff above).
+    n_rods : int
+        Number of rods N >= 1.
+    cd : float
+        Tether drag coefficient (default 2.2).
+    unstretched_fraction : float
+        f in [0, 1) (default 0).
+    end_mass : float or (float, float), optional
+        See m_eff above.
+
+    Returns
+    -------
+    dict
+        ``{"cd": cd, "segments": [{mass, length, diameter, unstretched,
+        stiffness, damping}] * N}`` (canonical, segment 1 at the probe).
+
+    Raises
+    ------
+    ModelError
+        Naming the argument at fault.
+    """
+    return _uniform(
+        dict(
+            mass=mass, density=density, length=length, diameter=diameter,
+            youngs_modulus=youngs_modulus, damping_ratio=damping_ratio, n_rods=n_rods,
+            cd=cd, unstretched_fraction=unstretched_fraction, end_mass=end_mass,
+        ),
+        "",
+    )
+
+
+def _uniform_from_table(sec: Any, path: str) -> dict:
+    sec = _section(sec, path, "a table of uniform_tether() arguments")
+    _check_keys(sec, path, _UNIFORM_REQUIRED, _UNIFORM_OPTIONAL)
+    args = {"cd": 2.2, "unstretched_fraction": 0.0, "mass": None, "density": None,
+            "end_mass": None}
+    args.update(sec)
+    return _uniform(args, path)
+
+
+def _uniform(a: dict, path: str) -> dict:
+    def p(key: str) -> str:
+        return _join(path, key)
+
+    def fix(key: str) -> str:
+        return _UNIFORM_REQUIRED.get(key) or _UNIFORM_OPTIONAL[key]
+
+    n = a["n_rods"]
+    if isinstance(n, (bool, np.bool_)) or not isinstance(n, numbers.Integral) or n < 1:
+        raise _fail(p("n_rods"), f"expected an integer >= 1, got {n!r}", fix("n_rods"))
+    n = int(n)
+    length = _number(a["length"], p("length"), fix("length"), "pos")
+    d = _number(a["diameter"], p("diameter"), fix("diameter"), "pos")
+    e_mod = _number(a["youngs_modulus"], p("youngs_modulus"), fix("youngs_modulus"), "pos")
+    zeta = _number(a["damping_ratio"], p("damping_ratio"), fix("damping_ratio"), "nonneg")
+    cd = _number(a["cd"], p("cd"), fix("cd"), "nonneg")
+    f = _number(a["unstretched_fraction"], p("unstretched_fraction"),
+                fix("unstretched_fraction"), "nonneg")
+    if not f < 1.0:
+        raise _fail(p("unstretched_fraction"), f"must be < 1 (got {f!r})",
+                    fix("unstretched_fraction"))
+    area = math.pi * d * d / 4.0
+    if (a["mass"] is None) == (a["density"] is None):
+        both = "both given" if a["mass"] is not None else "neither given"
+        raise _fail(p("mass"), f"give exactly one of mass and density ({both})", fix("mass"))
+    if a["mass"] is not None:
+        total = _number(a["mass"], p("mass"), fix("mass"), "pos")
+    else:
+        total = _number(a["density"], p("density"), fix("density"), "pos") * area * length
+
+    m_i = total / n
+    y_i = length * (1.0 - f) / n
+    u_i = length * f / n
+    k_i = e_mod * area / (y_i + u_i)
+
+    end = a["end_mass"]
+    if end is None:
+        m_eff = m_i
+    elif _is_number(end):
+        m_eff = n * _number(end, p("end_mass"), fix("end_mass"), "pos")
+    else:
+        pair = _vector(end, p("end_mass"), fix("end_mass"), n=2)
+        if not (pair[0] > 0 and pair[1] > 0):
+            raise _fail(p("end_mass"), f"masses must be > 0 (got {pair})", fix("end_mass"))
+        m_eff = n * pair[0] * pair[1] / (pair[0] + pair[1])
+    c_i = 2.0 * zeta * math.sqrt(k_i * m_eff)
+
+    seg = {"mass": m_i, "length": y_i, "diameter": d, "unstretched": u_i,
+           "stiffness": k_i, "damping": c_i}
+    return {"cd": cd, "segments": [dict(seg) for _ in range(n)]}
+
+
+# ---------------------------------------------------------------------------
+# TOML
+# ---------------------------------------------------------------------------
+
+try:  # Python >= 3.11
+    import tomllib as _toml
+except ModuleNotFoundError:  # pragma: no cover - Python 3.10
+    import tomli as _toml  # type: ignore[no-redef]
+
+
+def load_toml(path: str | Path) -> dict:
+    """Read a scenario TOML file and return its raw contents as a dict.
+
+    Nothing is validated here: pass the model part to :func:`validate` (or
+    ``System.from_dict``) after :func:`split_scenario`. Syntax errors raise
+    ModelError naming the file, the line number and showing the line.
+    """
+    path = Path(path)
+    data = path.read_bytes()
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ModelError(f"{path}: not UTF-8 text ({exc}); save the file as UTF-8") from None
+    try:
+        return _toml.loads(text)
+    except _toml.TOMLDecodeError as exc:
+        msg = str(exc)
+        m = re.search(r"line (\d+), column (\d+)", msg)
+        if m:
+            lineno = int(m.group(1))
+            lines = text.splitlines()
+            shown = lines[lineno - 1] if 0 < lineno <= len(lines) else ""
+            raise ModelError(
+                f"{path}:{lineno}: TOML syntax error: {msg}\n    {shown}\n"
+                f"    fix the TOML syntax on line {lineno}"
+            ) from None
+        raise ModelError(f"{path}: TOML syntax error: {msg}; fix the TOML syntax") from None
+
+
+def split_scenario(raw: Mapping) -> tuple[dict, dict]:
+    """Split a raw scenario into (model sections, everything else).
+
+    The model part holds the keys of :data:`MODEL_SECTIONS` that are present,
+    the rest (``orbit``, ``initial``, ``simulation``, ...) goes to the
+    simulation layer. Both are deep copies; neither is validated.
+    """
+    raw = _section(raw, "scenario", "a mapping of TOML tables")
+    model = {k: copy.deepcopy(v) for k, v in raw.items() if k in MODEL_SECTIONS}
+    extras = {k: copy.deepcopy(v) for k, v in raw.items() if k not in MODEL_SECTIONS}
+    return model, extras
+
+
+def _fmt(value: Any) -> str:
+    if isinstance(value, str):
+        return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_fmt(v) for v in value) + "]"
+    x = float(value)
+    return repr(x)  # shortest round-trip repr; always has "." or "e", valid TOML
+
+
+def to_toml(params: Mapping) -> str:
+    """Write a model parameter dict (validated first) as TOML text.
+
+    ``validate(tomllib.loads(to_toml(p))) == validate(p)`` exactly: floats are
+    written with their shortest round-trip representation.
+    """
+    p = validate(params)
+    out = ["# aerotether model parameters (SI units), written by aerotether.params.to_toml", ""]
+
+    def table(name: str, sec: Mapping) -> None:
+        out.append(f"[{name}]")
+        for key, value in sec.items():
+            if not isinstance(value, Mapping):
+                out.append(f"{key} = {_fmt(value)}")
+        out.append("")
+        for key, value in sec.items():
+            if isinstance(value, Mapping):
+                table(f"{name}.{key}", value)
+
+    for name in ("planet", "atmosphere", "probe", "orbiter"):
+        if name in p:
+            table(name, p[name])
+    out.append("[tether]")
+    out.append(f"cd = {_fmt(p['tether']['cd'])}")
+    out.append("")
+    for i, seg in enumerate(p["tether"]["segments"], start=1):
+        out.append(f"[[tether.segments]]  # {i}" + (" (at the probe)" if i == 1 else ""))
+        for key, value in seg.items():
+            out.append(f"{key} = {_fmt(value)}")
+        out.append("")
+    return "\n".join(out)

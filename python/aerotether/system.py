@@ -1,0 +1,151 @@
+"""The tether model as a Python object: a thin wrapper of the Rust core.
+
+:class:`System` validates the parameters (:func:`aerotether.params.validate`),
+builds ``aerotether._core.System`` from the canonical dictionary and exposes
+its methods. The state layout is SPEC §3: n = 9 + 3N generalized coordinates
+
+    q = [R_p, phi1, phi2, alpha_p1, alpha_p2, alpha_p3,
+         alpha_1_1, alpha_1_2, x_1, ..., alpha_N_1, alpha_N_2, x_N,
+         alpha_o1, alpha_o2, alpha_o3]
+
+and y = [q, qdot] of length 2n, SI units (m, rad, m/s, rad/s).
+"""
+
+from __future__ import annotations
+
+import copy
+import difflib
+from collections.abc import Mapping
+from pathlib import Path
+
+import numpy as np
+
+from aerotether import _core
+from aerotether.errors import ModelError
+from aerotether.params import load_toml, split_scenario, validate
+
+__all__ = ["System"]
+
+
+class System:
+    """A probe, an N-rod elastic tether and an orbiter (Biswell et al. 1998).
+
+    Build with :meth:`from_dict` or :meth:`from_toml`. All methods take the
+    state ``y = [q, qdot]`` (length :attr:`state_size`, layout SPEC §3) and
+    raise :class:`~aerotether.errors.ModelError` naming ``y`` for a state of
+    the wrong length, a non-finite entry or a configuration at a coordinate
+    singularity.
+
+    ``rhs(t, y) -> ndarray``
+        dy/dt = [qdot, qddot] at time t [s], a new array each call. This is
+        the Rust method itself, bound as an instance attribute (no Python
+        layer per call), so it can be handed straight to an integrator:
+        ``scipy.integrate.solve_ivp(system.rhs, ...)``.
+    ``mass_matrix(y) -> ndarray (n, n)``
+        M(q), symmetric positive definite.
+    ``energy(y) -> float``
+        T + V in J (kinetic, gravitational and spring energy).
+    ``spring_tensions(y) -> ndarray (N,)``
+        k_i x_i + c_i xdot_i in N, spring 1 at the probe.
+
+    Instances are immutable: :attr:`params` and :meth:`to_dict` return copies.
+    """
+
+    def __init__(self, params: Mapping):
+        self._params = validate(params)
+        self._core = _core.System(self._params)
+        core = self._core
+        self.rhs = core.rhs
+        self._n_rods = int(core.n_rods)
+        self._n_coords = int(core.n_coords)
+        self._state_size = int(core.state_size)
+        self._labels = tuple(core.state_labels())
+        self._index = {name: i for i, name in enumerate(self._labels)}
+
+    # -- construction -----------------------------------------------------
+
+    @classmethod
+    def from_dict(cls, params: Mapping) -> System:
+        """Validate ``params`` (SPEC §4 schema) and build the model."""
+        return cls(params)
+
+    @classmethod
+    def from_toml(cls, path: str | Path) -> System:
+        """Build the model from the model sections of a scenario TOML file.
+
+        Other tables in the file (``[orbit]``, ``[initial]``, ...) are ignored
+        here; see :func:`aerotether.params.split_scenario`.
+        """
+        model, _extras = split_scenario(load_toml(path))
+        return cls(model)
+
+    def to_dict(self) -> dict:
+        """The canonical parameter dictionary (a deep copy)."""
+        return copy.deepcopy(self._params)
+
+    def __reduce__(self):
+        # Pickle by parameters (the Rust object itself is not picklable).
+        return (type(self).from_dict, (self._params,))
+
+    # -- sizes and layout ---------------------------------------------------
+
+    @property
+    def params(self) -> dict:
+        """The canonical parameter dictionary (a deep copy; edit and rebuild)."""
+        return copy.deepcopy(self._params)
+
+    @property
+    def n_rods(self) -> int:
+        """N, the number of rods."""
+        return self._n_rods
+
+    @property
+    def n_coords(self) -> int:
+        """n = 9 + 3N, the number of generalized coordinates."""
+        return self._n_coords
+
+    @property
+    def state_size(self) -> int:
+        """2n, the length of the state y = [q, qdot]."""
+        return self._state_size
+
+    def state_labels(self) -> list[str]:
+        """Names of the state entries, in order (e.g. ``"x_2"``, ``"phi1_dot"``)."""
+        return list(self._labels)
+
+    def index(self, name: str) -> int:
+        """Position of the state entry called ``name`` in y."""
+        try:
+            return self._index[name]
+        except (KeyError, TypeError):
+            close = difflib.get_close_matches(str(name), self._labels, n=1)
+            hint = f"did you mean {close[0]!r}?" if close else "see state_labels()"
+            raise ModelError(f"index: no state entry {name!r}; {hint}") from None
+
+    # -- model evaluations --------------------------------------------------
+
+    def mass_matrix(self, y) -> np.ndarray:
+        """M(q) at state y, shape (n, n) (only q = y[:n] matters)."""
+        return self._core.mass_matrix(y)
+
+    def energy(self, y) -> float:
+        """Total energy T + V at state y, J."""
+        return self._core.energy(y)
+
+    def spring_tensions(self, y) -> np.ndarray:
+        """Spring-damper tensions k_i x_i + c_i xdot_i at state y, N, shape (N,)."""
+        return self._core.spring_tensions(y)
+
+    # -- display ------------------------------------------------------------
+
+    def __repr__(self) -> str:
+        p = self._params
+        segs = p["tether"]["segments"]
+        m_t = sum(s["mass"] for s in segs)
+        length = sum(s["length"] + s["unstretched"] for s in segs)
+        atm = "exponential atmosphere" if "atmosphere" in p else "vacuum"
+        return (
+            f"<aerotether.System: {self._n_rods} rods, probe {p['probe']['mass']:g} kg, "
+            f"orbiter {p['orbiter']['mass']:g} kg, tether {m_t:g} kg / {length / 1e3:g} km, "
+            f"{atm}>"
+        )
