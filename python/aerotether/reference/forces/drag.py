@@ -1,0 +1,130 @@
+"""Aerodynamic drag (Eqs. 50-71) in an atmosphere rotating with the planet.
+
+Wind velocity of a point (Eq. 51): v_w = v - [Ω̃] R, with Ω the planet's rate
+in p components.  Sphere (Eqs. 52-53), Newtonian flat plate with C_D = 4
+(Eqs. 55-57), and the distributed drag along each rod (Eqs. 58-71) in the
+paper's closed-form approximation:
+
+    ρ(ξ) ≈ K exp(-a ξ),   K = ρ_r exp((h_r + R_pl - |B1|)/H),
+    a = cos α_i1 cos α_i2 / H                               (Eqs. 62, 63)
+    dS⊥ = |v_ref × b1| / |v_ref| · d_i dξ,  |v_w| ≈ |v_ref|   (Eqs. 65, 66)
+    dF = -½ C_D K d_i |v_ref × b1| (D1 + D2 ξ) exp(-a ξ) dξ  (Eq. 67)
+    Q_j = ∫ dF · ∂R_ξ/∂q_j                                   (Eq. 68)
+
+with R_ξ = B1 + B2 ξ (Eq. 59), v_w(ξ) = D1 + D2 ξ (Eq. 60 as corrected in
+SPEC §9) and the integrals I_n = ∫_0^y ξ^n e^{-aξ} dξ (Eq. 71).  Forces in N,
+densities in kg/m³, velocities in m/s.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from aerotether.reference import state
+from aerotether.reference.atmosphere import density
+from aerotether.reference.dcm import skew
+from aerotether.reference.kinematics import E1, E2
+
+SERIES_SWITCH = 1.0  # |a y| below which I_n uses its power series
+
+
+def rod_integrals(a: float, y: float) -> tuple[float, float, float]:
+    """I_0, I_1, I_2 of Eq. (71): ∫_0^y ξ^n exp(-a ξ) dξ.
+
+    Closed forms for |a y| >= 1; otherwise the series
+    I_n = y^(n+1) Σ_k (-a y)^k / (k! (n + k + 1)), which stays accurate as the
+    rod turns horizontal (a -> 0) where the closed forms cancel.
+    """
+    z = a * y
+    if abs(z) < SERIES_SWITCH:
+        out = []
+        for n in range(3):
+            total, term, k = 0.0, 1.0, 0  # term = (-z)^k / k!
+            while True:
+                add = term / (n + k + 1)
+                total += add
+                if abs(add) <= 1e-17 * abs(total):
+                    break
+                k += 1
+                term *= -z / k
+            out.append(total * y ** (n + 1))
+        return out[0], out[1], out[2]
+    e = math.exp(-z)
+    return (
+        (1.0 - e) / a,
+        (1.0 - e * (1.0 + z)) / a**2,
+        (2.0 - e * (2.0 + 2.0 * z + z * z)) / a**3,
+    )
+
+
+def _wind(kin, R, v):
+    return v - np.cross(kin.frame.Omega_pl, R)  # Eq. (51)
+
+
+def sphere_force(model, kin, body: str) -> np.ndarray:
+    """Q of Eq. (53) for a sphere at the c.m. of ``body`` ('probe'/'orbiter')."""
+    eb = getattr(model, body)
+    pt = getattr(kin, body)
+    if eb.sphere is None or model.atmosphere is None:
+        return np.zeros(kin.n)
+    vw = _wind(kin, pt.R, pt.v)
+    rho = density(model, np.linalg.norm(pt.R))
+    F = -0.5 * rho * eb.sphere.cd * eb.sphere.area * np.linalg.norm(vw) * vw  # Eq. (52)
+    return F @ pt.P
+
+
+def plate_force(model, kin, body: str) -> np.ndarray:
+    """Q of Eq. (57) for a Newtonian flat plate on ``body``."""
+    eb = getattr(model, body)
+    if eb.plate is None or model.atmosphere is None:
+        return np.zeros(kin.n)
+    T = (kin.eu_p if body == "probe" else kin.eu_o).T
+    cp = kin.body_point(body, eb.plate.center)
+    n_hat = T @ eb.plate.normal  # Eq. (56)
+    vw = _wind(kin, cp.R, cp.v)
+    vn = vw @ n_hat
+    rho = density(model, np.linalg.norm(cp.R))
+    F = -2.0 * rho * eb.plate.area * vn * abs(vn) * n_hat  # Eq. (55)
+    return F @ cp.P
+
+
+def rod_force(model, kin, i: int) -> np.ndarray:
+    """Q of Eqs. (68)-(70) (drag part) for rod i (0-based)."""
+    atm = model.atmosphere
+    if atm is None:
+        return np.zeros(kin.n)
+    seg = model.segments[i]
+    fr = kin.frame
+    base = kin.bases[i]
+    eu = kin.eu_rods[i]
+    b = kin.rod_axis[i]
+    B1, B2 = base.R, b  # Eq. (59)
+    D1 = _wind(kin, base.R, base.v)  # Eq. (60), SPEC §9
+    D2 = eu.Tdot @ E1 + np.cross(fr.omega - fr.Omega_pl, B2)
+    v_ref = D1 + 0.5 * seg.length * D2  # wind at the rod's c.m. (Eq. 65)
+    a = math.cos(eu.angles[0]) * math.cos(eu.angles[1]) / atm.scale_height
+    K = atm.rho_ref * math.exp((atm.h_ref + model.radius - np.linalg.norm(B1)) / atm.scale_height)
+    I0, I1, I2 = rod_integrals(a, seg.length)
+    c = -0.5 * model.tether_cd * K * seg.diameter * np.linalg.norm(np.cross(v_ref, b))
+    # Partials of B1 (J1) and of B2 (J2): ∂R_ξ/∂q_j = J1_j + J2_j ξ (Eq. 69)
+    J1 = base.P
+    J2 = np.zeros((3, kin.n))
+    i1, i2 = state.IDX_PHI
+    J2[:, i1] = skew(fr.w) @ b  # Eq. (54) applied to B2
+    J2[:, i2] = skew(E2) @ b
+    for k, j in enumerate(state.rod_alpha(i)):
+        J2[:, j] = eu.dT[k] @ E1
+    return c * (D1 @ J1 * I0 + (D1 @ J2 + D2 @ J1) * I1 + D2 @ J2 * I2)
+
+
+def generalized_force(model, kin) -> np.ndarray:
+    Q = np.zeros(kin.n)
+    if model.atmosphere is None:
+        return Q
+    for body in ("probe", "orbiter"):
+        Q += sphere_force(model, kin, body) + plate_force(model, kin, body)
+    for i in range(model.n_rods):
+        Q += rod_force(model, kin, i)
+    return Q

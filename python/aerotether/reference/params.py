@@ -1,0 +1,104 @@
+"""The canonical parameter dictionary (SPEC §4) as plain attributes, SI units.
+
+The dictionary is validated by :func:`aerotether.params.validate` before it
+gets here; this module only converts it to numpy arrays once.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass
+class Sphere:
+    cd: float  # drag coefficient, -
+    area: float  # reference area S, m^2
+
+
+@dataclass
+class Plate:
+    area: float  # m^2
+    normal: np.ndarray  # unit normal, body frame
+    center: np.ndarray  # centre of pressure from the c.m., body frame, m
+
+
+@dataclass
+class EndBody:
+    mass: float  # kg
+    inertia: np.ndarray  # 3x3 about the c.m., body frame, kg m^2
+    attach: np.ndarray  # m, body frame (SPEC §2)
+    attach_rate: np.ndarray  # m/s, body frame: r(t) = attach + attach_rate t
+    sphere: Sphere | None
+    plate: Plate | None
+
+
+@dataclass
+class Segment:
+    mass: float  # kg
+    length: float  # rod length y_i, m
+    diameter: float  # m
+    unstretched: float  # spring natural length u_i, m
+    stiffness: float  # k_i, N/m
+    damping: float  # c_i, N s/m
+
+
+@dataclass
+class Atmosphere:
+    rho_ref: float  # kg/m^3 at altitude h_ref
+    h_ref: float  # m
+    scale_height: float  # m
+
+
+def _end_body(d) -> EndBody:
+    sphere = plate = None
+    if "sphere" in d:
+        sphere = Sphere(float(d["sphere"]["cd"]), float(d["sphere"]["area"]))
+    if "plate" in d:
+        nrm = np.asarray(d["plate"]["normal"], dtype=float)
+        plate = Plate(
+            float(d["plate"]["area"]),
+            nrm / np.linalg.norm(nrm),
+            np.asarray(d["plate"].get("center", [0.0, 0.0, 0.0]), dtype=float),
+        )
+    return EndBody(
+        mass=float(d["mass"]),
+        inertia=np.asarray(d["inertia"], dtype=float).reshape(3, 3),
+        attach=np.asarray(d.get("attach", [0.0, 0.0, 0.0]), dtype=float),
+        attach_rate=np.asarray(d.get("attach_rate", [0.0, 0.0, 0.0]), dtype=float),
+        sphere=sphere,
+        plate=plate,
+    )
+
+
+class Model:
+    """Parameters of one system, converted once."""
+
+    def __init__(self, params: dict):
+        pl = params["planet"]
+        self.mu = float(pl["mu"])
+        self.radius = float(pl["radius"])
+        self.rotation_rate = float(pl.get("rotation_rate", 0.0))
+        atm = params.get("atmosphere")
+        self.atmosphere = (
+            Atmosphere(float(atm["rho_ref"]), float(atm["h_ref"]), float(atm["scale_height"]))
+            if atm
+            else None
+        )
+        self.probe = _end_body(params["probe"])
+        self.orbiter = _end_body(params["orbiter"])
+        th = params["tether"]
+        self.tether_cd = float(th["cd"])
+        self.segments = [
+            Segment(
+                float(s["mass"]),
+                float(s["length"]),
+                float(s["diameter"]),
+                float(s["unstretched"]),
+                float(s["stiffness"]),
+                float(s["damping"]),
+            )
+            for s in th["segments"]
+        ]
+        self.n_rods = len(self.segments)

@@ -1,0 +1,120 @@
+"""The equations of motion M(q) q̈ = Q − h(q, q̇) (Eq. 1) and the reference System.
+
+Q collects gravity (Eqs. 41-48), springs and dampers (Eqs. 49, 70) and drag
+(Eqs. 50-71); M and h come from Eq. (14) (see ``mass_matrix``).  The state
+is y = [q, q̇] in the layout of SPEC §3, SI units; ``rhs`` returns
+dy/dt = [q̇, q̈].
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from aerotether.errors import ModelError
+from aerotether.reference import state
+from aerotether.reference.forces import drag, gravity, springs
+from aerotether.reference.kinematics import Kinematics
+from aerotether.reference.mass_matrix import kinetic_energy, mass_matrix, velocity_terms
+from aerotether.reference.params import Model
+
+COS_SINGULAR = 1e-6  # |cos φ2| or |cos α_k2| below this: coordinate singularity
+
+
+class System:
+    """Pure-numpy reference of the model, the executable form of the paper."""
+
+    def __init__(self, params: dict):
+        self.params = params
+        self.model = Model(params)
+        self.n_rods = self.model.n_rods
+        self.n_coords = state.n_coords(self.n_rods)
+        self.state_size = 2 * self.n_coords
+
+    @classmethod
+    def from_dict(cls, params) -> "System":
+        """Validate ``params`` (SPEC §4, SI units) and build the reference system."""
+        from aerotether.params import validate
+
+        return cls(validate(params))
+
+    def state_labels(self) -> list[str]:
+        return state.labels(self.n_rods)
+
+    # -- checks -----------------------------------------------------------
+    def _split(self, y):
+        y = np.asarray(y, dtype=float)
+        if y.ndim != 1 or y.shape[0] != self.state_size:
+            raise ModelError(
+                f"y: expected a 1-D state of length 2n = {self.state_size} "
+                f"(n = 9 + 3N, N = {self.n_rods}), got shape {y.shape}"
+            )
+        if not np.all(np.isfinite(y)):
+            bad = [self.state_labels()[k] for k in np.flatnonzero(~np.isfinite(y))[:3]]
+            raise ModelError(f"y: non-finite entries ({', '.join(bad)})")
+        n = self.n_coords
+        q, qd = y[:n], y[n:]
+        if q[0] <= 0.0:
+            raise ModelError(f"y: R_p = {q[0]} m must be positive (distance from the planet centre)")
+        if abs(np.cos(q[2])) < COS_SINGULAR:
+            raise ModelError(
+                f"y: coordinate singularity: the probe is over a pole (cos phi2 = {np.cos(q[2]):.3g}); "
+                "the model's spherical coordinates cannot represent this state"
+            )
+        bodies = [("probe", state.IDX_AP[1])]
+        bodies += [(f"rod {i + 1}", state.rod_alpha(i)[1]) for i in range(self.n_rods)]
+        bodies += [("orbiter", state.orbiter_alpha(self.n_rods)[1])]
+        for name, j in bodies:
+            if abs(np.cos(q[j])) < COS_SINGULAR:
+                raise ModelError(
+                    f"y: coordinate singularity: the {name}'s 1-axis is along ±p3 "
+                    f"(cos alpha_2 = {np.cos(q[j]):.3g}); 3-2-1 Euler angles are singular there"
+                )
+        return q, qd
+
+    # -- model ------------------------------------------------------------
+    def kinematics(self, t: float, y) -> Kinematics:
+        q, qd = self._split(y)
+        return Kinematics(self.model, t, q, qd)
+
+    def generalized_forces(self, t: float, y) -> np.ndarray:
+        kin = self.kinematics(t, y)
+        return self._forces(kin)
+
+    def _forces(self, kin) -> np.ndarray:
+        m = self.model
+        return (
+            gravity.generalized_force(m, kin)
+            + springs.generalized_force(m, kin.q, kin.qd)
+            + drag.generalized_force(m, kin)
+        )
+
+    def rhs(self, t: float, y) -> np.ndarray:
+        """dy/dt = [q̇, q̈] with M q̈ = Q − h (Eq. 1)."""
+        kin = self.kinematics(t, y)
+        M = mass_matrix(self.model, kin)
+        f = self._forces(kin) - velocity_terms(self.model, kin)
+        try:
+            L = np.linalg.cholesky(M)
+        except np.linalg.LinAlgError as exc:
+            raise ModelError(f"y: the mass matrix is not positive definite at this state ({exc})")
+        qdd = np.linalg.solve(L.T, np.linalg.solve(L, f))
+        out = np.concatenate([kin.qd, qdd])
+        if not np.all(np.isfinite(out)):
+            raise ModelError("y: the equations of motion gave a non-finite derivative at this state")
+        return out
+
+    def mass_matrix(self, y, t: float = 0.0) -> np.ndarray:
+        return mass_matrix(self.model, self.kinematics(t, y))
+
+    def energy(self, y, t: float = 0.0) -> float:
+        """T + V (J): kinetic energy, gravity and springs."""
+        kin = self.kinematics(t, y)
+        return (
+            kinetic_energy(self.model, kin)
+            + gravity.potential(self.model, kin)
+            + springs.potential(self.model, kin.q)
+        )
+
+    def spring_tensions(self, y) -> np.ndarray:
+        q, qd = self._split(y)
+        return springs.tensions(self.model, q, qd)
