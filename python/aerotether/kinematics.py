@@ -1,0 +1,373 @@
+"""Inertial kinematics of the hinged-rod tether, vectorised over time.
+
+Models
+    The chain of SPEC §2 / docs/formulation.md §1: probe c.m. ``P = R_p p1``,
+    tether foot ``B_1 = P + T_p r_p(t)``, rod bases ``B_i+1 = B_i + L_i b_i``
+    (``L_i = y_i + u_i + x_i``), rod mass points ``B_i + s y_i b_i`` with
+    ``s = (3 ∓ √3)/6``, rod c.m. ``B_i + y_i/2 b_i``, orbiter c.m.
+    ``O = B_N+1 + T_o r_o(t)`` (paper Eqs. 3–5).
+
+Frames
+    Everything returned is in **inertial components** (frame e: planet
+    centre, e3 along the spin axis) unless the name ends in ``_p`` (p-frame
+    components).  ``T_e = Rz(φ1) Ry(φ2)`` maps p to e; ``T_k`` maps body k to
+    p (3-2-1 for the end bodies, 3-2 for the rods).
+
+Velocities
+    Analytic, by the p-frame transport formula ``v = T_e (ρ̇ + ω × R)``
+    (formulation §1): ``ρ̇`` is the derivative of the p components, obtained
+    link by link from ``Ṫ_k x = ω_rel,k × (T_k x)`` with
+    ``ω_rel = α̇1 e3 + α̇2 u2(α1) + α̇3 u3(α1, α2)``.
+
+Units
+    SI: m, m/s, rad, rad/s, kg.
+
+Shapes
+    ``y`` is ``(2n,)`` (one state) or ``(2n, K)`` (K samples, time along the
+    last axis, as in a trajectory).  Outputs keep time on the **last** axis:
+    a vector is ``(3,)`` or ``(3, K)``, a per-rod vector ``(N, 3)`` or
+    ``(N, 3, K)``, a matrix ``(3, 3)`` or ``(3, 3, K)``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+from typing import Any, Mapping
+
+import numpy as np
+
+from aerotether.errors import ModelError
+
+__all__ = [
+    "Kinematics",
+    "kinematics",
+    "n_coords",
+    "n_rods",
+    "params_of",
+    "rot_x",
+    "rot_y",
+    "rot_z",
+    "euler_321",
+    "euler_321_angles",
+    "ROD_POINT_FRACTIONS",
+]
+
+#: Positions of a rod's two point masses as fractions of its length y_i
+#: (same inertia about the c.m. as a uniform rod, SPEC §1).
+ROD_POINT_FRACTIONS = ((3.0 - np.sqrt(3.0)) / 6.0, (3.0 + np.sqrt(3.0)) / 6.0)
+
+
+# --------------------------------------------------------------------------
+# parameters
+# --------------------------------------------------------------------------
+def params_of(system_or_params: Any) -> Mapping[str, Any]:
+    """The canonical parameter dict of a System (``.to_dict()`` / ``.params``)
+    or the dict itself."""
+    obj = system_or_params
+    if isinstance(obj, Mapping):
+        return obj
+    for name in ("to_dict", "params"):
+        attr = getattr(obj, name, None)
+        if attr is None:
+            continue
+        value = attr() if callable(attr) else attr
+        if isinstance(value, Mapping):
+            return value
+    raise ModelError(
+        f"expected a canonical parameter dict or a System with .to_dict()/.params, "
+        f"got {type(obj).__name__}"
+    )
+
+
+def n_rods(params: Mapping[str, Any]) -> int:
+    """Number of rods N (``tether.segments``)."""
+    try:
+        return len(params["tether"]["segments"])
+    except (KeyError, TypeError) as exc:  # pragma: no cover - defensive
+        raise ModelError("params: missing tether.segments") from exc
+
+
+def n_coords(params: Mapping[str, Any]) -> int:
+    """Number of generalized coordinates n = 9 + 3N (SPEC §3)."""
+    return 9 + 3 * n_rods(params)
+
+
+def _vec(d: Mapping[str, Any], key: str) -> np.ndarray:
+    return np.asarray(d.get(key, (0.0, 0.0, 0.0)), dtype=float).reshape(3)
+
+
+# --------------------------------------------------------------------------
+# rotations (active; vectorised: angle (K,) -> (K, 3, 3))
+# --------------------------------------------------------------------------
+def _stack(rows):
+    return np.stack([np.stack(r, axis=-1) for r in rows], axis=-2)
+
+
+def rot_z(a):
+    """``Rz(a) = [[c,-s,0],[s,c,0],[0,0,1]]``; a scalar or (K,) -> (..., 3, 3)."""
+    a = np.asarray(a, dtype=float)
+    c, s, o, z = np.cos(a), np.sin(a), np.ones_like(a), np.zeros_like(a)
+    return _stack([[c, -s, z], [s, c, z], [z, z, o]])
+
+
+def rot_y(a):
+    """``Ry(a) = [[c,0,s],[0,1,0],[-s,0,c]]``."""
+    a = np.asarray(a, dtype=float)
+    c, s, o, z = np.cos(a), np.sin(a), np.ones_like(a), np.zeros_like(a)
+    return _stack([[c, z, s], [z, o, z], [-s, z, c]])
+
+
+def rot_x(a):
+    """``Rx(a) = [[1,0,0],[0,c,-s],[0,s,c]]``."""
+    a = np.asarray(a, dtype=float)
+    c, s, o, z = np.cos(a), np.sin(a), np.ones_like(a), np.zeros_like(a)
+    return _stack([[o, z, z], [z, c, -s], [z, s, c]])
+
+
+def euler_321(a1, a2, a3=0.0):
+    """``Rz(a1) Ry(a2) Rx(a3)`` (body -> outer frame)."""
+    a1, a2, a3 = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (a1, a2, a3)))
+    return rot_z(a1) @ rot_y(a2) @ rot_x(a3)
+
+
+def euler_321_angles(T):
+    """Inverse of :func:`euler_321`: ``(a1, a2, a3)`` with ``a2 ∈ [-π/2, π/2]``,
+    ``a1, a3 ∈ (-π, π]``.  ``T`` has shape (..., 3, 3)."""
+    T = np.asarray(T, dtype=float)
+    a1 = np.arctan2(T[..., 1, 0], T[..., 0, 0])
+    a2 = np.arctan2(-T[..., 2, 0], np.hypot(T[..., 0, 0], T[..., 1, 0]))
+    a3 = np.arctan2(T[..., 2, 1], T[..., 2, 2])
+    return a1, a2, a3
+
+
+def _mv(M, v):
+    """Batched matrix-vector product (K,3,3) x (K,3) -> (K,3)."""
+    return np.einsum("...ij,...j->...i", M, v)
+
+
+def _omega_rel(a1, a2, d1, d2, d3=None):
+    """Angular velocity of a 3-2-1 body relative to p, p components (K,3)."""
+    c1, s1, c2, s2 = np.cos(a1), np.sin(a1), np.cos(a2), np.sin(a2)
+    z = np.zeros_like(a1)
+    w = np.stack([z, z, d1], axis=-1)
+    w = w + d2[:, None] * np.stack([-s1, c1, z], axis=-1)
+    if d3 is not None:
+        w = w + d3[:, None] * np.stack([c1 * c2, s1 * c2, -s2], axis=-1)
+    return w
+
+
+# --------------------------------------------------------------------------
+# result
+# --------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Kinematics:
+    """Inertial positions (m), velocities (m/s), attitudes and rates (rad/s).
+
+    Vectors are inertial components, time on the last axis (module doc).
+
+    Attributes
+    ----------
+    probe_r, probe_v, orbiter_r, orbiter_v : probe / orbiter c.m.
+    probe_dcm, orbiter_dcm : body -> inertial matrices ``T_e T_k`` (3, 3[, K]).
+    probe_omega, orbiter_omega : inertial angular velocities of the end bodies.
+    rod_base_r, rod_base_v : ``B_i`` (N, 3[, K]); ``rod_base_r[0]`` is the tether foot.
+    tether_top_r, tether_top_v : ``B_N+1``, the top of spring N (orbiter side).
+    rod_cm_r, rod_cm_v : rod centres of mass (N, 3[, K]).
+    rod_points_r, rod_points_v : the two point masses of each rod (N, 2, 3[, K]).
+    rod_axis : unit rod axes ``b_i`` (probe -> orbiter), (N, 3[, K]).
+    rod_omega : rod angular velocities (no twist about b_i, SPEC §2).
+    cm_r, cm_v : system centre of mass.
+    T_e : p -> inertial matrix ``Rz(φ1) Ry(φ2)`` (3, 3[, K]).
+    omega_p : angular velocity of the p frame, inertial components.
+    stretch, stretch_rate : x_i (m), ẋ_i (m/s), (N[, K]).
+    total_mass : kg.
+    """
+
+    probe_r: np.ndarray
+    probe_v: np.ndarray
+    orbiter_r: np.ndarray
+    orbiter_v: np.ndarray
+    probe_dcm: np.ndarray
+    orbiter_dcm: np.ndarray
+    probe_omega: np.ndarray
+    orbiter_omega: np.ndarray
+    rod_base_r: np.ndarray
+    rod_base_v: np.ndarray
+    tether_top_r: np.ndarray
+    tether_top_v: np.ndarray
+    rod_cm_r: np.ndarray
+    rod_cm_v: np.ndarray
+    rod_points_r: np.ndarray
+    rod_points_v: np.ndarray
+    rod_axis: np.ndarray
+    rod_omega: np.ndarray
+    cm_r: np.ndarray
+    cm_v: np.ndarray
+    T_e: np.ndarray
+    omega_p: np.ndarray
+    stretch: np.ndarray
+    stretch_rate: np.ndarray
+    total_mass: float
+
+    def as_dict(self) -> dict:
+        return {f.name: getattr(self, f.name) for f in fields(self)}
+
+
+def _as_states(params, y):
+    n = n_coords(params)
+    y = np.asarray(y, dtype=float)
+    single = y.ndim == 1
+    if single:
+        y = y[:, None]
+    if y.ndim != 2 or y.shape[0] != 2 * n:
+        raise ModelError(
+            f"state: expected shape (2n,) or (2n, K) with 2n = {2 * n} for N = {n_rods(params)} "
+            f"rods, got {np.shape(y)}"
+        )
+    return y, single, n
+
+
+def kinematics(system_or_params: Any, y, t=0.0) -> Kinematics:
+    """Positions, velocities and attitudes of every body, inertial frame.
+
+    Parameters
+    ----------
+    system_or_params : canonical params dict (docs/dev-interfaces.md) or a System.
+    y : state (2n,) or (2n, K), SPEC §3 layout, SI units.
+    t : time (s), scalar or (K,); only used by moving attachments
+        (``r(t) = attach + attach_rate t``).
+
+    Returns
+    -------
+    Kinematics (time on the last axis).
+    """
+    params = params_of(system_or_params)
+    Y, single, n = _as_states(params, y)
+    K = Y.shape[1]
+    N = n_rods(params)
+    q, qd = Y[:n].T, Y[n:].T  # (K, n)
+    t = np.broadcast_to(np.asarray(t, dtype=float), (K,))
+
+    probe, orbiter = params["probe"], params["orbiter"]
+    segs = params["tether"]["segments"]
+
+    Rp, ph1, ph2 = q[:, 0], q[:, 1], q[:, 2]
+    Rpd, ph1d, ph2d = qd[:, 0], qd[:, 1], qd[:, 2]
+    zero = np.zeros(K)
+    T_e = rot_z(ph1) @ rot_y(ph2)
+    omega = ph1d[:, None] * np.stack([-np.sin(ph2), zero, np.cos(ph2)], axis=-1)
+    omega = omega + ph2d[:, None] * np.array([0.0, 1.0, 0.0])
+
+    e1 = np.array([1.0, 0.0, 0.0])
+    P = Rp[:, None] * e1
+    Pd = Rpd[:, None] * e1
+
+    # probe
+    ap, apd = q[:, 3:6], qd[:, 3:6]
+    T_p = euler_321(ap[:, 0], ap[:, 1], ap[:, 2])
+    w_p = _omega_rel(ap[:, 0], ap[:, 1], apd[:, 0], apd[:, 1], apd[:, 2])
+    rp = _vec(probe, "attach")[None, :] + t[:, None] * _vec(probe, "attach_rate")[None, :]
+    rpd = np.broadcast_to(_vec(probe, "attach_rate"), (K, 3))
+    arm = _mv(T_p, rp)
+    B = P + arm
+    Bd = Pd + np.cross(w_p, arm) + _mv(T_p, rpd)
+
+    bases, bases_d, axes, axes_d, w_rods = [], [], [], [], []
+    pts, pts_d = [], []
+    stretch, stretch_d = [], []
+    for i, seg in enumerate(segs):
+        j = 6 + 3 * i
+        a1, a2, x = q[:, j], q[:, j + 1], q[:, j + 2]
+        a1d, a2d, xd = qd[:, j], qd[:, j + 1], qd[:, j + 2]
+        b = np.stack([np.cos(a1) * np.cos(a2), np.sin(a1) * np.cos(a2), -np.sin(a2)], axis=-1)
+        w_i = _omega_rel(a1, a2, a1d, a2d)
+        bd = np.cross(w_i, b)
+        yi = float(seg["length"])
+        bases.append(B)
+        bases_d.append(Bd)
+        axes.append(b)
+        axes_d.append(bd)
+        w_rods.append(w_i)
+        pts.append([B + s * yi * b for s in ROD_POINT_FRACTIONS])
+        pts_d.append([Bd + s * yi * bd for s in ROD_POINT_FRACTIONS])
+        L = yi + float(seg["unstretched"]) + x
+        B, Bd = B + L[:, None] * b, Bd + xd[:, None] * b + L[:, None] * bd
+        stretch.append(x)
+        stretch_d.append(xd)
+
+    # orbiter
+    jo = 6 + 3 * N
+    ao, aod = q[:, jo : jo + 3], qd[:, jo : jo + 3]
+    T_o = euler_321(ao[:, 0], ao[:, 1], ao[:, 2])
+    w_o = _omega_rel(ao[:, 0], ao[:, 1], aod[:, 0], aod[:, 1], aod[:, 2])
+    ro = _vec(orbiter, "attach")[None, :] + t[:, None] * _vec(orbiter, "attach_rate")[None, :]
+    rod_ = np.broadcast_to(_vec(orbiter, "attach_rate"), (K, 3))
+    arm_o = _mv(T_o, ro)
+    O = B + arm_o
+    Od = Bd + np.cross(w_o, arm_o) + _mv(T_o, rod_)
+
+    # to inertial: R_e = T_e R, v_e = T_e (ρ̇ + ω × R)
+    def pos(R):
+        return _mv(T_e, R)
+
+    def vel(R, Rd):
+        return _mv(T_e, Rd + np.cross(omega, R))
+
+    def ang(w_rel):
+        return _mv(T_e, omega + w_rel)
+
+    m_p, m_o = float(probe["mass"]), float(orbiter["mass"])
+    m_r = np.array([float(s["mass"]) for s in segs])
+    M = m_p + m_o + m_r.sum()
+
+    probe_r, probe_v = pos(P), vel(P, Pd)
+    orb_r, orb_v = pos(O), vel(O, Od)
+    if N:
+        base_r = np.stack([pos(b) for b in bases])  # (N, K, 3)
+        base_v = np.stack([vel(b, bd) for b, bd in zip(bases, bases_d)])
+        axis = np.stack([pos(b) for b in axes])
+        w_rod = np.stack([ang(w) for w in w_rods])
+        pr = np.stack([np.stack([pos(p) for p in pp]) for pp in pts])  # (N, 2, K, 3)
+        pv = np.stack(
+            [np.stack([vel(p, pd) for p, pd in zip(pp, ppd)]) for pp, ppd in zip(pts, pts_d)]
+        )
+        cm_rod_r, cm_rod_v = pr.mean(axis=1), pv.mean(axis=1)
+        x_arr, xd_arr = np.stack(stretch), np.stack(stretch_d)
+    else:  # pragma: no cover - N = 0 is not a tether
+        base_r = base_v = axis = w_rod = cm_rod_r = cm_rod_v = np.zeros((0, K, 3))
+        pr = pv = np.zeros((0, 2, K, 3))
+        x_arr = xd_arr = np.zeros((0, K))
+    cm_r = (m_p * probe_r + m_o * orb_r + np.einsum("i,ikj->kj", m_r, cm_rod_r)) / M
+    cm_v = (m_p * probe_v + m_o * orb_v + np.einsum("i,ikj->kj", m_r, cm_rod_v)) / M
+
+    def out(a, kaxis):
+        a = np.moveaxis(a, kaxis, -1)
+        return a[..., 0] if single else a
+
+    return Kinematics(
+        probe_r=out(probe_r, 0),
+        probe_v=out(probe_v, 0),
+        orbiter_r=out(orb_r, 0),
+        orbiter_v=out(orb_v, 0),
+        probe_dcm=out(T_e @ T_p, 0),
+        orbiter_dcm=out(T_e @ T_o, 0),
+        probe_omega=out(ang(w_p), 0),
+        orbiter_omega=out(ang(w_o), 0),
+        rod_base_r=out(base_r, 1),
+        rod_base_v=out(base_v, 1),
+        tether_top_r=out(pos(B), 0),
+        tether_top_v=out(vel(B, Bd), 0),
+        rod_cm_r=out(cm_rod_r, 1),
+        rod_cm_v=out(cm_rod_v, 1),
+        rod_points_r=out(pr, 2),
+        rod_points_v=out(pv, 2),
+        rod_axis=out(axis, 1),
+        rod_omega=out(w_rod, 1),
+        cm_r=out(cm_r, 0),
+        cm_v=out(cm_v, 0),
+        T_e=out(T_e, 0),
+        omega_p=out(_mv(T_e, omega), 0),
+        stretch=out(x_arr, 1),
+        stretch_rate=out(xd_arr, 1),
+        total_mass=M,
+    )
