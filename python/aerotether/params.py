@@ -179,9 +179,10 @@ def _check_keys(
         where = _join(path, str(key))
         if not isinstance(key, str):
             raise ModelError(f"{where}: keys must be strings; allowed keys: {', '.join(allowed)}")
-        close = difflib.get_close_matches(key, allowed, n=1, cutoff=0.6)
+        lower = {a.lower(): a for a in allowed}
+        close = difflib.get_close_matches(key.lower(), list(lower), n=1, cutoff=0.6)
         if close:
-            raise ModelError(f"{where}: unknown key; did you mean {close[0]!r}?")
+            raise ModelError(f"{where}: unknown key; did you mean {lower[close[0]]!r}?")
         raise ModelError(f"{where}: unknown key; allowed keys: {', '.join(allowed)}")
     for key, fix in required.items():
         if key not in section:
