@@ -1,0 +1,272 @@
+"""Two-body (Kepler) tools: osculating elements and states on a conic.
+
+Frame: the planet-centred inertial frame e (e3 along the spin axis, so the
+inclination is measured from the planet's equator).  Units: SI — m, m/s,
+m³/s² for ``mu``, J/kg for the specific energy, radians for every angle.
+
+Conventions (used both ways, so that elements -> state -> elements is a
+round trip for every orbit):
+
+* ``a = -mu / (2 ε)``: positive for ellipses, **negative** for hyperbolas,
+  ``inf`` for a parabola (ε = 0).
+* ``p = h² / mu`` (semi-latus rectum), ``r_periapsis = p / (1 + e)``,
+  ``r_apoapsis = p / (1 - e)`` for e < 1 and ``inf`` otherwise.
+* ``i ∈ [0, π]``.  The node vector is ``n = e3 × h``.  When the orbit is
+  equatorial (``|n| < tol |h|``), ``raan = 0`` and the reference direction
+  for ω is e1 (so ω is the longitude of periapsis, measured about h).
+* When the orbit is circular (``e < tol``), ``argp = 0`` and ``nu`` is the
+  argument of latitude (true longitude if also equatorial).
+* Angles: ``raan, argp ∈ [0, 2π)``, ``nu ∈ (-π, π]`` (negative = inbound,
+  before periapsis).
+* ``tol`` defaults to 1e-11.
+
+Position from elements: ``r = R3(Ω) R1(i) R3(ω) · r_pf`` with the perifocal
+``r_pf = r (cos ν, sin ν, 0)``, ``v_pf = sqrt(mu/p) (-sin ν, e + cos ν, 0)``.
+
+Arrays: ``r``, ``v`` are (3,) or (3, K) (time on the last axis); elements
+are scalars or (K,).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, fields, replace
+from typing import Any, Mapping
+
+import numpy as np
+
+from aerotether.errors import ModelError
+
+__all__ = [
+    "Elements",
+    "Orbit",
+    "elements",
+    "state_from_elements",
+    "state_at_radius",
+    "true_anomaly_at_radius",
+    "perifocal_matrix",
+]
+
+_TOL = 1e-11
+
+
+@dataclass(frozen=True)
+class Elements:
+    """Osculating elements (scalars or (K,) arrays). Units: m, rad, J/kg.
+
+    a : semi-major axis (m), negative for hyperbolas.
+    e : eccentricity.  i : inclination.  raan : Ω.  argp : ω.  nu : ν.
+    energy : specific orbital energy v²/2 - mu/r (J/kg).
+    p : semi-latus rectum (m).  h : specific angular momentum magnitude (m²/s).
+    r_periapsis, r_apoapsis : m (apoapsis inf when e >= 1).
+    """
+
+    a: Any
+    e: Any
+    i: Any
+    raan: Any
+    argp: Any
+    nu: Any
+    energy: Any
+    p: Any
+    h: Any
+    r_periapsis: Any
+    r_apoapsis: Any
+
+    def as_dict(self) -> dict:
+        return {f.name: getattr(self, f.name) for f in fields(self)}
+
+
+def _angle_about(ref, vec, axis):
+    """Angle from ``ref`` to ``vec`` measured positively about unit ``axis``."""
+    return np.arctan2(np.einsum("i...,i...->...", np.cross(ref, vec, axis=0), axis),
+                      np.einsum("i...,i...->...", ref, vec))
+
+
+def _unit(v):
+    return v / np.linalg.norm(v, axis=0)
+
+
+def elements(r, v, mu: float, tol: float = _TOL) -> Elements:
+    """Osculating elements from position ``r`` (m) and velocity ``v`` (m/s).
+
+    Works for ellipses, hyperbolas, circular and equatorial orbits (see the
+    module conventions).  Radial trajectories (h = 0) have undefined plane
+    angles and raise :class:`ModelError`.
+    """
+    r = np.asarray(r, dtype=float)
+    v = np.asarray(v, dtype=float)
+    single = r.ndim == 1
+    if single:
+        r, v = r[:, None], v[:, None]
+    if r.shape[0] != 3 or r.shape != v.shape:
+        raise ModelError(f"elements: r and v must both be (3,) or (3, K); got {r.shape}, {v.shape}")
+    rn = np.linalg.norm(r, axis=0)
+    vn2 = np.einsum("ij,ij->j", v, v)
+    hv = np.cross(r, v, axis=0)
+    hn = np.linalg.norm(hv, axis=0)
+    if np.any(hn <= tol * rn * np.sqrt(vn2)):
+        raise ModelError("elements: zero angular momentum (radial trajectory); plane undefined")
+    hhat = hv / hn
+    energy = 0.5 * vn2 - mu / rn
+    evec = np.cross(v, hv, axis=0) / mu - r / rn
+    e = np.linalg.norm(evec, axis=0)
+    p = hn**2 / mu
+    with np.errstate(divide="ignore"):
+        a = np.where(energy != 0.0, -mu / (2.0 * energy), np.inf)
+    i = np.arccos(np.clip(hhat[2], -1.0, 1.0))
+
+    nvec = np.stack([-hv[1], hv[0], np.zeros_like(hn)])  # e3 × h
+    nn = np.linalg.norm(nvec, axis=0)
+    equatorial = nn < tol * hn
+    ex = np.array([1.0, 0.0, 0.0])[:, None] * np.ones_like(hn)
+    nhat = np.where(equatorial, ex, nvec / np.where(equatorial, 1.0, nn))
+    raan = np.where(equatorial, 0.0, np.mod(np.arctan2(nvec[1], nvec[0]), 2 * np.pi))
+
+    circular = e < tol
+    ehat = np.where(circular, nhat, evec / np.where(circular, 1.0, e))
+    argp = np.where(circular, 0.0, np.mod(_angle_about(nhat, ehat, hhat), 2 * np.pi))
+    argp = np.where(argp >= 2 * np.pi, 0.0, argp)
+    nu = _angle_about(ehat, r, hhat)
+
+    rp = p / (1.0 + e)
+    with np.errstate(divide="ignore"):
+        ra = np.where(e < 1.0, p / np.where(e < 1.0, 1.0 - e, 1.0), np.inf)
+
+    vals = dict(a=a, e=e, i=i, raan=raan, argp=argp, nu=nu, energy=energy, p=p, h=hn,
+                r_periapsis=rp, r_apoapsis=ra)
+    if single:
+        vals = {k: float(val[0]) for k, val in vals.items()}
+    return Elements(**vals)
+
+
+def perifocal_matrix(i, raan, argp):
+    """``R3(Ω) R1(i) R3(ω)``: perifocal (periapsis, ⊥ in plane, h) -> inertial.
+    Scalars -> (3, 3); (K,) arrays -> (3, 3, K)."""
+    i, raan, argp = np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in (i, raan, argp)))
+    cO, sO, ci, si, cw, sw = (np.cos(raan), np.sin(raan), np.cos(i), np.sin(i),
+                              np.cos(argp), np.sin(argp))
+    return np.array([
+        [cO * cw - sO * sw * ci, -cO * sw - sO * cw * ci, sO * si],
+        [sO * cw + cO * sw * ci, -sO * sw + cO * cw * ci, -cO * si],
+        [sw * si, cw * si, ci],
+    ])
+
+
+def state_from_elements(p, e, i, raan, argp, nu, mu: float):
+    """Position (m) and velocity (m/s) from elements, using the semi-latus
+    rectum ``p`` (m), valid for every conic.  Scalars -> (3,); arrays -> (3, K)."""
+    p, e, nu = (np.asarray(x, dtype=float) for x in (p, e, nu))
+    r = p / (1.0 + e * np.cos(nu))
+    if np.any(r <= 0):
+        raise ModelError("state_from_elements: true anomaly beyond the hyperbola's asymptote")
+    sq = np.sqrt(mu / p)
+    z = np.zeros_like(r * nu)
+    r_pf = np.array([r * np.cos(nu), r * np.sin(nu), z])
+    v_pf = np.array([-sq * np.sin(nu) + z, sq * (e + np.cos(nu)) + z, z])
+    Q = perifocal_matrix(i, raan, argp)
+    return np.einsum("ij...,j...->i...", Q, r_pf), np.einsum("ij...,j...->i...", Q, v_pf)
+
+
+def true_anomaly_at_radius(p: float, e: float, radius: float, inbound: bool = True) -> float:
+    """True anomaly (rad) where the conic (p, e) reaches ``radius`` (m);
+    negative when ``inbound`` (before periapsis)."""
+    if e < _TOL:
+        raise ModelError("true_anomaly_at_radius: circular orbit has no periapsis; "
+                         "the true anomaly at a radius is undefined")
+    rp = p / (1 + e)
+    if radius < rp * (1 - 1e-14):
+        raise ModelError(f"radius {radius:.6g} m is below the periapsis radius {rp:.6g} m")
+    if e < 1 and radius > p / (1 - e) * (1 + 1e-14):
+        raise ModelError(f"radius {radius:.6g} m is above the apoapsis radius {p / (1 - e):.6g} m")
+    c = np.clip((p / radius - 1.0) / e, -1.0, 1.0)
+    nu = float(np.arccos(c))
+    return -nu if inbound else nu
+
+
+@dataclass(frozen=True)
+class Orbit:
+    """A two-body conic about the planet.
+
+    kind : "hyperbolic" (give ``v_inf``, m/s) or "elliptic" (give ``a`` or
+        ``r_apoapsis``, m).
+    r_periapsis : m.  inclination, raan, arg_periapsis : rad.
+
+    Build with :meth:`hyperbolic`, :meth:`elliptic` or :meth:`from_dict`
+    (the dict keys are the field names plus ``kind``).
+    """
+
+    kind: str
+    r_periapsis: float
+    inclination: float = 0.0
+    raan: float = 0.0
+    arg_periapsis: float = 0.0
+    v_inf: float | None = None
+    a: float | None = None
+    r_apoapsis: float | None = None
+
+    @classmethod
+    def hyperbolic(cls, v_inf, r_periapsis, inclination=0.0, raan=0.0, arg_periapsis=0.0):
+        return cls("hyperbolic", float(r_periapsis), float(inclination), float(raan),
+                   float(arg_periapsis), v_inf=float(v_inf))
+
+    @classmethod
+    def elliptic(cls, r_periapsis, a=None, r_apoapsis=None, inclination=0.0, raan=0.0,
+                 arg_periapsis=0.0):
+        return cls("elliptic", float(r_periapsis), float(inclination), float(raan),
+                   float(arg_periapsis), a=None if a is None else float(a),
+                   r_apoapsis=None if r_apoapsis is None else float(r_apoapsis))
+
+    @classmethod
+    def from_dict(cls, d: "Orbit | Mapping[str, Any]") -> "Orbit":
+        if isinstance(d, Orbit):
+            return d
+        d = dict(d)
+        known = {f.name for f in fields(cls)}
+        extra = set(d) - known
+        if extra:
+            raise ModelError(f"orbit: unknown keys {sorted(extra)}; allowed {sorted(known)}")
+        if "kind" not in d or "r_periapsis" not in d:
+            raise ModelError("orbit: 'kind' and 'r_periapsis' are required")
+        o = cls(**{k: (v if k == "kind" or v is None else float(v)) for k, v in d.items()})
+        o.conic(1.0)  # validate
+        return o
+
+    def as_dict(self) -> dict:
+        return {k: v for k, v in asdict(self).items() if v is not None}
+
+    def conic(self, mu: float):
+        """``(p, e)``: semi-latus rectum (m) and eccentricity."""
+        rp = self.r_periapsis
+        if not rp > 0:
+            raise ModelError("orbit.r_periapsis must be > 0 (m)")
+        if self.kind == "hyperbolic":
+            if self.v_inf is None or not self.v_inf > 0:
+                raise ModelError("orbit: hyperbolic needs v_inf > 0 (m/s)")
+            e = 1.0 + rp * self.v_inf**2 / mu
+        elif self.kind == "elliptic":
+            if (self.a is None) == (self.r_apoapsis is None):
+                raise ModelError("orbit: elliptic needs exactly one of 'a' or 'r_apoapsis' (m)")
+            ra = self.r_apoapsis if self.r_apoapsis is not None else 2.0 * self.a - rp
+            if ra < rp:
+                raise ModelError(f"orbit: apoapsis {ra:.6g} m below periapsis {rp:.6g} m")
+            e = (ra - rp) / (ra + rp)
+        else:
+            raise ModelError(f"orbit.kind must be 'hyperbolic' or 'elliptic', got {self.kind!r}")
+        return rp * (1.0 + e), e
+
+    def state_at_radius(self, mu: float, radius: float, inbound: bool = True):
+        """Inertial ``(r, v)`` (m, m/s) where the conic reaches ``radius``."""
+        return state_at_radius(self, mu, radius, inbound)
+
+    def with_(self, **changes) -> "Orbit":
+        return replace(self, **changes)
+
+
+def state_at_radius(orbit, mu: float, radius: float, inbound: bool = True):
+    """Inertial position (m) and velocity (m/s) on ``orbit`` (an :class:`Orbit`
+    or its dict) at ``radius`` (m), before periapsis if ``inbound``."""
+    o = Orbit.from_dict(orbit)
+    p, e = o.conic(mu)
+    nu = true_anomaly_at_radius(p, e, radius, inbound)
+    r, v = state_from_elements(p, e, o.inclination, o.raan, o.arg_periapsis, nu, mu)
+    return r, v
