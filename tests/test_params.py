@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import copy
 import math
-import tomllib
 from pathlib import Path
 
 import numpy as np
@@ -15,6 +14,11 @@ import pytest
 
 from aerotether import ModelError, load_toml, uniform_tether, validate
 from aerotether.params import split_scenario, to_toml
+
+try:
+    import tomllib
+except ModuleNotFoundError:  # Python 3.10
+    import tomli as tomllib
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 

@@ -130,7 +130,8 @@ def test_other_methods_shapes(sys3):
     y = state(sys3)
     m = sys3.mass_matrix(y)
     assert m.shape == (sys3.n_coords, sys3.n_coords)
-    np.testing.assert_allclose(m, m.T, rtol=1e-12, atol=0)
+    # Symmetric to rounding, relative to its largest entry (~m R_p^2 ~ 1e16).
+    np.testing.assert_allclose(m, m.T, rtol=0, atol=1e-12 * np.max(np.abs(m)))
     assert isinstance(sys3.energy(y), float)
     t = sys3.spring_tensions(y)
     assert t.shape == (3,)
