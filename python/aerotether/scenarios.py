@@ -1,0 +1,354 @@
+"""Scenarios: a system, an arrival orbit and an initial tether state, ready to fly.
+
+A :class:`Scenario` bundles the canonical model parameters (SPEC §4), the
+c.m.'s two-body arrival orbit, the initial tether state (SPEC §7) and the
+integration settings.  It reads and writes one TOML file::
+
+    [planet] [atmosphere] [probe] [orbiter] [tether]   the model (SPEC §4)
+    [orbit]       kind = "hyperbolic" | "elliptic", r_periapsis (m),
+                  v_inf (m/s) | a (m) | r_apoapsis (m),
+                  inclination, raan, arg_periapsis (rad; or *_deg in degrees)
+    [initial]     r_cm (m, c.m. radius at the start), alpha0 (rad; or alpha0_deg),
+                  alpha_dot0 (rad/s), rate = "relative" | "inertial",
+                  inbound = true, stretch = "spin" | "none"
+    [simulation]  t_end (s), rtol, stop_on_exit = true, n_output, tension_limit (N)
+
+:func:`mars_aerocapture` is the paper's numerical example (Biswell et al.
+1998, Section VII, Tables 1 and 2) with the constants the paper omits taken
+from SPEC §8, each listed in ``Scenario.assumptions`` with its source.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from aerotether.errors import ModelError
+from aerotether.params import load_toml, split_scenario, to_toml, uniform_tether, validate
+
+__all__ = [
+    "Scenario",
+    "mars_aerocapture",
+    "MARS_ASSUMPTIONS",
+    "MARS_RHO_REF",
+    "calibrate_density",
+]
+
+_ORBIT_ANGLES = ("inclination", "raan", "arg_periapsis")
+_INITIAL_KEYS = {"r_cm", "alpha0", "alpha_dot0", "rate", "inbound", "stretch"}
+_SIM_KEYS = {"t_end", "t_start", "rtol", "atol", "stop_on_exit", "n_output", "tension_limit",
+             "method", "max_step", "engine"}
+_SIM_DEFAULTS = {"t_start": 0.0, "t_end": 1000.0, "rtol": 1e-9, "stop_on_exit": True,
+                 "method": "DOP853"}
+
+
+def _degrees_to_radians(section: dict, names, path: str) -> dict:
+    out = dict(section)
+    for name in names:
+        deg = name + "_deg"
+        if deg in out:
+            if name in out:
+                raise ModelError(f"{path}.{deg}: give {name} (rad) or {deg} (degrees), not both")
+            out[name] = math.radians(float(out.pop(deg)))
+    return out
+
+
+def _check_section(section: dict, allowed: set, path: str) -> None:
+    import difflib
+
+    for key in section:
+        if key not in allowed:
+            close = difflib.get_close_matches(key, sorted(allowed), n=1)
+            hint = f"; did you mean {close[0]!r}?" if close else f"; allowed: {sorted(allowed)}"
+            raise ModelError(f"{path}.{key}: unknown key{hint}")
+
+
+@dataclass
+class Scenario:
+    """A model, an arrival orbit, an initial tether state and run settings (SI units).
+
+    Attributes
+    ----------
+    params : dict
+        Canonical model parameters (SPEC §4).
+    orbit : dict
+        The c.m.'s arrival conic, keys of :class:`aerotether.orbits.Orbit`
+        (angles in rad, lengths in m, speeds in m/s).
+    initial : dict
+        ``r_cm`` (m), ``alpha0`` (rad), ``alpha_dot0`` (rad/s), ``rate``
+        ("relative" to the rotating local-vertical frame, or "inertial"),
+        ``inbound`` (bool), ``stretch`` ("spin" or "none").
+    simulation : dict
+        ``t_start``, ``t_end`` (s), ``rtol``, ``stop_on_exit``, ...
+    name : str
+    assumptions : dict
+        For presets: each constant the source does not give, with its value
+        and where it comes from.
+    """
+
+    params: dict
+    orbit: dict
+    initial: dict
+    simulation: dict = field(default_factory=dict)
+    name: str = "scenario"
+    assumptions: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        self.params = validate(self.params)
+        self.orbit = _degrees_to_radians(dict(self.orbit), _ORBIT_ANGLES, "orbit")
+        init = _degrees_to_radians(dict(self.initial), ("alpha0",), "initial")
+        _check_section(init, _INITIAL_KEYS, "initial")
+        for key in ("r_cm", "alpha0", "alpha_dot0"):
+            if key not in init:
+                raise ModelError(f"initial.{key}: missing (r_cm in m, alpha0 in rad or "
+                                 "alpha0_deg in degrees, alpha_dot0 in rad/s)")
+        init.setdefault("rate", "relative")
+        init.setdefault("inbound", True)
+        init.setdefault("stretch", "spin")
+        if init["rate"] not in ("relative", "inertial"):
+            raise ModelError(f"initial.rate: {init['rate']!r}; use 'relative' or 'inertial'")
+        self.initial = init
+        sim = dict(_SIM_DEFAULTS)
+        sim.update(self.simulation or {})
+        _check_section(sim, _SIM_KEYS, "simulation")
+        if not float(sim["t_end"]) > float(sim["t_start"]):
+            raise ModelError("simulation.t_end: must be later than t_start (s)")
+        self.simulation = sim
+        from aerotether.orbits import Orbit
+
+        Orbit.from_dict(self.orbit)  # validates the conic
+        self._system = None
+        self._y0 = None
+
+    # -- derived ----------------------------------------------------------
+    @property
+    def system(self):
+        """The Rust-backed :class:`aerotether.System` (built once)."""
+        if self._system is None:
+            from aerotether.system import System
+
+            self._system = System.from_dict(self.params)
+        return self._system
+
+    @property
+    def y0(self):
+        """Initial state (SPEC §3) from the orbit and the initial tether state."""
+        if self._y0 is None:
+            from aerotether.initial import initial_state
+
+            i = self.initial
+            self._y0 = initial_state(
+                self.system, self.orbit, i["r_cm"], i["alpha0"], i["alpha_dot0"],
+                rate=i["rate"], inbound=i["inbound"], stretch=i["stretch"],
+            )
+        return self._y0.copy()
+
+    @property
+    def t_span(self) -> tuple[float, float]:
+        return (float(self.simulation["t_start"]), float(self.simulation["t_end"]))
+
+    def replace(self, *, params=None, orbit=None, initial=None, simulation=None, name=None):
+        """A new scenario with some sections updated (dicts are merged shallowly)."""
+        def merged(old, new):
+            out = copy.deepcopy(old)
+            if new:
+                out.update(copy.deepcopy(new))
+            return out
+
+        return Scenario(
+            params=params if params is not None else copy.deepcopy(self.params),
+            orbit=merged(self.orbit, orbit),
+            initial=merged(self.initial, initial),
+            simulation=merged(self.simulation, simulation),
+            name=name or self.name,
+            assumptions=copy.deepcopy(self.assumptions),
+        )
+
+    def with_rho_ref(self, rho_ref: float) -> "Scenario":
+        params = copy.deepcopy(self.params)
+        if "atmosphere" not in params:
+            raise ModelError("atmosphere: this scenario is in vacuum; there is no rho_ref to set")
+        params["atmosphere"]["rho_ref"] = float(rho_ref)
+        return self.replace(params=params)
+
+    # -- running ----------------------------------------------------------
+    def run(self, **overrides):
+        """Fly the scenario with :func:`aerotether.simulate`; returns a Trajectory."""
+        from aerotether.simulate import simulate
+
+        sim = dict(self.simulation)
+        sim.update(overrides)
+        kwargs = {k: v for k, v in sim.items() if k not in ("t_start", "t_end")}
+        return simulate(self.system, self.y0, self.t_span, **kwargs)
+
+    # -- files --------------------------------------------------------------
+    @classmethod
+    def from_dict(cls, raw: dict, name: str = "scenario") -> "Scenario":
+        model, extras = split_scenario(raw)
+        unknown = set(extras) - {"orbit", "initial", "simulation", "name"}
+        if unknown:
+            raise ModelError(f"{sorted(unknown)[0]}: unknown section; a scenario has "
+                             "[planet] [atmosphere] [probe] [orbiter] [tether] [orbit] "
+                             "[initial] [simulation]")
+        for sec in ("orbit", "initial"):
+            if sec not in extras:
+                raise ModelError(f"{sec}: missing section (see aerotether.scenarios docs)")
+        return cls(params=model, orbit=extras["orbit"], initial=extras["initial"],
+                   simulation=extras.get("simulation", {}), name=extras.get("name", name))
+
+    @classmethod
+    def from_toml(cls, path) -> "Scenario":
+        raw = load_toml(path)
+        return cls.from_dict(raw, name=Path(path).stem)
+
+    def to_toml(self) -> str:
+        """The scenario as TOML text (model sections, then orbit/initial/simulation)."""
+        lines = [to_toml(self.params).rstrip(), ""]
+        for sec_name, sec in (("orbit", self.orbit), ("initial", self.initial),
+                              ("simulation", self.simulation)):
+            lines.append(f"[{sec_name}]")
+            for k, v in sec.items():
+                if v is None:
+                    continue
+                lines.append(f"{k} = {_toml_value(v)}")
+            lines.append("")
+        return "\n".join(lines)
+
+
+def _toml_value(v: Any) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, str):
+        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(v, (int, float)):
+        return repr(float(v)) if isinstance(v, float) else str(v)
+    raise TypeError(f"cannot write {v!r} to TOML")
+
+
+# ---------------------------------------------------------------------------
+# The paper's example
+# ---------------------------------------------------------------------------
+
+#: Reference density of the preset at ``h_ref = 62 km`` (kg/m^3), found by
+#: :func:`calibrate_density` so that the 3-rod run ends with e = 0.9992
+#: (paper, Section VII).  Rerun ``calibrate_density(mars_aerocapture())`` to
+#: reproduce it; ``docs/paper-reproduction.md`` records the run.
+MARS_RHO_REF = 9.0e-6
+
+MARS_ASSUMPTIONS = {
+    "planet.mu": ("4.2828e13 m^3/s^2", "NSSDC Mars fact sheet (SPEC §8)"),
+    "planet.radius": ("3397.0e3 m", "1990s equatorial radius (SPEC §8)"),
+    "planet.rotation_rate": ("7.0882e-5 rad/s", "sidereal day 24.6229 h (SPEC §8)"),
+    "atmosphere.scale_height": ("11.1e3 m", "NSSDC; matches the paper's 1.8 scale heights = 20 km"),
+    "atmosphere.h_ref": ("62e3 m", "the paper's lowest probe altitude, so rho_ref reads directly"),
+    "atmosphere.rho_ref": ("calibrated", "root solve for e_final = 0.9992 (calibrate_density)"),
+    "tether.youngs_modulus": ("230e9 Pa", "carbon fibre; 1800 kg/m^3 implied by Table 1 (SPEC §8)"),
+    "tether.strength": ("3.5e9 Pa", "carbon fibre (SPEC §8); breaking load = strength x area"),
+    "tether.cd": ("2.2", "near free-molecular at 62 km (SPEC §8)"),
+    "tether.damping_ratio": ("0.05 of the fundamental axial mode",
+                             "assumed light structural damping; the paper gives none"),
+    "probe.sphere.cd": ("1.0", "SPEC §8 gives 1-2; only rho*cd matters and rho is calibrated"),
+    "probe.inertia": ("diag(8000, 8000, 16000) kg m^2",
+                      "assumed: a 1000 kg disc of 100 m^2 (radius 5.64 m), axis along 3"),
+    "orbiter.inertia": ("diag(667, 667, 667) kg m^2", "assumed: a 1000 kg, 2 m cube"),
+    "probe.attach": ("[1, 0, 0] m", "assumed: tether foot 1 m from the probe c.m. along its 1-axis"),
+    "orbiter.attach": ("[1, 0, 0] m", "assumed: orbiter c.m. 1 m beyond the tether top"),
+    "orbiter.drag": ("none", "assumed: the orbiter stays above the sensible atmosphere"),
+    "initial.rate": ("relative", "alpha_dot0 read relative to the rotating local vertical; "
+                                 "see docs/paper-reproduction.md for the comparison"),
+}
+
+MARS_TETHER = {
+    "mass": 64.47,  # kg, Table 1
+    "length": 21.05e3,  # m, Table 1
+    "diameter": 1.472e-3,  # m, Table 1
+    "youngs_modulus": 230e9,  # Pa, assumed (carbon fibre)
+    "strength": 3.5e9,  # Pa, assumed (carbon fibre)
+}
+
+
+def mars_breaking_load() -> float:
+    """Breaking load of the preset tether, N: strength x cross-section area."""
+    d = MARS_TETHER["diameter"]
+    return MARS_TETHER["strength"] * math.pi * d * d / 4.0
+
+
+def mars_aerocapture(n_rods: int = 3, rho_ref: float | None = None,
+                     rate: str = "relative") -> Scenario:
+    """The paper's Mars aerocapture (Tables 1 and 2; SPEC §8), SI units.
+
+    ``rho_ref`` defaults to the calibrated :data:`MARS_RHO_REF`; ``rate``
+    picks the reading of the paper's α̇0 ("relative" or "inertial").
+    """
+    if not isinstance(n_rods, int) or n_rods < 1:
+        raise ModelError(f"n_rods: {n_rods!r}; give a whole number of rods >= 1")
+    tether = uniform_tether(
+        mass=MARS_TETHER["mass"], length=MARS_TETHER["length"],
+        diameter=MARS_TETHER["diameter"], youngs_modulus=MARS_TETHER["youngs_modulus"],
+        damping_ratio=0.05, n_rods=n_rods, cd=2.2, end_mass=(1000.0, 1000.0),
+    )
+    params = {
+        "planet": {"mu": 4.2828e13, "radius": 3397.0e3, "rotation_rate": 7.0882e-5},
+        "atmosphere": {"kind": "exponential",
+                       "rho_ref": MARS_RHO_REF if rho_ref is None else float(rho_ref),
+                       "h_ref": 62.0e3, "scale_height": 11.1e3},
+        "probe": {"mass": 1000.0, "inertia": [[8000.0, 0, 0], [0, 8000.0, 0], [0, 0, 16000.0]],
+                  "attach": [1.0, 0.0, 0.0], "sphere": {"cd": 1.0, "area": 100.0}},
+        "orbiter": {"mass": 1000.0, "inertia": [[667.0, 0, 0], [0, 667.0, 0], [0, 0, 667.0]],
+                    "attach": [1.0, 0.0, 0.0]},
+        "tether": tether,
+    }
+    orbit = {"kind": "hyperbolic", "v_inf": 2649.0, "r_periapsis": 3472.8e3,
+             "inclination": math.radians(24.0), "raan": 0.0, "arg_periapsis": 0.0}
+    initial = {"r_cm": 3654.0e3, "alpha0": math.radians(280.7), "alpha_dot0": -0.01703,
+               "rate": rate, "inbound": True, "stretch": "spin"}
+    simulation = {"t_start": 0.0, "t_end": 1200.0, "rtol": 1e-9, "stop_on_exit": True,
+                  "tension_limit": mars_breaking_load()}
+    return Scenario(params=params, orbit=orbit, initial=initial, simulation=simulation,
+                    name=f"mars_aerocapture_{n_rods}rods", assumptions=dict(MARS_ASSUMPTIONS))
+
+
+def final_eccentricity(traj) -> float:
+    """Osculating eccentricity of the c.m. at the end of a trajectory."""
+    from aerotether.analysis import elements_of
+
+    return float(elements_of(traj).e[-1])
+
+
+def calibrate_density(scenario: Scenario, target_e: float = 0.9992, bracket=(0.5, 2.0),
+                      xtol: float = 1e-7, progress: bool = False, **run_kw):
+    """Find the ``atmosphere.rho_ref`` (kg/m^3) that ends the run at ``target_e``.
+
+    A bracketing root solve (Brent) on the factor f multiplying the
+    scenario's current rho_ref, f in ``bracket``; each evaluation is a whole
+    flight.  Returns ``(rho_ref, e_final, n_runs)``.  Raises TargetingError
+    when the bracket does not contain the target.
+    """
+    from scipy.optimize import brentq
+
+    from aerotether.errors import TargetingError
+
+    rho0 = scenario.params["atmosphere"]["rho_ref"]
+    runs = []
+
+    def miss(f):
+        traj = scenario.with_rho_ref(rho0 * f).run(**run_kw)
+        e = final_eccentricity(traj)
+        runs.append((f, e))
+        if progress:
+            print(f"  rho_ref = {rho0 * f:.6e} kg/m^3 -> e_final = {e:.6f}", flush=True)
+        return e - target_e
+
+    lo, hi = bracket
+    m_lo, m_hi = miss(lo), miss(hi)
+    if m_lo * m_hi > 0:
+        raise TargetingError(
+            f"atmosphere.rho_ref: e_final is {runs[0][1]:.6f} at {rho0 * lo:.4g} and "
+            f"{runs[1][1]:.6f} at {rho0 * hi:.4g} kg/m^3; both on the same side of "
+            f"{target_e}. Widen the bracket."
+        )
+    f = brentq(miss, lo, hi, xtol=xtol)
+    return rho0 * f, target_e + miss(f), len(runs)
