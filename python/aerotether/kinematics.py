@@ -175,7 +175,9 @@ class Kinematics:
     rod_cm_r, rod_cm_v : rod centres of mass (N, 3[, K]).
     rod_points_r, rod_points_v : the two point masses of each rod (N, 2, 3[, K]).
     rod_axis : unit rod axes ``b_i`` (probe -> orbiter), (N, 3[, K]).
-    rod_omega : rod angular velocities (no twist about b_i, SPEC §2).
+    rod_omega : rod-frame angular velocities (3-2 sequence, no twist DOF);
+        only the part perpendicular to b_i is physical (a rod has no inertia
+        about its axis), the axial part is a frame artefact.
     cm_r, cm_v : system centre of mass.
     T_e : p -> inertial matrix ``Rz(φ1) Ry(φ2)`` (3, 3[, K]).
     omega_p : angular velocity of the p frame, inertial components.

@@ -1,0 +1,378 @@
+"""Initial conditions from an orbit, and Cartesian <-> generalized coordinates.
+
+Models SPEC §7: a straight tether whose system c.m. sits on a two-body conic
+at a given radius, lying in the orbit plane at angle α0 from the local
+vertical, spinning rigidly at a given rate, springs unstretched or
+pre-stretched to carry the quasi-static spin (+ gravity-gradient) tension.
+
+Frames: inertial frame e (planet centre, e3 = spin axis) for every Cartesian
+quantity; the generalized coordinates are those of SPEC §3 (p frame, 3-2-1
+body angles).  Units: SI (m, m/s, rad, rad/s, N).
+
+Functions
+---------
+initial_state(system_or_params, orbit, r_cm, alpha0, alpha_dot0, ...) -> y (2n,)
+cartesian(system_or_params, y, t=0) -> Kinematics (inertial positions etc.)
+state_from_cartesian(system_or_params, cart, like=None) -> y (2n,)
+    The exact inverse of ``cartesian`` (angles come back in their principal
+    ranges unless ``like`` gives a state whose 2π branches to follow).
+"""
+
+from __future__ import annotations
+
+from typing import Any, Mapping
+
+import numpy as np
+
+from aerotether.errors import ModelError
+from aerotether.kinematics import (
+    ROD_POINT_FRACTIONS,
+    Kinematics,
+    euler_321,
+    euler_321_angles,
+    kinematics,
+    n_coords,
+    n_rods,
+    params_of,
+    rot_y,
+    rot_z,
+)
+from aerotether.orbits import Orbit
+
+__all__ = ["initial_state", "cartesian", "state_from_cartesian", "spin_stretch"]
+
+_SINGULAR = 1e-6  # |cos| below which a coordinate is singular (formulation §5)
+
+
+def cartesian(system_or_params: Any, y, t=0.0) -> Kinematics:
+    """Inertial positions, velocities and attitudes for state(s) ``y``
+    ((2n,) or (2n, K)); see :class:`aerotether.kinematics.Kinematics`."""
+    return kinematics(system_or_params, y, t)
+
+
+# --------------------------------------------------------------------------
+# Cartesian -> generalized coordinates
+# --------------------------------------------------------------------------
+def _get(cart, name):
+    if isinstance(cart, Mapping):
+        return np.asarray(cart[name], dtype=float)
+    return np.asarray(getattr(cart, name), dtype=float)
+
+
+def _body_angles(T_p, omega_rel_p, what):
+    """3-2-1 angles of ``T_p`` (body -> p) and their rates from the relative
+    angular velocity (p components): ω_rel = α̇1 e3 + α̇2 u2 + α̇3 u3."""
+    a1, a2, a3 = euler_321_angles(T_p)
+    if abs(np.cos(a2)) < _SINGULAR:
+        raise ModelError(f"{what}: 1-axis along ±p3 (cos α2 = 0), 3-2-1 angles singular")
+    c1, s1, c2, s2 = np.cos(a1), np.sin(a1), np.cos(a2), np.sin(a2)
+    A = np.array([[0.0, -s1, c1 * c2], [0.0, c1, s1 * c2], [1.0, 0.0, -s2]])
+    rates = np.linalg.solve(A, omega_rel_p)
+    return np.array([a1, a2, a3]), rates
+
+
+def _rod_angles(b_p, bdot_p, what):
+    """Rod angles from its axis (p components) and the axis' p-component rate."""
+    b_p = b_p / np.linalg.norm(b_p)
+    a1 = np.arctan2(b_p[1], b_p[0])
+    a2 = np.arctan2(-b_p[2], np.hypot(b_p[0], b_p[1]))
+    if abs(np.cos(a2)) < _SINGULAR:
+        raise ModelError(f"{what}: axis along ±p3 (cos α2 = 0), rod angles singular")
+    c1, s1, c2, s2 = np.cos(a1), np.sin(a1), np.cos(a2), np.sin(a2)
+    J = np.array([[-s1 * c2, -c1 * s2], [c1 * c2, -s1 * s2], [0.0, -c2]])
+    rates, *_ = np.linalg.lstsq(J, bdot_p, rcond=None)
+    return np.array([a1, a2]), rates
+
+
+def state_from_cartesian(system_or_params: Any, cart, like=None) -> np.ndarray:
+    """Generalized state y (2n,) from one Cartesian configuration.
+
+    ``cart`` is a :class:`Kinematics` of a single state (as returned by
+    :func:`cartesian`) or a mapping with the same names; only these are used
+    (inertial components): ``probe_r, probe_v, probe_dcm, probe_omega,
+    rod_base_r, rod_base_v, rod_axis, rod_omega, tether_top_r,
+    tether_top_v, orbiter_dcm, orbiter_omega``.  Stretches come from the
+    base-to-base distances projected on each rod axis, their rates from the
+    projected relative velocities — unless ``cart`` carries ``stretch`` and
+    ``stretch_rate`` (a :class:`Kinematics` does), which are then used as
+    they are: differences of absolute positions (|R| ~ 4e6 m) would lose
+    ~1e-9 m to rounding.
+
+    Angles are returned in principal ranges (φ1, α·1, α·3 in (-π, π];
+    φ2, α·2 in [-π/2, π/2]); with ``like`` (a state), each angle is moved by
+    a multiple of 2π to the branch nearest ``like``'s.
+    """
+    params = params_of(system_or_params)
+    N, n = n_rods(params), n_coords(params)
+    segs = params["tether"]["segments"]
+    P, vP = _get(cart, "probe_r"), _get(cart, "probe_v")
+    Rp = float(np.linalg.norm(P))
+    if not Rp > 0:
+        raise ModelError("probe at the planet centre: R_p = 0")
+    ph1 = np.arctan2(P[1], P[0])
+    ph2 = np.arctan2(-P[2], np.hypot(P[0], P[1]))
+    if abs(np.cos(ph2)) < _SINGULAR:
+        raise ModelError("probe over a pole (cos φ2 = 0): spherical coordinates singular")
+    T_e = rot_z(ph1) @ rot_y(ph2)
+    v_p = T_e.T @ vP  # probe velocity, p components: (Ṙ_p, R_p φ̇1 cos φ2, -R_p φ̇2)
+    Rpd = v_p[0]
+    ph1d = v_p[1] / (Rp * np.cos(ph2))
+    ph2d = -v_p[2] / Rp
+    omega = ph1d * np.array([-np.sin(ph2), 0.0, np.cos(ph2)]) + ph2d * np.array([0.0, 1.0, 0.0])
+
+    q, qd = np.zeros(n), np.zeros(n)
+    q[:3], qd[:3] = (Rp, ph1, ph2), (Rpd, ph1d, ph2d)
+
+    Tp = T_e.T @ _get(cart, "probe_dcm")
+    q[3:6], qd[3:6] = _body_angles(Tp, T_e.T @ _get(cart, "probe_omega") - omega, "probe")
+
+    bases, bases_v = _get(cart, "rod_base_r"), _get(cart, "rod_base_v")
+    axes, w_rods = _get(cart, "rod_axis"), _get(cart, "rod_omega")
+    top, top_v = _get(cart, "tether_top_r"), _get(cart, "tether_top_v")
+    # optional exact stretches: base-to-base differences of absolute positions
+    # (|R| ~ 4e6 m) carry ~1e-9 m of rounding, so a caller who knows x passes it
+    has = (lambda name: name in cart) if isinstance(cart, Mapping) else (
+        lambda name: hasattr(cart, name))
+    x_given = _get(cart, "stretch").reshape(N) if has("stretch") else None
+    xd_given = _get(cart, "stretch_rate").reshape(N) if has("stretch_rate") else None
+    if (x_given is None) != (xd_given is None):
+        raise ModelError("cartesian: give both 'stretch' and 'stretch_rate' or neither")
+    nodes = np.vstack([bases.reshape(N, 3), top[None]])
+    nodes_v = np.vstack([bases_v.reshape(N, 3), top_v[None]])
+    for i, seg in enumerate(segs):
+        b = axes[i] / np.linalg.norm(axes[i])
+        b_p = T_e.T @ b
+        # p-component rate of b: T_eᵀ (Ω_rod × b) − ω × b_p
+        bdot_p = T_e.T @ np.cross(w_rods[i], b) - np.cross(omega, b_p)
+        j = 6 + 3 * i
+        q[j : j + 2], qd[j : j + 2] = _rod_angles(b_p, bdot_p, f"rod {i + 1}")
+        if x_given is not None:
+            q[j + 2], qd[j + 2] = x_given[i], xd_given[i]
+        else:
+            q[j + 2] = ((nodes[i + 1] - nodes[i]) @ b - float(seg["length"])
+                        - float(seg["unstretched"]))
+            qd[j + 2] = (nodes_v[i + 1] - nodes_v[i]) @ b
+
+    To = T_e.T @ _get(cart, "orbiter_dcm")
+    jo = 6 + 3 * N
+    q[jo:], qd[jo:] = _body_angles(To, T_e.T @ _get(cart, "orbiter_omega") - omega, "orbiter")
+
+    if like is not None:
+        like = np.asarray(like, dtype=float)[:n]
+        ang = np.ones(n, dtype=bool)
+        ang[0] = False
+        ang[8 : 6 + 3 * N : 3] = False  # stretches
+        q[ang] += 2 * np.pi * np.round((like[ang] - q[ang]) / (2 * np.pi))
+    return np.concatenate([q, qd])
+
+
+# --------------------------------------------------------------------------
+# spin tension
+# --------------------------------------------------------------------------
+def _axial_offsets(params, stretch, attach_p, attach_o):
+    """Masses and their signed positions along the tether line (m), measured
+    from the probe c.m.; bodies' attach vectors are taken along the line
+    (their component along the body 1-axis, which is the tether here)."""
+    segs = params["tether"]["segments"]
+    m, s = [float(params["probe"]["mass"])], [0.0]
+    B = attach_p
+    for i, seg in enumerate(segs):
+        yi = float(seg["length"])
+        for f in ROD_POINT_FRACTIONS:
+            m.append(0.5 * float(seg["mass"]))
+            s.append(B + f * yi)
+        B += yi + float(seg["unstretched"]) + stretch[i]
+    m.append(float(params["orbiter"]["mass"]))
+    s.append(B + attach_o)
+    return np.array(m), np.array(s)
+
+
+def spin_stretch(params, omega2: float, *, attach_p=0.0, attach_o=0.0, iterations=50):
+    """Stretches x_i (m) of a straight tether turning rigidly with the load
+    factor ``omega2`` (1/s², e.g. ω² + gravity-gradient term).
+
+    Spring i carries the centripetal load of everything outboard of it (rods
+    i+1..N and the orbiter): ``T_i = omega2 · Σ_outboard m_j s_j`` with s_j
+    the signed distance of mass j from the system c.m. along the tether
+    (equal, since Σ m s = 0, to the load of everything inboard).  Stretching
+    moves the masses and the c.m., so ``x_i = T_i / k_i`` is iterated to a
+    fixed point (converges geometrically with ratio ~ omega2 · m / k ≪ 1).
+    Quasi-static, rods straight and collinear, dampers idle (ẋ = 0).
+    """
+    segs = params["tether"]["segments"]
+    N = len(segs)
+    k = np.array([float(s["stiffness"]) for s in segs])
+    if np.any(k <= 0):
+        raise ModelError("stretch='spin' needs every tether.segments[i].stiffness > 0")
+    x = np.zeros(N)
+    for _ in range(iterations):
+        m, s = _axial_offsets(params, x, attach_p, attach_o)
+        s = s - (m @ s) / m.sum()
+        # masses: [probe, rod1 a, rod1 b, ..., rodN b, orbiter]; spring i sits
+        # after rod i's two points, i.e. after index 2(i+1)
+        ms = m * s
+        tension = np.array([omega2 * ms[2 * (i + 1) + 1 :].sum() for i in range(N)])
+        x_new = tension / k
+        if np.allclose(x_new, x, rtol=1e-15, atol=1e-300):
+            x = x_new
+            break
+        x = x_new
+    return x
+
+
+# --------------------------------------------------------------------------
+# initial_state
+# --------------------------------------------------------------------------
+def _attitude_dcm(spec, T_e, default, what):
+    if spec is None:
+        return default
+    a = np.asarray(spec, dtype=float)
+    if a.shape == (3, 3):
+        if not np.allclose(a.T @ a, np.eye(3), atol=1e-9) or np.linalg.det(a) < 0:
+            raise ModelError(f"attitudes['{what}']: not a rotation matrix")
+        return a
+    if a.shape == (3,):
+        return T_e @ euler_321(*a)
+    raise ModelError(f"attitudes['{what}']: give a 3x3 body->inertial matrix or 3 angles (rad)")
+
+
+def initial_state(
+    system_or_params: Any,
+    orbit: "Orbit | Mapping[str, Any]",
+    r_cm: float,
+    alpha0: float,
+    alpha_dot0: float,
+    rate: str = "relative",
+    inbound: bool = True,
+    stretch: str = "spin",
+    attitudes: Mapping[str, Any] | None = None,
+    *,
+    gravity_gradient: bool = True,
+    t0: float = 0.0,
+) -> np.ndarray:
+    """State y (2n,) of a straight, rigidly turning tether on an orbit (SPEC §7).
+
+    Parameters
+    ----------
+    system_or_params : System or canonical params dict.
+    orbit : :class:`aerotether.orbits.Orbit` or a dict such as
+        ``{"kind": "hyperbolic", "v_inf": 2649.0, "r_periapsis": 3472.8e3,
+        "inclination": 0.4189, "raan": 0.0, "arg_periapsis": 0.0}`` or
+        ``{"kind": "elliptic", "a": ... | "r_apoapsis": ..., "r_periapsis": ...}``
+        (m, m/s, angles in **radians**).
+    r_cm : radius of the system c.m. (m), where it is placed on the conic.
+    alpha0 : in-plane angle (rad) of the tether (probe -> orbiter) from the
+        local vertical (the c.m. radius vector), positive towards the
+        direction of motion: ``u = cos α0 r̂ + sin α0 t̂``, ``t̂ = ĥ × r̂``.
+        α0 = 0 puts the orbiter straight above the probe.
+    alpha_dot0 : tether turning rate (rad/s), about the orbit normal ĥ.
+    rate : how ``alpha_dot0`` is read.
+        ``"relative"`` — α̇0 relative to the rotating local-vertical frame,
+        i.e. dα/dt of the angle above; inertial spin ω = α̇0 + θ̇ with
+        θ̇ = h / r_cm² the rate of the c.m. radius vector.
+        ``"inertial"`` — α̇0 is the inertial spin rate ω itself.
+    inbound : before periapsis (radial velocity < 0) if True.
+    stretch : ``"spin"`` pre-stretches each spring to carry the quasi-static
+        axial load of the rigid spin (see :func:`spin_stretch`); with
+        ``gravity_gradient`` the load factor is ``ω² + (μ/r³)(3 cos²α0 − 1)``
+        (centrifugal + the axial tidal term), otherwise ``ω²``.
+        ``"none"`` leaves the springs unstretched (x = 0).
+    attitudes : optional ``{"probe": ..., "orbiter": ...}``, each a 3×3
+        body -> inertial matrix or three 3-2-1 angles (rad) relative to the
+        probe's p frame.  Default: body 1-axis along the tether (probe ->
+        orbiter), body 3-axis along ĥ.  End bodies spin with the tether.
+    t0 : time (s) of the state; only moving attachments depend on it.
+
+    Returns
+    -------
+    y (2n,) whose system c.m. position and velocity equal the orbit's r, v
+    (to rounding); ẋ = 0; every body turns at ω ĥ; every point moves as
+    ``v_cm + ω ĥ × (R − R_cm)`` (plus the moving-attachment rates).
+    """
+    params = params_of(system_or_params)
+    mu = float(params["planet"]["mu"])
+    r_c, v_c = Orbit.from_dict(orbit).state_at_radius(mu, float(r_cm), inbound)
+    rhat = r_c / np.linalg.norm(r_c)
+    h = np.cross(r_c, v_c)
+    hhat = h / np.linalg.norm(h)
+    that = np.cross(hhat, rhat)
+    u = np.cos(alpha0) * rhat + np.sin(alpha0) * that
+    theta_dot = np.linalg.norm(h) / float(r_cm) ** 2
+    if rate == "relative":
+        w = alpha_dot0 + theta_dot
+    elif rate == "inertial":
+        w = float(alpha_dot0)
+    else:
+        raise ModelError(f"rate must be 'relative' or 'inertial', got {rate!r}")
+    Wv = w * hhat  # inertial angular velocity of every body
+
+    attitudes = dict(attitudes or {})
+    extra = set(attitudes) - {"probe", "orbiter"}
+    if extra:
+        raise ModelError(f"attitudes: unknown keys {sorted(extra)}; use 'probe', 'orbiter'")
+    default = np.column_stack([u, np.cross(hhat, u), hhat])
+    probe, orbiter = params["probe"], params["orbiter"]
+    segs = params["tether"]["segments"]
+    N = len(segs)
+
+    def attach(body):
+        a = np.asarray(body.get("attach", (0, 0, 0)), float)
+        ar = np.asarray(body.get("attach_rate", (0, 0, 0)), float)
+        return a + ar * t0, ar
+
+    rp, rpd = attach(probe)
+    ro, rod_ = attach(orbiter)
+
+    # attitudes need T_e at the probe, which depends on where the probe is; the
+    # dependence enters only through the optional 3-angle form, so iterate.
+    P = r_c.copy()
+    for _ in range(3):
+        T_e = rot_z(np.arctan2(P[1], P[0])) @ rot_y(np.arctan2(-P[2], np.hypot(P[0], P[1])))
+        A_p = _attitude_dcm(attitudes.get("probe"), T_e, default, "probe")
+        A_o = _attitude_dcm(attitudes.get("orbiter"), T_e, default, "orbiter")
+
+        if stretch == "spin":
+            lf = w**2
+            if gravity_gradient:
+                lf += mu / float(r_cm) ** 3 * (3 * np.cos(alpha0) ** 2 - 1)
+            x = spin_stretch(params, lf, attach_p=float((A_p @ rp) @ u),
+                             attach_o=float((A_o @ ro) @ u))
+        elif stretch == "none":
+            x = np.zeros(N)
+        else:
+            raise ModelError(f"stretch must be 'spin' or 'none', got {stretch!r}")
+
+        # geometry relative to the probe c.m. (inertial components)
+        nodes = [A_p @ rp]
+        for i, seg in enumerate(segs):
+            nodes.append(nodes[-1] + (float(seg["length"]) + float(seg["unstretched"]) + x[i]) * u)
+        nodes = np.array(nodes)
+        O_rel = nodes[-1] + A_o @ ro
+        m_r = np.array([float(s["mass"]) for s in segs])
+        rod_cm = nodes[:-1] + 0.5 * np.array([float(s["length"]) for s in segs])[:, None] * u
+        M = float(probe["mass"]) + float(orbiter["mass"]) + m_r.sum()
+        cm_rel = (float(orbiter["mass"]) * O_rel + m_r @ rod_cm) / M
+        P_new = r_c - cm_rel
+        if np.allclose(P_new, P, rtol=0, atol=1e-12 * np.linalg.norm(r_c)):
+            P = P_new
+            break
+        P = P_new
+
+    # velocities: rigid rotation about the c.m. plus moving attachments
+    nodes_abs = P + nodes
+    arm_p = A_p @ rpd  # d/dt of the attach vector seen in the body
+    arm_o = A_o @ rod_
+    rel_v_nodes = np.cross(Wv, nodes) + arm_p  # relative to the probe c.m.
+    rel_v_O = np.cross(Wv, O_rel) + arm_p + arm_o
+    rel_v_rodcm = np.cross(Wv, rod_cm) + arm_p
+    v_rel_cm = (float(orbiter["mass"]) * rel_v_O + m_r @ rel_v_rodcm) / M
+    vP = v_c - v_rel_cm
+
+    cart = dict(
+        probe_r=P, probe_v=vP, probe_dcm=A_p, probe_omega=Wv,
+        rod_base_r=nodes_abs[:-1], rod_base_v=vP + rel_v_nodes[:-1],
+        rod_axis=np.tile(u, (N, 1)), rod_omega=np.tile(Wv, (N, 1)),
+        tether_top_r=nodes_abs[-1], tether_top_v=vP + rel_v_nodes[-1],
+        orbiter_dcm=A_o, orbiter_omega=Wv, stretch=x, stretch_rate=np.zeros(N),
+    )
+    return state_from_cartesian(params, cart)

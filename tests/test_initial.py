@@ -1,0 +1,185 @@
+"""Initial conditions (python/aerotether/initial.py): the c.m. lands on the
+orbit, the tether is straight at α0 and spins at the requested rate, the
+spin pre-stretch balances the centripetal load, Cartesian <-> q round trips."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from test_kinematics import make_params, random_state
+
+from aerotether import analysis
+from aerotether.errors import ModelError
+from aerotether.initial import cartesian, initial_state, state_from_cartesian
+from aerotether.kinematics import euler_321, n_coords
+from aerotether.orbits import Orbit, elements, state_at_radius
+
+ORBIT = {"kind": "hyperbolic", "v_inf": 2649.0, "r_periapsis": 3472.8e3,
+         "inclination": np.radians(24.0), "raan": 0.0, "arg_periapsis": 0.0}
+R_CM = 3654.0e3
+ALPHA0, ALPHA_DOT0 = np.radians(280.7), -0.01703  # paper Table 2
+
+
+def _reference_system(params):
+    ref = pytest.importorskip("aerotether.reference")
+    return ref.System.from_dict(params)
+
+
+@pytest.mark.parametrize("stretch", ["spin", "none"])
+@pytest.mark.parametrize("orbit", [
+    ORBIT,
+    {"kind": "elliptic", "r_apoapsis": 2.0e7, "r_periapsis": 3.48e6, "inclination": 1.2,
+     "raan": 2.0, "arg_periapsis": 0.5},
+])
+def test_cm_on_orbit_to_rounding(stretch, orbit):
+    params = make_params(N=3)
+    y = initial_state(params, orbit, R_CM, ALPHA0, ALPHA_DOT0, stretch=stretch)
+    assert y.shape == (2 * n_coords(params),)
+    k = cartesian(params, y)
+    r, v = state_at_radius(orbit, params["planet"]["mu"], R_CM, inbound=True)
+    assert np.max(np.abs(k.cm_r - r)) < 4 * np.finfo(float).eps * R_CM
+    assert np.max(np.abs(k.cm_v - v)) < 8 * np.finfo(float).eps * np.linalg.norm(v)
+    if stretch == "none":
+        assert np.all(y[8:15:3] == 0.0)
+
+
+@pytest.mark.parametrize("rate", ["relative", "inertial"])
+def test_straight_tether_at_alpha0_spinning(rate):
+    params = make_params(N=4)
+    mu = params["planet"]["mu"]
+    y = initial_state(params, ORBIT, R_CM, ALPHA0, ALPHA_DOT0, rate=rate)
+    k = cartesian(params, y)
+    ip, op = analysis.rod_angles(params, y)
+    # α0 = 280.7° is -79.3° in (-π, π]
+    assert np.allclose(ip, ALPHA0 - 2 * np.pi, atol=1e-13)
+    assert np.allclose(op, 0.0, atol=1e-13)
+    r, v = state_at_radius(ORBIT, mu, R_CM)
+    h = np.cross(r, v)
+    hhat = h / np.linalg.norm(h)
+    theta_dot = np.linalg.norm(h) / R_CM**2  # rate of the local vertical
+    w_expect = ALPHA_DOT0 + (theta_dot if rate == "relative" else 0.0)
+    for w in [k.probe_omega, k.orbiter_omega]:
+        assert np.allclose(w, w_expect * hhat, rtol=0, atol=1e-15)
+    for w, b in zip(k.rod_omega, k.rod_axis):  # rods: only ω ⊥ b is physical
+        assert np.allclose(w - (w @ b) * b, w_expect * hhat, rtol=0, atol=1e-15)
+    # end-body 1-axes along the tether, 3-axes along h
+    u = k.rod_axis[0]
+    for A in (k.probe_dcm, k.orbiter_dcm):
+        assert np.allclose(A[:, 0], u, atol=1e-14) and np.allclose(A[:, 2], hhat, atol=1e-14)
+    # every point moves rigidly about the c.m.
+    for R, V in [(k.probe_r, k.probe_v), (k.orbiter_r, k.orbiter_v),
+                 *zip(k.rod_points_r.reshape(-1, 3), k.rod_points_v.reshape(-1, 3))]:
+        assert np.allclose(V, k.cm_v + np.cross(w_expect * hhat, R - k.cm_r), rtol=0, atol=1e-9)
+    assert np.allclose(y[-3 * 4 - 3 + 2:-3:3], 0.0)  # stretch rates zero
+
+
+def test_relative_and_inertial_rates_differ_by_orbital_rate():
+    """d(in-plane angle)/dt = ω − θ̇: measure it by finite differences of the
+    rod angle along the rigid motion, for both readings of α̇0."""
+    params = make_params(N=2)
+    mu = params["planet"]["mu"]
+    r, v = state_at_radius(ORBIT, mu, R_CM)
+    theta_dot = np.linalg.norm(np.cross(r, v)) / R_CM**2
+    for rate, expect in [("relative", ALPHA_DOT0), ("inertial", ALPHA_DOT0 - theta_dot)]:
+        y = initial_state(params, ORBIT, R_CM, ALPHA0, ALPHA_DOT0, rate=rate)
+        n = n_coords(params)
+        dt = 1e-2
+        Y = np.stack([y[:n] + s * dt * y[n:] for s in (-1, 1)], axis=1)
+        Y = np.vstack([Y, np.stack([y[n:]] * 2, axis=1)])
+        # c.m. moves on a straight line over ±dt here, so r̂ turns at v_t/r = θ̇
+        ip, _ = analysis.rod_angles(params, Y)
+        measured = (ip[0, 1] - ip[0, 0]) / (2 * dt)
+        assert measured == pytest.approx(expect, rel=1e-4), rate
+
+
+def test_spin_stretch_balances_centripetal_load():
+    """Tension of spring i (k x_i) = ω² Σ_outboard m_j s_j with s_j the
+    distance from the c.m. along the tether, recomputed from the final
+    Cartesian positions (gravity gradient off)."""
+    params = make_params(N=3, attach=False)
+    y = initial_state(params, ORBIT, R_CM, ALPHA0, ALPHA_DOT0, rate="inertial",
+                      gravity_gradient=False)
+    k = cartesian(params, y)
+    u = k.rod_axis[0]
+    m_half = params["tether"]["segments"][0]["mass"] / 2
+    masses = [m_half, m_half]
+    tension = analysis.spring_tensions(params, y)
+    for i in range(3):
+        s_out = [(k.orbiter_r - k.cm_r) @ u]
+        m_out = [params["orbiter"]["mass"]]
+        for j in range(i + 1, 3):
+            s_out += [(p - k.cm_r) @ u for p in k.rod_points_r[j]]
+            m_out += masses
+        expect = ALPHA_DOT0**2 * np.dot(m_out, s_out)
+        assert tension[i] == pytest.approx(expect, rel=1e-12)
+    assert tension[0] > tension[2] > 0  # largest nearest the c.m.
+
+
+def test_spin_stretch_puts_springs_in_equilibrium():
+    """With the quasi-static pre-stretch (spin + gravity gradient) the
+    springs start with (almost) no axial acceleration; unstretched they
+    start with ẍ ~ T/m.  Physics: rigid rotation needs exactly that tension."""
+    params = make_params(N=3, atmosphere=False, attach=False)
+    system = _reference_system(params)
+    n = n_coords(params)
+    idx = n + 8 + 3 * np.arange(3)
+    acc = {}
+    for stretch in ("spin", "none"):
+        y = initial_state(params, ORBIT, R_CM, ALPHA0, ALPHA_DOT0, stretch=stretch)
+        acc[stretch] = np.abs(system.rhs(0.0, y)[idx])
+    assert np.max(acc["none"]) > 1.0  # m/s²: tension ~ 2.6 kN on ~30 kg rods
+    assert np.max(acc["spin"]) < 1e-4 * np.max(acc["none"])
+
+
+def test_attitudes_given():
+    params = make_params(N=2)
+    A = euler_321(0.3, -0.4, 1.1)
+    y = initial_state(params, ORBIT, R_CM, 0.2, 0.001, attitudes={"probe": A,
+                                                                  "orbiter": (0.1, 0.2, 0.3)})
+    k = cartesian(params, y)
+    assert np.allclose(k.probe_dcm, A, atol=1e-14)
+    assert np.allclose(y[6 + 6: 6 + 6 + 3], (0.1, 0.2, 0.3), atol=1e-14)
+    r, v = state_at_radius(ORBIT, params["planet"]["mu"], R_CM)
+    assert np.allclose(k.cm_r, r, rtol=1e-15, atol=1e-8)
+    with pytest.raises(ModelError, match="attitudes"):
+        initial_state(params, ORBIT, R_CM, 0.2, 0.001, attitudes={"tether": A})
+
+
+@pytest.mark.parametrize("attach_rate", [False, True])
+def test_round_trip_state_cartesian_state(attach_rate):
+    params = make_params(N=3, attach_rate=attach_rate)
+    rng = np.random.default_rng(7)
+    n = n_coords(params)
+    scale = np.abs(random_state(params, np.random.default_rng(0))) + 1.0
+    for _ in range(20):
+        y = random_state(params, rng)
+        y[:n] += rng.integers(-2, 3, n) * 2 * np.pi * (np.arange(n) % 3 != 0)  # other branches
+        y[0] = abs(y[0])
+        t = float(rng.uniform(0, 50))
+        y2 = state_from_cartesian(params, cartesian(params, y, t), like=y)
+        assert np.max(np.abs(y2 - y) / scale) < 1e-13
+
+
+def test_initial_state_outbound_and_elements():
+    params = make_params(N=2)
+    y = initial_state(params, Orbit.from_dict(ORBIT), R_CM, 0.0, 0.0, inbound=False)
+    k = cartesian(params, y)
+    el = elements(k.cm_r, k.cm_v, params["planet"]["mu"])
+    assert el.nu > 0 and el.r_periapsis == pytest.approx(3472.8e3, rel=1e-12)
+    with pytest.raises(ModelError, match="rate"):
+        initial_state(params, ORBIT, R_CM, 0.0, 0.0, rate="body")
+
+
+def test_stretch_from_positions_when_not_given():
+    """Without 'stretch' in the Cartesian input, x comes from node positions:
+    exact up to the rounding of |R| ~ 3.7e6 m (eps |R| ~ 1e-9 m)."""
+    params = make_params(N=3)
+    y = random_state(params, np.random.default_rng(11))
+    cart = cartesian(params, y).as_dict()
+    del cart["stretch"], cart["stretch_rate"]
+    y2 = state_from_cartesian(params, cart, like=y)
+    n = n_coords(params)
+    ix = 8 + 3 * np.arange(3)
+    assert np.max(np.abs(y2[ix] - y[ix])) < 20 * np.finfo(float).eps * y[0]
+    assert np.max(np.abs(y2[n + ix] - y[n + ix])) < 1e-10  # m/s
