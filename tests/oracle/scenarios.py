@@ -1,0 +1,205 @@
+"""Parameter dicts (canonical form, docs/dev-interfaces.md) and states for the tests.
+
+Everything is plain data so the oracle, the pure-Python reference and the Rust
+core can all be built from the same dict.
+"""
+from __future__ import annotations
+
+import copy
+
+import numpy as np
+
+EARTH_MU = 3.986004418e14
+EARTH_RADIUS = 6.378137e6
+EARTH_RATE = 7.2921159e-5
+
+
+def _rot(rng):
+    """A random proper rotation matrix."""
+    Qm, Rm = np.linalg.qr(rng.normal(size=(3, 3)))
+    Qm = Qm @ np.diag(np.sign(np.diag(Rm)))
+    if np.linalg.det(Qm) < 0:
+        Qm[:, 0] *= -1
+    return Qm
+
+
+def _inertia(rng, scale, offdiag=True):
+    """A physical (triangle-inequality) inertia tensor, non-diagonal if asked."""
+    a, b = rng.uniform(0.3, 1.0, size=2)
+    principal = scale * np.array([a, b, 0.5 * (a + b) * rng.uniform(0.8, 1.2)])
+    principal[2] = min(principal[2], principal[0] + principal[1] - 1e-3 * scale)
+    if not offdiag:
+        return np.diag(principal)
+    Rm = _rot(rng)
+    return Rm @ np.diag(principal) @ Rm.T
+
+
+def _body(rng, mass, *, attach, moving, offdiag, sphere, plate, attach_dir):
+    d = {
+        "mass": float(mass),
+        "inertia": _inertia(rng, mass * 1.0, offdiag).tolist(),
+        "attach": [0.0, 0.0, 0.0],
+        "attach_rate": [0.0, 0.0, 0.0],
+    }
+    if attach:
+        d["attach"] = (attach_dir * np.array([1.5, 0, 0]) + rng.uniform(-0.5, 0.5, 3)).tolist()
+    if moving:
+        d["attach_rate"] = rng.uniform(-0.2, 0.2, 3).tolist()
+    if sphere:
+        d["sphere"] = {"cd": float(rng.uniform(1.0, 2.0)), "area": float(rng.uniform(2.0, 10.0))}
+    if plate:
+        d["plate"] = {
+            "area": float(rng.uniform(1.0, 5.0)),
+            "normal": rng.normal(size=3).tolist(),  # deliberately not unit length
+            "center": rng.uniform(-1.0, 1.0, 3).tolist(),
+        }
+    return d
+
+
+def random_params(N, seed=0, *, atmosphere=True, rotating=True, attach=True, moving=True,
+                  offdiag=True, spheres=True, plates=True, damping=True, rho_ref=1e-7):
+    """Every feature on by default; Earth-like planet, ~1-3 km rods, 120 km altitude."""
+    rng = np.random.default_rng(seed)
+    p = {
+        "planet": {"mu": EARTH_MU, "radius": EARTH_RADIUS,
+                   "rotation_rate": EARTH_RATE if rotating else 0.0},
+        "probe": _body(rng, rng.uniform(300, 800), attach=attach, moving=moving, offdiag=offdiag,
+                       sphere=spheres, plate=plates, attach_dir=1.0),
+        "orbiter": _body(rng, rng.uniform(500, 1200), attach=attach, moving=moving,
+                         offdiag=offdiag, sphere=spheres, plate=plates, attach_dir=1.0),
+        "tether": {"cd": 2.2, "segments": []},
+    }
+    if atmosphere:
+        p["atmosphere"] = {"kind": "exponential", "rho_ref": float(rho_ref), "h_ref": 120e3,
+                           "scale_height": 8.0e3}
+    for _ in range(N):
+        length = rng.uniform(1.0e3, 3.0e3)
+        p["tether"]["segments"].append({
+            "mass": float(rng.uniform(2.0, 20.0)),
+            "length": float(length),
+            "diameter": float(rng.uniform(1e-3, 3e-3)),
+            "unstretched": float(rng.uniform(0.0, 5.0)),
+            "stiffness": float(rng.uniform(50.0, 300.0)),
+            "damping": float(rng.uniform(1.0, 20.0)) if damping else 0.0,
+        })
+    return p
+
+
+def random_state(params, seed=0):
+    """A generic state well away from the coordinate singularities (cos φ2, cos α_k2 = 0)."""
+    rng = np.random.default_rng(seed + 10_000)
+    N = len(params["tether"]["segments"])
+    n = 9 + 3 * N
+    q = np.zeros(n)
+    qd = np.zeros(n)
+    radius = params["planet"]["radius"]
+    q[0] = radius + 120e3 + rng.uniform(-5e3, 5e3)
+    q[1] = rng.uniform(-np.pi, np.pi)
+    q[2] = rng.uniform(-0.8, 0.8)
+    qd[0] = rng.uniform(-50, 50)
+    qd[1] = np.sqrt(params["planet"]["mu"] / q[0] ** 3) * rng.uniform(0.9, 1.1)
+    qd[2] = rng.uniform(-3e-4, 3e-4)
+    for base in (3, 6 + 3 * N):
+        q[base:base + 3] = [rng.uniform(-np.pi, np.pi), rng.uniform(-1.0, 1.0),
+                            rng.uniform(-np.pi, np.pi)]
+        qd[base:base + 3] = rng.uniform(-0.05, 0.05, 3)
+    for i in range(N):
+        j = 6 + 3 * i
+        q[j:j + 3] = [rng.uniform(-np.pi, np.pi), rng.uniform(-1.0, 1.0), rng.uniform(-1.0, 1.0)]
+        qd[j:j + 3] = [rng.uniform(-5e-3, 5e-3), rng.uniform(-5e-3, 5e-3), rng.uniform(-0.5, 0.5)]
+    return np.concatenate([q, qd])
+
+
+def without(params, *what):
+    """A copy with features removed: 'atmosphere', 'damping', 'rotation', 'attach_rate'."""
+    p = copy.deepcopy(params)
+    if "atmosphere" in what:
+        p.pop("atmosphere", None)
+    if "damping" in what:
+        for s in p["tether"]["segments"]:
+            s["damping"] = 0.0
+    if "rotation" in what:
+        p["planet"]["rotation_rate"] = 0.0
+    if "attach_rate" in what:
+        for b in ("probe", "orbiter"):
+            p[b]["attach_rate"] = [0.0, 0.0, 0.0]
+    return p
+
+
+def frozen_attachments(params, t):
+    """Attachments moved to r(t) and stopped: same configuration at time t, no ∂/∂t terms."""
+    p = copy.deepcopy(params)
+    for b in ("probe", "orbiter"):
+        r = np.array(p[b]["attach"]) + np.array(p[b]["attach_rate"]) * t
+        p[b]["attach"] = r.tolist()
+        p[b]["attach_rate"] = [0.0, 0.0, 0.0]
+    return p
+
+
+# --------------------------------------------------------------------------
+# orbital scenarios for the conservation tests
+# --------------------------------------------------------------------------
+def orbit_params(N=2, *, tether_length=6.0e3, damping_ratio=0.0, rotating=False,
+                 atmosphere=False, attach=True, moving=False, offdiag=True, seed=1):
+    """A modest tether in low Earth orbit: N rods, carbon fibre, 500 kg probe, 800 kg orbiter.
+
+    Stiffness k = E A / y_i (E = 230 GPa, d = 1 mm); damping c = 2 ζ sqrt(k m_rod/2).
+    """
+    rng = np.random.default_rng(seed)
+    E, d, rho_mat = 230e9, 1.0e-3, 1800.0
+    A = np.pi * d * d / 4
+    y = tether_length / N
+    m_rod = rho_mat * A * y
+    k = E * A / y
+    c = 2.0 * damping_ratio * np.sqrt(k * 0.5 * m_rod)
+    p = {
+        "planet": {"mu": EARTH_MU, "radius": EARTH_RADIUS,
+                   "rotation_rate": EARTH_RATE if rotating else 0.0},
+        "probe": {"mass": 500.0, "inertia": _inertia(rng, 300.0, offdiag).tolist(),
+                  "attach": [0.8, 0.1, -0.05] if attach else [0.0, 0.0, 0.0],
+                  "attach_rate": [0.01, -0.02, 0.005] if moving else [0.0, 0.0, 0.0],
+                  "sphere": {"cd": 1.5, "area": 4.0}},
+        "orbiter": {"mass": 800.0, "inertia": _inertia(rng, 600.0, offdiag).tolist(),
+                    "attach": [1.0, -0.1, 0.2] if attach else [0.0, 0.0, 0.0],
+                    "attach_rate": [-0.01, 0.01, 0.02] if moving else [0.0, 0.0, 0.0],
+                    "plate": {"area": 3.0, "normal": [1.0, 0.2, 0.0], "center": [0.2, 0.0, 0.3]}},
+        "tether": {"cd": 2.2, "segments": [
+            {"mass": float(m_rod), "length": float(y), "diameter": d, "unstretched": 1.0,
+             "stiffness": float(k), "damping": float(c)} for _ in range(N)]},
+    }
+    if atmosphere:
+        p["atmosphere"] = {"kind": "exponential", "rho_ref": 1e-9, "h_ref": 300e3,
+                           "scale_height": 50e3}
+    return p
+
+
+def orbit_state(params, *, altitude=400e3, inclination=0.5, libration=0.05, seed=2):
+    """Tether near the local vertical on a near-circular inclined orbit, perturbed.
+
+    The probe starts at the ascending node (φ1 = φ2 = 0) moving with the orbital
+    rate split into φ̇1 = n cos i, φ̇2 = -n sin i; rods tilted by `libration` rad
+    with small random rates, springs stretched a little off equilibrium, bodies
+    tumbling slowly -- so that every coupling is exercised.
+    """
+    rng = np.random.default_rng(seed)
+    N = len(params["tether"]["segments"])
+    n_c = 9 + 3 * N
+    q = np.zeros(n_c)
+    qd = np.zeros(n_c)
+    mu = params["planet"]["mu"]
+    L = sum(s["length"] for s in params["tether"]["segments"])
+    q[0] = params["planet"]["radius"] + altitude
+    nrate = np.sqrt(mu / (q[0] + 0.5 * L) ** 3)  # rate of the (approximate) c.m. orbit
+    qd[1] = nrate * np.cos(inclination)
+    qd[2] = -nrate * np.sin(inclination)
+    for base in (3, 6 + 3 * N):
+        q[base:base + 3] = rng.uniform(-0.3, 0.3, 3)
+        qd[base:base + 3] = rng.uniform(-2e-3, 2e-3, 3)
+    for i, s in enumerate(params["tether"]["segments"]):
+        j = 6 + 3 * i
+        q[j] = libration * rng.uniform(0.5, 1.0)
+        q[j + 1] = libration * rng.uniform(-1.0, 1.0)
+        q[j + 2] = rng.uniform(0.0, 0.05)
+        qd[j:j + 2] = rng.uniform(-2e-4, 2e-4, 2)
+        qd[j + 2] = rng.uniform(-0.02, 0.02)
+    return np.concatenate([q, qd])
