@@ -1,1 +1,74 @@
-//! (to be written)
+//! The one error type of the core. Every failure of a parameter set or of a
+//! state handed to the model is a [`ModelError`]; its `Display` says what is
+//! wrong and where (the field path or the state entry), so the Python side can
+//! raise it unchanged as `aerotether.errors.ModelError`.
+
+use std::fmt;
+
+/// What went wrong, and where.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ModelError {
+    /// A parameter is missing, mistyped or out of range. `field` is its dotted
+    /// path in the canonical dictionary, e.g. `"tether.segments[2].stiffness"`.
+    Param { field: String, message: String },
+    /// A state (or other) vector of the wrong length.
+    Length { what: &'static str, expected: usize, got: usize, rule: &'static str },
+    /// A non-finite entry of a state vector or a non-finite time.
+    NonFinite { what: String, value: f64 },
+    /// `R_p <= 0`.
+    RadiusNotPositive { value: f64 },
+    /// `|cos phi2| < 1e-6`: the p frame is singular.
+    ProbeOverPole { phi2: f64 },
+    /// `|cos alpha_k2| < 1e-6` for the named body ("probe", "rod 2", "orbiter").
+    AxisVertical { body: String, alpha2: f64 },
+    /// Cholesky factorization of M failed at the given coordinate.
+    MassMatrix { label: String },
+    /// The computed derivative has a non-finite entry.
+    NonFiniteResult { label: String },
+}
+
+impl ModelError {
+    /// Shorthand for a parameter error.
+    pub fn param(field: impl Into<String>, message: impl Into<String>) -> Self {
+        ModelError::Param { field: field.into(), message: message.into() }
+    }
+}
+
+impl fmt::Display for ModelError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            ModelError::Param { field, message } => write!(f, "{field}: {message}"),
+            ModelError::Length { what, expected, got, rule } => {
+                write!(f, "{what}: expected length {rule} = {expected}, got {got}")
+            }
+            ModelError::NonFinite { what, value } => {
+                write!(f, "{what} is not finite ({value})")
+            }
+            ModelError::RadiusNotPositive { value } => write!(
+                f,
+                "y[0] (R_p): the probe's distance from the planet centre must be > 0, got {value}"
+            ),
+            ModelError::ProbeOverPole { phi2 } => write!(
+                f,
+                "probe over a pole: |cos(phi2)| < 1e-6 (phi2 = {phi2}); the p frame is singular \
+                 there; use an orbit whose ground track avoids the poles"
+            ),
+            ModelError::AxisVertical { body, alpha2 } => write!(
+                f,
+                "{body}: body 1-axis along the p frame's 3-axis, |cos(alpha2)| < 1e-6 \
+                 (alpha2 = {alpha2}); the 3-2-1 angles are singular there"
+            ),
+            ModelError::MassMatrix { label } => write!(
+                f,
+                "mass matrix is not positive definite (Cholesky failed at {label}); \
+                 check masses, inertias and the state"
+            ),
+            ModelError::NonFiniteResult { label } => write!(
+                f,
+                "the derivative is not finite at {label}; the state is outside the model's range"
+            ),
+        }
+    }
+}
+
+impl std::error::Error for ModelError {}

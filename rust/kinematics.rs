@@ -1,1 +1,184 @@
-//! (to be written)
+//! Kinematics in the probe's local-vertical frame p (formulation.md §1-2;
+//! paper Eqs. 3-10, 15-16, 18-40). All vectors are p-frame components, SI.
+//!
+//! The p frame turns at `ω = φ̇1 w(φ2) + φ̇2 e2`, `w = (-sin φ2, 0, cos φ2)`.
+//! A point at p-position R with component derivative ρ̇ (and second
+//! component derivative ρ̈0 at q̈ = 0) has inertial velocity and inertial
+//! acceleration at q̈ = 0
+//!
+//! ```text
+//!   v = ρ̇ + ω × R
+//!   κ = ρ̈0 + 2 ω × ρ̇ + ω̇0 × R + ω × (ω × R),   ω̇0 = φ̇1 φ̇2 w'(φ2)
+//! ```
+//!
+//! A body with 3-2-1 angles relative to p turns (relative to p) at
+//! `ω_rel = α̇1 e3 + α̇2 u2 + α̇3 u3`, u2 = Rz(α1) e2, u3 = Rz(α1) Ry(α2) e1;
+//! its inertial angular velocity is `Ω = ω + ω_rel` and its inertial angular
+//! acceleration at q̈ = 0 is
+//! `λ = ω̇0 + α̇1α̇2 ∂u2/∂α1 + α̇3 (α̇1 ∂u3/∂α1 + α̇2 ∂u3/∂α2) + ω × Ω`.
+
+use crate::dcm::{Rot321, RodAxis};
+use nalgebra::{Matrix3, Vector3};
+
+pub type V3 = Vector3<f64>;
+pub type M3 = Matrix3<f64>;
+
+/// The rotation of the p frame and of the planet, in p components.
+#[derive(Debug, Clone, Copy)]
+pub struct Frame {
+    /// `w(φ2) = (-sin φ2, 0, cos φ2)`: e3 (the spin axis) in p components.
+    pub w: V3,
+    /// `ω`, angular velocity of p.
+    pub om: V3,
+    /// `ω̇` at q̈ = 0.
+    pub omd0: V3,
+    /// Planet's angular velocity `Ω_pl = Ω w`.
+    pub om_pl: V3,
+}
+
+impl Frame {
+    #[inline]
+    pub fn new(phi2: f64, phi1d: f64, phi2d: f64, rotation_rate: f64) -> Self {
+        let (s, c) = phi2.sin_cos();
+        let w = V3::new(-s, 0.0, c);
+        let wp = V3::new(-c, 0.0, -s);
+        Frame {
+            w,
+            om: w * phi1d + V3::new(0.0, phi2d, 0.0),
+            omd0: wp * (phi1d * phi2d),
+            om_pl: w * rotation_rate,
+        }
+    }
+
+    /// Inertial velocity of a point.
+    #[inline]
+    pub fn velocity(&self, r: &V3, rhod: &V3) -> V3 {
+        rhod + self.om.cross(r)
+    }
+
+    /// Inertial acceleration of a point at q̈ = 0.
+    #[inline]
+    pub fn accel0(&self, r: &V3, rhod: &V3, rhodd0: &V3) -> V3 {
+        rhodd0 + 2.0 * self.om.cross(rhod) + self.omd0.cross(r) + self.om.cross(&self.om.cross(r))
+    }
+
+    /// Wind velocity (Eq. 51): velocity relative to the rotating atmosphere.
+    #[inline]
+    pub fn wind(&self, r: &V3, v: &V3) -> V3 {
+        v - self.om_pl.cross(r)
+    }
+
+    /// Partial velocities of a point at R with respect to φ1 and φ2: `w × R`, `e2 × R`.
+    #[inline]
+    pub fn phi_columns(&self, r: &V3) -> (V3, V3) {
+        (self.w.cross(r), V3::new(r.z, 0.0, -r.x))
+    }
+}
+
+/// Attitude of an end body (3-2-1 angles relative to p) and its rates.
+#[derive(Debug, Clone, Copy)]
+pub struct EndRot {
+    pub rot: Rot321,
+    /// `Ṫ`.
+    pub tdot: M3,
+    /// `T̈` at q̈ = 0.
+    pub tdd0: M3,
+    /// Partial angular velocities of the own angles: e3, u2, u3.
+    pub u: [V3; 3],
+    /// `ω_rel`.
+    pub om_rel: V3,
+    /// Component derivative of ω_rel at q̈ = 0.
+    pub lam_rel: V3,
+}
+
+impl EndRot {
+    pub fn new(a: [f64; 3], ad: [f64; 3]) -> Self {
+        let rot = Rot321::new(a);
+        let (s1, c1) = a[0].sin_cos();
+        let (s2, c2) = a[1].sin_cos();
+        let u2 = V3::new(-s1, c1, 0.0);
+        let u3 = V3::new(c1 * c2, s1 * c2, -s2);
+        let du2_1 = V3::new(-c1, -s1, 0.0);
+        let du3_1 = V3::new(-s1 * c2, c1 * c2, 0.0);
+        let du3_2 = V3::new(-c1 * s2, -s1 * s2, -c2);
+        let e3 = V3::z();
+        EndRot {
+            tdot: rot.rate(ad),
+            tdd0: rot.accel0(ad),
+            rot,
+            u: [e3, u2, u3],
+            om_rel: e3 * ad[0] + u2 * ad[1] + u3 * ad[2],
+            lam_rel: du2_1 * (ad[0] * ad[1]) + (du3_1 * ad[0] + du3_2 * ad[1]) * ad[2],
+        }
+    }
+}
+
+/// A rod's axis with its rates (no twist).
+#[derive(Debug, Clone, Copy)]
+pub struct RodRot {
+    pub ax: RodAxis,
+    /// Component derivative of b.
+    pub bdot: V3,
+    /// Second component derivative of b at q̈ = 0.
+    pub bdd0: V3,
+    /// `ω_rel = α̇1 e3 + α̇2 u2`.
+    pub om_rel: V3,
+    /// Component derivative of ω_rel at q̈ = 0: `α̇1 α̇2 ∂u2/∂α1`.
+    pub lam_rel: V3,
+}
+
+impl RodRot {
+    #[inline]
+    pub fn new(a1: f64, a2: f64, ad1: f64, ad2: f64) -> Self {
+        let ax = RodAxis::new(a1, a2);
+        RodRot {
+            bdot: ax.db[0] * ad1 + ax.db[1] * ad2,
+            bdd0: ax.ddb[0] * (ad1 * ad1) + ax.ddb[1] * (2.0 * ad1 * ad2) + ax.ddb[2] * (ad2 * ad2),
+            om_rel: V3::new(0.0, 0.0, ad1) + ax.u2 * ad2,
+            lam_rel: ax.du2 * (ad1 * ad2),
+            ax,
+        }
+    }
+}
+
+/// The offsets along a rod of its two point masses, as fractions of y_i (Eq. 12).
+pub const ROD_POINTS: [f64; 2] = [
+    (3.0 - 1.732_050_807_568_877_2) / 6.0,
+    (3.0 + 1.732_050_807_568_877_2) / 6.0,
+];
+
+/// p-frame inertia of a rigid body: `T I Tᵀ`.
+#[inline]
+pub fn inertia_p(t: &M3, i: &M3) -> M3 {
+    t * i * t.transpose()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rod_points_are_the_gauss_points() {
+        assert!((ROD_POINTS[0] - (3.0 - 3f64.sqrt()) / 6.0).abs() < 1e-16);
+        assert!((ROD_POINTS[1] - (3.0 + 3f64.sqrt()) / 6.0).abs() < 1e-16);
+    }
+
+    #[test]
+    fn angular_velocity_matches_rotation_rate() {
+        // Ω̃ = Ṫ Tᵀ for the 3-2-1 body relative to p.
+        let a = [0.4, -0.7, 1.1];
+        let ad = [0.3, -0.2, 0.5];
+        let er = EndRot::new(a, ad);
+        let om = er.tdot * er.rot.t.transpose();
+        let v = V3::new(om[(2, 1)], om[(0, 2)], om[(1, 0)]);
+        assert!((v - er.om_rel).norm() < 1e-14);
+        // λ_rel = d/dt ω_rel by finite differences along the motion
+        let h = 1e-6;
+        let f = |s: f64| {
+            let aa = [a[0] + s * ad[0], a[1] + s * ad[1], a[2] + s * ad[2]];
+            EndRot::new(aa, ad).om_rel
+        };
+        let fd = (f(h) - f(-h)) / (2.0 * h);
+        assert!((fd - er.lam_rel).norm() < 1e-9);
+    }
+}

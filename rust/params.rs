@@ -1,1 +1,297 @@
-//! (to be written)
+//! Validated model parameters (SPEC §4), SI units. Built once (from the
+//! canonical dictionary by the bindings, or directly in Rust) and checked by
+//! [`Params::validate`]; the per-call code never re-checks them.
+
+use crate::error::ModelError;
+use crate::state;
+use nalgebra::{Matrix3, Vector3};
+
+/// The planet: gravitational parameter mu (m³/s²), reference radius (m),
+/// rotation rate about e3 (rad/s).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Planet {
+    pub mu: f64,
+    pub radius: f64,
+    pub rotation_rate: f64,
+}
+
+/// Exponential atmosphere `rho(r) = rho_ref exp(-(r - radius - h_ref)/scale_height)` (kg/m³, m).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Atmosphere {
+    pub rho_ref: f64,
+    pub h_ref: f64,
+    pub scale_height: f64,
+}
+
+/// Sphere drag at the body's c.m. (Eq. 52): drag coefficient and area (m²).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Sphere {
+    pub cd: f64,
+    pub area: f64,
+}
+
+/// Newtonian flat plate (Eqs. 55-57): area (m²), unit normal and centre of
+/// pressure from the c.m. (m), both in the body frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Plate {
+    pub area: f64,
+    /// Stored normalized.
+    pub normal: Vector3<f64>,
+    pub center: Vector3<f64>,
+}
+
+/// Probe or orbiter: a rigid body.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EndBody {
+    pub mass: f64,
+    /// Inertia about the c.m., body frame (kg m²), symmetric positive definite.
+    pub inertia: Matrix3<f64>,
+    /// Probe: c.m. -> tether foot. Orbiter: tether top -> c.m. Body frame (m).
+    pub attach: Vector3<f64>,
+    /// `r(t) = attach + attach_rate * t` (m/s, body frame).
+    pub attach_rate: Vector3<f64>,
+    pub sphere: Option<Sphere>,
+    pub plate: Option<Plate>,
+}
+
+/// One rod + spring-damper (segment 1 is at the probe).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Segment {
+    /// kg
+    pub mass: f64,
+    /// Rod length y_i (m).
+    pub length: f64,
+    /// Diameter for drag (m).
+    pub diameter: f64,
+    /// Spring unstretched length u_i (m).
+    pub unstretched: f64,
+    /// k_i (N/m).
+    pub stiffness: f64,
+    /// c_i (N s/m).
+    pub damping: f64,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Tether {
+    pub cd: f64,
+    pub segments: Vec<Segment>,
+}
+
+/// The whole parameter set.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Params {
+    pub planet: Planet,
+    /// `None` = vacuum.
+    pub atmosphere: Option<Atmosphere>,
+    pub probe: EndBody,
+    pub orbiter: EndBody,
+    pub tether: Tether,
+}
+
+fn finite(field: &str, v: f64) -> Result<f64, ModelError> {
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(ModelError::param(field, format!("must be a finite number, got {v}")))
+    }
+}
+
+fn positive(field: &str, v: f64) -> Result<f64, ModelError> {
+    finite(field, v)?;
+    if v > 0.0 {
+        Ok(v)
+    } else {
+        Err(ModelError::param(field, format!("must be > 0, got {v}")))
+    }
+}
+
+fn nonneg(field: &str, v: f64) -> Result<f64, ModelError> {
+    finite(field, v)?;
+    if v >= 0.0 {
+        Ok(v)
+    } else {
+        Err(ModelError::param(field, format!("must be >= 0, got {v}")))
+    }
+}
+
+fn finite_vec(field: &str, v: &Vector3<f64>) -> Result<(), ModelError> {
+    if v.iter().all(|x| x.is_finite()) {
+        Ok(())
+    } else {
+        Err(ModelError::param(field, format!("must have finite entries, got {:?}", v.as_slice())))
+    }
+}
+
+impl EndBody {
+    fn validate(&mut self, name: &str) -> Result<(), ModelError> {
+        positive(&format!("{name}.mass"), self.mass)?;
+        let f = format!("{name}.inertia");
+        if !self.inertia.iter().all(|x| x.is_finite()) {
+            return Err(ModelError::param(&f, "must have finite entries"));
+        }
+        let scale = self.inertia.abs().max();
+        let asym = (self.inertia - self.inertia.transpose()).abs().max();
+        if asym > 1e-9 * scale {
+            return Err(ModelError::param(&f, format!("must be symmetric (asymmetry {asym:e})")));
+        }
+        let sym = (self.inertia + self.inertia.transpose()) * 0.5;
+        if scale == 0.0 || sym.cholesky().is_none() {
+            return Err(ModelError::param(&f, "must be positive definite"));
+        }
+        self.inertia = sym;
+        finite_vec(&format!("{name}.attach"), &self.attach)?;
+        finite_vec(&format!("{name}.attach_rate"), &self.attach_rate)?;
+        if let Some(s) = &self.sphere {
+            nonneg(&format!("{name}.sphere.cd"), s.cd)?;
+            nonneg(&format!("{name}.sphere.area"), s.area)?;
+        }
+        if let Some(p) = &mut self.plate {
+            nonneg(&format!("{name}.plate.area"), p.area)?;
+            finite_vec(&format!("{name}.plate.normal"), &p.normal)?;
+            finite_vec(&format!("{name}.plate.center"), &p.center)?;
+            let nn = p.normal.norm();
+            if !(nn > 0.0) || !nn.is_finite() {
+                return Err(ModelError::param(format!("{name}.plate.normal"), "must be non-zero"));
+            }
+            p.normal /= nn;
+        }
+        Ok(())
+    }
+}
+
+impl Params {
+    /// Check the invariants (finite, masses > 0, >= 1 segment, plate normals
+    /// non-zero, inertias symmetric positive definite) and normalize plate
+    /// normals. Error messages name the field.
+    pub fn validate(mut self) -> Result<Params, ModelError> {
+        positive("planet.mu", self.planet.mu)?;
+        positive("planet.radius", self.planet.radius)?;
+        finite("planet.rotation_rate", self.planet.rotation_rate)?;
+        if let Some(a) = &self.atmosphere {
+            nonneg("atmosphere.rho_ref", a.rho_ref)?;
+            finite("atmosphere.h_ref", a.h_ref)?;
+            positive("atmosphere.scale_height", a.scale_height)?;
+        }
+        self.probe.validate("probe")?;
+        self.orbiter.validate("orbiter")?;
+        nonneg("tether.cd", self.tether.cd)?;
+        if self.tether.segments.is_empty() {
+            return Err(ModelError::param("tether.segments", "needs at least one segment"));
+        }
+        for (i, s) in self.tether.segments.iter().enumerate() {
+            let f = |k: &str| format!("tether.segments[{i}].{k}");
+            positive(&f("mass"), s.mass)?;
+            positive(&f("length"), s.length)?;
+            nonneg(&f("diameter"), s.diameter)?;
+            nonneg(&f("unstretched"), s.unstretched)?;
+            nonneg(&f("stiffness"), s.stiffness)?;
+            nonneg(&f("damping"), s.damping)?;
+        }
+        Ok(self)
+    }
+
+    /// N, the number of rods.
+    #[inline]
+    pub fn n_rods(&self) -> usize {
+        self.tether.segments.len()
+    }
+
+    /// n = 9 + 3N.
+    #[inline]
+    pub fn n_coords(&self) -> usize {
+        state::n_coords(self.n_rods())
+    }
+
+    /// 2n.
+    #[inline]
+    pub fn state_size(&self) -> usize {
+        state::state_size(self.n_rods())
+    }
+}
+
+#[cfg(test)]
+pub(crate) mod testing {
+    //! Parameter sets for the inline tests.
+    use super::*;
+
+    /// O(1)-scaled parameters with every feature on (drag everywhere, rotating
+    /// atmosphere, dampers, offsets, plates, spheres, moving attachments).
+    pub fn all_features(n_rods: usize) -> Params {
+        let body = |m: f64, s: f64| EndBody {
+            mass: m,
+            inertia: Matrix3::new(2.0 * s, 0.1, -0.2, 0.1, 3.0 * s, 0.15, -0.2, 0.15, 2.5 * s),
+            attach: Vector3::new(0.3, -0.1, 0.2),
+            attach_rate: Vector3::new(0.01, 0.02, -0.015),
+            sphere: Some(Sphere { cd: 1.3, area: 0.8 }),
+            plate: Some(Plate {
+                area: 0.6,
+                normal: Vector3::new(0.3, 0.9, -0.4).normalize(),
+                center: Vector3::new(-0.2, 0.1, 0.35),
+            }),
+        };
+        let segments = (0..n_rods)
+            .map(|i| Segment {
+                mass: 0.3 + 0.05 * i as f64,
+                length: 1.2 + 0.1 * i as f64,
+                diameter: 0.05,
+                unstretched: 0.2,
+                stiffness: 40.0 + 5.0 * i as f64,
+                damping: 0.7,
+            })
+            .collect();
+        Params {
+            planet: Planet { mu: 400.0, radius: 8.0, rotation_rate: 0.3 },
+            atmosphere: Some(Atmosphere { rho_ref: 0.9, h_ref: 1.5, scale_height: 1.7 }),
+            probe: body(2.0, 1.0),
+            orbiter: body(3.0, 1.4),
+            tether: Tether { cd: 2.2, segments },
+        }
+        .validate()
+        .unwrap()
+    }
+
+    /// The same with drag, dampers and moving attachments off (conservative).
+    pub fn conservative(n_rods: usize) -> Params {
+        let mut p = all_features(n_rods);
+        p.atmosphere = None;
+        for b in [&mut p.probe, &mut p.orbiter] {
+            b.attach_rate = Vector3::zeros();
+        }
+        for s in &mut p.tether.segments {
+            s.damping = 0.0;
+        }
+        p
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::testing::all_features;
+    use super::*;
+
+    #[test]
+    fn rejects_bad_values_naming_the_field() {
+        let mut p = all_features(2);
+        p.tether.segments[1].mass = 0.0;
+        let e = p.validate().unwrap_err().to_string();
+        assert!(e.starts_with("tether.segments[1].mass"), "{e}");
+
+        let mut p = all_features(1);
+        p.orbiter.inertia[(2, 2)] = -5.0;
+        let e = p.validate().unwrap_err().to_string();
+        assert!(e.starts_with("orbiter.inertia"), "{e}");
+
+        let mut p = all_features(1);
+        p.probe.plate.as_mut().unwrap().normal = Vector3::zeros();
+        let e = p.validate().unwrap_err().to_string();
+        assert!(e.starts_with("probe.plate.normal"), "{e}");
+
+        let mut p = all_features(1);
+        p.tether.segments.clear();
+        assert!(p.validate().unwrap_err().to_string().starts_with("tether.segments"));
+
+        let mut p = all_features(1);
+        p.planet.mu = f64::NAN;
+        assert!(p.validate().unwrap_err().to_string().starts_with("planet.mu"));
+    }
+}

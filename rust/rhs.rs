@@ -1,1 +1,736 @@
-//! (to be written)
+//! The equations of motion in Kane's form (formulation.md §2-3):
+//!
+//! ```text
+//!   M = Σ_b m_b J_bᵀ J_b + W_bᵀ I^p_b W_b
+//!   h = Σ_b m_b J_bᵀ κ_b + W_bᵀ (I^p_b λ_b + Ω_b × I^p_b Ω_b)
+//!   M q̈ = Q − h,      dy/dt = [q̇, q̈]
+//! ```
+//!
+//! One pass up the chain probe → rods → orbiter. The partials of the chain
+//! point B_i (rod i's base) are carried in `Workspace::chain`; a body only
+//! depends on coordinates before it, so body b touches the leading c_b×c_b
+//! block of M only. For rod i with axis b_i the partials of a point at
+//! distance ℓ along it are `J1 + ℓ J2` (J1: partials of B_i; J2: partials of
+//! b_i, non-zero for φ1, φ2, α_i1, α_i2 only), so everything applied along a
+//! rod is gathered into two conjugate vectors (one for J_c = J1 + (y/2) J2,
+//! one for J2). `g = Q − h` is accumulated the same way.
+//!
+//! Units SI; vectors p components.
+
+use crate::atmosphere::density_of;
+use crate::error::ModelError;
+use crate::forces::{drag, gravity, springs};
+use crate::kinematics::{inertia_p, EndRot, Frame, RodRot, M3, ROD_POINTS, V3};
+use crate::mass_matrix::{add_dense, add_dense_force, add_sparse, cholesky_in_place, cholesky_solve, Cols};
+use crate::params::{EndBody, Params};
+use crate::state::{self, orbiter, rod, state_label};
+
+/// Preallocated scratch for one parameter set (one per thread).
+#[derive(Debug, Clone)]
+pub struct Workspace {
+    n: usize,
+    /// n×n, lower triangle: M, then its Cholesky factor.
+    pub(crate) mass: Vec<f64>,
+    /// n: Q − h, then q̈.
+    pub(crate) gen: Vec<f64>,
+    chain: Cols,
+    jt: Cols,
+    /// 2n scratch, free for callers (e.g. the bindings' input/output copies).
+    pub buf: Vec<f64>,
+}
+
+impl Workspace {
+    pub fn new(p: &Params) -> Self {
+        let n = p.n_coords();
+        Workspace {
+            n,
+            mass: vec![0.0; n * n],
+            gen: vec![0.0; n],
+            chain: Cols::new(n),
+            jt: Cols::new(n),
+            buf: vec![0.0; 2 * n],
+        }
+    }
+}
+
+/// `|cos| < 1e-6` guard threshold (formulation.md §5).
+const COS_MIN: f64 = 1e-6;
+
+/// Guards on (t, y) (formulation.md §5): length, finiteness, R_p > 0, the
+/// coordinate singularities.
+pub fn check_state(p: &Params, t: f64, y: &[f64]) -> Result<(), ModelError> {
+    let nr = p.n_rods();
+    let n = p.n_coords();
+    if y.len() != 2 * n {
+        return Err(ModelError::Length { what: "y", expected: 2 * n, got: y.len(), rule: "2n" });
+    }
+    if !t.is_finite() {
+        return Err(ModelError::NonFinite { what: "t".into(), value: t });
+    }
+    if let Some(j) = y.iter().position(|v| !v.is_finite()) {
+        return Err(ModelError::NonFinite { what: format!("y[{j}] ({})", state_label(nr, j)), value: y[j] });
+    }
+    if !(y[state::IDX_R] > 0.0) {
+        return Err(ModelError::RadiusNotPositive { value: y[0] });
+    }
+    let phi2 = y[state::IDX_PHI + 1];
+    if phi2.cos().abs() < COS_MIN {
+        return Err(ModelError::ProbeOverPole { phi2 });
+    }
+    let a2 = y[state::IDX_AP + 1];
+    if a2.cos().abs() < COS_MIN {
+        return Err(ModelError::AxisVertical { body: "probe".into(), alpha2: a2 });
+    }
+    for i in 0..nr {
+        let a2 = y[rod(i) + 1];
+        if a2.cos().abs() < COS_MIN {
+            return Err(ModelError::AxisVertical { body: format!("rod {}", i + 1), alpha2: a2 });
+        }
+    }
+    let a2 = y[orbiter(nr) + 1];
+    if a2.cos().abs() < COS_MIN {
+        return Err(ModelError::AxisVertical { body: "orbiter".into(), alpha2: a2 });
+    }
+    Ok(())
+}
+
+#[inline]
+fn angles3(q: &[f64], i: usize) -> [f64; 3] {
+    [q[i], q[i + 1], q[i + 2]]
+}
+
+/// Forces on an end body: conjugates of its J (linear) and W (angular),
+/// gravity + sphere + plate − inertia terms; also returns I^p.
+#[inline]
+fn end_body_terms(p: &Params, b: &EndBody, fr: &Frame, er: &EndRot, r: &V3, rhod: &V3, rhodd0: &V3) -> (M3, V3, V3, V3) {
+    let v = fr.velocity(r, rhod);
+    let kappa = fr.accel0(r, rhod, rhodd0);
+    let ip = inertia_p(&er.rot.t, &b.inertia);
+    let om_b = fr.om + er.om_rel;
+    let lam = fr.omd0 + er.lam_rel + fr.om.cross(&om_b);
+    let mut f = gravity::force(p.planet.mu, b.mass, r);
+    let mut tau = V3::zeros();
+    if p.atmosphere.is_some() {
+        if let Some(s) = &b.sphere {
+            let rho = density_of(p, r.norm());
+            f += drag::sphere(rho, s.cd, s.area, &fr.wind(r, &v));
+        }
+        if let Some(pl) = &b.plate {
+            let rc = er.rot.t * pl.center;
+            let rcp = r + rc;
+            let vcp = v + om_b.cross(&rc);
+            let n = er.rot.t * pl.normal;
+            let fp = drag::plate(density_of(p, rcp.norm()), pl.area, &n, &fr.wind(&rcp, &vcp));
+            f += fp;
+            tau += rc.cross(&fp);
+        }
+    }
+    let ipo = ip * om_b;
+    let plin = f - kappa * b.mass;
+    let pang = tau - (ip * lam + om_b.cross(&ipo));
+    (ip, plin, pang, om_b)
+}
+
+/// Assemble M (lower triangle, `ws.mass`) and g = Q − h (`ws.gen`) at (t, y).
+pub fn assemble(p: &Params, ws: &mut Workspace, t: f64, y: &[f64]) -> Result<(), ModelError> {
+    check_state(p, t, y)?;
+    let nr = p.n_rods();
+    let n = p.n_coords();
+    debug_assert_eq!(ws.n, n, "workspace built for another parameter set");
+    let (q, qd) = y.split_at(n);
+    let Workspace { mass, gen, chain, jt, .. } = ws;
+    mass.fill(0.0);
+    gen.fill(0.0);
+    let mu = p.planet.mu;
+    let e1 = V3::x();
+    let e2 = V3::y();
+    let fr = Frame::new(q[2], qd[1], qd[2], p.planet.rotation_rate);
+    let atm = p.atmosphere.as_ref();
+
+    // ---- probe: R = R_p e1, ρ̇ = Ṙ_p e1, ρ̈0 = 0 ------------------------------
+    let pr = EndRot::new(angles3(q, 3), angles3(qd, 3));
+    let rpos = e1 * q[0];
+    let rhod = e1 * qd[0];
+    let (c1, c2) = fr.phi_columns(&rpos);
+    jt.set(0, e1);
+    jt.set(1, c1);
+    jt.set(2, c2);
+    let (ip, plin, pang, _) = end_body_terms(p, &p.probe, &fr, &pr, &rpos, &rhod, &V3::zeros());
+    let wcols = [(1, fr.w), (2, e2), (3, pr.u[0]), (4, pr.u[1]), (5, pr.u[2])];
+    add_dense(mass, n, jt, 3, p.probe.mass);
+    add_sparse(mass, n, &wcols, &ip);
+    add_dense_force(gen, jt, 3, &plin);
+    for (j, w) in &wcols {
+        gen[*j] += w.dot(&pang);
+    }
+
+    // ---- tether foot B1 = P + T_p r_p(t) -----------------------------------
+    let rp = p.probe.attach + p.probe.attach_rate * t;
+    let rpd = p.probe.attach_rate;
+    let mut b_pos = rpos + pr.rot.t * rp;
+    let mut b_rhod = rhod + pr.tdot * rp + pr.rot.t * rpd;
+    let mut b_rhodd0 = pr.tdd0 * rp + pr.tdot * rpd * 2.0;
+    let (c1, c2) = fr.phi_columns(&b_pos);
+    chain.set(0, e1);
+    chain.set(1, c1);
+    chain.set(2, c2);
+    for a in 0..3 {
+        chain.set(3 + a, pr.rot.dt[a] * rp);
+    }
+
+    // ---- rods ---------------------------------------------------------------
+    for (i, seg) in p.tether.segments.iter().enumerate() {
+        let k0 = rod(i);
+        let rr = RodRot::new(q[k0], q[k0 + 1], qd[k0], qd[k0 + 1]);
+        let b = rr.ax.b;
+        let (x, xd) = (q[k0 + 2], qd[k0 + 2]);
+        let yl = seg.length;
+        let len = yl + seg.unstretched + x;
+        let (wb, e2b) = fr.phi_columns(&b);
+        // J2 (partials of b), sparse
+        let j2 = [(1, wb), (2, e2b), (k0, rr.ax.db[0]), (k0 + 1, rr.ax.db[1])];
+        // c.m. at ℓc = y/2
+        let lc = 0.5 * yl;
+        let rc = b_pos + b * lc;
+        let rhod_c = b_rhod + rr.bdot * lc;
+        let rhodd0_c = b_rhodd0 + rr.bdd0 * lc;
+        let kappa = fr.accel0(&rc, &rhod_c, &rhodd0_c);
+        jt.copy_from(chain, k0);
+        jt.add(1, wb * lc);
+        jt.add(2, e2b * lc);
+        jt.set(k0, rr.ax.db[0] * lc);
+        jt.set(k0 + 1, rr.ax.db[1] * lc);
+        let c = k0 + 2;
+        // conjugates: pc of J_c, p2 of J2
+        let mut pc = -kappa * seg.mass;
+        let mut p2 = V3::zeros();
+        for s in ROD_POINTS {
+            let l = s * yl;
+            let f = gravity::force(mu, 0.5 * seg.mass, &(b_pos + b * l));
+            pc += f;
+            p2 += f * (l - lc);
+        }
+        if let Some(a) = atm {
+            let d1 = fr.wind(&b_pos, &fr.velocity(&b_pos, &b_rhod));
+            let d2 = rr.bdot + (fr.om - fr.om_pl).cross(&b);
+            let k_rho = a.rho_ref * ((a.h_ref + p.planet.radius - b_pos.norm()) / a.scale_height).exp();
+            let aa = b.x / a.scale_height;
+            let (f1, f2) = drag::rod(&d1, &d2, &b, k_rho, aa, p.tether.cd, seg.diameter, yl);
+            pc += f1;
+            p2 += f2 - f1 * lc;
+        }
+        // rotation: I^p = J (1 − b bᵀ), J = m y²/12
+        let jr = seg.mass * yl * yl / 12.0;
+        let ip = (M3::identity() - b * b.transpose()) * jr;
+        let om_b = fr.om + rr.om_rel;
+        let lam = fr.omd0 + rr.lam_rel + fr.om.cross(&om_b);
+        let pang = -(ip * lam + om_b.cross(&(ip * om_b)));
+        let wcols = [(1, fr.w), (2, e2), (k0, V3::z()), (k0 + 1, rr.ax.u2)];
+        add_dense(mass, n, jt, c, seg.mass);
+        add_sparse(mass, n, &wcols, &ip);
+        add_dense_force(gen, jt, c, &pc);
+        for (j, v) in &j2 {
+            gen[*j] += v.dot(&p2);
+        }
+        for (j, w) in &wcols {
+            gen[*j] += w.dot(&pang);
+        }
+        gen[k0 + 2] -= springs::tension(seg, x, xd);
+        // advance the chain to B_{i+1} = B_i + L_i b_i
+        chain.add(1, wb * len);
+        chain.add(2, e2b * len);
+        chain.set(k0, rr.ax.db[0] * len);
+        chain.set(k0 + 1, rr.ax.db[1] * len);
+        chain.set(k0 + 2, b);
+        b_pos += b * len;
+        b_rhodd0 += rr.bdd0 * len + rr.bdot * (2.0 * xd);
+        b_rhod += rr.bdot * len + b * xd;
+    }
+
+    // ---- orbiter: O = B_{N+1} + T_o r_o(t) ----------------------------------
+    let io = orbiter(nr);
+    let or = EndRot::new(angles3(q, io), angles3(qd, io));
+    let ro = p.orbiter.attach + p.orbiter.attach_rate * t;
+    let rod_ = p.orbiter.attach_rate;
+    let off = or.rot.t * ro;
+    let opos = b_pos + off;
+    let o_rhod = b_rhod + or.tdot * ro + or.rot.t * rod_;
+    let o_rhodd0 = b_rhodd0 + or.tdd0 * ro + or.tdot * rod_ * 2.0;
+    jt.copy_from(chain, io);
+    let (c1, c2) = fr.phi_columns(&off);
+    jt.add(1, c1);
+    jt.add(2, c2);
+    for a in 0..3 {
+        jt.set(io + a, or.rot.dt[a] * ro);
+    }
+    let (ip, plin, pang, _) = end_body_terms(p, &p.orbiter, &fr, &or, &opos, &o_rhod, &o_rhodd0);
+    let wcols = [(1, fr.w), (2, e2), (io, or.u[0]), (io + 1, or.u[1]), (io + 2, or.u[2])];
+    add_dense(mass, n, jt, n, p.orbiter.mass);
+    add_sparse(mass, n, &wcols, &ip);
+    add_dense_force(gen, jt, n, &plin);
+    for (j, w) in &wcols {
+        gen[*j] += w.dot(&pang);
+    }
+    Ok(())
+}
+
+/// `dy/dt = [q̇, q̈]` at (t, y) into `dydt` (length 2n). No allocation.
+pub fn rhs_into(p: &Params, ws: &mut Workspace, t: f64, y: &[f64], dydt: &mut [f64]) -> Result<(), ModelError> {
+    let n = p.n_coords();
+    if dydt.len() != 2 * n {
+        return Err(ModelError::Length { what: "dydt", expected: 2 * n, got: dydt.len(), rule: "2n" });
+    }
+    assemble(p, ws, t, y)?;
+    if let Err(k) = cholesky_in_place(&mut ws.mass, n) {
+        return Err(ModelError::MassMatrix { label: state::coord_label(p.n_rods(), k) });
+    }
+    cholesky_solve(&ws.mass, n, &mut ws.gen);
+    dydt[..n].copy_from_slice(&y[n..]);
+    dydt[n..].copy_from_slice(&ws.gen);
+    if let Some(j) = ws.gen.iter().position(|v| !v.is_finite()) {
+        return Err(ModelError::NonFiniteResult { label: format!("{}_ddot", state::coord_label(p.n_rods(), j)) });
+    }
+    Ok(())
+}
+
+/// Kinetic and potential energy `(T, V)` at (t, y) (formulation.md §4), J.
+/// Velocities from `v = ρ̇ + ω × R` along the chain.
+pub fn energies(p: &Params, t: f64, y: &[f64]) -> Result<(f64, f64), ModelError> {
+    check_state(p, t, y)?;
+    let nr = p.n_rods();
+    let n = p.n_coords();
+    let (q, qd) = y.split_at(n);
+    let mu = p.planet.mu;
+    let e1 = V3::x();
+    let fr = Frame::new(q[2], qd[1], qd[2], p.planet.rotation_rate);
+    let rigid = |b: &EndBody, er: &EndRot, r: &V3, rhod: &V3| {
+        let v = fr.velocity(r, rhod);
+        let om = fr.om + er.om_rel;
+        let ip = inertia_p(&er.rot.t, &b.inertia);
+        (0.5 * b.mass * v.norm_squared() + 0.5 * om.dot(&(ip * om)), gravity::potential(mu, b.mass, r))
+    };
+    let pr = EndRot::new(angles3(q, 3), angles3(qd, 3));
+    let rpos = e1 * q[0];
+    let rhod = e1 * qd[0];
+    let (mut tk, mut v) = rigid(&p.probe, &pr, &rpos, &rhod);
+    let rp = p.probe.attach + p.probe.attach_rate * t;
+    let mut b_pos = rpos + pr.rot.t * rp;
+    let mut b_rhod = rhod + pr.tdot * rp + pr.rot.t * p.probe.attach_rate;
+    for (i, seg) in p.tether.segments.iter().enumerate() {
+        let k0 = rod(i);
+        let rr = RodRot::new(q[k0], q[k0 + 1], qd[k0], qd[k0 + 1]);
+        let b = rr.ax.b;
+        let (x, xd) = (q[k0 + 2], qd[k0 + 2]);
+        let lc = 0.5 * seg.length;
+        let vc = fr.velocity(&(b_pos + b * lc), &(b_rhod + rr.bdot * lc));
+        let om = fr.om + rr.om_rel;
+        let jr = seg.mass * seg.length * seg.length / 12.0;
+        let ob = om.dot(&b);
+        tk += 0.5 * seg.mass * vc.norm_squared() + 0.5 * jr * (om.norm_squared() - ob * ob);
+        for s in ROD_POINTS {
+            v += gravity::potential(mu, 0.5 * seg.mass, &(b_pos + b * (s * seg.length)));
+        }
+        v += springs::potential(seg, x);
+        let len = seg.length + seg.unstretched + x;
+        b_pos += b * len;
+        b_rhod += rr.bdot * len + b * xd;
+    }
+    let io = orbiter(nr);
+    let or = EndRot::new(angles3(q, io), angles3(qd, io));
+    let ro = p.orbiter.attach + p.orbiter.attach_rate * t;
+    let opos = b_pos + or.rot.t * ro;
+    let o_rhod = b_rhod + or.tdot * ro + or.rot.t * p.orbiter.attach_rate;
+    let (t2, v2) = rigid(&p.orbiter, &or, &opos, &o_rhod);
+    Ok((tk + t2, v + v2))
+}
+
+/// Total energy `T + V` (J).
+pub fn energy(p: &Params, t: f64, y: &[f64]) -> Result<f64, ModelError> {
+    energies(p, t, y).map(|(a, b)| a + b)
+}
+
+/// Spring tensions `k_i x_i + c_i ẋ_i` (N) into `out` (length N).
+pub fn spring_tensions(p: &Params, y: &[f64], out: &mut [f64]) -> Result<(), ModelError> {
+    let n = p.n_coords();
+    if y.len() != 2 * n {
+        return Err(ModelError::Length { what: "y", expected: 2 * n, got: y.len(), rule: "2n" });
+    }
+    if out.len() != p.n_rods() {
+        return Err(ModelError::Length { what: "tensions output", expected: p.n_rods(), got: out.len(), rule: "N" });
+    }
+    for (i, seg) in p.tether.segments.iter().enumerate() {
+        let j = state::rod_x(i);
+        out[i] = springs::tension(seg, y[j], y[n + j]);
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    //! Self-checks of Kane's form against finite differences of the energy,
+    //! of the Lagrangian and of positions (formulation.md §2-4).
+    use super::*;
+    use crate::dcm::{ry, rz};
+    use crate::params::testing::{all_features, conservative};
+
+    /// xorshift64*: deterministic random numbers in [-1, 1).
+    struct Rng(u64);
+    impl Rng {
+        fn next(&mut self) -> f64 {
+            self.0 ^= self.0 >> 12;
+            self.0 ^= self.0 << 25;
+            self.0 ^= self.0 >> 27;
+            let v = self.0.wrapping_mul(0x2545_F491_4F6C_DD1D);
+            (v >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+        }
+    }
+
+    /// A random state well away from the singularities.
+    fn random_state(p: &Params, rng: &mut Rng) -> Vec<f64> {
+        let n = p.n_coords();
+        let nr = p.n_rods();
+        let mut y = vec![0.0; 2 * n];
+        for j in 0..n {
+            y[j] = 3.0 * rng.next();
+            y[n + j] = 0.4 * rng.next();
+        }
+        y[0] = 11.0 + rng.next();
+        y[n] = 0.5 * rng.next();
+        let mut second = vec![2, 4, orbiter(nr) + 1];
+        for i in 0..nr {
+            second.push(rod(i) + 1);
+            y[rod(i) + 2] = 0.1 * rng.next();
+            y[n + rod(i) + 2] = 0.2 * rng.next();
+        }
+        for j in second {
+            y[j] = 1.2 * rng.next();
+        }
+        y
+    }
+
+    fn rhs(p: &Params, t: f64, y: &[f64]) -> Vec<f64> {
+        let mut ws = Workspace::new(p);
+        let mut f = vec![0.0; y.len()];
+        rhs_into(p, &mut ws, t, y, &mut f).unwrap();
+        f
+    }
+
+    /// (dE/dt by central differences along the flow, scale = Σ|∂E/∂y_j f_j|).
+    fn energy_rate(p: &Params, t: f64, y: &[f64]) -> (f64, f64) {
+        let f = rhs(p, t, y);
+        let mut sum = 0.0;
+        let mut scale = 0.0;
+        for j in 0..y.len() {
+            let h = 1e-5 * (1.0 + y[j].abs());
+            let mut yp = y.to_vec();
+            let mut ym = y.to_vec();
+            yp[j] += h;
+            ym[j] -= h;
+            let g = (energy(p, t, &yp).unwrap() - energy(p, t, &ym).unwrap()) / (2.0 * h);
+            sum += g * f[j];
+            scale += (g * f[j]).abs();
+        }
+        (sum, scale)
+    }
+
+    #[test]
+    fn mass_matrix_is_symmetric_positive_definite() {
+        let mut rng = Rng(7);
+        for nr in [1, 3] {
+            let p = all_features(nr);
+            let n = p.n_coords();
+            let y = random_state(&p, &mut rng);
+            let mut ws = Workspace::new(&p);
+            let mut m = vec![0.0; n * n];
+            crate::mass_matrix::mass_matrix_into(&p, &mut ws, 0.7, &y, &mut m).unwrap();
+            let m3 = nalgebra::DMatrix::from_row_slice(n, n, &m);
+            assert!((&m3 - m3.transpose()).abs().max() == 0.0);
+            let ev = m3.symmetric_eigen().eigenvalues;
+            assert!(ev.min() > 0.0, "{ev}");
+            // ½ q̇ᵀ M q̇ = T with fixed attachments
+            let pc = conservative(nr);
+            let mut m = vec![0.0; n * n];
+            crate::mass_matrix::mass_matrix_into(&pc, &mut ws, 0.0, &y, &mut m).unwrap();
+            let m3 = nalgebra::DMatrix::from_row_slice(n, n, &m);
+            let qd = nalgebra::DVector::from_column_slice(&y[n..]);
+            let t2 = 0.5 * qd.dot(&(&m3 * &qd));
+            let (tk, _) = energies(&pc, 0.0, &y).unwrap();
+            assert!((t2 - tk).abs() < 1e-12 * tk, "{t2} vs {tk}");
+        }
+    }
+
+    #[test]
+    fn energy_is_conserved_without_dampers_and_drag() {
+        let mut rng = Rng(11);
+        for nr in [1, 3] {
+            let p = conservative(nr);
+            for _ in 0..3 {
+                let y = random_state(&p, &mut rng);
+                let (rate, scale) = energy_rate(&p, 0.0, &y);
+                assert!(rate.abs() < 1e-7 * scale, "N={nr}: dE/dt = {rate:e}, scale {scale:e}");
+            }
+        }
+    }
+
+    #[test]
+    fn dampers_dissipate_sum_c_xdot_squared() {
+        let mut rng = Rng(13);
+        for nr in [1, 3] {
+            let mut p = all_features(nr);
+            p.atmosphere = None;
+            p.probe.attach_rate = V3::zeros();
+            p.orbiter.attach_rate = V3::zeros();
+            let n = p.n_coords();
+            let y = random_state(&p, &mut rng);
+            let (rate, scale) = energy_rate(&p, 0.0, &y);
+            let want: f64 = (0..nr).map(|i| -p.tether.segments[i].damping * y[n + state::rod_x(i)].powi(2)).sum();
+            assert!((rate - want).abs() < 1e-7 * scale, "N={nr}: {rate:e} vs {want:e}");
+        }
+    }
+
+    /// Positions of the material points in p components, as functions of
+    /// (t, q) only (SPEC §2), for velocities by finite differences.
+    struct Pos {
+        probe: V3,
+        tp: M3,
+        bases: Vec<V3>,
+        axes: Vec<V3>,
+        orbiter: V3,
+        to: M3,
+        te: M3,
+    }
+
+    fn positions(p: &Params, t: f64, q: &[f64]) -> Pos {
+        let nr = p.n_rods();
+        let te = rz(q[1]) * ry(q[2]);
+        let tp = crate::dcm::Rot321::new(angles3(q, 3)).t;
+        let probe = V3::x() * q[0];
+        let mut b = probe + tp * (p.probe.attach + p.probe.attach_rate * t);
+        let (mut bases, mut axes) = (vec![], vec![]);
+        for (i, s) in p.tether.segments.iter().enumerate() {
+            let ax = (rz(q[rod(i)]) * ry(q[rod(i) + 1])) * V3::x();
+            bases.push(b);
+            axes.push(ax);
+            b += ax * (s.length + s.unstretched + q[rod(i) + 2]);
+        }
+        let to = crate::dcm::Rot321::new(angles3(q, orbiter(nr))).t;
+        let orbiter = b + to * (p.orbiter.attach + p.orbiter.attach_rate * t);
+        Pos { probe, tp, bases, axes, orbiter, to, te }
+    }
+
+    /// Inertial velocity (p components) of a point given by `f`, by central
+    /// differences along the motion; and the angular velocity of a frame.
+    fn fd_velocity(p: &Params, t: f64, y: &[f64], f: &dyn Fn(&Pos) -> V3) -> V3 {
+        let n = p.n_coords();
+        let h = 1e-6;
+        let at = |s: f64| {
+            let q: Vec<f64> = (0..n).map(|j| y[j] + s * y[n + j]).collect();
+            let ps = positions(p, t + s, &q);
+            ps.te * f(&ps)
+        };
+        let te = positions(p, t, &y[..n]).te;
+        te.transpose() * ((at(h) - at(-h)) / (2.0 * h))
+    }
+
+    fn fd_omega(p: &Params, t: f64, y: &[f64], f: &dyn Fn(&Pos) -> M3) -> V3 {
+        let n = p.n_coords();
+        let h = 1e-6;
+        let at = |s: f64| {
+            let q: Vec<f64> = (0..n).map(|j| y[j] + s * y[n + j]).collect();
+            let ps = positions(p, t + s, &q);
+            ps.te * f(&ps)
+        };
+        let r = at(0.0);
+        let w = ((at(h) - at(-h)) / (2.0 * h)) * r.transpose();
+        let te = positions(p, t, &y[..n]).te;
+        te.transpose() * V3::new(w[(2, 1)], w[(0, 2)], w[(1, 0)])
+    }
+
+    #[test]
+    fn kinetic_energy_matches_finite_difference_velocities() {
+        // moving attachments on: v = J q̇ + v0 must be the true velocity
+        let mut rng = Rng(17);
+        for nr in [1, 3] {
+            let p = all_features(nr);
+            let y = random_state(&p, &mut rng);
+            let t = 0.9;
+            let (tk, _) = energies(&p, t, &y).unwrap();
+            let rigid = |b: &EndBody, v: V3, om: V3, tb: M3| {
+                0.5 * b.mass * v.norm_squared() + 0.5 * om.dot(&(tb * b.inertia * tb.transpose() * om))
+            };
+            let ps = positions(&p, t, &y[..p.n_coords()]);
+            let mut want = rigid(&p.probe, fd_velocity(&p, t, &y, &|s| s.probe), fd_omega(&p, t, &y, &|s| s.tp), ps.tp);
+            want += rigid(&p.orbiter, fd_velocity(&p, t, &y, &|s| s.orbiter), fd_omega(&p, t, &y, &|s| s.to), ps.to);
+            for (i, s) in p.tether.segments.iter().enumerate() {
+                for f in ROD_POINTS {
+                    let l = f * s.length;
+                    let v = fd_velocity(&p, t, &y, &|ps| ps.bases[i] + ps.axes[i] * l);
+                    want += 0.25 * s.mass * v.norm_squared();
+                }
+            }
+            assert!((tk - want).abs() < 1e-8 * want, "N={nr}: T = {tk} vs {want}");
+        }
+    }
+
+    /// Drag power computed independently: forces from finite-difference
+    /// velocities, rod drag by Simpson quadrature of the same approximations.
+    fn drag_power(p: &Params, t: f64, y: &[f64]) -> f64 {
+        let n = p.n_coords();
+        let a = p.atmosphere.as_ref().unwrap();
+        let ps = positions(p, t, &y[..n]);
+        let om_pl = ps.te.transpose() * V3::z() * p.planet.rotation_rate;
+        let wind = |r: &V3, v: &V3| v - om_pl.cross(r);
+        let mut pw = 0.0;
+        for (b, sel) in [(&p.probe, 0), (&p.orbiter, 1)] {
+            let c = move |s: &Pos| if sel == 0 { s.probe } else { s.orbiter };
+            let tb = move |s: &Pos| if sel == 0 { s.tp } else { s.to };
+            let r = c(&ps);
+            let v = fd_velocity(p, t, y, &c);
+            let s = b.sphere.as_ref().unwrap();
+            let f = drag::sphere(density_of(p, r.norm()), s.cd, s.area, &wind(&r, &v));
+            pw += f.dot(&v);
+            let pl = b.plate.as_ref().unwrap();
+            let cp = |s: &Pos| c(s) + tb(s) * pl.center;
+            let rcp = cp(&ps);
+            let vcp = fd_velocity(p, t, y, &cp);
+            let f = drag::plate(density_of(p, rcp.norm()), pl.area, &(tb(&ps) * pl.normal), &wind(&rcp, &vcp));
+            pw += f.dot(&vcp);
+        }
+        for (i, s) in p.tether.segments.iter().enumerate() {
+            let bb = ps.bases[i];
+            let ax = ps.axes[i];
+            let vb = fd_velocity(p, t, y, &|q| q.bases[i]);
+            let bd = fd_velocity(p, t, y, &|q| q.axes[i]);
+            let d1 = wind(&bb, &vb);
+            let d2 = bd - om_pl.cross(&ax);
+            let vref = d1 + d2 * (0.5 * s.length);
+            let k = a.rho_ref * ((a.h_ref + p.planet.radius - bb.norm()) / a.scale_height).exp();
+            let c = -0.5 * p.tether.cd * k * s.diameter * vref.cross(&ax).norm();
+            let aa = ax.x / a.scale_height;
+            let m = 2000;
+            let h = s.length / m as f64;
+            let mut acc = 0.0;
+            for j in 0..=m {
+                let xi = j as f64 * h;
+                let w = if j == 0 || j == m { 1.0 } else if j % 2 == 1 { 4.0 } else { 2.0 };
+                acc += w * (d1 + d2 * xi).dot(&(vb + bd * xi)) * (-aa * xi).exp();
+            }
+            pw += c * acc * h / 3.0;
+        }
+        pw
+    }
+
+    #[test]
+    fn drag_power_matches_energy_rate() {
+        let mut rng = Rng(19);
+        for nr in [1, 3] {
+            let mut p = all_features(nr);
+            p.probe.attach_rate = V3::zeros();
+            p.orbiter.attach_rate = V3::zeros();
+            for s in &mut p.tether.segments {
+                s.damping = 0.0;
+            }
+            for _ in 0..2 {
+                let y = random_state(&p, &mut rng);
+                let (rate, scale) = energy_rate(&p, 0.0, &y);
+                let want = drag_power(&p, 0.0, &y);
+                assert!(want.abs() > 1e-3 * scale, "drag too weak to test");
+                assert!((rate - want).abs() < 1e-7 * scale, "N={nr}: dE/dt {rate:e} vs drag power {want:e} (scale {scale:e})");
+            }
+        }
+    }
+
+    #[test]
+    fn lagrange_equations_hold_with_moving_attachments() {
+        // d/dt ∂T/∂q̇ − ∂T/∂q + ∂V/∂q = Q_damper, T and V from `energies`
+        // (explicitly time dependent through r(t)); checks every row of M q̈ = Q − h.
+        let mut rng = Rng(23);
+        for nr in [1, 3] {
+            let mut p = all_features(nr);
+            p.atmosphere = None;
+            let n = p.n_coords();
+            let t0 = 0.4;
+            let y = random_state(&p, &mut rng);
+            let f = rhs(&p, t0, &y);
+            let tk = |t: f64, y: &[f64]| energies(&p, t, y).unwrap().0;
+            let vv = |t: f64, y: &[f64]| energies(&p, t, y).unwrap().1;
+            let mom = |t: f64, y: &[f64], j: usize| {
+                let h = 1e-2;
+                let mut yp = y.to_vec();
+                let mut ym = y.to_vec();
+                yp[n + j] += h;
+                ym[n + j] -= h;
+                (tk(t, &yp) - tk(t, &ym)) / (2.0 * h)
+            };
+            // d/dt along the flow, Richardson-extrapolated central differences
+            let along = |e: f64| -> (Vec<f64>, Vec<f64>) {
+                ((0..2 * n).map(|k| y[k] + e * f[k]).collect(), (0..2 * n).map(|k| y[k] - e * f[k]).collect())
+            };
+            let e = 1e-4;
+            let (yp, ym) = along(e);
+            let (yp2, ym2) = along(2.0 * e);
+            let mut rows = vec![];
+            for j in 0..n {
+                let d1 = (mom(t0 + e, &yp, j) - mom(t0 - e, &ym, j)) / (2.0 * e);
+                let d2 = (mom(t0 + 2.0 * e, &yp2, j) - mom(t0 - 2.0 * e, &ym2, j)) / (4.0 * e);
+                let dp = (4.0 * d1 - d2) / 3.0;
+                let h = 1e-6 * (1.0 + y[j].abs());
+                let mut qp = y.clone();
+                let mut qm = y.clone();
+                qp[j] += h;
+                qm[j] -= h;
+                let dt = (tk(t0, &qp) - tk(t0, &qm)) / (2.0 * h);
+                let dv = (vv(t0, &qp) - vv(t0, &qm)) / (2.0 * h);
+                let mut qnc = 0.0;
+                for i in 0..nr {
+                    if j == state::rod_x(i) {
+                        qnc = -p.tether.segments[i].damping * y[n + j];
+                    }
+                }
+                rows.push((dp - dt + dv - qnc, dp.abs() + dt.abs() + dv.abs() + qnc.abs()));
+            }
+            // rows whose terms all vanish (φ1 is cyclic) are judged on the global scale
+            let global = rows.iter().map(|r| r.1).fold(0.0, f64::max);
+            let mut worst: f64 = 0.0;
+            for (j, (res, scale)) in rows.into_iter().enumerate() {
+                let s = scale.max(1e-2 * global);
+                worst = worst.max(res.abs() / s);
+                assert!(res.abs() < 1e-6 * s, "N={nr} row {j} ({}): residual {res:e}, scale {scale:e}", state::coord_label(nr, j));
+            }
+            eprintln!("N={nr}: worst relative Lagrange residual {worst:e}");
+        }
+    }
+
+    #[test]
+    fn guards_raise_errors_not_nan() {
+        let p = all_features(2);
+        let n = p.n_coords();
+        let mut ws = Workspace::new(&p);
+        let mut f = vec![0.0; 2 * n];
+        let y = random_state(&p, &mut Rng(3));
+        let e = rhs_into(&p, &mut ws, 0.0, &y[..2 * n - 1], &mut f).unwrap_err();
+        assert_eq!(e.to_string(), "y: expected length 2n = 30, got 29");
+        let mut b = y.clone();
+        b[7] = f64::NAN;
+        assert!(rhs_into(&p, &mut ws, 0.0, &b, &mut f).unwrap_err().to_string().starts_with("y[7] (alpha_1_2) is not finite"));
+        let mut b = y.clone();
+        b[2] = std::f64::consts::FRAC_PI_2;
+        assert!(rhs_into(&p, &mut ws, 0.0, &b, &mut f).unwrap_err().to_string().starts_with("probe over a pole"));
+        let mut b = y.clone();
+        b[rod(1) + 1] = -std::f64::consts::FRAC_PI_2;
+        assert!(rhs_into(&p, &mut ws, 0.0, &b, &mut f).unwrap_err().to_string().starts_with("rod 2:"));
+        let mut b = y.clone();
+        b[orbiter(2) + 1] = std::f64::consts::FRAC_PI_2 + 1e-8;
+        assert!(rhs_into(&p, &mut ws, 0.0, &b, &mut f).unwrap_err().to_string().starts_with("orbiter:"));
+        let mut b = y.clone();
+        b[4] = std::f64::consts::FRAC_PI_2;
+        assert!(rhs_into(&p, &mut ws, 0.0, &b, &mut f).unwrap_err().to_string().starts_with("probe:"));
+        let mut b = y.clone();
+        b[0] = 0.0;
+        assert!(rhs_into(&p, &mut ws, 0.0, &b, &mut f).unwrap_err().to_string().contains("R_p"));
+        assert!(rhs_into(&p, &mut ws, f64::INFINITY, &y, &mut f).is_err());
+        rhs_into(&p, &mut ws, 0.0, &y, &mut f).unwrap();
+        assert!(f.iter().all(|v| v.is_finite()));
+        assert_eq!(&f[..n], &y[n..]);
+    }
+}

@@ -1,1 +1,132 @@
-//! (to be written)
+//! Aerodynamic forces (Eqs. 50-71, corrected per SPEC §9). Wind = velocity
+//! relative to the rotating atmosphere, `v_w = v − Ω_pl × R` (Eq. 51); p
+//! components, SI (N, m/s, kg/m³).
+//!
+//! * Sphere (Eq. 52): `F = −½ ρ C_D S |v_w| v_w`.
+//! * Newtonian plate (Eqs. 55-57, C_D = 4 at normal incidence):
+//!   `F = −2 ρ A (v_w·n)|v_w·n| n`.
+//! * Rod (Eqs. 58-71): along the rod the wind is `D1 + D2 ξ` and the density
+//!   `K e^{−a ξ}`, ξ ∈ [0, y]; the generalized force is
+//!   `Q_j += c [D1·J1_j I0 + (D1·J2_j + D2·J1_j) I1 + D2·J2_j I2]`,
+//!   `c = −½ C_D K d |v_ref × b|`, with `I_n = ∫_0^y ξ^n e^{−aξ} dξ`.
+
+use crate::kinematics::V3;
+
+/// Sphere drag force.
+#[inline]
+pub fn sphere(rho: f64, cd: f64, area: f64, wind: &V3) -> V3 {
+    wind * (-0.5 * rho * cd * area * wind.norm())
+}
+
+/// Newtonian flat-plate force; `n` is the unit normal (p components).
+#[inline]
+pub fn plate(rho: f64, area: f64, n: &V3, wind: &V3) -> V3 {
+    let vn = wind.dot(n);
+    n * (-2.0 * rho * area * vn * vn.abs())
+}
+
+/// `[I0, I1, I2]` with `I_n = ∫_0^y ξ^n e^{−aξ} dξ` (Eq. 71).
+///
+/// Closed forms for `|a y| >= 1`:
+/// `I0 = (1 − E)/a, I1 = (1 − E(1+z))/a², I2 = (2 − E(2+2z+z²))/a³`, z = a y,
+/// E = e^{−z}; for `|z| < 1`, where they cancel catastrophically (a = 0 for
+/// a horizontal rod), the series `I_n = y^{n+1} Σ_k (−z)^k / (k! (n+k+1))`.
+#[inline]
+pub fn rod_integrals(a: f64, y: f64) -> [f64; 3] {
+    let z = a * y;
+    if z.abs() < 1.0 {
+        // term_k = (−z)^k / k!; |term_20| < 1/20! ≈ 4e-19
+        let (mut s0, mut s1, mut s2) = (0.0, 0.0, 0.0);
+        let mut term = 1.0;
+        let mut k = 0.0;
+        for _ in 0..=20 {
+            s0 += term / (k + 1.0);
+            s1 += term / (k + 2.0);
+            s2 += term / (k + 3.0);
+            k += 1.0;
+            term *= -z / k;
+            if term.abs() < 1e-18 {
+                break;
+            }
+        }
+        let y2 = y * y;
+        [y * s0, y2 * s1, y2 * y * s2]
+    } else {
+        let e = (-z).exp();
+        let a2 = a * a;
+        [(1.0 - e) / a, (1.0 - e * (1.0 + z)) / a2, (2.0 - e * (2.0 + 2.0 * z + z * z)) / (a2 * a)]
+    }
+}
+
+/// Rod drag as two conjugate vectors: `Q_j += F1·J1_j + F2·J2_j`, where J1
+/// are the partials of the rod's base B1 and J2 those of its axis b.
+///
+/// `d1`, `d2`: wind at the base and its rate along the rod; `k_rho`: density
+/// at the base; `a`: `cos α1 cos α2 / H`; `b`: rod axis; `cd`, `diam`, `y`:
+/// drag coefficient, diameter and length.
+#[inline]
+pub fn rod(d1: &V3, d2: &V3, b: &V3, k_rho: f64, a: f64, cd: f64, diam: f64, y: f64) -> (V3, V3) {
+    let vref = d1 + d2 * (0.5 * y);
+    let c = -0.5 * cd * k_rho * diam * vref.cross(b).norm();
+    let [i0, i1, i2] = rod_integrals(a, y);
+    ((d1 * i0 + d2 * i1) * c, (d1 * i1 + d2 * i2) * c)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Composite Simpson of ξ^n e^{−aξ} on [0, y].
+    fn simpson(n: i32, a: f64, y: f64, m: usize) -> f64 {
+        let h = y / m as f64;
+        let f = |x: f64| x.powi(n) * (-a * x).exp();
+        let mut s = f(0.0) + f(y);
+        for i in 1..m {
+            let x = i as f64 * h;
+            s += if i % 2 == 1 { 4.0 * f(x) } else { 2.0 * f(x) };
+        }
+        s * h / 3.0
+    }
+
+    #[test]
+    fn integrals_match_quadrature_on_both_sides_of_the_switch() {
+        let y = 1.7;
+        for &z in &[0.0, 1e-8, -1e-8, 0.3, -0.7, 0.999_999, 1.0, 1.000_001, -0.999_999, -1.000_001, 3.0, -2.5, 25.0] {
+            let a = z / y;
+            let got = rod_integrals(a, y);
+            for n in 0..3 {
+                let want = simpson(n as i32, a, y, 20_000);
+                let rel = (got[n] - want).abs() / want.abs();
+                assert!(rel < 1e-12, "I{n} at z={z}: {} vs {want} (rel {rel:e})", got[n]);
+            }
+        }
+        // a = 0 exactly: y^{n+1}/(n+1)
+        let i = rod_integrals(0.0, 2.0);
+        assert_eq!(i, [2.0, 2.0, 8.0 / 3.0]);
+    }
+
+    #[test]
+    fn series_and_closed_form_agree_at_the_switch() {
+        // just below |z| = 1 the closed form is still accurate to ~1e-15
+        for &z in &[0.999_999_9, -0.999_999_9] {
+            let (a, y) = (z / 3.0, 3.0);
+            let s = rod_integrals(a, y);
+            let e = (-z).exp();
+            let c = [(1.0 - e) / a, (1.0 - e * (1.0 + z)) / (a * a), (2.0 - e * (2.0 + 2.0 * z + z * z)) / (a * a * a)];
+            for n in 0..3 {
+                assert!((s[n] - c[n]).abs() / c[n].abs() < 1e-13, "n={n} z={z}");
+            }
+        }
+    }
+
+    #[test]
+    fn plate_force_is_along_the_normal_and_opposes_the_wind() {
+        let n = V3::new(0.0, 0.6, 0.8);
+        let w = V3::new(1.0, 2.0, -3.0);
+        let f = plate(0.5, 2.0, &n, &w);
+        assert!(f.cross(&n).norm() < 1e-14);
+        assert!(f.dot(&w) < 0.0);
+        let f2 = plate(0.5, 2.0, &(-n), &w);
+        assert!((f - f2).norm() < 1e-14, "the plate force does not depend on the normal's sign");
+    }
+}
