@@ -1,0 +1,255 @@
+"""Derived quantities along a trajectory (SPEC §6), vectorised over time.
+
+Every function takes the canonical params dict (or a System) and states
+``y`` of shape (2n,) or (2n, K) — time on the last axis, as stored by
+:class:`aerotether.trajectory.Trajectory` — plus the times ``t`` (s) where
+moving attachments make positions time-dependent.  Results keep time on the
+last axis.
+
+Frames: inertial e (planet centre, e3 = spin axis).  The *orbit frame* of
+a sample is built from the system c.m. (r_cm, v_cm): r̂ = r_cm/|r_cm|
+(local vertical), ĥ = (r_cm × v_cm)/|h| (osculating orbit normal),
+t̂ = ĥ × r̂ (local horizontal, towards the motion).
+
+Units: SI — m, m/s, rad, N, Pa (= kg m⁻¹ s⁻²), W/m²-like ρ|v|³ (kg s⁻³), J.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Mapping
+
+import numpy as np
+
+from aerotether.kinematics import Kinematics, kinematics, n_coords, n_rods, params_of
+from aerotether.orbits import Elements, elements
+
+__all__ = [
+    "cm_elements",
+    "altitudes",
+    "spring_tensions",
+    "orbit_frame",
+    "rod_angles",
+    "attitude",
+    "density",
+    "aero_loads",
+    "energy",
+    "energy_from_kinematics",
+    "summary",
+]
+
+
+def _kin(params, y, t, kin):
+    return kin if kin is not None else kinematics(params, y, t)
+
+
+def cm_elements(system_or_params: Any, y, t=0.0, *, kin: Kinematics | None = None) -> Elements:
+    """Osculating two-body elements of the system c.m. (m, rad, J/kg);
+    conventions of :mod:`aerotether.orbits`."""
+    params = params_of(system_or_params)
+    k = _kin(params, y, t, kin)
+    return elements(k.cm_r, k.cm_v, float(params["planet"]["mu"]))
+
+
+def altitudes(system_or_params: Any, y, t=0.0, *, kin: Kinematics | None = None) -> dict:
+    """Altitudes (m) above ``planet.radius`` of the probe c.m., the orbiter
+    c.m., the system c.m., and the lowest tether mass point (keys
+    ``probe, orbiter, cm, tether_min``)."""
+    params = params_of(system_or_params)
+    k = _kin(params, y, t, kin)
+    R = float(params["planet"]["radius"])
+    out = {
+        "probe": np.linalg.norm(k.probe_r, axis=0) - R,
+        "orbiter": np.linalg.norm(k.orbiter_r, axis=0) - R,
+        "cm": np.linalg.norm(k.cm_r, axis=0) - R,
+    }
+    pts = np.linalg.norm(k.rod_points_r, axis=2)  # (N, 2[, K])
+    out["tether_min"] = pts.reshape((-1,) + pts.shape[2:]).min(axis=0) - R
+    return out
+
+
+def spring_tensions(system_or_params: Any, y) -> np.ndarray:
+    """Tension k_i x_i + c_i ẋ_i (N) of each spring, (N,) or (N, K); spring N
+    is "the tether force at the orbiter" of the paper's Fig. 5.  Linear both
+    ways (negative = compression), as the model."""
+    params = params_of(system_or_params)
+    n, N = n_coords(params), n_rods(params)
+    y = np.asarray(y, dtype=float)
+    segs = params["tether"]["segments"]
+    k = np.array([float(s["stiffness"]) for s in segs])
+    c = np.array([float(s["damping"]) for s in segs])
+    idx = 8 + 3 * np.arange(N)
+    x, xd = y[idx], y[n + idx]
+    shape = (N,) + (1,) * (y.ndim - 1)
+    return k.reshape(shape) * x + c.reshape(shape) * xd
+
+
+def orbit_frame(kin: Kinematics):
+    """Orbit-frame unit vectors (r̂, t̂, ĥ) of the system c.m., each (3[, K])."""
+    r, v = kin.cm_r, kin.cm_v
+    rhat = r / np.linalg.norm(r, axis=0)
+    h = np.cross(r, v, axis=0)
+    hhat = h / np.linalg.norm(h, axis=0)
+    return rhat, np.cross(hhat, rhat, axis=0), hhat
+
+
+def _plane_angles(vec, frame, unwrap):
+    rhat, that, hhat = frame
+    a = np.einsum("i...,i...->...", vec, rhat)
+    b = np.einsum("i...,i...->...", vec, that)
+    c = np.einsum("i...,i...->...", vec, hhat)
+    in_plane = np.arctan2(b, a)
+    out = np.arctan2(c, np.hypot(a, b))
+    if unwrap and np.ndim(in_plane) >= 1:
+        in_plane = np.unwrap(in_plane, axis=-1)
+    return in_plane, out
+
+
+def rod_angles(system_or_params: Any, y, t=0.0, *, unwrap=False, kin: Kinematics | None = None):
+    """In-plane and out-of-plane angles (rad) of every rod axis (Figs. 3, 4).
+
+    In-plane: angle of the rod (probe -> orbiter) from the c.m.'s local
+    vertical r̂, in the osculating orbit plane, positive towards the motion
+    t̂, in (-π, π] (or unwrapped along time).  Out-of-plane: elevation of
+    the rod above that plane (towards ĥ), in [-π/2, π/2].
+
+    Returns ``(in_plane, out_of_plane)``, each (N,) or (N, K).
+    """
+    params = params_of(system_or_params)
+    k = _kin(params, y, t, kin)
+    frame = orbit_frame(k)
+    ip, op = zip(*(_plane_angles(k.rod_axis[i], frame, unwrap) for i in range(k.rod_axis.shape[0])))
+    return np.array(ip), np.array(op)
+
+
+def attitude(system_or_params: Any, y, t=0.0, body: str = "probe", *, unwrap=False,
+             kin: Kinematics | None = None) -> dict:
+    """Attitude of an end body (``"probe"`` or ``"orbiter"``), Fig. 6.
+
+    Keys
+    ----
+    in_plane, out_of_plane : the body 1-axis against the c.m. orbit frame,
+        as :func:`rod_angles` (rad).
+    euler_321_orbit : (3[, K]) 3-2-1 angles (rad) of the body frame relative
+        to the orbit frame (r̂, t̂, ĥ): ``C = Rz(a1) Ry(a2) Rx(a3)`` maps body
+        components to orbit-frame components.
+    alpha : (3[, K]) the state's own 3-2-1 angles α_b1..3 (rad), relative
+        to the probe's p frame (SPEC §2).
+    """
+    from aerotether.kinematics import euler_321_angles
+
+    if body not in ("probe", "orbiter"):
+        raise ValueError("body must be 'probe' or 'orbiter'")
+    params = params_of(system_or_params)
+    k = _kin(params, y, t, kin)
+    A = k.probe_dcm if body == "probe" else k.orbiter_dcm  # (3, 3[, K])
+    frame = orbit_frame(k)
+    ip, op = _plane_angles(A[:, 0], frame, unwrap)
+    F = np.stack(frame, axis=1)  # columns r̂, t̂, ĥ -> (3, 3[, K])
+    C = np.einsum("ji...,jk...->ik...", F, A)  # Fᵀ A
+    Cm = np.moveaxis(C, (0, 1), (-2, -1)) if C.ndim == 3 else C
+    eul = np.array(euler_321_angles(Cm))
+    if unwrap and eul.ndim == 2:
+        eul = np.unwrap(eul, axis=-1)
+    n, N = n_coords(params), n_rods(params)
+    y = np.asarray(y, dtype=float)
+    j = 3 if body == "probe" else 6 + 3 * N
+    return {"in_plane": ip, "out_of_plane": op, "euler_321_orbit": eul, "alpha": y[j : j + 3]}
+
+
+def density(params: Mapping[str, Any], r) -> np.ndarray:
+    """Exponential density (kg/m³) at radius ``r`` (m), SPEC §4:
+    ``ρ_ref exp(-(r - radius - h_ref)/H)``; zero without an atmosphere."""
+    atm = params.get("atmosphere")
+    r = np.asarray(r, dtype=float)
+    if not atm:
+        return np.zeros_like(r)
+    R = float(params["planet"]["radius"])
+    return float(atm["rho_ref"]) * np.exp(
+        -(r - R - float(atm["h_ref"])) / float(atm["scale_height"]))
+
+
+def aero_loads(system_or_params: Any, y, t=0.0, *, kin: Kinematics | None = None) -> dict:
+    """Density, wind speed, dynamic pressure and heat-rate proxy at the probe
+    and the orbiter c.m.
+
+    Wind (Eq. 51): ``v_w = v − Ω e3 × R`` (atmosphere co-rotating with the
+    planet).  Keys ``{body}_rho`` (kg/m³), ``{body}_wind`` (m/s),
+    ``{body}_q`` = ½ρ|v_w|² (Pa), ``{body}_rho_v3`` = ρ|v_w|³ (kg/s³, the
+    convective heat-rate proxy), for body in (probe, orbiter).
+    """
+    params = params_of(system_or_params)
+    k = _kin(params, y, t, kin)
+    Om = float(params["planet"]["rotation_rate"])
+    out = {}
+    for name, R, V in (("probe", k.probe_r, k.probe_v), ("orbiter", k.orbiter_r, k.orbiter_v)):
+        w = V - Om * np.stack([-R[1], R[0], np.zeros_like(R[2])])
+        s = np.linalg.norm(w, axis=0)
+        rho = density(params, np.linalg.norm(R, axis=0))
+        out.update({f"{name}_rho": rho, f"{name}_wind": s, f"{name}_q": 0.5 * rho * s**2,
+                    f"{name}_rho_v3": rho * s**3})
+    return out
+
+
+def energy_from_kinematics(params: Mapping[str, Any], kin: Kinematics, y) -> np.ndarray:
+    """T + V (J) from the kinematics alone (formulation §4): translational and
+    rotational kinetic energy of the end bodies, the rods as their two point
+    masses (exactly the rod's kinetic energy, SPEC §1), inverse-square
+    gravity of the probe, orbiter and rod points, spring energy ½ k x²."""
+    mu = float(params["planet"]["mu"])
+    segs = params["tether"]["segments"]
+    m_r = np.array([float(s["mass"]) for s in segs])
+    k_s = np.array([float(s["stiffness"]) for s in segs])
+    T = np.zeros(np.shape(kin.probe_r)[1:])
+    V = np.zeros_like(T)
+    for body, R, Vv, A, W in (("probe", kin.probe_r, kin.probe_v, kin.probe_dcm, kin.probe_omega),
+                              ("orbiter", kin.orbiter_r, kin.orbiter_v, kin.orbiter_dcm,
+                               kin.orbiter_omega)):
+        m = float(params[body]["mass"])
+        I = np.asarray(params[body]["inertia"], dtype=float)
+        wb = np.einsum("ji...,j...->i...", A, W)  # body components
+        T = T + 0.5 * m * np.sum(Vv * Vv, axis=0) + 0.5 * np.einsum("i...,ij,j...->...", wb, I, wb)
+        V = V - mu * m / np.linalg.norm(R, axis=0)
+    shape = (-1,) + (1,) * (np.ndim(T))
+    half = (0.5 * m_r).reshape(shape)
+    T = T + 0.5 * np.sum(half[:, None] * np.sum(kin.rod_points_v**2, axis=2), axis=(0, 1))
+    V = V - mu * np.sum(half[:, None] / np.linalg.norm(kin.rod_points_r, axis=2), axis=(0, 1))
+    x = kin.stretch
+    V = V + 0.5 * np.sum(k_s.reshape(shape) * x**2, axis=0)
+    return T + V
+
+
+def energy(system_or_params: Any, y, t=0.0, *, kin: Kinematics | None = None) -> np.ndarray:
+    """Total mechanical energy T + V (J), scalar or (K,).
+
+    Calls ``system.energy(y_k)`` per sample when a System (anything with an
+    ``energy`` method) is given, else :func:`energy_from_kinematics`.
+    """
+    y = np.asarray(y, dtype=float)
+    fn = getattr(system_or_params, "energy", None)
+    if callable(fn) and not isinstance(system_or_params, Mapping):
+        if y.ndim == 1:
+            return float(fn(y))
+        return np.array([float(fn(np.ascontiguousarray(y[:, j]))) for j in range(y.shape[1])])
+    params = params_of(system_or_params)
+    return energy_from_kinematics(params, _kin(params, y, t, kin), y)
+
+
+def summary(system_or_params: Any, y, t=0.0, *, unwrap=True) -> dict:
+    """All of the above in one dict of arrays (time last), sharing one
+    kinematics evaluation.  Keys: elements (dict), altitudes (dict),
+    tensions (N, K), rod_in_plane, rod_out_of_plane (N, K), probe_attitude,
+    orbiter_attitude (dicts), aero (dict), energy (K,)."""
+    params = params_of(system_or_params)
+    k = kinematics(params, y, t)
+    ip, op = rod_angles(params, y, t, unwrap=unwrap, kin=k)
+    return {
+        "elements": cm_elements(params, y, t, kin=k).as_dict(),
+        "altitudes": altitudes(params, y, t, kin=k),
+        "tensions": spring_tensions(params, y),
+        "rod_in_plane": ip,
+        "rod_out_of_plane": op,
+        "probe_attitude": attitude(params, y, t, "probe", unwrap=unwrap, kin=k),
+        "orbiter_attitude": attitude(params, y, t, "orbiter", unwrap=unwrap, kin=k),
+        "aero": aero_loads(params, y, t, kin=k),
+        "energy": energy(system_or_params, y, t, kin=k),
+    }

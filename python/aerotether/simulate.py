@@ -1,0 +1,406 @@
+"""Integrate the tether equations of motion with scipy's ODE solvers.
+
+``simulate(system, y0, t_span, ...)`` advances ``dy/dt = system.rhs(t, y)``
+(SPEC §3 state, SI units) with the same solver classes, step control and
+event location as ``scipy.integrate.solve_ivp`` (``DOP853``, ``RK45``,
+``RK23``, ``Radau``, ``BDF``, ``LSODA``), driven step by step here so that
+
+* a failure mid-way (solver status −1, or an exception such as
+  :class:`~aerotether.errors.ModelError` raised by ``rhs``) keeps every
+  accepted step: it raises :class:`~aerotether.errors.IntegrationError`
+  whose ``.trajectory`` holds the partial :class:`Trajectory`;
+* a progress bar can follow the steps;
+* built-in events are available (times in s, altitudes in m):
+
+  ``impact_probe``, ``impact_orbiter``, ``impact_tether``
+      a body (probe c.m., orbiter c.m., lowest rod mass point) reaches the
+      surface (altitude 0, descending). Terminal.
+  ``atmosphere_exit``
+      the system c.m. rises through ``atmosphere_top`` (an upward crossing,
+      so it was inside before and its radial velocity is > 0).  Recorded;
+      terminal when ``stop_on_exit``.  Only with an atmosphere.
+  ``tension_limit``
+      the largest spring tension rises above ``tension_limit`` (N).
+      Recorded, never terminal.
+
+User events follow scipy's protocol: ``event(t, y) -> float`` with optional
+attributes ``terminal`` (bool or a count) and ``direction``.  They are named
+by ``__name__`` (or ``event_<k>``).
+"""
+
+from __future__ import annotations
+
+import sys
+from typing import Any, Callable, Sequence
+
+import numpy as np
+from scipy import integrate
+from scipy.optimize import brentq
+
+from aerotether.errors import IntegrationError, ModelError
+from aerotether.kinematics import kinematics, n_coords, n_rods, params_of
+from aerotether.trajectory import Trajectory, state_labels
+
+__all__ = ["simulate", "default_atol", "atmosphere_top", "METHODS"]
+
+METHODS = {
+    "RK23": integrate.RK23, "RK45": integrate.RK45, "DOP853": integrate.DOP853,
+    "Radau": integrate.Radau, "BDF": integrate.BDF, "LSODA": integrate.LSODA,
+}
+_EPS = np.finfo(float).eps
+#: density (kg/m³) below which the atmosphere is taken as negligible for the
+#: default ``atmosphere_top``.
+RHO_NEGLIGIBLE = 1e-12
+
+
+def default_atol(params, rtol: float) -> np.ndarray:
+    """Per-component absolute tolerance ``rtol × scale``.
+
+    Scales: R_p → planet radius (m); every angle → 1 rad; x_i → 1e-4 ·
+    (y_i + u_i) (m, a strain of 1e-4); Ṙ_p → circular speed at the surface
+    √(mu/radius) (m/s); angle rates → surface orbital rate √(mu/radius³)
+    (rad/s); ẋ_i → x scale × √(k_i/m_i) (m/s, the axial mode).
+    """
+    params = params_of(params)
+    n, N = n_coords(params), n_rods(params)
+    mu, R = float(params["planet"]["mu"]), float(params["planet"]["radius"])
+    n0 = np.sqrt(mu / R**3)
+    q = np.ones(n)
+    qd = np.full(n, n0)
+    q[0], qd[0] = R, np.sqrt(mu / R)
+    for i, s in enumerate(params["tether"]["segments"]):
+        xs = 1e-4 * (float(s["length"]) + float(s["unstretched"]))
+        q[8 + 3 * i] = xs
+        qd[8 + 3 * i] = xs * max(np.sqrt(float(s["stiffness"]) / float(s["mass"])), n0)
+    return rtol * np.concatenate([q, qd])
+
+
+def atmosphere_top(params, rho_negligible: float = RHO_NEGLIGIBLE) -> float | None:
+    """Altitude (m) where the exponential density falls to ``rho_negligible``
+    (kg/m³): ``h_ref + H ln(rho_ref / rho_negligible)``; None in vacuum."""
+    atm = params_of(params).get("atmosphere")
+    if not atm:
+        return None
+    return float(atm["h_ref"]) + float(atm["scale_height"]) * np.log(
+        float(atm["rho_ref"]) / rho_negligible)
+
+
+class _Event:
+    def __init__(self, fn, name, terminal, direction, builtin=False):
+        self.fn, self.name, self.builtin = fn, name, builtin
+        self.max_count = int(terminal) if terminal is not None and terminal is not False else 0
+        self.direction = float(direction or 0.0)
+        self.times: list[float] = []
+        self.states: list[np.ndarray] = []
+
+    def __call__(self, t, y):
+        return float(self.fn(t, y))
+
+
+class _KinCache:
+    """One kinematics evaluation shared by the built-in events at a state."""
+
+    def __init__(self, params):
+        self.params, self.key, self.value = params, None, None
+
+    def __call__(self, t, y):
+        key = (float(t), y.tobytes())
+        if key != self.key:
+            self.key, self.value = key, kinematics(self.params, y, t)
+        return self.value
+
+
+def _builtin_events(params, stop_on_exit, tension_limit, top):
+    R = float(params["planet"]["radius"])
+    cache = _KinCache(params)
+    segs = params["tether"]["segments"]
+    n = n_coords(params)
+    ix = 8 + 3 * np.arange(len(segs))
+    k = np.array([float(s["stiffness"]) for s in segs])
+    c = np.array([float(s["damping"]) for s in segs])
+    evs = [
+        _Event(lambda t, y: y[0] - R, "impact_probe", True, -1, True),
+        _Event(lambda t, y: np.linalg.norm(cache(t, y).orbiter_r) - R, "impact_orbiter",
+               True, -1, True),
+        _Event(lambda t, y: np.min(np.linalg.norm(cache(t, y).rod_points_r, axis=-1)) - R,
+               "impact_tether", True, -1, True),
+    ]
+    if top is not None:
+        evs.append(_Event(lambda t, y: np.linalg.norm(cache(t, y).cm_r) - R - top,
+                          "atmosphere_exit", bool(stop_on_exit), +1, True))
+    if tension_limit is not None:
+        lim = float(tension_limit)
+        evs.append(_Event(lambda t, y: np.max(k * y[ix] + c * y[n + ix]) - lim,
+                          "tension_limit", False, +1, True))
+    return evs
+
+
+def _user_events(events, taken):
+    if events is None:
+        return []
+    if callable(events):
+        events = [events]
+    out = []
+    for j, fn in enumerate(events):
+        if not callable(fn):
+            raise TypeError(f"events[{j}] is not callable")
+        name = getattr(fn, "__name__", None) or f"event_{j}"
+        if name == "<lambda>" or name in taken:
+            name = f"event_{j}"
+        taken.add(name)
+        out.append(_Event(fn, name, getattr(fn, "terminal", False),
+                          getattr(fn, "direction", 0.0)))
+    return out
+
+
+class _Progress:
+    def __init__(self, enabled, t0, t1):
+        self.bar, self.t0, self.span, self.last = None, t0, abs(t1 - t0) or 1.0, -1
+        self.enabled = enabled
+        if not enabled:
+            return
+        try:
+            from tqdm.auto import tqdm
+            self.bar = tqdm(total=self.span, unit="s", desc="simulate", leave=True)
+            self.pos = 0.0
+        except ImportError:
+            self.bar = None
+
+    def update(self, t):
+        if not self.enabled:
+            return
+        done = min(abs(t - self.t0), self.span)
+        if self.bar is not None:
+            self.bar.update(done - self.pos)
+            self.pos = done
+        else:
+            pct = int(100 * done / self.span)
+            if pct != self.last:
+                self.last = pct
+                sys.stderr.write(f"\rsimulate: t = {t:.6g} s ({pct:3d}%)")
+                sys.stderr.flush()
+
+    def close(self):
+        if not self.enabled:
+            return
+        if self.bar is not None:
+            self.bar.close()
+        else:
+            sys.stderr.write("\n")
+
+
+def _run_rust(*args, **kwargs):  # hook for the Rust integrator (rust/integrate/)
+    raise NotImplementedError(
+        "engine='rust' is not available yet: the Rust integrator is not exposed to Python. "
+        "Use engine='scipy' (the default).")
+
+
+def simulate(
+    system: Any,
+    y0,
+    t_span: Sequence[float],
+    method: str = "DOP853",
+    rtol: float = 1e-9,
+    atol=None,
+    events: Callable | Sequence[Callable] | None = None,
+    n_output: int | None = None,
+    max_step: float = np.inf,
+    engine: str = "scipy",
+    progress: bool = False,
+    stop_on_exit: bool = False,
+    tension_limit: float | None = None,
+    *,
+    t_eval=None,
+    atmosphere_top_altitude: float | None = None,
+    builtin_events: bool = True,
+    first_step: float | None = None,
+) -> Trajectory:
+    """Integrate ``system.rhs`` from ``y0`` over ``t_span = (t0, t1)`` (s).
+
+    Parameters
+    ----------
+    system : object with ``rhs(t, y)`` and the canonical params (``to_dict()``
+        or ``params``): :class:`aerotether.System`, ``aerotether.reference.System``.
+    y0 : initial state (2n,), SPEC §3 (see :func:`aerotether.initial.initial_state`).
+    method : scipy solver name (``METHODS``).
+    rtol : relative tolerance.  atol : absolute tolerance, scalar or (2n,);
+        None → :func:`default_atol` (rtol × a scale per component).
+    events : user event function(s), scipy protocol (module doc).
+    n_output : if given, output on ``n_output`` equally spaced times over
+        t_span (dense output), else at every accepted step.  ``t_eval``
+        gives explicit output times instead.  A terminal event's time and
+        state is always the last sample.
+    max_step : s.  first_step : s or None (solver's choice).
+    engine : "scipy" (default) or "rust" (not available yet:
+        NotImplementedError).
+    progress : show a progress bar (tqdm if installed, else a stderr line).
+    stop_on_exit : make ``atmosphere_exit`` terminal.
+    tension_limit : N; records ``tension_limit`` events when any spring's
+        tension rises above it.
+    atmosphere_top_altitude : m; the ``atmosphere_exit`` threshold on the
+        c.m. altitude; None → :func:`atmosphere_top` (density 1e-12 kg/m³).
+    builtin_events : False switches all built-in events off.
+
+    Returns
+    -------
+    Trajectory with ``status`` 0 (reached t1) or 1 (terminal event), the
+    events (name → times, s; ``event_states`` name → states).
+
+    Raises
+    ------
+    IntegrationError : the solver failed or ``rhs`` raised; ``.trajectory``
+        is the partial result (status −1) up to the last accepted step.
+    NotImplementedError : engine="rust".
+    """
+    if engine == "rust":
+        return _run_rust(system, y0, t_span)
+    if engine != "scipy":
+        raise ValueError(f"engine must be 'scipy' or 'rust', got {engine!r}")
+    if method not in METHODS:
+        raise ValueError(f"method must be one of {sorted(METHODS)}, got {method!r}")
+    params = params_of(system)
+    n = n_coords(params)
+    y0 = np.array(y0, dtype=float).reshape(-1)
+    if y0.size != 2 * n:
+        raise ModelError(f"y0: expected {2 * n} entries for N = {n_rods(params)} rods, "
+                         f"got {y0.size}")
+    t0, t1 = (float(v) for v in t_span)
+    if atol is None:
+        atol = default_atol(params, rtol)
+    top = atmosphere_top_altitude if atmosphere_top_altitude is not None else (
+        atmosphere_top(params))
+    evs = _builtin_events(params, stop_on_exit, tension_limit, top) if builtin_events else []
+    evs += _user_events(events, {e.name for e in evs})
+
+    counts = {"nfev": 0}
+    rhs = system.rhs
+
+    def fun(t, y):
+        counts["nfev"] += 1
+        return rhs(t, y)
+
+    if t_eval is not None:
+        grid = np.asarray(t_eval, dtype=float)
+    elif n_output is not None:
+        grid = np.linspace(t0, t1, int(n_output))
+    else:
+        grid = None
+    sgn = 1.0 if t1 >= t0 else -1.0
+
+    ts, ys = [], []
+    gi = 0  # next grid index
+
+    def emit_grid(sol, t_hi, inclusive=True):
+        nonlocal gi
+        while gi < grid.size and (sgn * (grid[gi] - t_hi) < 0 or
+                                  (inclusive and grid[gi] == t_hi)):
+            ts.append(grid[gi])
+            ys.append(np.asarray(sol(grid[gi]), dtype=float))
+            gi += 1
+
+    if grid is None or (grid.size and grid[0] == t0):
+        ts.append(t0)
+        ys.append(y0.copy())
+        if grid is not None:
+            gi = 1
+
+    settings = dict(method=method, rtol=rtol, atol=np.broadcast_to(atol, (2 * n,)).tolist(),
+                    max_step=max_step if np.isfinite(max_step) else "inf", engine=engine,
+                    t_span=[t0, t1], n_output=n_output, stop_on_exit=stop_on_exit,
+                    tension_limit=tension_limit, atmosphere_top=top,
+                    events=[e.name for e in evs], state_labels=state_labels(n_rods(params)))
+
+    def result(status, message):
+        settings.update(nfev=counts["nfev"], n_steps=n_steps,
+                        njev=getattr(solver, "njev", 0), nlu=getattr(solver, "nlu", 0))
+        Y = np.array(ys).T if ys else np.zeros((2 * n, 0))
+        return Trajectory(
+            t=np.array(ts), y=Y, params=dict(params), settings=settings, status=status,
+            message=message, events={e.name: np.array(e.times) for e in evs},
+            event_states={e.name: np.array(e.states).T.reshape(2 * n, -1) for e in evs},
+            system=system)
+
+    n_steps = 0
+    bar = _Progress(progress, t0, t1)
+    solver = None
+    try:
+        try:
+            solver = METHODS[method](fun, t0, y0, t1, rtol=rtol, atol=atol, max_step=max_step,
+                                     first_step=first_step)
+            g = np.array([e(t0, y0) for e in evs])
+        except Exception as exc:
+            raise IntegrationError(f"integration could not start at t = {t0} s: {exc}",
+                                   result(-1, str(exc))) from exc
+        status, message = None, ""
+        while status is None:
+            t_old = solver.t
+            try:
+                msg = solver.step()
+            except Exception as exc:
+                # every accepted step is in ts/ys; add the last one if output is on a grid
+                if grid is not None and (not ts or ts[-1] != solver.t):
+                    ts.append(solver.t)
+                    ys.append(solver.y.copy())
+                raise IntegrationError(
+                    f"integration failed at t = {solver.t:.9g} s: "
+                    f"{type(exc).__name__}: {exc}", result(-1, str(exc))) from exc
+            if solver.status == "failed":
+                if grid is not None and (not ts or ts[-1] != solver.t):
+                    ts.append(solver.t)
+                    ys.append(solver.y.copy())
+                raise IntegrationError(f"integration failed at t = {solver.t:.9g} s: {msg}",
+                                       result(-1, str(msg)))
+            n_steps += 1
+            t_new, y_new = solver.t, solver.y
+            sol = None
+            t_stop = None
+            if evs:
+                g_new = np.array([e(t_new, y_new) for e in evs])
+                up = (g <= 0) & (g_new >= 0)
+                down = (g >= 0) & (g_new <= 0)
+                d = np.array([e.direction for e in evs])
+                active = np.nonzero((up & (d > 0)) | (down & (d < 0)) | ((up | down) & (d == 0)))[0]
+                if active.size:
+                    sol = solver.dense_output()
+                    roots = []
+                    for j in active:
+                        ev = evs[j]
+                        tr = brentq(lambda s: ev(s, sol(s)), t_old, t_new,
+                                    xtol=4 * _EPS, rtol=4 * _EPS)
+                        roots.append((sgn * tr, j, tr))
+                    for _, j, tr in sorted(roots):
+                        ev = evs[j]
+                        ev.times.append(tr)
+                        ev.states.append(np.asarray(sol(tr), dtype=float))
+                        if ev.max_count and len(ev.times) >= ev.max_count:
+                            t_stop = tr
+                            message = f"terminal event '{ev.name}' at t = {tr:.9g} s"
+                            break
+                    if t_stop is not None:  # drop later roots of this step
+                        for _, j, tr in sorted(roots):
+                            e = evs[j]
+                            while e.times and sgn * (e.times[-1] - t_stop) > 0:
+                                e.times.pop()
+                                e.states.pop()
+                g = g_new
+            if t_stop is not None:
+                if grid is not None:
+                    emit_grid(sol, t_stop, inclusive=False)
+                ts.append(t_stop)
+                ys.append(np.asarray(sol(t_stop), dtype=float))
+                status = 1
+            else:
+                if grid is not None:
+                    if sol is None and gi < grid.size and sgn * (grid[gi] - t_new) <= 0:
+                        sol = solver.dense_output()
+                    if sol is not None:
+                        emit_grid(sol, t_new)
+                else:
+                    ts.append(t_new)
+                    ys.append(y_new.copy())
+                if solver.status == "finished":
+                    status, message = 0, "reached the end of t_span"
+            bar.update(ts[-1] if t_stop is not None else t_new)
+    finally:
+        bar.close()
+    return result(status, message)

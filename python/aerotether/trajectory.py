@@ -1,0 +1,286 @@
+"""A computed trajectory: times, states, the model it came from, and files.
+
+``Trajectory`` holds ``t`` (K,) in s, ``y`` (2n, K) in the SPEC §3 layout
+(SI: m, rad, m/s, rad/s), the canonical params dict, the integrator
+settings, the solver status/message and the events (name -> times, s).
+``.analysis`` gives the derived quantities of :mod:`aerotether.analysis`
+(computed on first use, cached).
+
+Files: NetCDF-3 (``scipy.io.netcdf_file``; no extra dependency, readable by
+ncdump, xarray, netCDF4).  Layout:
+
+* dimension ``time`` (K); variable ``time`` (s);
+* one variable per state entry, named by its label (``R_p``, ``phi1``, …,
+  ``x_1_dot``), each with ``units`` and ``long_name``;
+* per event ``event_<name>`` over dimension ``n_event_<name>`` (s);
+* global attributes: ``title``, ``Conventions``, ``state_labels`` (JSON
+  list), ``params`` / ``settings`` / ``events`` / ``event_names`` (JSON),
+  ``status``, ``message``, ``aerotether_version``.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from dataclasses import dataclass, field
+from functools import cached_property
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from aerotether import analysis as _an
+from aerotether.kinematics import kinematics, n_coords, n_rods
+
+__all__ = ["Trajectory", "state_labels", "state_units"]
+
+
+def state_labels(N: int) -> list[str]:
+    """State labels (docs/dev-interfaces.md): q names, then the same + ``_dot``."""
+    q = ["R_p", "phi1", "phi2", "alpha_p1", "alpha_p2", "alpha_p3"]
+    for i in range(1, N + 1):
+        q += [f"alpha_{i}_1", f"alpha_{i}_2", f"x_{i}"]
+    q += ["alpha_o1", "alpha_o2", "alpha_o3"]
+    return q + [f"{s}_dot" for s in q]
+
+
+def state_units(N: int) -> list[str]:
+    """SI units of each state entry."""
+    q = ["m", "rad", "rad", "rad", "rad", "rad"] + ["rad", "rad", "m"] * N + ["rad"] * 3
+    return q + [{"m": "m/s", "rad": "rad/s"}[u] for u in q]
+
+
+_LONG = {
+    "R_p": "probe c.m. distance from the planet centre",
+    "phi1": "probe longitude angle phi1 (inertial)",
+    "phi2": "probe angle phi2 (= -latitude)",
+    "alpha_p": "probe 3-2-1 attitude angle {k} relative to the p frame",
+    "alpha_o": "orbiter 3-2-1 attitude angle {k} relative to the p frame",
+}
+
+
+def _long_name(label: str) -> str:
+    dot = label.endswith("_dot")
+    base = label[:-4] if dot else label
+    if base in _LONG:
+        s = _LONG[base]
+    elif m := re.fullmatch(r"alpha_([po])(\d)", base):
+        s = _LONG["alpha_" + m.group(1)].format(k=m.group(2))
+    elif m := re.fullmatch(r"alpha_(\d+)_(\d)", base):
+        s = f"rod {m.group(1)} angle alpha_{m.group(2)} relative to the p frame"
+    elif m := re.fullmatch(r"x_(\d+)", base):
+        s = f"stretch of spring {m.group(1)}"
+    else:  # pragma: no cover
+        s = base
+    return f"rate of {s}" if dot else s
+
+
+class _Analysis:
+    """Derived quantities of a trajectory (see :mod:`aerotether.analysis`);
+    each computed once and cached.  Arrays have time on the last axis."""
+
+    def __init__(self, traj: "Trajectory", system=None):
+        self._t = traj
+        self._system = system
+
+    @cached_property
+    def kinematics(self):
+        """:class:`aerotether.kinematics.Kinematics` over the trajectory."""
+        return kinematics(self._t.params, self._t.y, self._t.t)
+
+    def _args(self):
+        return self._t.params, self._t.y, self._t.t
+
+    @cached_property
+    def elements(self):
+        """Osculating elements of the system c.m. (m, rad, J/kg)."""
+        return _an.cm_elements(*self._args(), kin=self.kinematics)
+
+    @cached_property
+    def altitudes(self) -> dict:
+        """Altitudes (m): probe, orbiter, cm, tether_min."""
+        return _an.altitudes(*self._args(), kin=self.kinematics)
+
+    @property
+    def altitude_probe(self):
+        return self.altitudes["probe"]
+
+    @property
+    def altitude_orbiter(self):
+        return self.altitudes["orbiter"]
+
+    @cached_property
+    def tensions(self):
+        """Spring tensions k x + c ẋ (N), (N_rods, K)."""
+        return _an.spring_tensions(self._t.params, self._t.y)
+
+    @cached_property
+    def rod_angles(self):
+        """(in_plane, out_of_plane) (rad), (N, K), in-plane unwrapped in time."""
+        return _an.rod_angles(*self._args(), unwrap=True, kin=self.kinematics)
+
+    def attitude(self, body="probe") -> dict:
+        """Attitude angles of 'probe' or 'orbiter' (rad), unwrapped."""
+        return _an.attitude(*self._args(), body=body, unwrap=True, kin=self.kinematics)
+
+    @cached_property
+    def aero(self) -> dict:
+        """Density (kg/m³), wind (m/s), q (Pa), ρv³ (kg/s³) at probe and orbiter."""
+        return _an.aero_loads(*self._args(), kin=self.kinematics)
+
+    @cached_property
+    def energy(self):
+        """T + V (J) per sample (``system.energy`` when the System is known)."""
+        src = self._system if self._system is not None else self._t.params
+        return _an.energy(src, self._t.y, self._t.t, kin=self.kinematics)
+
+
+@dataclass
+class Trajectory:
+    """Result of :func:`aerotether.simulate.simulate` (or loaded from a file).
+
+    t : (K,) s.  y : (2n, K), SPEC §3 layout, SI.  params : canonical dict.
+    settings : integrator settings (JSON-able).  status : 0 finished,
+    1 stopped by a terminal event, -1 failed.  message : solver text.
+    events : name -> array of times (s).  event_states : name -> (2n, m).
+    """
+
+    t: np.ndarray
+    y: np.ndarray
+    params: dict
+    settings: dict = field(default_factory=dict)
+    status: int = 0
+    message: str = ""
+    events: dict = field(default_factory=dict)
+    event_states: dict = field(default_factory=dict)
+    system: Any = field(default=None, repr=False, compare=False)
+
+    def __post_init__(self):
+        self.t = np.asarray(self.t, dtype=float).reshape(-1)
+        self.y = np.asarray(self.y, dtype=float)
+        if self.y.ndim == 1:
+            self.y = self.y[:, None]
+        n = n_coords(self.params)
+        if self.y.shape != (2 * n, self.t.size):
+            raise ValueError(f"y must be (2n, K) = ({2 * n}, {self.t.size}), got {self.y.shape}")
+        self.events = {k: np.asarray(v, dtype=float).reshape(-1) for k, v in self.events.items()}
+        self.event_states = {k: np.asarray(v, dtype=float).reshape(2 * n, -1)
+                             for k, v in self.event_states.items()}
+
+    # ------------------------------------------------------------------
+    @property
+    def n_rods(self) -> int:
+        return n_rods(self.params)
+
+    @property
+    def state_labels(self) -> list[str]:
+        return state_labels(self.n_rods)
+
+    def __len__(self) -> int:
+        return self.t.size
+
+    @property
+    def y_final(self) -> np.ndarray:
+        return self.y[:, -1].copy()
+
+    def __getitem__(self, label: str) -> np.ndarray:
+        """The time series of one state entry, by label (e.g. ``"x_2"``)."""
+        return self.y[self.state_labels.index(label)]
+
+    @cached_property
+    def analysis(self) -> _Analysis:
+        """Derived quantities (see :class:`_Analysis`)."""
+        return _Analysis(self, self.system)
+
+    # ------------------------------------------------------------------
+    def save(self, path: str | Path) -> None:
+        """Write a self-describing NetCDF-3 file (module doc)."""
+        from scipy.io import netcdf_file
+
+        from aerotether import __version__
+
+        labels = self.state_labels
+        units = state_units(self.n_rods)
+        with netcdf_file(str(path), "w", version=2) as f:
+            f.title = "aerotether trajectory (Biswell et al. 1998 hinged-rod tether model)"
+            f.Conventions = "CF-1.8"
+            f.aerotether_version = __version__
+            f.state_labels = json.dumps(labels)
+            f.params = json.dumps(self.params)
+            f.settings = json.dumps(self.settings, default=_json_default)
+            f.status = np.int32(self.status)
+            f.message = self.message or " "
+            f.event_names = json.dumps(list(self.events))
+            f.createDimension("time", self.t.size)
+            v = f.createVariable("time", "d", ("time",))
+            v[:] = self.t
+            v.units, v.long_name = "s", "time"
+            for j, (lab, u) in enumerate(zip(labels, units)):
+                v = f.createVariable(lab, "d", ("time",))
+                v[:] = self.y[j]
+                v.units, v.long_name = u, _long_name(lab)
+            for k, (name, times) in enumerate(self.events.items()):
+                if times.size == 0:  # a size-0 NetCDF-3 dimension would be the record one
+                    continue
+                dim = f"n_event_{k}"
+                f.createDimension(dim, times.size)
+                v = f.createVariable(f"event_{k}", "d", (dim,))
+                v[:] = times
+                v.units, v.long_name = "s", f"times of event '{name}'"
+                if name in self.event_states and times.size:
+                    if "state" not in f.dimensions:
+                        f.createDimension("state", len(labels))
+                    v2 = f.createVariable(f"event_{k}_state", "d", ("state", dim))
+                    v2[:] = self.event_states[name]
+                    v2.units, v2.long_name = "SI (see state_labels)", f"states at event '{name}'"
+
+    @classmethod
+    def load(cls, path: str | Path) -> "Trajectory":
+        """Read a file written by :meth:`save`."""
+        from scipy.io import netcdf_file
+
+        with netcdf_file(str(path), "r", mmap=False) as f:
+            a = f._attributes
+            text = lambda key: a[key].decode() if isinstance(a[key], bytes) else str(a[key])  # noqa: E731
+            labels = json.loads(text("state_labels"))
+            t = np.array(f.variables["time"][:], dtype=float)
+            y = np.array([np.array(f.variables[lab][:], dtype=float) for lab in labels])
+            if t.size == 0:
+                y = np.zeros((len(labels), 0))
+            names = json.loads(text("event_names"))
+            events, states = {}, {}
+            for k, name in enumerate(names):
+                var = f.variables.get(f"event_{k}")
+                events[name] = np.array(var[:], dtype=float) if var is not None else np.zeros(0)
+                sv = f.variables.get(f"event_{k}_state")
+                if sv is not None:
+                    states[name] = np.array(sv[:], dtype=float)
+            msg = text("message")
+            return cls(t=t, y=y, params=json.loads(text("params")),
+                       settings=json.loads(text("settings")), status=int(a["status"]),
+                       message="" if msg == " " else msg, events=events, event_states=states)
+
+    def to_dataframe(self):
+        """A pandas DataFrame indexed by time (s), one column per state label
+        (plus ``alt_probe``, ``alt_orbiter`` in m, ``tension_i`` in N).
+        Needs pandas (``pip install aerotether[data]``)."""
+        try:
+            import pandas as pd
+        except ImportError as exc:  # pragma: no cover - depends on environment
+            raise ImportError(
+                "Trajectory.to_dataframe needs pandas: pip install pandas "
+                "(or aerotether[data])") from exc
+        data = {lab: self.y[j] for j, lab in enumerate(self.state_labels)}
+        data["alt_probe"] = self.analysis.altitude_probe
+        data["alt_orbiter"] = self.analysis.altitude_orbiter
+        for i, tens in enumerate(np.atleast_2d(self.analysis.tensions), start=1):
+            data[f"tension_{i}"] = tens
+        return pd.DataFrame(data, index=pd.Index(self.t, name="t"))
+
+
+def _json_default(o):
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    if isinstance(o, (np.floating, np.integer)):
+        return o.item()
+    return str(o)

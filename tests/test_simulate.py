@@ -1,0 +1,210 @@
+"""simulate() and Trajectory: events, failures, output grids, files.
+
+Mechanics tests use a stand-in system whose rhs has a closed-form solution
+(radial free fall, uniform motion); physics tests with the real model are
+in the second half (skipped until a System can be built)."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from test_kinematics import MARS_MU, MARS_R, make_params
+
+from aerotether.errors import IntegrationError, ModelError
+from aerotether.kinematics import kinematics, n_coords
+from aerotether.simulate import atmosphere_top, default_atol, simulate
+from aerotether.trajectory import Trajectory
+
+
+class FreeFall:
+    """Stand-in: only R_p moves, R̈_p = -mu/R_p² (the tether rides along
+    rigidly in the p frame).  Optionally raises below ``fail_below``."""
+
+    def __init__(self, params, fail_below=None, xdot=None):
+        self.params = params
+        self.n = n_coords(params)
+        self.state_size = 2 * self.n
+        self.fail_below = fail_below
+        self.calls = 0
+
+    def rhs(self, t, y):
+        self.calls += 1
+        if self.fail_below is not None and y[0] < self.fail_below:
+            raise ModelError("stand-in: R_p below the failure radius")
+        d = np.zeros_like(y)
+        d[: self.n] = y[self.n:]
+        d[self.n] = -MARS_MU / y[0] ** 2
+        return d
+
+
+def fall_time(R0, R, mu=MARS_MU):
+    """Radial free fall from rest at R0 to R (closed form)."""
+    x = R / R0
+    return np.sqrt(R0**3 / (2 * mu)) * (np.sqrt(x * (1 - x)) + np.arccos(np.sqrt(x)))
+
+
+def vertical_state(params, R0, Rdot=0.0, x=0.0, xdot=0.0):
+    n = n_coords(params)
+    y = np.zeros(2 * n)
+    y[0], y[n] = R0, Rdot
+    y[8::3][: (n - 9) // 3] = x
+    y[n + 8: 2 * n - 3: 3] = xdot
+    return y
+
+
+def test_impact_event_time_matches_free_fall():
+    params = make_params(N=2, atmosphere=False, attach=False)
+    sys_ = FreeFall(params)
+    R0 = MARS_R + 100e3
+    y0 = vertical_state(params, R0)
+    tr = simulate(sys_, y0, (0.0, 1e4), rtol=1e-11)
+    assert tr.status == 1 and "impact_probe" in tr.message
+    t_hit = fall_time(R0, MARS_R)
+    assert tr.events["impact_probe"][0] == pytest.approx(t_hit, rel=1e-9)
+    assert tr.t[-1] == tr.events["impact_probe"][0]
+    assert tr.y[0, -1] == pytest.approx(MARS_R, abs=1e-3)
+    # the orbiter is ~21 km above the probe: it does not reach the ground
+    assert tr.events["impact_orbiter"].size == 0
+    assert tr.event_states["impact_probe"].shape == (2 * n_coords(params), 1)
+
+
+def test_failure_keeps_the_partial_trajectory():
+    params = make_params(N=1, atmosphere=False)
+    R0, R_fail = MARS_R + 100e3, MARS_R + 50e3
+    sys_ = FreeFall(params, fail_below=R_fail)
+    with pytest.raises(IntegrationError, match="failed at t") as info:
+        simulate(sys_, vertical_state(params, R0), (0.0, 1e4), rtol=1e-10, max_step=2.0)
+    tr = info.value.trajectory
+    assert isinstance(tr, Trajectory) and tr.status == -1
+    assert tr.t.size > 50 and tr.y[0, -1] >= R_fail
+    # the last accepted step is within one max_step of where the rhs fails
+    assert fall_time(R0, R_fail) - 2.0 <= tr.t[-1] <= fall_time(R0, R_fail)
+    # and the partial states are right (closed form t(R) at the last sample)
+    assert tr.t[-1] == pytest.approx(fall_time(R0, tr.y[0, -1]), rel=1e-8)
+
+
+def test_output_grid_and_user_events():
+    params = make_params(N=1, atmosphere=False)
+    sys_ = FreeFall(params)
+    R0 = MARS_R + 100e3
+    R_mark = MARS_R + 60e3
+
+    def below_60km(t, y):
+        return y[0] - R_mark
+
+    below_60km.terminal = False
+    below_60km.direction = -1
+
+    def count_two(t, y):  # crosses zero twice on the way down; stop at the 2nd
+        return np.cos((y[0] - MARS_R) / 20e3 * np.pi)
+
+    count_two.terminal = 2
+    tr = simulate(sys_, vertical_state(params, R0), (0.0, 300.0), n_output=31,
+                  events=[below_60km, count_two], rtol=1e-11)
+    # cos(h π / 20 km) = 0 at h = 90, 70 km (then 50 km): the 2nd stops it
+    t70 = fall_time(R0, MARS_R + 70e3)
+    assert tr.status == 1 and tr.t[-1] == pytest.approx(t70, rel=1e-9)
+    assert tr.events["count_two"] == pytest.approx([fall_time(R0, MARS_R + 90e3), t70], rel=1e-9)
+    assert tr.events["below_60km"].size == 0  # not reached before the stop
+    grid = np.linspace(0, 300, 31)
+    k = np.searchsorted(grid, t70)
+    assert np.array_equal(tr.t[:-1], grid[:k])
+    # grid values from dense output agree with the closed form
+    for t, R in zip(tr.t[1:-1], tr.y[0, 1:-1]):
+        assert fall_time(R0, R) == pytest.approx(t, rel=1e-8)
+    tr2 = simulate(sys_, vertical_state(params, R0), (0.0, 300.0), events=below_60km)
+    assert tr2.events["below_60km"][0] == pytest.approx(fall_time(R0, R_mark), rel=1e-8)
+
+
+def test_atmosphere_exit_and_tension_events():
+    """Uniform motion: R_p = R0 + v t (no gravity), x = x0 + ẋ t."""
+    params = make_params(N=2, attach=False)
+    n = n_coords(params)
+
+    class Coast:
+        def __init__(self):
+            self.params = params
+
+        def rhs(self, t, y):
+            return np.concatenate([y[n:], np.zeros(n)])
+
+    top = atmosphere_top(params)
+    # ρ_ref exp(-(top - h_ref)/H) = 1e-12 kg/m³
+    atm = params["atmosphere"]
+    assert atm["rho_ref"] * np.exp(-(top - atm["h_ref"]) / atm["scale_height"]) == pytest.approx(1e-12)
+    R0, v = MARS_R + top - 30e3, 100.0  # c.m. starts ~ 30 km - 10.5 km below the top
+    y0 = vertical_state(params, R0, Rdot=v, x=1.0, xdot=0.01)
+    k = kinematics(params, y0)
+    h_cm0 = np.linalg.norm(k.cm_r) - MARS_R
+    climb = k.cm_v @ k.cm_r / np.linalg.norm(k.cm_r)  # constant: everything is linear in t
+    # rod 2 rides on x_1, the orbiter on x_1 + x_2: v + (m_2 ẋ + m_o 2ẋ) / M
+    assert climb == pytest.approx(v + (64.47 / 2 * 0.01 + 1000 * 0.02) / 2064.47, rel=1e-12)
+    seg = params["tether"]["segments"][0]
+    limit = seg["stiffness"] * 2.0  # x reaches 2 m at t = 100 s
+    tr = simulate(Coast(), y0, (0.0, 1000.0), tension_limit=limit, stop_on_exit=True)
+    assert tr.events["atmosphere_exit"][0] == pytest.approx((top - h_cm0) / climb, rel=1e-9)
+    assert tr.status == 1 and "atmosphere_exit" in tr.message
+    assert tr.events["tension_limit"] == pytest.approx([100.0], rel=1e-9)  # recorded, not terminal
+    tr = simulate(Coast(), y0, (0.0, 1000.0))
+    assert tr.status == 0 and tr.t[-1] == 1000.0
+    assert tr.events["atmosphere_exit"].size == 1 and "tension_limit" not in tr.events
+
+
+def test_default_atol_scales():
+    params = make_params(N=2)
+    a = default_atol(params, 1e-9)
+    n = n_coords(params)
+    assert a.shape == (2 * n,)
+    assert a[0] == pytest.approx(1e-9 * MARS_R)  # metres
+    assert a[1] == 1e-9  # radians
+    L = params["tether"]["segments"][0]["length"] + params["tether"]["segments"][0]["unstretched"]
+    assert a[8] == pytest.approx(1e-9 * 1e-4 * L)
+    assert a[n] == pytest.approx(1e-9 * np.sqrt(MARS_MU / MARS_R))
+
+
+def test_engine_and_argument_errors():
+    params = make_params(N=1, atmosphere=False)
+    y0 = vertical_state(params, MARS_R + 1e5)
+    with pytest.raises(NotImplementedError, match="engine='rust'"):
+        simulate(FreeFall(params), y0, (0, 1), engine="rust")
+    with pytest.raises(ValueError, match="method"):
+        simulate(FreeFall(params), y0, (0, 1), method="Euler")
+    with pytest.raises(ModelError, match="y0"):
+        simulate(FreeFall(params), y0[:-1], (0, 1))
+
+
+def test_progress_runs(capsys):
+    params = make_params(N=1, atmosphere=False)
+    tr = simulate(FreeFall(params), vertical_state(params, MARS_R + 1e5), (0, 10), progress=True)
+    assert tr.status == 0
+
+
+def test_save_load_round_trip(tmp_path):
+    params = make_params(N=2, atmosphere=False)
+    tr = simulate(FreeFall(params), vertical_state(params, MARS_R + 1e5), (0, 1000.0),
+                  n_output=50, rtol=1e-10)
+    path = tmp_path / "traj.nc"
+    tr.save(path)
+    back = Trajectory.load(path)
+    assert np.array_equal(back.t, tr.t) and np.array_equal(back.y, tr.y)
+    assert back.params == json.loads(json.dumps(params))
+    assert back.status == tr.status and back.message == tr.message
+    assert set(back.events) == set(tr.events)
+    for name in tr.events:
+        assert np.array_equal(back.events[name], tr.events[name])
+        assert np.array_equal(back.event_states.get(name, np.zeros((30, 0))),
+                              tr.event_states[name])
+    assert back.settings["rtol"] == 1e-10
+    # self-describing: units and long names on the variables
+    from scipy.io import netcdf_file
+    with netcdf_file(str(path), "r", mmap=False) as f:
+        assert f.variables["R_p"].units == b"m"
+        assert f.variables["x_2_dot"].units == b"m/s"
+        assert b"stretch of spring 2" in f.variables["x_2_dot"].long_name
+        assert f.variables["time"].units == b"s"
+    df = pytest.importorskip("pandas") and tr.to_dataframe()
+    assert list(df.index) == list(tr.t) and "alt_probe" in df and "tension_2" in df
+    assert np.allclose(df["alt_probe"], tr.y[0] - MARS_R)
