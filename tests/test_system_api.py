@@ -106,7 +106,7 @@ def test_rhs_returns_a_new_array(sys3):
 
 def test_rhs_is_the_bound_core_method(sys3):
     assert "rhs" in vars(sys3)  # instance attribute, no Python wrapper
-    assert not hasattr(sys3.rhs, "__wrapped__")
+    assert type(sys3.rhs).__name__ == "builtin_function_or_method"  # the Rust method itself
 
 
 @pytest.mark.parametrize("method", ["rhs", "mass_matrix", "energy", "spring_tensions"])
@@ -140,6 +140,18 @@ def test_other_methods_shapes(sys3):
     for i, s in enumerate(segs, start=1):
         x, xd = y[sys3.index(f"x_{i}")], y[sys3.index(f"x_{i}_dot")]
         assert t[i - 1] == pytest.approx(s["stiffness"] * x + s["damping"] * xd, rel=1e-12)
+
+
+def test_time_enters_energy_only_through_moving_attachments(sys3):
+    y = state(sys3)
+    # sys3 has fixed attachments: t is irrelevant.
+    assert sys3.energy(y, 100.0) == sys3.energy(y)
+    np.testing.assert_array_equal(sys3.mass_matrix(y, 100.0), sys3.mass_matrix(y))
+    raw = model()
+    raw["orbiter"]["attach_rate"] = [0.5, 0.0, 0.0]  # reeling out at 0.5 m/s
+    moving = System.from_dict(raw)
+    assert moving.energy(y, 100.0) != moving.energy(y, 0.0)
+    assert moving.energy(y) == moving.energy(y, 0.0)
 
 
 def test_bad_params_raise_model_error_before_the_core():

@@ -41,9 +41,10 @@ class System:
         the Rust method itself, bound as an instance attribute (no Python
         layer per call), so it can be handed straight to an integrator:
         ``scipy.integrate.solve_ivp(system.rhs, ...)``.
-    ``mass_matrix(y) -> ndarray (n, n)``
-        M(q), symmetric positive definite.
-    ``energy(y) -> float``
+    ``mass_matrix(y, t=0.0) -> ndarray (n, n)``
+        M(q, t), symmetric positive definite (t enters only through moving
+        attachments, ``attach_rate``).
+    ``energy(y, t=0.0) -> float``
         T + V in J (kinetic, gravitational and spring energy).
     ``spring_tensions(y) -> ndarray (N,)``
         k_i x_i + c_i xdot_i in N, spring 1 at the probe.
@@ -124,17 +125,29 @@ class System:
 
     # -- model evaluations --------------------------------------------------
 
-    def mass_matrix(self, y) -> np.ndarray:
-        """M(q) at state y, shape (n, n) (only q = y[:n] matters)."""
-        return self._core.mass_matrix(y)
+    def mass_matrix(self, y, t: float = 0.0) -> np.ndarray:
+        """M(q, t) at state y, shape (n, n).
 
-    def energy(self, y) -> float:
-        """Total energy T + V at state y, J."""
-        return self._core.energy(y)
+        Only q = y[:n] matters, and t only through moving attachments
+        (``attach_rate``, r(t) = attach + attach_rate t).
+        """
+        return self._core.mass_matrix(y, t)
+
+    def energy(self, y, t: float = 0.0) -> float:
+        """Total energy T + V at state y and time t [s] (t matters only with
+        moving attachments), J."""
+        return self._core.energy(y, t)
 
     def spring_tensions(self, y) -> np.ndarray:
         """Spring-damper tensions k_i x_i + c_i xdot_i at state y, N, shape (N,)."""
-        return self._core.spring_tensions(y)
+        out = self._core.spring_tensions(y)
+        # The core checks only the length here; keep the contract that every
+        # method rejects a non-finite state (cheap: this is not a hot path).
+        arr = np.asarray(y, dtype=float)
+        if not np.all(np.isfinite(arr)):
+            bad = [self._labels[k] for k in np.flatnonzero(~np.isfinite(arr))[:3]]
+            raise ModelError(f"y: non-finite entries ({', '.join(bad)}); give a finite state")
+        return out
 
     # -- display ------------------------------------------------------------
 
