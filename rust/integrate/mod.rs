@@ -1,1 +1,178 @@
-//! Whole-trajectory integrators (owned by the integrator work).
+//! Whole-trajectory ODE integration in Rust, with no Python in the loop.
+//!
+//! The integrator is DOP853 built to scipy's algorithm (`scipy.integrate.
+//! solve_ivp(method="DOP853")`, scipy 1.17): same tableau, initial step,
+//! error norm, step-size control, dense output and event location, so that a
+//! trajectory takes the same accepted steps and the same number of right-hand
+//! side evaluations as scipy on the same problem (to the last few ulps; see
+//! `tests/test_dop853.py`, which runs both side by side).
+//!
+//! Units are whatever the model uses (the tether model: SI, t in s).
+//!
+//! * [`OdeRhs`]: a model, `dy/dt = f(t, y)`, written into a caller's buffer.
+//! * [`Events`]: event functions `g_i(t, y)`, located where they cross zero.
+//! * [`Dop853`]: the stepper and its workspace (one per trajectory or per
+//!   thread; its step loop does not allocate).
+//! * [`solve_ivp`]: the driver of `scipy.integrate.solve_ivp`: t_eval,
+//!   events, terminal events, status and message.
+//! * [`toy`]: small test problems (Arenstorf orbit, van der Pol, Kepler).
+
+mod brent;
+mod dop853;
+mod numpy_order;
+mod solve;
+mod tableau;
+pub mod toy;
+
+pub use brent::{brentq, BrentError};
+pub use dop853::{Dop853, Dop853Dense, StepError, StepStatus};
+pub use solve::{solve_ivp, Solution, Status};
+
+use std::fmt;
+
+/// The right-hand side of `dy/dt = f(t, y)`.
+///
+/// `rhs` writes `f(t, y)` into `dydt` (same length as `y`, contents on entry
+/// unspecified). An `Err` stops the integration with status
+/// [`Status::Failed`]; everything computed before it is kept.
+pub trait OdeRhs {
+    type Error: fmt::Display;
+    fn rhs(&mut self, t: f64, y: &[f64], dydt: &mut [f64]) -> Result<(), Self::Error>;
+}
+
+impl<T: OdeRhs + ?Sized> OdeRhs for &mut T {
+    type Error = T::Error;
+    fn rhs(&mut self, t: f64, y: &[f64], dydt: &mut [f64]) -> Result<(), Self::Error> {
+        (**self).rhs(t, y, dydt)
+    }
+}
+
+/// How an event is detected and whether it stops the integration: the
+/// `direction` and `terminal` attributes of a solve_ivp event function.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EventSpec {
+    /// `> 0`: only zero crossings from negative to positive; `< 0`: only
+    /// positive to negative; `0`: both.
+    pub direction: f64,
+    /// Stop the integration at the `n`-th occurrence (`Some(1)` is
+    /// `terminal=True`); `None` never stops.
+    pub terminal: Option<u32>,
+}
+
+impl EventSpec {
+    pub const fn new(direction: f64, terminal: Option<u32>) -> Self {
+        Self { direction, terminal }
+    }
+}
+
+/// Event functions `g_i(t, y)`, `i < len()`. An event occurs where `g_i`
+/// changes sign within an accepted step; its time is found on the dense
+/// output by Brent's method (solve_ivp: `brentq`, xtol = rtol = 4 eps).
+pub trait Events {
+    fn len(&self) -> usize;
+    fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+    fn spec(&self, i: usize) -> EventSpec;
+    fn g(&mut self, i: usize, t: f64, y: &[f64]) -> f64;
+}
+
+/// No events.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct NoEvents;
+
+impl Events for NoEvents {
+    fn len(&self) -> usize {
+        0
+    }
+    fn spec(&self, _i: usize) -> EventSpec {
+        unreachable!("NoEvents has no events")
+    }
+    fn g(&mut self, _i: usize, _t: f64, _y: &[f64]) -> f64 {
+        unreachable!("NoEvents has no events")
+    }
+}
+
+/// Absolute tolerance: one value for all components or one per component.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Atol {
+    Scalar(f64),
+    Vector(Vec<f64>),
+}
+
+impl From<f64> for Atol {
+    fn from(a: f64) -> Self {
+        Atol::Scalar(a)
+    }
+}
+
+impl From<Vec<f64>> for Atol {
+    fn from(a: Vec<f64>) -> Self {
+        Atol::Vector(a)
+    }
+}
+
+/// Solver options, with solve_ivp's meaning and defaults.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Options {
+    /// Relative tolerance (raised to `100 eps` if smaller, as scipy does).
+    pub rtol: f64,
+    pub atol: Atol,
+    /// Largest allowed |step|; `f64::INFINITY` for none.
+    pub max_step: f64,
+    /// |first step|; `None` lets the solver choose (scipy's
+    /// `select_initial_step`).
+    pub first_step: Option<f64>,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Self { rtol: 1e-3, atol: Atol::Scalar(1e-6), max_step: f64::INFINITY, first_step: None }
+    }
+}
+
+/// An invalid problem or option, found before the first step (scipy raises
+/// `ValueError` for the same cases).
+#[derive(Clone, Debug, PartialEq)]
+pub enum SetupError {
+    /// `y0` has a NaN or infinite component.
+    NonFiniteY0,
+    /// A vector `atol` whose length is not `len(y0)`.
+    AtolShape { expected: usize, got: usize },
+    NegativeAtol,
+    MaxStepNotPositive(f64),
+    FirstStepNotPositive(f64),
+    FirstStepExceedsBounds { first_step: f64, interval: f64 },
+    NonFiniteTime,
+    TEvalOutsideSpan,
+    TEvalNotSorted,
+}
+
+impl fmt::Display for SetupError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            SetupError::NonFiniteY0 => {
+                write!(f, "All components of the initial state `y0` must be finite.")
+            }
+            SetupError::AtolShape { expected, got } => {
+                write!(f, "`atol` has wrong shape: expected {expected} components, got {got}.")
+            }
+            SetupError::NegativeAtol => write!(f, "`atol` must be positive."),
+            SetupError::MaxStepNotPositive(v) => {
+                write!(f, "`max_step` must be positive (got {v}).")
+            }
+            SetupError::FirstStepNotPositive(v) => {
+                write!(f, "`first_step` must be positive (got {v}).")
+            }
+            SetupError::FirstStepExceedsBounds { first_step, interval } => write!(
+                f,
+                "`first_step` exceeds bounds (first_step = {first_step}, |t1 - t0| = {interval})."
+            ),
+            SetupError::NonFiniteTime => write!(f, "`t_span` must be finite."),
+            SetupError::TEvalOutsideSpan => write!(f, "Values in `t_eval` are not within `t_span`."),
+            SetupError::TEvalNotSorted => write!(f, "Values in `t_eval` are not properly sorted."),
+        }
+    }
+}
+
+impl std::error::Error for SetupError {}
