@@ -366,7 +366,9 @@ def test_minimal_example_loads():
 
 
 def test_every_example_validates():
-    files = sorted(EXAMPLES.glob("*.toml"))
+    # Scenario and model files carry [planet]; sweep files (sweep_*.toml) name
+    # a base scenario instead and are checked by the sweep tests.
+    files = [p for p in sorted(EXAMPLES.glob("*.toml")) if not p.name.startswith("sweep")]
     assert files, "no examples"
     for path in files:
         validate(split_scenario(load_toml(path))[0])
