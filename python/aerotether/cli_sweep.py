@@ -1,0 +1,317 @@
+"""Command-line sweeps: ``aerotether sweep`` and ``aerotether plot-sweep``.
+
+``add_commands(subparsers)`` registers both on the main CLI's argparse
+subparsers; each sets ``func(args) -> exit code``.  ``python -m
+aerotether.cli_sweep ...`` runs them on their own.
+
+A sweep file (TOML)::
+
+    base = "mars"                 # the embedded Mars preset (mars_aerocapture), or
+    # base = "scenario.toml"      # a scenario file, relative to this file
+    # n_rods = 3                  # with base = "mars": rods of the preset
+    seed = 1                      # Monte Carlo seed (needed to resume)
+    n_samples = 100               # Monte Carlo members (with [samples])
+
+    [set]                         # fixed changes to the base, path = value
+    "simulation.t_end" = 900.0
+
+    [grid]                        # path = [values]: full Cartesian product
+    "initial.alpha0_deg" = [270.0, 280.7, 290.0]
+
+    [grid.linspace]               # path = [start, stop, num]
+    "orbit.r_periapsis" = [3.4678e6, 3.4778e6, 5]
+
+    [samples]                     # path = ["lognormal", mean, sigma] | ["uniform", lo, hi]
+    "atmosphere.rho_ref" = ["lognormal", -11.62, 0.1]   # | ["normal", mu, sd] | [values]
+
+Paths are those of :mod:`aerotether.sweep`; quote them (dotted bare keys
+would be read as nested tables, which are also accepted and joined back).
+
+Units: SI throughout (m, s, rad), except the ``*_deg`` paths (degrees).
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import math
+import sys
+from pathlib import Path
+from typing import Any, Mapping
+
+from aerotether.errors import ModelError
+
+__all__ = ["add_commands", "load_sweep_file", "corridor_map", "main"]
+
+_OUTCOME_COLOURS = {"captured": "#2ca02c", "escaped": "#1f77b4", "impact": "#d62728",
+                    "error": "#7f7f7f"}
+
+
+# ---------------------------------------------------------------------------
+# Sweep files
+# ---------------------------------------------------------------------------
+
+
+def _flatten(table: Mapping, prefix: str = "") -> dict:
+    """Nested TOML tables (from unquoted dotted keys) -> {dotted.path: value}."""
+    out = {}
+    for k, v in table.items():
+        p = f"{prefix}.{k}" if prefix else str(k)
+        if isinstance(v, Mapping):
+            out.update(_flatten(v, p))
+        else:
+            out[p] = v
+    return out
+
+
+def _linspace(path: str, spec) -> list[float]:
+    import numpy as np
+
+    if not (isinstance(spec, list) and len(spec) == 3):
+        raise ModelError(f"grid.linspace.{path}: give [start, stop, num], got {spec!r}")
+    start, stop, num = spec
+    if isinstance(num, bool) or not float(num).is_integer() or int(num) < 1:
+        raise ModelError(f"grid.linspace.{path}: num = {num!r}; give a whole number >= 1")
+    return [float(v) for v in np.linspace(float(start), float(stop), int(num))]
+
+
+def load_sweep_file(path) -> dict:
+    """Read a sweep TOML: ``{"base": Scenario, "grid", "samples", "n_samples", "seed"}``."""
+    from aerotether.params import load_toml
+    from aerotether.scenarios import Scenario, mars_aerocapture
+    from aerotether.sweep import member_scenario, scenario_spec
+
+    path = Path(path)
+    raw = load_toml(path)
+    allowed = {"base", "n_rods", "seed", "n_samples", "set", "grid", "samples", "name"}
+    for key in raw:
+        if key not in allowed:
+            import difflib
+
+            close = difflib.get_close_matches(key, sorted(allowed), n=1)
+            hint = f"; did you mean {close[0]!r}?" if close else f"; allowed: {sorted(allowed)}"
+            raise ModelError(f"{path}: {key}: unknown key{hint}")
+    base = raw.get("base")
+    if not isinstance(base, str):
+        raise ModelError(f"{path}: base: give \"mars\" or the path of a scenario TOML")
+    if base.lower() == "mars":
+        scn = mars_aerocapture(raw.get("n_rods", 3))
+    else:
+        if "n_rods" in raw:
+            raise ModelError(f"{path}: n_rods: only with base = \"mars\"; vary or [set] "
+                             "tether.n_rods for a scenario file")
+        file = (path.parent / base) if not Path(base).is_absolute() else Path(base)
+        if not file.exists():
+            raise ModelError(f"{path}: base: {file} does not exist (relative to the sweep file)")
+        scn = Scenario.from_toml(file)
+    fixed = _flatten(raw.get("set", {}))
+    if fixed:
+        scn = member_scenario(scenario_spec(scn), fixed)
+    grid_raw = dict(raw.get("grid", {}))
+    lin = grid_raw.pop("linspace", {})
+    grid = _flatten(grid_raw)
+    for p, v in _flatten(lin).items():
+        if p in grid:
+            raise ModelError(f"{path}: grid: {p} given both as values and as linspace")
+        grid[p] = _linspace(p, v)
+    samples = _flatten(raw.get("samples", {}))
+    return {"base": scn, "grid": grid or None, "samples": samples or None,
+            "n_samples": raw.get("n_samples"), "seed": raw.get("seed"),
+            "name": raw.get("name", path.stem)}
+
+
+def _load_runner(spec: str):
+    """``module:attr`` -> a runner; a class is instantiated with no arguments."""
+    mod, _, attr = spec.partition(":")
+    if not mod or not attr:
+        raise ModelError(f"--runner: {spec!r}; give module:attribute")
+    obj = getattr(importlib.import_module(mod), attr)
+    return obj() if isinstance(obj, type) else obj
+
+
+# ---------------------------------------------------------------------------
+# Commands
+# ---------------------------------------------------------------------------
+
+
+def _cmd_sweep(args) -> int:
+    from aerotether.sweep import sweep
+
+    spec = load_sweep_file(args.file)
+    out = Path(args.out) if args.out else Path(args.file).with_suffix(".parquet")
+    parts = out.with_name(out.name + ".parts")
+    if (out.exists() or parts.exists()) and not (args.resume or args.overwrite):
+        raise ModelError(f"{out}: exists; --resume to continue (or reuse) it, "
+                         "--overwrite to start again")
+    runner = _load_runner(args.runner) if args.runner else None
+    df = sweep(spec["base"], spec["grid"], spec["samples"], n_samples=spec["n_samples"],
+               seed=spec["seed"], checkpoint=out, overwrite=args.overwrite,
+               workers=args.workers, chunk_size=args.chunk_size,
+               progress=not args.no_progress, runner=runner, engine=args.engine)
+    counts = df["outcome"].value_counts()
+    summary = ", ".join(f"{k} {counts.get(k, 0)}" for k in ("captured", "escaped", "impact",
+                                                              "error"))
+    print(f"{out}: {len(df)} members ({summary})")
+    errors = df[df["outcome"] == "error"]
+    for _, r in errors.head(5).iterrows():
+        print(f"  member {r['member']}: {r['message']}", file=sys.stderr)
+    return 0
+
+
+def _cmd_plot(args) -> int:
+    from aerotether.sweep import load_sweep
+
+    df = load_sweep(args.file)
+    out = Path(args.out) if args.out else Path(args.file).with_suffix(".png")
+    corridor_map(df, out, x=args.x, y=args.y)
+    print(out)
+    return 0
+
+
+def add_commands(subparsers) -> None:
+    """Register ``sweep`` and ``plot-sweep`` on an argparse subparsers object."""
+    p = subparsers.add_parser(
+        "sweep", help="run a parameter sweep from a sweep TOML into a parquet table",
+        description="Run every member of a grid / Monte Carlo sweep (aerotether.sweep); "
+                    "finished members are checkpointed next to --out, so a killed run "
+                    "continues with --resume.")
+    p.add_argument("file", help="sweep TOML (base, [grid], [grid.linspace], [samples], ...)")
+    p.add_argument("--out", help="parquet table to write (default: FILE with .parquet)")
+    p.add_argument("--workers", type=int, default=None, help="local processes (default: all "
+                   "cores; 1 runs in this process)")
+    p.add_argument("--resume", action="store_true", help="continue a checkpoint of the same "
+                   "sweep at --out")
+    p.add_argument("--overwrite", action="store_true", help="discard what is at --out")
+    p.add_argument("--chunk-size", type=int, default=None, help="members per task")
+    p.add_argument("--engine", default="auto", help="integrator engine (default: auto)")
+    p.add_argument("--runner", default=None, help="module:attr of a custom member runner")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=_cmd_sweep)
+
+    q = subparsers.add_parser(
+        "plot-sweep", help="capture-corridor map of a swept table",
+        description="Outcome colours and e_final contours over two swept axes.")
+    q.add_argument("file", help="parquet table written by `aerotether sweep`")
+    q.add_argument("--out", help="image to write (default: FILE with .png)")
+    q.add_argument("--x", help="column on the x axis (default: first grid axis)")
+    q.add_argument("--y", help="column on the y axis (default: second grid axis)")
+    q.set_defaults(func=_cmd_plot)
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="aerotether")
+    add_commands(parser.add_subparsers(dest="command", required=True))
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except ModelError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+
+
+# ---------------------------------------------------------------------------
+# The corridor map
+# ---------------------------------------------------------------------------
+
+_LABELS = {
+    "orbit.r_periapsis": "periapsis radius r_p (km)",
+    "initial.alpha0_deg": "initial tether angle α0 (deg)",
+    "initial.alpha0": "initial tether angle α0 (rad)",
+    "atmosphere.rho_ref": "reference density ρ_ref (kg/m³)",
+}
+_SCALE = {"orbit.r_periapsis": 1e-3}
+
+
+def corridor_map(df, out, x: str | None = None, y: str | None = None):
+    """Capture-corridor map: outcome colour per member, e_final contours (PNG etc.).
+
+    Axes default to the first two swept columns with more than one value;
+    a Monte Carlo table is drawn as a scatter.  Returns the matplotlib Figure.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+    import numpy as np
+    from matplotlib.colors import ListedColormap
+    from matplotlib.patches import Patch
+
+    info = df.attrs.get("sweep", {})
+    grid: Mapping[str, Any] = info.get("grid") or {}
+    cols = [c for c in info.get("columns", []) if df[c].nunique() > 1] or [
+        c for c in grid if df[c].nunique() > 1]
+    x = x or (cols[0] if cols else None)
+    y = y or next((c for c in cols if c != x), None)
+    if x is None or y is None:
+        raise ModelError("plot-sweep: need two swept columns with more than one value; "
+                         "give --x and --y")
+    for c in (x, y):
+        if c not in df.columns:
+            raise ModelError(f"plot-sweep: {c!r} is not a column; columns: {list(df.columns)}")
+    sx, sy = _SCALE.get(x, 1.0), _SCALE.get(y, 1.0)
+    fig, ax = plt.subplots(figsize=(7.0, 5.5), constrained_layout=True)
+    names = list(_OUTCOME_COLOURS)
+    xs = np.sort(df[x].unique())
+    ys = np.sort(df[y].unique())
+    is_grid = x in grid and y in grid and len(xs) * len(ys) == len(
+        df.drop_duplicates([x, y]))
+    if is_grid:
+        code = np.full((len(ys), len(xs)), np.nan)
+        e = np.full((len(ys), len(xs)), np.nan)
+        first = df.drop_duplicates([x, y])
+        ix = {v: i for i, v in enumerate(xs)}
+        iy = {v: i for i, v in enumerate(ys)}
+        for _, r in first.iterrows():
+            code[iy[r[y]], ix[r[x]]] = names.index(r["outcome"])
+            e[iy[r[y]], ix[r[x]]] = r["e_final"]
+        ax.pcolormesh(_edges(xs * sx), _edges(ys * sy), code,
+                      cmap=ListedColormap([_OUTCOME_COLOURS[n] for n in names]),
+                      vmin=-0.5, vmax=len(names) - 0.5, shading="flat", alpha=0.55)
+        if len(xs) > 1 and len(ys) > 1 and np.isfinite(e).sum() >= 4:
+            levels = _levels(e)
+            if levels:
+                cs = ax.contour(xs * sx, ys * sy, np.ma.masked_invalid(e), levels=levels,
+                                colors="k", linewidths=0.9)
+                ax.clabel(cs, fmt="e=%.3g", fontsize=8)
+    else:
+        for n in names:
+            sel = df[df["outcome"] == n]
+            if len(sel):
+                ax.scatter(sel[x] * sx, sel[y] * sy, s=14, color=_OUTCOME_COLOURS[n], label=n)
+    present = [n for n in names if (df["outcome"] == n).any()]
+    ax.legend(handles=[Patch(color=_OUTCOME_COLOURS[n], label=f"{n} ({(df['outcome'] == n).sum()})")
+                       for n in present], loc="best", fontsize=8, framealpha=0.8)
+    ax.set_xlabel(_LABELS.get(x, x))
+    ax.set_ylabel(_LABELS.get(y, y))
+    ax.set_title(f"capture corridor: {len(df)} members")
+    fig.savefig(out, dpi=120)
+    plt.close(fig)
+    return fig
+
+
+def _edges(v):
+    import numpy as np
+
+    v = np.asarray(v, dtype=float)
+    if len(v) == 1:
+        d = abs(v[0]) * 0.01 or 1.0
+        return np.array([v[0] - d, v[0] + d])
+    mid = 0.5 * (v[1:] + v[:-1])
+    return np.concatenate([[2 * v[0] - mid[0]], mid, [2 * v[-1] - mid[-1]]])
+
+
+def _levels(e):
+    import numpy as np
+
+    finite = e[np.isfinite(e)]
+    lo, hi = float(finite.min()), float(finite.max())
+    if not hi > lo:
+        return []
+    levels = list(np.linspace(lo, hi, 7)[1:-1])
+    if lo < 1.0 < hi and not any(math.isclose(lv, 1.0) for lv in levels):
+        levels = sorted(levels + [1.0])
+    return levels
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

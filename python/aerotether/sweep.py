@@ -1,0 +1,1097 @@
+"""Parameter sweeps over a scenario: grids and Monte Carlo, parallel, resumable.
+
+What it models
+    Nothing new: each *member* of a sweep is the base
+    :class:`~aerotether.scenarios.Scenario` with some parameters replaced,
+    flown to the end and reduced to one table row.  The module is the
+    orchestration around it — expanding the members, running them on local
+    cores, an Executor or a Dask cluster, checkpointing finished members so a
+    killed sweep resumes without losing or repeating any, and assembling the
+    table.
+
+Members
+    A parameter is named by a *dotted path* into the scenario:
+
+    ========================================  =================================
+    ``atmosphere.rho_ref``, ``probe.sphere.cd``  the model (SPEC §4 canonical dict)
+    ``tether.segments[2].diameter``              one segment (0-based index)
+    ``tether.segments[*].diameter``              every segment
+    ``tether.n_rods``                            rebuild a uniform tether with N rods
+    ``orbit.r_periapsis``, ``orbit.v_inf``       the arrival conic (m, m/s, rad)
+    ``initial.alpha0``, ``initial.alpha_dot0``   the initial tether state (rad, rad/s)
+    ``simulation.rtol``, ``simulation.t_end``    run settings
+    ``initial.alpha0_deg``, ``orbit.inclination_deg``, ...
+                                                 the same angle in degrees
+                                                 (``alpha_dot0_deg``: deg/s)
+    ========================================  =================================
+
+    ``tether.n_rods`` keeps total mass, total length, unstretched fraction,
+    diameter and Young's modulus (``k_i = E A N / L``), and scales the
+    per-segment damping as ``c_i ∝ N``: N dampers in series then keep the
+    same whole-tether damping coefficient ``c_i / N`` (a Kelvin–Voigt
+    material, and the fundamental-mode damping ratio the Mars preset uses).
+    It is applied before the other paths of a member.
+
+    ``grid={path: values}`` is the full Cartesian product (first path
+    slowest); ``samples={path: ("lognormal", mean, sigma) | ("uniform", lo,
+    hi) | ("normal", mu, sd) | values}`` draws ``n_samples`` Monte Carlo
+    members from ``numpy.random.Generator(PCG64(seed))``, one vector per path
+    in the order given (lognormal: numpy's convention, ``mean`` and
+    ``sigma`` of the underlying normal, so the median is ``exp(mean)``).
+    With both, every grid point is flown with the same samples (member id =
+    grid index × n_samples + sample index).  The member id is its index in
+    this expansion, stable across reruns.
+
+Rows (units SI)
+    ``member``, one column per varied path (the value as given, e.g. degrees
+    for ``*_deg``), ``outcome`` (captured | escaped | impact | error),
+    ``message`` (the error text of a failed member, else ""), ``e_final``
+    (c.m. osculating eccentricity at the end), ``delta_i`` (rad, final minus
+    initial c.m. inclination), ``min_alt_probe``, ``min_alt_orbiter`` (m,
+    above ``planet.radius``), ``peak_tension`` (N, largest spring tension
+    over the output samples), ``peak_q_probe`` (Pa, ½ρ|v − Ω×r|² at the
+    probe), ``t_final`` (s), ``run_time`` (s, wall clock of the member).
+    Outcome: impact if a body reached the surface, else captured if
+    e_final < 1, else escaped; any exception is ``error`` and never stops
+    the sweep.
+
+Checkpoints
+    ``checkpoint="sweep.parquet"`` keeps ``sweep.parquet.parts/``: a
+    ``definition.json`` (the sweep's definition and its SHA-256) and one
+    parquet file per finished chunk, each written to a temporary name and
+    renamed, so a file there is always whole.  A rerun of the same call
+    reads them and runs only the missing members; a different definition is
+    refused (``overwrite=True`` starts afresh).  At the end the parts are
+    consolidated into ``sweep.parquet`` (definition in the schema metadata)
+    and the directory is removed.
+
+Runners
+    ``runner(scenario) -> mapping`` (or a Trajectory, measured here) is
+    injected so the orchestration is testable without the physics; it must
+    be picklable (a module-level function or class) to run in other
+    processes.  The default, :class:`ScenarioRunner`, flies
+    ``scenario.run()`` and measures the trajectory with
+    :mod:`aerotether.analysis`.  A Rust batch integrator, when the extension
+    provides one, is used by :func:`run_chunk` (see :func:`native_batch`).
+"""
+
+from __future__ import annotations
+
+import copy
+import difflib
+import hashlib
+import itertools
+import json
+import math
+import os
+import re
+import shutil
+import sys
+import time
+import uuid
+from concurrent.futures import Executor, as_completed
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Iterable, Mapping, Sequence
+
+import numpy as np
+
+from aerotether.errors import ModelError
+
+__all__ = [
+    "sweep",
+    "sweep_dataset",
+    "load_sweep",
+    "plan_sweep",
+    "SweepPlan",
+    "ScenarioRunner",
+    "measure",
+    "run_chunk",
+    "member_scenario",
+    "apply_overrides",
+    "native_batch",
+    "OUTCOMES",
+    "METRICS",
+]
+
+#: Possible values of the ``outcome`` column.
+OUTCOMES = ("captured", "escaped", "impact", "error")
+#: Numeric result columns, in table order (``run_time`` comes last).
+METRICS = ("e_final", "delta_i", "min_alt_probe", "min_alt_orbiter", "peak_tension",
+           "peak_q_probe", "t_final")
+
+_FORMAT = 1  # checkpoint / definition format
+_META_KEY = b"aerotether.sweep"
+_MODEL_SECTIONS = ("planet", "atmosphere", "probe", "orbiter", "tether")
+_ORBIT_KEYS = ("kind", "r_periapsis", "inclination", "raan", "arg_periapsis", "v_inf", "a",
+               "r_apoapsis")
+_INITIAL_KEYS = ("r_cm", "alpha0", "alpha_dot0", "rate", "inbound", "stretch")
+_SIM_KEYS = ("t_end", "t_start", "rtol", "atol", "stop_on_exit", "n_output", "tension_limit",
+             "method", "max_step", "engine")
+#: Angle paths that also take a ``_deg`` form (degrees; alpha_dot0_deg in deg/s).
+_ANGLE_PATHS = ("orbit.inclination", "orbit.raan", "orbit.arg_periapsis", "initial.alpha0",
+                "initial.alpha_dot0")
+_TOKEN = re.compile(r"^([A-Za-z_]\w*)(?:\[(\*|\d+)\])?$")
+
+
+# ---------------------------------------------------------------------------
+# Scenario specs and dotted paths
+# ---------------------------------------------------------------------------
+
+
+def scenario_spec(scenario) -> dict:
+    """The plain-data form of a Scenario shipped to workers (no Rust objects)."""
+    return {
+        "params": copy.deepcopy(scenario.params),
+        "orbit": copy.deepcopy(scenario.orbit),
+        "initial": copy.deepcopy(scenario.initial),
+        "simulation": copy.deepcopy(scenario.simulation),
+        "name": scenario.name,
+    }
+
+
+def _spec_scenario(spec: Mapping):
+    from aerotether.scenarios import Scenario
+
+    return Scenario(params=copy.deepcopy(spec["params"]), orbit=copy.deepcopy(spec["orbit"]),
+                    initial=copy.deepcopy(spec["initial"]),
+                    simulation=copy.deepcopy(spec["simulation"]), name=spec.get("name", "member"))
+
+
+@dataclass(frozen=True)
+class _Path:
+    text: str  # as the user wrote it
+    section: str  # params | orbit | initial | simulation
+    tokens: tuple  # ((name, index | "*" | None), ...) below the section root
+    degrees: bool = False
+    n_rods: bool = False
+
+
+def _known_paths(spec: Mapping) -> list[str]:
+    """Every path a member can vary in this base (for did-you-mean)."""
+    out: list[str] = []
+
+    def walk(node, prefix):
+        if isinstance(node, Mapping):
+            for k, v in node.items():
+                walk(v, f"{prefix}.{k}" if prefix else k)
+        elif isinstance(node, list) and node and isinstance(node[0], Mapping):
+            for k in node[0]:
+                out.append(f"{prefix}[*].{k}")
+        else:
+            out.append(prefix)
+
+    walk(spec["params"], "")
+    out.append("tether.n_rods")
+    for sec, keys in (("orbit", _ORBIT_KEYS), ("initial", _INITIAL_KEYS),
+                      ("simulation", _SIM_KEYS)):
+        out.extend(f"{sec}.{k}" for k in keys)
+    out.extend(p + "_deg" for p in _ANGLE_PATHS)
+    return out
+
+
+def _path_error(path: str, problem: str, spec: Mapping) -> ModelError:
+    close = difflib.get_close_matches(path, _known_paths(spec), n=1, cutoff=0.6)
+    hint = f"; did you mean {close[0]!r}?" if close else (
+        "; a path names a scenario field, e.g. 'atmosphere.rho_ref', "
+        "'tether.segments[*].diameter', 'orbit.r_periapsis', 'initial.alpha0_deg'")
+    return ModelError(f"{path}: {problem}{hint}")
+
+
+def parse_path(path: str, spec: Mapping) -> _Path:
+    """Check ``path`` against the base ``spec``; ModelError (with a did-you-mean) if bad."""
+    if not isinstance(path, str) or not path:
+        raise ModelError(f"{path!r}: a parameter path must be a non-empty string")
+    parts = path.split(".")
+    tokens = []
+    for part in parts:
+        m = _TOKEN.match(part)
+        if not m:
+            raise _path_error(path, f"cannot read {part!r} (names, [i] or [*] only)", spec)
+        idx = m.group(2)
+        tokens.append((m.group(1), None if idx is None else ("*" if idx == "*" else int(idx))))
+    head = tokens[0][0]
+    if path == "tether.n_rods":
+        _uniform_segments(spec["params"]["tether"])  # fails early if not uniform
+        return _Path(path, "params", tuple(tokens), n_rods=True)
+    if head in ("orbit", "initial", "simulation"):
+        allowed = {"orbit": _ORBIT_KEYS, "initial": _INITIAL_KEYS,
+                   "simulation": _SIM_KEYS}[head]
+        if len(tokens) != 2 or tokens[1][1] is not None:
+            raise _path_error(path, f"{head} takes one key, e.g. {head}.{allowed[1]}", spec)
+        key = tokens[1][0]
+        degrees = False
+        if key.endswith("_deg") and f"{head}.{key[:-4]}" in _ANGLE_PATHS:
+            key, degrees = key[:-4], True
+        if key not in allowed:
+            raise _path_error(path, f"unknown {head} key", spec)
+        return _Path(path, head, ((key, None),), degrees=degrees)
+    if head not in _MODEL_SECTIONS:
+        raise _path_error(path, "unknown section", spec)
+    node: Any = spec["params"]
+    where = ""
+    for i, (name, idx) in enumerate(tokens):
+        where = f"{where}.{name}" if where else name
+        if not isinstance(node, Mapping):
+            raise _path_error(path, f"{where.rsplit('.', 1)[0]} is a value, not a table", spec)
+        if name not in node:
+            what = "not in the base scenario" if i == 0 else "unknown key"
+            if i == 0 and head == "atmosphere":
+                what = "the base scenario is in vacuum (no atmosphere section)"
+            raise _path_error(path, what, spec)
+        node = node[name]
+        if idx is not None:
+            if not isinstance(node, list):
+                raise _path_error(path, f"{where} is not a list; drop the [{idx}]", spec)
+            if idx != "*" and not 0 <= idx < len(node):
+                raise _path_error(path, f"{where} has {len(node)} entries (0-based index)",
+                                  spec)
+            node = node[0] if idx == "*" else node[idx]
+            where += f"[{idx}]"
+    if isinstance(node, Mapping):
+        raise _path_error(path, "names a table; name one of its values", spec)
+    if isinstance(node, list) and node and isinstance(node[0], Mapping):
+        raise _path_error(path, "names a list of tables; use [i] or [*] and a key", spec)
+    return _Path(path, "params", tuple(tokens))
+
+
+def _set_in(node, tokens, value):
+    (name, idx), rest = tokens[0], tokens[1:]
+    if idx is None:
+        if rest:
+            _set_in(node[name], rest, value)
+        else:
+            node[name] = copy.deepcopy(value)
+        return
+    seq = node[name]
+    for j in (range(len(seq)) if idx == "*" else [idx]):
+        if rest:
+            _set_in(seq[j], rest, value)
+        else:
+            seq[j] = copy.deepcopy(value)
+
+
+_SEG_KEYS = ("mass", "length", "diameter", "unstretched", "stiffness", "damping")
+
+
+def _uniform_segments(tether: Mapping) -> dict:
+    segs = tether["segments"]
+    first = segs[0]
+    for i, s in enumerate(segs[1:], start=1):
+        for key in _SEG_KEYS:
+            if not math.isclose(float(s[key]), float(first[key]), rel_tol=1e-9, abs_tol=0.0):
+                raise ModelError(
+                    f"tether.n_rods: the base tether is not uniform (segments[{i}].{key} = "
+                    f"{s[key]!r}, segments[0].{key} = {first[key]!r}), so there is no single "
+                    "tether to re-cut; vary tether.segments[...] instead")
+    return first
+
+
+def _rebuild_n_rods(tether: dict, n_new) -> dict:
+    """The same uniform tether cut into ``n_new`` rods (module doc for what is kept)."""
+    if isinstance(n_new, bool) or not float(n_new).is_integer() or int(n_new) < 1:
+        raise ModelError(f"tether.n_rods: {n_new!r}; give a whole number of rods >= 1")
+    n_new = int(n_new)
+    seg = _uniform_segments(tether)
+    n_old = len(tether["segments"])
+    r = n_old / n_new
+    new = {
+        "mass": float(seg["mass"]) * r,
+        "length": float(seg["length"]) * r,
+        "diameter": float(seg["diameter"]),
+        "unstretched": float(seg["unstretched"]) * r,
+        "stiffness": float(seg["stiffness"]) / r,  # E A N / L
+        "damping": float(seg["damping"]) / r,  # c_i / N fixed
+    }
+    out = copy.deepcopy(tether)
+    out["segments"] = [dict(new) for _ in range(n_new)]
+    return out
+
+
+def _plain(value):
+    """numpy scalars/arrays -> Python values (for dicts, TOML and JSON)."""
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    return value
+
+
+def apply_overrides(spec: Mapping, overrides: Mapping[str, Any]) -> dict:
+    """A new scenario spec with each ``path: value`` applied (``tether.n_rods`` first)."""
+    out = copy.deepcopy(dict(spec))
+    parsed = [(parse_path(p, spec), _plain(v)) for p, v in overrides.items()]
+    parsed.sort(key=lambda pv: not pv[0].n_rods)  # stable: n_rods first
+    for path, value in parsed:
+        if path.n_rods:
+            out["params"]["tether"] = _rebuild_n_rods(out["params"]["tether"], value)
+            continue
+        if path.degrees:
+            value = math.radians(float(value))
+        if path.section == "params":
+            _set_in(out["params"], path.tokens, value)
+        else:
+            key = path.tokens[0][0]
+            sec = out[path.section]
+            sec[key] = value
+            if path.section == "orbit" and key in ("a", "r_apoapsis"):
+                sec.pop("r_apoapsis" if key == "a" else "a", None)
+    return out
+
+
+def member_scenario(base, overrides: Mapping[str, Any]):
+    """The base Scenario (or spec dict) with ``overrides`` applied, as a new Scenario."""
+    spec = base if isinstance(base, Mapping) else scenario_spec(base)
+    return _spec_scenario(apply_overrides(spec, overrides))
+
+
+# ---------------------------------------------------------------------------
+# Expansion and the sweep's definition
+# ---------------------------------------------------------------------------
+
+
+def _draw(rng, path: str, how, n: int) -> list:
+    if isinstance(how, (list, tuple)) and how and isinstance(how[0], str):
+        kind, *args = how
+        try:
+            args = [float(a) for a in args]
+        except (TypeError, ValueError):
+            raise ModelError(f"samples[{path!r}]: {how!r}; the parameters must be numbers")
+        if kind == "lognormal" and len(args) == 2:
+            return rng.lognormal(args[0], args[1], n).tolist()
+        if kind == "uniform" and len(args) == 2:
+            return rng.uniform(args[0], args[1], n).tolist()
+        if kind == "normal" and len(args) == 2:
+            return rng.normal(args[0], args[1], n).tolist()
+        raise ModelError(f"samples[{path!r}]: {how!r}; use ('lognormal', mean, sigma), "
+                         "('uniform', lo, hi), ('normal', mu, sd) or an array of values")
+    values = _plain(list(np.asarray(how).ravel()) if isinstance(how, np.ndarray) else how)
+    if not isinstance(values, list) or len(values) != n:
+        got = len(values) if isinstance(values, list) else type(values).__name__
+        raise ModelError(f"samples[{path!r}]: an array of values must have n_samples = {n} "
+                         f"entries; got {got}")
+    return values
+
+
+def _n_from_arrays(samples: Mapping) -> int | None:
+    for how in samples.values():
+        if not (isinstance(how, (list, tuple)) and how and isinstance(how[0], str)):
+            return len(np.ravel(np.asarray(how, dtype=object)))
+    return None
+
+
+@dataclass(frozen=True)
+class SweepPlan:
+    """The expanded sweep: every member's overrides, and the sweep's identity.
+
+    ``members[i]`` is the ``{path: value}`` of member ``i``; ``grid`` holds
+    the axis values; ``definition`` is JSON-ready and ``digest`` its SHA-256
+    (the checkpoint identity).
+    """
+
+    base: dict
+    columns: tuple
+    grid: dict
+    samples: dict
+    n_samples: int | None
+    seed: int | None
+    members: tuple
+    definition: dict = field(repr=False)
+    digest: str = ""
+
+    def __len__(self) -> int:
+        return len(self.members)
+
+
+def plan_sweep(base, grid=None, samples=None, *, n_samples=None, seed=None) -> SweepPlan:
+    """Expand a sweep (see :func:`sweep`) without running it; bad paths raise here."""
+    spec = base if isinstance(base, Mapping) else scenario_spec(base)
+    grid = dict(grid or {})
+    samples = dict(samples or {})
+    if not grid and not samples:
+        raise ModelError("sweep: give a grid {path: values} and/or samples {path: distribution}")
+    both = set(grid) & set(samples)
+    if both:
+        raise ModelError(f"{sorted(both)[0]}: in both grid and samples; give it once")
+    for p in list(grid) + list(samples):
+        parse_path(p, spec)
+    axes = {}
+    for p, values in grid.items():
+        vals = _plain(list(np.asarray(values).ravel()) if isinstance(values, np.ndarray)
+                      else values)
+        if isinstance(vals, (str, bytes)) or not isinstance(vals, Iterable):
+            raise ModelError(f"grid[{p!r}]: give a list of values, got {values!r}")
+        vals = [_plain(v) for v in vals]
+        if not vals:
+            raise ModelError(f"grid[{p!r}]: no values")
+        axes[p] = vals
+    drawn: dict[str, list] = {}
+    if samples:
+        if n_samples is None:
+            n_samples = _n_from_arrays(samples)
+            if n_samples is None:
+                raise ModelError("n_samples: give the number of Monte Carlo members")
+        if isinstance(n_samples, bool) or int(n_samples) != n_samples or n_samples < 1:
+            raise ModelError(f"n_samples: {n_samples!r}; give a whole number >= 1")
+        n_samples = int(n_samples)
+        if seed is None:
+            seed = int(np.random.SeedSequence().entropy % (2**63))
+        rng = np.random.Generator(np.random.PCG64(int(seed)))
+        for p, how in samples.items():
+            drawn[p] = _draw(rng, p, how, n_samples)
+    elif n_samples is not None:
+        raise ModelError("n_samples: only with samples= (a Monte Carlo sweep)")
+    grid_points = list(itertools.product(*axes.values())) if axes else [()]
+    members = []
+    for g in grid_points:
+        point = dict(zip(axes, g))
+        for s in range(n_samples if samples else 1):
+            m = dict(point)
+            for p in drawn:
+                m[p] = drawn[p][s]
+            members.append(m)
+    columns = tuple(axes) + tuple(drawn)
+    definition = {
+        "format": _FORMAT,
+        "base": {k: spec[k] for k in ("params", "orbit", "initial", "simulation")},
+        "grid": axes,
+        "samples": {p: _plain(list(h)) if isinstance(h, (tuple, list, np.ndarray)) else h
+                    for p, h in samples.items()},
+        "n_samples": n_samples if samples else None,
+        "seed": int(seed) if samples else None,
+        "columns": list(columns),
+        "members": hashlib.sha256(_canonical_json(members).encode()).hexdigest(),
+        "n_members": len(members),
+    }
+    digest = hashlib.sha256(_canonical_json(definition).encode()).hexdigest()
+    return SweepPlan(base=copy.deepcopy(dict(spec)), columns=columns, grid=axes,
+                     samples=dict(samples), n_samples=definition["n_samples"],
+                     seed=definition["seed"], members=tuple(members), definition=definition,
+                     digest=digest)
+
+
+def _canonical_json(obj) -> str:
+    return json.dumps(obj, sort_keys=True, separators=(",", ":"), default=_plain,
+                      allow_nan=True)
+
+
+# ---------------------------------------------------------------------------
+# Running members
+# ---------------------------------------------------------------------------
+
+
+def measure(scenario, traj) -> dict:
+    """Reduce a trajectory (``.t`` (K,), ``.y`` (2n, K)) to the row metrics (module doc).
+
+    ``outcome`` is ``impact`` when the trajectory reports a surface event or
+    a body's sampled altitude reaches zero; otherwise left to the e rule.
+    """
+    from aerotether import analysis
+    from aerotether.kinematics import kinematics
+
+    params = scenario.params
+    t = np.asarray(traj.t, dtype=float)
+    y = np.asarray(traj.y, dtype=float)
+    n2 = 2 * (8 + 3 * len(params["tether"]["segments"]))
+    if y.ndim == 2 and y.shape[0] != n2 and y.shape[1] == n2:
+        y = y.T
+    kin = kinematics(params, y, t)
+    el = analysis.cm_elements(params, y, t, kin=kin)
+    alts = analysis.altitudes(params, y, t, kin=kin)
+    tens = analysis.spring_tensions(params, y)
+    aero = analysis.aero_loads(params, y, t, kin=kin)
+    e = np.atleast_1d(el.e)
+    inc = np.atleast_1d(el.i)
+    row = {
+        "e_final": float(e[-1]),
+        "delta_i": float(inc[-1] - inc[0]),
+        "min_alt_probe": float(np.min(alts["probe"])),
+        "min_alt_orbiter": float(np.min(alts["orbiter"])),
+        "peak_tension": float(np.max(tens)),
+        "peak_q_probe": float(np.max(aero["probe_q"])),
+        "t_final": float(t[-1]),
+    }
+    if _reports_surface(traj) or min(row["min_alt_probe"], row["min_alt_orbiter"]) <= 0.0:
+        row["outcome"] = "impact"
+    return row
+
+
+def _reports_surface(traj) -> bool:
+    """Whether a trajectory says a terminal surface/impact event ended it."""
+    for name in ("event", "terminal_event", "stop_reason", "reason", "status_message",
+                 "message", "termination"):
+        v = getattr(traj, name, None)
+        if isinstance(v, str) and any(w in v.lower() for w in ("surface", "impact")):
+            return True
+    events = getattr(traj, "events", None)
+    if isinstance(events, Mapping):
+        for k, v in events.items():
+            if any(w in str(k).lower() for w in ("surface", "impact")) and np.size(
+                    getattr(v, "t", v)) > 0:
+                return True
+    return False
+
+
+@dataclass(frozen=True)
+class ScenarioRunner:
+    """The default member runner: fly ``scenario.run()`` and :func:`measure` it.
+
+    ``engine`` ("auto" = the scenario's own setting) is passed on to
+    ``Scenario.run(engine=...)`` otherwise.
+    """
+
+    engine: str = "auto"
+
+    def __call__(self, scenario) -> dict:
+        kw = {} if self.engine in (None, "auto") else {"engine": self.engine}
+        return measure(scenario, scenario.run(**kw))
+
+
+def native_batch():
+    """The Rust batch integrator when the extension provides one, else None.
+
+    Hook for ``aerotether.simulate.simulate_batch(scenarios) -> list[Trajectory
+    | Exception]`` (rayon inside, GIL released) or ``_core.integrate_batch``
+    of the same contract; :func:`run_chunk` hands it a whole chunk.
+    """
+    try:
+        from aerotether import simulate as _sim
+    except Exception:  # noqa: BLE001 - the module may not exist yet
+        _sim = None
+    fn = getattr(_sim, "simulate_batch", None)
+    if fn is None:
+        from aerotether import _core
+
+        fn = getattr(_core, "integrate_batch", None)
+    return fn
+
+
+def _nan_row() -> dict:
+    return {k: math.nan for k in METRICS}
+
+
+def _finish_row(mid: int, inputs: Mapping, result, scenario, t0: float) -> dict:
+    row = {"member": int(mid), **{k: _plain(v) for k, v in inputs.items()}}
+    row.update(outcome="error", message="", **_nan_row())
+    if hasattr(result, "t") and hasattr(result, "y") and not isinstance(result, Mapping):
+        result = measure(scenario, result)
+    if not isinstance(result, Mapping):
+        raise TypeError(f"runner returned {type(result).__name__}; expected a mapping of "
+                        f"metrics ({', '.join(METRICS)}) or a Trajectory")
+    extra = {k: _plain(v) for k, v in result.items() if k not in ("outcome", "message")}
+    row.update(extra)
+    outcome = result.get("outcome")
+    if outcome is None:
+        e = float(row["e_final"])
+        if math.isnan(e):
+            raise ValueError("runner gave neither an outcome nor e_final")
+        alts = [float(row[k]) for k in ("min_alt_probe", "min_alt_orbiter")]
+        outcome = "impact" if any(a <= 0.0 for a in alts) else (
+            "captured" if e < 1.0 else "escaped")
+    if outcome not in OUTCOMES:
+        raise ValueError(f"runner gave outcome {outcome!r}; expected one of {OUTCOMES}")
+    row["outcome"] = outcome
+    row["message"] = str(result.get("message") or "")
+    row["run_time"] = time.perf_counter() - t0
+    return row
+
+
+def _error_row(mid: int, inputs: Mapping, exc: BaseException, t0: float) -> dict:
+    row = {"member": int(mid), **{k: _plain(v) for k, v in inputs.items()}}
+    msg = str(exc)
+    row.update(outcome="error", message=f"{type(exc).__name__}: {msg}" if msg
+               else type(exc).__name__, **_nan_row())
+    row["run_time"] = time.perf_counter() - t0
+    return row
+
+
+@dataclass(frozen=True)
+class Chunk:
+    """A task: some members of one sweep (plain data, picklable)."""
+
+    base: dict
+    members: tuple  # ((member id, {path: value}), ...)
+    runner: Any = None  # None: ScenarioRunner(engine)
+    engine: str = "auto"
+
+
+def run_member(base: Mapping, mid: int, overrides: Mapping, runner: Callable) -> dict:
+    """One row; every exception becomes an ``error`` row (never raised)."""
+    t0 = time.perf_counter()
+    try:
+        scn = member_scenario(base, overrides)
+        return _finish_row(mid, overrides, runner(scn), scn, t0)
+    except Exception as exc:  # noqa: BLE001 - a failed member must not stop the sweep
+        return _error_row(mid, overrides, exc, t0)
+
+
+def run_chunk(chunk: Chunk) -> list[dict]:
+    """Run a chunk's members (on a worker); returns their rows in chunk order."""
+    if chunk.runner is None and chunk.engine in ("auto", "native"):
+        batch = native_batch()
+        if batch is not None:
+            return _run_chunk_native(chunk, batch)
+        if chunk.engine == "native":
+            return [_error_row(mid, ov, RuntimeError(
+                "engine='native': this build of aerotether._core has no batch integrator"),
+                time.perf_counter()) for mid, ov in chunk.members]
+    runner = chunk.runner if chunk.runner is not None else ScenarioRunner(
+        "auto" if chunk.engine == "native" else chunk.engine)
+    return [run_member(chunk.base, mid, ov, runner) for mid, ov in chunk.members]
+
+
+def _run_chunk_native(chunk: Chunk, batch) -> list[dict]:
+    """All of a chunk's members in one batch call (rayon-parallel in Rust)."""
+    t0 = time.perf_counter()
+    rows: dict[int, dict] = {}
+    scns = []
+    for mid, ov in chunk.members:
+        try:
+            scns.append((mid, ov, member_scenario(chunk.base, ov)))
+        except Exception as exc:  # noqa: BLE001
+            rows[mid] = _error_row(mid, ov, exc, t0)
+    try:
+        results = list(batch([s for _, _, s in scns]))
+    except Exception as exc:  # noqa: BLE001 - the whole call failed: per member instead
+        return [run_member(chunk.base, mid, ov, ScenarioRunner("auto"))
+                for mid, ov in chunk.members]
+    share = (time.perf_counter() - t0) / max(1, len(scns))
+    for (mid, ov, scn), res in zip(scns, results):
+        t1 = time.perf_counter()
+        try:
+            if isinstance(res, BaseException):
+                raise res
+            row = _finish_row(mid, ov, res, scn, t1)
+            row["run_time"] += share
+            rows[mid] = row
+        except Exception as exc:  # noqa: BLE001
+            rows[mid] = _error_row(mid, ov, exc, t1)
+    return [rows[mid] for mid, _ in chunk.members]
+
+
+# ---------------------------------------------------------------------------
+# Progress
+# ---------------------------------------------------------------------------
+
+
+class _Progress:
+    """tqdm when installed, else one stderr line at most every 2 s."""
+
+    def __init__(self, total: int, done: int, enabled: bool, desc: str = "sweep"):
+        self.total, self.done, self.enabled = total, done, enabled
+        self._bar = None
+        self._t0 = time.monotonic()
+        self._last = 0.0
+        self._start_done = done
+        if not enabled:
+            return
+        try:
+            from tqdm.auto import tqdm
+        except ImportError:
+            self._line()
+            return
+        self._bar = tqdm(total=total, initial=done, desc=desc, unit="member",
+                         dynamic_ncols=True)
+
+    def _line(self, final=False):
+        dt = time.monotonic() - self._t0
+        rate = (self.done - self._start_done) / dt if dt > 0 else 0.0
+        print(f"sweep: {self.done}/{self.total} members ({rate:.2f}/s)",
+              file=sys.stderr, flush=True, end="\n" if final else "\r")
+
+    def update(self, n: int) -> None:
+        self.done += n
+        if not self.enabled:
+            return
+        if self._bar is not None:
+            self._bar.update(n)
+        elif time.monotonic() - self._last > 2.0 or self.done == self.total:
+            self._last = time.monotonic()
+            self._line()
+
+    def close(self) -> None:
+        if self._bar is not None:
+            self._bar.close()
+        elif self.enabled:
+            self._line(final=True)
+
+
+# ---------------------------------------------------------------------------
+# Checkpoints
+# ---------------------------------------------------------------------------
+
+
+class _Checkpoint:
+    """``<path>`` (final) and ``<path>.parts/`` (definition + one file per chunk)."""
+
+    def __init__(self, path, plan: SweepPlan, overwrite: bool):
+        self.path = Path(path)
+        self.parts = self.path.with_name(self.path.name + ".parts")
+        self.plan = plan
+        self.rows: list[dict] = []
+        if overwrite:
+            self._clear()
+        self._open()
+
+    def _clear(self):
+        if self.parts.exists():
+            shutil.rmtree(self.parts)
+        if self.path.exists():
+            self.path.unlink()
+
+    def _mismatch(self, where: Path, other: Mapping) -> ModelError:
+        mine, theirs = self.plan.definition, other.get("definition", {})
+        diff = sorted(k for k in set(mine) | set(theirs) if mine.get(k) != theirs.get(k))
+        what = ", ".join(diff) if diff else "the definition hash"
+        return ModelError(
+            f"checkpoint {where}: holds a different sweep (differs in {what}); "
+            "use another checkpoint path, or overwrite=True (--overwrite) to discard it")
+
+    def _open(self):
+        import pyarrow.parquet as pq
+
+        if self.path.exists():
+            meta = pq.read_schema(self.path).metadata or {}
+            stored = json.loads(meta.get(_META_KEY, b"{}"))
+            if stored.get("digest") != self.plan.digest:
+                raise self._mismatch(self.path, stored)
+            self.rows.extend(_read_rows(self.path))
+        self.parts.mkdir(parents=True, exist_ok=True)
+        dfile = self.parts / "definition.json"
+        if dfile.exists():
+            stored = json.loads(dfile.read_text())
+            if stored.get("digest") != self.plan.digest:
+                raise self._mismatch(self.parts, stored)
+        else:
+            _atomic_write_text(dfile, _canonical_json(
+                {"digest": self.plan.digest, "definition": self.plan.definition}))
+        for f in sorted(self.parts.glob(".tmp-*")):
+            f.unlink(missing_ok=True)  # a write that was cut short
+        for f in sorted(self.parts.glob("part-*.parquet")):
+            self.rows.extend(_read_rows(f))
+
+    def done_ids(self) -> set[int]:
+        return {int(r["member"]) for r in self.rows}
+
+    def append(self, rows: list[dict]) -> None:
+        import pandas as pd
+
+        if not rows:
+            return
+        first = min(int(r["member"]) for r in rows)
+        name = f"part-{first:09d}-{uuid.uuid4().hex[:8]}.parquet"
+        tmp = self.parts / f".tmp-{name}"
+        pd.DataFrame(rows).to_parquet(tmp, index=False)
+        _fsync(tmp)
+        os.replace(tmp, self.parts / name)
+
+    def consolidate(self, df) -> None:
+        tmp = self.path.with_name(f".{self.path.name}.tmp-{uuid.uuid4().hex[:8]}")
+        _write_table(df, tmp, self.plan)
+        _fsync(tmp)
+        os.replace(tmp, self.path)
+        shutil.rmtree(self.parts, ignore_errors=True)
+
+
+def _fsync(path: Path) -> None:
+    with open(path, "rb") as f:
+        os.fsync(f.fileno())
+
+
+def _atomic_write_text(path: Path, text: str) -> None:
+    tmp = path.with_name(f".tmp-{path.name}-{uuid.uuid4().hex[:8]}")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+
+
+def _read_rows(path: Path) -> list[dict]:
+    import pandas as pd
+
+    df = pd.read_parquet(path)
+    return [{k: _nan_to_missing(v) for k, v in r.items()} for r in df.to_dict("records")]
+
+
+def _nan_to_missing(v):
+    return _plain(v)
+
+
+def _write_table(df, path: Path, plan: SweepPlan) -> None:
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    table = pa.Table.from_pandas(df, preserve_index=False)
+    meta = dict(table.schema.metadata or {})
+    meta[_META_KEY] = _canonical_json({"digest": plan.digest, "definition": plan.definition,
+                                       "grid": plan.grid, "columns": list(plan.columns)}
+                                      ).encode()
+    pq.write_table(table.replace_schema_metadata(meta), path)
+
+
+# ---------------------------------------------------------------------------
+# The table
+# ---------------------------------------------------------------------------
+
+
+def _table(rows: Iterable[dict], plan: SweepPlan):
+    import pandas as pd
+
+    by_id: dict[int, dict] = {}
+    for r in rows:
+        by_id.setdefault(int(r["member"]), r)  # first finished copy wins
+    df = pd.DataFrame([by_id[k] for k in sorted(by_id)])
+    if df.empty:
+        df = pd.DataFrame(columns=["member", *plan.columns, "outcome", "message",
+                                   *METRICS, "run_time"])
+    extra = [c for c in df.columns if c not in {"member", *plan.columns, "outcome", "message",
+                                                 *METRICS, "run_time"}]
+    order = ["member", *plan.columns, "outcome", "message", *METRICS, *extra, "run_time"]
+    df = df[[c for c in order if c in df.columns]]
+    df["member"] = df["member"].astype("int64")
+    for c in (*METRICS, "run_time"):
+        df[c] = df[c].astype("float64")
+    df["outcome"] = df["outcome"].astype(str)
+    df["message"] = df["message"].fillna("").astype(str)
+    df = df.reset_index(drop=True)
+    df.attrs["sweep"] = {"digest": plan.digest, "grid": plan.grid,
+                         "columns": list(plan.columns), "seed": plan.seed,
+                         "n_samples": plan.n_samples, "samples": plan.definition["samples"]}
+    return df
+
+
+def load_sweep(path):
+    """Read a consolidated sweep parquet file, restoring ``df.attrs["sweep"]``."""
+    import pandas as pd
+    import pyarrow.parquet as pq
+
+    df = pd.read_parquet(path)
+    meta = pq.read_schema(path).metadata or {}
+    stored = json.loads(meta.get(_META_KEY, b"{}"))
+    if stored:
+        d = stored.get("definition", {})
+        df.attrs["sweep"] = {"digest": stored.get("digest"), "grid": stored.get("grid", {}),
+                             "columns": stored.get("columns", []), "seed": d.get("seed"),
+                             "n_samples": d.get("n_samples"), "samples": d.get("samples", {})}
+    return df
+
+
+def sweep_dataset(df, grid: Mapping[str, Sequence] | None = None):
+    """A grid sweep's table as an ``xarray.Dataset`` over the grid axes.
+
+    Axes come from ``df.attrs["sweep"]["grid"]`` (set by :func:`sweep` and
+    :func:`load_sweep`) unless ``grid`` gives them.  Every other column
+    becomes a data variable (``outcome``/``message`` as strings).  A Monte
+    Carlo sweep over a grid also gets a ``sample`` dimension.
+    """
+    import pandas as pd
+
+    info = df.attrs.get("sweep", {})
+    axes = dict(grid if grid is not None else info.get("grid") or {})
+    if not axes:
+        raise ModelError("sweep_dataset: this table has no grid axes (a Monte Carlo sweep); "
+                         "give grid= or use the DataFrame")
+    frame = df.copy()
+    dims = list(axes)
+    n_s = info.get("n_samples")
+    if n_s and len(frame):
+        frame["sample"] = frame["member"] % int(n_s)
+        dims.append("sample")
+    ds = frame.set_index(dims).to_xarray()
+    for p, vals in axes.items():
+        if len(ds[p]) != len(vals):
+            ds = ds.reindex({p: vals})
+    return ds.transpose(*dims)
+
+
+# ---------------------------------------------------------------------------
+# Drivers
+# ---------------------------------------------------------------------------
+
+
+def _chunks(plan: SweepPlan, todo: list[int], size: int, runner, engine) -> list[Chunk]:
+    out = []
+    for i in range(0, len(todo), size):
+        ids = todo[i:i + size]
+        out.append(Chunk(base=plan.base, members=tuple((m, plan.members[m]) for m in ids),
+                         runner=runner, engine=engine))
+    return out
+
+
+def _singletons(chunk: Chunk) -> list[Chunk]:
+    return [Chunk(chunk.base, (m,), chunk.runner, chunk.engine) for m in chunk.members]
+
+
+def _broken_rows(chunk: Chunk, exc: BaseException) -> list[dict]:
+    t0 = time.perf_counter()
+    return [_error_row(mid, ov, RuntimeError(f"worker failed running this member: "
+                                             f"{type(exc).__name__}: {exc}"), t0)
+            for mid, ov in chunk.members]
+
+
+def _drive_executor(make_executor, chunks, on_rows, own: bool):
+    """Submit every chunk, collect as they finish; a failed chunk is retried member by
+    member (a dead worker process cannot take the others with it), then marked error."""
+    ex = make_executor()
+    pending = {ex.submit(run_chunk, c): c for c in chunks}
+    try:
+        while pending:
+            retry: list[Chunk] = []
+            for fut in as_completed(list(pending)):
+                chunk = pending.pop(fut)
+                try:
+                    on_rows(fut.result())
+                except Exception as exc:  # noqa: BLE001 - infrastructure, not the member
+                    if len(chunk.members) > 1:
+                        retry.extend(_singletons(chunk))
+                    else:
+                        on_rows(_broken_rows(chunk, exc))
+            if retry:
+                if own and _is_broken(ex):
+                    ex.shutdown(wait=False, cancel_futures=True)
+                    ex = make_executor()
+                for c in retry:
+                    try:
+                        pending[ex.submit(run_chunk, c)] = c
+                    except Exception as exc:  # noqa: BLE001
+                        on_rows(_broken_rows(c, exc))
+    finally:
+        if own:
+            ex.shutdown(wait=True, cancel_futures=True)
+
+
+def _is_broken(ex) -> bool:
+    return bool(getattr(ex, "_broken", False))
+
+
+def _drive_dask(client, chunks, on_rows):
+    from distributed import as_completed as dask_as_completed
+
+    futs = {}
+    for c in chunks:
+        futs[client.submit(run_chunk, c, pure=False)] = c
+    ac = dask_as_completed(list(futs))
+    for fut in ac:
+        chunk = futs.pop(fut)
+        try:
+            on_rows(fut.result())
+        except Exception as exc:  # noqa: BLE001
+            if len(chunk.members) > 1:
+                for c in _singletons(chunk):
+                    f2 = client.submit(run_chunk, c, pure=False)
+                    futs[f2] = c
+                    ac.add(f2)
+            else:
+                on_rows(_broken_rows(chunk, exc))
+        finally:
+            fut.release()
+
+
+def _pool_factory(workers: int):
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor
+
+    methods = mp.get_all_start_methods()
+    ctx = mp.get_context("forkserver" if "forkserver" in methods else "spawn")
+    return lambda: ProcessPoolExecutor(max_workers=workers, mp_context=ctx)
+
+
+def sweep(base, grid=None, samples=None, *, n_samples=None, seed=None, checkpoint=None,
+          overwrite=False, client=None, executor: Executor | None = None, workers=None,
+          chunk_size=None, progress=True, runner=None, engine="auto"):
+    """Fly every member of a grid and/or Monte Carlo sweep; one row each (module doc).
+
+    Parameters
+    ----------
+    base : Scenario
+        What every member starts from.
+    grid : {path: values}, optional
+        Full Cartesian product over the paths (first path slowest).
+    samples : {path: ("lognormal", mean, sigma) | ("uniform", lo, hi) |
+              ("normal", mu, sd) | values}, optional
+        Monte Carlo draws from ``Generator(PCG64(seed))``.
+    n_samples, seed : int
+        Number of draws, and the seed (required to resume a checkpointed
+        Monte Carlo sweep; drawn at random and recorded otherwise).
+    checkpoint : path, optional
+        Parquet file; finished chunks go to ``<checkpoint>.parts/`` as they
+        complete and a rerun of the same call resumes (module doc).
+    overwrite : bool
+        Discard a checkpoint of a different (or the same) sweep.
+    client : dask.distributed.Client, optional
+        Run chunks as Dask tasks on its workers.
+    executor : concurrent.futures.Executor, optional
+        Run chunks on it (you own its lifetime).
+    workers : int, optional
+        Local processes (default: all cores); 1 runs in this process.
+    chunk_size : int, optional
+        Members per task (default: ~4 tasks per worker, at most 16 members).
+    progress : bool
+        tqdm bar, or a stderr line without tqdm.
+    runner : callable(Scenario) -> mapping, optional
+        Replaces :class:`ScenarioRunner` (must be picklable for other processes).
+    engine : str
+        "auto": the Rust batch integrator when present, else the scenario's
+        own engine; "native": require the batch integrator; any other value
+        is passed to ``Scenario.run(engine=...)``.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per member, sorted by ``member``; ``df.attrs["sweep"]``
+        describes the sweep (:func:`sweep_dataset` uses it).
+    """
+    plan = plan_sweep(base, grid, samples, n_samples=n_samples, seed=seed)
+    if checkpoint is not None and plan.samples and seed is None:
+        raise ModelError("seed: a checkpointed Monte Carlo sweep needs a seed, or a rerun "
+                         "could not draw the same members")
+    if client is not None and executor is not None:
+        raise ModelError("sweep: give client= or executor=, not both")
+    ckpt = _Checkpoint(checkpoint, plan, overwrite) if checkpoint is not None else None
+    rows: list[dict] = list(ckpt.rows) if ckpt else []
+    done = ckpt.done_ids() if ckpt else set()
+    todo = [m for m in range(len(plan)) if m not in done]
+
+    n_workers = int(workers) if workers else (os.cpu_count() or 1)
+    if client is not None:
+        try:
+            n_workers = max(1, sum(client.nthreads().values()))
+        except Exception:  # noqa: BLE001
+            pass
+    if chunk_size is None:
+        chunk_size = max(1, min(16, len(todo) // (4 * max(1, n_workers)) or 1))
+    chunk_size = int(chunk_size)
+    if chunk_size < 1:
+        raise ModelError(f"chunk_size: {chunk_size}; give a whole number >= 1")
+    chunks = _chunks(plan, todo, chunk_size, runner, engine)
+
+    bar = _Progress(len(plan), len(plan) - len(todo), progress and bool(todo))
+
+    def on_rows(new_rows):
+        if ckpt is not None:
+            ckpt.append(new_rows)
+        rows.extend(new_rows)
+        bar.update(len(new_rows))
+
+    try:
+        if not chunks:
+            pass
+        elif client is not None:
+            _drive_dask(client, chunks, on_rows)
+        elif executor is not None:
+            _drive_executor(lambda: executor, chunks, on_rows, own=False)
+        elif n_workers == 1 or (runner is None and engine in ("auto", "native")
+                                and native_batch() is not None):
+            for c in chunks:  # in this process (the batch integrator is parallel itself)
+                on_rows(run_chunk(c))
+        else:
+            _drive_executor(_pool_factory(min(n_workers, len(chunks))), chunks, on_rows,
+                            own=True)
+    finally:
+        bar.close()
+    df = _table(rows, plan)
+    if len(df) != len(plan):  # cannot happen unless a driver lost a chunk
+        raise RuntimeError(f"sweep: {len(plan) - len(df)} members missing from the table")
+    if ckpt is not None:
+        ckpt.consolidate(df)
+    return df

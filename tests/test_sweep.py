@@ -1,0 +1,521 @@
+"""Parameter sweeps (aerotether.sweep, aerotether.cli_sweep).
+
+The orchestration is tested with :class:`FakeRunner`, a fast, physics-free
+member runner whose "results" are closed-form functions of the member's
+inputs, so every expected value here is computed from the same formula.
+The one physics test (bottom) needs the Rust model and the integrator.
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pd = pytest.importorskip("pandas")
+pytest.importorskip("pyarrow")
+
+import aerotether.sweep as S  # noqa: E402
+from aerotether.cli_sweep import load_sweep_file, main as cli_main  # noqa: E402
+from aerotether.errors import ModelError  # noqa: E402
+from aerotether.scenarios import mars_aerocapture  # noqa: E402
+
+HERE = Path(__file__).resolve().parent
+RP0 = 3472.8e3  # Mars preset periapsis radius, m
+
+
+def fake_metrics(rp: float, alpha0: float, rho: float) -> dict:
+    """Closed-form stand-in: less drag (higher periapsis, thinner air) -> larger e."""
+    e = 0.99 + (rp - RP0) / 2.0e4 - 0.02 * (rho / 9.0e-6 - 1.0) + 1e-3 * math.cos(alpha0)
+    return {"e_final": e, "delta_i": 1e-4 * math.sin(alpha0), "min_alt_probe": rp - 3397e3,
+            "min_alt_orbiter": rp - 3397e3 + 2.1e4, "peak_tension": 1e3 * rho / 9e-6,
+            "peak_q_probe": 500.0, "t_final": 1000.0}
+
+
+@dataclass(frozen=True)
+class FakeRunner:
+    """Physics-free member runner (picklable: module level, frozen dataclass).
+
+    fail_above: members with r_periapsis above this raise RuntimeError.
+    sleep: seconds per member.  log: file to which each computed member's
+    (r_periapsis, alpha0) is appended, one JSON line.
+    """
+
+    fail_above: float = math.inf
+    sleep: float = 0.0
+    log: str | None = None
+
+    def __call__(self, scn):
+        rp = float(scn.orbit["r_periapsis"])
+        a0 = float(scn.initial["alpha0"])
+        rho = float(scn.params["atmosphere"]["rho_ref"])
+        if self.sleep:
+            time.sleep(self.sleep)
+        if rp > self.fail_above:
+            raise RuntimeError(f"fake failure at r_periapsis={rp:.1f}")
+        if self.log:
+            with open(self.log, "a") as f:
+                f.write(json.dumps([rp, round(a0, 12), os.getpid()]) + "\n")
+        return fake_metrics(rp, a0, rho)
+
+
+@dataclass(frozen=True)
+class InterruptAfter:
+    """Runs members until ``n`` have been computed in this process, then interrupts."""
+
+    n: int
+    counter: list
+
+    def __call__(self, scn):
+        if len(self.counter) >= self.n:
+            raise KeyboardInterrupt
+        self.counter.append(1)
+        return FakeRunner()(scn)
+
+
+def never_called(scn):
+    raise AssertionError("the runner must not be called")
+
+
+@pytest.fixture(scope="module")
+def mars():
+    return mars_aerocapture(3)
+
+
+GRID = {"orbit.r_periapsis": [RP0 - 5e3, RP0, RP0 + 5e3],
+        "initial.alpha0_deg": [270.0, 280.7]}
+
+
+def strip_time(df):
+    return df.drop(columns=["run_time"])
+
+
+# ---------------------------------------------------------------------------
+# paths
+# ---------------------------------------------------------------------------
+
+
+def test_dotted_paths_reach_every_section(mars):
+    spec = S.scenario_spec(mars)
+    out = S.apply_overrides(spec, {
+        "atmosphere.rho_ref": 1e-5, "probe.sphere.cd": 1.7, "tether.segments[*].diameter": 2e-3,
+        "tether.segments[1].damping": 3.0, "orbit.r_periapsis": 3.48e6, "orbit.v_inf": 2500.0,
+        "initial.alpha0_deg": 270.0, "initial.alpha_dot0": -0.02, "simulation.rtol": 1e-7,
+        "probe.attach": [2.0, 0.0, 0.0]})
+    p = out["params"]
+    assert p["atmosphere"]["rho_ref"] == 1e-5
+    assert p["probe"]["sphere"]["cd"] == 1.7
+    assert [s["diameter"] for s in p["tether"]["segments"]] == [2e-3] * 3
+    assert [s["damping"] for s in p["tether"]["segments"]][1] == 3.0
+    assert p["tether"]["segments"][0]["damping"] == spec["params"]["tether"]["segments"][0][
+        "damping"]
+    assert p["probe"]["attach"] == [2.0, 0.0, 0.0]
+    assert out["orbit"]["r_periapsis"] == 3.48e6 and out["orbit"]["v_inf"] == 2500.0
+    assert out["initial"]["alpha0"] == pytest.approx(math.radians(270.0), rel=1e-15)
+    assert out["initial"]["alpha_dot0"] == -0.02
+    assert out["simulation"]["rtol"] == 1e-7
+    assert spec["params"]["atmosphere"]["rho_ref"] != 1e-5  # base untouched
+    scn = S.member_scenario(mars, {"orbit.inclination_deg": 10.0})
+    assert scn.orbit["inclination"] == pytest.approx(math.radians(10.0), rel=1e-15)
+
+
+@pytest.mark.parametrize("path, fragment", [
+    ("atmosphere.rho_rf", "did you mean 'atmosphere.rho_ref'"),
+    ("orbit.r_periapse", "did you mean 'orbit.r_periapsis'"),
+    ("initial.alpha0_dg", "did you mean 'initial.alpha0_deg'"),
+    ("atmosfere.rho_ref", "did you mean 'atmosphere.rho_ref'"),
+    ("tether.segments[7].mass", "has 3 entries"),
+    ("probe.sphere", "names a table"),
+    ("simulation.rtoll", "did you mean 'simulation.rtol'"),
+])
+def test_bad_path_names_it_with_a_suggestion(mars, path, fragment):
+    with pytest.raises(ModelError) as err:
+        S.sweep(mars, {path: [1.0]}, runner=never_called, workers=1, progress=False)
+    assert str(err.value).startswith(path + ":")
+    assert fragment in str(err.value)
+
+
+def test_vacuum_base_has_no_rho_ref(mars):
+    params = copy.deepcopy(mars.params)
+    params.pop("atmosphere")
+    vac = mars.replace(params=params)
+    with pytest.raises(ModelError, match="vacuum"):
+        S.plan_sweep(vac, {"atmosphere.rho_ref": [1e-6]})
+
+
+def test_n_rods_recuts_the_uniform_tether(mars):
+    """Re-cutting the 3-rod preset into 5 must give the 5-rod preset's tether
+    (uniform_tether with end_mass: k_i = E A N / L, c_i ∝ N)."""
+    out = S.apply_overrides(S.scenario_spec(mars), {"tether.n_rods": 5,
+                                                     "tether.segments[*].diameter": 2e-3})
+    got = out["params"]["tether"]["segments"]
+    want = mars_aerocapture(5).params["tether"]["segments"]
+    assert len(got) == 5
+    for g, w in zip(got, want):
+        for key in ("mass", "length", "unstretched", "stiffness", "damping"):
+            assert g[key] == pytest.approx(w[key], rel=1e-12), key
+        assert g["diameter"] == 2e-3  # applied after the re-cut
+    assert sum(s["mass"] for s in got) == pytest.approx(64.47, rel=1e-12)
+    assert S.member_scenario(mars, {"tether.n_rods": 1}).params["tether"]["segments"][0][
+        "length"] == pytest.approx(21.05e3, rel=1e-12)
+    with pytest.raises(ModelError, match="whole number"):
+        S.apply_overrides(S.scenario_spec(mars), {"tether.n_rods": 2.5})
+
+
+def test_n_rods_needs_a_uniform_base(mars):
+    params = copy.deepcopy(mars.params)
+    params["tether"]["segments"][2]["mass"] *= 2.0
+    lumpy = mars.replace(params=params)
+    with pytest.raises(ModelError, match=r"tether.n_rods: the base tether is not uniform"):
+        S.plan_sweep(lumpy, {"tether.n_rods": [2, 4]})
+
+
+# ---------------------------------------------------------------------------
+# expansion, outcomes, failures
+# ---------------------------------------------------------------------------
+
+
+def test_grid_is_the_cartesian_product_first_path_slowest(mars):
+    df = S.sweep(mars, GRID, runner=FakeRunner(), workers=1, progress=False)
+    assert list(df["member"]) == list(range(6))
+    assert list(df.columns[:3]) == ["member", "orbit.r_periapsis", "initial.alpha0_deg"]
+    assert list(df["orbit.r_periapsis"]) == [RP0 - 5e3] * 2 + [RP0] * 2 + [RP0 + 5e3] * 2
+    assert list(df["initial.alpha0_deg"]) == [270.0, 280.7] * 3
+    for _, r in df.iterrows():
+        want = fake_metrics(r["orbit.r_periapsis"], math.radians(r["initial.alpha0_deg"]),
+                            9.0e-6)
+        for k, v in want.items():
+            assert r[k] == pytest.approx(v, rel=1e-12), k
+        assert r["outcome"] == ("captured" if want["e_final"] < 1 else "escaped")
+    assert set(df["outcome"]) == {"captured", "escaped"}  # the fake straddles e = 1
+    assert (df["message"] == "").all() and (df["run_time"] >= 0).all()
+
+
+def metrics_runner(metrics):
+    return lambda scn: dict(metrics)
+
+
+def test_outcome_rules(mars):
+    base = fake_metrics(RP0, 0.0, 9e-6)
+    cases = [({"e_final": 0.5}, "captured"), ({"e_final": 1.0}, "escaped"),
+             ({"e_final": 0.5, "min_alt_probe": -1.0}, "impact"),
+             ({"e_final": 1.5, "min_alt_orbiter": 0.0}, "impact"),
+             ({"e_final": 0.5, "outcome": "impact"}, "impact")]
+    for change, outcome in cases:
+        row = S.run_member(S.scenario_spec(mars), 0, {}, metrics_runner({**base, **change}))
+        assert row["outcome"] == outcome, change
+    bad = S.run_member(S.scenario_spec(mars), 3, {}, metrics_runner({"outcome": "orbiting"}))
+    assert bad["outcome"] == "error" and "orbiting" in bad["message"]
+
+
+def test_failing_members_are_marked_and_the_sweep_completes(mars):
+    df = S.sweep(mars, GRID, runner=FakeRunner(fail_above=RP0), workers=1, chunk_size=4,
+                 progress=False)
+    failed = df["orbit.r_periapsis"] > RP0
+    assert len(df) == 6 and failed.sum() == 2
+    assert (df.loc[failed, "outcome"] == "error").all()
+    for msg in df.loc[failed, "message"]:
+        assert msg.startswith("RuntimeError: fake failure at r_periapsis=3477800.0")
+    assert df.loc[failed, "e_final"].isna().all()
+    assert (df.loc[~failed, "outcome"] != "error").all()
+    assert (df.loc[~failed, "message"] == "").all()
+
+
+def test_bad_values_fail_only_their_member(mars):
+    df = S.sweep(mars, {"atmosphere.rho_ref": [9e-6, -1.0]}, runner=FakeRunner(), workers=1,
+                 progress=False)
+    assert list(df["outcome"])[0] != "error"
+    assert df["outcome"][1] == "error" and "atmosphere.rho_ref" in df["message"][1]
+
+
+# ---------------------------------------------------------------------------
+# Monte Carlo
+# ---------------------------------------------------------------------------
+
+SAMPLES = {"atmosphere.rho_ref": ("lognormal", math.log(9e-6), 0.2),
+           "orbit.r_periapsis": ("uniform", RP0 - 4e3, RP0 + 4e3),
+           "initial.alpha0": ("normal", math.radians(280.7), 0.05)}
+
+
+def test_monte_carlo_same_seed_same_members_same_table(mars):
+    a = S.sweep(mars, samples=SAMPLES, n_samples=12, seed=7, runner=FakeRunner(), workers=1,
+                progress=False)
+    b = S.sweep(mars, samples=SAMPLES, n_samples=12, seed=7, runner=FakeRunner(), workers=1,
+                chunk_size=5, progress=False)
+    pd.testing.assert_frame_equal(strip_time(a), strip_time(b))
+    rng = np.random.Generator(np.random.PCG64(7))  # the documented draw order
+    np.testing.assert_array_equal(a["atmosphere.rho_ref"], rng.lognormal(math.log(9e-6), 0.2, 12))
+    np.testing.assert_array_equal(a["orbit.r_periapsis"], rng.uniform(RP0 - 4e3, RP0 + 4e3, 12))
+    np.testing.assert_array_equal(a["initial.alpha0"], rng.normal(math.radians(280.7), 0.05, 12))
+    c = S.sweep(mars, samples=SAMPLES, n_samples=12, seed=8, runner=FakeRunner(), workers=1,
+                progress=False)
+    assert not np.array_equal(a["atmosphere.rho_ref"], c["atmosphere.rho_ref"])
+    assert a.attrs["sweep"]["seed"] == 7
+
+
+def test_grid_times_samples_and_given_arrays(mars):
+    df = S.sweep(mars, {"initial.alpha0_deg": [270.0, 290.0]},
+                 {"atmosphere.rho_ref": [8e-6, 9e-6, 1e-5]}, runner=FakeRunner(), workers=1,
+                 progress=False)
+    assert len(df) == 6
+    assert list(df["atmosphere.rho_ref"]) == [8e-6, 9e-6, 1e-5] * 2
+    assert list(df["initial.alpha0_deg"]) == [270.0] * 3 + [290.0] * 3
+    with pytest.raises(ModelError, match="n_samples = 4"):
+        S.plan_sweep(mars, samples={"atmosphere.rho_ref": [1e-6, 2e-6]}, n_samples=4)
+    with pytest.raises(ModelError, match="'lognormal', mean, sigma"):
+        S.plan_sweep(mars, samples={"atmosphere.rho_ref": ("gamma", 1, 2)}, n_samples=4)
+
+
+# ---------------------------------------------------------------------------
+# executors
+# ---------------------------------------------------------------------------
+
+
+def test_process_pool_and_executor_match_inline(mars):
+    ref = S.sweep(mars, GRID, runner=FakeRunner(fail_above=RP0), workers=1, progress=False)
+    pool = S.sweep(mars, GRID, runner=FakeRunner(fail_above=RP0), workers=2, chunk_size=1,
+                   progress=False)
+    with ThreadPoolExecutor(3) as ex:
+        thr = S.sweep(mars, GRID, runner=FakeRunner(fail_above=RP0), executor=ex,
+                      chunk_size=2, progress=False)
+    pd.testing.assert_frame_equal(strip_time(ref), strip_time(pool))
+    pd.testing.assert_frame_equal(strip_time(ref), strip_time(thr))
+
+
+def test_dask_cluster_matches_local(mars):
+    distributed = pytest.importorskip("distributed")
+    ref = S.sweep(mars, GRID, runner=FakeRunner(fail_above=RP0), workers=1, progress=False)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  host="127.0.0.1", dashboard_address=None) as cluster, \
+            distributed.Client(cluster) as client:
+        got = S.sweep(mars, GRID, runner=FakeRunner(fail_above=RP0), client=client,
+                      chunk_size=2, progress=False)
+    pd.testing.assert_frame_equal(strip_time(ref), strip_time(got))
+
+
+# ---------------------------------------------------------------------------
+# checkpoints
+# ---------------------------------------------------------------------------
+
+
+def test_checkpoint_resumes_after_an_interrupt(mars, tmp_path):
+    ck = tmp_path / "sweep.parquet"
+    counter: list = []
+    with pytest.raises(KeyboardInterrupt):
+        S.sweep(mars, GRID, runner=InterruptAfter(4, counter), workers=1, chunk_size=2,
+                checkpoint=ck, progress=False)
+    parts = sorted((tmp_path / "sweep.parquet.parts").glob("part-*.parquet"))
+    assert len(parts) == 2 and not ck.exists()  # two whole chunks of two
+    counter2: list = []
+    df = S.sweep(mars, GRID, runner=InterruptAfter(99, counter2), workers=1, chunk_size=2,
+                 checkpoint=ck, progress=False)
+    assert len(counter2) == 2  # only the missing members ran
+    assert list(df["member"]) == list(range(6))
+    ref = S.sweep(mars, GRID, runner=FakeRunner(), workers=1, progress=False)
+    pd.testing.assert_frame_equal(strip_time(df), strip_time(ref))
+    assert ck.exists() and not (tmp_path / "sweep.parquet.parts").exists()
+    stored = S.load_sweep(ck)
+    pd.testing.assert_frame_equal(strip_time(stored), strip_time(ref))
+    assert stored.attrs["sweep"]["grid"] == ref.attrs["sweep"]["grid"]
+    # a finished checkpoint is read back, not recomputed
+    again = S.sweep(mars, GRID, runner=never_called, workers=1, checkpoint=ck, progress=False)
+    pd.testing.assert_frame_equal(again, df.astype(again.dtypes.to_dict()))
+
+
+def test_checkpoint_of_another_sweep_is_refused(mars, tmp_path):
+    ck = tmp_path / "c.parquet"
+    S.sweep(mars, GRID, runner=FakeRunner(), workers=1, checkpoint=ck, progress=False)
+    other = dict(GRID, **{"initial.alpha0_deg": [270.0, 280.0]})
+    with pytest.raises(ModelError, match=r"different sweep \(differs in .*grid"):
+        S.sweep(mars, other, runner=never_called, workers=1, checkpoint=ck, progress=False)
+    with pytest.raises(ModelError, match="different sweep"):
+        S.sweep(mars.with_rho_ref(1e-5), GRID, runner=never_called, workers=1, checkpoint=ck,
+                progress=False)
+    df = S.sweep(mars, other, runner=FakeRunner(), workers=1, checkpoint=ck, overwrite=True,
+                 progress=False)
+    assert list(df["initial.alpha0_deg"]) == [270.0, 280.0] * 3
+    # also while only the parts directory exists (an interrupted sweep)
+    ck2 = tmp_path / "d.parquet"
+    with pytest.raises(KeyboardInterrupt):
+        S.sweep(mars, GRID, runner=InterruptAfter(2, []), workers=1, chunk_size=1,
+                checkpoint=ck2, progress=False)
+    with pytest.raises(ModelError, match="d.parquet.parts: holds a different sweep"):
+        S.sweep(mars, other, runner=never_called, workers=1, checkpoint=ck2, progress=False)
+    with pytest.raises(ModelError, match="needs a seed"):
+        S.sweep(mars, samples=SAMPLES, n_samples=3, checkpoint=tmp_path / "e.parquet",
+                runner=never_called, progress=False)
+
+
+KILL_SCRIPT = """
+import sys
+sys.path.insert(0, {here!r})
+from test_sweep import FakeRunner, GRID_BIG
+from aerotether.scenarios import mars_aerocapture
+import aerotether.sweep as S
+S.sweep(mars_aerocapture(3), GRID_BIG, runner=FakeRunner(sleep={sleep}, log={log!r}),
+        workers=2, chunk_size=1, checkpoint={ck!r}, progress=False)
+"""
+
+GRID_BIG = {"orbit.r_periapsis": [RP0 + 1e3 * k for k in range(-3, 3)],
+            "initial.alpha0_deg": [270.0, 275.0, 280.0, 285.0]}
+
+
+def _logged(log: Path) -> list:
+    return [tuple(json.loads(line)[:2]) for line in log.read_text().splitlines()] \
+        if log.exists() else []
+
+
+def test_kill_and_resume_loses_nothing_and_repeats_nothing(tmp_path):
+    """SIGKILL a checkpointed sweep part way; the rerun computes only what was not
+    checkpointed, and the table has every member once."""
+    ck, log = tmp_path / "k.parquet", tmp_path / "computed.log"
+    parts = tmp_path / "k.parquet.parts"
+    script = KILL_SCRIPT.format(here=str(HERE), sleep=0.15, log=str(log), ck=str(ck))
+    proc = subprocess.Popen([sys.executable, "-c", script], start_new_session=True,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    deadline = time.monotonic() + 60
+    try:
+        while len(list(parts.glob("part-*.parquet"))) < 5:
+            if proc.poll() is not None:
+                pytest.fail(f"sweep ended before the kill: {proc.communicate()[1].decode()}")
+            if time.monotonic() > deadline:
+                pytest.fail("sweep made no progress in 60 s")
+            time.sleep(0.02)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)  # the parent and its worker processes
+        proc.wait()
+    assert proc.returncode == -signal.SIGKILL
+    assert not ck.exists()
+    checkpointed = pd.concat([pd.read_parquet(f) for f in parts.glob("part-*.parquet")])
+    n_members = len(GRID_BIG["orbit.r_periapsis"]) * len(GRID_BIG["initial.alpha0_deg"])
+    assert 5 <= len(checkpointed) < n_members
+    first_run = _logged(log)
+    key = lambda r: (r["orbit.r_periapsis"], round(math.radians(r["initial.alpha0_deg"]), 12))  # noqa: E731
+    saved = {key(r) for _, r in checkpointed.iterrows()}
+    assert saved <= set(first_run)
+
+    rerun = subprocess.run([sys.executable, "-c", script], capture_output=True, timeout=120)
+    assert rerun.returncode == 0, rerun.stderr.decode()
+    df = S.load_sweep(ck)
+    assert sorted(df["member"]) == list(range(n_members))  # every member exactly once
+    second_run = _logged(log)[len(first_run):]
+    assert not saved & set(second_run), "a checkpointed member was recomputed"
+    assert set(first_run) | set(second_run) == {key(r) for _, r in df.iterrows()}
+    assert (df["outcome"] != "error").all()
+    assert not parts.exists()
+
+
+# ---------------------------------------------------------------------------
+# datasets, CLI, plot
+# ---------------------------------------------------------------------------
+
+
+def test_sweep_dataset_over_the_grid_axes(mars):
+    pytest.importorskip("xarray")
+    df = S.sweep(mars, GRID, runner=FakeRunner(fail_above=RP0), workers=1, progress=False)
+    ds = S.sweep_dataset(df)
+    assert ds["e_final"].dims == ("orbit.r_periapsis", "initial.alpha0_deg")
+    assert list(ds["orbit.r_periapsis"].values) == GRID["orbit.r_periapsis"]
+    assert float(ds["e_final"].sel({"orbit.r_periapsis": RP0, "initial.alpha0_deg": 270.0})) \
+        == pytest.approx(fake_metrics(RP0, math.radians(270.0), 9e-6)["e_final"], rel=1e-12)
+    assert str(ds["outcome"].sel({"orbit.r_periapsis": RP0 + 5e3,
+                                  "initial.alpha0_deg": 280.7}).values) == "error"
+    mc = S.sweep(mars, samples=SAMPLES, n_samples=3, seed=1, runner=FakeRunner(), workers=1,
+                 progress=False)
+    with pytest.raises(ModelError, match="no grid axes"):
+        S.sweep_dataset(mc)
+
+
+def test_cli_sweep_file_runs_resumes_and_plots(mars, tmp_path, capsys):
+    (tmp_path / "scn").mkdir()
+    (tmp_path / "scn" / "mars.toml").write_text(mars.to_toml())
+    sweep_toml = tmp_path / "s.toml"
+    sweep_toml.write_text(textwrap.dedent("""
+        base = "scn/mars.toml"
+        [set]
+        "simulation.t_end" = 900.0
+        [grid]
+        initial.alpha0_deg = [270.0, 280.0]
+        [grid.linspace]
+        "orbit.r_periapsis" = [3467.8e3, 3477.8e3, 3]
+    """))
+    spec = load_sweep_file(sweep_toml)
+    assert spec["grid"] == {"initial.alpha0_deg": [270.0, 280.0],
+                            "orbit.r_periapsis": [3467.8e3, 3472.8e3, 3477.8e3]}
+    assert spec["base"].simulation["t_end"] == 900.0
+    out = tmp_path / "corridor.parquet"
+    args = ["sweep", str(sweep_toml), "--out", str(out), "--workers", "1", "--no-progress",
+            "--runner", "test_sweep:FakeRunner"]
+    assert cli_main(args) == 0
+    assert "6 members" in capsys.readouterr().out
+    df = S.load_sweep(out)
+    assert len(df) == 6 and list(df.columns[1:3]) == ["initial.alpha0_deg", "orbit.r_periapsis"]
+    assert cli_main(args) == 2  # exists: needs --resume
+    assert "--resume" in capsys.readouterr().err
+    assert cli_main(args + ["--resume"]) == 0
+    png = tmp_path / "corridor.png"
+    assert cli_main(["plot-sweep", str(out), "--out", str(png)]) == 0
+    assert png.stat().st_size > 5000
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_cli_sweep_file_errors(tmp_path):
+    f = tmp_path / "bad.toml"
+    f.write_text('base = "mars"\nseeed = 3\n[grid]\n"orbit.r_periapsis" = [3.47e6]\n')
+    with pytest.raises(ModelError, match="did you mean 'seed'"):
+        load_sweep_file(f)
+    f.write_text('base = "nowhere.toml"\n')
+    with pytest.raises(ModelError, match="does not exist"):
+        load_sweep_file(f)
+
+
+def test_shipped_example_expands(tmp_path):
+    spec = load_sweep_file(HERE.parent / "examples" / "sweep_corridor.toml")
+    plan = S.plan_sweep(spec["base"], spec["grid"], spec["samples"])
+    assert len(plan) == 25
+    assert set(plan.columns) == {"orbit.r_periapsis", "initial.alpha0_deg"}
+
+
+# ---------------------------------------------------------------------------
+# the real model
+# ---------------------------------------------------------------------------
+
+
+def _model_runs() -> bool:
+    try:
+        import aerotether.simulate  # noqa: F401
+        from aerotether import _core
+
+        return hasattr(_core, "System")
+    except Exception:  # noqa: BLE001
+        return False
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not _model_runs(), reason="needs aerotether.simulate and _core.System")
+def test_mars_corridor_2x2_is_physical():
+    """Around the paper's Mars aerocapture: a higher periapsis means thinner air at
+    closest approach, less drag and so a larger final eccentricity."""
+    base = mars_aerocapture(3)
+    df = S.sweep(base, {"orbit.r_periapsis": [RP0 - 2e3, RP0 + 4e3],
+                        "initial.alpha0_deg": [275.0, 285.0]}, workers=2, progress=False)
+    assert (df["outcome"] != "error").all(), df["message"].tolist()
+    for a0 in (275.0, 285.0):
+        lo, hi = (df[(df["initial.alpha0_deg"] == a0)].sort_values("orbit.r_periapsis")
+                  ["e_final"])
+        assert hi > lo
+    assert (df["min_alt_probe"] > 0).all() and (df["peak_tension"] > 0).all()
+    assert (df["peak_q_probe"] > 0).all()
