@@ -104,6 +104,18 @@ def test_elliptic_from_a_or_apoapsis():
     assert np.isclose(np.linalg.norm(ra_state[0]), ra, rtol=1e-12)
 
 
+def test_circular_orbit_placement():
+    r0 = 3.8e6
+    o = Orbit.elliptic(r0, r_apoapsis=r0, inclination=0.5, raan=1.0, arg_periapsis=0.3)
+    r, v = o.state_at_radius(MU, r0)
+    assert np.isclose(np.linalg.norm(r), r0, rtol=1e-15)
+    assert np.isclose(np.linalg.norm(v), np.sqrt(MU / r0), rtol=1e-15) and abs(r @ v) < 1e-6
+    el = elements(r, v, MU)
+    assert np.isclose(el.nu, 0.3, atol=1e-13)  # argument of latitude = arg_periapsis
+    with pytest.raises(ModelError, match="not on the circular"):
+        o.state_at_radius(MU, 1.01 * r0)
+
+
 def test_errors():
     o = Orbit.hyperbolic(2649.0, 3472.8e3)
     with pytest.raises(ModelError, match="below the periapsis"):

@@ -208,3 +208,191 @@ def test_save_load_round_trip(tmp_path):
     df = pytest.importorskip("pandas") and tr.to_dataframe()
     assert list(df.index) == list(tr.t) and "alt_probe" in df and "tension_2" in df
     assert np.allclose(df["alt_probe"], tr.y[0] - MARS_R)
+
+
+# --------------------------------------------------------------------------
+# physics with the real model
+# --------------------------------------------------------------------------
+def _real_system(params):
+    aerotether = pytest.importorskip("aerotether")
+    try:
+        return aerotether.System.from_dict(params)
+    except AttributeError as exc:  # _core.System not built yet
+        pytest.skip(f"aerotether.System unavailable: {exc}")
+
+
+def dumbbell_params(k=45.0, N=1, tether_mass=1.0):
+    """Two 1000 kg end masses (point-like: attach 0, small inertia) on a
+    10 km, 1 kg tether; axial mode √(k/m_red) = 0.3 rad/s ≫ n ≈ 8.8e-4 rad/s."""
+    p = make_params(N=N, atmosphere=False, attach=False, sphere=False, length=10e3,
+                    seg_mass=tether_mass / N, stiffness=k * N, inertia=np.diag([10.0, 10.0, 10.0]).tolist())
+    p["planet"]["rotation_rate"] = 0.0
+    return p
+
+
+R_CIRC = MARS_R + 400e3
+CIRC = {"kind": "elliptic", "r_periapsis": R_CIRC, "r_apoapsis": R_CIRC,
+        "inclination": 0.3, "raan": 0.2, "arg_periapsis": 0.0}
+
+
+def _tilt(params, y, beta):
+    """Rotate the whole configuration about the c.m. by β about u × ĥ (out of plane)."""
+    from aerotether.initial import cartesian, state_from_cartesian
+
+    c = cartesian(params, y).as_dict()
+    u, h = c["rod_axis"][0], np.cross(c["cm_r"], c["cm_v"])
+    a = np.cross(u, h)
+    a /= np.linalg.norm(a)
+    K = np.array([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]])
+    Rm = np.eye(3) + np.sin(beta) * K + (1 - np.cos(beta)) * K @ K
+    new = dict(c)
+    for rn, vn in [("probe_r", "probe_v"), ("rod_base_r", "rod_base_v"),
+                   ("tether_top_r", "tether_top_v")]:
+        new[rn] = c["cm_r"] + (c[rn] - c["cm_r"]) @ Rm.T
+        new[vn] = c["cm_v"] + (c[vn] - c["cm_v"]) @ Rm.T
+    for name in ("probe_dcm", "orbiter_dcm"):
+        new[name] = Rm @ c[name]
+    for name in ("probe_omega", "orbiter_omega", "rod_axis", "rod_omega"):
+        new[name] = c[name] @ Rm.T
+    return state_from_cartesian(params, new)
+
+
+def _frequency(t, s):
+    """Angular frequency from the zero crossings of s - mean(s) (linear
+    interpolation, least-squares line through crossing times)."""
+    s = s - 0.5 * (s.max() + s.min())
+    i = np.nonzero(np.sign(s[:-1]) != np.sign(s[1:]))[0]
+    tc = t[i] - s[i] * (t[i + 1] - t[i]) / (s[i + 1] - s[i])
+    half = np.polyfit(np.arange(tc.size), tc, 1)[0]
+    return np.pi / half, tc.size
+
+
+@pytest.mark.parametrize("plane", ["in", "out"])
+def test_dumbbell_libration_frequencies(plane):
+    """Rigid dumbbell, circular orbit, vacuum: small librations about the
+    local vertical at √3 n in the orbit plane and 2 n out of it
+    (gravity-gradient pendulum; n = √(mu/a³))."""
+    from aerotether.analysis import cm_elements, rod_angles
+    from aerotether.initial import initial_state
+
+    params = dumbbell_params()
+    system = _real_system(params)
+    amp = 0.01
+    y0 = initial_state(params, CIRC, R_CIRC, amp if plane == "in" else 0.0, 0.0)
+    if plane == "out":
+        y0 = _tilt(params, y0, amp)
+    n = np.sqrt(params["planet"]["mu"] / cm_elements(params, y0).a ** 3)
+    expect = np.sqrt(3) * n if plane == "in" else 2 * n
+    T = 2.6 * 2 * np.pi / expect
+    tr = simulate(system, y0, (0, T), rtol=1e-10, n_output=3000, builtin_events=False)
+    ip, op = rod_angles(params, tr.y, tr.t)
+    angle = ip[0] if plane == "in" else op[0]
+    assert np.max(np.abs(angle)) == pytest.approx(amp, rel=0.05)
+    w, crossings = _frequency(tr.t, angle)
+    assert crossings >= 4
+    print(f"libration {plane}-plane: w = {w:.6e}, expected {expect:.6e}, "
+          f"rel err {w / expect - 1:+.2e}")
+    assert w == pytest.approx(expect, rel=0.01)
+
+
+def test_spring_axial_mode():
+    """Stretch spring 1 by 0.1 m beyond equilibrium: x oscillates at
+    √(k/m_red), m_red = (m_p + m_rod) m_o / M (the rod rides with the probe)."""
+    from aerotether.initial import initial_state
+
+    params = dumbbell_params(k=45.0)
+    system = _real_system(params)
+    y0 = initial_state(params, CIRC, R_CIRC, 0.0, 0.0)
+    n = n_coords(params)
+    y0[8] += 0.1
+    m1, m2 = 1000.0 + 1.0, 1000.0
+    expect = np.sqrt(45.0 * (m1 + m2) / (m1 * m2))
+    T = 8 * 2 * np.pi / expect
+    tr = simulate(system, y0, (0, T), rtol=1e-10, n_output=4000, builtin_events=False)
+    w, _ = _frequency(tr.t, tr["x_1"])
+    print(f"axial mode: w = {w:.6e}, expected {expect:.6e}, rel err {w / expect - 1:+.2e}")
+    assert w == pytest.approx(expect, rel=1e-3)
+    assert np.ptp(tr["x_1"]) == pytest.approx(0.2, rel=0.02)
+    del n
+
+
+def test_drag_free_flight_keeps_the_kepler_orbit():
+    """Vacuum, dampers off: the c.m. of a spinning 10 km tether on an
+    eccentric orbit keeps its osculating elements to O((L/r)²) ≈ 1e-5
+    (the gravity-gradient coupling), and T + V is conserved."""
+    from aerotether.analysis import cm_elements
+    from aerotether.initial import initial_state
+
+    params = dumbbell_params(N=2, tether_mass=40.0)  # rods heavy enough not to be stiff
+    system = _real_system(params)
+    orbit = {"kind": "elliptic", "r_periapsis": R_CIRC, "r_apoapsis": 2 * R_CIRC,
+             "inclination": 0.4, "raan": 0.1, "arg_periapsis": 0.7}
+    y0 = initial_state(params, orbit, 1.2 * R_CIRC, 0.3, 0.01)
+    tr = simulate(system, y0, (0, 3000.0), rtol=1e-10, n_output=200)
+    assert tr.status == 0
+    el = cm_elements(params, tr.y, tr.t)
+    a0 = el.a[0]
+    da = np.max(np.abs(el.a / a0 - 1))
+    de = np.max(np.abs(el.e - el.e[0]))
+    di = np.max(np.abs(el.i - el.i[0]))
+    print(f"Kepler drift over 3000 s: |da/a| {da:.2e}, |de| {de:.2e}, |di| {di:.2e} rad")
+    assert da < 2e-5 and de < 2e-5 and di < 1e-9
+    assert el.r_periapsis[0] == pytest.approx(R_CIRC, rel=1e-12)
+    E = tr.analysis.energy
+    dE = np.max(np.abs(E / E[0] - 1))
+    print(f"energy drift {dE:.2e}")
+    assert dE < 1e-9
+
+
+def test_probe_impact_event_with_real_model():
+    """A vertical dumbbell on an orbit whose periapsis is below the surface:
+    the impact_probe event stops the run with the probe at altitude 0
+    (to 1 mm), descending, the orbiter still ~10 km up."""
+    from aerotether.analysis import altitudes
+    from aerotether.initial import initial_state
+    from aerotether.orbits import Orbit
+
+    params = dumbbell_params()
+    system = _real_system(params)
+    orbit = Orbit.elliptic(MARS_R - 50e3, r_apoapsis=MARS_R + 600e3)
+    y0 = initial_state(params, orbit, MARS_R + 300e3, 0.0, 0.0)
+    tr = simulate(system, y0, (0, 5000.0), rtol=1e-10)
+    assert tr.status == 1 and list(tr.message.split("'"))[1] == "impact_probe"
+    t_hit = tr.events["impact_probe"][0]
+    alt = altitudes(params, tr.y[:, -1], t_hit)
+    assert abs(alt["probe"]) < 1e-3
+    assert tr.y[n_coords(params), -1] < 0  # Ṙ_p < 0
+    assert alt["orbiter"] == pytest.approx(10e3, rel=0.05)
+    # timing: the c.m. reaches the radius it has at the event at the Kepler time
+    from aerotether.orbits import elements as kepler
+    from aerotether.kinematics import kinematics as kin
+
+    k0, k1 = kin(params, y0), kin(params, tr.y[:, -1], t_hit)
+    mu = params["planet"]["mu"]
+
+    def mean_anomaly_time(r, v):
+        el = kepler(r, v, mu)
+        E = 2 * np.arctan(np.sqrt((1 - el.e) / (1 + el.e)) * np.tan(el.nu / 2))
+        return (E - el.e * np.sin(E)) / np.sqrt(mu / el.a**3)
+
+    t_kepler = mean_anomaly_time(k1.cm_r, k1.cm_v) - mean_anomaly_time(k0.cm_r, k0.cm_v)
+    assert t_hit == pytest.approx(t_kepler, abs=0.5)
+
+
+def test_event_radii_match_kinematics():
+    """The fast per-state radii used by the built-in events equal the
+    vectorised kinematics (orbiter, lowest rod point, c.m.)."""
+    from aerotether.simulate import _Radii
+    from test_kinematics import random_state
+
+    params = make_params(N=4, attach_rate=True)
+    rng = np.random.default_rng(9)
+    radii = _Radii(params)
+    for _ in range(5):
+        y = random_state(params, rng)
+        t = float(rng.uniform(0, 100))
+        k = kinematics(params, y, t)
+        got = radii(t, y)
+        assert got[0] == pytest.approx(np.linalg.norm(k.orbiter_r), rel=1e-14)
+        assert got[1] == pytest.approx(np.linalg.norm(k.rod_points_r, axis=-1).min(), rel=1e-14)
+        assert got[2] == pytest.approx(np.linalg.norm(k.cm_r), rel=1e-14)

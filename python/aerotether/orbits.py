@@ -169,10 +169,13 @@ def state_from_elements(p, e, i, raan, argp, nu, mu: float):
 
 def true_anomaly_at_radius(p: float, e: float, radius: float, inbound: bool = True) -> float:
     """True anomaly (rad) where the conic (p, e) reaches ``radius`` (m);
-    negative when ``inbound`` (before periapsis)."""
+    negative when ``inbound`` (before periapsis).  A circular orbit
+    (e = 0, ``r_apoapsis == r_periapsis``) has ν = 0 at its own radius: the
+    point at ``arg_periapsis`` from the node."""
     if e < _TOL:
-        raise ModelError("true_anomaly_at_radius: circular orbit has no periapsis; "
-                         "the true anomaly at a radius is undefined")
+        if abs(radius / p - 1.0) > 1e-12:
+            raise ModelError(f"radius {radius:.6g} m is not on the circular orbit of radius {p:.6g} m")
+        return 0.0  # circular: placed at the reference direction (argp from the node)
     rp = p / (1 + e)
     if radius < rp * (1 - 1e-14):
         raise ModelError(f"radius {radius:.6g} m is below the periapsis radius {rp:.6g} m")

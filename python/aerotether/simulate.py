@@ -30,6 +30,7 @@ by ``__name__`` (or ``event_<k>``).
 
 from __future__ import annotations
 
+import math
 import sys
 from typing import Any, Callable, Sequence
 
@@ -38,7 +39,7 @@ from scipy import integrate
 from scipy.optimize import brentq
 
 from aerotether.errors import IntegrationError, ModelError
-from aerotether.kinematics import kinematics, n_coords, n_rods, params_of
+from aerotether.kinematics import n_coords, n_rods, params_of
 from aerotether.trajectory import Trajectory, state_labels
 
 __all__ = ["simulate", "default_atol", "atmosphere_top", "METHODS"]
@@ -97,22 +98,77 @@ class _Event:
         return float(self.fn(t, y))
 
 
-class _KinCache:
-    """One kinematics evaluation shared by the built-in events at a state."""
+class _Radii:
+    """Distances from the planet centre (m) of the orbiter c.m., the lowest
+    rod mass point and the system c.m. for one state, computed in p
+    components with plain floats (|R| is frame-independent); ~50× cheaper
+    than :func:`kinematics` for a single state.  Cached per (t, y): the
+    built-in events share one evaluation."""
 
     def __init__(self, params):
-        self.params, self.key, self.value = params, None, None
+        pr, orb = params["probe"], params["orbiter"]
+        self.ap = [float(v) for v in pr.get("attach", (0, 0, 0))]
+        self.apr = [float(v) for v in pr.get("attach_rate", (0, 0, 0))]
+        self.ao = [float(v) for v in orb.get("attach", (0, 0, 0))]
+        self.aor = [float(v) for v in orb.get("attach_rate", (0, 0, 0))]
+        segs = params["tether"]["segments"]
+        self.segs = [(float(s["length"]), float(s["unstretched"]), 0.5 * float(s["mass"]))
+                     for s in segs]
+        self.m_p, self.m_o = float(pr["mass"]), float(orb["mass"])
+        self.M = self.m_p + self.m_o + sum(2 * m for _, _, m in self.segs)
+        self.N = len(segs)
+        self.key, self.value = None, None
+
+    @staticmethod
+    def _rot(a1, a2, a3, v):
+        c1, s1, c2, s2, c3, s3 = (math.cos(a1), math.sin(a1), math.cos(a2), math.sin(a2),
+                                  math.cos(a3), math.sin(a3))
+        x, y, z = v
+        # Rx(a3)
+        y, z = c3 * y - s3 * z, s3 * y + c3 * z
+        # Ry(a2)
+        x, z = c2 * x + s2 * z, -s2 * x + c2 * z
+        # Rz(a1)
+        x, y = c1 * x - s1 * y, s1 * x + c1 * y
+        return x, y, z
 
     def __call__(self, t, y):
         key = (float(t), y.tobytes())
-        if key != self.key:
-            self.key, self.value = key, kinematics(self.params, y, t)
+        if key == self.key:
+            return self.value
+        q = y.tolist()
+        t = float(t)
+        rp = [a + r * t for a, r in zip(self.ap, self.apr)]
+        bx, by, bz = self._rot(q[3], q[4], q[5], rp)
+        bx += q[0]
+        m = self.m_p
+        cx, cy, cz = m * q[0], 0.0, 0.0
+        rmin = math.inf
+        f1, f2 = (3.0 - math.sqrt(3.0)) / 6.0, (3.0 + math.sqrt(3.0)) / 6.0
+        for i, (yi, ui, mh) in enumerate(self.segs):
+            a1, a2, x = q[6 + 3 * i : 9 + 3 * i]
+            c2 = math.cos(a2)
+            ux, uy, uz = math.cos(a1) * c2, math.sin(a1) * c2, -math.sin(a2)
+            for f in (f1, f2):
+                px, py, pz = bx + f * yi * ux, by + f * yi * uy, bz + f * yi * uz
+                rmin = min(rmin, math.sqrt(px * px + py * py + pz * pz))
+                cx, cy, cz = cx + mh * px, cy + mh * py, cz + mh * pz
+            L = yi + ui + x
+            bx, by, bz = bx + L * ux, by + L * uy, bz + L * uz
+        j = 6 + 3 * self.N
+        ro = [a + r * t for a, r in zip(self.ao, self.aor)]
+        ox, oy, oz = self._rot(q[j], q[j + 1], q[j + 2], ro)
+        ox, oy, oz = ox + bx, oy + by, oz + bz
+        cx, cy, cz = cx + self.m_o * ox, cy + self.m_o * oy, cz + self.m_o * oz
+        r_o = math.sqrt(ox * ox + oy * oy + oz * oz)
+        r_cm = math.sqrt(cx * cx + cy * cy + cz * cz) / self.M
+        self.key, self.value = key, (r_o, rmin, r_cm)
         return self.value
 
 
 def _builtin_events(params, stop_on_exit, tension_limit, top):
     R = float(params["planet"]["radius"])
-    cache = _KinCache(params)
+    radii = _Radii(params)
     segs = params["tether"]["segments"]
     n = n_coords(params)
     ix = 8 + 3 * np.arange(len(segs))
@@ -120,13 +176,11 @@ def _builtin_events(params, stop_on_exit, tension_limit, top):
     c = np.array([float(s["damping"]) for s in segs])
     evs = [
         _Event(lambda t, y: y[0] - R, "impact_probe", True, -1, True),
-        _Event(lambda t, y: np.linalg.norm(cache(t, y).orbiter_r) - R, "impact_orbiter",
-               True, -1, True),
-        _Event(lambda t, y: np.min(np.linalg.norm(cache(t, y).rod_points_r, axis=-1)) - R,
-               "impact_tether", True, -1, True),
+        _Event(lambda t, y: radii(t, y)[0] - R, "impact_orbiter", True, -1, True),
+        _Event(lambda t, y: radii(t, y)[1] - R, "impact_tether", True, -1, True),
     ]
     if top is not None:
-        evs.append(_Event(lambda t, y: np.linalg.norm(cache(t, y).cm_r) - R - top,
+        evs.append(_Event(lambda t, y: radii(t, y)[2] - R - top,
                           "atmosphere_exit", bool(stop_on_exit), +1, True))
     if tension_limit is not None:
         lim = float(tension_limit)
