@@ -25,6 +25,7 @@ from aerotether.orbits import Elements, elements
 
 __all__ = [
     "cm_elements",
+    "elements_of",
     "altitudes",
     "spring_tensions",
     "orbit_frame",
@@ -48,6 +49,12 @@ def cm_elements(system_or_params: Any, y, t=0.0, *, kin: Kinematics | None = Non
     params = params_of(system_or_params)
     k = _kin(params, y, t, kin)
     return elements(k.cm_r, k.cm_v, float(params["planet"]["mu"]))
+
+
+def elements_of(traj) -> Elements:
+    """Osculating elements of the system c.m. along a Trajectory (anything
+    with ``params``, ``y`` (2n, K) and ``t``)."""
+    return cm_elements(traj.params, traj.y, traj.t)
 
 
 def altitudes(system_or_params: Any, y, t=0.0, *, kin: Kinematics | None = None) -> dict:
