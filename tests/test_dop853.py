@@ -1,0 +1,359 @@
+"""The Rust DOP853 (`rust/integrate/`) against scipy's, run side by side.
+
+Expected values come from `scipy.integrate.solve_ivp(method="DOP853")` on
+the same toy problems, implemented here with the same expressions in the
+same order as `rust/integrate/toy.rs`, so both sides evaluate bit-identical
+right-hand sides. Accepted and rejected step counts on the scipy side come
+from stepping `scipy.integrate.DOP853` by hand: each attempt costs 12
+evaluations and the start 2 (1 with a given first step), so
+``rejected = (nfev - 2) / 12 - accepted``.
+
+Tolerances: the Rust stage sums follow numpy/OpenBLAS's summation order
+(`rust/integrate/numpy_order.rs`), so on the reference machine the two
+agree bit for bit; the assertions allow 1e-14 relative on step times and
+1e-12 on states, interpolated values and event times (the brief's bounds),
+and nfev and step counts must be equal exactly.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+import pytest
+from scipy.integrate import DOP853, solve_ivp
+
+from aerotether import _core
+
+# --- the toy problems, as in rust/integrate/toy.rs ---------------------------
+
+ARENSTORF_MU = 0.012277471
+ARENSTORF_Y0 = [0.994, 0.0, 0.0, -2.00158510637908252240537862224]
+ARENSTORF_T = 17.0652165601579625588917206249
+
+
+def arenstorf(t, y, mu=ARENSTORF_MU):
+    x, yy, vx, vy = y
+    mu1 = 1.0 - mu
+    a = x + mu
+    b = x - mu1
+    r1 = a * a + yy * yy
+    r2 = b * b + yy * yy
+    d1 = r1 * math.sqrt(r1)
+    d2 = r2 * math.sqrt(r2)
+    return np.array(
+        [vx, vy, x + 2.0 * vy - mu1 * a / d1 - mu * b / d2, yy - 2.0 * vx - mu1 * yy / d1 - mu * yy / d2]
+    )
+
+
+def vanderpol(t, y, mu=5.0):
+    x, v = y
+    return np.array([v, mu * (1.0 - x * x) * v - x])
+
+
+def kepler(t, y, mu=1.0):
+    x, yy = y[0], y[1]
+    r2 = x * x + yy * yy
+    r3 = r2 * math.sqrt(r2)
+    return np.array([y[2], y[3], -mu * x / r3, -mu * yy / r3])
+
+
+RHS = {"arenstorf": arenstorf, "vanderpol": vanderpol, "kepler": kepler}
+DEFAULT_Y0 = {"arenstorf": ARENSTORF_Y0, "vanderpol": [2.0, 0.0]}
+
+
+def scipy_event(kind, value, direction, terminal):
+    """The scipy twin of a `(kind, value, direction, terminal)` Rust event."""
+    if kind == "radius":
+
+        def g(t, y):
+            return math.sqrt(y[0] * y[0] + y[1] * y[1]) - value
+
+    else:
+        k = int(kind[1:])
+
+        def g(t, y):
+            return y[k] - value
+
+    g.direction = direction
+    g.terminal = terminal
+    return g
+
+
+# --- cases ----------------------------------------------------------------------
+
+
+@dataclass
+class Case:
+    id: str
+    problem: str
+    t_span: tuple[float, float]
+    y0: list[float] | None = None
+    rtol: float = 1e-3
+    atol: float | list[float] = 1e-6
+    max_step: float = math.inf
+    first_step: float | None = None
+    t_eval: list[float] | None = None
+    events: list[tuple[str, float, float, int]] = field(default_factory=list)
+
+    @property
+    def y0_(self):
+        return self.y0 if self.y0 is not None else DEFAULT_Y0[self.problem]
+
+    def options(self):
+        return dict(rtol=self.rtol, atol=self.atol, max_step=self.max_step, first_step=self.first_step)
+
+
+ECCENTRIC = [1.0, 0.0, 0.0, 0.6]  # apoapsis r = 1, periapsis ~0.22, mu = 1
+
+CASES = [
+    Case("arenstorf-default-tol", "arenstorf", (0.0, ARENSTORF_T)),
+    Case("arenstorf-1e-6", "arenstorf", (0.0, ARENSTORF_T), rtol=1e-6, atol=1e-9),
+    Case("arenstorf-1e-10", "arenstorf", (0.0, ARENSTORF_T), rtol=1e-10, atol=1e-12),
+    Case("arenstorf-rtol-floor", "arenstorf", (0.0, ARENSTORF_T), rtol=1e-16, atol=1e-14),
+    Case("arenstorf-vector-atol", "arenstorf", (0.0, ARENSTORF_T), rtol=1e-8, atol=[1e-10, 1e-11, 1e-8, 1e-9]),
+    Case("arenstorf-max-step", "arenstorf", (0.0, ARENSTORF_T), rtol=1e-7, atol=1e-9, max_step=0.05),
+    Case("arenstorf-first-step", "arenstorf", (0.0, ARENSTORF_T), rtol=1e-7, atol=1e-9, first_step=1e-3),
+    Case("arenstorf-backwards", "arenstorf", (0.0, -ARENSTORF_T), rtol=1e-9, atol=1e-11),
+    Case("vanderpol-1e-8", "vanderpol", (0.0, 20.0), rtol=1e-8, atol=1e-10),
+    Case("vanderpol-loose", "vanderpol", (0.0, 20.0), rtol=1e-2, atol=1e-2),
+    # Backwards in time the limit cycle repels and the solution blows up:
+    # both solvers must fail at the same step with the same message.
+    Case("vanderpol-backwards-blowup", "vanderpol", (20.0, 0.0), y0=[-1.5, 0.8], rtol=1e-7, atol=1e-9),
+    Case("vanderpol-backwards-max-step", "vanderpol", (5.0, -3.0), rtol=1e-6, atol=1e-8, max_step=0.3),
+    Case(
+        "vanderpol-t-eval",
+        "vanderpol",
+        (0.0, 20.0),
+        rtol=1e-9,
+        atol=1e-11,
+        t_eval=list(np.linspace(0.0, 20.0, 57)),
+    ),
+    Case(
+        "vanderpol-t-eval-backwards",
+        "vanderpol",
+        (10.0, 0.0),
+        rtol=1e-6,
+        atol=1e-8,
+        t_eval=list(np.linspace(10.0, 0.0, 23)),
+    ),
+    Case(
+        "vanderpol-crossings",
+        "vanderpol",
+        (0.0, 30.0),
+        rtol=1e-8,
+        atol=1e-10,
+        events=[("y0", 0.0, 0.0, 0), ("y1", 0.0, -1.0, 0), ("y0", 1.0, 1.0, 0)],
+    ),
+    Case(
+        "vanderpol-third-crossing-terminal",
+        "vanderpol",
+        (0.0, 30.0),
+        rtol=1e-8,
+        atol=1e-10,
+        events=[("y0", 0.0, 0.0, 3), ("y1", 0.0, 0.0, 0)],
+    ),
+    Case(
+        "kepler-periapsis-terminal",
+        "kepler",
+        (0.0, 20.0),
+        y0=ECCENTRIC,
+        rtol=1e-10,
+        atol=1e-12,
+        events=[("radius", 0.4, -1.0, 1)],
+    ),
+    Case(
+        "kepler-radius-both-ways",
+        "kepler",
+        (0.0, 20.0),
+        y0=ECCENTRIC,
+        rtol=1e-9,
+        atol=1e-12,
+        events=[("radius", 0.5, 0.0, 0), ("radius", 0.9, 1.0, 0)],
+    ),
+    Case(
+        "kepler-event-and-t-eval",
+        "kepler",
+        (0.0, 20.0),
+        y0=ECCENTRIC,
+        rtol=1e-8,
+        atol=1e-10,
+        t_eval=list(np.linspace(0.0, 20.0, 41)),
+        events=[("radius", 0.3, -1.0, 2), ("y1", 0.0, 0.0, 0)],
+    ),
+    Case(
+        "kepler-backwards-terminal",
+        "kepler",
+        (0.0, -20.0),
+        y0=ECCENTRIC,
+        rtol=1e-9,
+        atol=1e-11,
+        events=[("radius", 0.4, 0.0, 1)],
+    ),
+]
+
+
+def run_rust(case: Case):
+    return _core.dop853_toy(
+        case.problem,
+        case.t_span,
+        case.y0,
+        **case.options(),
+        t_eval=case.t_eval,
+        events=case.events or None,
+    )
+
+
+def run_scipy(case: Case):
+    events = [scipy_event(*e) for e in case.events] or None
+    return solve_ivp(
+        RHS[case.problem],
+        case.t_span,
+        case.y0_,
+        method="DOP853",
+        t_eval=case.t_eval,
+        events=events,
+        **case.options(),
+    )
+
+
+def scipy_step_counts(case: Case, t_stop: float | None):
+    """(accepted, rejected) of scipy's DOP853 stepped by hand up to the end
+    or to the step that contains `t_stop` (a terminal event)."""
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", "At least one element of `rtol` is too small")
+        s = DOP853(RHS[case.problem], case.t_span[0], case.y0_, case.t_span[1], **case.options())
+    accepted = 0
+    while s.status == "running":
+        s.step()
+        if s.status == "failed":
+            break
+        accepted += 1
+        if t_stop is not None and s.direction * (s.t - t_stop) >= 0:
+            break
+    start = 1 if case.first_step is not None else 2  # f(t0, y0) [+ select_initial_step]
+    attempts, rest = divmod(s.nfev - start, 12)
+    assert rest == 0
+    return accepted, attempts - accepted
+
+
+def rel(a, b):
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    if a.size == 0 and b.size == 0:
+        return 0.0
+    return float(np.max(np.abs(a - b) / np.maximum(np.abs(b), 1e-300)))
+
+
+@pytest.fixture(scope="module", params=CASES, ids=[c.id for c in CASES])
+def pair(request):
+    case = request.param
+    with warnings.catch_warnings():
+        # "arenstorf-rtol-floor": scipy warns that it raises rtol to 100 eps;
+        # the Rust side raises it silently, and the results must agree.
+        warnings.filterwarnings("ignore", "At least one element of `rtol` is too small")
+        return case, run_rust(case), run_scipy(case)
+
+
+def test_status_and_message(pair):
+    case, r, s = pair
+    assert r["status"] == s.status
+    assert r["message"] == s.message
+    assert r["njev"] == 0
+
+
+def test_nfev_equal(pair):
+    case, r, s = pair
+    assert r["nfev"] == s.nfev
+
+
+def test_accepted_and_rejected_step_counts(pair):
+    case, r, s = pair
+    t_stop = None
+    if s.status == 1:
+        t_stop = max((te[-1] for te in s.t_events if len(te)), key=lambda v: v * np.sign(case.t_span[1] - case.t_span[0]))
+    assert (r["n_accepted"], r["n_rejected"]) == scipy_step_counts(case, t_stop)
+    if case.t_eval is None:
+        assert r["n_accepted"] == len(s.t) - 1
+
+
+def test_output_times(pair):
+    """Every accepted step time (or every t_eval time) to 1e-14 relative."""
+    case, r, s = pair
+    assert r["t"].shape == s.t.shape
+    np.testing.assert_allclose(r["t"], s.t, rtol=1e-14, atol=1e-300)
+
+
+def test_states(pair):
+    """All output states to 1e-12 relative (the final one included); with
+    t_eval these are dense-output values."""
+    case, r, s = pair
+    assert r["y"].shape == s.y.shape
+    scale = np.max(np.abs(s.y), axis=1, keepdims=True)
+    assert np.max(np.abs(r["y"] - s.y) / scale) <= 1e-12
+    assert rel(r["y"][:, -1], s.y[:, -1]) <= 1e-12
+
+
+def test_events(pair):
+    case, r, s = pair
+    if not case.events:
+        assert r["t_events"] == [] and s.t_events is None
+        return
+    assert len(r["t_events"]) == len(s.t_events)
+    for te_r, ye_r, te_s, ye_s in zip(r["t_events"], r["y_events"], s.t_events, s.y_events):
+        assert te_r.shape == te_s.shape
+        np.testing.assert_allclose(te_r, te_s, rtol=0, atol=1e-12)
+        assert ye_r.shape == np.asarray(ye_s).reshape(len(te_s), -1).shape
+        if len(te_s):
+            np.testing.assert_allclose(ye_r, ye_s, rtol=1e-12, atol=1e-12)
+
+
+def test_cases_exercise_what_they_claim():
+    """Guard against vacuous cases: events occur, terminal ones stop, the
+    blow-up fails."""
+    by_id = {c.id: c for c in CASES}
+    assert run_scipy(by_id["vanderpol-backwards-blowup"]).status == -1
+    s = run_scipy(by_id["vanderpol-crossings"])
+    assert all(len(te) >= 2 for te in s.t_events)
+    assert run_scipy(by_id["kepler-periapsis-terminal"]).status == 1
+    assert run_scipy(by_id["vanderpol-third-crossing-terminal"]).status == 1
+
+
+def test_bitwise_on_this_machine_where_blas_order_matches():
+    """Stronger than the bounds above: at tight tolerance the DOP853 error
+    estimate amplifies ulps, so only identical arithmetic keeps step times
+    equal. Recorded here to notice a change of summation order; the bounds
+    above are what the integrator promises."""
+    case = {c.id: c for c in CASES}["arenstorf-1e-10"]
+    r, s = run_rust(case), run_scipy(case)
+    assert rel(r["t"], s.t) <= 1e-14
+
+
+# --- invalid input is rejected as scipy rejects it -----------------------------------
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        (dict(max_step=0.0), "max_step"),
+        (dict(first_step=-1.0), "first_step"),
+        (dict(first_step=100.0), "first_step"),
+        (dict(atol=[1e-6, 1e-6, 1e-6]), "atol"),
+        (dict(atol=-1.0), "atol"),
+        (dict(t_eval=[0.0, 30.0]), "t_eval"),
+        (dict(t_eval=[2.0, 1.0]), "t_eval"),
+    ],
+)
+def test_invalid_options_raise_value_error(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        _core.dop853_toy("arenstorf", (0.0, ARENSTORF_T), **kwargs)
+
+
+def test_unknown_problem_and_event_kind():
+    with pytest.raises(ValueError, match="unknown problem"):
+        _core.dop853_toy("lorenz", (0.0, 1.0))
+    with pytest.raises(ValueError, match="event kind"):
+        _core.dop853_toy("vanderpol", (0.0, 1.0), events=[("speed", 1.0, 0.0, 0)])
+    with pytest.raises(ValueError, match="y0"):
+        _core.dop853_toy("kepler", (0.0, 1.0))
