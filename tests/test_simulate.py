@@ -303,8 +303,7 @@ def test_spring_axial_mode():
     params = dumbbell_params(k=45.0)
     system = _real_system(params)
     y0 = initial_state(params, CIRC, R_CIRC, 0.0, 0.0)
-    n = n_coords(params)
-    y0[8] += 0.1
+    y0[8] += 0.1  # x_1
     m1, m2 = 1000.0 + 1.0, 1000.0
     expect = np.sqrt(45.0 * (m1 + m2) / (m1 * m2))
     T = 8 * 2 * np.pi / expect
@@ -313,7 +312,6 @@ def test_spring_axial_mode():
     print(f"axial mode: w = {w:.6e}, expected {expect:.6e}, rel err {w / expect - 1:+.2e}")
     assert w == pytest.approx(expect, rel=1e-3)
     assert np.ptp(tr["x_1"]) == pytest.approx(0.2, rel=0.02)
-    del n
 
 
 def test_drag_free_flight_keeps_the_kepler_orbit():
@@ -396,3 +394,34 @@ def test_event_radii_match_kinematics():
         assert got[0] == pytest.approx(np.linalg.norm(k.orbiter_r), rel=1e-14)
         assert got[1] == pytest.approx(np.linalg.norm(k.rod_points_r, axis=-1).min(), rel=1e-14)
         assert got[2] == pytest.approx(np.linalg.norm(k.cm_r), rel=1e-14)
+
+
+def test_model_error_mid_flight_gives_partial_trajectory():
+    """The real model raises ModelError (here: a non-finite state, fed after
+    t = 100 s by a wrapper); simulate raises IntegrationError carrying
+    everything up to the last accepted step, and that partial trajectory is
+    usable by the analysis."""
+    from aerotether.initial import initial_state
+
+    params = dumbbell_params()
+    system = _real_system(params)
+
+    class Corrupt:
+        def __init__(self):
+            self.params = params
+
+        def rhs(self, t, y):
+            if t > 100.0:
+                y = y.copy()
+                y[3] = np.nan
+            return system.rhs(t, y)
+
+    y0 = initial_state(params, CIRC, R_CIRC, 0.0, 0.0)
+    with pytest.raises(IntegrationError, match="ModelError") as info:
+        simulate(Corrupt(), y0, (0, 2000.0), rtol=1e-9, max_step=10.0)
+    tr = info.value.trajectory
+    assert tr.status == -1 and tr.t.size > 10
+    assert 90.0 <= tr.t[-1] <= 100.0  # within one max_step of the failure
+    assert np.all(np.isfinite(tr.y))
+    assert tr.analysis.altitudes["probe"].shape == tr.t.shape
+    assert tr.analysis.attitude("orbiter")["euler_321_orbit"].shape == (3, tr.t.size)
