@@ -9,6 +9,7 @@ The one physics test (bottom) needs the Rust model and the integrator.
 from __future__ import annotations
 
 import copy
+import importlib
 import json
 import math
 import os
@@ -27,7 +28,8 @@ import pytest
 pd = pytest.importorskip("pandas")
 pytest.importorskip("pyarrow")
 
-import aerotether.sweep as S  # noqa: E402
+# by module path: aerotether may export the function sweep under the same name
+S = importlib.import_module("aerotether.sweep")
 from aerotether.cli_sweep import load_sweep_file, main as cli_main  # noqa: E402
 from aerotether.errors import ModelError  # noqa: E402
 from aerotether.scenarios import mars_aerocapture  # noqa: E402
@@ -82,6 +84,18 @@ class InterruptAfter:
         if len(self.counter) >= self.n:
             raise KeyboardInterrupt
         self.counter.append(1)
+        return FakeRunner()(scn)
+
+
+@dataclass(frozen=True)
+class CrashRunner:
+    """Kills its worker process (as a segfault would) for r_periapsis above ``above``."""
+
+    above: float
+
+    def __call__(self, scn):
+        if float(scn.orbit["r_periapsis"]) > self.above:
+            os._exit(3)
         return FakeRunner()(scn)
 
 
@@ -294,6 +308,23 @@ def test_process_pool_and_executor_match_inline(mars):
     pd.testing.assert_frame_equal(strip_time(ref), strip_time(thr))
 
 
+def test_a_dying_worker_fails_only_its_member(mars):
+    df = S.sweep(mars, GRID, runner=CrashRunner(above=RP0), workers=2, chunk_size=2,
+                 progress=False)
+    crashed = df["orbit.r_periapsis"] > RP0
+    assert list(df["member"]) == list(range(6))
+    assert (df.loc[crashed, "outcome"] == "error").all()
+    assert all("worker failed" in m for m in df.loc[crashed, "message"])
+    ref = S.sweep(mars, GRID, runner=FakeRunner(), workers=1, progress=False)
+    pd.testing.assert_frame_equal(strip_time(df[~crashed]), strip_time(ref[~crashed]))
+
+
+def test_progress_line_without_tqdm(mars, monkeypatch, capsys):
+    monkeypatch.setitem(sys.modules, "tqdm.auto", None)  # import fails
+    S.sweep(mars, GRID, runner=FakeRunner(), workers=1, progress=True)
+    assert "sweep: 6/6 members" in capsys.readouterr().err
+
+
 def test_dask_cluster_matches_local(mars):
     distributed = pytest.importorskip("distributed")
     ref = S.sweep(mars, GRID, runner=FakeRunner(fail_above=RP0), workers=1, progress=False)
@@ -363,7 +394,8 @@ import sys
 sys.path.insert(0, {here!r})
 from test_sweep import FakeRunner, GRID_BIG
 from aerotether.scenarios import mars_aerocapture
-import aerotether.sweep as S
+import importlib
+S = importlib.import_module('aerotether.sweep')
 S.sweep(mars_aerocapture(3), GRID_BIG, runner=FakeRunner(sleep={sleep}, log={log!r}),
         workers=2, chunk_size=1, checkpoint={ck!r}, progress=False)
 """

@@ -692,7 +692,10 @@ class _Progress:
         except ImportError:
             self._line()
             return
-        self._bar = tqdm(total=total, initial=done, desc=desc, unit="member",
+        class _Bar(tqdm):
+            monitor_interval = 0  # no monitor thread: worker processes may be forked
+
+        self._bar = _Bar(total=total, initial=done, desc=desc, unit="member",
                          dynamic_ncols=True)
 
     def _line(self, final=False):
@@ -930,31 +933,34 @@ def _broken_rows(chunk: Chunk, exc: BaseException) -> list[dict]:
 
 
 def _drive_executor(make_executor, chunks, on_rows, own: bool):
-    """Submit every chunk, collect as they finish; a failed chunk is retried member by
-    member (a dead worker process cannot take the others with it), then marked error."""
+    """Submit every chunk and collect them as they finish.
+
+    A chunk whose task failed (not a member: members never raise) — a worker
+    process that died takes every pending task of a ProcessPoolExecutor with
+    it — is rerun afterwards member by member, one at a time on a fresh pool,
+    so a crash implicates only the member that caused it; that member's row
+    is ``error``.
+    """
     ex = make_executor()
-    pending = {ex.submit(run_chunk, c): c for c in chunks}
+    suspects: list[Chunk] = []
     try:
-        while pending:
-            retry: list[Chunk] = []
-            for fut in as_completed(list(pending)):
-                chunk = pending.pop(fut)
-                try:
-                    on_rows(fut.result())
-                except Exception as exc:  # noqa: BLE001 - infrastructure, not the member
-                    if len(chunk.members) > 1:
-                        retry.extend(_singletons(chunk))
-                    else:
-                        on_rows(_broken_rows(chunk, exc))
-            if retry:
+        pending = {ex.submit(run_chunk, c): c for c in chunks}
+        for fut in as_completed(list(pending)):
+            chunk = pending.pop(fut)
+            try:
+                on_rows(fut.result())
+            except Exception:  # noqa: BLE001 - infrastructure, not the member
+                suspects.append(chunk)
+        for chunk in suspects:
+            for single in _singletons(chunk):
                 if own and _is_broken(ex):
                     ex.shutdown(wait=False, cancel_futures=True)
                     ex = make_executor()
-                for c in retry:
-                    try:
-                        pending[ex.submit(run_chunk, c)] = c
-                    except Exception as exc:  # noqa: BLE001
-                        on_rows(_broken_rows(c, exc))
+                try:
+                    rows = ex.submit(run_chunk, single).result()
+                except Exception as exc:  # noqa: BLE001
+                    rows = _broken_rows(single, exc)
+                on_rows(rows)
     finally:
         if own:
             ex.shutdown(wait=True, cancel_futures=True)
@@ -987,12 +993,25 @@ def _drive_dask(client, chunks, on_rows):
             fut.release()
 
 
+def _start_method() -> str:
+    """``fork`` while this process runs a single Python thread (workers start at
+    once, and runners defined in ``__main__`` or a notebook work); otherwise
+    ``forkserver``/``spawn``, since forking a threaded process can deadlock
+    (then a script must guard its sweep with ``if __name__ == "__main__":``)."""
+    import multiprocessing as mp
+    import threading
+
+    methods = mp.get_all_start_methods()
+    if "fork" in methods and threading.active_count() == 1 and sys.platform != "darwin":
+        return "fork"
+    return "forkserver" if "forkserver" in methods else "spawn"
+
+
 def _pool_factory(workers: int):
     import multiprocessing as mp
     from concurrent.futures import ProcessPoolExecutor
 
-    methods = mp.get_all_start_methods()
-    ctx = mp.get_context("forkserver" if "forkserver" in methods else "spawn")
+    ctx = mp.get_context(_start_method())
     return lambda: ProcessPoolExecutor(max_workers=workers, mp_context=ctx)
 
 
