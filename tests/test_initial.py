@@ -183,3 +183,16 @@ def test_stretch_from_positions_when_not_given():
     ix = 8 + 3 * np.arange(3)
     assert np.max(np.abs(y2[ix] - y[ix])) < 20 * np.finfo(float).eps * y[0]
     assert np.max(np.abs(y2[n + ix] - y[n + ix])) < 1e-10  # m/s
+
+
+def test_initial_state_accepts_a_system():
+    aerotether = pytest.importorskip("aerotether")
+    params = make_params(N=2)
+    try:
+        system = aerotether.System.from_dict(params)
+    except AttributeError as exc:
+        pytest.skip(f"aerotether.System unavailable: {exc}")
+    y_sys = initial_state(system, ORBIT, R_CM, ALPHA0, ALPHA_DOT0)
+    y_dict = initial_state(system.to_dict(), ORBIT, R_CM, ALPHA0, ALPHA_DOT0)
+    assert np.array_equal(y_sys, y_dict) and y_sys.size == system.state_size
+    assert np.all(np.isfinite(system.rhs(0.0, y_sys)))

@@ -174,3 +174,33 @@ def test_bad_shape_raises():
     params = make_params(N=2)
     with pytest.raises(ModelError, match="2n = 30"):
         kinematics(params, np.zeros(29))
+
+
+def test_velocities_along_a_simulated_trajectory():
+    """Same check along a real flight (Rust model, spinning 3-rod tether with
+    offsets): velocities vs 4th-order differences of positions sampled from
+    the integrator's dense output at h = 0.01 s (truncation ≪ 1e-5 m/s)."""
+    aerotether = pytest.importorskip("aerotether")
+    from aerotether.initial import initial_state
+    from aerotether.simulate import simulate
+
+    params = make_params(N=3, atmosphere=False, attach=True)
+    try:
+        system = aerotether.System.from_dict(params)
+    except AttributeError as exc:
+        pytest.skip(f"aerotether.System unavailable: {exc}")
+    orbit = {"kind": "hyperbolic", "v_inf": 2649.0, "r_periapsis": 3472.8e3,
+             "inclination": 0.4, "raan": 0.0, "arg_periapsis": 0.0}
+    y0 = initial_state(params, orbit, 3654.0e3, 1.0, -0.01, stretch="none")  # springs ring
+    h = 1e-2
+    t = 20.0 + h * np.array([-2, -1, 0, 1, 2])
+    tr = simulate(system, y0, (0.0, 20.0 + 2 * h), t_eval=np.concatenate([[0.0], t]),
+                  rtol=1e-12, builtin_events=False)
+    kk = kinematics(params, tr.y[:, 1:], t)
+    for r_name, v_name in [("probe_r", "probe_v"), ("orbiter_r", "orbiter_v"),
+                           ("rod_points_r", "rod_points_v"), ("cm_r", "cm_v")]:
+        R = getattr(kk, r_name)
+        fd = (R[..., 0] - 8 * R[..., 1] + 8 * R[..., 3] - R[..., 4]) / (12 * h)
+        err = np.max(np.abs(fd - getattr(kk, v_name)[..., 2]))
+        print(f"{v_name}: max |FD - analytic| = {err:.1e} m/s")
+        assert err < 1e-5, (r_name, err)
