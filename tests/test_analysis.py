@@ -34,6 +34,20 @@ def test_energy_matches_reference_system():
     assert np.allclose(mine, theirs, rtol=1e-12, atol=0)
 
 
+def test_energy_with_moving_attachments_matches_rust_system():
+    aerotether = pytest.importorskip("aerotether")
+    params = make_params(N=2, attach_rate=True)
+    try:
+        system = aerotether.System.from_dict(params)
+    except AttributeError as exc:
+        pytest.skip(f"aerotether.System unavailable: {exc}")
+    rng = np.random.default_rng(12)
+    Y = np.stack([random_state(params, rng) for _ in range(4)], axis=1)
+    t = np.array([0.0, 10.0, 100.0, 1000.0])
+    assert np.allclose(analysis.energy(params, Y, t), analysis.energy(system, Y, t),
+                       rtol=1e-12, atol=0)
+
+
 def test_tensions_by_hand():
     params = make_params(N=2, damping=3.0)
     y = random_state(params, np.random.default_rng(6))

@@ -228,15 +228,26 @@ def energy_from_kinematics(params: Mapping[str, Any], kin: Kinematics, y) -> np.
 def energy(system_or_params: Any, y, t=0.0, *, kin: Kinematics | None = None) -> np.ndarray:
     """Total mechanical energy T + V (J), scalar or (K,).
 
-    Calls ``system.energy(y_k)`` per sample when a System (anything with an
-    ``energy`` method) is given, else :func:`energy_from_kinematics`.
+    Calls ``system.energy(y_k, t_k)`` (or ``energy(y_k)``) per sample when a
+    System (anything with an ``energy`` method) is given, else
+    :func:`energy_from_kinematics`.
     """
     y = np.asarray(y, dtype=float)
     fn = getattr(system_or_params, "energy", None)
     if callable(fn) and not isinstance(system_or_params, Mapping):
-        if y.ndim == 1:
-            return float(fn(y))
-        return np.array([float(fn(np.ascontiguousarray(y[:, j]))) for j in range(y.shape[1])])
+        K = 1 if y.ndim == 1 else y.shape[1]
+        tt = np.broadcast_to(np.asarray(t, dtype=float), (K,))
+        Y = y.reshape(y.shape[0], K)
+
+        def one(j):
+            yj = np.ascontiguousarray(Y[:, j])
+            try:
+                return float(fn(yj, float(tt[j])))  # energy(y, t): moving attachments
+            except TypeError:
+                return float(fn(yj))  # energy(y)
+
+        out = np.array([one(j) for j in range(K)])
+        return float(out[0]) if y.ndim == 1 else out
     params = params_of(system_or_params)
     return energy_from_kinematics(params, _kin(params, y, t, kin), y)
 
