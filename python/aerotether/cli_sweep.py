@@ -268,11 +268,16 @@ def corridor_map(df, out, x: str | None = None, y: str | None = None):
                       cmap=ListedColormap([_OUTCOME_COLOURS[n] for n in names]),
                       vmin=-0.5, vmax=len(names) - 0.5, shading="flat", alpha=0.55)
         if len(xs) > 1 and len(ys) > 1 and np.isfinite(e).sum() >= 4:
-            levels = _levels(e)
+            levels, one = _levels(e)
+            X, Y, E = xs * sx, ys * sy, np.ma.masked_invalid(e)
             if levels:
-                cs = ax.contour(xs * sx, ys * sy, np.ma.masked_invalid(e), levels=levels,
-                                colors="k", linewidths=0.9)
+                cs = ax.contour(X, Y, E, levels=levels, colors="k", linewidths=0.8)
                 ax.clabel(cs, fmt="e=%.3g", fontsize=8)
+            if one:  # the capture boundary
+                cs = ax.contour(X, Y, E, levels=[1.0], colors="k", linewidths=2.0)
+                ax.clabel(cs, fmt="e=1", fontsize=9)
+        gx, gy = np.meshgrid(xs * sx, ys * sy)
+        ax.plot(gx.ravel(), gy.ravel(), "k.", ms=3, alpha=0.5)
     else:
         for n in names:
             sel = df[df["outcome"] == n]
@@ -301,16 +306,19 @@ def _edges(v):
 
 
 def _levels(e):
+    """Round e_final contour levels inside the data, and whether e = 1 is crossed."""
     import numpy as np
+    from matplotlib.ticker import MaxNLocator
 
     finite = e[np.isfinite(e)]
     lo, hi = float(finite.min()), float(finite.max())
     if not hi > lo:
-        return []
-    levels = list(np.linspace(lo, hi, 7)[1:-1])
-    if lo < 1.0 < hi and not any(math.isclose(lv, 1.0) for lv in levels):
-        levels = sorted(levels + [1.0])
-    return levels
+        return [], False
+    one = lo < 1.0 < hi
+    gap = (hi - lo) / 20.0
+    levels = [float(v) for v in MaxNLocator(nbins=6).tick_values(lo, hi)
+              if lo < v < hi and not (one and abs(v - 1.0) < gap)]
+    return levels, one
 
 
 if __name__ == "__main__":

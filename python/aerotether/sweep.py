@@ -813,11 +813,7 @@ def _read_rows(path: Path) -> list[dict]:
     import pandas as pd
 
     df = pd.read_parquet(path)
-    return [{k: _nan_to_missing(v) for k, v in r.items()} for r in df.to_dict("records")]
-
-
-def _nan_to_missing(v):
-    return _plain(v)
+    return [{k: _plain(v) for k, v in r.items()} for r in df.to_dict("records")]
 
 
 def _write_table(df, path: Path, plan: SweepPlan) -> None:
@@ -1002,7 +998,10 @@ def _start_method() -> str:
     import threading
 
     methods = mp.get_all_start_methods()
-    if "fork" in methods and threading.active_count() == 1 and sys.platform != "darwin":
+    # a rayon pool (the batch integrator) runs threads Python cannot count
+    rayon = native_batch() is not None
+    if ("fork" in methods and threading.active_count() == 1 and not rayon
+            and sys.platform != "darwin"):
         return "fork"
     return "forkserver" if "forkserver" in methods else "spawn"
 
