@@ -1,6 +1,7 @@
 """Independent oracle for the aerotether equations of motion (see lagrangian.py)."""
 from .lagrangian import (  # noqa: F401
     angular_momentum,
+    angular_momentum_parts,
     generalized_forces,
     lagrange_terms,
     model_from_params,

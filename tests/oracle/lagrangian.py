@@ -383,6 +383,11 @@ def angular_momentum(params, y, t=0.0):
     Σ m R × v over the probe c.m., orbiter c.m. and the rods' point masses, plus
     C I ω_b for the probe and orbiter (ω_b from Cᵀ Ċ).
     """
+    return sum(angular_momentum_parts(params, y, t).values())
+
+
+def angular_momentum_parts(params, y, t=0.0):
+    """{'probe', 'orbiter', 'tether'} contributions to the angular momentum (inertial)."""
     m = model_from_params(params)
     n = m.n
     q, qd = _split(m, y)
@@ -391,18 +396,19 @@ def angular_momentum(params, y, t=0.0):
     masses = [m.probe.mass, m.orbiter.mass]
     for s in m.seg:
         masses += [0.5 * float(s["mass"])] * 2
-    Hv = np.zeros(3)
+    owner = ["probe", "orbiter"] + ["tether"] * (2 * m.N)
+    H = {"probe": np.zeros(3), "orbiter": np.zeros(3), "tether": np.zeros(3)}
     k = 0
-    for mass in masses:
-        Hv += mass * np.cross(X[k:k + 3], Xd[k:k + 3])
+    for mass, who in zip(masses, owner):
+        H[who] = H[who] + mass * np.cross(X[k:k + 3], Xd[k:k + 3])
         k += 3
-    for body in (m.probe, m.orbiter):
+    for body, who in ((m.probe, "probe"), (m.orbiter, "orbiter")):
         C = X[k:k + 9].reshape(3, 3)
         Cd = Xd[k:k + 9].reshape(3, 3)
         w = np.asarray(_vee(C.T @ Cd))
-        Hv += C @ (body.inertia @ w)
+        H[who] = H[who] + C @ (body.inertia @ w)
         k += 9
-    return Hv
+    return H
 
 
 def positions(params, y, t=0.0):

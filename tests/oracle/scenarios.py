@@ -139,19 +139,16 @@ def frozen_attachments(params, t):
 # --------------------------------------------------------------------------
 # orbital scenarios for the conservation tests
 # --------------------------------------------------------------------------
-def orbit_params(N=2, *, tether_length=6.0e3, damping_ratio=0.0, rotating=False,
-                 atmosphere=False, attach=True, moving=False, offdiag=True, seed=1):
-    """A modest tether in low Earth orbit: N rods, carbon fibre, 500 kg probe, 800 kg orbiter.
+def orbit_params(N=2, *, tether_length=6.0e3, rod_mass=40.0, stiffness=1.0, damping=0.0,
+                 rotating=False, atmosphere=False, attach=True, moving=False, offdiag=True,
+                 seed=1):
+    """A soft, modest tether in low Earth orbit: N rods, 500 kg probe, 800 kg orbiter.
 
-    Stiffness k = E A / y_i (E = 230 GPa, d = 1 mm); damping c = 2 ζ sqrt(k m_rod/2).
+    Deliberately soft (k ~ 1 N/m, 40 kg rods: axial periods ~ 1 min) so that
+    DOP853 at rtol 1e-10 takes ~1 s steps and an orbit costs ~1e4 rhs calls.
     """
     rng = np.random.default_rng(seed)
-    E, d, rho_mat = 230e9, 1.0e-3, 1800.0
-    A = np.pi * d * d / 4
     y = tether_length / N
-    m_rod = rho_mat * A * y
-    k = E * A / y
-    c = 2.0 * damping_ratio * np.sqrt(k * 0.5 * m_rod)
     p = {
         "planet": {"mu": EARTH_MU, "radius": EARTH_RADIUS,
                    "rotation_rate": EARTH_RATE if rotating else 0.0},
@@ -164,8 +161,8 @@ def orbit_params(N=2, *, tether_length=6.0e3, damping_ratio=0.0, rotating=False,
                     "attach_rate": [-0.01, 0.01, 0.02] if moving else [0.0, 0.0, 0.0],
                     "plate": {"area": 3.0, "normal": [1.0, 0.2, 0.0], "center": [0.2, 0.0, 0.3]}},
         "tether": {"cd": 2.2, "segments": [
-            {"mass": float(m_rod), "length": float(y), "diameter": d, "unstretched": 1.0,
-             "stiffness": float(k), "damping": float(c)} for _ in range(N)]},
+            {"mass": float(rod_mass), "length": float(y), "diameter": 1e-3, "unstretched": 1.0,
+             "stiffness": float(stiffness), "damping": float(damping)} for _ in range(N)]},
     }
     if atmosphere:
         p["atmosphere"] = {"kind": "exponential", "rho_ref": 1e-9, "h_ref": 300e3,
@@ -199,7 +196,7 @@ def orbit_state(params, *, altitude=400e3, inclination=0.5, libration=0.05, seed
         j = 6 + 3 * i
         q[j] = libration * rng.uniform(0.5, 1.0)
         q[j + 1] = libration * rng.uniform(-1.0, 1.0)
-        q[j + 2] = rng.uniform(0.0, 0.05)
+        q[j + 2] = rng.uniform(0.0, 20.0)  # equilibrium stretch is ~10 m for k = 1 N/m
         qd[j:j + 2] = rng.uniform(-2e-4, 2e-4, 2)
         qd[j + 2] = rng.uniform(-0.02, 0.02)
     return np.concatenate([q, qd])
