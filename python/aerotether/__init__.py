@@ -1,7 +1,28 @@
-"""aerotether: elastic aerobraking tethers (Biswell et al. 1998 hinged-rod model)."""
+"""aerotether: elastic aerobraking tethers.
+
+The 3-D hinged-rod model of Biswell, Puig-Suari, Longuski and Tragesser
+(J. Guidance, Control, and Dynamics, 1998): a chain of rigid rods joined by
+spring-dampers between a rigid-body probe and orbiter, inverse-square
+gravity, drag in a rotating exponential atmosphere.  SI units throughout.
+
+Quick start::
+
+    import aerotether as at
+    sc = at.scenarios.mars_aerocapture()      # the paper's example
+    traj = sc.run(progress=True)               # a Trajectory
+    print(traj.analysis.elements.e[-1])        # final eccentricity
+"""
+
+from aerotether import scenarios
 from aerotether.errors import IntegrationError, ModelError, TargetingError
+from aerotether.initial import cartesian, initial_state
+from aerotether.orbits import Orbit
 from aerotether.params import load_toml, uniform_tether, validate
+from aerotether.scenarios import Scenario, mars_aerocapture
+from aerotether.simulate import simulate
 from aerotether.system import System
+from aerotether.targeting import target
+from aerotether.trajectory import Trajectory
 
 __all__ = [
     "ModelError",
@@ -11,5 +32,23 @@ __all__ = [
     "validate",
     "uniform_tether",
     "load_toml",
+    "Orbit",
+    "initial_state",
+    "cartesian",
+    "simulate",
+    "Trajectory",
+    "Scenario",
+    "mars_aerocapture",
+    "scenarios",
+    "target",
+    "sweep",
 ]
 __version__ = "0.1.0"
+
+
+def __getattr__(name):  # sweep pulls in its optional dependencies only when used
+    if name == "sweep":
+        from aerotether.sweep import sweep
+
+        return sweep
+    raise AttributeError(f"module 'aerotether' has no attribute {name!r}")

@@ -236,7 +236,7 @@ def _toml_value(v: Any) -> str:
 #: :func:`calibrate_density` so that the 3-rod run ends with e = 0.9992
 #: (paper, Section VII).  Rerun ``calibrate_density(mars_aerocapture())`` to
 #: reproduce it; ``docs/paper-reproduction.md`` records the run.
-MARS_RHO_REF = 9.0e-6
+MARS_RHO_REF = 1.4642445750104826e-05
 
 MARS_ASSUMPTIONS = {
     "planet.mu": ("4.2828e13 m^3/s^2", "NSSDC Mars fact sheet (SPEC §8)"),
@@ -311,44 +311,22 @@ def mars_aerocapture(n_rods: int = 3, rho_ref: float | None = None,
                     name=f"mars_aerocapture_{n_rods}rods", assumptions=dict(MARS_ASSUMPTIONS))
 
 
-def final_eccentricity(traj) -> float:
-    """Osculating eccentricity of the c.m. at the end of a trajectory."""
-    from aerotether.analysis import elements_of
-
-    return float(elements_of(traj).e[-1])
-
-
 def calibrate_density(scenario: Scenario, target_e: float = 0.9992, bracket=(0.5, 2.0),
-                      xtol: float = 1e-7, progress: bool = False, **run_kw):
+                      xtol: float = 1e-9, progress: bool = False, **run_kw):
     """Find the ``atmosphere.rho_ref`` (kg/m^3) that ends the run at ``target_e``.
 
-    A bracketing root solve (Brent) on the factor f multiplying the
-    scenario's current rho_ref, f in ``bracket``; each evaluation is a whole
-    flight.  Returns ``(rho_ref, e_final, n_runs)``.  Raises TargetingError
-    when the bracket does not contain the target.
+    A bracketing root solve (:func:`aerotether.targeting.target`) on
+    rho_ref between ``bracket[0]`` and ``bracket[1]`` times the scenario's
+    current value; each evaluation is a whole flight.  Returns the
+    :class:`~aerotether.targeting.TargetResult` (``.value`` is rho_ref; its
+    margin is the density deficit that would let the system escape).
+    Raises TargetingError when the bracket does not contain the target.
     """
-    from scipy.optimize import brentq
+    from aerotether.targeting import target
 
-    from aerotether.errors import TargetingError
-
+    if "atmosphere" not in scenario.params:
+        raise ModelError("atmosphere: this scenario is in vacuum; there is no density to calibrate")
     rho0 = scenario.params["atmosphere"]["rho_ref"]
-    runs = []
-
-    def miss(f):
-        traj = scenario.with_rho_ref(rho0 * f).run(**run_kw)
-        e = final_eccentricity(traj)
-        runs.append((f, e))
-        if progress:
-            print(f"  rho_ref = {rho0 * f:.6e} kg/m^3 -> e_final = {e:.6f}", flush=True)
-        return e - target_e
-
     lo, hi = bracket
-    m_lo, m_hi = miss(lo), miss(hi)
-    if m_lo * m_hi > 0:
-        raise TargetingError(
-            f"atmosphere.rho_ref: e_final is {runs[0][1]:.6f} at {rho0 * lo:.4g} and "
-            f"{runs[1][1]:.6f} at {rho0 * hi:.4g} kg/m^3; both on the same side of "
-            f"{target_e}. Widen the bracket."
-        )
-    f = brentq(miss, lo, hi, xtol=xtol)
-    return rho0 * f, target_e + miss(f), len(runs)
+    return target(scenario, "atmosphere.rho_ref", (rho0 * lo, rho0 * hi), e_final=target_e,
+                  xtol=xtol * rho0, progress=progress, **run_kw)
