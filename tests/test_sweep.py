@@ -30,9 +30,10 @@ pytest.importorskip("pyarrow")
 
 # by module path: aerotether may export the function sweep under the same name
 S = importlib.import_module("aerotether.sweep")
-from aerotether.cli_sweep import load_sweep_file, main as cli_main  # noqa: E402
-from aerotether.errors import ModelError  # noqa: E402
-from aerotether.scenarios import mars_aerocapture  # noqa: E402
+from aerotether.cli_sweep import load_sweep_file
+from aerotether.cli_sweep import main as cli_main
+from aerotether.errors import ModelError
+from aerotether.scenarios import mars_aerocapture
 
 HERE = Path(__file__).resolve().parent
 RP0 = 3472.8e3  # Mars preset periapsis radius, m
@@ -250,8 +251,8 @@ def test_failing_members_are_marked_and_the_sweep_completes(mars):
 def test_bad_values_fail_only_their_member(mars):
     df = S.sweep(mars, {"atmosphere.rho_ref": [9e-6, -1.0]}, runner=FakeRunner(), workers=1,
                  progress=False)
-    assert list(df["outcome"])[0] != "error"
-    assert df["outcome"][1] == "error" and "atmosphere.rho_ref" in df["message"][1]
+    assert df["outcome"].iloc[0] != "error"
+    assert df["outcome"].iloc[1] == "error" and "atmosphere.rho_ref" in df["message"].iloc[1]
 
 
 # ---------------------------------------------------------------------------
@@ -435,11 +436,12 @@ def test_kill_and_resume_loses_nothing_and_repeats_nothing(tmp_path):
     n_members = len(GRID_BIG["orbit.r_periapsis"]) * len(GRID_BIG["initial.alpha0_deg"])
     assert 5 <= len(checkpointed) < n_members
     first_run = _logged(log)
-    key = lambda r: (r["orbit.r_periapsis"], round(math.radians(r["initial.alpha0_deg"]), 12))  # noqa: E731
+    key = lambda r: (r["orbit.r_periapsis"], round(math.radians(r["initial.alpha0_deg"]), 12))
     saved = {key(r) for _, r in checkpointed.iterrows()}
     assert saved <= set(first_run)
 
-    rerun = subprocess.run([sys.executable, "-c", script], capture_output=True, timeout=120)
+    rerun = subprocess.run([sys.executable, "-c", script], capture_output=True, timeout=120,
+                           check=False)
     assert rerun.returncode == 0, rerun.stderr.decode()
     df = S.load_sweep(ck)
     assert sorted(df["member"]) == list(range(n_members))  # every member exactly once

@@ -34,14 +34,14 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import math
 import sys
+from collections.abc import Mapping
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 from aerotether.errors import ModelError
 
-__all__ = ["add_commands", "load_sweep_file", "corridor_map", "main"]
+__all__ = ["add_commands", "corridor_map", "load_sweep_file", "main"]
 
 _OUTCOME_COLOURS = {"captured": "#2ca02c", "escaped": "#1f77b4", "impact": "#d62728",
                     "error": "#7f7f7f"}

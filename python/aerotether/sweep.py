@@ -89,29 +89,30 @@ import shutil
 import sys
 import time
 import uuid
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from concurrent.futures import Executor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Iterable, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
 from aerotether.errors import ModelError
 
 __all__ = [
+    "METRICS",
+    "OUTCOMES",
+    "ScenarioRunner",
+    "SweepPlan",
+    "apply_overrides",
+    "load_sweep",
+    "measure",
+    "member_scenario",
+    "native_batch",
+    "plan_sweep",
+    "run_chunk",
     "sweep",
     "sweep_dataset",
-    "load_sweep",
-    "plan_sweep",
-    "SweepPlan",
-    "ScenarioRunner",
-    "measure",
-    "run_chunk",
-    "member_scenario",
-    "apply_overrides",
-    "native_batch",
-    "OUTCOMES",
-    "METRICS",
 ]
 
 #: Possible values of the ``outcome`` column.
@@ -414,7 +415,7 @@ def plan_sweep(base, grid=None, samples=None, *, n_samples=None, seed=None) -> S
         raise ModelError("sweep: give a grid {path: values} and/or samples {path: distribution}")
     both = set(grid) & set(samples)
     if both:
-        raise ModelError(f"{sorted(both)[0]}: in both grid and samples; give it once")
+        raise ModelError(f"{min(both)}: in both grid and samples; give it once")
     for p in list(grid) + list(samples):
         parse_path(p, spec)
     axes = {}
@@ -654,7 +655,7 @@ def _run_chunk_native(chunk: Chunk, batch) -> list[dict]:
             rows[mid] = _error_row(mid, ov, exc, t0)
     try:
         results = list(batch([s for _, _, s in scns]))
-    except Exception as exc:  # noqa: BLE001 - the whole call failed: per member instead
+    except Exception:  # noqa: BLE001 - the whole call failed: per member instead
         return [run_member(chunk.base, mid, ov, ScenarioRunner("auto"))
                 for mid, ov in chunk.members]
     share = (time.perf_counter() - t0) / max(1, len(scns))
@@ -883,7 +884,6 @@ def sweep_dataset(df, grid: Mapping[str, Sequence] | None = None):
     becomes a data variable (``outcome``/``message`` as strings).  A Monte
     Carlo sweep over a grid also gets a ``sample`` dimension.
     """
-    import pandas as pd
 
     info = df.attrs.get("sweep", {})
     axes = dict(grid if grid is not None else info.get("grid") or {})
@@ -1074,7 +1074,7 @@ def sweep(base, grid=None, samples=None, *, n_samples=None, seed=None, checkpoin
     if client is not None:
         try:
             n_workers = max(1, sum(client.nthreads().values()))
-        except Exception:  # noqa: BLE001
+        except Exception:  # noqa: BLE001, S110 - only sizes the chunks; keep the default
             pass
     if chunk_size is None:
         chunk_size = max(1, min(16, len(todo) // (4 * max(1, n_workers)) or 1))
