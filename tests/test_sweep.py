@@ -37,6 +37,7 @@ from aerotether.scenarios import mars_aerocapture
 
 HERE = Path(__file__).resolve().parent
 RP0 = 3472.8e3  # Mars preset periapsis radius, m
+RHO0 = mars_aerocapture(3).params["atmosphere"]["rho_ref"]  # its density, kg/m^3
 
 
 def fake_metrics(rp: float, alpha0: float, rho: float) -> dict:
@@ -210,7 +211,7 @@ def test_grid_is_the_cartesian_product_first_path_slowest(mars):
     assert list(df["initial.alpha0_deg"]) == [270.0, 280.7] * 3
     for _, r in df.iterrows():
         want = fake_metrics(r["orbit.r_periapsis"], math.radians(r["initial.alpha0_deg"]),
-                            9.0e-6)
+                            RHO0)
         for k, v in want.items():
             assert r[k] == pytest.approx(v, rel=1e-12), k
         assert r["outcome"] == ("captured" if want["e_final"] < 1 else "escaped")
@@ -464,7 +465,7 @@ def test_sweep_dataset_over_the_grid_axes(mars):
     assert ds["e_final"].dims == ("orbit.r_periapsis", "initial.alpha0_deg")
     assert list(ds["orbit.r_periapsis"].values) == GRID["orbit.r_periapsis"]
     assert float(ds["e_final"].sel({"orbit.r_periapsis": RP0, "initial.alpha0_deg": 270.0})) \
-        == pytest.approx(fake_metrics(RP0, math.radians(270.0), 9e-6)["e_final"], rel=1e-12)
+        == pytest.approx(fake_metrics(RP0, math.radians(270.0), RHO0)["e_final"], rel=1e-12)
     assert str(ds["outcome"].sel({"orbit.r_periapsis": RP0 + 5e3,
                                   "initial.alpha0_deg": 280.7}).values) == "error"
     mc = S.sweep(mars, samples=SAMPLES, n_samples=3, seed=1, runner=FakeRunner(), workers=1,
