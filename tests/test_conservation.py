@@ -36,9 +36,9 @@ from scipy.integrate import solve_ivp
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
-from oracle import angular_momentum_parts, oracle_energy  # noqa: E402
-from oracle.impls import build  # noqa: E402
-from oracle.scenarios import orbit_params, orbit_state  # noqa: E402
+from oracle import angular_momentum_parts, oracle_energy
+from oracle.impls import build
+from oracle.scenarios import orbit_params, orbit_state
 
 RTOL = 1e-10
 
@@ -120,7 +120,7 @@ def test_energy_check_detects_a_one_percent_stiffness_error():
     y0 = orbit_state(p)
     wrong = copy.deepcopy(p)
     wrong["tether"]["segments"][0]["stiffness"] *= 1.01
-    _, _, E, drift, exchange = energy_check(wrong, p, y0)
+    _, _, _, drift, exchange = energy_check(wrong, p, y0)
     assert drift > 1e-3 * exchange
 
 

@@ -38,17 +38,16 @@ import pytest
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
-from oracle import (  # noqa: E402
+from oracle import (
     angular_momentum,
     oracle_energy,
-    oracle_kinetic_potential,
     oracle_mass_matrix,
     oracle_qdd,
     oracle_qdd_with_scale,
     positions,
 )
-from oracle.impls import IMPLS, build  # noqa: E402
-from oracle.scenarios import (  # noqa: E402
+from oracle.impls import IMPLS, build
+from oracle.scenarios import (
     frozen_attachments,
     random_params,
     random_state,
@@ -142,7 +141,7 @@ def test_oracle_rod_geometry():
 CASES = [(1, 11), (1, 12), (2, 21), (2, 22), (3, 31)]
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _scenario(N, seed, kind="all"):
     if kind == "all":
         p = random_params(N, seed)
@@ -153,7 +152,7 @@ def _scenario(N, seed, kind="all"):
     return p, random_state(p, seed)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _oracle_qdd_cached(key, variant, t):
     """(q̈, rounding scale) from the oracle."""
     N, seed, kind = key
@@ -258,7 +257,7 @@ def test_rod_drag_series_and_closed_form_branches(impl, z, H):
     assert_close_q(a, b, sc, f"rod drag at a·y = {z}")
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _branch_oracle(z, H, variant):
     p, y = _rod_branch_scenario(z, H)
     return oracle_qdd_with_scale(_variant(p, variant, T_EVAL), T_EVAL, y)
@@ -279,7 +278,7 @@ def test_mass_matrix(impl, N, seed):
 @pytest.mark.parametrize("impl", IMPLS)
 @pytest.mark.parametrize("N,seed", CASES)
 def test_energy(impl, N, seed):
-    # energy(y) has no time argument: attachments at r(0) = attach (t = 0)
+    # energy(y) = energy(y, t=0): attachments at r(0) = attach
     p, y = _scenario(N, seed)
     S = build(impl, p)
     n = nq(p)
@@ -298,6 +297,14 @@ def test_energy(impl, N, seed):
     dVo = oracle_energy(p, y1) - Eo
     dVi = S.energy(y1) - Ei
     assert abs(dVi - dVo) <= RTOL * abs(dVo) + 1e-15 * abs(Eo), (dVi, dVo)
+    # with moving attachments the energy depends on t through r(t) = attach + attach_rate t
+    try:
+        Ei_t = S.energy(y, T_EVAL)
+    except TypeError:
+        pytest.skip("energy(y, t) not supported by this implementation")
+    Eo_t = oracle_energy(p, y, T_EVAL)
+    assert abs((Ei_t - Ei) - (Eo_t - Eo)) <= RTOL * abs(Eo_t - Eo) + 1e-15 * abs(Eo), \
+        (Ei_t - Ei, Eo_t - Eo)
 
 
 def test_angular_momentum_bookkeeping():

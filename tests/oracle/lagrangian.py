@@ -150,7 +150,7 @@ def geometry(m: Model, q, t):
         pts.append([Bi + f * y * bi for f in ROD_STATIONS])
         Bi = Bi + (y + float(s["unstretched"]) + x) * bi
     O = Bi + anp.dot(Co, r_o)
-    return dict(P=P, O=O, Cp=Cp, Co=Co, Te=Te, B=B, b=b, pts=pts)
+    return {"P": P, "O": O, "Cp": Cp, "Co": Co, "Te": Te, "B": B, "b": b, "pts": pts}
 
 
 def _mass_points_flat(m: Model, qt):
@@ -230,7 +230,7 @@ def density(m: Model, r):
 
 def generalized_forces(m: Model, t, q, qd, parts=("damper", "drag")):
     """Q (non-conservative): dampers and aerodynamic drag."""
-    n, N = m.n, m.N
+    n = m.n
     Q = np.zeros(n)
     if "damper" in parts:
         for i, s in enumerate(m.seg):
@@ -309,7 +309,7 @@ def lagrange_terms(params, t, y):
     n = m.n
     q, qd = _split(m, y)
     z = np.concatenate([q, qd, [t]])
-    L = lambda zz: _lagrangian(m, zz)  # noqa: E731
+    L = lambda zz: _lagrangian(m, zz)
     dL = grad(L)(z)
     Hrows = jacobian(lambda zz: grad(L)(zz)[n:2 * n])(z)  # ∂(∂L/∂q̇)/∂z, shape (n, 2n+1)
     M = Hrows[:, n:2 * n]
@@ -329,7 +329,7 @@ def oracle_qdd_with_scale(params, t, y):
     n = m.n
     q, qd = _split(m, y)
     z = np.concatenate([q, qd, [t]])
-    L = lambda zz: _lagrangian(m, zz)  # noqa: E731
+    L = lambda zz: _lagrangian(m, zz)
     dL = grad(L)(z)
     Hrows = jacobian(lambda zz: grad(L)(zz)[n:2 * n])(z)
     M = 0.5 * (Hrows[:, n:2 * n] + Hrows[:, n:2 * n].T)
@@ -348,7 +348,7 @@ def oracle_qdd(params, t, y):
 
 def oracle_rhs(params, t, y):
     m = model_from_params(params)
-    q, qd = _split(m, y)
+    _, qd = _split(m, y)
     return np.concatenate([qd, oracle_qdd(m, t, y)])
 
 
@@ -357,7 +357,7 @@ def oracle_mass_matrix(params, y, t=0.0):
     n = m.n
     q, qd = _split(m, y)
     z = np.concatenate([q, qd, [t]])
-    L = lambda zz: _lagrangian(m, zz)  # noqa: E731
+    L = lambda zz: _lagrangian(m, zz)
     M = jacobian(lambda zz: grad(L)(zz)[n:2 * n])(z)[:, n:2 * n]
     return 0.5 * (M + M.T)
 
@@ -389,7 +389,6 @@ def angular_momentum(params, y, t=0.0):
 def angular_momentum_parts(params, y, t=0.0):
     """{'probe', 'orbiter', 'tether'} contributions to the angular momentum (inertial)."""
     m = model_from_params(params)
-    n = m.n
     q, qd = _split(m, y)
     qt = np.concatenate([q, [t]])
     X, Xd = make_jvp(lambda s: _mass_points_flat(m, s))(qt)(np.concatenate([qd, [1.0]]))
