@@ -70,6 +70,56 @@ pub fn add_dense_force(g: &mut [f64], j: &Cols, c: usize, p: &V3) {
     }
 }
 
+/// `M += w (Cᵀ Δ + Δᵀ C)` (lower triangle) for dense C (columns `< c`) and
+/// sparse Δ given as (column index, vector): the cross terms of
+/// `(C + Δ)ᵀ (C + Δ)`. O(c) per sparse column. Call [`fold_upper`] after the
+/// last update.
+#[inline]
+pub fn add_cross(mm: &mut [f64], n: usize, cm: &Cols, c: usize, d: &[(usize, V3)], w: f64) {
+    let (cx, cy, cz) = (&cm.x[..c], &cm.y[..c], &cm.z[..c]);
+    for &(l, ref v) in d {
+        let (ax, ay, az) = (w * v.x, w * v.y, w * v.z);
+        // j <= l: row l, contiguous
+        let hi = l.min(c.saturating_sub(1));
+        if c > 0 {
+            let row = &mut mm[l * n..l * n + hi + 1];
+            for j in 0..=hi {
+                row[j] += ax * cx[j] + ay * cy[j] + az * cz[j];
+            }
+            if l < c {
+                // the diagonal gets C_l·Δ_l twice
+                mm[l * n + l] += ax * cx[l] + ay * cy[l] + az * cz[l];
+            }
+        }
+        // j > l: entries (j, l) of the lower triangle, accumulated transposed in
+        // the (otherwise empty) upper part of row l, which is contiguous;
+        // [`fold_upper`] moves them down. Only the φ columns (l < 3) get here.
+        debug_assert!(l < FOLD_ROWS || l + 1 >= c);
+        if l + 1 < c {
+            let row = &mut mm[l * n + l + 1..l * n + c];
+            let (cx, cy, cz) = (&cx[l + 1..], &cy[l + 1..], &cz[l + 1..]);
+            for j in 0..row.len() {
+                row[j] += ax * cx[j] + ay * cy[j] + az * cz[j];
+            }
+        }
+    }
+}
+
+/// Rows whose upper part [`add_cross`] may use as an accumulator.
+pub const FOLD_ROWS: usize = 3;
+
+/// Move the entries [`add_cross`] accumulated in the upper part of the first
+/// [`FOLD_ROWS`] rows into the lower triangle, and clear them.
+pub fn fold_upper(mm: &mut [f64], n: usize) {
+    for l in 0..FOLD_ROWS.min(n) {
+        for j in l + 1..n {
+            let v = mm[l * n + j];
+            mm[l * n + j] = 0.0;
+            mm[j * n + l] += v;
+        }
+    }
+}
+
 /// `M += Wᵀ I W` for a sparse W given as (column index, vector), indices
 /// distinct; lower triangle.
 #[inline]
@@ -84,31 +134,41 @@ pub fn add_sparse(mm: &mut [f64], n: usize, w: &[(usize, V3)], ip: &M3) {
     }
 }
 
-/// In-place Cholesky `M = L Lᵀ` of the lower triangle of a row-major n×n
-/// matrix. On failure returns the index of the failing pivot. A pivot must
-/// exceed `1e-14` times its original diagonal entry.
-pub fn cholesky_in_place(a: &mut [f64], n: usize) -> Result<(), usize> {
+/// In-place Cholesky `M = L Lᵀ` from the lower triangle of a row-major n×n
+/// matrix. Right-looking: after column k of L is formed it is also stored,
+/// contiguously, in the (unused) upper part of row k, so the trailing update
+/// is a contiguous axpy per row (vectorizes; no reduction chains). On exit
+/// the lower triangle holds L and the strict upper triangle Lᵀ. On failure
+/// returns the index of the failing pivot: a pivot must exceed `1e-14` times
+/// its original diagonal entry (`diag`: scratch of length n).
+pub fn cholesky_in_place(a: &mut [f64], n: usize, diag: &mut [f64]) -> Result<(), usize> {
     for k in 0..n {
-        let (head, tail) = a.split_at_mut(k * n);
-        let rowk = &mut tail[..n];
-        // off-diagonal entries of row k
-        for j in 0..k {
-            let rowj = &head[j * n..j * n + j + 1];
-            let mut s = rowk[j];
-            for i in 0..j {
-                s -= rowk[i] * rowj[i];
-            }
-            rowk[j] = s / rowj[j];
-        }
-        let d0 = rowk[k];
-        let mut d = d0;
-        for i in 0..k {
-            d -= rowk[i] * rowk[i];
-        }
-        if !(d > 1e-14 * d0) || !d.is_finite() {
+        diag[k] = a[k * n + k];
+    }
+    for k in 0..n {
+        let d = a[k * n + k];
+        if !(d > 1e-14 * diag[k]) || !d.is_finite() {
             return Err(k);
         }
-        rowk[k] = d.sqrt();
+        let lkk = d.sqrt();
+        a[k * n + k] = lkk;
+        let inv = 1.0 / lkk;
+        for i in k + 1..n {
+            let v = a[i * n + k] * inv;
+            a[i * n + k] = v;
+            a[k * n + i] = v;
+        }
+        let (head, tail) = a.split_at_mut((k + 1) * n);
+        let colk = &head[k * n..(k + 1) * n];
+        for (r, row) in tail.chunks_exact_mut(n).enumerate() {
+            let i = k + 1 + r;
+            let lik = row[k];
+            let dst = &mut row[k + 1..=i];
+            let src = &colk[k + 1..=i];
+            for (x, y) in dst.iter_mut().zip(src) {
+                *x -= lik * y;
+            }
+        }
     }
     Ok(())
 }
@@ -124,9 +184,10 @@ pub fn cholesky_solve(l: &[f64], n: usize, b: &mut [f64]) {
         b[k] = s / l[k * n + k];
     }
     for k in (0..n).rev() {
+        let row = &l[k * n + k + 1..(k + 1) * n];
         let mut s = b[k];
-        for i in k + 1..n {
-            s -= l[i * n + k] * b[i];
+        for (i, v) in row.iter().enumerate() {
+            s -= v * b[k + 1 + i];
         }
         b[k] = s / l[k * n + k];
     }
@@ -165,12 +226,67 @@ mod tests {
         let full = a.clone();
         let x: Vec<f64> = (0..n).map(|i| i as f64 - 1.5).collect();
         let mut b: Vec<f64> = (0..n).map(|i| (0..n).map(|j| full[i * n + j] * x[j]).sum()).collect();
-        cholesky_in_place(&mut a, n).unwrap();
+        cholesky_in_place(&mut a, n, &mut vec![0.0; n]).unwrap();
         cholesky_solve(&a, n, &mut b);
         for i in 0..n {
             assert!((b[i] - x[i]).abs() < 1e-13);
         }
         let mut s = vec![1.0, 2.0, 2.0, 1.0];
-        assert_eq!(cholesky_in_place(&mut s, 2), Err(1));
+        assert_eq!(cholesky_in_place(&mut s, 2, &mut [0.0; 2]), Err(1));
+    }
+}
+
+#[cfg(test)]
+mod timing {
+    use super::*;
+    use std::time::Instant;
+
+    fn cholesky_naive(a: &mut [f64], n: usize) {
+        for k in 0..n {
+            let (head, tail) = a.split_at_mut(k * n);
+            let rowk = &mut tail[..n];
+            for j in 0..k {
+                let rowj = &head[j * n..j * n + j + 1];
+                let mut s = rowk[j];
+                for i in 0..j {
+                    s -= rowk[i] * rowj[i];
+                }
+                rowk[j] = s / rowj[j];
+            }
+            let mut d = rowk[k];
+            for i in 0..k {
+                d -= rowk[i] * rowk[i];
+            }
+            rowk[k] = d.sqrt();
+        }
+    }
+
+    #[test]
+    #[ignore]
+    fn timing_cholesky() {
+        let n = 39;
+        let mut a0 = vec![0.0; n * n];
+        for i in 0..n {
+            for j in 0..n {
+                a0[i * n + j] = 1.0 / (1.0 + (i + j) as f64) + if i == j { 2.0 } else { 0.0 };
+            }
+        }
+        let mut a = a0.clone();
+        let (mut t1, mut t2) = (f64::MAX, f64::MAX);
+        for _ in 0..30 {
+            let t0 = Instant::now();
+            for _ in 0..2000 {
+                a.copy_from_slice(&a0);
+                cholesky_naive(std::hint::black_box(&mut a), n);
+            }
+            t1 = t1.min(t0.elapsed().as_secs_f64() / 2000.0);
+            let t0 = Instant::now();
+            for _ in 0..2000 {
+                a.copy_from_slice(&a0);
+                cholesky_in_place(std::hint::black_box(&mut a), n, &mut [0.0; 39]).unwrap();
+            }
+            t2 = t2.min(t0.elapsed().as_secs_f64() / 2000.0);
+        }
+        eprintln!("cholesky n=39: naive {:.2} us, right-looking {:.2} us", t1 * 1e6, t2 * 1e6);
     }
 }

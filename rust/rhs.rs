@@ -21,7 +21,7 @@ use crate::atmosphere::density_of;
 use crate::error::ModelError;
 use crate::forces::{drag, gravity, springs};
 use crate::kinematics::{inertia_p, EndRot, Frame, RodRot, M3, ROD_POINTS, V3};
-use crate::mass_matrix::{add_dense, add_dense_force, add_sparse, cholesky_in_place, cholesky_solve, Cols};
+use crate::mass_matrix::{add_cross, add_dense, add_dense_force, add_sparse, cholesky_in_place, cholesky_solve, fold_upper, Cols};
 use crate::params::{EndBody, Params};
 use crate::state::{self, orbiter, rod, state_label};
 
@@ -33,6 +33,8 @@ pub struct Workspace {
     pub(crate) mass: Vec<f64>,
     /// n: Q − h, then q̈.
     pub(crate) gen: Vec<f64>,
+    /// n: scratch for the factorization.
+    diag: Vec<f64>,
     chain: Cols,
     jt: Cols,
     /// 2n scratch, free for callers (e.g. the bindings' input/output copies).
@@ -46,6 +48,7 @@ impl Workspace {
             n,
             mass: vec![0.0; n * n],
             gen: vec![0.0; n],
+            diag: vec![0.0; n],
             chain: Cols::new(n),
             jt: Cols::new(n),
             buf: vec![0.0; 2 * n],
@@ -177,6 +180,12 @@ pub fn assemble(p: &Params, ws: &mut Workspace, t: f64, y: &[f64]) -> Result<(),
     for a in 0..3 {
         chain.set(3 + a, pr.rot.dt[a] * rp);
     }
+    // Every body after the probe has J_b = C_i(b) + E_b, C_i the partials of
+    // the chain point B_i and E_b sparse. Σ_b m_b C_i(b)ᵀ C_i(b) is built from
+    // C_{k+1} = C_k + Δ_k as W_tot C_0ᵀC_0 + Σ_k W_{k+1} (C_kᵀΔ_k + Δ_kᵀC_k + Δ_kᵀΔ_k),
+    // W_{k+1} the mass of the bodies beyond rod k: O(n N) instead of O(n² N).
+    let mut beyond: f64 = p.orbiter.mass + p.tether.segments.iter().map(|s| s.mass).sum::<f64>();
+    add_dense(mass, n, chain, 6, beyond);
 
     // ---- rods ---------------------------------------------------------------
     for (i, seg) in p.tether.segments.iter().enumerate() {
@@ -195,12 +204,7 @@ pub fn assemble(p: &Params, ws: &mut Workspace, t: f64, y: &[f64]) -> Result<(),
         let rhod_c = b_rhod + rr.bdot * lc;
         let rhodd0_c = b_rhodd0 + rr.bdd0 * lc;
         let kappa = fr.accel0(&rc, &rhod_c, &rhodd0_c);
-        jt.copy_from(chain, k0);
-        jt.add(1, wb * lc);
-        jt.add(2, e2b * lc);
-        jt.set(k0, rr.ax.db[0] * lc);
-        jt.set(k0 + 1, rr.ax.db[1] * lc);
-        let c = k0 + 2;
+        let e_rod = [(1, wb * lc), (2, e2b * lc), (k0, rr.ax.db[0] * lc), (k0 + 1, rr.ax.db[1] * lc)];
         // conjugates: pc of J_c, p2 of J2
         let mut pc = -kappa * seg.mass;
         let mut p2 = V3::zeros();
@@ -226,16 +230,23 @@ pub fn assemble(p: &Params, ws: &mut Workspace, t: f64, y: &[f64]) -> Result<(),
         let lam = fr.omd0 + rr.lam_rel + fr.om.cross(&om_b);
         let pang = -(ip * lam + om_b.cross(&(ip * om_b)));
         let wcols = [(1, fr.w), (2, e2), (k0, V3::z()), (k0 + 1, rr.ax.u2)];
-        add_dense(mass, n, jt, c, seg.mass);
+        add_cross(mass, n, chain, k0, &e_rod, seg.mass);
+        add_sparse(mass, n, &e_rod, &(M3::identity() * seg.mass));
         add_sparse(mass, n, &wcols, &ip);
-        add_dense_force(gen, jt, c, &pc);
+        add_dense_force(gen, chain, k0, &pc);
+        let p2c = p2 + pc * lc;
         for (j, v) in &j2 {
-            gen[*j] += v.dot(&p2);
+            gen[*j] += v.dot(&p2c);
         }
         for (j, w) in &wcols {
             gen[*j] += w.dot(&pang);
         }
         gen[k0 + 2] -= springs::tension(seg, x, xd);
+        // chain mass-matrix term of the bodies beyond rod i
+        beyond -= seg.mass;
+        let delta = [(1, wb * len), (2, e2b * len), (k0, rr.ax.db[0] * len), (k0 + 1, rr.ax.db[1] * len), (k0 + 2, b)];
+        add_cross(mass, n, chain, k0, &delta, beyond);
+        add_sparse(mass, n, &delta, &(M3::identity() * beyond));
         // advance the chain to B_{i+1} = B_i + L_i b_i
         chain.add(1, wb * len);
         chain.add(2, e2b * len);
@@ -256,18 +267,18 @@ pub fn assemble(p: &Params, ws: &mut Workspace, t: f64, y: &[f64]) -> Result<(),
     let opos = b_pos + off;
     let o_rhod = b_rhod + or.tdot * ro + or.rot.t * rod_;
     let o_rhodd0 = b_rhodd0 + or.tdd0 * ro + or.tdot * rod_ * 2.0;
-    jt.copy_from(chain, io);
     let (c1, c2) = fr.phi_columns(&off);
-    jt.add(1, c1);
-    jt.add(2, c2);
-    for a in 0..3 {
-        jt.set(io + a, or.rot.dt[a] * ro);
-    }
+    let e_orb = [(1, c1), (2, c2), (io, or.rot.dt[0] * ro), (io + 1, or.rot.dt[1] * ro), (io + 2, or.rot.dt[2] * ro)];
     let (ip, plin, pang, _) = end_body_terms(p, &p.orbiter, &fr, &or, &opos, &o_rhod, &o_rhodd0);
     let wcols = [(1, fr.w), (2, e2), (io, or.u[0]), (io + 1, or.u[1]), (io + 2, or.u[2])];
-    add_dense(mass, n, jt, n, p.orbiter.mass);
+    add_cross(mass, n, chain, io, &e_orb, p.orbiter.mass);
+    add_sparse(mass, n, &e_orb, &(M3::identity() * p.orbiter.mass));
     add_sparse(mass, n, &wcols, &ip);
-    add_dense_force(gen, jt, n, &plin);
+    add_dense_force(gen, chain, io, &plin);
+    for (j, v) in &e_orb {
+        gen[*j] += v.dot(&plin);
+    }
+    fold_upper(mass, n);
     for (j, w) in &wcols {
         gen[*j] += w.dot(&pang);
     }
@@ -281,7 +292,7 @@ pub fn rhs_into(p: &Params, ws: &mut Workspace, t: f64, y: &[f64], dydt: &mut [f
         return Err(ModelError::Length { what: "dydt", expected: 2 * n, got: dydt.len(), rule: "2n" });
     }
     assemble(p, ws, t, y)?;
-    if let Err(k) = cholesky_in_place(&mut ws.mass, n) {
+    if let Err(k) = cholesky_in_place(&mut ws.mass, n, &mut ws.diag) {
         return Err(ModelError::MassMatrix { label: state::coord_label(p.n_rods(), k) });
     }
     cholesky_solve(&ws.mass, n, &mut ws.gen);
@@ -732,5 +743,41 @@ mod tests {
         rhs_into(&p, &mut ws, 0.0, &y, &mut f).unwrap();
         assert!(f.iter().all(|v| v.is_finite()));
         assert_eq!(&f[..n], &y[n..]);
+    }
+}
+
+#[cfg(test)]
+mod timing {
+    //! `cargo test --release --no-default-features -- --ignored --nocapture timing`
+    use super::*;
+    use crate::params::testing::all_features;
+    use std::time::Instant;
+
+    #[test]
+    #[ignore]
+    fn timing() {
+        for nr in [1, 3, 10] {
+            let p = all_features(nr);
+            let n = p.n_coords();
+            let mut y = vec![0.1; 2 * n];
+            y[0] = 11.0;
+            let mut ws = Workspace::new(&p);
+            let mut f = vec![0.0; 2 * n];
+            let k = 20_000;
+            let (mut full, mut asm) = (f64::MAX, f64::MAX);
+            for _ in 0..15 {
+                let t0 = Instant::now();
+                for _ in 0..k {
+                    rhs_into(&p, &mut ws, 0.0, std::hint::black_box(&y), &mut f).unwrap();
+                }
+                full = full.min(t0.elapsed().as_secs_f64() / k as f64);
+                let t0 = Instant::now();
+                for _ in 0..k {
+                    assemble(&p, &mut ws, 0.0, std::hint::black_box(&y)).unwrap();
+                }
+                asm = asm.min(t0.elapsed().as_secs_f64() / k as f64);
+            }
+            eprintln!("N={nr:2} n={n}: rhs_into {:.2} us, assemble {:.2} us", full * 1e6, asm * 1e6);
+        }
     }
 }
