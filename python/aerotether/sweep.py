@@ -30,7 +30,9 @@ Members
     per-segment damping as ``c_i ∝ N``: N dampers in series then keep the
     same whole-tether damping coefficient ``c_i / N`` (a Kelvin–Voigt
     material, and the fundamental-mode damping ratio the Mars preset uses).
-    It is applied before the other paths of a member.
+    It is applied before the other paths of a member.  A segment's
+    ``diameter`` sets its drag area only: ``stiffness`` and ``mass`` are
+    fields of their own, and ``simulation.tension_limit`` is not rescaled.
 
     ``grid={path: values}`` is the full Cartesian product (first path
     slowest); ``samples={path: ("lognormal", mean, sigma) | ("uniform", lo,
@@ -69,7 +71,10 @@ Runners
     ``runner(scenario) -> mapping`` (or a Trajectory, measured here) is
     injected so the orchestration is testable without the physics; it must
     be picklable (a module-level function or class) to run in other
-    processes.  The default, :class:`ScenarioRunner`, flies
+    processes.  Local workers are forked while this process has one Python
+    thread (so runners from ``__main__`` or a notebook work); otherwise they
+    are started by forkserver/spawn, and a script must guard its call with
+    ``if __name__ == "__main__":``.  The default, :class:`ScenarioRunner`, flies
     ``scenario.run()`` and measures the trajectory with
     :mod:`aerotether.analysis`.  A Rust batch integrator, when the extension
     provides one, is used by :func:`run_chunk` (see :func:`native_batch`).
