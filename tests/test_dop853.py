@@ -357,3 +357,76 @@ def test_unknown_problem_and_event_kind():
         _core.dop853_toy("vanderpol", (0.0, 1.0), events=[("speed", 1.0, 0.0, 0)])
     with pytest.raises(ValueError, match="y0"):
         _core.dop853_toy("kepler", (0.0, 1.0))
+
+
+# --- the tether model in the Rust integrator ------------------------------------------
+#
+# The impact events' scipy twins are `aerotether.simulate`'s built-in event
+# functions (Python radii of the probe, orbiter and lowest rod point, an
+# implementation independent of the Rust chain walk in rust/bindings/ode.rs),
+# given solve_ivp's `terminal`/`direction` attributes.
+
+IMPACTS = ["impact_probe", "impact_orbiter", "impact_tether"]
+
+
+def _model_case(dive: float):
+    """The Mars aerocapture scenario (3 rods, 36 states) with its radial
+    speed lowered by `dive` m/s, and scipy twins of the impact events."""
+    from aerotether import scenarios
+    from aerotether.simulate import _builtin_events
+
+    sc = scenarios.mars_aerocapture(3)
+    params = sc.system.to_dict()
+    core = _core.System(params)
+    y0 = np.array(sc.y0, dtype=float)
+    y0[len(y0) // 2] -= dive
+    twins = {}
+    for ev in _builtin_events(params, False, None, None):
+        if ev.name in IMPACTS:
+
+            def g(t, y, ev=ev):
+                return ev(t, y)
+
+            g.terminal, g.direction = True, -1
+            twins[ev.name] = g
+    return core, y0, twins
+
+
+def test_model_trajectory_matches_scipy():
+    """36-state model, no event reached in 300 s: identical steps."""
+    core, y0, _ = _model_case(0.0)
+    r = _core.integrate_system(core, y0, 0.0, 300.0, rtol=1e-9, atol=1e-6, events=[])
+    s = solve_ivp(core.rhs, (0.0, 300.0), y0, method="DOP853", rtol=1e-9, atol=1e-6)
+    assert r["status"] == s.status == 0
+    assert r["nfev"] == s.nfev
+    np.testing.assert_allclose(r["t"], s.t, rtol=1e-14, atol=0)
+    assert rel(r["y"][:, -1], s.y[:, -1]) <= 1e-12
+
+
+@pytest.mark.parametrize("names", [["impact_probe"], ["impact_tether"], IMPACTS], ids=["probe", "tether", "all"])
+def test_model_impact_events_match_scipy(names):
+    """A 3 km/s dive: the run ends at the first impact among `names` at the
+    same time (within 1e-12 s), with the same nfev and event states."""
+    core, y0, twins = _model_case(3000.0)
+    r = _core.integrate_system(core, y0, 0.0, 600.0, rtol=1e-9, atol=1e-6, events=names)
+    s = solve_ivp(
+        core.rhs, (0.0, 600.0), y0, method="DOP853", rtol=1e-9, atol=1e-6, events=[twins[k] for k in names]
+    )
+    assert r["status"] == s.status == 1
+    assert r["event_names"] == names
+    assert r["nfev"] == s.nfev
+    assert [len(t) for t in r["t_events"]] == [len(t) for t in s.t_events]
+    assert sum(len(t) for t in r["t_events"]) >= 1
+    for a, b, ya, yb in zip(r["t_events"], s.t_events, r["y_events"], s.y_events):
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-12)
+        if len(b):
+            np.testing.assert_allclose(ya, yb, rtol=1e-12, atol=1e-9)
+    assert r["t"][-1] == max(t[-1] for t in r["t_events"] if len(t))
+
+
+def test_model_bad_input():
+    core, y0, _ = _model_case(0.0)
+    with pytest.raises(ValueError, match="y0"):
+        _core.integrate_system(core, y0[:-1], 0.0, 1.0)
+    with pytest.raises(ValueError, match="unknown event"):
+        _core.integrate_system(core, y0, 0.0, 1.0, events=["impact_moon"])

@@ -46,7 +46,8 @@ pub fn brentq<F: FnMut(f64) -> f64>(
     if fcur == 0.0 {
         return Ok(xcur);
     }
-    if !(fpre * fcur < 0.0) {
+    // Both are non-zero here; equal signs (or a NaN) do not bracket.
+    if fpre.is_nan() || fcur.is_nan() || (fpre > 0.0) == (fcur > 0.0) {
         return Err(BrentError::NotBracketed { fa: fpre, fb: fcur });
     }
     let (mut xblk, mut fblk) = (0.0, 0.0);

@@ -164,14 +164,17 @@ impl Dop853 {
             return Err(SetupError::NonFiniteY0);
         }
         // validate_max_step / validate_tol
-        if !(opts.max_step > 0.0) {
+        if opts.max_step.is_nan() || opts.max_step <= 0.0 {
             return Err(SetupError::MaxStepNotPositive(opts.max_step));
         }
         match &opts.atol {
             Atol::Scalar(a) => self.atol.fill(*a),
             Atol::Vector(a) => {
                 if a.len() != n {
-                    return Err(SetupError::AtolShape { expected: n, got: a.len() });
+                    return Err(SetupError::AtolShape {
+                        expected: n,
+                        got: a.len(),
+                    });
                 }
                 self.atol.copy_from_slice(a);
             }
@@ -179,9 +182,13 @@ impl Dop853 {
         if self.atol.iter().any(|&a| a < 0.0) {
             return Err(SetupError::NegativeAtol);
         }
-        self.rtol = if opts.rtol < 100.0 * EPS { 100.0 * EPS } else { opts.rtol };
+        self.rtol = if opts.rtol < 100.0 * EPS {
+            100.0 * EPS
+        } else {
+            opts.rtol
+        };
         if let Some(h) = opts.first_step {
-            if !(h > 0.0) {
+            if h.is_nan() || h <= 0.0 {
                 return Err(SetupError::FirstStepNotPositive(h));
             }
             if h > (t_bound - t0).abs() {
@@ -626,7 +633,11 @@ mod tests {
     #[test]
     fn decay_is_accurate_and_dense_output_interpolates() {
         let mut s = Dop853::new(1);
-        let opts = Options { rtol: 1e-10, atol: Atol::Scalar(1e-12), ..Options::default() };
+        let opts = Options {
+            rtol: 1e-10,
+            atol: Atol::Scalar(1e-12),
+            ..Options::default()
+        };
         s.reset(&mut Decay, 0.0, &[1.0], 5.0, &opts).unwrap().unwrap();
         let mut out = [0.0];
         loop {
@@ -645,14 +656,22 @@ mod tests {
         assert_eq!(s.t(), 5.0);
         assert!((s.y()[0] - (-5.0f64).exp()).abs() < 1e-10);
         // 2 evaluations to start, 12 per attempt, 3 per dense output.
-        assert_eq!(s.nfev(), 2 + 12 * (s.n_accepted() + s.n_rejected()) + 3 * s.n_accepted());
+        assert_eq!(
+            s.nfev(),
+            2 + 12 * (s.n_accepted() + s.n_rejected()) + 3 * s.n_accepted()
+        );
     }
 
     #[test]
     fn backwards_and_max_step() {
         let mut s = Dop853::new(1);
-        let opts = Options { max_step: 0.1, ..Options::default() };
-        s.reset(&mut Decay, 1.0, &[(-1.0f64).exp()], 0.0, &opts).unwrap().unwrap();
+        let opts = Options {
+            max_step: 0.1,
+            ..Options::default()
+        };
+        s.reset(&mut Decay, 1.0, &[(-1.0f64).exp()], 0.0, &opts)
+            .unwrap()
+            .unwrap();
         let mut t_prev = 1.0;
         while s.step(&mut Decay).unwrap() == StepStatus::Running {
             assert!(s.t() < t_prev && t_prev - s.t() <= 0.1);
@@ -667,15 +686,24 @@ mod tests {
         let mut s = Dop853::new(1);
         let bad = |o: Options| Dop853::new(1).reset(&mut Decay, 0.0, &[1.0], 1.0, &o).err();
         assert_eq!(
-            bad(Options { max_step: 0.0, ..Options::default() }),
+            bad(Options {
+                max_step: 0.0,
+                ..Options::default()
+            }),
             Some(SetupError::MaxStepNotPositive(0.0))
         );
         assert_eq!(
-            bad(Options { atol: Atol::Vector(vec![1.0, 2.0]), ..Options::default() }),
+            bad(Options {
+                atol: Atol::Vector(vec![1.0, 2.0]),
+                ..Options::default()
+            }),
             Some(SetupError::AtolShape { expected: 1, got: 2 })
         );
         assert!(matches!(
-            bad(Options { first_step: Some(2.0), ..Options::default() }),
+            bad(Options {
+                first_step: Some(2.0),
+                ..Options::default()
+            }),
             Some(SetupError::FirstStepExceedsBounds { .. })
         ));
         assert_eq!(

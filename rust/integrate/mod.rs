@@ -127,7 +127,12 @@ pub struct Options {
 
 impl Default for Options {
     fn default() -> Self {
-        Self { rtol: 1e-3, atol: Atol::Scalar(1e-6), max_step: f64::INFINITY, first_step: None }
+        Self {
+            rtol: 1e-3,
+            atol: Atol::Scalar(1e-6),
+            max_step: f64::INFINITY,
+            first_step: None,
+        }
     }
 }
 
@@ -138,11 +143,17 @@ pub enum SetupError {
     /// `y0` has a NaN or infinite component.
     NonFiniteY0,
     /// A vector `atol` whose length is not `len(y0)`.
-    AtolShape { expected: usize, got: usize },
+    AtolShape {
+        expected: usize,
+        got: usize,
+    },
     NegativeAtol,
     MaxStepNotPositive(f64),
     FirstStepNotPositive(f64),
-    FirstStepExceedsBounds { first_step: f64, interval: f64 },
+    FirstStepExceedsBounds {
+        first_step: f64,
+        interval: f64,
+    },
     NonFiniteTime,
     TEvalOutsideSpan,
     TEvalNotSorted,

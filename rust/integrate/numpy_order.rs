@@ -34,9 +34,9 @@
 //!
 //! gemm `D K` (k = 16 terms): n <= 4: eight FMA accumulators over `j mod 8`,
 //! summed as `((p0+p1)+(p2+p3))+((p4+p5)+(p6+p7))`; n >= 5: one FMA chain
-//! (verified for n = 6, 8).  ddot: one FMA chain (verified for n < 16; for
-//! n >= 16 OpenBLAS uses a vector kernel whose order is not reproduced here,
-//! so larger systems agree with scipy to rounding rather than bitwise).
+//! (verified for n = 6, 8; the dense output does not feed back into the
+//! step sequence, so an order mismatch there costs ulps, not drift).
+//! ddot: see [`dot_self`] (verified for n = 2..100).
 //!
 //! A different BLAS (or OpenBLAS on a CPU using other kernels) may sum in
 //! another order; the integrator is then still scipy's algorithm, agreeing
@@ -112,9 +112,58 @@ pub(crate) fn gemm_row(k: &[f64], drow: &[f64; 16], n: usize, out: &mut [f64]) {
     }
 }
 
-/// `x · x`, as `ddot` sums it for short vectors.
+/// `x · x`, as OpenBLAS's `ddot` (SkylakeX kernel) sums it:
+///
+/// ```text
+///   n1 = n rounded down to 16
+///   blocks of 32 (while they fit in n1): 4 × 8-lane FMA accumulators
+///       (lane w of accumulator k takes element 32b + 8k + w),
+///       each folded to 4 lanes as lanes w + (w + 4)
+///   blocks of 16 (the rest of n1): 4 × 4-lane FMA accumulators
+///   lanes: a_w = ((acc0 + acc1) + acc2) + acc3,  dot = (a0 + a2) + (a1 + a3)
+///   tail (n - n1 elements): dot = fma(x_i, x_i, dot)
+/// ```
 pub(crate) fn dot_self(x: &[f64]) -> f64 {
-    x.iter().fold(0.0, |acc, &v| v.mul_add(v, acc))
+    let n = x.len();
+    let n1 = n & !15;
+    let mut dot = 0.0;
+    if n1 > 0 {
+        let mut acc = [[0.0f64; 4]; 4];
+        let n32 = n1 & !31;
+        let mut i = 0;
+        if n32 > 0 {
+            let mut z = [[0.0f64; 8]; 4];
+            while i < n32 {
+                for (k, zk) in z.iter_mut().enumerate() {
+                    for (w, zw) in zk.iter_mut().enumerate() {
+                        let v = x[i + 8 * k + w];
+                        *zw = v.mul_add(v, *zw);
+                    }
+                }
+                i += 32;
+            }
+            for k in 0..4 {
+                for w in 0..4 {
+                    acc[k][w] = z[k][w] + z[k][w + 4];
+                }
+            }
+        }
+        while i < n1 {
+            for (k, ak) in acc.iter_mut().enumerate() {
+                for (w, aw) in ak.iter_mut().enumerate() {
+                    let v = x[i + 4 * k + w];
+                    *aw = v.mul_add(v, *aw);
+                }
+            }
+            i += 16;
+        }
+        let a: [f64; 4] = std::array::from_fn(|w| ((acc[0][w] + acc[1][w]) + acc[2][w]) + acc[3][w]);
+        dot = (a[0] + a[2]) + (a[1] + a[3]);
+    }
+    for &v in &x[n1..] {
+        dot = v.mul_add(v, dot);
+    }
+    dot
 }
 
 #[inline]
@@ -151,6 +200,9 @@ mod tests {
                 }
             }
         }
-        assert_eq!(dot_self(&[1.0, 2.0, 3.0]), 14.0);
+        for n in [0, 3, 16, 17, 33, 50, 100] {
+            let x: Vec<f64> = (0..n).map(|v| (v % 7) as f64 - 3.0).collect();
+            assert_eq!(dot_self(&x), x.iter().map(|v| v * v).sum::<f64>(), "ddot n={n}");
+        }
     }
 }

@@ -229,8 +229,7 @@ pub fn solve_ivp<R: OdeRhs, E: Events>(
                     let dense = match solver.dense(rhs) {
                         Some(Ok(d)) => d,
                         Some(Err(e)) => {
-                            sol.message =
-                                format!("right-hand side failed in dense output after t = {t_old}: {e}");
+                            sol.message = format!("right-hand side failed in dense output after t = {t_old}: {e}");
                             break Status::Failed;
                         }
                         None => unreachable!("a step was taken"),
@@ -251,9 +250,7 @@ pub fn solve_ivp<R: OdeRhs, E: Events>(
 
     sol.status = status;
     match status {
-        Status::Finished => {
-            sol.message = "The solver successfully reached the end of the integration interval.".into()
-        }
+        Status::Finished => sol.message = "The solver successfully reached the end of the integration interval.".into(),
         Status::TerminalEvent => sol.message = "A termination event occurred.".into(),
         Status::Failed => {}
     }
@@ -322,7 +319,11 @@ mod tests {
     use crate::integrate::{Atol, NoEvents};
 
     fn opts(rtol: f64, atol: f64) -> Options {
-        Options { rtol, atol: Atol::Scalar(atol), ..Options::default() }
+        Options {
+            rtol,
+            atol: Atol::Scalar(atol),
+            ..Options::default()
+        }
     }
 
     #[test]
@@ -331,8 +332,16 @@ mod tests {
         let mut s = Dop853::new(4);
         let y0 = [1.0, 0.0, 0.0, 1.0];
         let tp = 2.0 * std::f64::consts::PI;
-        let sol = solve_ivp(&mut s, &mut Kepler { mu: 1.0 }, &mut NoEvents, (0.0, tp), &y0, &opts(1e-10, 1e-12), None)
-            .unwrap();
+        let sol = solve_ivp(
+            &mut s,
+            &mut Kepler { mu: 1.0 },
+            &mut NoEvents,
+            (0.0, tp),
+            &y0,
+            &opts(1e-10, 1e-12),
+            None,
+        )
+        .unwrap();
         assert_eq!(sol.status, Status::Finished);
         assert_eq!(*sol.t.last().unwrap(), tp);
         let y = sol.y_last();
@@ -346,8 +355,16 @@ mod tests {
         let mut s = Dop853::new(4);
         let y0 = [1.0, 0.0, 0.0, 0.8];
         let mut ev = ToyEvents(vec![ToyEvent::radius(0.5, -1.0, Some(1))]);
-        let sol = solve_ivp(&mut s, &mut Kepler { mu: 1.0 }, &mut ev, (0.0, 10.0), &y0, &opts(1e-10, 1e-12), None)
-            .unwrap();
+        let sol = solve_ivp(
+            &mut s,
+            &mut Kepler { mu: 1.0 },
+            &mut ev,
+            (0.0, 10.0),
+            &y0,
+            &opts(1e-10, 1e-12),
+            None,
+        )
+        .unwrap();
         assert_eq!(sol.status, Status::TerminalEvent);
         assert_eq!(sol.t_events[0].len(), 1);
         let ye = &sol.y_events[0];
@@ -360,9 +377,16 @@ mod tests {
         let mut s = Dop853::new(2);
         let te: Vec<f64> = (0..=20).map(|k| k as f64).collect();
         let mut ev = ToyEvents(vec![ToyEvent::component(0, 0.0, 0.0, None)]);
-        let sol =
-            solve_ivp(&mut s, &mut VanDerPol { mu: 5.0 }, &mut ev, (0.0, 20.0), &[2.0, 0.0], &opts(1e-8, 1e-10), Some(&te))
-                .unwrap();
+        let sol = solve_ivp(
+            &mut s,
+            &mut VanDerPol { mu: 5.0 },
+            &mut ev,
+            (0.0, 20.0),
+            &[2.0, 0.0],
+            &opts(1e-8, 1e-10),
+            Some(&te),
+        )
+        .unwrap();
         assert_eq!(sol.t, te);
         assert!(sol.t_events[0].len() >= 2);
         for (k, &tz) in sol.t_events[0].iter().enumerate() {
@@ -373,9 +397,25 @@ mod tests {
     #[test]
     fn bad_t_eval_is_rejected() {
         let mut s = Dop853::new(2);
-        let r = solve_ivp(&mut s, &mut VanDerPol { mu: 5.0 }, &mut NoEvents, (0.0, 1.0), &[2.0, 0.0], &opts(1e-6, 1e-8), Some(&[0.5, 0.2]));
+        let r = solve_ivp(
+            &mut s,
+            &mut VanDerPol { mu: 5.0 },
+            &mut NoEvents,
+            (0.0, 1.0),
+            &[2.0, 0.0],
+            &opts(1e-6, 1e-8),
+            Some(&[0.5, 0.2]),
+        );
         assert_eq!(r.err(), Some(SetupError::TEvalNotSorted));
-        let r = solve_ivp(&mut s, &mut VanDerPol { mu: 5.0 }, &mut NoEvents, (0.0, 1.0), &[2.0, 0.0], &opts(1e-6, 1e-8), Some(&[1.5]));
+        let r = solve_ivp(
+            &mut s,
+            &mut VanDerPol { mu: 5.0 },
+            &mut NoEvents,
+            (0.0, 1.0),
+            &[2.0, 0.0],
+            &opts(1e-6, 1e-8),
+            Some(&[1.5]),
+        );
         assert_eq!(r.err(), Some(SetupError::TEvalOutsideSpan));
     }
 
@@ -394,8 +434,19 @@ mod tests {
             }
         }
         let mut s = Dop853::new(1);
-        let sol = solve_ivp(&mut s, &mut FailsAfter(0.5), &mut NoEvents, (0.0, 1.0), &[1.0], &Options { max_step: 0.1, ..opts(1e-6, 1e-9) }, None)
-            .unwrap();
+        let sol = solve_ivp(
+            &mut s,
+            &mut FailsAfter(0.5),
+            &mut NoEvents,
+            (0.0, 1.0),
+            &[1.0],
+            &Options {
+                max_step: 0.1,
+                ..opts(1e-6, 1e-9)
+            },
+            None,
+        )
+        .unwrap();
         assert_eq!(sol.status, Status::Failed);
         assert!(sol.message.contains("beyond 0.5"), "{}", sol.message);
         assert!(sol.t.len() >= 5 && *sol.t.last().unwrap() <= 0.5);

@@ -21,6 +21,8 @@ pub struct Arenstorf {
     pub mu: f64,
 }
 
+// The published digits of the orbit are kept although f64 holds fewer.
+#[allow(clippy::excessive_precision)]
 impl Arenstorf {
     pub const MU: f64 = 0.012277471;
     pub const Y0: [f64; 4] = [0.994, 0.0, 0.0, -2.00158510637908252240537862224];
@@ -104,10 +106,16 @@ pub struct ToyEvent {
 
 impl ToyEvent {
     pub fn radius(r: f64, direction: f64, terminal: Option<u32>) -> Self {
-        Self { kind: ToyEventKind::Radius(r), spec: EventSpec::new(direction, terminal) }
+        Self {
+            kind: ToyEventKind::Radius(r),
+            spec: EventSpec::new(direction, terminal),
+        }
     }
     pub fn component(k: usize, c: f64, direction: f64, terminal: Option<u32>) -> Self {
-        Self { kind: ToyEventKind::Component(k, c), spec: EventSpec::new(direction, terminal) }
+        Self {
+            kind: ToyEventKind::Component(k, c),
+            spec: EventSpec::new(direction, terminal),
+        }
     }
 }
 
