@@ -29,7 +29,7 @@ pd = pytest.importorskip("pandas")
 pytest.importorskip("pyarrow")
 
 # by module path: aerotether may export the function sweep under the same name
-S = importlib.import_module("aerotether.sweep")
+S = importlib.import_module("aerotether.sweeps")
 from aerotether.cli_sweep import load_sweep_file
 from aerotether.cli_sweep import main as cli_main
 from aerotether.errors import ModelError
@@ -397,7 +397,7 @@ sys.path.insert(0, {here!r})
 from test_sweep import FakeRunner, GRID_BIG
 from aerotether.scenarios import mars_aerocapture
 import importlib
-S = importlib.import_module('aerotether.sweep')
+S = importlib.import_module("aerotether.sweeps")
 S.sweep(mars_aerocapture(3), GRID_BIG, runner=FakeRunner(sleep={sleep}, log={log!r}),
         workers=2, chunk_size=1, checkpoint={ck!r}, progress=False)
 """

@@ -20,6 +20,7 @@ from aerotether.orbits import Orbit
 from aerotether.params import load_toml, uniform_tether, validate
 from aerotether.scenarios import Scenario, mars_aerocapture
 from aerotether.simulate import simulate
+from aerotether.sweeps import load_sweep, sweep, sweep_dataset
 from aerotether.system import System
 from aerotether.targeting import target
 from aerotether.trajectory import Trajectory
@@ -42,13 +43,8 @@ __all__ = [
     "scenarios",
     "target",
     "sweep",
+    "sweep_dataset",
+    "load_sweep",
 ]
 __version__ = "0.1.0"
 
-
-def __getattr__(name):  # sweep pulls in its optional dependencies only when used
-    if name == "sweep":
-        from aerotether.sweep import sweep
-
-        return sweep
-    raise AttributeError(f"module 'aerotether' has no attribute {name!r}")

@@ -24,7 +24,7 @@ A sweep file (TOML)::
     [samples]                     # path = ["lognormal", mean, sigma] | ["uniform", lo, hi]
     "atmosphere.rho_ref" = ["lognormal", -11.62, 0.1]   # | ["normal", mu, sd] | [values]
 
-Paths are those of :mod:`aerotether.sweep`; quote them (dotted bare keys
+Paths are those of :mod:`aerotether.sweeps`; quote them (dotted bare keys
 would be read as nested tables, which are also accepted and joined back).
 
 Units: SI throughout (m, s, rad), except the ``*_deg`` paths (degrees).
@@ -79,7 +79,7 @@ def load_sweep_file(path) -> dict:
     """Read a sweep TOML: ``{"base": Scenario, "grid", "samples", "n_samples", "seed"}``."""
     from aerotether.params import load_toml
     from aerotether.scenarios import Scenario, mars_aerocapture
-    from aerotether.sweep import member_scenario, scenario_spec
+    from aerotether.sweeps import member_scenario, scenario_spec
 
     path = Path(path)
     raw = load_toml(path)
@@ -135,7 +135,7 @@ def _load_runner(spec: str):
 
 
 def _cmd_sweep(args) -> int:
-    from aerotether.sweep import sweep
+    from aerotether.sweeps import sweep
 
     spec = load_sweep_file(args.file)
     out = Path(args.out) if args.out else Path(args.file).with_suffix(".parquet")
@@ -159,7 +159,7 @@ def _cmd_sweep(args) -> int:
 
 
 def _cmd_plot(args) -> int:
-    from aerotether.sweep import load_sweep
+    from aerotether.sweeps import load_sweep
 
     df = load_sweep(args.file)
     out = Path(args.out) if args.out else Path(args.file).with_suffix(".png")

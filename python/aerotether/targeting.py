@@ -3,7 +3,7 @@
 Aerocapture is steered by a handful of numbers fixed before arrival: the
 tether's angle α0 at the entry radius, the periapsis radius of the arrival
 conic, and the atmosphere the designer assumes.  :func:`target` finds, for
-one such parameter (a dotted path, as in :mod:`aerotether.sweep`), the value
+one such parameter (a dotted path, as in :mod:`aerotether.sweeps`), the value
 that ends the flight at a target eccentricity or apoapsis radius, by a
 bracketing root solve (Brent) where each evaluation is a whole flight.
 
@@ -81,7 +81,7 @@ def target(scenario, path: str, bracket, *, e_final: float | None = None,
     scenario : :class:`aerotether.scenarios.Scenario`
     path : dotted path of the parameter (``initial.alpha0_deg``,
         ``orbit.r_periapsis``, ``atmosphere.rho_ref``, ...; see
-        :mod:`aerotether.sweep`).
+        :mod:`aerotether.sweeps`).
     bracket : (lo, hi) values of the parameter; the target must lie between
         the final orbits they give.
     e_final : target eccentricity (< 1 for a capture).  Or
@@ -98,7 +98,7 @@ def target(scenario, path: str, bracket, *, e_final: float | None = None,
     """
     from scipy.optimize import brentq
 
-    from aerotether.sweep import member_scenario
+    from aerotether.sweeps import member_scenario
 
     if (e_final is None) == (r_apoapsis is None):
         raise TargetingError("give exactly one of e_final= or r_apoapsis= as the target")
