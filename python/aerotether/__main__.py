@@ -1,0 +1,8 @@
+"""``python -m aerotether``: the command line of :mod:`aerotether.cli`."""
+
+import sys
+
+from aerotether.cli import main
+
+if __name__ == "__main__":
+    sys.exit(main())
