@@ -1,0 +1,17 @@
+"""Shared pytest configuration.
+
+Hypothesis profiles (pydantic-core style): "fast" by default; run the slow,
+thorough profile with ``HYPOTHESIS_PROFILE=slow python -m pytest``.
+"""
+
+import os
+
+from hypothesis import HealthCheck, settings
+
+settings.register_profile(
+    "fast", max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow]
+)
+settings.register_profile(
+    "slow", max_examples=1000, deadline=None, suppress_health_check=[HealthCheck.too_slow]
+)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "fast"))

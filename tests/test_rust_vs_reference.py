@@ -1,0 +1,97 @@
+"""The Rust core against the pure-numpy reference (two implementations of one model).
+
+The reference evaluates the paper's Lagrange form, Eq. (14), with the tables
+of Eqs. (18)-(40); the Rust core evaluates Kane's form (docs/formulation.md
+§2).  They share no code, so agreement to rounding on random states and
+parameter sets is evidence that both evaluate the same equations (that those
+are the *right* equations is tests/test_oracle.py's job).
+
+Tolerance: norm-wise relative 1e-10 on q̈ (the issue's figure).  The mass
+matrix is badly conditioned (R_p ~ 6e6 m beside metre-size offsets,
+cond(M) ~ 1e15), so component-wise comparisons of tiny entries would measure
+the conditioning, not the implementations; M itself and the energy are
+compared entry-wise at 1e-12 of their scale.
+"""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from oracle.scenarios import random_params, random_state
+
+import aerotether.reference as ref
+from aerotether import System
+
+FEATURES = ("atmosphere", "rotating", "attach", "moving", "offdiag", "spheres", "plates",
+            "damping")
+
+
+def _pair(N, seed, **features):
+    p = random_params(N, seed, **features)
+    return System.from_dict(p), ref.System.from_dict(p), p
+
+
+def _compare(rust, refsys, y, t):
+    n = rust.n_coords
+    a = rust.rhs(t, y)
+    b = refsys.rhs(t, y)
+    np.testing.assert_array_equal(a[:n], b[:n])  # dq/dt = q̇ exactly
+    rel = np.linalg.norm(a[n:] - b[n:]) / np.linalg.norm(b[n:])
+    assert rel < 1e-10, f"q̈ differs: relative norm {rel:.3g}"
+    Ma, Mb = rust.mass_matrix(y, t), refsys.mass_matrix(y, t)
+    scale = np.sqrt(np.outer(np.diag(Mb), np.diag(Mb)))
+    assert np.max(np.abs(Ma - Mb) / scale) < 1e-12
+    Ea, Eb = rust.energy(y, t), refsys.energy(y, t)
+    assert abs(Ea - Eb) <= 1e-12 * abs(Eb)
+    np.testing.assert_allclose(rust.spring_tensions(y), refsys.spring_tensions(y),
+                               rtol=1e-13, atol=1e-9)
+    return rel
+
+
+def _only(feature):
+    flags = {f: False for f in FEATURES}
+    flags[feature] = True
+    if feature in ("spheres", "plates"):
+        flags["atmosphere"] = True  # drag needs air
+    return flags
+
+
+@pytest.mark.parametrize("N", [1, 2, 3, 7])
+@pytest.mark.parametrize("feature", FEATURES + ("none", "all"))
+def test_each_feature_alone_and_all_together(N, feature):
+    if feature == "all":
+        flags = {f: True for f in FEATURES}
+    elif feature == "none":
+        flags = {f: False for f in FEATURES}
+    else:
+        flags = _only(feature)
+    rust, refsys, p = _pair(N, seed=11 * N + len(feature), **flags)
+    for k in range(3):
+        _compare(rust, refsys, random_state(p, seed=k), t=0.37 * k)
+
+
+@settings(max_examples=max(200, settings.default.max_examples))  # >= 200 (issue)
+@given(
+    N=st.sampled_from([1, 2, 3, 7]),
+    seed=st.integers(0, 2**31 - 1),
+    flags=st.fixed_dictionaries({f: st.booleans() for f in FEATURES}),
+    t=st.floats(-100.0, 100.0),
+)
+def test_random_states_and_parameter_sets(N, seed, flags, t):
+    rust, refsys, p = _pair(N, seed, **flags)
+    _compare(rust, refsys, random_state(p, seed=seed + 1), t)
+
+
+def test_the_two_really_differ_when_a_parameter_does():
+    # The comparison can fail: a 1e-6 relative change of one rod's stiffness
+    # shows up far above the tolerance.
+    p = random_params(3, 5)
+    y = random_state(p, 1)
+    q = dict(p)
+    q["tether"] = {"cd": p["tether"]["cd"],
+                   "segments": [dict(s) for s in p["tether"]["segments"]]}
+    q["tether"]["segments"][1]["stiffness"] *= 1 + 1e-6
+    n = 9 + 3 * 3
+    a = System.from_dict(p).rhs(0.0, y)[n:]
+    b = ref.System.from_dict(q).rhs(0.0, y)[n:]
+    assert np.linalg.norm(a - b) / np.linalg.norm(b) > 1e-9
