@@ -8,15 +8,18 @@ are the *right* equations is tests/test_oracle.py's job).
 
 Tolerance: norm-wise relative 1e-10 on q̈ (the issue's figure).  The mass
 matrix is badly conditioned (R_p ~ 6e6 m beside metre-size offsets,
-cond(M) ~ 1e15), so component-wise comparisons of tiny entries would measure
-the conditioning, not the implementations; M itself and the energy are
-compared entry-wise at 1e-12 of their scale.
+cond(M) ~ 1e15), so on some draws rounding alone exceeds that: there the
+difference must instead lie within 1e-12 of the a-priori rounding scale
+s = |M⁻¹|(|terms of f| + |M||q̈|) of every component (tests/oracle, about
+4500 ε), which a wrong term of any visible size cannot meet.  M itself and
+the energy are compared entry-wise at 1e-12 of their scale.
 """
 
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from oracle.lagrangian import oracle_qdd_with_scale
 from oracle.scenarios import random_params, random_state
 
 import aerotether.reference as ref
@@ -37,7 +40,10 @@ def _compare(rust, refsys, y, t):
     b = refsys.rhs(t, y)
     np.testing.assert_array_equal(a[:n], b[:n])  # dq/dt = q̇ exactly
     rel = np.linalg.norm(a[n:] - b[n:]) / np.linalg.norm(b[n:])
-    assert rel < 1e-10, f"q̈ differs: relative norm {rel:.3g}"
+    if rel >= 1e-10:
+        _, scale = oracle_qdd_with_scale(refsys.params, t, y)
+        worst = np.max(np.abs(a[n:] - b[n:]) / scale)
+        assert worst < 1e-12, f"q̈ differs: relative norm {rel:.3g}, {worst:.3g} of rounding"
     Ma, Mb = rust.mass_matrix(y, t), refsys.mass_matrix(y, t)
     scale = np.sqrt(np.outer(np.diag(Mb), np.diag(Mb)))
     assert np.max(np.abs(Ma - Mb) / scale) < 1e-12
