@@ -38,8 +38,8 @@ import argparse
 import math
 import sys
 import time
-from pathlib import Path
 from collections.abc import Sequence
+from pathlib import Path
 from typing import Any
 
 __all__ = ["main", "load_scenario", "summarize", "scenario_toml", "PRESETS"]

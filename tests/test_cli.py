@@ -1,0 +1,241 @@
+"""The ``aerotether`` command line, end to end.
+
+In-process ``main([...])`` in a temporary directory for most checks, and
+once as a subprocess (``python -m aerotether run examples/vacuum_spin.toml``)
+as a user would.  Expected values: the preset's e_final target 0.9992 (the
+paper, Section VII; the preset's rho_ref is calibrated to it), the example
+files in examples/.
+"""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from aerotether import __version__
+from aerotether.cli import main
+from aerotether.scenarios import MARS_ASSUMPTIONS, Scenario, mars_aerocapture
+from aerotether.trajectory import Trajectory
+
+REPO = Path(__file__).resolve().parents[1]
+SPIN = REPO / "examples" / "vacuum_spin.toml"
+SUMMARY_FIELDS = ("outcome", "e_final", "Δi", "lowest probe", "lowest orbiter",
+                  "peak tension, orbiter", "peak dynamic pressure", "periapsis", "run time",
+                  "trajectory")
+
+
+def summary_value(text: str, field: str) -> str:
+    m = re.search(rf"^  {re.escape(field)}\s+(.*)$", text, re.MULTILINE)
+    assert m, f"no {field!r} line in the summary:\n{text}"
+    return m.group(1)
+
+
+def run_main(capsys, *argv):
+    rc = main(list(argv))
+    out, err = capsys.readouterr()
+    return rc, out, err
+
+
+def assert_one_line_error(rc, err, *needles):
+    assert rc == 2
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    assert lines[0].startswith("aerotether")
+    assert "error:" in lines[0]
+    assert "Traceback" not in err
+    for n in needles:
+        assert n in lines[0], (n, err)
+
+
+# ---------------------------------------------------------------------------
+# run
+# ---------------------------------------------------------------------------
+def test_run_vacuum_spin_in_process(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    rc, out, _ = run_main(capsys, "run", str(SPIN), "--no-progress", "--t-end", "300")
+    assert rc == 0
+    path = tmp_path / "vacuum_spin.nc"  # default: <scenario name>.nc in the current directory
+    assert path.is_file()
+    for field in SUMMARY_FIELDS:
+        summary_value(out, field)
+    assert summary_value(out, "trajectory") == str(path)
+    assert summary_value(out, "outcome").startswith("captured")  # bound: circular orbit
+    assert "km" in summary_value(out, "lowest probe")
+    assert "N" in summary_value(out, "peak tension, orbiter")
+    assert "Pa" in summary_value(out, "peak dynamic pressure")
+    traj = Trajectory.load(path)
+    assert traj.t[-1] == pytest.approx(300.0)
+    assert traj.n_rods == 2
+    # the summary's lowest probe altitude is the trajectory's
+    km = float(summary_value(out, "lowest probe").split()[0])
+    assert km == pytest.approx(traj.analysis.altitude_probe.min() / 1e3, abs=0.006)
+
+
+def test_run_rods_and_rate_on_a_file(tmp_path, capsys):
+    out_nc = tmp_path / "three.nc"
+    rc, out, _ = run_main(capsys, "run", str(SPIN), "--rods", "3", "--rate", "inertial",
+                          "--t-end", "20", "--out", str(out_nc), "--no-progress")
+    assert rc == 0
+    assert "3 rods" in out
+    assert Trajectory.load(out_nc).n_rods == 3
+
+
+def test_run_as_a_subprocess_with_plots(tmp_path):
+    out_nc = tmp_path / "spin.nc"
+    figs = tmp_path / "figs"
+    proc = subprocess.run(
+        [sys.executable, "-m", "aerotether", "run", "examples/vacuum_spin.toml", "--out",
+         str(out_nc), "--t-end", "200", "--plots", str(figs)],
+        cwd=REPO, capture_output=True, text=True, encoding="utf-8", check=False)
+    assert proc.returncode == 0, proc.stderr
+    assert out_nc.is_file() and Trajectory.load(out_nc).t[-1] == pytest.approx(200.0)
+    for field in ("outcome", "e_final", "lowest probe", "peak tension, orbiter"):
+        summary_value(proc.stdout, field)
+    pngs = sorted(figs.glob("*.png"))
+    assert len(pngs) >= 8 and all(p.stat().st_size > 0 for p in pngs)
+
+
+def test_run_mars_end_to_end(tmp_path, capsys):
+    out_nc = tmp_path / "mars.nc"
+    rc, out, _ = run_main(capsys, "run", "mars", "--out", str(out_nc), "--no-progress")
+    assert rc == 0
+    e_final = float(summary_value(out, "e_final").split()[0])
+    assert 0.99 <= e_final < 1.0  # captured; the preset is calibrated to 0.9992
+    assert summary_value(out, "outcome").startswith("captured")
+    assert "breaking load" in summary_value(out, "peak tension, orbiter")
+    assert "scale heights" in summary_value(out, "clearance")
+    # the paper: periapsis near 250 s
+    tp = float(re.search(r"t = ([\d.]+) s", summary_value(out, "periapsis")).group(1))
+    assert 200.0 < tp < 300.0
+    traj = Trajectory.load(out_nc)
+    assert traj.n_rods == 3
+    assert traj.analysis.elements.e[-1] == pytest.approx(e_final, abs=1e-6)
+    assert traj.settings["tension_limit"] > 0  # what `plot` reads for the Fig. 5 line
+
+
+def test_integration_failure_saves_the_partial_trajectory(tmp_path, monkeypatch, capsys):
+    """rhs fed a non-finite state after t = 30 s (the real model then raises
+    ModelError): exit code 1, the message printed, the partial trajectory saved."""
+    import importlib
+
+    sim_mod = importlib.import_module("aerotether.simulate")  # the module, not the function
+    real = sim_mod.simulate
+
+    class Corrupt:
+        def __init__(self, system):
+            self.system = system
+            self.params = system.to_dict()
+
+        def rhs(self, t, y):
+            if t > 30.0:
+                y = y.copy()
+                y[3] = np.nan
+            return self.system.rhs(t, y)
+
+    def corrupt_simulate(system, *a, **kw):
+        kw["max_step"] = 5.0
+        return real(Corrupt(system), *a, **kw)
+
+    monkeypatch.setattr(sim_mod, "simulate", corrupt_simulate)
+    out_nc = tmp_path / "partial.nc"
+    rc, out, err = run_main(capsys, "run", str(SPIN), "--out", str(out_nc), "--no-progress")
+    assert rc == 1
+    assert "integration failed" in err and "Traceback" not in err
+    traj = Trajectory.load(out_nc)
+    assert traj.status == -1
+    assert 20.0 <= traj.t[-1] <= 30.0
+    assert summary_value(out, "outcome").startswith("incomplete")
+
+
+# ---------------------------------------------------------------------------
+# plot, show-scenario, --version
+# ---------------------------------------------------------------------------
+def test_plot_command_writes_the_figures(tmp_path, capsys):
+    nc = tmp_path / "s.nc"
+    assert main(["run", str(SPIN), "--t-end", "100", "--out", str(nc), "--no-progress"]) == 0
+    capsys.readouterr()
+    rc, out, _ = run_main(capsys, "plot", str(nc))
+    assert rc == 0
+    outdir = tmp_path / "s_plots"  # default: next to the file
+    names = {p.name for p in outdir.glob("*.png")}
+    assert {f"fig{k}_" for k in range(3, 10)} <= {n[:5] for n in names}
+    assert "overview.png" in names
+    assert str(outdir) in out
+
+
+def test_show_scenario_mars_round_trips(tmp_path, capsys):
+    rc, out, _ = run_main(capsys, "show-scenario", "mars")
+    assert rc == 0
+    for key in MARS_ASSUMPTIONS:
+        assert f"#   {key} " in out  # every assumed constant is stated
+    path = tmp_path / "mars.toml"
+    path.write_text(out, encoding="utf-8")
+    got, want = Scenario.from_toml(path), mars_aerocapture()
+    assert got.name == want.name
+    assert got.params == want.params
+    assert (got.orbit, got.initial, got.simulation) == (want.orbit, want.initial,
+                                                        want.simulation)
+    assert "inclination_deg = 24.0" in out and "alpha0_deg = 280.7" in out
+
+
+def test_examples_mars_toml_is_the_current_preset():
+    """examples/mars.toml is `aerotether show-scenario mars`; regenerate it when the preset
+    changes (e.g. a new rho_ref calibration)."""
+    got, want = Scenario.from_toml(REPO / "examples" / "mars.toml"), mars_aerocapture()
+    assert got.params == want.params
+    assert (got.orbit, got.initial, got.simulation) == (want.orbit, want.initial,
+                                                        want.simulation)
+
+
+def test_version(capsys):
+    with pytest.raises(SystemExit) as info:
+        main(["--version"])
+    assert info.value.code == 0
+    assert capsys.readouterr().out.strip() == f"aerotether {__version__}"
+
+
+# ---------------------------------------------------------------------------
+# user errors: exit 2, one line naming the field
+# ---------------------------------------------------------------------------
+@pytest.mark.parametrize("old,new,field", [
+    ("mass = 100.0 ", "mass = -100.0 ", "probe.mass"),
+    ("mass = 100.0 ", "mas = 100.0 ", "probe.mas"),
+    ("r_cm = ", "rcm = ", "initial.rcm"),
+    ('rate = "relative"', 'rate = "sideways"', "initial.rate"),
+    ("mass = 100.0 ", "mass = = 100.0 ", "TOML syntax"),
+])
+def test_bad_scenario_file(tmp_path, capsys, old, new, field):
+    text = SPIN.read_text(encoding="utf-8")
+    assert old in text
+    bad = tmp_path / "bad.toml"
+    bad.write_text(text.replace(old, new, 1), encoding="utf-8")
+    rc, _, err = run_main(capsys, "run", str(bad), "--no-progress")
+    assert_one_line_error(rc, err, field)
+    assert not list(tmp_path.glob("*.nc"))
+
+
+@pytest.mark.parametrize("argv,needle", [
+    (["run", "missing.toml"], "missing.toml: no such file"),
+    (["run", "venus"], "'venus': unknown scenario"),
+    (["show-scenario", "venus"], "presets: mars"),
+    (["plot", "missing.nc"], "missing.nc: no such file"),
+    (["run", "mars", "--rods", "0"], "--rods"),
+    (["run", "mars", "--rate", "sideways"], "--rate"),
+    (["frobnicate"], "frobnicate"),
+])
+def test_bad_arguments(tmp_path, monkeypatch, capsys, argv, needle):
+    monkeypatch.chdir(tmp_path)
+    try:
+        rc = main(argv)
+    except SystemExit as exc:  # argparse's own errors
+        rc = exc.code
+    assert_one_line_error(rc, capsys.readouterr().err, needle)
+
+
+def test_plot_of_a_file_that_is_not_a_trajectory(tmp_path, capsys):
+    rc, _, err = run_main(capsys, "plot", str(SPIN))
+    assert_one_line_error(rc, err, "not an aerotether trajectory file")
