@@ -106,7 +106,8 @@ def test_run_mars_end_to_end(tmp_path, capsys):
     e_final = float(summary_value(out, "e_final").split()[0])
     assert 0.99 <= e_final < 1.0  # captured; the preset is calibrated to 0.9992
     assert summary_value(out, "outcome").startswith("captured")
-    assert "breaking load" in summary_value(out, "peak tension, orbiter")
+    # the paper: the tension at the orbiter slightly exceeds the breaking strength
+    assert "EXCEEDED" in summary_value(out, "breaking load")
     assert "scale heights" in summary_value(out, "clearance")
     # the paper: periapsis near 250 s
     tp = float(re.search(r"t = ([\d.]+) s", summary_value(out, "periapsis")).group(1))

@@ -44,8 +44,19 @@ def _close_figures():
 
 
 def data_lines(ax):
-    """Lines with a legend label (helpers such as the periapsis marker start with '_')."""
-    return [ln for ln in ax.get_lines() if not ln.get_label().startswith("_")]
+    """Lines with a legend label, without the periapsis marker (helpers start with '_')."""
+    return [ln for ln in ax.get_lines()
+            if not ln.get_label().startswith(("_", "periapsis"))]
+
+
+def test_periapsis_marker_in_the_legend(mars, spin):
+    """Dotted line at the least c.m. radius (the paper: near 250 s); none on a circle."""
+    fig = plots.fig_radius(mars)
+    (mark,) = [ln for ln in fig.axes[0].get_lines() if ln.get_label().startswith("periapsis")]
+    assert mark.get_linestyle() == ":"
+    assert 200.0 < mark.get_xdata()[0] < 300.0
+    fig = plots.fig_radius(spin)
+    assert not [ln for ln in fig.axes[0].get_lines() if "periapsis" in ln.get_label()]
 
 
 def test_in_plane_one_line_per_rod_in_degrees(mars):

@@ -278,12 +278,12 @@ def summarize(scenario, traj, out_path=None, run_time=None) -> str:
     limit = breaking_load_of(traj)
     if limit is None:
         limit = scenario.simulation.get("tension_limit")
-    text = f"{_force(t_orb[jt])} at t = {t[jt]:.1f} s (spring {traj.n_rods})"
+    add("peak tension, orbiter", f"{_force(t_orb[jt])} at t = {t[jt]:.1f} s "
+                                 f"(spring {traj.n_rods})")
     if limit:
         ratio = t_orb[jt] / float(limit)
-        verdict = "EXCEEDED" if ratio > 1 else "below"
-        text += f"; breaking load {_force(float(limit))}: {verdict} ({ratio:.1%} of it)"
-    add("peak tension, orbiter", text)
+        verdict = "EXCEEDED" if ratio > 1 else "not reached"
+        add("breaking load", f"{_force(float(limit))}: {verdict} (the peak is {ratio:.1%} of it)")
     if tens.shape[0] > 1 and row["peak_tension"] > 1.001 * t_orb[jt]:
         add("peak tension, any", f"{_force(row['peak_tension'])} (largest over all springs)")
     if atm:
@@ -413,8 +413,12 @@ def _parser() -> argparse.ArgumentParser:
         prog=PROG,
         description="Elastic aerobraking tethers: the 3-D hinged-rod model of Biswell et al. "
                     "(1998). Fly a scenario, plot it, sweep it.",
-        epilog="examples:  aerotether run mars --plots figs   |   "
-               "aerotether show-scenario mars > mars.toml   |   aerotether plot run.nc")
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog="examples:\n"
+               "  aerotether run mars --plots figs        fly the paper's Mars aerocapture\n"
+               "  aerotether show-scenario mars > my.toml write the preset to edit\n"
+               "  aerotether run my.toml --out my.nc      fly a scenario file\n"
+               "  aerotether plot my.nc --out figs        the paper's Figs. 3-9 of a run")
     p.add_argument("--version", action="version", version=f"{PROG} {__version__}")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", required=True)
 

@@ -129,7 +129,9 @@ def _finish(ax, title=None, xlabel="time (s)", ylabel=None):
 
 
 def _legend(ax, **kw):
-    kw.setdefault("frameon", False)
+    kw.setdefault("frameon", True)  # a borderless white box: readable over grid and lines
+    kw.setdefault("framealpha", 0.85)
+    kw.setdefault("edgecolor", "none")
     kw.setdefault("fontsize", _RC["legend.fontsize"])
     ax.legend(**kw)
 
@@ -170,15 +172,12 @@ def _periapsis_time(traj) -> float | None:
 
 
 def _mark_periapsis(ax, traj, label=True):
+    """A dotted vertical line at periapsis; in the legend when ``label``."""
     tp = _periapsis_time(traj)
     if tp is None:
         return
-    ax.axvline(tp, color="0.55", linestyle=":", linewidth=1.0, zorder=0,
-               label="_periapsis")
-    if label:
-        ax.annotate(f"periapsis {tp:.0f} s", xy=(tp, 1.0), xycoords=("data", "axes fraction"),
-                    xytext=(3, -3), textcoords="offset points", ha="left", va="top",
-                    fontsize=7.5, color="0.4")
+    ax.axvline(tp, color="0.55", linestyle=":", linewidth=1.1, zorder=0,
+               label=f"periapsis {tp:.0f} s" if label else "_periapsis")
 
 
 def _in_plane_deg(traj):
@@ -347,7 +346,7 @@ def fig_radius(traj):
     sec.set_ylabel("altitude (km)", fontsize=_RC["axes.labelsize"])
     sec.tick_params(labelsize=_RC["ytick.labelsize"])
     _finish(ax, "Fig. 7  Radius of probe and orbiter", ylabel="radius (km)")
-    _legend(ax, loc="center", bbox_to_anchor=(0.5, 0.62), ncol=2)
+    _legend(ax, loc="center", bbox_to_anchor=(0.5, 0.62), ncol=3)
     return fig
 
 
@@ -364,6 +363,7 @@ def fig_inclination(traj):
     ax.ticklabel_format(axis="y", useOffset=False)
     _mark_periapsis(ax, traj)
     _finish(ax, "Fig. 8  Orbital inclination", ylabel="inclination (deg)")
+    _legend(ax, loc="lower left")
     return fig
 
 
@@ -441,8 +441,10 @@ def fig_overview(traj, breaking_load: float | None = None):
     _finish(a_i, "Inclination", ylabel="i (deg)")
     status = {0: "reached t_end", 1: "stopped by an event", -1: "integration failed"}.get(
         traj.status, "")
+    tp = _periapsis_time(traj)
+    peri = f"; dotted: periapsis at {tp:.0f} s" if tp is not None else ""
     fig.suptitle(f"aerotether: {traj.n_rods}-rod tether, {traj.t[0]:.0f}–{traj.t[-1]:.0f} s "
-                 f"({status})" if traj.t.size else "aerotether: empty trajectory",
+                 f"({status}{peri})" if traj.t.size else "aerotether: empty trajectory",
                  fontsize=12, fontweight="bold")
     return fig
 
