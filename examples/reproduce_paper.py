@@ -1,0 +1,123 @@
+"""Reproduce the numerical example of Biswell et al. (1998), Section VII.
+
+Runs the Mars aerocapture preset (3 rods, both readings of the paper's
+alpha_dot0, and 10 rods), optionally re-runs the density calibration, writes
+the paper's Figs. 3-9 to ``docs/figures/`` and prints the comparison table
+of ``docs/paper-reproduction.md`` (markdown) to stdout.
+
+    python examples/reproduce_paper.py [--calibrate] [--figures docs/figures]
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+
+import aerotether as at
+from aerotether.kinematics import kinematics
+from aerotether.scenarios import calibrate_density, mars_breaking_load
+
+
+def flight_numbers(sc, traj) -> dict:
+    """The quantities the paper reports, from one trajectory (SI and km/deg for display)."""
+    H = sc.params["atmosphere"]["scale_height"]
+    alt = traj.analysis.altitudes
+    el = traj.analysis.elements
+    rc = np.linalg.norm(kinematics(sc.params, traj.y, traj.t).cm_r, axis=0)
+    tension = traj.analysis.tensions[-1]  # spring N: the tether force at the orbiter (Fig. 5)
+    ip, io = np.argmin(alt["probe"]), np.argmin(alt["orbiter"])
+    return {
+        "t_periapsis": traj.t[np.argmin(rc)],
+        "probe_min_km": alt["probe"][ip] / 1e3,
+        "orbiter_min_km": alt["orbiter"][io] / 1e3,
+        "orbiter_min_radius_km": (alt["orbiter"][io] + sc.params["planet"]["radius"]) / 1e3,
+        "clearance_H": (alt["orbiter"][io] - alt["probe"][ip]) / H,
+        "e_final": el.e[-1],
+        "delta_i_deg": math.degrees(el.i[-1] - el.i[0]),
+        "peak_tension": tension.max(),
+        "peak_over_breaking": tension.max() / mars_breaking_load(),
+        "t_exit": traj.t[-1],
+    }
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--calibrate", action="store_true",
+                    help="re-run the rho_ref root solve (about 10 flights per reading)")
+    ap.add_argument("--figures", default="docs/figures", help="where to write the PNGs")
+    args = ap.parse_args(argv)
+
+    runs = {}
+    margins = {}
+    rho3 = None
+    for label, kw in (("3 rods, relative", dict(n_rods=3, rate="relative")),
+                      ("3 rods, inertial", dict(n_rods=3, rate="inertial")),
+                      ("10 rods, relative", dict(n_rods=10, rate="relative"))):
+        sc = at.mars_aerocapture(**kw)
+        note = "shipped rho_ref"
+        if kw["n_rods"] == 10:
+            # the paper's check: same atmosphere, more rods
+            sc = sc.with_rho_ref(rho3)
+            note = "rho_ref of the 3-rod relative run"
+        elif args.calibrate or kw["rate"] == "inertial":
+            # the inertial reading is calibrated separately so both end at e = 0.9992
+            res = calibrate_density(sc, bracket=(0.7, 1.3))
+            sc = sc.with_rho_ref(res.value)
+            margins[label] = res
+            note = f"calibrated ({len(res.runs)} flights)"
+        if label == "3 rods, relative":
+            rho3 = sc.params["atmosphere"]["rho_ref"]
+        t0 = time.perf_counter()
+        traj = sc.run()
+        wall = time.perf_counter() - t0
+        runs[label] = (sc, traj, flight_numbers(sc, traj), note, wall)
+        if label == "3 rods, relative" and args.figures:
+            from aerotether.plots import save_paper_figures
+
+            paths = save_paper_figures(traj, args.figures, breaking_load=mars_breaking_load())
+            print(f"<!-- figures: {', '.join(str(p) for p in paths)} -->")
+
+    paper = {"t_periapsis": "≈ 250 s", "probe_min_km": "62 km", "orbiter_min_km": "82 km",
+             "orbiter_min_radius_km": "3480 km", "clearance_H": "1.8",
+             "e_final": "0.9992 (calibration target)", "delta_i_deg": "slight decrease",
+             "peak_tension": "slightly above breaking", "peak_over_breaking": "> 1, slightly",
+             "t_exit": "—"}
+    fmt = {"t_periapsis": "{:.1f} s", "probe_min_km": "{:.2f} km", "orbiter_min_km": "{:.2f} km",
+           "orbiter_min_radius_km": "{:.1f} km", "clearance_H": "{:.2f}",
+           "e_final": "{:.6f}", "delta_i_deg": "{:+.4f} deg", "peak_tension": "{:,.0f} N",
+           "peak_over_breaking": "{:.3f}", "t_exit": "{:.1f} s"}
+    names = {"t_periapsis": "time of c.m. periapsis", "probe_min_km": "lowest probe altitude",
+             "orbiter_min_km": "lowest orbiter altitude",
+             "orbiter_min_radius_km": "lowest orbiter radius",
+             "clearance_H": "orbiter - probe clearance (scale heights)",
+             "e_final": "final eccentricity", "delta_i_deg": "inclination change",
+             "peak_tension": "peak tension at the orbiter (spring N)",
+             "peak_over_breaking": "peak / breaking load (5,956 N)",
+             "t_exit": "atmosphere exit (run end)"}
+    labels = list(runs)
+    print("| quantity | paper | " + " | ".join(labels) + " |")
+    print("|---|---|" + "---|" * len(labels))
+    for key in names:
+        row = [fmt[key].format(runs[lab][2][key]) for lab in labels]
+        print(f"| {names[key]} | {paper[key]} | " + " | ".join(row) + " |")
+    print("| atmosphere.rho_ref at 62 km | (not given) | " + " | ".join(
+        f"{runs[lab][0].params['atmosphere']['rho_ref']:.5e} kg/m³" for lab in labels) + " |")
+    print("| density source | | " + " | ".join(runs[lab][3] for lab in labels) + " |")
+    print("| wall time of the run | | " + " | ".join(
+        f"{runs[lab][4]:.2f} s" for lab in labels) + " |")
+    e3 = runs["3 rods, relative"][2]["e_final"]
+    e10 = runs["10 rods, relative"][2]["e_final"]
+    print(f"\n3 -> 10 rods: Δe_final = {e10 - e3:+.2e}")
+    for label, res in margins.items():
+        if res.relative_margin is not None:
+            print(f"{label}: escape below rho_ref = {res.escape_value:.6e} kg/m³, "
+                  f"{100 * res.relative_margin:.3f} % less than the calibrated density")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
