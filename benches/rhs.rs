@@ -30,7 +30,9 @@ use std::hint::black_box;
 use std::time::Duration;
 
 use aerotether_core::mass_matrix::{cholesky_in_place, cholesky_solve, mass_matrix_into};
-use aerotether_core::params::{Atmosphere, EndBody, Params, Planet, Plate, Segment, Sphere, Tether};
+use aerotether_core::params::{
+    Atmosphere, EndBody, Params, Planet, Plate, Segment, Sphere, Tether,
+};
 use aerotether_core::rhs::{assemble, rhs_into, Workspace};
 use aerotether_core::state::{orbiter, rod};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
@@ -49,14 +51,24 @@ fn mars_like(n_rods: usize) -> Params {
     let m_r = 1000.0 * 1000.0 / 2000.0;
     let c = 2.0 * zeta * (k * nf * m_r).sqrt();
     let segments = (0..n_rods)
-        .map(|_| Segment { mass: mass / nf, length: length / nf, diameter, unstretched: 0.0, stiffness: k, damping: c })
+        .map(|_| Segment {
+            mass: mass / nf,
+            length: length / nf,
+            diameter,
+            unstretched: 0.0,
+            stiffness: k,
+            damping: c,
+        })
         .collect();
     let body = |inertia: Matrix3<f64>, plate_area: f64| EndBody {
         mass: 1000.0,
         inertia,
         attach: Vector3::new(1.0, 0.05, -0.03),
         attach_rate: Vector3::new(1e-3, -2e-3, 5e-4),
-        sphere: Some(Sphere { cd: 1.0, area: 100.0 }),
+        sphere: Some(Sphere {
+            cd: 1.0,
+            area: 100.0,
+        }),
         plate: Some(Plate {
             area: plate_area,
             normal: Vector3::new(0.9, 0.3, -0.2).normalize(),
@@ -64,10 +76,26 @@ fn mars_like(n_rods: usize) -> Params {
         }),
     };
     Params {
-        planet: Planet { mu: 4.2828e13, radius: 3397.0e3, rotation_rate: 7.0882e-5 },
-        atmosphere: Some(Atmosphere { rho_ref: 1.4642e-5, h_ref: 62.0e3, scale_height: 11.1e3 }),
-        probe: body(Matrix3::new(8000.0, 50.0, -30.0, 50.0, 8000.0, 20.0, -30.0, 20.0, 16000.0), 20.0),
-        orbiter: body(Matrix3::new(667.0, 5.0, 0.0, 5.0, 667.0, -3.0, 0.0, -3.0, 667.0), 4.0),
+        planet: Planet {
+            mu: 4.2828e13,
+            radius: 3397.0e3,
+            rotation_rate: 7.0882e-5,
+        },
+        atmosphere: Some(Atmosphere {
+            rho_ref: 1.4642e-5,
+            h_ref: 62.0e3,
+            scale_height: 11.1e3,
+        }),
+        probe: body(
+            Matrix3::new(
+                8000.0, 50.0, -30.0, 50.0, 8000.0, 20.0, -30.0, 20.0, 16000.0,
+            ),
+            20.0,
+        ),
+        orbiter: body(
+            Matrix3::new(667.0, 5.0, 0.0, 5.0, 667.0, -3.0, 0.0, -3.0, 667.0),
+            4.0,
+        ),
         tether: Tether { cd: 2.2, segments },
     }
     .validate()
@@ -130,7 +158,11 @@ fn bench_size(c: &mut Criterion, nr: usize) {
     let mut l = m.clone();
     let mut diag = vec![0.0; n];
     cholesky_in_place(&mut l, n, &mut diag).expect("M is positive definite");
-    let g: Vec<f64> = dydt[n..].iter().enumerate().map(|(i, v)| v + i as f64).collect();
+    let g: Vec<f64> = dydt[n..]
+        .iter()
+        .enumerate()
+        .map(|(i, v)| v + i as f64)
+        .collect();
 
     let mut grp = c.benchmark_group(format!("rhs/N={nr}"));
     grp.sample_size(if nr >= 30 { 60 } else { 100 });
