@@ -153,6 +153,58 @@ pub fn inertia_p(t: &M3, i: &M3) -> M3 {
     t * i * t.transpose()
 }
 
+/// Distances from the planet's centre (m) used by the trajectory events:
+/// the orbiter c.m., the lowest rod point mass and the system c.m.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BodyRadii {
+    /// |R| of the orbiter c.m.
+    pub orbiter: f64,
+    /// Smallest |R| over the rods' point masses (Eq. 12, [`ROD_POINTS`]).
+    pub tether_min: f64,
+    /// |R| of the system c.m.: probe, the two point masses m_i/2 of each
+    /// rod, orbiter.
+    pub cm: f64,
+}
+
+/// [`BodyRadii`] at (t, q) by a position-only walk along the chain in p
+/// components (|R| does not depend on the frame): probe c.m. at `R_p e1`,
+/// attachment `T_p r_p(t)` (r_p = attach + attach_rate t), rod i from its
+/// foot B_i along `b_i` with point masses at `s y_i`, next foot
+/// `B_i + (y_i + u_i + x_i) b_i`, orbiter c.m. `B_{N+1} + T_o r_o(t)`.
+/// The same walk as `aerotether.simulate._Radii`. `q` is at least the n
+/// generalized coordinates (a whole state works); no guards.
+pub fn body_radii(p: &crate::params::Params, t: f64, q: &[f64]) -> BodyRadii {
+    use crate::dcm::{rx, ry, rz};
+    let t3 = |k: usize| rz(q[k]) * ry(q[k + 1]) * rx(q[k + 2]);
+    let mut b_pos = V3::x() * q[0] + t3(crate::state::IDX_AP) * (p.probe.attach + p.probe.attach_rate * t);
+    let mut cm = V3::x() * (p.probe.mass * q[0]);
+    let mut mass = p.probe.mass;
+    let mut r_min = f64::INFINITY;
+    for (i, seg) in p.tether.segments.iter().enumerate() {
+        let k0 = crate::state::rod(i);
+        let (s1, c1) = q[k0].sin_cos();
+        let (s2, c2) = q[k0 + 1].sin_cos();
+        let b = V3::new(c1 * c2, s1 * c2, -s2);
+        let mh = 0.5 * seg.mass;
+        for s in ROD_POINTS {
+            let pt = b_pos + b * (s * seg.length);
+            r_min = r_min.min(pt.norm());
+            cm += pt * mh;
+        }
+        mass += seg.mass;
+        b_pos += b * (seg.length + seg.unstretched + q[k0 + 2]);
+    }
+    let io = crate::state::orbiter(p.n_rods());
+    let o = b_pos + t3(io) * (p.orbiter.attach + p.orbiter.attach_rate * t);
+    cm += o * p.orbiter.mass;
+    mass += p.orbiter.mass;
+    BodyRadii {
+        orbiter: o.norm(),
+        tether_min: r_min,
+        cm: cm.norm() / mass,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -180,5 +232,34 @@ mod tests {
         };
         let fd = (f(h) - f(-h)) / (2.0 * h);
         assert!((fd - er.lam_rel).norm() < 1e-9);
+    }
+
+    #[test]
+    fn body_radii_of_a_radial_chain() {
+        // All angles 0: every body on the radial line e1, so radii add up.
+        let mut p = crate::params::testing::conservative(2);
+        p.probe.attach = V3::new(0.3, 0.0, 0.0);
+        p.orbiter.attach = V3::new(0.5, 0.0, 0.0);
+        let n = p.n_coords();
+        let mut q = vec![0.0; n];
+        q[0] = 10.0;
+        let r = body_radii(&p, 0.0, &q);
+        let mut foot = q[0] + p.probe.attach.x;
+        let mut m_r = p.probe.mass * q[0];
+        let mut m = p.probe.mass;
+        let lowest = foot + ROD_POINTS[0] * p.tether.segments[0].length;
+        for seg in &p.tether.segments {
+            for s in ROD_POINTS {
+                m_r += 0.5 * seg.mass * (foot + s * seg.length);
+            }
+            m += seg.mass;
+            foot += seg.length + seg.unstretched;
+        }
+        let ro = foot + p.orbiter.attach.x;
+        m_r += p.orbiter.mass * ro;
+        m += p.orbiter.mass;
+        assert!((r.orbiter - ro).abs() < 1e-12, "{r:?}");
+        assert!((r.tether_min - lowest).abs() < 1e-12, "{r:?}");
+        assert!((r.cm - m_r / m).abs() < 1e-12, "{r:?}");
     }
 }

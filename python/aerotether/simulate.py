@@ -38,11 +38,13 @@ import numpy as np
 from scipy import integrate
 from scipy.optimize import brentq
 
+from aerotether import _core
 from aerotether.errors import IntegrationError, ModelError
 from aerotether.kinematics import n_coords, n_rods, params_of
 from aerotether.trajectory import Trajectory, state_labels
 
-__all__ = ["simulate", "default_atol", "atmosphere_top", "METHODS"]
+__all__ = ["simulate", "simulate_batch", "simulate_scenarios", "default_atol",
+           "atmosphere_top", "METHODS"]
 
 METHODS = {
     "RK23": integrate.RK23, "RK45": integrate.RK45, "DOP853": integrate.DOP853,
@@ -243,12 +245,6 @@ class _Progress:
             sys.stderr.write("\n")
 
 
-def _run_rust(*args, **kwargs):  # hook for the Rust integrator (rust/integrate/)
-    raise NotImplementedError(
-        "engine='rust' is not available yet: the Rust integrator is not exposed to Python. "
-        "Use engine='scipy' (the default).")
-
-
 def simulate(
     system: Any,
     y0,
@@ -285,8 +281,11 @@ def simulate(
         gives explicit output times instead.  A terminal event's time and
         state is always the last sample.
     max_step : s.  first_step : s or None (solver's choice).
-    engine : "scipy" (default) or "rust" (not available yet:
-        NotImplementedError).
+    engine : "scipy" (default): scipy's solver stepped here, the rhs in
+        Rust; "rust": the whole trajectory in the Rust DOP853 (same steps,
+        events and output; method DOP853 and built-in events only; the
+        system must be Rust-backed: :class:`aerotether.System` or
+        ``_core.System``).
     progress : show a progress bar (tqdm if installed, else a stderr line).
     stop_on_exit : make ``atmosphere_exit`` terminal.
     tension_limit : N; records ``tension_limit`` events when any spring's
@@ -304,11 +303,10 @@ def simulate(
     ------
     IntegrationError : the solver failed or ``rhs`` raised; ``.trajectory``
         is the partial result (status −1) up to the last accepted step.
-    NotImplementedError : engine="rust".
+    NotImplementedError : engine="rust" with a system that is not Rust-backed.
+    ValueError : engine="rust" with another method or with user events.
     """
-    if engine == "rust":
-        return _run_rust(system, y0, t_span)
-    if engine != "scipy":
+    if engine not in ("scipy", "rust"):
         raise ValueError(f"engine must be 'scipy' or 'rust', got {engine!r}")
     if method not in METHODS:
         raise ValueError(f"method must be one of {sorted(METHODS)}, got {method!r}")
@@ -363,6 +361,30 @@ def simulate(
                     t_span=[t0, t1], n_output=n_output, stop_on_exit=stop_on_exit,
                     tension_limit=tension_limit, atmosphere_top=top,
                     events=[e.name for e in evs], state_labels=state_labels(n_rods(params)))
+
+    if engine == "rust":
+        core = _rust_system(system, params)
+        if method != "DOP853":
+            raise ValueError(f"engine='rust' integrates with DOP853 only, got method={method!r}")
+        if any(not e.builtin for e in evs):
+            raise ValueError("engine='rust' supports the built-in events only (impacts, "
+                             "atmosphere_exit, tension_limit); use engine='scipy' for user events")
+        bar = _Progress(progress, t0, t1)
+        try:
+            try:
+                res = _core.integrate_system(
+                    core, y0, t0, t1, rtol=rtol, atol=np.broadcast_to(atol, (2 * n,)).tolist(),
+                    max_step=max_step, first_step=first_step,
+                    t_eval=None if grid is None else grid.tolist(),
+                    events=[e.name for e in evs], stop_on_exit=stop_on_exit,
+                    tension_limit=tension_limit, atmosphere_top=top)
+            except ValueError as exc:  # scipy's ValueErrors: non-finite y0, bad options
+                res = _failed_start(y0, t0, grid, [e.name for e in evs], str(exc))
+            traj = _rust_trajectory(res, system, params, y0, t0, grid, settings)
+            bar.update(traj.t[-1] if traj.t.size else t0)
+        finally:
+            bar.close()
+        return traj
 
     def result(status, message):
         settings.update(nfev=counts["nfev"], n_steps=n_steps,
@@ -458,3 +480,221 @@ def simulate(
     finally:
         bar.close()
     return result(status, message)
+
+# ---------------------------------------------------------------------------
+# The Rust engine (rust/integrate/tether.rs via _core.integrate_system/_batch)
+# ---------------------------------------------------------------------------
+
+
+def _rust_system(system, params):
+    """The ``_core.System`` behind ``system``; NotImplementedError if it has none
+    (a Python rhs cannot run inside the Rust integrator)."""
+    if isinstance(system, _core.System):
+        return system
+    core = getattr(system, "_core", None)
+    if isinstance(core, _core.System):
+        return core
+    raise NotImplementedError(
+        f"engine='rust' integrates the Rust model itself; {type(system).__name__} is not "
+        "Rust-backed (use aerotether.System, or engine='scipy' for a Python rhs)")
+
+
+def _failed_start(y0, t0, grid, names, message):
+    """A result dict for a run that could not start (as _core returns one)."""
+    n2 = y0.size
+    keep = grid is None or (grid.size and grid[0] == t0)
+    return {"t": np.array([t0] if keep else []), "y": y0.reshape(n2, 1) if keep else
+            np.zeros((n2, 0)), "nfev": 0, "njev": 0, "n_accepted": 0, "n_rejected": 0,
+            "status": -1, "message": message, "start_failed": True,
+            "t_events": [np.zeros(0) for _ in names], "y_events": [np.zeros((0, n2)) for _ in names],
+            "event_names": list(names), "terminal_event": None, "t_last": t0, "y_last": y0,
+            "model_error": None}
+
+
+def _rust_trajectory(res, system, params, y0, t0, grid, settings):
+    """The Trajectory of a ``_core`` result dict, exactly as the scipy engine
+    builds it (output rules, events, status and message); raises
+    IntegrationError with the partial trajectory when the run failed."""
+    n2 = 2 * n_coords(params)
+
+    def rows(a, k):  # (k, 2n) from the dict's array (which has y0's length)
+        a = np.asarray(a, dtype=float)
+        return a.reshape(k, n2) if a.size else np.zeros((k, n2)) if k == 0 else a
+
+    t = np.asarray(res["t"], dtype=float)
+    y = rows(np.asarray(res["y"], dtype=float).T, t.size).T
+    names = list(res["event_names"])
+    t_events = [np.asarray(v, dtype=float) for v in res["t_events"]]
+    y_events = [rows(v, te.size) for v, te in zip(res["y_events"], t_events)]
+    status = int(res["status"])
+    if grid is not None and grid.size and grid[0] == t0 and t.size and t[0] == t0:
+        y[:, 0] = y0  # the scipy engine records y0 itself, not the interpolant at t0
+    message = ""
+    if status == 1:
+        k = names.index(res["terminal_event"])
+        t_stop = float(t_events[k][-1])
+        message = f"terminal event '{names[k]}' at t = {t_stop:.9g} s"
+        if not t.size or t[-1] != t_stop:  # a grid: the event point is the last sample
+            t = np.append(t, t_stop)
+            y = np.column_stack([y, y_events[k][-1]])
+    elif status == 0:
+        message = "reached the end of t_span"
+    else:
+        t_last = float(res["t_last"])
+        if grid is not None and (not t.size or t[-1] != t_last) and not res.get("start_failed"):
+            t = np.append(t, t_last)
+            y = np.column_stack([y, np.asarray(res["y_last"], dtype=float)])
+        message = str(res["model_error"] or res["message"])
+    settings = dict(settings)
+    settings.update(nfev=int(res["nfev"]), n_steps=int(res["n_accepted"]), njev=0, nlu=0)
+    traj = Trajectory(
+        t=t, y=y, params=dict(params), settings=settings, status=status, message=message,
+        events=dict(zip(names, t_events)),
+        event_states={nm: ye.T.reshape(n2, -1) for nm, ye in zip(names, y_events)},
+        system=system)
+    if status == -1:
+        t_last = float(res["t_last"])
+        if res.get("start_failed") or str(res["message"]).startswith(
+                "right-hand side failed at t ="):
+            raise IntegrationError(f"integration could not start at t = {t0} s: {message}", traj)
+        what = (f"ModelError: {res['model_error']}" if res["model_error"] else
+                str(res["message"]))
+        raise IntegrationError(f"integration failed at t = {t_last:.9g} s: {what}", traj)
+    return traj
+
+
+def simulate_batch(
+    systems: Sequence[Any],
+    y0s,
+    t_span: Sequence[float],
+    method: str = "DOP853",
+    rtol: float = 1e-9,
+    atol=None,
+    n_output: int | None = None,
+    max_step: float = np.inf,
+    stop_on_exit: bool = False,
+    tension_limit: float | Sequence[float | None] | None = None,
+    *,
+    t_eval=None,
+    atmosphere_top_altitude: float | Sequence[float | None] | None = None,
+    first_step: float | None = None,
+    n_threads: int | None = None,
+) -> list[Trajectory | IntegrationError]:
+    """Integrate many systems at once in the Rust DOP853, in parallel.
+
+    Member k is ``(systems[k], y0s[k])``; every member gets
+    ``simulate(systems[k], y0s[k], t_span, engine="rust", ...)``'s result
+    with the same options (the built-in events; ``atol=None`` → each
+    member's :func:`default_atol`; ``tension_limit`` and
+    ``atmosphere_top_altitude`` may also be one value per member; None →
+    each member's :func:`atmosphere_top`).  The members run on
+    ``n_threads`` threads (None: all cores) with the GIL released, each with
+    its own solver and workspace.
+
+    Returns one entry per member, in order: its :class:`Trajectory`, or the
+    :class:`~aerotether.errors.IntegrationError` ``simulate`` would have
+    raised (``.trajectory`` the partial result), so a failing member never
+    stops the others.  A member whose y0 has the wrong length fails the
+    same way (message names y0).
+    """
+    if method != "DOP853":
+        raise ValueError(f"simulate_batch integrates with DOP853 only, got method={method!r}")
+    systems = list(systems)
+    y0s = [np.array(v, dtype=float).reshape(-1) for v in y0s]
+    m = len(systems)
+    if len(y0s) != m:
+        raise ValueError(f"{m} systems but {len(y0s)} initial states")
+    t0, t1 = (float(v) for v in t_span)
+
+    def per_member(v, what):
+        if v is None or np.isscalar(v):
+            return [v] * m
+        v = list(v)
+        if len(v) != m:
+            raise ValueError(f"{what}: {len(v)} values for {m} members")
+        return v
+
+    limits = [None if v is None else float(v) for v in per_member(tension_limit, "tension_limit")]
+    tops_in = per_member(atmosphere_top_altitude, "atmosphere_top_altitude")
+    params = [params_of(s) for s in systems]
+    cores = [_rust_system(s, p) for s, p in zip(systems, params)]
+    tops = [float(tp) if tp is not None else atmosphere_top(p) for tp, p in zip(tops_in, params)]
+    if atol is None:
+        atols = [default_atol(p, rtol).tolist() for p in params]
+    else:
+        atols = [np.broadcast_to(np.asarray(atol, dtype=float), (2 * n_coords(p),)).tolist()
+                 if np.ndim(atol) == 0 or len(atol) == 2 * n_coords(p) else list(atol)
+                 for p in params]
+    if t_eval is not None:
+        grid = np.asarray(t_eval, dtype=float)
+    elif n_output is not None:
+        grid = np.linspace(t0, t1, int(n_output))
+    else:
+        grid = None
+    results = _core.integrate_batch(
+        cores, [v.tolist() for v in y0s], t0, t1, rtol=rtol, atol=atols, max_step=max_step,
+        first_step=first_step, stop_on_exit=stop_on_exit, tension_limit=limits,
+        atmosphere_top=tops, n_threads=n_threads,
+        t_eval=None if grid is None else grid.tolist())
+    out: list[Trajectory | IntegrationError] = []
+    for sys_, p, y0, res, lim, top, a in zip(systems, params, y0s, results, limits, tops, atols):
+        N = n_rods(p)
+        settings = dict(method=method, rtol=rtol, atol=a,
+                        max_step=max_step if np.isfinite(max_step) else "inf", engine="rust",
+                        t_span=[t0, t1], n_output=n_output, stop_on_exit=stop_on_exit,
+                        tension_limit=lim, atmosphere_top=top,
+                        events=list(res["event_names"]), state_labels=state_labels(N))
+        if y0.size != 2 * n_coords(p):
+            res = dict(res, start_failed=True)
+        try:
+            out.append(_rust_trajectory(res, sys_, p, y0, t0, grid, settings))
+        except IntegrationError as exc:
+            out.append(exc)
+    return out
+
+
+def simulate_scenarios(scenarios, *, n_threads: int | None = None
+                       ) -> list[Trajectory | BaseException]:
+    """Fly scenarios as ``Scenario.run()`` would, the Rust-capable ones
+    batched in :func:`simulate_batch` (grouped by their shared settings),
+    the others (``simulation.engine = "scipy"``, another method, ``atol``
+    of their own shape) one by one.  Returns one entry per scenario: its
+    Trajectory, or the exception its run raised."""
+    scenarios = list(scenarios)
+    out: list[Any] = [None] * len(scenarios)
+    groups: dict[str, list[int]] = {}
+    for k, sc in enumerate(scenarios):
+        sim = dict(sc.simulation)
+        if sim.get("engine", "rust") not in ("rust", "auto", None) or sim.get(
+                "method", "DOP853") != "DOP853":
+            try:
+                out[k] = sc.run()
+            except Exception as exc:  # noqa: BLE001 - one member's failure is its result
+                out[k] = exc
+            continue
+        key = repr([sim.get(name) for name in (
+            "t_start", "t_end", "rtol", "atol", "stop_on_exit", "n_output", "max_step")])
+        groups.setdefault(key, []).append(k)
+    for ks in groups.values():
+        sim = scenarios[ks[0]].simulation
+        members, ok = [], []
+        for k in ks:
+            try:
+                members.append((scenarios[k].system, scenarios[k].y0))
+                ok.append(k)
+            except Exception as exc:  # noqa: BLE001
+                out[k] = exc
+        if not ok:
+            continue
+        kw = {name: sim[name] for name in ("rtol", "atol", "stop_on_exit", "n_output",
+                                           "max_step") if sim.get(name) is not None}
+        try:
+            res = simulate_batch(
+                [s for s, _ in members], [y for _, y in members], scenarios[ok[0]].t_span,
+                tension_limit=[scenarios[k].simulation.get("tension_limit") for k in ok],
+                n_threads=n_threads, **kw)
+        except Exception as exc:  # noqa: BLE001 - e.g. a bad atol: every member fails alike
+            res = [exc] * len(ok)
+        for k, r in zip(ok, res):
+            out[k] = r
+    return out

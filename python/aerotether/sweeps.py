@@ -558,20 +558,22 @@ class ScenarioRunner:
 def native_batch():
     """The Rust batch integrator when the extension provides one, else None.
 
-    Hook for ``aerotether.simulate.simulate_batch(scenarios) -> list[Trajectory
-    | Exception]`` (rayon inside, GIL released) or ``_core.integrate_batch``
-    of the same contract; :func:`run_chunk` hands it a whole chunk.
+    Returns ``aerotether.simulate.simulate_scenarios``: ``batch(scenarios)
+    -> list[Trajectory | Exception]``, each scenario flown as
+    ``Scenario.run()`` would (same settings, built-in events), the members
+    integrated by ``_core.integrate_batch`` on all cores (rayon, GIL
+    released, one solver and workspace per member).  :func:`run_chunk`
+    hands it a whole chunk; a scenario whose ``simulation.engine`` is
+    "scipy" (or whose method is not DOP853) is flown by scipy instead.
     """
     try:
-        from aerotether import simulate as _sim
-    except Exception:  # noqa: BLE001 - the module may not exist yet
-        _sim = None
-    fn = getattr(_sim, "simulate_batch", None)
-    if fn is None:
         from aerotether import _core
-
-        fn = getattr(_core, "integrate_batch", None)
-    return fn
+        from aerotether.simulate import simulate_scenarios
+    except ImportError:
+        return None
+    if not hasattr(_core, "integrate_batch"):
+        return None
+    return simulate_scenarios
 
 
 def _nan_row() -> dict:
@@ -649,7 +651,12 @@ def run_chunk(chunk: Chunk) -> list[dict]:
 
 
 def _run_chunk_native(chunk: Chunk, batch) -> list[dict]:
-    """All of a chunk's members in one batch call (rayon-parallel in Rust)."""
+    """All of a chunk's members in one batch call (rayon-parallel in Rust).
+
+    Rows are those :func:`run_member` would give (the same :func:`measure`
+    of each trajectory; a member's exception, e.g. IntegrationError, is its
+    ``error`` row); ``run_time`` is the member's share of the batch's wall
+    time plus its own measuring."""
     t0 = time.perf_counter()
     rows: dict[int, dict] = {}
     scns = []
@@ -660,6 +667,8 @@ def _run_chunk_native(chunk: Chunk, batch) -> list[dict]:
             rows[mid] = _error_row(mid, ov, exc, t0)
     try:
         results = list(batch([s for _, _, s in scns]))
+        if len(results) != len(scns):
+            raise RuntimeError(f"batch returned {len(results)} results for {len(scns)} members")
     except Exception:  # noqa: BLE001 - the whole call failed: per member instead
         return [run_member(chunk.base, mid, ov, ScenarioRunner("auto"))
                 for mid, ov in chunk.members]

@@ -16,14 +16,30 @@
 //! terminal an int (0: not terminal, k: stop at the k-th occurrence).
 //!
 //! `_core.integrate_system(system, y0, t0, t1, *, rtol, atol, max_step,
-//! first_step, t_eval, events=("impact_probe", "impact_orbiter",
-//! "impact_tether"))` runs the tether model (`rhs::rhs_into`, one workspace
-//! per call) in the same integrator with the GIL released; same dict, plus
-//! `"event_names"`. Built-in events, each terminal on a descending crossing
-//! (as `aerotether.simulate`'s): `impact_probe` (probe c.m. radius R_p =
-//! planet radius), `impact_orbiter` (orbiter c.m.), `impact_tether` (the
-//! lowest rod point mass). A model error mid-way ends the run with status
-//! -1 and the trajectory so far.
+//! first_step, t_eval, events=None, stop_on_exit=False, tension_limit=None,
+//! atmosphere_top=None)` runs the tether model (`integrate::tether`, one
+//! workspace per call) in the same integrator with the GIL released; same
+//! dict, plus `"event_names"`, `"terminal_event"` (name or None), `"t_last"`
+//! and `"y_last"` (the last accepted step), `"model_error"` (the model's
+//! error text when that ended the run, else None). Events (`aerotether.simulate`'s
+//! built-ins, same functions and directions): `impact_probe`,
+//! `impact_orbiter`, `impact_tether` (terminal, descending through the
+//! surface), `atmosphere_exit` (c.m. rising through `atmosphere_top`, m;
+//! terminal if `stop_on_exit`), `tension_limit` (largest spring tension
+//! rising through `tension_limit`, N; recorded). `events=None`: the impacts,
+//! then `atmosphere_exit` if `atmosphere_top` is given, then `tension_limit`
+//! if given, as `simulate` orders them. A model error mid-way ends the run
+//! with status -1 and the trajectory so far.
+//!
+//! `_core.integrate_batch(systems, y0s, t0, t1, *, rtol, atol, max_step,
+//! first_step, stop_on_exit, tension_limit, atmosphere_top, n_threads=None,
+//! t_eval=None)` integrates member k = (systems[k], y0s[k]) for all k in
+//! parallel (rayon; `n_threads=None`: all cores) with the GIL released and
+//! `events=None`'s events; returns a list of the same dicts. `atol`: a float,
+//! one vector for all, or a list of per-member vectors; `tension_limit`,
+//! `atmosphere_top`: a value (or None) for all or a list of per-member
+//! values. A member that cannot start or fails has status -1 and its reason
+//! as "message"; it never affects the others.
 
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1};
@@ -32,12 +48,10 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
 use super::system::PySystem;
-use crate::error::ModelError;
+use crate::integrate::tether::{self, Member, Run, RunError, TetherEvent};
 use crate::integrate::toy::{Arenstorf, Kepler, ToyEvent, ToyEvents, VanDerPol};
-use crate::integrate::{solve_ivp, Atol, Dop853, EventSpec, Events, OdeRhs, Options, Solution};
-use crate::kinematics::{EndRot, RodRot, ROD_POINTS, V3};
+use crate::integrate::{solve_ivp, Atol, Dop853, OdeRhs, Options, Solution, Status};
 use crate::params::Params;
-use crate::rhs::{self, Workspace};
 
 /// `atol` as a float or a sequence of floats.
 #[derive(FromPyObject)]
@@ -198,89 +212,81 @@ fn dop853_toy<'py>(
 
 // ---- the tether model -----------------------------------------------------------
 
-/// The model as an [`OdeRhs`], with its own workspace.
-struct ModelRhs<'a> {
-    p: &'a Params,
-    ws: Workspace,
-}
-
-impl OdeRhs for ModelRhs<'_> {
-    type Error = ModelError;
-    fn rhs(&mut self, t: f64, y: &[f64], dydt: &mut [f64]) -> Result<(), ModelError> {
-        rhs::rhs_into(self.p, &mut self.ws, t, y, dydt)
+fn parse_event(name: &str, stop_on_exit: bool, tension_limit: Option<f64>, atmosphere_top: Option<f64>) -> PyResult<TetherEvent> {
+    match name {
+        "impact_probe" => Ok(TetherEvent::ImpactProbe),
+        "impact_orbiter" => Ok(TetherEvent::ImpactOrbiter),
+        "impact_tether" => Ok(TetherEvent::ImpactTether),
+        "atmosphere_exit" => match atmosphere_top {
+            Some(top) => Ok(TetherEvent::AtmosphereExit { top, terminal: stop_on_exit }),
+            None => Err(PyValueError::new_err("event \"atmosphere_exit\" needs atmosphere_top (m)")),
+        },
+        "tension_limit" => match tension_limit {
+            Some(limit) => Ok(TetherEvent::TensionLimit { limit }),
+            None => Err(PyValueError::new_err("event \"tension_limit\" needs tension_limit (N)")),
+        },
+        other => Err(PyValueError::new_err(format!(
+            "unknown event {other:?}: expected \"impact_probe\", \"impact_orbiter\", \"impact_tether\", \
+             \"atmosphere_exit\" or \"tension_limit\""
+        ))),
     }
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Impact {
-    Probe,
-    Orbiter,
-    Tether,
-}
-
-impl Impact {
-    fn parse(name: &str) -> PyResult<Self> {
-        match name {
-            "impact_probe" => Ok(Impact::Probe),
-            "impact_orbiter" => Ok(Impact::Orbiter),
-            "impact_tether" => Ok(Impact::Tether),
-            other => Err(PyValueError::new_err(format!(
-                "unknown event {other:?}: expected \"impact_probe\", \"impact_orbiter\" or \"impact_tether\""
-            ))),
-        }
+fn check_threshold(what: &str, v: Option<f64>) -> PyResult<()> {
+    match v {
+        Some(x) if !x.is_finite() => Err(PyValueError::new_err(format!("{what} must be finite (got {x})"))),
+        _ => Ok(()),
     }
 }
 
-/// Radii (m, from the planet's centre) of the orbiter c.m. and of the lowest
-/// rod point mass, by the chain walk of `rhs::energies` (p frame: e1 radial
-/// at the probe). Placeholder until kinematics.rs offers body positions.
-fn radii(p: &Params, t: f64, q: &[f64]) -> (f64, f64) {
-    let probe = EndRot::new([q[3], q[4], q[5]], [0.0; 3]);
-    let mut b_pos = V3::x() * q[0] + probe.rot.t * (p.probe.attach + p.probe.attach_rate * t);
-    let mut r_min = f64::INFINITY;
-    for (i, seg) in p.tether.segments.iter().enumerate() {
-        let k0 = crate::state::rod(i);
-        let b = RodRot::new(q[k0], q[k0 + 1], 0.0, 0.0).ax.b;
-        for s in ROD_POINTS {
-            r_min = r_min.min((b_pos + b * (s * seg.length)).norm());
-        }
-        b_pos += b * (seg.length + seg.unstretched + q[k0 + 2]);
-    }
-    let io = crate::state::orbiter(p.n_rods());
-    let orb = EndRot::new([q[io], q[io + 1], q[io + 2]], [0.0; 3]);
-    let r_o = (b_pos + orb.rot.t * (p.orbiter.attach + p.orbiter.attach_rate * t)).norm();
-    (r_o, r_min)
+/// A run as a dict: solve_ivp's fields, `event_names`, `terminal_event`
+/// (its name, or None), `t_last` and `y_last` (the last accepted step).
+fn run_dict<'py>(py: Python<'py>, run: Run) -> PyResult<Bound<'py, PyDict>> {
+    let names: Vec<&str> = run.events.iter().map(|e| e.name()).collect();
+    let terminal = run.terminal.map(|i| names[i]);
+    let d = solution_dict(py, run.sol)?;
+    d.set_item("event_names", names)?;
+    d.set_item("terminal_event", terminal)?;
+    d.set_item("t_last", run.t_last)?;
+    d.set_item("y_last", PyArray1::from_vec(py, run.y_last))?;
+    d.set_item("model_error", run.model_error)?;
+    Ok(d)
 }
 
-/// Surface-impact events: altitude of a body, terminal when it descends
-/// through 0.
-struct ImpactEvents<'a> {
-    p: &'a Params,
-    which: Vec<Impact>,
-}
-
-impl Events for ImpactEvents<'_> {
-    fn len(&self) -> usize {
-        self.which.len()
-    }
-    fn spec(&self, _i: usize) -> EventSpec {
-        EventSpec::new(-1.0, Some(1))
-    }
-    fn g(&mut self, i: usize, t: f64, y: &[f64]) -> f64 {
-        let r = self.p.planet.radius;
-        match self.which[i] {
-            Impact::Probe => y[0] - r,
-            Impact::Orbiter => radii(self.p, t, y).0 - r,
-            Impact::Tether => radii(self.p, t, y).1 - r,
-        }
-    }
+/// A member that could not run: status -1 and the reason, no output.
+fn failed_dict<'py>(py: Python<'py>, err: &RunError, events: &[TetherEvent], y0: &[f64], t0: f64) -> PyResult<Bound<'py, PyDict>> {
+    let n = y0.len();
+    let sol = Solution {
+        n,
+        t: Vec::new(),
+        y: Vec::new(),
+        nfev: 0,
+        njev: 0,
+        n_accepted: 0,
+        n_rejected: 0,
+        status: Status::Failed,
+        message: err.to_string(),
+        t_events: vec![Vec::new(); events.len()],
+        y_events: vec![Vec::new(); events.len()],
+    };
+    run_dict(
+        py,
+        Run {
+            sol,
+            events: events.to_vec(),
+            t_last: t0,
+            y_last: y0.to_vec(),
+            terminal: None,
+            model_error: None,
+        },
+    )
 }
 
 /// Integrate the tether model with the Rust DOP853 (GIL released).
 #[pyfunction]
 #[pyo3(signature = (system, y0, t0, t1, *, rtol=1e-3, atol=AtolArg::Scalar(1e-6), max_step=f64::INFINITY,
-                    first_step=None, t_eval=None,
-                    events=vec!["impact_probe".to_string(), "impact_orbiter".to_string(), "impact_tether".to_string()]))]
+                    first_step=None, t_eval=None, events=None, stop_on_exit=false, tension_limit=None,
+                    atmosphere_top=None))]
 fn integrate_system<'py>(
     py: Python<'py>,
     system: &Bound<'py, PySystem>,
@@ -292,18 +298,31 @@ fn integrate_system<'py>(
     max_step: f64,
     first_step: Option<f64>,
     t_eval: Option<Vec<f64>>,
-    events: Vec<String>,
+    events: Option<Vec<String>>,
+    stop_on_exit: bool,
+    tension_limit: Option<f64>,
+    atmosphere_top: Option<f64>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let sys: &PySystem = system.get();
     let p = sys.params();
     if y0.len() != p.state_size() {
-        return Err(PyValueError::new_err(format!(
-            "y0 has {} components, the system's state has {} (2n, n = 9 + 3N)",
-            y0.len(),
-            p.state_size()
-        )));
+        return Err(PyValueError::new_err(
+            RunError::StateLength {
+                expected: p.state_size(),
+                got: y0.len(),
+            }
+            .to_string(),
+        ));
     }
-    let which = events.iter().map(|e| Impact::parse(e)).collect::<PyResult<Vec<_>>>()?;
+    check_threshold("tension_limit", tension_limit)?;
+    check_threshold("atmosphere_top", atmosphere_top)?;
+    let list = match events {
+        None => TetherEvent::builtin(stop_on_exit, tension_limit, atmosphere_top),
+        Some(names) => names
+            .iter()
+            .map(|e| parse_event(e, stop_on_exit, tension_limit, atmosphere_top))
+            .collect::<PyResult<Vec<_>>>()?,
+    };
     let opts = Options {
         rtol,
         atol: atol.into(),
@@ -311,23 +330,119 @@ fn integrate_system<'py>(
         first_step,
     };
     let t_eval = t_eval.as_deref();
-    let sol = py.detach(|| {
-        let mut ev = ImpactEvents { p, which };
-        let mut model = ModelRhs {
-            p,
-            ws: sys.new_workspace(),
+    let run = py
+        .detach(|| tether::integrate(p, &y0, (t0, t1), &opts, &list, t_eval))
+        .map_err(|e| PyValueError::new_err(e.to_string()))?;
+    run_dict(py, run)
+}
+
+/// `atol` of a batch: one value, one vector for all members, or one vector
+/// per member.
+#[derive(FromPyObject)]
+enum BatchAtol {
+    Scalar(f64),
+    Shared(Vec<f64>),
+    PerMember(Vec<Vec<f64>>),
+}
+
+/// A threshold for all members, or one per member (None: no such event).
+#[derive(FromPyObject)]
+enum PerMember {
+    One(Option<f64>),
+    Each(Vec<Option<f64>>),
+}
+
+impl PerMember {
+    fn expand(self, what: &str, m: usize) -> PyResult<Vec<Option<f64>>> {
+        let v = match self {
+            PerMember::One(x) => vec![x; m],
+            PerMember::Each(v) if v.len() == m => v,
+            PerMember::Each(v) => {
+                return Err(PyValueError::new_err(format!(
+                    "{what}: {} values for {m} members",
+                    v.len()
+                )))
+            }
         };
-        let mut solver = Dop853::new(y0.len());
-        solve_ivp(&mut solver, &mut model, &mut ev, (t0, t1), &y0, &opts, t_eval)
-            .map_err(|e| PyValueError::new_err(e.to_string()))
-    })?;
-    let d = solution_dict(py, sol)?;
-    d.set_item("event_names", events)?;
-    Ok(d)
+        for x in &v {
+            check_threshold(what, *x)?;
+        }
+        Ok(v)
+    }
+}
+
+/// Integrate many systems in parallel (rayon, GIL released); one result dict
+/// per member, in order, as `integrate_system` returns it. A member that
+/// cannot start (bad y0 length, non-finite y0, bad atol) or fails mid-way
+/// has status -1 and the reason in "message"; the others are unaffected.
+#[pyfunction]
+#[pyo3(signature = (systems, y0s, t0, t1, *, rtol=1e-3, atol=BatchAtol::Scalar(1e-6), max_step=f64::INFINITY,
+                    first_step=None, stop_on_exit=false, tension_limit=PerMember::One(None),
+                    atmosphere_top=PerMember::One(None), n_threads=None, t_eval=None))]
+fn integrate_batch<'py>(
+    py: Python<'py>,
+    systems: Vec<Bound<'py, PySystem>>,
+    y0s: Vec<Vec<f64>>,
+    t0: f64,
+    t1: f64,
+    rtol: f64,
+    atol: BatchAtol,
+    max_step: f64,
+    first_step: Option<f64>,
+    stop_on_exit: bool,
+    tension_limit: PerMember,
+    atmosphere_top: PerMember,
+    n_threads: Option<usize>,
+    t_eval: Option<Vec<f64>>,
+) -> PyResult<Bound<'py, PyList>> {
+    let m = systems.len();
+    if y0s.len() != m {
+        return Err(PyValueError::new_err(format!("{m} systems but {} initial states", y0s.len())));
+    }
+    if n_threads == Some(0) {
+        return Err(PyValueError::new_err("n_threads must be >= 1 (or None: all cores)"));
+    }
+    let atols: Vec<Atol> = match atol {
+        BatchAtol::Scalar(a) => vec![Atol::Scalar(a); m],
+        BatchAtol::Shared(v) => vec![Atol::Vector(v); m],
+        BatchAtol::PerMember(v) if v.len() == m => v.into_iter().map(Atol::Vector).collect(),
+        BatchAtol::PerMember(v) => {
+            return Err(PyValueError::new_err(format!("atol: {} vectors for {m} members", v.len())))
+        }
+    };
+    let limits = tension_limit.expand("tension_limit", m)?;
+    let tops = atmosphere_top.expand("atmosphere_top", m)?;
+    let params: Vec<&Params> = systems.iter().map(|s| s.get().params()).collect();
+    let members: Vec<Member<'_>> = (0..m)
+        .map(|k| Member {
+            params: params[k],
+            y0: &y0s[k],
+            atol: atols[k].clone(),
+            events: TetherEvent::builtin(stop_on_exit, limits[k], tops[k]),
+        })
+        .collect();
+    let base = Options {
+        rtol,
+        atol: Atol::Scalar(0.0),
+        max_step,
+        first_step,
+    };
+    let t_eval = t_eval.as_deref();
+    let results = py.detach(|| tether::integrate_batch(&members, (t0, t1), &base, t_eval, n_threads));
+    let out = PyList::empty(py);
+    for (k, r) in results.into_iter().enumerate() {
+        let d = match r {
+            Ok(run) => run_dict(py, run)?,
+            Err(e) => failed_dict(py, &e, &members[k].events, members[k].y0, t0)?,
+        };
+        out.append(d)?;
+    }
+    Ok(out)
 }
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(dop853_toy, m)?)?;
     m.add_function(wrap_pyfunction!(integrate_system, m)?)?;
+    m.add_function(wrap_pyfunction!(integrate_batch, m)?)?;
     Ok(())
 }

@@ -15,6 +15,8 @@
 //!   thread; its step loop does not allocate).
 //! * [`solve_ivp`]: the driver of `scipy.integrate.solve_ivp`: t_eval,
 //!   events, terminal events, status and message.
+//! * [`tether`]: the tether model with `aerotether.simulate`'s built-in
+//!   events, one trajectory or a rayon-parallel batch.
 //! * [`toy`]: small test problems (Arenstorf orbit, van der Pol, Kepler).
 
 mod brent;
@@ -22,6 +24,7 @@ mod dop853;
 mod numpy_order;
 mod solve;
 mod tableau;
+pub mod tether;
 pub mod toy;
 
 pub use brent::{brentq, BrentError};
