@@ -43,12 +43,16 @@ from __future__ import annotations
 import math
 import os
 import sys
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from aerotether.errors import ModelError
+
 __all__ = [
+    "corridor_map",
     "fig_in_plane",
     "fig_out_of_plane",
     "fig_tension",
@@ -486,3 +490,110 @@ def save_paper_figures(traj, outdir, breaking_load: float | None = None,
             plt.close(fig)
         paths.append(path)
     return paths
+
+
+# ---------------------------------------------------------------------------
+# Sweeps: the capture-corridor map (``aerotether plot-sweep``)
+# ---------------------------------------------------------------------------
+_OUTCOME_COLOURS = {"captured": "#2ca02c", "escaped": "#1f77b4", "impact": "#d62728",
+                    "error": "#7f7f7f"}
+
+_LABELS = {
+    "orbit.r_periapsis": "periapsis radius r_p (km)",
+    "initial.alpha0_deg": "initial tether angle α0 (deg)",
+    "initial.alpha0": "initial tether angle α0 (rad)",
+    "atmosphere.rho_ref": "reference density ρ_ref (kg/m³)",
+}
+_SCALE = {"orbit.r_periapsis": 1e-3}
+
+
+def corridor_map(df, out, x: str | None = None, y: str | None = None):
+    """Capture-corridor map: outcome colour per member, e_final contours (PNG etc.).
+
+    Axes default to the first two swept columns with more than one value;
+    a Monte Carlo table is drawn as a scatter.  Returns the matplotlib Figure.
+    """
+    plt = _plt()
+    from matplotlib.colors import ListedColormap
+    from matplotlib.patches import Patch
+
+    info = df.attrs.get("sweep", {})
+    grid: Mapping[str, Any] = info.get("grid") or {}
+    cols = [c for c in info.get("columns", []) if df[c].nunique() > 1] or [
+        c for c in grid if df[c].nunique() > 1]
+    x = x or (cols[0] if cols else None)
+    y = y or next((c for c in cols if c != x), None)
+    if x is None or y is None:
+        raise ModelError("plot-sweep: need two swept columns with more than one value; "
+                         "give --x and --y")
+    for c in (x, y):
+        if c not in df.columns:
+            raise ModelError(f"plot-sweep: {c!r} is not a column; columns: {list(df.columns)}")
+    sx, sy = _SCALE.get(x, 1.0), _SCALE.get(y, 1.0)
+    fig, ax = plt.subplots(figsize=(7.0, 5.5), constrained_layout=True)
+    names = list(_OUTCOME_COLOURS)
+    xs = np.sort(df[x].unique())
+    ys = np.sort(df[y].unique())
+    is_grid = x in grid and y in grid and len(xs) * len(ys) == len(
+        df.drop_duplicates([x, y]))
+    if is_grid:
+        code = np.full((len(ys), len(xs)), np.nan)
+        e = np.full((len(ys), len(xs)), np.nan)
+        first = df.drop_duplicates([x, y])
+        ix = {v: i for i, v in enumerate(xs)}
+        iy = {v: i for i, v in enumerate(ys)}
+        for _, r in first.iterrows():
+            code[iy[r[y]], ix[r[x]]] = names.index(r["outcome"])
+            e[iy[r[y]], ix[r[x]]] = r["e_final"]
+        ax.pcolormesh(_edges(xs * sx), _edges(ys * sy), code,
+                      cmap=ListedColormap([_OUTCOME_COLOURS[n] for n in names]),
+                      vmin=-0.5, vmax=len(names) - 0.5, shading="flat", alpha=0.55)
+        if len(xs) > 1 and len(ys) > 1 and np.isfinite(e).sum() >= 4:
+            levels, one = _levels(e)
+            X, Y, E = xs * sx, ys * sy, np.ma.masked_invalid(e)
+            if levels:
+                cs = ax.contour(X, Y, E, levels=levels, colors="k", linewidths=0.8)
+                ax.clabel(cs, fmt="e=%.3g", fontsize=8)
+            if one:  # the capture boundary
+                cs = ax.contour(X, Y, E, levels=[1.0], colors="k", linewidths=2.0)
+                ax.clabel(cs, fmt="e=1", fontsize=9)
+        gx, gy = np.meshgrid(xs * sx, ys * sy)
+        ax.plot(gx.ravel(), gy.ravel(), "k.", ms=3, alpha=0.5)
+    else:
+        for n in names:
+            sel = df[df["outcome"] == n]
+            if len(sel):
+                ax.scatter(sel[x] * sx, sel[y] * sy, s=14, color=_OUTCOME_COLOURS[n], label=n)
+    present = [n for n in names if (df["outcome"] == n).any()]
+    ax.legend(handles=[Patch(color=_OUTCOME_COLOURS[n], label=f"{n} ({(df['outcome'] == n).sum()})")
+                       for n in present], loc="best", fontsize=8, framealpha=0.8)
+    ax.set_xlabel(_LABELS.get(x, x))
+    ax.set_ylabel(_LABELS.get(y, y))
+    ax.set_title(f"capture corridor: {len(df)} members")
+    fig.savefig(out, dpi=120)
+    plt.close(fig)
+    return fig
+
+
+def _edges(v):
+    v = np.asarray(v, dtype=float)
+    if len(v) == 1:
+        d = abs(v[0]) * 0.01 or 1.0
+        return np.array([v[0] - d, v[0] + d])
+    mid = 0.5 * (v[1:] + v[:-1])
+    return np.concatenate([[2 * v[0] - mid[0]], mid, [2 * v[-1] - mid[-1]]])
+
+
+def _levels(e):
+    """Round e_final contour levels inside the data, and whether e = 1 is crossed."""
+    from matplotlib.ticker import MaxNLocator
+
+    finite = e[np.isfinite(e)]
+    lo, hi = float(finite.min()), float(finite.max())
+    if not hi > lo:
+        return [], False
+    one = lo < 1.0 < hi
+    gap = (hi - lo) / 20.0
+    levels = [float(v) for v in MaxNLocator(nbins=6).tick_values(lo, hi)
+              if lo < v < hi and not (one and abs(v - 1.0) < gap)]
+    return levels, one
