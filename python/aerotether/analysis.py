@@ -157,7 +157,7 @@ def attitude(system_or_params: Any, y, t=0.0, body: str = "probe", *, unwrap=Fal
     eul = np.array(euler_321_angles(Cm))
     if unwrap and eul.ndim == 2:
         eul = np.unwrap(eul, axis=-1)
-    n, N = n_coords(params), n_rods(params)
+    N = n_rods(params)
     y = np.asarray(y, dtype=float)
     j = 3 if body == "probe" else 6 + 3 * N
     return {"in_plane": ip, "out_of_plane": op, "euler_321_orbit": eul, "alpha": y[j : j + 3]}

@@ -146,8 +146,8 @@ def target(scenario, path: str, bracket, *, e_final: float | None = None,
                           escape_value=None, margin=None, relative_margin=None, runs=runs,
                           scenario=member_scenario(scenario, {path: x}))
     if margin:
-        (xl, el_, _), (xh, eh, _) = runs[0], runs[1]
-        if (el_ - 1.0) * (eh - 1.0) < 0:
+        e_lo, e_hi = runs[0][1], runs[1][1]  # the two bracket flights
+        if (e_lo - 1.0) * (e_hi - 1.0) < 0:
             xe = brentq(lambda v: fly(v)[0] - 1.0, lo, hi, xtol=xtol,
                         rtol=4 * np.finfo(float).eps)
             result.escape_value = xe
