@@ -611,7 +611,7 @@ def markdown(res: dict) -> str:
     a("| N | n | Rust (µs) | reference (ms) | ratio | reps × calls (Rust; ref) | "
       "max abs dq̈ / max abs q̈ |")
     a("|---|---|---|---|---|---|---|")
-    for n, r in res["rhs"].items():
+    for n, r in sorted(res["rhs"].items(), key=lambda kv: int(kv[0])):
         a(f"| {n} | {r['n_coords']} | {_us(r['rust']['best'])} | {_ms(r['reference']['best'])} "
           f"| {r['ratio']:.0f}× | {r['rust']['reps']}×{r['rust']['calls_per_rep']}; "
           f"{r['reference']['reps']}×{r['reference']['calls_per_rep']} | "
@@ -628,6 +628,15 @@ def markdown(res: dict) -> str:
     if g.get("rust_kernel") is not None:
         a(f"| Rust kernel `rhs_into` (criterion) | {g['rust_kernel']:.2f} | ≤ 2 |")
     a(f"| reference | {g['reference']:.2f} | — |")
+    crit = res.get("criterion") or {}
+    if all(str(n) in crit or n in crit for n in FIT_SIZES):
+        rows = {n: crit.get(n) or crit.get(str(n)) for n in FIT_SIZES}
+        for k, label in (("assemble", "assembly of M and Q − h"),
+                         ("cholesky", "Cholesky factor (with the M copy)"),
+                         ("chol_solve", "triangular solves")):
+            if all(k in rows[n] for n in FIT_SIZES):
+                pk = fit_exponent(FIT_SIZES, [rows[n][k]["best_sample"] for n in FIT_SIZES])
+                a(f"| Rust kernel: {label} (criterion best samples) | {pk:.2f} | — |")
     a("")
     mars = res["mars"]
     a("## 3. Mars aerocapture end to end")
@@ -709,7 +718,7 @@ def markdown(res: dict) -> str:
         a("")
         a("| N | rhs_into | assemble (M and Q − h) | Cholesky factor | triangular solves |")
         a("|---|---|---|---|---|")
-        for n, row in crit.items():
+        for n, row in sorted(crit.items(), key=lambda kv: int(kv[0])):
             def cell(k, row=row):
                 if k not in row:
                     return "—"
@@ -745,8 +754,18 @@ def main(argv=None) -> int:
     ap.add_argument("--json", default=str(ROOT / "benches" / "results.json"))
     ap.add_argument("--skip-reference-mars", action="store_true",
                     help="skip the (slow) scipy + reference Mars flight")
+    ap.add_argument("--from-json", metavar="FILE",
+                    help="re-render the Markdown from a results JSON; measures nothing")
     args = ap.parse_args(argv)
     quick = not args.full
+    if args.from_json:
+        res = json.loads(Path(args.from_json).read_text())
+        res["rhs"] = {int(k): v for k, v in res["rhs"].items()}
+        if res.get("criterion"):
+            res["criterion"] = {int(k): v for k, v in res["criterion"].items()}
+        Path(args.out).write_text(markdown(res))
+        print(f"wrote {args.out} from {args.from_json}")
+        return 0
 
     from aerotether import _core
 
