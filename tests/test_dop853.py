@@ -8,24 +8,42 @@ from stepping `scipy.integrate.DOP853` by hand: each attempt costs 12
 evaluations and the start 2 (1 with a given first step), so
 ``rejected = (nfev - 2) / 12 - accepted``.
 
-Tolerances: the Rust stage sums follow numpy/OpenBLAS's summation order
-(`rust/integrate/numpy_order.rs`), so on the reference machine the two
-agree bit for bit; the assertions allow 1e-14 relative on step times and
-1e-12 on states, interpolated values and event times (the brief's bounds),
-and nfev and step counts must be equal exactly.
+Two levels of agreement, asserted where each is guaranteed:
+
+* **Bitwise** (every step time to 1e-14 relative, every state and event to
+  1e-12, nfev equal, on every case): the Rust stage sums follow the order
+  in which numpy's BLAS sums `np.dot` on the machine they were established
+  on (`rust/integrate/numpy_order.rs`). :func:`blas_order_matches` probes
+  that order here, comparing `np.dot` with the Rust sums bit for bit on
+  the shapes and coefficients DOP853 uses; where it differs (another BLAS,
+  CPU kernel or numpy) the tests that need identical arithmetic are
+  skipped with the first mismatch as the reason.
+* **Everywhere** (nfev, accepted and rejected counts equal, status and
+  message equal, final state to 1e-12 relative): on the ROBUST cases,
+  whose every step decision has a margin that no summation order can
+  cross. :func:`step_margins` measures it while scipy integrates: for each
+  attempted step it bounds how far the error norm could move under any
+  summation order of the error sums (|Δ sum| <= γ_m Σ|terms|, m terms,
+  times 10 for the same perturbation reaching the stages) and requires
+  ``error_norm = 1`` (accept/reject) to lie 1e4 half-widths away, which
+  leaves room for the drift of the stages that earlier steps' rounding
+  causes; the final step's clipping to t1 needs a 1e-9 relative margin.
+  These cases use moderate tolerances, where the error estimate does not
+  cancel ulps into its leading digits.
 """
 
 from __future__ import annotations
 
 import math
+import os
 import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
 import pytest
-from scipy.integrate import DOP853, solve_ivp
-
 from aerotether import _core
+from scipy.integrate import DOP853, solve_ivp
+from scipy.integrate._ivp import dop853_coefficients as dopc
 
 # --- the toy problems, as in rust/integrate/toy.rs ---------------------------
 
@@ -118,6 +136,9 @@ CASES = [
     Case("arenstorf-first-step", "arenstorf", (0.0, ARENSTORF_T), rtol=1e-7, atol=1e-9, first_step=1e-3),
     Case("arenstorf-backwards", "arenstorf", (0.0, -ARENSTORF_T), rtol=1e-9, atol=1e-11),
     Case("vanderpol-1e-8", "vanderpol", (0.0, 20.0), rtol=1e-8, atol=1e-10),
+    Case("vanderpol-short-1e-6", "vanderpol", (0.0, 3.0), rtol=1e-6, atol=1e-8),
+    Case("kepler-circular-1e-6", "kepler", (0.0, 2 * math.pi), y0=[1.0, 0.0, 0.0, 1.0], rtol=1e-6,
+         atol=1e-9),
     Case("vanderpol-loose", "vanderpol", (0.0, 20.0), rtol=1e-2, atol=1e-2),
     # Backwards in time the limit cycle repels and the solution blows up:
     # both solvers must fail at the same step with the same message.
@@ -246,6 +267,173 @@ def rel(a, b):
     return float(np.max(np.abs(a - b) / np.maximum(np.abs(b), 1e-300)))
 
 
+# --- where bitwise agreement is guaranteed -----------------------------------------
+
+
+def _probe_data(rng, rows, n):
+    """Stage-like rows: random signs, magnitudes over 6 decades, some equal
+    rows and exact zeros (as a model's constant components give)."""
+    k = rng.standard_normal((rows, n)) * 10.0 ** rng.uniform(-3, 3, (rows, n))
+    k[:, : n // 5] = k[0, : n // 5]
+    k[rng.random((rows, n)) < 0.05] = 0.0
+    return np.ascontiguousarray(k)
+
+
+def _blas_order_mismatch() -> str | None:
+    """None if numpy sums `np.dot` here exactly as rust/integrate/numpy_order.rs
+    does for every call DOP853 makes (stage sums, B, E3, E5, dense output,
+    error norms) on the state sizes the tests use; else the first mismatch."""
+    rng = np.random.default_rng(20250101)
+    stage_coefs = [(f"A[{s}]", dopc.A[s, :s]) for s in range(1, 16)]
+    stage_coefs += [("B", dopc.B), ("E5", dopc.E5), ("E3", dopc.E3)]
+    # n = 1 (scalar problems) is left out: its dense-output order is unknown
+    for n in (2, 3, 4, 5, 7, 8, 9, 12, 13, 20, 30, 36, 48):
+        for trial in range(3):
+            K = _probe_data(rng, 16, n)
+            for name, a in stage_coefs:
+                s = len(a)
+                want = np.dot(K[:s].T, a)
+                got = np.array(_core._numpy_order_gemv(K[:s].tolist(), list(a)))
+                if not np.array_equal(want, got):
+                    return f"np.dot(K[:{s}].T, {name}) for n = {n} sums in another order"
+            want = np.dot(dopc.D, K)
+            for i in range(4):
+                got = np.array(_core._numpy_order_gemm_row(K.tolist(), list(dopc.D[i])))
+                if not np.array_equal(want[i], got):
+                    return f"np.dot(D, K) (dense output) for n = {n} sums in another order"
+            x = K[0] / (1.0 + np.abs(K[1]))
+            if np.linalg.norm(x) != math.sqrt(_core._numpy_order_dot_self(x.tolist())):
+                return f"np.linalg.norm for n = {n} sums in another order"
+    return None
+
+
+#: AEROTETHER_ASSUME_BLAS_MISMATCH=1 runs the suite as on a machine whose
+#: BLAS sums differently (to check that the robust assertions stand alone).
+BLAS_MISMATCH = ("assumed by AEROTETHER_ASSUME_BLAS_MISMATCH"
+                 if os.environ.get("AEROTETHER_ASSUME_BLAS_MISMATCH") else _blas_order_mismatch())
+BLAS_EXACT = BLAS_MISMATCH is None
+
+
+def blas_order_matches() -> bool:
+    """Whether the Rust and scipy DOP853 do identical arithmetic here."""
+    return BLAS_EXACT
+
+
+needs_exact_blas = pytest.mark.skipif(
+    not BLAS_EXACT,
+    reason=f"numpy's BLAS on this machine sums differently from rust/integrate/"
+    f"numpy_order.rs ({BLAS_MISMATCH}): steps agree to rounding, not bit for bit")
+
+
+class _MarginDOP853(DOP853):
+    """scipy's DOP853, recording for every attempted step the interval its
+    error norm could take under any summation order (module doc)."""
+
+    def __init__(self, *a, **kw):
+        self.intervals: list[tuple[float, float, float]] = []
+        self.proposals: list[tuple[float, float, float]] = []
+        super().__init__(*a, **kw)
+
+    def _step_impl(self):
+        h = min(self.h_abs, self.max_step)
+        self.proposals.append((self.t, h, self.t_bound))
+        return super()._step_impl()
+
+    def _estimate_error_norm(self, K, h, scale):
+        err = super()._estimate_error_norm(K, h, scale)
+        m = K.shape[0]
+        gamma = 10.0 * m * np.finfo(float).eps / (1 - m * np.finfo(float).eps)
+        n5 = np.linalg.norm(np.dot(K.T, self.E5) / scale)
+        n3 = np.linalg.norm(np.dot(K.T, self.E3) / scale)
+        d5 = gamma * np.linalg.norm(np.dot(np.abs(K.T), np.abs(self.E5)) / scale)
+        d3 = gamma * np.linalg.norm(np.dot(np.abs(K.T), np.abs(self.E3)) / scale)
+        nn = len(scale)
+
+        def norm(a, b):
+            a, b = max(a, 0.0), max(b, 0.0)
+            if a == 0 and b == 0:
+                return 0.0
+            return abs(h) * a * a / math.sqrt((a * a + 0.01 * b * b) * nn)
+
+        corners = [norm(n5 + s5 * d5, n3 + s3 * d3) for s5 in (-1, 1) for s3 in (-1, 1)]
+        self.intervals.append((err, min(corners), max(corners)))
+        return err
+
+
+def step_margins(case: Case) -> tuple[float, float]:
+    """(smallest ratio of |error_norm - 1| to its rounding interval's half
+    width over all attempts, relative margin of the final step's clipping
+    to t1) for scipy's integration of `case` (no events, no t_eval)."""
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", "At least one element of `rtol` is too small")
+        s = _MarginDOP853(RHS[case.problem], case.t_span[0], case.y0_, case.t_span[1],
+                          **case.options())
+    while s.status == "running":
+        s.step()
+    ratio = min(abs(e - 1.0) / max(hi - lo, 1e-300) * 2 for e, lo, hi in s.intervals)
+    t, h, tb = s.proposals[-1]
+    rest = abs(tb - t)
+    clip = abs(h - rest) / rest
+    return ratio, clip
+
+
+#: Cases whose step decisions no summation order can change (checked by
+#: test_robust_cases_have_margin): their counts and final states are
+#: asserted on any machine.
+ROBUST = ["arenstorf-default-tol", "arenstorf-1e-6", "arenstorf-vector-atol",
+          "arenstorf-max-step", "arenstorf-first-step", "vanderpol-1e-8", "vanderpol-loose",
+          "vanderpol-backwards-max-step", "vanderpol-short-1e-6", "kepler-circular-1e-6"]
+
+#: Robust cases whose final state is also insensitive to the drift of step
+#: sizes that another summation order causes (test_state_robust_cases_are_
+#: insensitive): asserted to 1e-12 on any machine. (Arenstorf's orbit
+#: amplifies a 1e-12 change of every error norm to ~1e-10 at the end, van
+#: der Pol at rtol 1e-2 to ~1e-4: their counts still agree, their final
+#: states only to rounding times that.)
+STATE_ROBUST = ["vanderpol-1e-8", "vanderpol-backwards-max-step", "vanderpol-short-1e-6",
+                "kepler-circular-1e-6"]
+
+
+def exact_or_robust(case: Case, robust=ROBUST):
+    """Skip unless bitwise agreement is guaranteed or the case is robust."""
+    if not BLAS_EXACT and case.id not in robust:
+        pytest.skip(f"{case.id}: rounding may change this result and this machine's BLAS "
+                    f"order differs ({BLAS_MISMATCH})")
+
+
+class _BiasedDOP853(DOP853):
+    """scipy's DOP853 with every error norm scaled by (1 + bias): a stand-in
+    for another summation order, which moves each error norm by a relative
+    ~1e-13 at these tolerances (so 1e-12 is a tenfold stand-in). Checked
+    against three other OpenBLAS kernels (OPENBLAS_CORETYPE=Haswell,
+    Sandybridge, Prescott): the final-state drift it predicts is within a
+    factor ~10 of the drift they show."""
+
+    bias = 0.0
+
+    def _estimate_error_norm(self, K, h, scale):
+        return super()._estimate_error_norm(K, h, scale) * (1.0 + self.bias)
+
+
+def state_sensitivity(case: Case, bias: float = 1e-12) -> float:
+    """Largest relative change of the final state (of each component's
+    largest value) when every error norm is scaled by 1 ± bias."""
+    def final(b):
+        _BiasedDOP853.bias = b
+        with warnings.catch_warnings():
+            warnings.filterwarnings("ignore", "At least one element of `rtol` is too small")
+            s = _BiasedDOP853(RHS[case.problem], case.t_span[0], case.y0_, case.t_span[1],
+                              **case.options())
+        peak = np.abs(s.y)
+        while s.status == "running":
+            s.step()
+            peak = np.maximum(peak, np.abs(s.y))
+        return s.y, peak
+
+    y, peak = final(0.0)
+    return max(float(np.max(np.abs(final(b)[0] - y) / peak)) for b in (bias, -bias))
+
+
 @pytest.fixture(scope="module", params=CASES, ids=[c.id for c in CASES])
 def pair(request):
     case = request.param
@@ -265,11 +453,13 @@ def test_status_and_message(pair):
 
 def test_nfev_equal(pair):
     case, r, s = pair
+    exact_or_robust(case)
     assert r["nfev"] == s.nfev
 
 
 def test_accepted_and_rejected_step_counts(pair):
     case, r, s = pair
+    exact_or_robust(case)
     t_stop = None
     if s.status == 1:
         t_stop = max((te[-1] for te in s.t_events if len(te)), key=lambda v: v * np.sign(case.t_span[1] - case.t_span[0]))
@@ -278,6 +468,7 @@ def test_accepted_and_rejected_step_counts(pair):
         assert r["n_accepted"] == len(s.t) - 1
 
 
+@needs_exact_blas
 def test_output_times(pair):
     """Every accepted step time (or every t_eval time) to 1e-14 relative."""
     case, r, s = pair
@@ -285,6 +476,16 @@ def test_output_times(pair):
     np.testing.assert_allclose(r["t"], s.t, rtol=1e-14, atol=1e-300)
 
 
+def test_final_state(pair):
+    """The final state to 1e-12 relative (of each component's largest value
+    along the way)."""
+    case, r, s = pair
+    exact_or_robust(case, STATE_ROBUST)
+    scale = np.max(np.abs(s.y), axis=1)
+    assert np.max(np.abs(r["y"][:, -1] - s.y[:, -1]) / scale) <= 1e-12
+
+
+@needs_exact_blas
 def test_states(pair):
     """All output states to 1e-12 relative (the final one included); with
     t_eval these are dense-output values."""
@@ -297,6 +498,7 @@ def test_states(pair):
 
 def test_events(pair):
     case, r, s = pair
+    exact_or_robust(case)
     if not case.events:
         assert r["t_events"] == [] and s.t_events is None
         return
@@ -320,6 +522,45 @@ def test_cases_exercise_what_they_claim():
     assert run_scipy(by_id["vanderpol-third-crossing-terminal"]).status == 1
 
 
+def test_robust_cases_have_margin():
+    """Every ROBUST case's step decisions sit 1e4 times further from the
+    threshold than any summation order could move them (module doc), and
+    none is vacuous (it takes steps and rejects some)."""
+    by_id = {c.id: c for c in CASES}
+    assert len(ROBUST) >= 5
+    for cid in ROBUST:
+        case = by_id[cid]
+        assert not case.events and case.t_eval is None, cid
+        ratio, clip = step_margins(case)
+        assert ratio > 1e4, (cid, ratio)
+        assert clip > 1e-9, (cid, clip)
+    assert sum(run_rust(by_id[c])["n_rejected"] > 0 for c in ROBUST) >= 3
+
+
+def test_state_robust_cases_are_insensitive():
+    """A 1e-12 change of every error norm moves the final state of the
+    STATE_ROBUST cases by < 1e-13 (ten times below the 1e-12 asserted);
+    the check can fail: Arenstorf's does not pass it."""
+    by_id = {c.id: c for c in CASES}
+    assert set(STATE_ROBUST) <= set(ROBUST)
+    for cid in STATE_ROBUST:
+        assert state_sensitivity(by_id[cid]) < 1e-13, cid
+    assert state_sensitivity(by_id["arenstorf-1e-6"]) > 1e-12
+
+
+def test_probe_detects_another_order():
+    """The probe can fail: a plain left-to-right sum (another BLAS) differs
+    from the Rust orders on the probe's data."""
+    rng = np.random.default_rng(1)
+    K = _probe_data(rng, 16, 36)
+    a = dopc.E5
+    plain = np.array([math.fsum([0.0]) + sum(a[j] * K[j, i] for j in range(13))
+                      for i in range(36)])
+    assert not np.array_equal(plain, np.array(_core._numpy_order_gemv(K[:13].tolist(),
+                                                                      list(a))))
+
+
+@needs_exact_blas
 def test_bitwise_on_this_machine_where_blas_order_matches():
     """Stronger than the bounds above: at tight tolerance the DOP853 error
     estimate amplifies ulps, so only identical arithmetic keeps step times
@@ -392,6 +633,7 @@ def _model_case(dive: float):
     return core, y0, twins
 
 
+@needs_exact_blas
 def test_model_trajectory_matches_scipy():
     """36-state model, no event reached in 300 s: identical steps."""
     core, y0, _ = _model_case(0.0)
@@ -404,6 +646,7 @@ def test_model_trajectory_matches_scipy():
 
 
 @pytest.mark.parametrize("names", [["impact_probe"], ["impact_tether"], IMPACTS], ids=["probe", "tether", "all"])
+@needs_exact_blas
 def test_model_impact_events_match_scipy(names):
     """A 3 km/s dive: the run ends at the first impact among `names` at the
     same time (within 1e-12 s), with the same nfev and event states."""

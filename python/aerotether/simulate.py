@@ -375,9 +375,8 @@ def simulate(
                 res = _core.integrate_system(
                     core, y0, t0, t1, rtol=rtol, atol=np.broadcast_to(atol, (2 * n,)).tolist(),
                     max_step=max_step, first_step=first_step,
-                    t_eval=None if grid is None else grid.tolist(),
-                    events=[e.name for e in evs], stop_on_exit=stop_on_exit,
-                    tension_limit=tension_limit, atmosphere_top=top)
+                    t_eval=_rust_t_eval(grid, t0), events=[e.name for e in evs],
+                    stop_on_exit=stop_on_exit, tension_limit=tension_limit, atmosphere_top=top)
             except ValueError as exc:  # scipy's ValueErrors: non-finite y0, bad options
                 res = _failed_start(y0, t0, grid, [e.name for e in evs], str(exc))
             traj = _rust_trajectory(res, system, params, y0, t0, grid, settings)
@@ -502,13 +501,27 @@ def _rust_system(system, params):
 def _failed_start(y0, t0, grid, names, message):
     """A result dict for a run that could not start (as _core returns one)."""
     n2 = y0.size
-    keep = grid is None or (grid.size and grid[0] == t0)
+    keep = grid is None  # on a grid, _rust_trajectory adds t0 itself
     return {"t": np.array([t0] if keep else []), "y": y0.reshape(n2, 1) if keep else
             np.zeros((n2, 0)), "nfev": 0, "njev": 0, "n_accepted": 0, "n_rejected": 0,
             "status": -1, "message": message, "start_failed": True,
             "t_events": [np.zeros(0) for _ in names], "y_events": [np.zeros((0, n2)) for _ in names],
             "event_names": list(names), "terminal_event": None, "t_last": t0, "y_last": y0,
             "model_error": None}
+
+
+def _grid_starts_at(grid, t0) -> bool:
+    return grid is not None and grid.size > 0 and grid[0] == t0
+
+
+def _rust_t_eval(grid, t0):
+    """The output times to ask Rust for: the grid without a leading t0 (the
+    scipy engine records y0 there without computing a dense output, which
+    would cost three rhs evaluations; solve_ivp, whose rules Rust follows,
+    interpolates)."""
+    if grid is None:
+        return None
+    return (grid[1:] if _grid_starts_at(grid, t0) else grid).tolist()
 
 
 def _rust_trajectory(res, system, params, y0, t0, grid, settings):
@@ -527,8 +540,11 @@ def _rust_trajectory(res, system, params, y0, t0, grid, settings):
     t_events = [np.asarray(v, dtype=float) for v in res["t_events"]]
     y_events = [rows(v, te.size) for v, te in zip(res["y_events"], t_events)]
     status = int(res["status"])
-    if grid is not None and grid.size and grid[0] == t0 and t.size and t[0] == t0:
-        y[:, 0] = y0  # the scipy engine records y0 itself, not the interpolant at t0
+    no_start = status == -1 and bool(res.get("start_failed") or str(res["message"]).startswith(
+        "right-hand side failed at t ="))  # (the Rust driver's words for f(t0, y0) failing)
+    if _grid_starts_at(grid, t0) and y0.size == n2:  # y0 itself, as the scipy engine records it
+        t = np.concatenate([[t0], t])
+        y = np.column_stack([y0, y])
     message = ""
     if status == 1:
         k = names.index(res["terminal_event"])
@@ -541,7 +557,7 @@ def _rust_trajectory(res, system, params, y0, t0, grid, settings):
         message = "reached the end of t_span"
     else:
         t_last = float(res["t_last"])
-        if grid is not None and (not t.size or t[-1] != t_last) and not res.get("start_failed"):
+        if grid is not None and (not t.size or t[-1] != t_last) and not no_start:
             t = np.append(t, t_last)
             y = np.column_stack([y, np.asarray(res["y_last"], dtype=float)])
         message = str(res["model_error"] or res["message"])
@@ -554,8 +570,7 @@ def _rust_trajectory(res, system, params, y0, t0, grid, settings):
         system=system)
     if status == -1:
         t_last = float(res["t_last"])
-        if res.get("start_failed") or str(res["message"]).startswith(
-                "right-hand side failed at t ="):
+        if no_start:
             raise IntegrationError(f"integration could not start at t = {t0} s: {message}", traj)
         what = (f"ModelError: {res['model_error']}" if res["model_error"] else
                 str(res["message"]))
@@ -634,16 +649,15 @@ def simulate_batch(
     results = _core.integrate_batch(
         cores, [v.tolist() for v in y0s], t0, t1, rtol=rtol, atol=atols, max_step=max_step,
         first_step=first_step, stop_on_exit=stop_on_exit, tension_limit=limits,
-        atmosphere_top=tops, n_threads=n_threads,
-        t_eval=None if grid is None else grid.tolist())
+        atmosphere_top=tops, n_threads=n_threads, t_eval=_rust_t_eval(grid, t0))
     out: list[Trajectory | IntegrationError] = []
     for sys_, p, y0, res, lim, top, a in zip(systems, params, y0s, results, limits, tops, atols):
         N = n_rods(p)
-        settings = dict(method=method, rtol=rtol, atol=a,
-                        max_step=max_step if np.isfinite(max_step) else "inf", engine="rust",
-                        t_span=[t0, t1], n_output=n_output, stop_on_exit=stop_on_exit,
-                        tension_limit=lim, atmosphere_top=top,
-                        events=list(res["event_names"]), state_labels=state_labels(N))
+        settings = {"method": method, "rtol": rtol, "atol": a,
+                    "max_step": max_step if np.isfinite(max_step) else "inf", "engine": "rust",
+                    "t_span": [t0, t1], "n_output": n_output, "stop_on_exit": stop_on_exit,
+                    "tension_limit": lim, "atmosphere_top": top,
+                    "events": list(res["event_names"]), "state_labels": state_labels(N)}
         if y0.size != 2 * n_coords(p):
             res = dict(res, start_failed=True)
         try:

@@ -50,7 +50,7 @@ use pyo3::types::{PyDict, PyList};
 use super::system::PySystem;
 use crate::integrate::tether::{self, Member, Run, RunError, TetherEvent};
 use crate::integrate::toy::{Arenstorf, Kepler, ToyEvent, ToyEvents, VanDerPol};
-use crate::integrate::{solve_ivp, Atol, Dop853, OdeRhs, Options, Solution, Status};
+use crate::integrate::{dot_self, gemm_row, gemv, solve_ivp, Atol, Dop853, OdeRhs, Options, Solution, Status};
 use crate::params::Params;
 
 /// `atol` as a float or a sequence of floats.
@@ -253,7 +253,8 @@ fn run_dict<'py>(py: Python<'py>, run: Run) -> PyResult<Bound<'py, PyDict>> {
     Ok(d)
 }
 
-/// A member that could not run: status -1 and the reason, no output.
+/// A member that could not run: status -1 and the reason, no output,
+/// `"start_failed": True`.
 fn failed_dict<'py>(py: Python<'py>, err: &RunError, events: &[TetherEvent], y0: &[f64], t0: f64) -> PyResult<Bound<'py, PyDict>> {
     let n = y0.len();
     let sol = Solution {
@@ -269,7 +270,7 @@ fn failed_dict<'py>(py: Python<'py>, err: &RunError, events: &[TetherEvent], y0:
         t_events: vec![Vec::new(); events.len()],
         y_events: vec![Vec::new(); events.len()],
     };
-    run_dict(
+    let d = run_dict(
         py,
         Run {
             sol,
@@ -279,7 +280,9 @@ fn failed_dict<'py>(py: Python<'py>, err: &RunError, events: &[TetherEvent], y0:
             terminal: None,
             model_error: None,
         },
-    )
+    )?;
+    d.set_item("start_failed", true)?;
+    Ok(d)
 }
 
 /// Integrate the tether model with the Rust DOP853 (GIL released).
@@ -440,9 +443,61 @@ fn integrate_batch<'py>(
     Ok(out)
 }
 
+
+// ---- summation-order probe ----------------------------------------------------------
+//
+// The sums the Rust DOP853 uses in place of numpy's `np.dot` (rust/integrate/
+// numpy_order.rs), for tests/test_dop853.py to compare bit for bit with
+// numpy on this machine: the exact-step assertions hold only where they agree.
+
+/// Stage rows `k` (s rows of n) as one flat row-major vector.
+fn flat_rows(k: &[Vec<f64>]) -> PyResult<(Vec<f64>, usize)> {
+    let n = k.first().map_or(0, |r| r.len());
+    if k.iter().any(|r| r.len() != n) {
+        return Err(PyValueError::new_err("k: rows of different lengths"));
+    }
+    Ok((k.concat(), n))
+}
+
+/// `sum_j coef[j] k[j]` as the Rust DOP853 computes `np.dot(K[:s].T, coef)`.
+#[pyfunction]
+#[pyo3(name = "_numpy_order_gemv")]
+fn numpy_order_gemv(k: Vec<Vec<f64>>, coef: Vec<f64>) -> PyResult<Vec<f64>> {
+    if coef.len() > k.len() {
+        return Err(PyValueError::new_err("coef: more coefficients than rows of k"));
+    }
+    let (flat, n) = flat_rows(&k)?;
+    let mut out = vec![0.0; n];
+    gemv(&flat, &coef, n, &mut out);
+    Ok(out)
+}
+
+/// One row of `np.dot(D, K)` (16 stage rows) as the Rust dense output sums it.
+#[pyfunction]
+#[pyo3(name = "_numpy_order_gemm_row")]
+fn numpy_order_gemm_row(k: Vec<Vec<f64>>, drow: [f64; 16]) -> PyResult<Vec<f64>> {
+    if k.len() != 16 {
+        return Err(PyValueError::new_err("k: expected 16 rows"));
+    }
+    let (flat, n) = flat_rows(&k)?;
+    let mut out = vec![0.0; n];
+    gemm_row(&flat, &drow, n, &mut out);
+    Ok(out)
+}
+
+/// `x · x` as the Rust error norm sums it (`np.linalg.norm(x)**2`).
+#[pyfunction]
+#[pyo3(name = "_numpy_order_dot_self")]
+fn numpy_order_dot_self(x: Vec<f64>) -> f64 {
+    dot_self(&x)
+}
+
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(dop853_toy, m)?)?;
     m.add_function(wrap_pyfunction!(integrate_system, m)?)?;
     m.add_function(wrap_pyfunction!(integrate_batch, m)?)?;
+    m.add_function(wrap_pyfunction!(numpy_order_gemv, m)?)?;
+    m.add_function(wrap_pyfunction!(numpy_order_gemm_row, m)?)?;
+    m.add_function(wrap_pyfunction!(numpy_order_dot_self, m)?)?;
     Ok(())
 }

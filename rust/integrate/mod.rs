@@ -30,6 +30,8 @@ pub mod toy;
 pub use brent::{brentq, BrentError};
 pub use dop853::{Dop853, Dop853Dense, StepError, StepStatus};
 pub use solve::{solve_ivp, Solution, Status};
+/// The BLAS summation orders, for the bindings' probe (`_core._numpy_order_*`).
+pub(crate) use numpy_order::{dot_self, gemm_row, gemv};
 
 use std::fmt;
 

@@ -33,9 +33,13 @@
 //! ```
 //!
 //! gemm `D K` (k = 16 terms): n <= 4: eight FMA accumulators over `j mod 8`,
-//! summed as `((p0+p1)+(p2+p3))+((p4+p5)+(p6+p7))`; n >= 5: one FMA chain
-//! (verified for n = 6, 8; the dense output does not feed back into the
-//! step sequence, so an order mismatch there costs ulps, not drift).
+//! summed as `((p0+p1)+(p2+p3))+((p4+p5)+(p6+p7))`; 5 <= n <= 8: one FMA
+//! chain; n > 8: one FMA chain, except that when n mod 8 is 1..4 the last
+//! n mod 8 columns take the eight accumulators (verified for n = 2..49 but
+//! not n = 1, whose order is unknown; the dense output does not feed back
+//! into the step sequence, so an order mismatch there costs ulps, not
+//! drift). `tests/test_dop853.py` probes all of these orders against numpy
+//! at run time.
 //! ddot: see [`dot_self`] (verified for n = 2..100).
 //!
 //! A different BLAS (or OpenBLAS on a CPU using other kernels) may sum in
@@ -97,18 +101,22 @@ pub(crate) fn gemv(k: &[f64], coef: &[f64], n: usize, out: &mut [f64]) {
 /// numpy's `np.dot(D, K)`.
 pub(crate) fn gemm_row(k: &[f64], drow: &[f64; 16], n: usize, out: &mut [f64]) {
     let x = |j: usize, i: usize| k[j * n + i];
-    if n <= 4 {
-        for i in 0..n {
-            let mut p = [0.0f64; 8];
-            for (j, &d) in drow.iter().enumerate() {
-                p[j % 8] = d.mul_add(x(j, i), p[j % 8]);
-            }
-            out[i] = ((p[0] + p[1]) + (p[2] + p[3])) + ((p[4] + p[5]) + (p[6] + p[7]));
+    // columns [0, chained) by one FMA chain, the rest by eight accumulators
+    let chained = match n {
+        0..=4 => 0,
+        5..=8 => n,
+        _ if (1..=4).contains(&(n % 8)) => n - n % 8,
+        _ => n,
+    };
+    for i in 0..chained {
+        out[i] = fma_chain(drow, |j| x(j, i));
+    }
+    for i in chained..n {
+        let mut p = [0.0f64; 8];
+        for (j, &d) in drow.iter().enumerate() {
+            p[j % 8] = d.mul_add(x(j, i), p[j % 8]);
         }
-    } else {
-        for i in 0..n {
-            out[i] = fma_chain(drow, |j| x(j, i));
-        }
+        out[i] = ((p[0] + p[1]) + (p[2] + p[3])) + ((p[4] + p[5]) + (p[6] + p[7]));
     }
 }
 

@@ -1,0 +1,132 @@
+"""Typed stubs for ``aerotether._core``, the Rust extension (rust/bindings/).
+
+State vectors follow SPEC §3 (length 2n, n = 9 + 3N; SI units). Model
+errors raise :class:`aerotether.errors.ModelError` (a ValueError); invalid
+integrator options raise ValueError. Integrations release the GIL.
+"""
+
+from collections.abc import Mapping, Sequence
+from typing import Any, Literal, TypeAlias, TypedDict
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+#: "release" or "debug" (benchmarks refuse a debug build).
+build_profile: Literal["release", "debug"]
+
+_F64: TypeAlias = NDArray[np.float64]
+
+class System:
+    """The tether model built from the canonical parameter dict
+    (docs/dev-interfaces.md). Immutable and thread-safe."""
+
+    def __init__(self, canonical: Mapping[str, Any], /) -> None: ...
+    def rhs(self, t: float, y: ArrayLike, /) -> _F64:
+        """dy/dt at (t, y), a new (2n,) array each call."""
+    def mass_matrix(self, y: ArrayLike, t: float = 0.0) -> _F64:
+        """M(q, t), (n, n)."""
+    def energy(self, y: ArrayLike, t: float = 0.0) -> float:
+        """T + V, J."""
+    def spring_tensions(self, y: ArrayLike) -> _F64:
+        """k_i x_i + c_i xdot_i, (N,), N."""
+    @property
+    def n_rods(self) -> int: ...
+    @property
+    def n_coords(self) -> int: ...
+    @property
+    def state_size(self) -> int: ...
+    def state_labels(self) -> list[str]: ...
+
+class SolveResult(TypedDict):
+    """scipy.integrate.solve_ivp's fields (``y`` is (n, m), ``y_events[i]``
+    is (k_i, n)) plus the step counts."""
+
+    t: _F64
+    y: _F64
+    nfev: int
+    njev: int
+    n_accepted: int
+    n_rejected: int
+    status: Literal[-1, 0, 1]
+    message: str
+    t_events: list[_F64]
+    y_events: list[_F64]
+
+class _RunBase(SolveResult):
+    event_names: list[str]
+    terminal_event: str | None
+    t_last: float
+    y_last: _F64
+    model_error: str | None
+
+class RunResult(_RunBase, total=False):
+    """A tether run: the event names (order of ``t_events``), the event that
+    ended it (status 1), the last accepted step, the model's error text
+    when that ended it; ``start_failed`` (True) for a batch member that
+    could not start (bad y0, bad atol)."""
+
+    start_failed: bool
+
+_EventName: TypeAlias = Literal["impact_probe", "impact_orbiter", "impact_tether", "atmosphere_exit",
+                     "tension_limit"]
+_ToyEvent: TypeAlias = tuple[str, float, float, int]
+
+def dop853_toy(
+    problem: Literal["arenstorf", "vanderpol", "kepler"],
+    t_span: tuple[float, float],
+    y0: Sequence[float] | None = None,
+    *,
+    rtol: float = 1e-3,
+    atol: float | Sequence[float] = 1e-6,
+    max_step: float = ...,
+    first_step: float | None = None,
+    t_eval: Sequence[float] | None = None,
+    events: Sequence[_ToyEvent] | None = None,
+    mu: float | None = None,
+) -> SolveResult:
+    """A toy problem in the Rust DOP853; events are (kind, value, direction,
+    terminal) with kind "radius" or "y<k>"."""
+
+def integrate_system(
+    system: System,
+    y0: Sequence[float] | ArrayLike,
+    t0: float,
+    t1: float,
+    *,
+    rtol: float = 1e-3,
+    atol: float | Sequence[float] = 1e-6,
+    max_step: float = ...,
+    first_step: float | None = None,
+    t_eval: Sequence[float] | None = None,
+    events: Sequence[_EventName] | None = None,
+    stop_on_exit: bool = False,
+    tension_limit: float | None = None,
+    atmosphere_top: float | None = None,
+) -> RunResult:
+    """The tether model in the Rust DOP853 with simulate's built-in events
+    (events=None: impacts, then atmosphere_exit if atmosphere_top (m) is
+    given, then tension_limit (N) if given)."""
+
+def integrate_batch(
+    systems: Sequence[System],
+    y0s: Sequence[Sequence[float]] | ArrayLike,
+    t0: float,
+    t1: float,
+    *,
+    rtol: float = 1e-3,
+    atol: float | Sequence[float] | Sequence[Sequence[float]] = 1e-6,
+    max_step: float = ...,
+    first_step: float | None = None,
+    stop_on_exit: bool = False,
+    tension_limit: float | None | Sequence[float | None] = None,
+    atmosphere_top: float | None | Sequence[float | None] = None,
+    n_threads: int | None = None,
+    t_eval: Sequence[float] | None = None,
+) -> list[RunResult]:
+    """Members (systems[k], y0s[k]) in parallel (rayon; n_threads=None: all
+    cores); one result per member, a failing member has status -1."""
+
+# summation-order probe for tests/test_dop853.py (rust/integrate/numpy_order.rs)
+def _numpy_order_gemv(k: Sequence[Sequence[float]], coef: Sequence[float]) -> list[float]: ...
+def _numpy_order_gemm_row(k: Sequence[Sequence[float]], drow: Sequence[float]) -> list[float]: ...
+def _numpy_order_dot_self(x: Sequence[float]) -> float: ...

@@ -1,0 +1,396 @@
+"""The Rust-native engine against the scipy engine, and the parallel batch.
+
+`simulate(..., engine="rust")` runs the whole trajectory in the Rust DOP853
+(`rust/integrate/tether.rs`) with `simulate`'s built-in events computed in
+Rust; `engine="scipy"` steps scipy's DOP853 on the same Rust rhs with the
+events in Python (`aerotether.simulate._Radii`, an independent
+implementation of the radii). Both are scipy's algorithm, so the expected
+values are the scipy engine's own results on the same scenario.
+
+Tolerances: the engines agree step for step where numpy's BLAS sums as
+`rust/integrate/numpy_order.rs` assumes (tests/test_dop853.py); elsewhere
+they agree to rounding amplified over the flight. The bounds here hold in
+both cases: event times within 1e-6 s (the brief's bound; rounding gives
+~1e-12 s), eccentricity within 1e-6, altitudes within 0.1 m (rtol = 1e-9
+of the 3.4e6 m radius is 3e-3 m), tensions within 1e-6 relative. Batch
+versus single runs and 1 versus 2 threads run the same code on the same
+inputs, so those are compared bit for bit.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from aerotether import _core, scenarios, sweeps
+from aerotether.errors import IntegrationError
+from aerotether.params import uniform_tether
+from aerotether.scenarios import Scenario
+from aerotether.simulate import simulate, simulate_batch, simulate_scenarios
+from test_dop853 import BLAS_EXACT
+
+EVENT_DT = 1e-6  # s
+
+
+def run(sc: Scenario, engine: str, **over):
+    """`sc.run()` with one engine (the scenario's settings, `over` on top)."""
+    return sc.run(engine=engine, **over)
+
+
+def mars(**sim) -> Scenario:
+    sc = scenarios.mars_aerocapture(3)
+    return sc.replace(simulation=sim) if sim else sc
+
+
+def vacuum_spin() -> Scenario:
+    """A 2 km two-rod tether spinning at 0.01 rad/s on a circular 400 km
+    Earth orbit, no atmosphere (the values of examples/vacuum_spin.toml).
+    rtol = 1e-10: the tension changes slowly (~0.01 N/s), so its events'
+    times are only as good as the tension (1e-8 N at rtol 1e-9 gives 1e-6 s
+    on another BLAS; 1e-10 keeps that at ~1e-7 s)."""
+    params = {
+        "planet": {"mu": 3.986004418e14, "radius": 6378.137e3, "rotation_rate": 7.2921159e-5},
+        "probe": {"mass": 100.0, "inertia": [[20.0, 0, 0], [0, 20.0, 0], [0, 0, 20.0]],
+                  "attach": [0.5, 0.0, 0.0]},
+        "orbiter": {"mass": 200.0, "inertia": [[50.0, 0, 0], [0, 50.0, 0], [0, 0, 50.0]],
+                    "attach": [0.5, 0.0, 0.0]},
+        "tether": uniform_tether(density=1500.0, length=2000.0, diameter=1e-3,
+                                 youngs_modulus=100e9, damping_ratio=0.05,
+                                 end_mass=(100.0, 200.0), n_rods=2),
+    }
+    orbit = {"kind": "elliptic", "r_periapsis": 6778.137e3, "r_apoapsis": 6778.137e3,
+             "inclination": math.radians(51.6), "raan": 0.0, "arg_periapsis": 0.0}
+    initial = {"r_cm": 6778.137e3, "alpha0": 0.0, "alpha_dot0": 0.01}
+    return Scenario(params=params, orbit=orbit, initial=initial,
+                    simulation={"t_end": 600.0, "rtol": 1e-10, "tension_limit": 16.4})
+
+
+def dive(dv: float = 3000.0) -> tuple[Scenario, np.ndarray]:
+    """The Mars preset with its radial speed lowered by `dv` m/s: it hits
+    the surface within a few minutes."""
+    sc = mars()
+    y0 = sc.y0
+    y0[len(y0) // 2] -= dv
+    return sc, y0
+
+
+def assert_same_trajectory(r, s, *, exact_steps=BLAS_EXACT):
+    """Everything simulate promises, engine against engine; the step
+    sequence itself (nfev, step times) where the arithmetic is identical
+    (tests/test_dop853.py probes that)."""
+    assert r.status == s.status
+    # "terminal event 'x' at t = 571.034383 s": the time printed to 1e-6 s
+    assert r.message.split(" at t =")[0] == s.message.split(" at t =")[0]
+    assert r.settings["engine"] == "rust" and s.settings["engine"] == "scipy"
+    assert r.settings.keys() == s.settings.keys()
+    for key in ("events", "rtol", "atol", "t_span", "atmosphere_top", "tension_limit",
+                "stop_on_exit", "n_output", "max_step", "state_labels", "method"):
+        assert r.settings[key] == s.settings[key], key
+    assert list(r.events) == list(s.events)
+    for name in s.events:
+        assert r.events[name].shape == s.events[name].shape, name
+        np.testing.assert_allclose(r.events[name], s.events[name], rtol=0, atol=EVENT_DT,
+                                   err_msg=name)
+        assert r.event_states[name].shape == s.event_states[name].shape
+    if exact_steps:
+        assert r.settings["nfev"] == s.settings["nfev"]
+        assert r.settings["n_steps"] == s.settings["n_steps"]
+        assert r.t.shape == s.t.shape
+        np.testing.assert_allclose(r.t, s.t, rtol=1e-12, atol=1e-9)
+    assert r.y.shape[0] == s.y.shape[0]
+
+
+def metrics(sc, traj):
+    return sweeps.measure(sc, traj)
+
+
+# --- single runs: Rust engine vs scipy engine ------------------------------------
+
+
+@pytest.fixture(scope="module")
+def mars_pair():
+    sc = mars()
+    return sc, run(sc, "rust"), run(sc, "scipy")
+
+
+def test_mars_preset_matches_scipy_engine(mars_pair):
+    """Atmosphere exit (terminal: the preset stops on exit) and the tension
+    limit events, final e, lowest altitudes and peak tension."""
+    sc, r, s = mars_pair
+    assert s.status == 1 and s.message.startswith("terminal event 'atmosphere_exit'")
+    assert s.events["atmosphere_exit"].size == 1 and s.events["tension_limit"].size >= 1
+    assert_same_trajectory(r, s)
+    assert r.t[-1] == r.events["atmosphere_exit"][-1]
+    mr, ms = metrics(sc, r), metrics(sc, s)
+    assert abs(mr["e_final"] - ms["e_final"]) <= 1e-6
+    assert 0.99 < ms["e_final"] < 1.0  # captured (the calibrated preset: 0.9992)
+    # lowest altitudes and the peak tension are extrema over the output
+    # samples (the accepted steps): equal only on the same steps; else they
+    # agree to how far a step moves (~1e-3 relative for the tension)
+    tol_alt, tol_t = (0.1, 1e-6) if BLAS_EXACT else (50.0, 1e-2)
+    for key in ("min_alt_probe", "min_alt_orbiter"):
+        assert abs(mr[key] - ms[key]) <= tol_alt, key
+    assert mr["peak_tension"] == pytest.approx(ms["peak_tension"], rel=tol_t)
+    scale = np.abs(s.y).max(axis=1)
+    assert np.max(np.abs(r.y[:, -1] - s.y[:, -1]) / scale) <= 1e-9
+
+
+def test_mars_exit_recorded_when_not_terminal():
+    """stop_on_exit=False: atmosphere_exit is recorded, the run goes on to t_end."""
+    sc = mars(t_end=700.0, stop_on_exit=False)
+    r, s = run(sc, "rust"), run(sc, "scipy")
+    assert s.status == 0 and s.events["atmosphere_exit"].size == 1
+    assert_same_trajectory(r, s)
+    assert r.t[-1] == s.t[-1] == 700.0
+
+
+def test_mars_on_an_output_grid():
+    """n_output: the same samples, the terminal event as the last one."""
+    sc = mars()
+    r, s = run(sc, "rust", n_output=101), run(sc, "scipy", n_output=101)
+    assert_same_trajectory(r, s)
+    assert r.t[-1] == r.events["atmosphere_exit"][0]
+    assert np.all(np.diff(r.t) > 0) and r.t.size < 101  # stopped before t_end
+    scale = np.abs(s.y).max(axis=1, keepdims=True)
+    assert np.max(np.abs(r.y - s.y) / scale) <= 1e-9
+
+
+def test_vacuum_spinning_tether_matches_scipy_engine():
+    sc = vacuum_spin()
+    r, s = run(sc, "rust"), run(sc, "scipy")
+    assert s.status == 0 and "atmosphere_exit" not in s.events
+    # the spin tension oscillates between 15.9 and 17.0 N: 16.4 N is crossed
+    # steeply (a limit near an extremum would make the event time ill-conditioned)
+    assert s.events["tension_limit"].size >= 1
+    assert_same_trajectory(r, s)
+    # to 1e-9 of each component's range, or 100 atol where atol (not rtol)
+    # limits the accuracy (the stretch rates of the tiny axial oscillation)
+    bound = 1e-9 * np.abs(s.y).max(axis=1) + 100 * np.asarray(s.settings["atol"])
+    assert np.all(np.abs(r.y[:, -1] - s.y[:, -1]) <= bound)
+    tr = np.max(sc.system.spring_tensions(r.y[:, -1]))
+    ts = np.max(sc.system.spring_tensions(s.y[:, -1]))
+    assert tr == pytest.approx(ts, rel=1e-6)
+
+
+def test_impact_matches_scipy_engine():
+    sc, y0 = dive()
+    kw = {"rtol": 1e-9, "tension_limit": sc.simulation["tension_limit"]}
+    r = simulate(sc.system, y0, (0.0, 600.0), engine="rust", **kw)
+    s = simulate(sc.system, y0, (0.0, 600.0), **kw)
+    assert s.status == 1 and "impact" in s.message
+    assert_same_trajectory(r, s)
+    hit = [k for k, v in s.events.items() if k.startswith("impact") and v.size]
+    assert hit and [k for k, v in r.events.items() if k.startswith("impact") and v.size] == hit
+    assert metrics(sc, r)["outcome"] == metrics(sc, s)["outcome"] == "impact"
+
+
+def pole_state():
+    """The Mars state moved 2 mrad from the pole, heading into it at
+    0.01 rad/s with 5 % of its longitude rate: the rhs meets the
+    |cos phi2| < 1e-6 guard within a second (where exactly depends on
+    rounding: the motion near the singularity is very sensitive)."""
+    sc = mars()
+    y0 = sc.y0
+    n = len(y0) // 2
+    y0[2] = math.pi / 2 - 2e-3
+    y0[n + 1] *= 0.05
+    y0[n + 2] = 1e-2
+    return sc, y0
+
+
+def test_model_error_mid_flight_keeps_the_partial_trajectory_like_scipy():
+    sc, y0 = pole_state()
+    errs = {}
+    for engine in ("rust", "scipy"):
+        with pytest.raises(IntegrationError, match="integration failed at t = .* s: "
+                           "ModelError: probe over a pole") as ei:
+            simulate(sc.system, y0, (0.0, 60.0), rtol=1e-9, engine=engine)
+        errs[engine] = ei.value
+    r, s = errs["rust"].trajectory, errs["scipy"].trajectory
+    assert r.status == s.status == -1
+    assert r.message.startswith("probe over a pole") and s.message.startswith("probe over a pole")
+    assert r.t.size > 3 and s.t.size > 3 and np.all(np.isfinite(r.y))
+    if BLAS_EXACT:  # the same steps, so the same failure
+        assert str(errs["rust"]) == str(errs["scipy"]) and r.message == s.message
+        np.testing.assert_allclose(r.t, s.t, rtol=1e-12)
+        assert r.settings["nfev"] == s.settings["nfev"]
+
+
+def test_failure_at_the_start_like_scipy():
+    sc, y0 = pole_state()
+    y0[2] = math.pi / 2  # on the pole
+    for engine in ("rust", "scipy"):
+        with pytest.raises(IntegrationError, match="could not start.*pole") as ei:
+            simulate(sc.system, y0, (0.0, 60.0), engine=engine)
+        assert ei.value.trajectory.status == -1
+
+
+def test_rust_engine_refuses_what_it_cannot_do():
+    sc = mars()
+
+    def my_event(t, y):
+        return y[0] - 3.5e6
+
+    with pytest.raises(ValueError, match="built-in events"):
+        simulate(sc.system, sc.y0, (0.0, 10.0), engine="rust", events=my_event)
+    with pytest.raises(ValueError, match="DOP853"):
+        simulate(sc.system, sc.y0, (0.0, 10.0), engine="rust", method="RK45")
+    with pytest.raises(ValueError, match="engine"):
+        simulate(sc.system, sc.y0, (0.0, 10.0), engine="fortran")
+
+
+def test_progress_with_the_rust_engine(capsys):
+    sc = mars()
+    traj = simulate(sc.system, sc.y0, (0.0, 50.0), engine="rust", progress=True)
+    assert traj.status == 0
+    capsys.readouterr()  # a bar or a stderr line, either is fine; it must not raise
+
+
+def test_core_events_follow_simulates_definitions():
+    """integrate_system's events=None list is simulate's built-in list."""
+    sc = mars()
+    top = 120e3
+    res = _core.integrate_system(sc.system._core, sc.y0, 0.0, 1.0, rtol=1e-6,
+                                 atmosphere_top=top, tension_limit=1e3)
+    assert res["event_names"] == ["impact_probe", "impact_orbiter", "impact_tether",
+                                  "atmosphere_exit", "tension_limit"]
+    with pytest.raises(ValueError, match="atmosphere_top"):
+        _core.integrate_system(sc.system._core, sc.y0, 0.0, 1.0, events=["atmosphere_exit"])
+
+
+# --- the batch --------------------------------------------------------------------
+
+
+def members():
+    """Three Mars variants (density, entry angle, rods): different systems."""
+    base = mars()
+    out = [base, base.with_rho_ref(1.2 * scenarios.MARS_RHO_REF),
+           scenarios.mars_aerocapture(2).replace(initial={"alpha0": math.radians(300.0)})]
+    return out
+
+
+def batch_args(scs):
+    sim = scs[0].simulation
+    return ([s.system for s in scs], [s.y0 for s in scs], scs[0].t_span,
+            {"rtol": sim["rtol"], "stop_on_exit": True,
+             "tension_limit": [s.simulation["tension_limit"] for s in scs]})
+
+
+def assert_identical(a, b):
+    assert a.status == b.status and a.message == b.message
+    np.testing.assert_array_equal(a.t, b.t)
+    np.testing.assert_array_equal(a.y, b.y)
+    assert a.events.keys() == b.events.keys()
+    for k in a.events:
+        np.testing.assert_array_equal(a.events[k], b.events[k])
+        np.testing.assert_array_equal(a.event_states[k], b.event_states[k])
+    assert a.settings == b.settings
+
+
+def test_batch_equals_one_by_one():
+    scs = members()
+    systems, y0s, span, kw = batch_args(scs)
+    out = simulate_batch(systems, y0s, span, **kw)
+    assert len(out) == 3
+    for sc, got in zip(scs, out):
+        assert_identical(got, run(sc, "rust"))
+
+
+def test_batch_member_failures_stay_with_their_member():
+    scs = members()
+    systems, y0s, span, kw = batch_args(scs)
+    _, pole = pole_state()
+    systems = systems + [scs[0].system, scs[0].system]
+    y0s = y0s + [y0s[0][:-1], pole]  # a bad length; a state that runs into the pole
+    kw["tension_limit"] = kw["tension_limit"] + [None, None]
+    out = simulate_batch(systems, y0s, span, **kw)
+    assert [type(x).__name__ for x in out] == ["Trajectory"] * 3 + ["IntegrationError"] * 2
+    assert "y0 has 35 components" in str(out[3]) and out[3].trajectory.t.size == 0
+    assert "pole" in str(out[4]) and out[4].trajectory.t.size > 3
+    single = simulate_batch(systems[:3], y0s[:3], span, **{**kw, "tension_limit": kw[
+        "tension_limit"][:3]})
+    for a, b in zip(out[:3], single):
+        assert_identical(a, b)
+    # the same at the _core level: status -1 and the reason, nothing raised
+    res = _core.integrate_batch([s.system._core for s in scs[:1]] * 2,
+                                [y0s[0], [float("nan")] * len(y0s[0])], 0.0, 10.0, rtol=1e-6)
+    assert [r["status"] for r in res] == [0, -1]
+    assert "finite" in res[1]["message"] and res[1]["t"].size == 0
+
+
+def test_two_threads_equal_one_thread_member_for_member():
+    scs = members() * 2
+    systems, y0s, span, kw = batch_args(scs)
+    one = simulate_batch(systems, y0s, span, n_threads=1, **kw)
+    two = simulate_batch(systems, y0s, span, n_threads=2, **kw)
+    for a, b in zip(one, two):
+        assert_identical(a, b)
+
+
+def test_simulate_scenarios_honours_each_scenarios_settings():
+    """Grouped by settings; an explicit scipy scenario is flown by scipy."""
+    a = mars()
+    b = mars(t_end=300.0, stop_on_exit=False)
+    c = mars(engine="scipy")
+    out = simulate_scenarios([a, b, c])
+    assert [o.settings["engine"] for o in out] == ["rust", "rust", "scipy"]
+    assert_identical(out[0], run(a, "rust"))
+    assert_identical(out[1], run(b, "rust"))
+    assert out[1].t[-1] == 300.0
+
+
+# --- sweeps --------------------------------------------------------------------------
+
+GRID = {"orbit.r_periapsis": [3466.8e3, 3478.8e3], "initial.alpha0_deg": [270.0, 290.0]}
+
+
+def test_sweep_rows_equal_whichever_engine(monkeypatch):
+    """The default (auto: the native batch), engine="rust" (one by one) and
+    engine="scipy" give the same rows up to integrator differences."""
+    base = mars()
+    calls = []
+    real = sweeps.native_batch
+
+    def counting():
+        fn = real()
+
+        def batch(scs):
+            calls.append(len(scs))
+            return fn(scs)
+
+        return batch
+
+    monkeypatch.setattr(sweeps, "native_batch", counting)
+    auto = sweeps.sweep(base, grid=GRID, progress=False)
+    assert sum(calls) == 4  # every member went through the batch
+    monkeypatch.setattr(sweeps, "native_batch", real)
+    rust = sweeps.sweep(base, grid=GRID, progress=False, engine="rust", workers=1)
+    scipy_ = sweeps.sweep(base, grid=GRID, progress=False, engine="scipy", workers=1)
+    assert set(scipy_["outcome"]) == {"captured", "escaped"}  # the grid straddles capture
+    for df in (auto, rust):
+        assert list(df["outcome"]) == list(scipy_["outcome"])
+        assert list(df["message"]) == list(scipy_["message"])
+        np.testing.assert_allclose(df["e_final"], scipy_["e_final"], rtol=0, atol=1e-6)
+        np.testing.assert_allclose(df["t_final"], scipy_["t_final"], rtol=0, atol=EVENT_DT)
+        if BLAS_EXACT:  # sampled extrema: equal only on the same steps
+            for key in ("min_alt_probe", "min_alt_orbiter"):
+                np.testing.assert_allclose(df[key], scipy_[key], rtol=0, atol=0.1)
+            np.testing.assert_allclose(df["peak_tension"], scipy_["peak_tension"], rtol=1e-6)
+
+
+def test_sweep_member_failure_in_the_batch_is_an_error_row():
+    """A member that cannot start (max_step = 0) is an error row, as with
+    scipy, and the other members of its chunk are unaffected."""
+    base = mars(t_end=100.0)
+    grid = {"simulation.max_step": [0.0, 50.0]}
+    auto = sweeps.sweep(base, grid=grid, progress=False, chunk_size=2)
+    scipy_ = sweeps.sweep(base, grid=grid, progress=False, engine="scipy", workers=1)
+    assert list(auto["outcome"]) == list(scipy_["outcome"])
+    assert auto["outcome"][0] == "error"
+    for df in (auto, scipy_):
+        assert df["message"][0].startswith(
+            "IntegrationError: integration could not start at t = 0.0 s: `max_step` must be "
+            "positive"), df["message"][0]
+    assert auto["outcome"][1] != "error"
+    assert abs(auto["e_final"][1] - scipy_["e_final"][1]) <= 1e-6
