@@ -8,6 +8,7 @@
 //! All quantities are SI (m, kg, s, rad).
 
 pub mod atmosphere;
+pub mod chain_solve;
 pub mod dcm;
 pub mod error;
 pub mod forces;

@@ -18,6 +18,7 @@
 //! Units SI; vectors p components.
 
 use crate::atmosphere::density_of;
+use crate::chain_solve::{self, ChainWork};
 use crate::error::ModelError;
 use crate::forces::{drag, gravity, springs};
 use crate::kinematics::{inertia_p, EndRot, Frame, RodRot, M3, ROD_POINTS, V3};
@@ -37,6 +38,8 @@ pub struct Workspace {
     diag: Vec<f64>,
     chain: Cols,
     jt: Cols,
+    /// Generators and scratch of the O(N) chain solve (`chain_solve`).
+    chain_work: ChainWork,
     /// 2n scratch, free for callers (e.g. the bindings' input/output copies).
     pub buf: Vec<f64>,
 }
@@ -51,10 +54,15 @@ impl Workspace {
             diag: vec![0.0; n],
             chain: Cols::new(n),
             jt: Cols::new(n),
+            chain_work: ChainWork::new(p.n_rods()),
             buf: vec![0.0; 2 * n],
         }
     }
 }
+
+/// From this many rods on, `rhs_into` solves M q̈ = g by the O(N) chain
+/// elimination (`chain_solve`) instead of the dense O(n³) Cholesky.
+pub const CHAIN_SOLVE_MIN_RODS: usize = 6;
 
 /// `|cos| < 1e-6` guard threshold (formulation.md §5).
 const COS_MIN: f64 = 1e-6;
@@ -141,7 +149,7 @@ pub fn assemble(p: &Params, ws: &mut Workspace, t: f64, y: &[f64]) -> Result<(),
     let n = p.n_coords();
     debug_assert_eq!(ws.n, n, "workspace built for another parameter set");
     let (q, qd) = y.split_at(n);
-    let Workspace { mass, gen, chain, jt, .. } = ws;
+    let Workspace { mass, gen, chain, jt, chain_work, .. } = ws;
     mass.fill(0.0);
     gen.fill(0.0);
     let mu = p.planet.mu;
@@ -247,6 +255,10 @@ pub fn assemble(p: &Params, ws: &mut Workspace, t: f64, y: &[f64]) -> Result<(),
         let delta = [(1, wb * len), (2, e2b * len), (k0, rr.ax.db[0] * len), (k0 + 1, rr.ax.db[1] * len), (k0 + 2, b)];
         add_cross(mass, n, chain, k0, &delta, beyond);
         add_sparse(mass, n, &delta, &(M3::identity() * beyond));
+        // generators of the chain coupling (chain_solve): U_i, V_i = S_i U_i + m_i U_i^own
+        let u = M3::from_columns(&[rr.ax.db[0] * len, rr.ax.db[1] * len, b]);
+        let u_own = M3::from_columns(&[rr.ax.db[0] * lc, rr.ax.db[1] * lc, V3::zeros()]);
+        chain_work.gens[i] = (u, u * beyond + u_own * seg.mass);
         // advance the chain to B_{i+1} = B_i + L_i b_i
         chain.add(1, wb * len);
         chain.add(2, e2b * len);
@@ -272,6 +284,8 @@ pub fn assemble(p: &Params, ws: &mut Workspace, t: f64, y: &[f64]) -> Result<(),
     let (ip, plin, pang, _) = end_body_terms(p, &p.orbiter, &fr, &or, &opos, &o_rhod, &o_rhodd0);
     let wcols = [(1, fr.w), (2, e2), (io, or.u[0]), (io + 1, or.u[1]), (io + 2, or.u[2])];
     add_cross(mass, n, chain, io, &e_orb, p.orbiter.mass);
+    let g_o = M3::from_columns(&[or.rot.dt[0] * ro, or.rot.dt[1] * ro, or.rot.dt[2] * ro]);
+    chain_work.gens[nr] = (M3::zeros(), g_o * p.orbiter.mass);
     add_sparse(mass, n, &e_orb, &(M3::identity() * p.orbiter.mass));
     add_sparse(mass, n, &wcols, &ip);
     add_dense_force(gen, chain, io, &plin);
@@ -292,10 +306,14 @@ pub fn rhs_into(p: &Params, ws: &mut Workspace, t: f64, y: &[f64], dydt: &mut [f
         return Err(ModelError::Length { what: "dydt", expected: 2 * n, got: dydt.len(), rule: "2n" });
     }
     assemble(p, ws, t, y)?;
-    if let Err(k) = cholesky_in_place(&mut ws.mass, n, &mut ws.diag) {
+    let solved = if p.n_rods() >= CHAIN_SOLVE_MIN_RODS {
+        chain_solve::solve(&ws.mass, n, &mut ws.chain_work, &mut ws.gen)
+    } else {
+        cholesky_in_place(&mut ws.mass, n, &mut ws.diag).map(|_| cholesky_solve(&ws.mass, n, &mut ws.gen))
+    };
+    if let Err(k) = solved {
         return Err(ModelError::MassMatrix { label: state::coord_label(p.n_rods(), k) });
     }
-    cholesky_solve(&ws.mass, n, &mut ws.gen);
     dydt[..n].copy_from_slice(&y[n..]);
     dydt[n..].copy_from_slice(&ws.gen);
     if let Some(j) = ws.gen.iter().position(|v| !v.is_finite()) {
@@ -442,6 +460,64 @@ mod tests {
             scale += (g * f[j]).abs();
         }
         (sum, scale)
+    }
+
+    /// Backward error of a solve: |M x − g| / (|M| |x| + |g|), Frobenius/2-norms.
+    fn backward_error(m: &[f64], n: usize, x: &[f64], g: &[f64]) -> f64 {
+        let at = |i: usize, j: usize| if i >= j { m[i * n + j] } else { m[j * n + i] };
+        let (mut r2, mut m2, mut x2, mut g2) = (0.0, 0.0, 0.0, 0.0);
+        for i in 0..n {
+            let mut ri = -g[i];
+            for j in 0..n {
+                ri += at(i, j) * x[j];
+                m2 += at(i, j) * at(i, j);
+            }
+            r2 += ri * ri;
+            x2 += x[i] * x[i];
+            g2 += g[i] * g[i];
+        }
+        r2.sqrt() / (m2.sqrt() * x2.sqrt() + g2.sqrt())
+    }
+
+    #[test]
+    fn chain_solve_matches_the_dense_cholesky() {
+        // The O(N) elimination (chain_solve) and the dense Cholesky solve the
+        // same system: both to a backward error of a few ulps, and the
+        // generators U_a, V_c reproduce every off-diagonal chain block of M.
+        let mut rng = Rng(11);
+        for nr in [1, 2, 3, 5, 6, 9, 14] {
+            let p = all_features(nr);
+            let n = p.n_coords();
+            for _ in 0..4 {
+                let y = random_state(&p, &mut rng);
+                let mut ws = Workspace::new(&p);
+                assemble(&p, &mut ws, 0.3, &y).unwrap();
+                let m = ws.mass.clone();
+                let g = ws.gen.clone();
+                let at = |i: usize, j: usize| if i >= j { m[i * n + j] } else { m[j * n + i] };
+                for a in 0..nr {
+                    for c in a + 1..=nr {
+                        let blk = ws.chain_work.gens[a].0.transpose() * ws.chain_work.gens[c].1;
+                        let (sa, sc) = (6 + 3 * a, 6 + 3 * c);
+                        for i in 0..3 {
+                            for j in 0..3 {
+                                let scale = (at(sa + i, sa + i) * at(sc + j, sc + j)).sqrt();
+                                let d = (blk[(i, j)] - at(sa + i, sc + j)).abs();
+                                assert!(d <= 1e-13 * scale, "N={nr} block ({a},{c}) [{i},{j}]: {d:e}");
+                            }
+                        }
+                    }
+                }
+                let mut x1 = g.clone();
+                chain_solve::solve(&m, n, &mut ws.chain_work, &mut x1).unwrap();
+                let mut l = m.clone();
+                cholesky_in_place(&mut l, n, &mut vec![0.0; n]).unwrap();
+                let mut x2 = g.clone();
+                cholesky_solve(&l, n, &mut x2);
+                let (e1, e2) = (backward_error(&m, n, &x1, &g), backward_error(&m, n, &x2, &g));
+                assert!(e1 < 1e-14 && e2 < 1e-14, "N={nr}: backward errors {e1:e} {e2:e}");
+            }
+        }
     }
 
     #[test]

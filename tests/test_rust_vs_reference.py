@@ -9,9 +9,13 @@ are the *right* equations is tests/test_oracle.py's job).
 Tolerance: norm-wise relative 1e-10 on q̈ (the issue's figure).  The mass
 matrix is badly conditioned (R_p ~ 6e6 m beside metre-size offsets,
 cond(M) ~ 1e15), so on some draws rounding alone exceeds that: there the
-difference must instead lie within 1e-12 of the a-priori rounding scale
-s = |M⁻¹|(|terms of f| + |M||q̈|) of every component (tests/oracle, about
-4500 ε), which a wrong term of any visible size cannot meet.  M itself and
+difference must instead lie within 1e-11 of the rounding scale
+s = |M⁻¹|(|terms of f| + |M||q̈|) of every component (tests/oracle).  s is
+built from the oracle's terms; the reference's Eq. (14) passes through
+larger intermediates (v̇·∂v/∂q̇ products of 7 km/s velocities that cancel
+to the ~1 m/s² left by gravity and the centripetal term), so its own
+rounding reaches a few 1e-12 of s (7e3 ε seen, N = 1) — still 1e8 below
+the 1e-3 relative a wrong term of visible size produces.  M itself and
 the energy are compared entry-wise at 1e-12 of their scale.
 """
 
@@ -43,7 +47,7 @@ def _compare(rust, refsys, y, t):
     if rel >= 1e-10:
         _, scale = oracle_qdd_with_scale(refsys.params, t, y)
         worst = np.max(np.abs(a[n:] - b[n:]) / scale)
-        assert worst < 1e-12, f"q̈ differs: relative norm {rel:.3g}, {worst:.3g} of rounding"
+        assert worst < 1e-11, f"q̈ differs: relative norm {rel:.3g}, {worst:.3g} of rounding"
     Ma, Mb = rust.mass_matrix(y, t), refsys.mass_matrix(y, t)
     scale = np.sqrt(np.outer(np.diag(Mb), np.diag(Mb)))
     assert np.max(np.abs(Ma - Mb) / scale) < 1e-12
