@@ -220,7 +220,7 @@ def bench_rhs(quick: bool) -> dict:
 # ---------------------------------------------------------------------------
 
 def _sim_kwargs(sc, rtol):
-    from aerotether.simulate import default_atol
+    from aerotether.simulation import default_atol
 
     sim = sc.simulation
     return {"method": "DOP853", "rtol": rtol, "atol": default_atol(sc.params, rtol),
@@ -231,7 +231,7 @@ def _sim_kwargs(sc, rtol):
 def _native(sc, rtol, t_end):
     """One Rust-native flight; returns (seconds, info)."""
     from aerotether import _core
-    from aerotether.simulate import simulate
+    from aerotether.simulation import simulate
 
     kw = _sim_kwargs(sc, rtol)
     y0 = sc.y0
@@ -255,7 +255,7 @@ def _native(sc, rtol, t_end):
 def bench_mars(quick: bool, skip_reference: bool) -> dict:
     import aerotether as at
     from aerotether import reference
-    from aerotether.simulate import simulate
+    from aerotether.simulation import simulate
 
     sc = at.mars_aerocapture(3)
     rtol = float(sc.simulation["rtol"])
@@ -349,7 +349,7 @@ def bench_sweep(quick: bool) -> dict:
         return time.perf_counter() - t0, df
 
     # the module (``aerotether.simulate`` the attribute is the function)
-    _sim = importlib.import_module("aerotether.simulate")
+    _sim = importlib.import_module("aerotether.simulation")
 
     has_batch = hasattr(_core, "integrate_batch")
     has_sim_batch = hasattr(_sim, "simulate_batch")
@@ -376,7 +376,7 @@ def bench_sweep(quick: bool) -> dict:
             out["sweep_auto"] = {"error": f"{type(exc).__name__}: {exc}"}
 
     # Rust-native throughput, same members, each flown to its own exit time
-    from aerotether.simulate import default_atol
+    from aerotether.simulation import default_atol
     from aerotether.sweeps import member_scenario
 
     rtol = float(base.simulation["rtol"])
@@ -420,7 +420,7 @@ def bench_sweep(quick: bool) -> dict:
 
     candidates = []
     if has_sim_batch:
-        how = "aerotether.simulate.simulate_batch, n_threads 1 vs all (stops at atmosphere exit)"
+        how = "aerotether.simulation.simulate_batch, n_threads 1 vs all (stops at atmosphere exit)"
         candidates.append((how, run_simulate_batch))
     if has_batch:
         how = "_core.integrate_batch, n_threads 1 vs all (stops at atmosphere exit)"

@@ -123,7 +123,7 @@ def test_integration_failure_saves_the_partial_trajectory(tmp_path, monkeypatch,
     ModelError): exit code 1, the message printed, the partial trajectory saved."""
     import importlib
 
-    sim_mod = importlib.import_module("aerotether.simulate")  # the module, not the function
+    sim_mod = importlib.import_module("aerotether.simulation")  # the module, not the function
     real = sim_mod.simulate
 
     class Corrupt:

@@ -602,7 +602,7 @@ def test_unknown_problem_and_event_kind():
 
 # --- the tether model in the Rust integrator ------------------------------------------
 #
-# The impact events' scipy twins are `aerotether.simulate`'s built-in event
+# The impact events' scipy twins are `aerotether.simulation`'s built-in event
 # functions (Python radii of the probe, orbiter and lowest rod point, an
 # implementation independent of the Rust chain walk in rust/bindings/ode.rs),
 # given solve_ivp's `terminal`/`direction` attributes.
@@ -614,7 +614,7 @@ def _model_case(dive: float):
     """The Mars aerocapture scenario (3 rods, 36 states) with its radial
     speed lowered by `dive` m/s, and scipy twins of the impact events."""
     from aerotether import scenarios
-    from aerotether.simulate import _builtin_events
+    from aerotether.simulation import _builtin_events
 
     sc = scenarios.mars_aerocapture(3)
     params = sc.system.to_dict()

@@ -182,7 +182,7 @@ def test_velocities_along_a_simulated_trajectory():
     the integrator's dense output at h = 0.01 s (truncation ≪ 1e-5 m/s)."""
     aerotether = pytest.importorskip("aerotether")
     from aerotether.initial import initial_state
-    from aerotether.simulate import simulate
+    from aerotether.simulation import simulate
 
     params = make_params(N=3, atmosphere=False, attach=True)
     try:

@@ -3,7 +3,7 @@
 `simulate(..., engine="rust")` runs the whole trajectory in the Rust DOP853
 (`rust/integrate/tether.rs`) with `simulate`'s built-in events computed in
 Rust; `engine="scipy"` steps scipy's DOP853 on the same Rust rhs with the
-events in Python (`aerotether.simulate._Radii`, an independent
+events in Python (`aerotether.simulation._Radii`, an independent
 implementation of the radii). Both are scipy's algorithm, so the expected
 values are the scipy engine's own results on the same scenario.
 
@@ -27,7 +27,7 @@ from aerotether import _core, scenarios, sweeps
 from aerotether.errors import IntegrationError
 from aerotether.params import uniform_tether
 from aerotether.scenarios import Scenario
-from aerotether.simulate import simulate, simulate_batch, simulate_scenarios
+from aerotether.simulation import simulate, simulate_batch, simulate_scenarios
 from test_dop853 import BLAS_EXACT
 
 EVENT_DT = 1e-6  # s

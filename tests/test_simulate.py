@@ -15,7 +15,7 @@ from test_kinematics import MARS_MU, MARS_R, make_params
 
 from aerotether.errors import IntegrationError, ModelError
 from aerotether.kinematics import kinematics, n_coords
-from aerotether.simulate import atmosphere_top, default_atol, simulate
+from aerotether.simulation import atmosphere_top, default_atol, simulate
 from aerotether.trajectory import Trajectory
 
 
@@ -380,7 +380,7 @@ def test_probe_impact_event_with_real_model():
 def test_event_radii_match_kinematics():
     """The fast per-state radii used by the built-in events equal the
     vectorised kinematics (orbiter, lowest rod point, c.m.)."""
-    from aerotether.simulate import _Radii
+    from aerotether.simulation import _Radii
     from test_kinematics import random_state
 
     params = make_params(N=4, attach_rate=True)

@@ -531,7 +531,7 @@ def test_shipped_example_expands(tmp_path):
 
 def _model_runs() -> bool:
     try:
-        import aerotether.simulate  # noqa: F401
+        import aerotether.simulation  # noqa: F401
         from aerotether import _core
 
         return hasattr(_core, "System")

@@ -19,7 +19,7 @@ from aerotether.initial import cartesian, initial_state
 from aerotether.orbits import Orbit
 from aerotether.params import load_toml, uniform_tether, validate
 from aerotether.scenarios import Scenario, mars_aerocapture
-from aerotether.simulate import simulate
+from aerotether.simulation import simulate
 from aerotether.sweeps import load_sweep, sweep, sweep_dataset
 from aerotether.system import System
 from aerotether.targeting import target

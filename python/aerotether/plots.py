@@ -24,7 +24,7 @@ What it shows
 
     The quantities are those of :mod:`aerotether.analysis` (SPEC §6); the
     breaking load defaults to the trajectory's ``settings["tension_limit"]``
-    (N), which :func:`aerotether.simulate.simulate` stores.  A vertical
+    (N), which :func:`aerotether.simulation.simulate` stores.  A vertical
     dotted line marks periapsis (the sample of least c.m. radius) when the
     orbit has one.
 

@@ -177,7 +177,7 @@ class Scenario:
     # -- running ----------------------------------------------------------
     def run(self, **overrides):
         """Fly the scenario with :func:`aerotether.simulate`; returns a Trajectory."""
-        from aerotether.simulate import simulate
+        from aerotether.simulation import simulate
 
         sim = dict(self.simulation)
         sim.update(overrides)

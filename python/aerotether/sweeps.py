@@ -558,7 +558,7 @@ class ScenarioRunner:
 def native_batch():
     """The Rust batch integrator when the extension provides one, else None.
 
-    Returns ``aerotether.simulate.simulate_scenarios``: ``batch(scenarios)
+    Returns ``aerotether.simulation.simulate_scenarios``: ``batch(scenarios)
     -> list[Trajectory | Exception]``, each scenario flown as
     ``Scenario.run()`` would (same settings, built-in events), the members
     integrated by ``_core.integrate_batch`` on all cores (rayon, GIL
@@ -568,7 +568,7 @@ def native_batch():
     """
     try:
         from aerotether import _core
-        from aerotether.simulate import simulate_scenarios
+        from aerotether.simulation import simulate_scenarios
     except ImportError:
         return None
     if not hasattr(_core, "integrate_batch"):

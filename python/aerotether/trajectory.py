@@ -137,7 +137,7 @@ class _Analysis:
 
 @dataclass
 class Trajectory:
-    """Result of :func:`aerotether.simulate.simulate` (or loaded from a file).
+    """Result of :func:`aerotether.simulation.simulate` (or loaded from a file).
 
     t : (K,) s.  y : (2n, K), SPEC §3 layout, SI.  params : canonical dict.
     settings : integrator settings (JSON-able).  status : 0 finished,
