@@ -217,7 +217,11 @@ class _Progress:
             return
         try:
             from tqdm.auto import tqdm
-            self.bar = tqdm(total=self.span, unit="s", desc="simulate", leave=True)
+            self.bar = tqdm(
+                total=self.span, desc="simulate", leave=True,
+                bar_format="{desc}: {percentage:3.0f}%|{bar}| t = {n:.1f} of {total:.1f} s "
+                           "[{elapsed} elapsed]",
+            )
             self.pos = 0.0
         except ImportError:
             self.bar = None
