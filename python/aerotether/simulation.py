@@ -249,6 +249,16 @@ class _Progress:
             sys.stderr.write("\n")
 
 
+def _output_grid(t_eval, n_output, t0: float, t1: float):
+    """Output times: ``t_eval`` as given, ``n_output`` equally spaced, or None
+    (every accepted step)."""
+    if t_eval is not None:
+        return np.asarray(t_eval, dtype=float)
+    if n_output is not None:
+        return np.linspace(t0, t1, int(n_output))
+    return None
+
+
 def simulate(
     system: Any,
     y0,
@@ -335,12 +345,7 @@ def simulate(
         counts["nfev"] += 1
         return rhs(t, y)
 
-    if t_eval is not None:
-        grid = np.asarray(t_eval, dtype=float)
-    elif n_output is not None:
-        grid = np.linspace(t0, t1, int(n_output))
-    else:
-        grid = None
+    grid = _output_grid(t_eval, n_output, t0, t1)
     sgn = 1.0 if t1 >= t0 else -1.0
 
     ts, ys = [], []
@@ -644,12 +649,7 @@ def simulate_batch(
         atols = [np.broadcast_to(np.asarray(atol, dtype=float), (2 * n_coords(p),)).tolist()
                  if np.ndim(atol) == 0 or len(atol) == 2 * n_coords(p) else list(atol)
                  for p in params]
-    if t_eval is not None:
-        grid = np.asarray(t_eval, dtype=float)
-    elif n_output is not None:
-        grid = np.linspace(t0, t1, int(n_output))
-    else:
-        grid = None
+    grid = _output_grid(t_eval, n_output, t0, t1)
     results = _core.integrate_batch(
         cores, [v.tolist() for v in y0s], t0, t1, rtol=rtol, atol=atols, max_step=max_step,
         first_step=first_step, stop_on_exit=stop_on_exit, tension_limit=limits,
