@@ -50,7 +50,7 @@ use pyo3::types::{PyDict, PyList};
 use super::system::PySystem;
 use crate::integrate::tether::{self, Member, Run, RunError, TetherEvent};
 use crate::integrate::toy::{Arenstorf, Kepler, ToyEvent, ToyEvents, VanDerPol};
-use crate::integrate::{dot_self, gemm_row, gemv, solve_ivp, Atol, Dop853, OdeRhs, Options, Solution, Status};
+use crate::integrate::{dot_self, gemm_row, solve_ivp, GemvPlan, Atol, Dop853, OdeRhs, Options, Solution, Status};
 use crate::params::Params;
 
 /// `atol` as a float or a sequence of floats.
@@ -459,7 +459,8 @@ fn flat_rows(k: &[Vec<f64>]) -> PyResult<(Vec<f64>, usize)> {
     Ok((k.concat(), n))
 }
 
-/// `sum_j coef[j] k[j]` as the Rust DOP853 computes `np.dot(K[:s].T, coef)`.
+/// `sum_j coef[j] k[j]` as the Rust DOP853 computes `np.dot(K[:s].T, coef)`
+/// (the step loop's compiled kernel, zero coefficients left out).
 #[pyfunction]
 #[pyo3(name = "_numpy_order_gemv")]
 fn numpy_order_gemv(k: Vec<Vec<f64>>, coef: Vec<f64>) -> PyResult<Vec<f64>> {
@@ -467,8 +468,9 @@ fn numpy_order_gemv(k: Vec<Vec<f64>>, coef: Vec<f64>) -> PyResult<Vec<f64>> {
         return Err(PyValueError::new_err("coef: more coefficients than rows of k"));
     }
     let (flat, n) = flat_rows(&k)?;
+    let finite: Vec<bool> = k.iter().map(|r| r.iter().all(|v| v.is_finite())).collect();
     let mut out = vec![0.0; n];
-    gemv(&flat, &coef, n, &mut out);
+    GemvPlan::new(&coef).apply(&flat, n, &finite, &mut out);
     Ok(out)
 }
 

@@ -23,13 +23,18 @@
 //! order numpy's OpenBLAS sums them (`numpy_order`), because the error
 //! estimate amplifies a one-ulp difference in a stage into a visible change
 //! of the next step size; with that, the toy problems take scipy's steps
-//! bit for bit on the reference machine.
+//! bit for bit on the reference machine. The step loop runs each sum as a
+//! [`GemvPlan`] compiled once from the tableau: the same operations per
+//! component with the zero coefficients' terms left out, which is exact
+//! (see `GemvPlan`) and saves 30 of the 104 multiply-adds per component and
+//! step; without hardware FMA in the build each `mul_add` is a library call,
+//! so these sums were most of the integrator's own cost.
 //!
 //! Layout: `k` holds the 16 stage derivatives row by row, `k[s*n..(s+1)*n]`
 //! = K_s; rows 0..13 are the step (row 0 = f(t, y), row 12 = f(t+h, y_new)),
 //! rows 13..16 the extra dense-output stages.
 
-use super::numpy_order::{dot_self, gemm_row, gemv};
+use super::numpy_order::{dot_self, gemm_row, GemvPlan};
 use super::tableau::{A, B, C, D, E3, E5, INTERPOLATOR_POWER, N_STAGES, N_STAGES_EXTENDED};
 use super::{Atol, OdeRhs, Options, SetupError};
 
@@ -103,6 +108,36 @@ pub struct Dop853 {
     err3: Vec<f64>,
     /// `INTERPOLATOR_POWER` rows of `n`: scipy's `F`.
     interp: Vec<f64>,
+    /// Row `s` of `k` holds only finite values (what [`GemvPlan::apply`]
+    /// needs to leave zero coefficients out).
+    k_finite: [bool; N_STAGES_EXTENDED],
+}
+
+/// [`GemvPlan`]s of the tableau's coefficient vectors.
+#[derive(Debug)]
+struct Plans {
+    /// `a[s]`: row `s` of `A`, its first `s` entries (`a[0]` unused).
+    a: Vec<GemvPlan>,
+    b: GemvPlan,
+    e5: GemvPlan,
+    e3: GemvPlan,
+}
+
+impl Plans {
+    /// Built on first use, shared by every solver.
+    fn get() -> &'static Plans {
+        static PLANS: std::sync::OnceLock<Plans> = std::sync::OnceLock::new();
+        PLANS.get_or_init(Plans::new)
+    }
+
+    fn new() -> Self {
+        Plans {
+            a: (0..N_STAGES_EXTENDED).map(|s| GemvPlan::new(&A[s][..s])).collect(),
+            b: GemvPlan::new(&B),
+            e5: GemvPlan::new(&E5),
+            e3: GemvPlan::new(&E3),
+        }
+    }
 }
 
 impl Dop853 {
@@ -136,6 +171,7 @@ impl Dop853 {
             err5: vec![0.0; n],
             err3: vec![0.0; n],
             interp: vec![0.0; INTERPOLATOR_POWER * n],
+            k_finite: [false; N_STAGES_EXTENDED],
         }
     }
 
@@ -264,6 +300,7 @@ impl Dop853 {
     /// `rhs(t, src) -> dst` for two distinct buffers, counting the call.
     fn eval<R: OdeRhs>(&mut self, rhs: &mut R, t: f64, src: Buf, dst: Buf) -> Result<(), R::Error> {
         self.nfev += 1;
+        let dst_kind = dst;
         let n = self.n;
         let (src, dst): (&[f64], &mut [f64]) = match (src, dst) {
             (Buf::Y, Buf::F) => (&self.y, &mut self.f),
@@ -272,7 +309,11 @@ impl Dop853 {
             (Buf::Stage, Buf::Acc) => (&self.y_stage, &mut self.acc),
             _ => unreachable!("unsupported buffer pair"),
         };
-        rhs.rhs(t, src, dst)
+        let r = rhs.rhs(t, src, dst);
+        if let Buf::K(s) = dst_kind {
+            self.k_finite[s] = all_finite(&self.k[s * n..(s + 1) * n]);
+        }
+        r
     }
 
     /// scipy's `select_initial_step(..., order=7, ...)`; `self.f` = f(t0, y0).
@@ -397,14 +438,15 @@ impl Dop853 {
     fn rk_step<R: OdeRhs>(&mut self, rhs: &mut R, t: f64, h: f64) -> Result<(), R::Error> {
         let n = self.n;
         self.k[..n].copy_from_slice(&self.f);
+        self.k_finite[0] = all_finite(&self.f);
         for s in 1..N_STAGES {
-            gemv(&self.k, &A[s][..s], n, &mut self.acc);
+            Plans::get().a[s].apply(&self.k, n, &self.k_finite, &mut self.acc);
             for i in 0..n {
                 self.y_stage[i] = self.y[i] + self.acc[i] * h;
             }
             self.eval(rhs, t + C[s] * h, Buf::Stage, Buf::K(s))?;
         }
-        gemv(&self.k, &B, n, &mut self.acc);
+        Plans::get().b.apply(&self.k, n, &self.k_finite, &mut self.acc);
         for i in 0..n {
             self.y_new[i] = self.y[i] + h * self.acc[i];
         }
@@ -414,8 +456,8 @@ impl Dop853 {
     /// scipy's `DOP853._estimate_error_norm` for the step just computed.
     fn error_norm(&mut self, h: f64) -> f64 {
         let n = self.n;
-        gemv(&self.k, &E5, n, &mut self.err5);
-        gemv(&self.k, &E3, n, &mut self.err3);
+        Plans::get().e5.apply(&self.k, n, &self.k_finite, &mut self.err5);
+        Plans::get().e3.apply(&self.k, n, &self.k_finite, &mut self.err3);
         for i in 0..n {
             let scale = self.atol[i] + np_maximum(self.y[i].abs(), self.y_new[i].abs()) * self.rtol;
             self.err5[i] /= scale;
@@ -471,7 +513,7 @@ impl Dop853 {
         let n = self.n;
         let h = self.h_previous;
         for s in N_STAGES + 1..N_STAGES_EXTENDED {
-            gemv(&self.k, &A[s][..s], n, &mut self.acc);
+            Plans::get().a[s].apply(&self.k, n, &self.k_finite, &mut self.acc);
             for i in 0..n {
                 self.y_stage[i] = self.y_old[i] + self.acc[i] * h;
             }
@@ -553,6 +595,12 @@ enum Buf {
     Stage,
     Acc,
     K(usize),
+}
+
+/// No NaN or infinity in `x` (branch-free, so it vectorizes).
+#[inline]
+fn all_finite(x: &[f64]) -> bool {
+    x.iter().fold(true, |ok, v| ok & v.is_finite())
 }
 
 /// Python's `min(a, b)`: `b` only if `b < a` (so a NaN `b` gives `a`).

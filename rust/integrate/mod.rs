@@ -31,7 +31,8 @@ pub use brent::{brentq, BrentError};
 pub use dop853::{Dop853, Dop853Dense, StepError, StepStatus};
 pub use solve::{solve_ivp, Solution, Status};
 /// The BLAS summation orders, for the bindings' probe (`_core._numpy_order_*`).
-pub(crate) use numpy_order::{dot_self, gemm_row, gemv};
+#[cfg(feature = "python")]
+pub(crate) use numpy_order::{dot_self, gemm_row, GemvPlan};
 
 use std::fmt;
 

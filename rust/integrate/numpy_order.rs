@@ -48,52 +48,192 @@
 //! zeros but fix the block structure.
 
 /// `out[i] = sum_j coef[j] K_j[i]` for the `coef.len()` stage rows of `k`
-/// (row `j` at `k[j*n..(j+1)*n]`), in dgemv_n order.
+/// (row `j` at `k[j*n..(j+1)*n]`), in dgemv_n order. The reference kernel:
+/// the probe's and [`GemvPlan`]'s fallback; the stepper uses a plan.
 pub(crate) fn gemv(k: &[f64], coef: &[f64], n: usize, out: &mut [f64]) {
     let s = coef.len();
     debug_assert!(k.len() >= s * n && out.len() >= n);
-    let x = |j: usize, i: usize| k[j * n + i];
-    if n >= 4 {
-        let main = n - n % 4;
-        for i in 0..main {
-            let mut y = 0.0;
-            let mut j = 0;
-            while j + 4 <= s {
-                let t = coef[j].mul_add(x(j, i), coef[j + 1] * x(j + 1, i));
-                let t = coef[j + 2].mul_add(x(j + 2, i), t);
-                let t = coef[j + 3].mul_add(x(j + 3, i), t);
-                y += t;
-                j += 4;
-            }
-            if s - j >= 2 {
-                y += coef[j].mul_add(x(j, i), coef[j + 1] * x(j + 1, i));
-                j += 2;
-            }
-            if s - j == 1 {
-                y += coef[j] * x(j, i);
-            }
-            out[i] = y;
-        }
-        for i in main..n {
-            out[i] = fma_chain(coef, |j| x(j, i));
-        }
-    } else if n >= 2 {
+    if n >= 2 {
         for i in 0..n {
-            let mut y = 0.0;
-            let mut j = 0;
-            while j + 4 <= s {
-                y += coef[j].mul_add(x(j, i), coef[j + 1] * x(j + 1, i));
-                y += coef[j + 2].mul_add(x(j + 2, i), coef[j + 3] * x(j + 3, i));
-                j += 4;
-            }
-            while j < s {
-                y = coef[j].mul_add(x(j, i), y);
-                j += 1;
-            }
-            out[i] = y;
+            out[i] = gemv_row(k, coef, n, i);
         }
     } else if n == 1 {
-        out[0] = fma_chain(coef, |j| x(j, 0));
+        out[0] = fma_chain(coef, |j| k[j]);
+    }
+}
+
+/// Component `i` (n >= 2) of [`gemv`], by the order table above.
+fn gemv_row(k: &[f64], coef: &[f64], n: usize, i: usize) -> f64 {
+    let s = coef.len();
+    let x = |j: usize| k[j * n + i];
+    if n >= 4 && i < n - n % 4 {
+        let mut y = 0.0;
+        let mut j = 0;
+        while j + 4 <= s {
+            let t = coef[j].mul_add(x(j), coef[j + 1] * x(j + 1));
+            let t = coef[j + 2].mul_add(x(j + 2), t);
+            let t = coef[j + 3].mul_add(x(j + 3), t);
+            y += t;
+            j += 4;
+        }
+        if s - j >= 2 {
+            y += coef[j].mul_add(x(j), coef[j + 1] * x(j + 1));
+            j += 2;
+        }
+        if s - j == 1 {
+            y += coef[j] * x(j);
+        }
+        y
+    } else if n >= 4 {
+        fma_chain(coef, x)
+    } else {
+        let mut y = 0.0;
+        let mut j = 0;
+        while j + 4 <= s {
+            y += coef[j].mul_add(x(j), coef[j + 1] * x(j + 1));
+            y += coef[j + 2].mul_add(x(j + 2), coef[j + 3] * x(j + 3));
+            j += 4;
+        }
+        while j < s {
+            y = coef[j].mul_add(x(j), y);
+            j += 1;
+        }
+        y
+    }
+}
+
+/// One fixed coefficient vector of [`gemv`], compiled once into the kernel
+/// the step loop runs: the same operations on every component, but with
+/// the zero coefficients' terms left out (DOP853's tableau has 30 zeros
+/// among the 104 coefficients of a step) and the rows swept innermost, so
+/// that each term costs one load and one multiply-add.
+///
+/// Why it is bit for bit [`gemv`]: for a finite `x`, a zero coefficient's
+/// term `0·x` is an exact ±0, and adding ±0 (plainly or inside an FMA) to
+/// any non-zero value returns that value unchanged; so a left-out term can
+/// change only the *sign* of a partial sum that is exactly zero, and such a
+/// sign survives to the result only if the result is itself zero (the next
+/// non-zero term absorbs it). Hence: every component that comes out
+/// non-zero is exact, a component that comes out ±0 is recomputed by
+/// [`gemv`]'s own order, and if a left-out column holds a non-finite value
+/// (`0·inf = NaN` would have poisoned the sum) the whole sum falls back to
+/// [`gemv`].
+#[derive(Clone, Debug)]
+pub(crate) struct GemvPlan {
+    coef: Vec<f64>,
+    /// The column blocks of the SIMD rows (`i < n - n%4`), in order, each
+    /// with its non-zero terms in evaluation order: the first a product,
+    /// the others multiply-adds onto it; the block's value is added to `y`.
+    blocks: Vec<Block>,
+    /// The non-zero terms, ascending (the FMA chain of the last `n%4` rows).
+    chain: Vec<(usize, f64)>,
+    /// Columns whose coefficient is zero.
+    zero_cols: Vec<usize>,
+}
+
+#[derive(Clone, Copy, Debug)]
+struct Block {
+    len: usize,
+    j: [usize; 4],
+    c: [f64; 4],
+}
+
+impl GemvPlan {
+    pub(crate) fn new(coef: &[f64]) -> Self {
+        let s = coef.len();
+        let mut blocks = Vec::new();
+        let mut push = |order: &[usize]| {
+            let mut b = Block { len: 0, j: [0; 4], c: [0.0; 4] };
+            for &j in order {
+                if coef[j] != 0.0 {
+                    b.j[b.len] = j;
+                    b.c[b.len] = coef[j];
+                    b.len += 1;
+                }
+            }
+            if b.len > 0 {
+                blocks.push(b);
+            }
+        };
+        // gemv_row's SIMD-row order: t = a1 x1, then a0, a2, a3 by FMA.
+        let mut j = 0;
+        while j + 4 <= s {
+            push(&[j + 1, j, j + 2, j + 3]);
+            j += 4;
+        }
+        if s - j >= 2 {
+            push(&[j + 1, j]);
+            j += 2;
+        }
+        if s - j == 1 {
+            push(&[j]);
+        }
+        GemvPlan {
+            coef: coef.to_vec(),
+            blocks,
+            chain: coef.iter().copied().enumerate().filter(|&(_, c)| c != 0.0).collect(),
+            zero_cols: (0..s).filter(|&j| coef[j] == 0.0).collect(),
+        }
+    }
+
+    /// [`gemv`]`(k, coef, n, out)`, bit for bit. `finite[j]`: row `j` of
+    /// `k` is known to hold only finite values (`false` is always safe).
+    pub(crate) fn apply(&self, k: &[f64], n: usize, finite: &[bool], out: &mut [f64]) {
+        if n < 4 || self.zero_cols.iter().any(|&j| !finite[j]) {
+            return gemv(k, &self.coef, n, out);
+        }
+        let main = n - n % 4;
+        let row = |j: usize| &k[j * n..j * n + main];
+        let out_main = &mut out[..main];
+        out_main.fill(0.0);
+        for b in &self.blocks {
+            let (c0, c1, c2, c3) = (b.c[0], b.c[1], b.c[2], b.c[3]);
+            match b.len {
+                1 => {
+                    for (y, &x0) in out_main.iter_mut().zip(row(b.j[0])) {
+                        *y += c0 * x0;
+                    }
+                }
+                2 => {
+                    for ((y, &x0), &x1) in out_main.iter_mut().zip(row(b.j[0])).zip(row(b.j[1])) {
+                        *y += c1.mul_add(x1, c0 * x0);
+                    }
+                }
+                3 => {
+                    let it = out_main.iter_mut().zip(row(b.j[0])).zip(row(b.j[1])).zip(row(b.j[2]));
+                    for (((y, &x0), &x1), &x2) in it {
+                        *y += c2.mul_add(x2, c1.mul_add(x1, c0 * x0));
+                    }
+                }
+                _ => {
+                    let it = out_main
+                        .iter_mut()
+                        .zip(row(b.j[0]))
+                        .zip(row(b.j[1]))
+                        .zip(row(b.j[2]))
+                        .zip(row(b.j[3]));
+                    for ((((y, &x0), &x1), &x2), &x3) in it {
+                        *y += c3.mul_add(x3, c2.mul_add(x2, c1.mul_add(x1, c0 * x0)));
+                    }
+                }
+            }
+        }
+        for i in main..n {
+            let mut terms = self.chain.iter();
+            let mut y = terms.next().map_or(0.0, |&(j, c)| c * k[j * n + i]);
+            for &(j, c) in terms {
+                y = c.mul_add(k[j * n + i], y);
+            }
+            out[i] = y;
+        }
+        // (a branch-free scan first: it vectorizes, and zeros are rare)
+        if out[..n].iter().fold(false, |any, &v| any | (v == 0.0)) {
+            for i in 0..n {
+                if out[i] == 0.0 {
+                    out[i] = gemv_row(k, &self.coef, n, i);
+                }
+            }
+        }
     }
 }
 
@@ -213,4 +353,61 @@ mod tests {
             assert_eq!(dot_self(&x), x.iter().map(|v| v * v).sum::<f64>(), "ddot n={n}");
         }
     }
+
+    /// The compiled kernel is the reference kernel bit for bit (`to_bits`,
+    /// so signed zeros and NaNs count), on data built to hit its corner
+    /// cases: zero coefficients (the DOP853 tableau's and random ones),
+    /// exact cancellations to ±0, zero and signed-zero stage entries, and
+    /// infinities and NaNs in columns with zero and non-zero coefficients.
+    #[test]
+    fn plan_is_the_reference_kernel_bit_for_bit() {
+        use super::super::tableau::{A, B, E3, E5};
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut rnd = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            seed
+        };
+        let mut coefs: Vec<Vec<f64>> = (1..16).map(|s| A[s][..s].to_vec()).collect();
+        coefs.extend([B.to_vec(), E5.to_vec(), E3.to_vec()]);
+        for s in 1..16 {
+            for _ in 0..4 {
+                coefs.push((0..s).map(|_| [0.0, -0.0, 1.0, -1.0, 0.5, 3.0][(rnd() % 6) as usize]).collect());
+            }
+        }
+        let pick = |r: u64| -> f64 {
+            match r % 16 {
+                0 => 0.0,
+                1 => -0.0,
+                2 => 1.0,
+                3 => -1.0,
+                4 => 2.0,
+                5 => -2.0,
+                _ => (r >> 11) as f64 / (1u64 << 53) as f64 - 0.5,
+            }
+        };
+        for n in [1, 2, 3, 4, 5, 7, 8, 9, 36] {
+            for trial in 0..300 {
+                let mut k: Vec<f64> = (0..16 * n).map(|_| pick(rnd())).collect();
+                if trial % 10 == 0 {
+                    let spot = (rnd() as usize) % k.len();
+                    k[spot] = [f64::INFINITY, f64::NEG_INFINITY, f64::NAN][trial / 10 % 3];
+                }
+                let finite: Vec<bool> = (0..16).map(|j| k[j * n..(j + 1) * n].iter().all(|v| v.is_finite())).collect();
+                for coef in &coefs {
+                    let (mut want, mut got) = (vec![0.0; n], vec![0.0; n]);
+                    gemv(&k, coef, n, &mut want);
+                    GemvPlan::new(coef).apply(&k, n, &finite, &mut got);
+                    for i in 0..n {
+                        assert_eq!(want[i].to_bits(), got[i].to_bits(), "n={n} coef={coef:?} i={i}: {} vs {}", want[i], got[i]);
+                    }
+                    // `false` flags are always allowed
+                    GemvPlan::new(coef).apply(&k, n, &[false; 16], &mut got);
+                    assert_eq!(want.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), got.iter().map(|v| v.to_bits()).collect::<Vec<_>>());
+                }
+            }
+        }
+    }
+
 }
