@@ -230,6 +230,7 @@ fn assemble_into(p: &Params, ws: &mut Workspace, t: f64, y: &[f64], reduced: boo
         let rhod_c = b_rhod + rr.bdot * lc;
         let rhodd0_c = b_rhodd0 + rr.bdd0 * lc;
         let kappa = fr.accel0(&rc, &rhod_c, &rhodd0_c);
+        let e_rod = [(1, wb * lc), (2, e2b * lc), (k0, rr.ax.db[0] * lc), (k0 + 1, rr.ax.db[1] * lc)];
         // conjugates: pc of J_c, p2 of J2
         let mut pc = -kappa * seg.mass;
         let mut p2 = V3::zeros();
@@ -255,6 +256,8 @@ fn assemble_into(p: &Params, ws: &mut Workspace, t: f64, y: &[f64], reduced: boo
         let lam = fr.omd0 + rr.lam_rel + fr.om.cross(&om_b);
         let pang = -(ip * lam + om_b.cross(&(ip * om_b)));
         let wcols = [(1, fr.w), (2, e2), (k0, V3::z()), (k0 + 1, rr.ax.u2)];
+        add_cross(mass, chain, k0, &e_rod, seg.mass);
+        add_sparse(mass, n, &e_rod, &(M3::identity() * seg.mass));
         add_sparse(mass, n, &wcols, &ip);
         add_dense_force(gen, chain, k0, &pc);
         let p2c = p2 + pc * lc;
@@ -267,23 +270,9 @@ fn assemble_into(p: &Params, ws: &mut Workspace, t: f64, y: &[f64], reduced: boo
         gen[k0 + 2] -= springs::tension(seg, x, xd);
         // chain mass-matrix term of the bodies beyond rod i
         beyond -= seg.mass;
-        // Rod i's own c.m. (mass m, E_rod = ℓc J2) and the bodies beyond it
-        // (mass S, Δ = L J2 + b e_x) share the sparse columns
-        // v = [w×b, e2×b, ∂b/∂α1, ∂b/∂α2, b] at [φ1, φ2, α_i1, α_i2, x_i]:
-        //   cross terms with the chain C:  C_jᵀ v_a h_a,  h = (m ℓc + S L, ×4; S)
-        //   own terms:  (v_a·v_b) W_ab,  W = m ℓc² + S L² (a, b < 4), S L, S
-        let vs = [wb, e2b, rr.ax.db[0], rr.ax.db[1], b];
-        let idx = [1, 2, k0, k0 + 1, k0 + 2];
-        let h = seg.mass * lc + beyond * len;
-        let hv = [(1, wb * h), (2, e2b * h), (k0, rr.ax.db[0] * h), (k0 + 1, rr.ax.db[1] * h), (k0 + 2, b * beyond)];
-        add_cross(mass, chain, k0, &hv, 1.0);
-        let w2 = seg.mass * lc * lc + beyond * len * len;
-        for a in 0..5 {
-            for c in 0..=a {
-                let wt = if a < 4 { w2 } else if c < 4 { beyond * len } else { beyond };
-                mass[idx[a] * n + idx[c]] += vs[a].dot(&vs[c]) * wt;
-            }
-        }
+        let delta = [(1, wb * len), (2, e2b * len), (k0, rr.ax.db[0] * len), (k0 + 1, rr.ax.db[1] * len), (k0 + 2, b)];
+        add_cross(mass, chain, k0, &delta, beyond);
+        add_sparse(mass, n, &delta, &(M3::identity() * beyond));
         // generators of the chain coupling (chain_solve): U_i, V_i = S_i U_i + m_i U_i^own
         let u = M3::from_columns(&[rr.ax.db[0] * len, rr.ax.db[1] * len, b]);
         let u_own = M3::from_columns(&[rr.ax.db[0] * lc, rr.ax.db[1] * lc, V3::zeros()]);
