@@ -23,9 +23,8 @@
 //!                              Π += V'_c D'_c⁻¹ V'_cᵀ
 //! ```
 //!
-//! with the border rows carried along in one 3×7 accumulator Ξ (see
-//! [`solve`]); the border is then solved through its 6×6 Schur complement
-//! `A − Bᵀ C⁻¹ B`, and the chain outward with one 3-vector. Cost O(N) (the dense path is O(N³)); the pivots are Schur
+//! then the border is solved through its 6×6 Schur complement
+//! `A − Bᵀ C⁻¹ B`. Cost O(N) (the dense path is O(N³)); the pivots are Schur
 //! complements of the SPD M, hence SPD, and a failing one is reported as a
 //! mass-matrix error like the dense path's.
 
@@ -68,96 +67,87 @@ fn block3(m: &[f64], n: usize, r: usize, c: usize) -> M3 {
     Matrix3::from_fn(|i, j| get(r + i, c + j))
 }
 
-/// Inverse of a symmetric 3×3 (lower triangle read) through its Cholesky
-/// factor, written out; `None` if it is not positive definite (pivot test
-/// as in the dense path: each pivot must exceed 1e-14 of its diagonal entry).
-#[inline]
+/// Inverse of a symmetric 3×3 through its Cholesky factor; `None` if it is
+/// not positive definite (pivot test as in the dense path: each pivot must
+/// exceed 1e-14 of its diagonal entry).
 fn spd_inverse(d: &M3) -> Option<M3> {
-    let (d00, d11, d22) = (d[(0, 0)], d[(1, 1)], d[(2, 2)]);
-    if !(d00 > 0.0 && d11 > 0.0 && d22 > 0.0) || !(d00.is_finite() && d11.is_finite() && d22.is_finite()) {
-        return None;
+    for k in 0..3 {
+        if !(d[(k, k)] > 0.0) || !d[(k, k)].is_finite() {
+            return None;
+        }
     }
-    let l00 = d00.sqrt();
-    let (l10, l20) = (d[(1, 0)] / l00, d[(2, 0)] / l00);
-    let t11 = d11 - l10 * l10;
-    if !(t11 > 1e-14 * d11) {
-        return None;
+    let ch = d.cholesky()?;
+    let l = ch.l();
+    for k in 0..3 {
+        if !(l[(k, k)] * l[(k, k)] > 1e-14 * d[(k, k)]) {
+            return None;
+        }
     }
-    let l11 = t11.sqrt();
-    let l21 = (d[(2, 1)] - l20 * l10) / l11;
-    let t22 = d22 - l20 * l20 - l21 * l21;
-    if !(t22 > 1e-14 * d22) {
-        return None;
-    }
-    let l22 = t22.sqrt();
-    // L⁻¹ (lower), then D⁻¹ = L⁻ᵀ L⁻¹
-    let (i00, i11, i22) = (1.0 / l00, 1.0 / l11, 1.0 / l22);
-    let i10 = -l10 * i00 * i11;
-    let i21 = -l21 * i11 * i22;
-    let i20 = -(l20 * i00 + l21 * i10) * i22;
-    let a00 = i00 * i00 + i10 * i10 + i20 * i20;
-    let a10 = i11 * i10 + i21 * i20;
-    let a20 = i22 * i20;
-    let a11 = i11 * i11 + i21 * i21;
-    let a21 = i22 * i21;
-    let a22 = i22 * i22;
-    Some(Matrix3::new(a00, a10, a20, a10, a11, a21, a20, a21, a22))
+    Some(ch.inverse())
 }
 
 /// Solve `M x = g` in place (`g` <- x). `m`: the row-major n×n lower
-/// triangle of M (n = 6 + 3K); only the border columns (0..6) and the
-/// diagonal chain blocks are read, the off-diagonal chain blocks come from
-/// `cw.gens`, which must hold the generators of the same state. On failure
-/// returns the index of a coordinate whose pivot failed.
-///
-/// From the orbiter inward, with Π = Σ V'D'⁻¹V'ᵀ and Ξ = Σ V'D'⁻¹[B'|g']
-/// over the blocks already eliminated:
-///
-/// ```text
-///   D'_c = D_c − U_cᵀ Π U_c,   V'_c = V_c − Π U_c,   [B'|g']_c = [B|g]_c − U_cᵀ Ξ
-///   Y_c = D'_c⁻¹ [B'|g']_c,    Π += V'_c D'_c⁻¹ V'_cᵀ,  Ξ += V'_c Y_c
-///   [A|g0] −= B'_cᵀ Y_c                                  (border Schur complement)
-/// ```
-///
-/// then x0 from the 6×6 border system and, outward with σ = Σ_{a<c} U_a x_a,
-/// `x_c = Y_c [−x0; 1] − D'_c⁻¹ V'_cᵀ σ`.
+/// triangle of M (n = 6 + 3K); `cw.gens` must hold the generators of the
+/// same state. On failure returns the index of a coordinate whose pivot
+/// failed.
 pub fn solve(m: &[f64], n: usize, cw: &mut ChainWork, g: &mut [f64]) -> Result<(), usize> {
     let k = cw.gens.len();
     debug_assert_eq!(n, BORDER + 3 * k);
     let start = |c: usize| BORDER + 3 * c;
 
-    let mut sch = M6::from_fn(|i, j| if i >= j { m[i * n + j] } else { m[j * n + i] });
-    let mut r0 = V6::from_fn(|i, _| g[i]);
+    // ---- factor C from the outer end: D'_c, V'_c --------------------------
     let mut pi = M3::zeros();
-    let mut xi = R7::zeros();
     for c in (0..k).rev() {
         let s = start(c);
         let (u, v) = cw.gens[c];
-        let mut d = block3(m, n, s, s);
-        let mut r = R7::from_fn(|i, j| if j < BORDER { m[(s + i) * n + j] } else { g[s + i] });
-        let mut vp = v;
-        if c + 1 < k {
+        let (dp, vp) = if c + 1 < k {
             let piu = pi * u;
-            let ut = u.transpose();
-            d -= ut * piu;
-            vp -= piu;
-            r -= ut * xi;
-        }
-        let dinv = spd_inverse(&d).ok_or(s)?;
-        let y = dinv * r;
-        if c > 0 {
-            pi += vp * (dinv * vp.transpose());
-            xi += vp * y;
-        }
-        let bt = r.fixed_columns::<BORDER>(0).transpose();
-        sch -= bt * y.fixed_columns::<BORDER>(0);
-        r0 -= bt * y.column(BORDER);
+            (block3(m, n, s, s) - u.transpose() * piu, v - piu)
+        } else {
+            (block3(m, n, s, s), v)
+        };
+        let dinv = spd_inverse(&dp).ok_or(s)?;
+        pi += vp * dinv * vp.transpose();
         cw.dinv[c] = dinv;
         cw.vp[c] = vp;
-        cw.z[c] = y;
     }
 
-    // ---- border: (A − Σ B'ᵀ D'⁻¹ B') x0 = g0 − Σ B'ᵀ D'⁻¹ g' ---------------
+    // ---- C⁻¹ [B | g_c] by elimination (outer end first), then back ---------
+    let mut rho = R7::zeros();
+    for c in (0..k).rev() {
+        let s = start(c);
+        let mut r = R7::zeros();
+        for i in 0..3 {
+            for j in 0..BORDER {
+                r[(i, j)] = m[(s + i) * n + j];
+            }
+            r[(i, 6)] = g[s + i];
+        }
+        if c + 1 < k {
+            r -= cw.gens[c].0.transpose() * rho;
+        }
+        rho += cw.vp[c] * (cw.dinv[c] * r);
+        cw.z[c] = r; // r'_c
+    }
+    let mut sigma = R7::zeros();
+    for c in 0..k {
+        let zc = cw.dinv[c] * (cw.z[c] - cw.vp[c].transpose() * sigma);
+        if c + 1 < k {
+            sigma += cw.gens[c].0 * zc;
+        }
+        cw.z[c] = zc; // rows of C⁻¹B (cols 0..6) and C⁻¹g_c (col 6)
+    }
+
+    // ---- border: (A − Bᵀ C⁻¹ B) x0 = g0 − Bᵀ C⁻¹ g_c ------------------------
+    let mut sch = M6::from_fn(|i, j| if i >= j { m[i * n + j] } else { m[j * n + i] });
+    let mut r0 = V6::from_fn(|i, _| g[i]);
+    for c in 0..k {
+        let s = start(c);
+        let bc = SMatrix::<f64, 3, 6>::from_fn(|i, j| m[(s + i) * n + j]);
+        let zc = &cw.z[c];
+        sch -= bc.transpose() * zc.fixed_columns::<6>(0);
+        r0 -= bc.transpose() * zc.column(6);
+    }
     let sch = 0.5 * (sch + sch.transpose());
     for i in 0..BORDER {
         if !(sch[(i, i)] > 1e-14 * m[i * n + i]) || !sch[(i, i)].is_finite() {
@@ -165,21 +155,16 @@ pub fn solve(m: &[f64], n: usize, cw: &mut ChainWork, g: &mut [f64]) -> Result<(
         }
     }
     let x0 = sch.cholesky().ok_or(0usize)?.solve(&r0);
-    g[..BORDER].copy_from_slice(x0.as_slice());
-
-    // ---- chain, outward -------------------------------------------------------
-    let mut sigma = nalgebra::Vector3::zeros();
+    for i in 0..BORDER {
+        g[i] = x0[i];
+    }
     for c in 0..k {
         let s = start(c);
-        let y = &cw.z[c];
-        let mut xc = y.column(BORDER) - y.fixed_columns::<BORDER>(0) * x0;
-        if c > 0 {
-            xc -= cw.dinv[c] * (cw.vp[c].transpose() * sigma);
+        let zc = &cw.z[c];
+        let xc = zc.column(6) - zc.fixed_columns::<6>(0) * x0;
+        for i in 0..3 {
+            g[s + i] = xc[i];
         }
-        if c + 1 < k {
-            sigma += cw.gens[c].0 * xc;
-        }
-        g[s..s + 3].copy_from_slice(xc.as_slice());
     }
     Ok(())
 }
