@@ -76,21 +76,11 @@ pub fn add_dense_force(g: &mut [f64], j: &Cols, c: usize, p: &V3) {
 /// last update.
 #[inline]
 pub fn add_cross(mm: &mut [f64], n: usize, cm: &Cols, c: usize, d: &[(usize, V3)], w: f64) {
-    add_cross_within(mm, n, cm, c, d, w, n);
-}
-
-/// [`add_cross`] restricted to the columns `j < lim` of the rows `l >= lim`
-/// (entries (l, j) with l, j >= lim are skipped). With `lim` = the border
-/// size this leaves out the off-diagonal chain blocks, which the O(N) chain
-/// solve never reads (it gets them from the generators U, V).
-#[inline]
-pub fn add_cross_within(mm: &mut [f64], n: usize, cm: &Cols, c: usize, d: &[(usize, V3)], w: f64, lim: usize) {
     let (cx, cy, cz) = (&cm.x[..c], &cm.y[..c], &cm.z[..c]);
     for &(l, ref v) in d {
         let (ax, ay, az) = (w * v.x, w * v.y, w * v.z);
         // j <= l: row l, contiguous
         let hi = l.min(c.saturating_sub(1));
-        let hi = if l >= lim { hi.min(lim.saturating_sub(1)) } else { hi };
         if c > 0 {
             let row = &mut mm[l * n..l * n + hi + 1];
             for j in 0..=hi {
@@ -117,22 +107,6 @@ pub fn add_cross_within(mm: &mut [f64], n: usize, cm: &Cols, c: usize, d: &[(usi
 
 /// Rows whose upper part [`add_cross`] may use as an accumulator.
 pub const FOLD_ROWS: usize = 3;
-
-/// Zero the entries of the lower triangle that the O(N) chain solve reads
-/// (the first `border` columns of every row and the `block`×`block`
-/// diagonal blocks after the border) and the [`FOLD_ROWS`] accumulator rows;
-/// the rest of `mm` is left as it is.
-pub fn clear_reduced(mm: &mut [f64], n: usize, border: usize, block: usize) {
-    let f = FOLD_ROWS.min(n);
-    mm[..f * n].fill(0.0);
-    for k in f..n {
-        mm[k * n..k * n + (k + 1).min(border)].fill(0.0);
-        if k >= border {
-            let s = border + (k - border) / block * block;
-            mm[k * n + s.max(border)..=k * n + k].fill(0.0);
-        }
-    }
-}
 
 /// Move the entries [`add_cross`] accumulated in the upper part of the first
 /// [`FOLD_ROWS`] rows into the lower triangle, and clear them.

@@ -22,7 +22,7 @@ use crate::chain_solve::{self, ChainWork};
 use crate::error::ModelError;
 use crate::forces::{drag, gravity, springs};
 use crate::kinematics::{inertia_p, EndRot, Frame, RodRot, M3, ROD_POINTS, V3};
-use crate::mass_matrix::{add_cross_within, add_dense, add_dense_force, add_sparse, cholesky_in_place, cholesky_solve, clear_reduced, fold_upper, Cols};
+use crate::mass_matrix::{add_cross, add_dense, add_dense_force, add_sparse, cholesky_in_place, cholesky_solve, fold_upper, Cols};
 use crate::params::{EndBody, Params};
 use crate::state::{self, orbiter, rod, state_label};
 
@@ -61,11 +61,8 @@ impl Workspace {
 }
 
 /// From this many rods on, `rhs_into` solves M q̈ = g by the O(N) chain
-/// elimination (`chain_solve`) instead of the dense O(n³) Cholesky. With the
-/// reduced assembly (no off-diagonal chain blocks) it is the cheaper of the
-/// two at every N (callgrind, N = 1: 20.3k vs 21.7k instructions per call
-/// with the full assembly), so every N >= 1 takes it.
-pub const CHAIN_SOLVE_MIN_RODS: usize = 1;
+/// elimination (`chain_solve`) instead of the dense O(n³) Cholesky.
+pub const CHAIN_SOLVE_MIN_RODS: usize = 6;
 
 /// `|cos| < 1e-6` guard threshold (formulation.md §5).
 const COS_MIN: f64 = 1e-6;
@@ -147,29 +144,13 @@ fn end_body_terms(p: &Params, b: &EndBody, fr: &Frame, er: &EndRot, r: &V3, rhod
 
 /// Assemble M (lower triangle, `ws.mass`) and g = Q − h (`ws.gen`) at (t, y).
 pub fn assemble(p: &Params, ws: &mut Workspace, t: f64, y: &[f64]) -> Result<(), ModelError> {
-    assemble_into(p, ws, t, y, false)
-}
-
-/// [`assemble`]; with `reduced` the off-diagonal chain blocks of M (rows and
-/// columns both past the border) are neither cleared nor assembled: the
-/// chain solve reads only the border columns, the diagonal blocks and the
-/// generators `chain_work.gens` (which reproduce those blocks). O(N) work
-/// on M instead of O(N²).
-fn assemble_into(p: &Params, ws: &mut Workspace, t: f64, y: &[f64], reduced: bool) -> Result<(), ModelError> {
     check_state(p, t, y)?;
     let nr = p.n_rods();
     let n = p.n_coords();
     debug_assert_eq!(ws.n, n, "workspace built for another parameter set");
     let (q, qd) = y.split_at(n);
     let Workspace { mass, gen, chain, jt, chain_work, .. } = ws;
-    let lim = if reduced {
-        clear_reduced(mass, n, chain_solve::BORDER, 3);
-        chain_solve::BORDER
-    } else {
-        mass.fill(0.0);
-        n
-    };
-    let add_cross = |mass: &mut [f64], cm: &Cols, c: usize, d: &[(usize, V3)], w: f64| add_cross_within(mass, n, cm, c, d, w, lim);
+    mass.fill(0.0);
     gen.fill(0.0);
     let mu = p.planet.mu;
     let e1 = V3::x();
@@ -257,7 +238,7 @@ fn assemble_into(p: &Params, ws: &mut Workspace, t: f64, y: &[f64], reduced: boo
         let lam = fr.omd0 + rr.lam_rel + fr.om.cross(&om_b);
         let pang = -(ip * lam + om_b.cross(&(ip * om_b)));
         let wcols = [(1, fr.w), (2, e2), (k0, V3::z()), (k0 + 1, rr.ax.u2)];
-        add_cross(mass, chain, k0, &e_rod, seg.mass);
+        add_cross(mass, n, chain, k0, &e_rod, seg.mass);
         add_sparse(mass, n, &e_rod, &(M3::identity() * seg.mass));
         add_sparse(mass, n, &wcols, &ip);
         add_dense_force(gen, chain, k0, &pc);
@@ -272,7 +253,7 @@ fn assemble_into(p: &Params, ws: &mut Workspace, t: f64, y: &[f64], reduced: boo
         // chain mass-matrix term of the bodies beyond rod i
         beyond -= seg.mass;
         let delta = [(1, wb * len), (2, e2b * len), (k0, rr.ax.db[0] * len), (k0 + 1, rr.ax.db[1] * len), (k0 + 2, b)];
-        add_cross(mass, chain, k0, &delta, beyond);
+        add_cross(mass, n, chain, k0, &delta, beyond);
         add_sparse(mass, n, &delta, &(M3::identity() * beyond));
         // generators of the chain coupling (chain_solve): U_i, V_i = S_i U_i + m_i U_i^own
         let u = M3::from_columns(&[rr.ax.db[0] * len, rr.ax.db[1] * len, b]);
@@ -302,7 +283,7 @@ fn assemble_into(p: &Params, ws: &mut Workspace, t: f64, y: &[f64], reduced: boo
     let e_orb = [(1, c1), (2, c2), (io, or.rot.dt[0] * ro), (io + 1, or.rot.dt[1] * ro), (io + 2, or.rot.dt[2] * ro)];
     let (ip, plin, pang, _) = end_body_terms(p, &p.orbiter, &fr, &or, &opos, &o_rhod, &o_rhodd0);
     let wcols = [(1, fr.w), (2, e2), (io, or.u[0]), (io + 1, or.u[1]), (io + 2, or.u[2])];
-    add_cross(mass, chain, io, &e_orb, p.orbiter.mass);
+    add_cross(mass, n, chain, io, &e_orb, p.orbiter.mass);
     let g_o = M3::from_columns(&[or.rot.dt[0] * ro, or.rot.dt[1] * ro, or.rot.dt[2] * ro]);
     chain_work.gens[nr] = (M3::zeros(), g_o * p.orbiter.mass);
     add_sparse(mass, n, &e_orb, &(M3::identity() * p.orbiter.mass));
@@ -324,9 +305,8 @@ pub fn rhs_into(p: &Params, ws: &mut Workspace, t: f64, y: &[f64], dydt: &mut [f
     if dydt.len() != 2 * n {
         return Err(ModelError::Length { what: "dydt", expected: 2 * n, got: dydt.len(), rule: "2n" });
     }
-    let chain = p.n_rods() >= CHAIN_SOLVE_MIN_RODS;
-    assemble_into(p, ws, t, y, chain)?;
-    let solved = if chain {
+    assemble(p, ws, t, y)?;
+    let solved = if p.n_rods() >= CHAIN_SOLVE_MIN_RODS {
         chain_solve::solve(&ws.mass, n, &mut ws.chain_work, &mut ws.gen)
     } else {
         cholesky_in_place(&mut ws.mass, n, &mut ws.diag).map(|_| cholesky_solve(&ws.mass, n, &mut ws.gen))
@@ -536,32 +516,6 @@ mod tests {
                 cholesky_solve(&l, n, &mut x2);
                 let (e1, e2) = (backward_error(&m, n, &x1, &g), backward_error(&m, n, &x2, &g));
                 assert!(e1 < 1e-14 && e2 < 1e-14, "N={nr}: backward errors {e1:e} {e2:e}");
-            }
-        }
-    }
-
-    #[test]
-    fn reduced_assembly_matches_the_full_one_where_the_chain_solve_reads() {
-        // border columns, diagonal chain blocks and g bitwise equal
-        let mut rng = Rng(29);
-        for nr in [1, 3, 7] {
-            let p = all_features(nr);
-            let n = p.n_coords();
-            let y = random_state(&p, &mut rng);
-            let mut ws = Workspace::new(&p);
-            assemble(&p, &mut ws, 0.3, &y).unwrap();
-            let (m, g, gens) = (ws.mass.clone(), ws.gen.clone(), ws.chain_work.gens.clone());
-            ws.mass.fill(f64::NAN);
-            assemble_into(&p, &mut ws, 0.3, &y, true).unwrap();
-            assert_eq!(ws.gen, g);
-            assert_eq!(ws.chain_work.gens, gens);
-            for k in 0..n {
-                for j in 0..=k {
-                    let read = j < chain_solve::BORDER || (j - chain_solve::BORDER) / 3 == (k - chain_solve::BORDER) / 3;
-                    if read {
-                        assert_eq!(ws.mass[k * n + j].to_bits(), m[k * n + j].to_bits(), "N={nr} ({k},{j})");
-                    }
-                }
             }
         }
     }
@@ -878,7 +832,7 @@ mod timing {
     #[test]
     #[ignore]
     fn timing() {
-        for nr in [1, 3, 10, 100] {
+        for nr in [1, 3, 10] {
             let p = all_features(nr);
             let n = p.n_coords();
             let mut y = vec![0.1; 2 * n];
@@ -901,24 +855,5 @@ mod timing {
             }
             eprintln!("N={nr:2} n={n}: rhs_into {:.2} us, assemble {:.2} us", full * 1e6, asm * 1e6);
         }
-    }
-
-    /// Instruction counts: `AT_RODS=3 AT_CALLS=1000 valgrind --tool=callgrind
-    /// <test binary> --ignored --exact rhs::timing::callgrind_loop`; the
-    /// per-call count is the difference of two AT_CALLS values over their difference.
-    #[test]
-    #[ignore]
-    fn callgrind_loop() {
-        let env = |k: &str, d: usize| std::env::var(k).ok().and_then(|v| v.parse().ok()).unwrap_or(d);
-        let p = all_features(env("AT_RODS", 3));
-        let n = p.n_coords();
-        let mut y = vec![0.1; 2 * n];
-        y[0] = 11.0;
-        let mut ws = Workspace::new(&p);
-        let mut f = vec![0.0; 2 * n];
-        for _ in 0..env("AT_CALLS", 1000) {
-            rhs_into(&p, &mut ws, 0.0, std::hint::black_box(&y), &mut f).unwrap();
-        }
-        std::hint::black_box(&f);
     }
 }
