@@ -257,19 +257,7 @@ fn run_dict<'py>(py: Python<'py>, run: Run) -> PyResult<Bound<'py, PyDict>> {
 /// `"start_failed": True`.
 fn failed_dict<'py>(py: Python<'py>, err: &RunError, events: &[TetherEvent], y0: &[f64], t0: f64) -> PyResult<Bound<'py, PyDict>> {
     let n = y0.len();
-    let sol = Solution {
-        n,
-        t: Vec::new(),
-        y: Vec::new(),
-        nfev: 0,
-        njev: 0,
-        n_accepted: 0,
-        n_rejected: 0,
-        status: Status::Failed,
-        message: err.to_string(),
-        t_events: vec![Vec::new(); events.len()],
-        y_events: vec![Vec::new(); events.len()],
-    };
+    let sol = Solution::empty(n, events.len(), Status::Failed, err.to_string());
     let d = run_dict(
         py,
         Run {

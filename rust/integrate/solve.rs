@@ -72,6 +72,23 @@ pub struct Solution {
 }
 
 impl Solution {
+    /// No output yet: n states, `ne` events, the given status and message.
+    pub fn empty(n: usize, ne: usize, status: Status, message: String) -> Self {
+        Solution {
+            n,
+            t: Vec::new(),
+            y: Vec::new(),
+            nfev: 0,
+            njev: 0,
+            n_accepted: 0,
+            n_rejected: 0,
+            status,
+            message,
+            t_events: vec![Vec::new(); ne],
+            y_events: vec![Vec::new(); ne],
+        }
+    }
+
     /// The state at output index `k`.
     pub fn y_at(&self, k: usize) -> &[f64] {
         &self.y[k * self.n..(k + 1) * self.n]
@@ -114,19 +131,7 @@ pub fn solve_ivp<R: OdeRhs, E: Events>(
     let init = solver.reset(rhs, t0, y0, tf, opts)?;
     let n = y0.len();
     let ne = events.len();
-    let mut sol = Solution {
-        n,
-        t: Vec::new(),
-        y: Vec::new(),
-        nfev: 0,
-        njev: 0,
-        n_accepted: 0,
-        n_rejected: 0,
-        status: Status::Finished,
-        message: String::new(),
-        t_events: vec![Vec::new(); ne],
-        y_events: vec![Vec::new(); ne],
-    };
+    let mut sol = Solution::empty(n, ne, Status::Finished, String::new());
     if t_eval.is_none() {
         sol.t.push(t0);
         sol.y.extend_from_slice(y0);
