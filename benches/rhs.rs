@@ -188,7 +188,7 @@ fn bench_size(c: &mut Criterion, nr: usize) {
     grp.bench_function(BenchmarkId::new("chol_solve", nr), |b| {
         b.iter(|| {
             x.copy_from_slice(black_box(&g));
-            cholesky_solve(black_box(&l), n, &mut x);
+            cholesky_solve(black_box(&l), n, &diag, &mut x);
         })
     });
     grp.finish();

@@ -140,8 +140,32 @@ pub fn add_sparse(mm: &mut [f64], n: usize, w: &[(usize, V3)], ip: &M3) {
 /// is a contiguous axpy per row (vectorizes; no reduction chains). On exit
 /// the lower triangle holds L and the strict upper triangle Lᵀ. On failure
 /// returns the index of the failing pivot: a pivot must exceed `1e-14` times
-/// its original diagonal entry (`diag`: scratch of length n).
+/// its original diagonal entry. `diag` (length n) holds the original diagonal
+/// during the factorization and the reciprocal pivots `1 / L_kk` on exit,
+/// for [`cholesky_solve`] (a multiply, not a divide, on its critical path).
+///
+/// The sizes of 1..=8 rods (n = 12..=33) get their own instantiation, with n
+/// a constant: same operations in the same order (bitwise the same factor),
+/// loop bounds known to the compiler.
 pub fn cholesky_in_place(a: &mut [f64], n: usize, diag: &mut [f64]) -> Result<(), usize> {
+    assert!(a.len() >= n * n && diag.len() >= n, "cholesky_in_place: buffers shorter than n");
+    match n {
+        12 => cholesky_sized(a, 12, diag),
+        15 => cholesky_sized(a, 15, diag),
+        18 => cholesky_sized(a, 18, diag),
+        21 => cholesky_sized(a, 21, diag),
+        24 => cholesky_sized(a, 24, diag),
+        27 => cholesky_sized(a, 27, diag),
+        30 => cholesky_sized(a, 30, diag),
+        33 => cholesky_sized(a, 33, diag),
+        _ => cholesky_sized(a, n, diag),
+    }
+}
+
+#[inline(always)]
+fn cholesky_sized(a: &mut [f64], n: usize, diag: &mut [f64]) -> Result<(), usize> {
+    let a = &mut a[..n * n];
+    let diag = &mut diag[..n];
     for k in 0..n {
         diag[k] = a[k * n + k];
     }
@@ -153,6 +177,7 @@ pub fn cholesky_in_place(a: &mut [f64], n: usize, diag: &mut [f64]) -> Result<()
         let lkk = d.sqrt();
         a[k * n + k] = lkk;
         let inv = 1.0 / lkk;
+        diag[k] = inv;
         for i in k + 1..n {
             let v = a[i * n + k] * inv;
             a[i * n + k] = v;
@@ -173,23 +198,48 @@ pub fn cholesky_in_place(a: &mut [f64], n: usize, diag: &mut [f64]) -> Result<()
     Ok(())
 }
 
-/// Solve `L Lᵀ x = b` in place (b <- x) with the factor from [`cholesky_in_place`].
-pub fn cholesky_solve(l: &[f64], n: usize, b: &mut [f64]) {
+/// Solve `L Lᵀ x = b` in place (b <- x) with the factor and the reciprocal
+/// pivots `inv_diag` from [`cholesky_in_place`].
+///
+/// Both sweeps are column (axpy) oriented: once x_k is known it is removed
+/// from every later (forward) or earlier (backward) entry, so the inner
+/// loops are independent updates instead of one long dependency chain. The
+/// forward sweep uses Lᵀ (upper part of row k) and subtracts in the same
+/// order as the dot-product form; the backward sweep uses row k of L.
+pub fn cholesky_solve(l: &[f64], n: usize, inv_diag: &[f64], b: &mut [f64]) {
+    match n {
+        12 => solve_sized(l, 12, inv_diag, b),
+        15 => solve_sized(l, 15, inv_diag, b),
+        18 => solve_sized(l, 18, inv_diag, b),
+        21 => solve_sized(l, 21, inv_diag, b),
+        24 => solve_sized(l, 24, inv_diag, b),
+        27 => solve_sized(l, 27, inv_diag, b),
+        30 => solve_sized(l, 30, inv_diag, b),
+        33 => solve_sized(l, 33, inv_diag, b),
+        _ => solve_sized(l, n, inv_diag, b),
+    }
+}
+
+#[inline(always)]
+fn solve_sized(l: &[f64], n: usize, inv_diag: &[f64], b: &mut [f64]) {
+    let l = &l[..n * n];
+    let inv_diag = &inv_diag[..n];
+    let b = &mut b[..n];
     for k in 0..n {
-        let row = &l[k * n..k * n + k];
-        let mut s = b[k];
-        for i in 0..k {
-            s -= row[i] * b[i];
+        let xk = b[k] * inv_diag[k];
+        b[k] = xk;
+        let col = &l[k * n + k + 1..(k + 1) * n];
+        for (bi, v) in b[k + 1..].iter_mut().zip(col) {
+            *bi -= v * xk;
         }
-        b[k] = s / l[k * n + k];
     }
     for k in (0..n).rev() {
-        let row = &l[k * n + k + 1..(k + 1) * n];
-        let mut s = b[k];
-        for (i, v) in row.iter().enumerate() {
-            s -= v * b[k + 1 + i];
+        let xk = b[k] * inv_diag[k];
+        b[k] = xk;
+        let row = &l[k * n..k * n + k];
+        for (bi, v) in b[..k].iter_mut().zip(row) {
+            *bi -= v * xk;
         }
-        b[k] = s / l[k * n + k];
     }
 }
 
@@ -226,8 +276,9 @@ mod tests {
         let full = a.clone();
         let x: Vec<f64> = (0..n).map(|i| i as f64 - 1.5).collect();
         let mut b: Vec<f64> = (0..n).map(|i| (0..n).map(|j| full[i * n + j] * x[j]).sum()).collect();
-        cholesky_in_place(&mut a, n, &mut vec![0.0; n]).unwrap();
-        cholesky_solve(&a, n, &mut b);
+        let mut inv = vec![0.0; n];
+        cholesky_in_place(&mut a, n, &mut inv).unwrap();
+        cholesky_solve(&a, n, &inv, &mut b);
         for i in 0..n {
             assert!((b[i] - x[i]).abs() < 1e-13);
         }

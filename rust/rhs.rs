@@ -34,7 +34,7 @@ pub struct Workspace {
     pub(crate) mass: Vec<f64>,
     /// n: Q − h, then q̈.
     pub(crate) gen: Vec<f64>,
-    /// n: scratch for the factorization.
+    /// n: scratch for the factorization, then the reciprocal pivots.
     diag: Vec<f64>,
     chain: Cols,
     jt: Cols,
@@ -309,7 +309,7 @@ pub fn rhs_into(p: &Params, ws: &mut Workspace, t: f64, y: &[f64], dydt: &mut [f
     let solved = if p.n_rods() >= CHAIN_SOLVE_MIN_RODS {
         chain_solve::solve(&ws.mass, n, &mut ws.chain_work, &mut ws.gen)
     } else {
-        cholesky_in_place(&mut ws.mass, n, &mut ws.diag).map(|_| cholesky_solve(&ws.mass, n, &mut ws.gen))
+        cholesky_in_place(&mut ws.mass, n, &mut ws.diag).map(|_| cholesky_solve(&ws.mass, n, &ws.diag, &mut ws.gen))
     };
     if let Err(k) = solved {
         return Err(ModelError::MassMatrix { label: state::coord_label(p.n_rods(), k) });
@@ -511,9 +511,10 @@ mod tests {
                 let mut x1 = g.clone();
                 chain_solve::solve(&m, n, &mut ws.chain_work, &mut x1).unwrap();
                 let mut l = m.clone();
-                cholesky_in_place(&mut l, n, &mut vec![0.0; n]).unwrap();
+                let mut inv = vec![0.0; n];
+                cholesky_in_place(&mut l, n, &mut inv).unwrap();
                 let mut x2 = g.clone();
-                cholesky_solve(&l, n, &mut x2);
+                cholesky_solve(&l, n, &inv, &mut x2);
                 let (e1, e2) = (backward_error(&m, n, &x1, &g), backward_error(&m, n, &x2, &g));
                 assert!(e1 < 1e-14 && e2 < 1e-14, "N={nr}: backward errors {e1:e} {e2:e}");
             }
