@@ -27,8 +27,11 @@
 //! [`GemvPlan`] compiled once from the tableau: the same operations per
 //! component with the zero coefficients' terms left out, which is exact
 //! (see `GemvPlan`) and saves 30 of the 104 multiply-adds per component and
-//! step; without hardware FMA in the build each `mul_add` is a library call,
-//! so these sums were most of the integrator's own cost.
+//! step. The baseline x86-64 target has no FMA instruction, so a `mul_add`
+//! would be a library call; the plans (and the error-norm and dense-output
+//! sums) are therefore also compiled with `fma,avx2` and chosen at run time
+//! when the CPU has them, which gives the same bits (a fused multiply-add is
+//! one rounding either way) at a fraction of the cost.
 //!
 //! Layout: `k` holds the 16 stage derivatives row by row, `k[s*n..(s+1)*n]`
 //! = K_s; rows 0..13 are the step (row 0 = f(t, y), row 12 = f(t+h, y_new)),

@@ -179,6 +179,27 @@ impl GemvPlan {
     /// [`gemv`]`(k, coef, n, out)`, bit for bit. `finite[j]`: row `j` of
     /// `k` is known to hold only finite values (`false` is always safe).
     pub(crate) fn apply(&self, k: &[f64], n: usize, finite: &[bool], out: &mut [f64]) {
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("fma") && std::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has the features the function is compiled for.
+            #[allow(unsafe_code)]
+            return unsafe { self.apply_fma(k, n, finite, out) };
+        }
+        self.apply_impl(k, n, finite, out)
+    }
+
+    /// [`apply`](Self::apply) compiled with hardware FMA and AVX2. `mul_add`
+    /// is a fused multiply-add either way (without the feature it is a libm
+    /// call) and Rust never reassociates, so the result is bit for bit the
+    /// same; only the speed differs.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "fma,avx2")]
+    fn apply_fma(&self, k: &[f64], n: usize, finite: &[bool], out: &mut [f64]) {
+        self.apply_impl(k, n, finite, out)
+    }
+
+    #[inline(always)]
+    fn apply_impl(&self, k: &[f64], n: usize, finite: &[bool], out: &mut [f64]) {
         if n < 4 || self.zero_cols.iter().any(|&j| !finite[j]) {
             return gemv(k, &self.coef, n, out);
         }
@@ -240,6 +261,24 @@ impl GemvPlan {
 /// `out[i] = sum_j drow[j] K_j[i]` over all 16 stage rows: one row of
 /// numpy's `np.dot(D, K)`.
 pub(crate) fn gemm_row(k: &[f64], drow: &[f64; 16], n: usize, out: &mut [f64]) {
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("fma") && std::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has the features the function is compiled for.
+        #[allow(unsafe_code)]
+        return unsafe { gemm_row_fma(k, drow, n, out) };
+    }
+    gemm_row_impl(k, drow, n, out)
+}
+
+/// [`gemm_row`] with hardware FMA (bit for bit the same, see `GemvPlan::apply_fma`).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "fma,avx2")]
+fn gemm_row_fma(k: &[f64], drow: &[f64; 16], n: usize, out: &mut [f64]) {
+    gemm_row_impl(k, drow, n, out)
+}
+
+#[inline(always)]
+fn gemm_row_impl(k: &[f64], drow: &[f64; 16], n: usize, out: &mut [f64]) {
     let x = |j: usize, i: usize| k[j * n + i];
     // columns [0, chained) by one FMA chain, the rest by eight accumulators
     let chained = match n {
@@ -272,6 +311,24 @@ pub(crate) fn gemm_row(k: &[f64], drow: &[f64; 16], n: usize, out: &mut [f64]) {
 ///   tail (n - n1 elements): dot = fma(x_i, x_i, dot)
 /// ```
 pub(crate) fn dot_self(x: &[f64]) -> f64 {
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("fma") && std::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has the features the function is compiled for.
+        #[allow(unsafe_code)]
+        return unsafe { dot_self_fma(x) };
+    }
+    dot_self_impl(x)
+}
+
+/// [`dot_self`] with hardware FMA (bit for bit the same, see `GemvPlan::apply_fma`).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "fma,avx2")]
+fn dot_self_fma(x: &[f64]) -> f64 {
+    dot_self_impl(x)
+}
+
+#[inline(always)]
+fn dot_self_impl(x: &[f64]) -> f64 {
     let n = x.len();
     let n1 = n & !15;
     let mut dot = 0.0;
@@ -314,7 +371,7 @@ pub(crate) fn dot_self(x: &[f64]) -> f64 {
     dot
 }
 
-#[inline]
+#[inline(always)]
 fn fma_chain(coef: &[f64], x: impl Fn(usize) -> f64) -> f64 {
     coef.iter().enumerate().fold(0.0, |y, (j, &a)| a.mul_add(x(j), y))
 }
