@@ -134,6 +134,19 @@ pub fn add_sparse(mm: &mut [f64], n: usize, w: &[(usize, V3)], ip: &M3) {
     }
 }
 
+/// `M += m Wᵀ W` for a sparse W given as (column index, vector), indices
+/// increasing; lower triangle. (`add_sparse` with `I = m 1`, without the
+/// 3×3 products.)
+#[inline]
+pub fn add_gram(mm: &mut [f64], n: usize, w: &[(usize, V3)], m: f64) {
+    for (a, &(ia, ref wa)) in w.iter().enumerate() {
+        debug_assert!(a == 0 || w[a - 1].0 < ia, "add_gram: columns must increase");
+        for &(ib, ref wb) in &w[..=a] {
+            mm[ia * n + ib] += m * wa.dot(wb);
+        }
+    }
+}
+
 /// In-place Cholesky `M = L Lᵀ` from the lower triangle of a row-major n×n
 /// matrix. Right-looking: after column k of L is formed it is also stored,
 /// contiguously, in the (unused) upper part of row k, so the trailing update

@@ -22,7 +22,7 @@ use crate::chain_solve::{self, ChainWork};
 use crate::error::ModelError;
 use crate::forces::{drag, gravity, springs};
 use crate::kinematics::{inertia_p, EndRot, Frame, RodRot, M3, ROD_POINTS, V3};
-use crate::mass_matrix::{add_cross, add_dense, add_dense_force, add_sparse, cholesky_in_place, cholesky_solve, fold_upper, Cols};
+use crate::mass_matrix::{add_cross, add_dense, add_dense_force, add_gram, add_sparse, cholesky_in_place, cholesky_solve, fold_upper, Cols};
 use crate::params::{EndBody, Params};
 use crate::state::{self, orbiter, rod, state_label};
 
@@ -204,7 +204,7 @@ pub fn assemble(p: &Params, ws: &mut Workspace, t: f64, y: &[f64]) -> Result<(),
         let yl = seg.length;
         let len = yl + seg.unstretched + x;
         let (wb, e2b) = fr.phi_columns(&b);
-        // J2 (partials of b), sparse
+        // J2 (partials of b, the vectors v below), sparse, increasing columns
         let j2 = [(1, wb), (2, e2b), (k0, rr.ax.db[0]), (k0 + 1, rr.ax.db[1])];
         // c.m. at ℓc = y/2
         let lc = 0.5 * yl;
@@ -212,7 +212,6 @@ pub fn assemble(p: &Params, ws: &mut Workspace, t: f64, y: &[f64]) -> Result<(),
         let rhod_c = b_rhod + rr.bdot * lc;
         let rhodd0_c = b_rhodd0 + rr.bdd0 * lc;
         let kappa = fr.accel0(&rc, &rhod_c, &rhodd0_c);
-        let e_rod = [(1, wb * lc), (2, e2b * lc), (k0, rr.ax.db[0] * lc), (k0 + 1, rr.ax.db[1] * lc)];
         // conjugates: pc of J_c, p2 of J2
         let mut pc = -kappa * seg.mass;
         let mut p2 = V3::zeros();
@@ -238,8 +237,24 @@ pub fn assemble(p: &Params, ws: &mut Workspace, t: f64, y: &[f64]) -> Result<(),
         let lam = fr.omd0 + rr.lam_rel + fr.om.cross(&om_b);
         let pang = -(ip * lam + om_b.cross(&(ip * om_b)));
         let wcols = [(1, fr.w), (2, e2), (k0, V3::z()), (k0 + 1, rr.ax.u2)];
-        add_cross(mass, n, chain, k0, &e_rod, seg.mass);
-        add_sparse(mass, n, &e_rod, &(M3::identity() * seg.mass));
+        // Translation of the rod's own c.m. (J_c = C + E_rod, weight m) and of
+        // the bodies beyond it (J = C + Δ + ..., weight S = their mass): E_rod
+        // and Δ share the columns of b's partials v (E_rod = ℓc v, Δ = L v
+        // plus b in the x_i column), so one cross update and one Gram:
+        //   Cᵀ(m E + S Δ) = Cᵀ[(m ℓc + S L) v | S b],
+        //   m EᵀE + S ΔᵀΔ = (m ℓc² + S L²) vᵀv, S L vᵀb, S bᵀb.
+        beyond -= seg.mass;
+        let w1 = seg.mass * lc + beyond * len;
+        let w2 = seg.mass * lc * lc + beyond * len * len;
+        let cross = [(1, wb * w1), (2, e2b * w1), (k0, rr.ax.db[0] * w1), (k0 + 1, rr.ax.db[1] * w1), (k0 + 2, b * beyond)];
+        add_cross(mass, n, chain, k0, &cross, 1.0);
+        for (a, &(ia, va)) in j2.iter().enumerate() {
+            for &(ic, vc) in &j2[..=a] {
+                mass[ia * n + ic] += w2 * va.dot(&vc);
+            }
+            mass[(k0 + 2) * n + ia] += beyond * len * va.dot(&b);
+        }
+        mass[(k0 + 2) * n + k0 + 2] += beyond * b.dot(&b);
         add_sparse(mass, n, &wcols, &ip);
         add_dense_force(gen, chain, k0, &pc);
         let p2c = p2 + pc * lc;
@@ -250,11 +265,6 @@ pub fn assemble(p: &Params, ws: &mut Workspace, t: f64, y: &[f64]) -> Result<(),
             gen[*j] += w.dot(&pang);
         }
         gen[k0 + 2] -= springs::tension(seg, x, xd);
-        // chain mass-matrix term of the bodies beyond rod i
-        beyond -= seg.mass;
-        let delta = [(1, wb * len), (2, e2b * len), (k0, rr.ax.db[0] * len), (k0 + 1, rr.ax.db[1] * len), (k0 + 2, b)];
-        add_cross(mass, n, chain, k0, &delta, beyond);
-        add_sparse(mass, n, &delta, &(M3::identity() * beyond));
         // generators of the chain coupling (chain_solve): U_i, V_i = S_i U_i + m_i U_i^own
         let u = M3::from_columns(&[rr.ax.db[0] * len, rr.ax.db[1] * len, b]);
         let u_own = M3::from_columns(&[rr.ax.db[0] * lc, rr.ax.db[1] * lc, V3::zeros()]);
@@ -286,7 +296,7 @@ pub fn assemble(p: &Params, ws: &mut Workspace, t: f64, y: &[f64]) -> Result<(),
     add_cross(mass, n, chain, io, &e_orb, p.orbiter.mass);
     let g_o = M3::from_columns(&[or.rot.dt[0] * ro, or.rot.dt[1] * ro, or.rot.dt[2] * ro]);
     chain_work.gens[nr] = (M3::zeros(), g_o * p.orbiter.mass);
-    add_sparse(mass, n, &e_orb, &(M3::identity() * p.orbiter.mass));
+    add_gram(mass, n, &e_orb, p.orbiter.mass);
     add_sparse(mass, n, &wcols, &ip);
     add_dense_force(gen, chain, io, &plin);
     for (j, v) in &e_orb {

@@ -30,24 +30,22 @@ pub fn plate(rho: f64, area: f64, n: &V3, wind: &V3) -> V3 {
 /// Closed forms for `|a y| >= 1`:
 /// `I0 = (1 − E)/a, I1 = (1 − E(1+z))/a², I2 = (2 − E(2+2z+z²))/a³`, z = a y,
 /// E = e^{−z}; for `|z| < 1`, where they cancel catastrophically (a = 0 for
-/// a horizontal rod), the series `I_n = y^{n+1} Σ_k (−z)^k / (k! (n+k+1))`.
+/// a horizontal rod), the series `I_n = y^{n+1} Σ_k (−z)^k / (k! (n+k+1))`,
+/// summed by Horner's rule over k = 0..=19 with the coefficients
+/// `1 / (k! (n+k+1))` tabulated ([`SERIES`]): the first omitted term is below
+/// `1/20! ≈ 4e-19` of the leading one. No division in the loop (the rod
+/// of a near-vertical tether is on this branch whenever its length is below
+/// one scale height, i.e. on every call at Mars with 3 rods or more).
 #[inline]
 pub fn rod_integrals(a: f64, y: f64) -> [f64; 3] {
     let z = a * y;
     if z.abs() < 1.0 {
-        // term_k = (−z)^k / k!; |term_20| < 1/20! ≈ 4e-19
+        let w = -z;
         let (mut s0, mut s1, mut s2) = (0.0, 0.0, 0.0);
-        let mut term = 1.0;
-        let mut k = 0.0;
-        for _ in 0..=20 {
-            s0 += term / (k + 1.0);
-            s1 += term / (k + 2.0);
-            s2 += term / (k + 3.0);
-            k += 1.0;
-            term *= -z / k;
-            if term.abs() < 1e-18 {
-                break;
-            }
+        for c in SERIES.iter().rev() {
+            s0 = s0 * w + c[0];
+            s1 = s1 * w + c[1];
+            s2 = s2 * w + c[2];
         }
         let y2 = y * y;
         [y * s0, y2 * s1, y2 * y * s2]
@@ -56,6 +54,30 @@ pub fn rod_integrals(a: f64, y: f64) -> [f64; 3] {
         let a2 = a * a;
         [(1.0 - e) / a, (1.0 - e * (1.0 + z)) / a2, (2.0 - e * (2.0 + 2.0 * z + z * z)) / (a2 * a)]
     }
+}
+
+/// Terms of the series branch of [`rod_integrals`].
+const SERIES_TERMS: usize = 20;
+
+/// `SERIES[k][n] = 1 / (k! (n + k + 1))`, k = 0..SERIES_TERMS.
+const SERIES: [[f64; 3]; SERIES_TERMS] = series_coefficients();
+
+const fn series_coefficients() -> [[f64; 3]; SERIES_TERMS] {
+    let mut c = [[0.0; 3]; SERIES_TERMS];
+    let mut fact = 1.0; // k!, exact in f64 up to 22!
+    let mut k = 0;
+    while k < SERIES_TERMS {
+        if k > 0 {
+            fact *= k as f64;
+        }
+        let mut n = 0;
+        while n < 3 {
+            c[k][n] = 1.0 / (fact * (n + k + 1) as f64);
+            n += 1;
+        }
+        k += 1;
+    }
+    c
 }
 
 /// Rod drag as two conjugate vectors: `Q_j += F1·J1_j + F2·J2_j`, where J1
