@@ -182,34 +182,70 @@ fn cholesky_sized(a: &mut [f64], n: usize, diag: &mut [f64]) -> Result<(), usize
     for k in 0..n {
         diag[k] = a[k * n + k];
     }
-    for k in 0..n {
-        let d = a[k * n + k];
-        if !(d > 1e-14 * diag[k]) || !d.is_finite() {
-            return Err(k);
-        }
-        let lkk = d.sqrt();
-        a[k * n + k] = lkk;
-        let inv = 1.0 / lkk;
-        diag[k] = inv;
-        for i in k + 1..n {
-            let v = a[i * n + k] * inv;
-            a[i * n + k] = v;
-            a[k * n + i] = v;
-        }
-        let (head, tail) = a.split_at_mut((k + 1) * n);
-        let colk = &head[k * n..(k + 1) * n];
-        for (r, row) in tail.chunks_exact_mut(n).enumerate() {
-            let i = k + 1 + r;
-            let lik = row[k];
-            let dst = &mut row[k + 1..=i];
-            let src = &colk[k + 1..=i];
-            for (x, y) in dst.iter_mut().zip(src) {
-                *x -= lik * y;
+    // Panels of PANEL columns: factor the panel column by column (each column
+    // also updates the panel's later columns), then one fused rank-PANEL
+    // update of the trailing rows. Every entry still receives its updates
+    // one at a time in increasing k, as in the unblocked right-looking loop:
+    // the same operations in the same order, a third of the passes over the
+    // trailing matrix.
+    let mut k0 = 0;
+    while k0 < n {
+        let kb = PANEL.min(n - k0);
+        for k in k0..k0 + kb {
+            let d = a[k * n + k];
+            if !(d > 1e-14 * diag[k]) || !d.is_finite() {
+                return Err(k);
+            }
+            let lkk = d.sqrt();
+            a[k * n + k] = lkk;
+            let inv = 1.0 / lkk;
+            diag[k] = inv;
+            for i in k + 1..n {
+                let v = a[i * n + k] * inv;
+                a[i * n + k] = v;
+                a[k * n + i] = v;
+            }
+            for kk in k + 1..k0 + kb {
+                let lkk_k = a[kk * n + k];
+                for i in kk..n {
+                    a[i * n + kk] -= a[i * n + k] * lkk_k;
+                }
             }
         }
+        let j0 = k0 + kb;
+        if j0 < n {
+            let (head, tail) = a.split_at_mut(j0 * n);
+            if kb == PANEL {
+                let c0 = &head[k0 * n + j0..(k0 + 1) * n];
+                let c1 = &head[(k0 + 1) * n + j0..(k0 + 2) * n];
+                let c2 = &head[(k0 + 2) * n + j0..(k0 + 3) * n];
+                for (r, row) in tail.chunks_exact_mut(n).enumerate() {
+                    let (l0, l1, l2) = (row[k0], row[k0 + 1], row[k0 + 2]);
+                    let m = r + 1;
+                    let it = row[j0..=j0 + r].iter_mut().zip(&c0[..m]).zip(&c1[..m]).zip(&c2[..m]);
+                    for (((x, &y0), &y1), &y2) in it {
+                        *x = ((*x - l0 * y0) - l1 * y1) - l2 * y2;
+                    }
+                }
+            } else {
+                for (r, row) in tail.chunks_exact_mut(n).enumerate() {
+                    for k in k0..j0 {
+                        let lik = row[k];
+                        let src = &head[k * n + j0..k * n + j0 + r + 1];
+                        for (x, y) in row[j0..=j0 + r].iter_mut().zip(src) {
+                            *x -= lik * y;
+                        }
+                    }
+                }
+            }
+        }
+        k0 += kb;
     }
     Ok(())
 }
+
+/// Columns per panel of [`cholesky_in_place`] (n = 9 + 3N is a multiple).
+const PANEL: usize = 3;
 
 /// Solve `L Lᵀ x = b` in place (b <- x) with the factor and the reciprocal
 /// pivots `inv_diag` from [`cholesky_in_place`].
