@@ -113,6 +113,84 @@ impl EndRot {
     }
 }
 
+/// The attitude of an end body as `rhs` needs it: T in closed form and the
+/// rotation axes, no matrix partials. With the 3-2-1 axes u1 = e3, u2, u3
+/// (p components) every partial and rate of T is a cross product:
+///
+/// ```text
+///   ∂T/∂α_a = [u_a]× T,   Ṫ = [ω_rel]× T,   T̈0 = ([λ_rel]× + [ω_rel]×[ω_rel]×) T
+/// ```
+///
+/// (the same values as [`EndRot`]'s matrix products, to rounding), so for a
+/// body-fixed point they are applied to the vector `T r` ([`EndAxes::point`]).
+#[derive(Debug, Clone, Copy)]
+pub struct EndAxes {
+    /// `T = Rz(α1) Ry(α2) Rx(α3)`.
+    pub t: M3,
+    /// Partial angular velocities of the own angles: e3, u2, u3.
+    pub u: [V3; 3],
+    /// `ω_rel`.
+    pub om_rel: V3,
+    /// Component derivative of ω_rel at q̈ = 0.
+    pub lam_rel: V3,
+}
+
+/// A body-fixed point `r(t)` (body components, rate `ṙ`) of an end body,
+/// in p components relative to the body's reference point.
+#[derive(Debug, Clone, Copy)]
+pub struct EndPoint {
+    /// `T r`.
+    pub pos: V3,
+    /// `(∂T/∂α_a) r`, a = 1..3.
+    pub d: [V3; 3],
+    /// Component derivative `Ṫ r + T ṙ`.
+    pub rhod: V3,
+    /// Second component derivative at q̈ = 0: `T̈0 r + 2 Ṫ ṙ`.
+    pub rhodd0: V3,
+}
+
+impl EndAxes {
+    #[inline]
+    pub fn new(a: [f64; 3], ad: [f64; 3]) -> Self {
+        let (s1, c1) = a[0].sin_cos();
+        let (s2, c2) = a[1].sin_cos();
+        let (s3, c3) = a[2].sin_cos();
+        let u2 = V3::new(-s1, c1, 0.0);
+        let u3 = V3::new(c1 * c2, s1 * c2, -s2);
+        let du2_1 = V3::new(-c1, -s1, 0.0);
+        let du3_1 = V3::new(-s1 * c2, c1 * c2, 0.0);
+        let du3_2 = V3::new(-c1 * s2, -s1 * s2, -c2);
+        let (s2s3, s2c3) = (s2 * s3, s2 * c3);
+        let t = M3::new(
+            c1 * c2, c1 * s2s3 - s1 * c3, c1 * s2c3 + s1 * s3,
+            s1 * c2, s1 * s2s3 + c1 * c3, s1 * s2c3 - c1 * s3,
+            -s2, c2 * s3, c2 * c3,
+        );
+        let e3 = V3::z();
+        EndAxes {
+            t,
+            u: [e3, u2, u3],
+            om_rel: e3 * ad[0] + u2 * ad[1] + u3 * ad[2],
+            lam_rel: du2_1 * (ad[0] * ad[1]) + (du3_1 * ad[0] + du3_2 * ad[1]) * ad[2],
+        }
+    }
+
+    /// The point `r` (body components) moving at `rd` in the body.
+    #[inline]
+    pub fn point(&self, r: &V3, rd: &V3) -> EndPoint {
+        let pos = self.t * r;
+        let vel = self.t * rd;
+        let w = &self.om_rel;
+        let wxp = w.cross(&pos);
+        EndPoint {
+            pos,
+            d: [self.u[0].cross(&pos), self.u[1].cross(&pos), self.u[2].cross(&pos)],
+            rhod: wxp + vel,
+            rhodd0: self.lam_rel.cross(&pos) + w.cross(&wxp) + w.cross(&vel) * 2.0,
+        }
+    }
+}
+
 /// A rod's axis with its rates (no twist).
 #[derive(Debug, Clone, Copy)]
 pub struct RodRot {
@@ -232,6 +310,25 @@ mod tests {
         };
         let fd = (f(h) - f(-h)) / (2.0 * h);
         assert!((fd - er.lam_rel).norm() < 1e-9);
+    }
+
+    #[test]
+    fn end_axes_match_the_matrix_partials_of_end_rot() {
+        let a = [0.4, -0.7, 1.1];
+        let ad = [0.3, -0.2, 0.5];
+        let er = EndRot::new(a, ad);
+        let ea = EndAxes::new(a, ad);
+        assert!((ea.t - er.rot.t).abs().max() < 1e-15);
+        assert_eq!(ea.u, er.u);
+        assert!((ea.om_rel - er.om_rel).norm() < 1e-16 && (ea.lam_rel - er.lam_rel).norm() < 1e-16);
+        let (r, rd) = (V3::new(0.3, -0.1, 0.2), V3::new(0.01, 0.02, -0.015));
+        let pt = ea.point(&r, &rd);
+        assert!((pt.pos - er.rot.t * r).norm() < 1e-15);
+        for k in 0..3 {
+            assert!((pt.d[k] - er.rot.dt[k] * r).norm() < 1e-15, "dT/da{k}");
+        }
+        assert!((pt.rhod - (er.tdot * r + er.rot.t * rd)).norm() < 1e-15);
+        assert!((pt.rhodd0 - (er.tdd0 * r + er.tdot * rd * 2.0)).norm() < 1e-15);
     }
 
     #[test]

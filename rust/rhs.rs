@@ -21,7 +21,7 @@ use crate::atmosphere::density_of;
 use crate::chain_solve::{self, ChainWork};
 use crate::error::ModelError;
 use crate::forces::{drag, gravity, springs};
-use crate::kinematics::{inertia_p, EndRot, Frame, RodRot, M3, ROD_POINTS, V3};
+use crate::kinematics::{inertia_p, EndAxes, EndRot, Frame, RodRot, M3, ROD_POINTS, V3};
 use crate::mass_matrix::{add_cross, add_dense, add_dense_force, add_gram, add_sparse, cholesky_in_place, cholesky_solve, fold_upper, Cols};
 use crate::params::{EndBody, Params};
 use crate::state::{self, orbiter, rod, state_label};
@@ -113,10 +113,10 @@ fn angles3(q: &[f64], i: usize) -> [f64; 3] {
 /// Forces on an end body: conjugates of its J (linear) and W (angular),
 /// gravity + sphere + plate − inertia terms; also returns I^p.
 #[inline]
-fn end_body_terms(p: &Params, b: &EndBody, fr: &Frame, er: &EndRot, r: &V3, rhod: &V3, rhodd0: &V3) -> (M3, V3, V3, V3) {
+fn end_body_terms(p: &Params, b: &EndBody, fr: &Frame, er: &EndAxes, r: &V3, rhod: &V3, rhodd0: &V3) -> (M3, V3, V3, V3) {
     let v = fr.velocity(r, rhod);
     let kappa = fr.accel0(r, rhod, rhodd0);
-    let ip = inertia_p(&er.rot.t, &b.inertia);
+    let ip = inertia_p(&er.t, &b.inertia);
     let om_b = fr.om + er.om_rel;
     let lam = fr.omd0 + er.lam_rel + fr.om.cross(&om_b);
     let mut f = gravity::force(p.planet.mu, b.mass, r);
@@ -127,10 +127,10 @@ fn end_body_terms(p: &Params, b: &EndBody, fr: &Frame, er: &EndRot, r: &V3, rhod
             f += drag::sphere(rho, s.cd, s.area, &fr.wind(r, &v));
         }
         if let Some(pl) = &b.plate {
-            let rc = er.rot.t * pl.center;
+            let rc = er.t * pl.center;
             let rcp = r + rc;
             let vcp = v + om_b.cross(&rc);
-            let n = er.rot.t * pl.normal;
+            let n = er.t * pl.normal;
             let fp = drag::plate(density_of(p, rcp.norm()), pl.area, &n, &fr.wind(&rcp, &vcp));
             f += fp;
             tau += rc.cross(&fp);
@@ -159,7 +159,7 @@ pub fn assemble(p: &Params, ws: &mut Workspace, t: f64, y: &[f64]) -> Result<(),
     let atm = p.atmosphere.as_ref();
 
     // ---- probe: R = R_p e1, ρ̇ = Ṙ_p e1, ρ̈0 = 0 ------------------------------
-    let pr = EndRot::new(angles3(q, 3), angles3(qd, 3));
+    let pr = EndAxes::new(angles3(q, 3), angles3(qd, 3));
     let rpos = e1 * q[0];
     let rhod = e1 * qd[0];
     let (c1, c2) = fr.phi_columns(&rpos);
@@ -176,17 +176,16 @@ pub fn assemble(p: &Params, ws: &mut Workspace, t: f64, y: &[f64]) -> Result<(),
     }
 
     // ---- tether foot B1 = P + T_p r_p(t) -----------------------------------
-    let rp = p.probe.attach + p.probe.attach_rate * t;
-    let rpd = p.probe.attach_rate;
-    let mut b_pos = rpos + pr.rot.t * rp;
-    let mut b_rhod = rhod + pr.tdot * rp + pr.rot.t * rpd;
-    let mut b_rhodd0 = pr.tdd0 * rp + pr.tdot * rpd * 2.0;
+    let att = pr.point(&(p.probe.attach + p.probe.attach_rate * t), &p.probe.attach_rate);
+    let mut b_pos = rpos + att.pos;
+    let mut b_rhod = rhod + att.rhod;
+    let mut b_rhodd0 = att.rhodd0;
     let (c1, c2) = fr.phi_columns(&b_pos);
     chain.set(0, e1);
     chain.set(1, c1);
     chain.set(2, c2);
     for a in 0..3 {
-        chain.set(3 + a, pr.rot.dt[a] * rp);
+        chain.set(3 + a, att.d[a]);
     }
     // Every body after the probe has J_b = C_i(b) + E_b, C_i the partials of
     // the chain point B_i and E_b sparse. Σ_b m_b C_i(b)ᵀ C_i(b) is built from
@@ -282,19 +281,18 @@ pub fn assemble(p: &Params, ws: &mut Workspace, t: f64, y: &[f64]) -> Result<(),
 
     // ---- orbiter: O = B_{N+1} + T_o r_o(t) ----------------------------------
     let io = orbiter(nr);
-    let or = EndRot::new(angles3(q, io), angles3(qd, io));
-    let ro = p.orbiter.attach + p.orbiter.attach_rate * t;
-    let rod_ = p.orbiter.attach_rate;
-    let off = or.rot.t * ro;
+    let or = EndAxes::new(angles3(q, io), angles3(qd, io));
+    let att = or.point(&(p.orbiter.attach + p.orbiter.attach_rate * t), &p.orbiter.attach_rate);
+    let off = att.pos;
     let opos = b_pos + off;
-    let o_rhod = b_rhod + or.tdot * ro + or.rot.t * rod_;
-    let o_rhodd0 = b_rhodd0 + or.tdd0 * ro + or.tdot * rod_ * 2.0;
+    let o_rhod = b_rhod + att.rhod;
+    let o_rhodd0 = b_rhodd0 + att.rhodd0;
     let (c1, c2) = fr.phi_columns(&off);
-    let e_orb = [(1, c1), (2, c2), (io, or.rot.dt[0] * ro), (io + 1, or.rot.dt[1] * ro), (io + 2, or.rot.dt[2] * ro)];
+    let e_orb = [(1, c1), (2, c2), (io, att.d[0]), (io + 1, att.d[1]), (io + 2, att.d[2])];
     let (ip, plin, pang, _) = end_body_terms(p, &p.orbiter, &fr, &or, &opos, &o_rhod, &o_rhodd0);
     let wcols = [(1, fr.w), (2, e2), (io, or.u[0]), (io + 1, or.u[1]), (io + 2, or.u[2])];
     add_cross(mass, n, chain, io, &e_orb, p.orbiter.mass);
-    let g_o = M3::from_columns(&[or.rot.dt[0] * ro, or.rot.dt[1] * ro, or.rot.dt[2] * ro]);
+    let g_o = M3::from_columns(&att.d);
     chain_work.gens[nr] = (M3::zeros(), g_o * p.orbiter.mass);
     add_gram(mass, n, &e_orb, p.orbiter.mass);
     add_sparse(mass, n, &wcols, &ip);
