@@ -133,6 +133,8 @@ pub struct EndAxes {
     pub om_rel: V3,
     /// Component derivative of ω_rel at q̈ = 0.
     pub lam_rel: V3,
+    /// cos α2, for the singularity guard.
+    pub cos2: f64,
 }
 
 /// A body-fixed point `r(t)` (body components, rate `ṙ`) of an end body,
@@ -172,6 +174,7 @@ impl EndAxes {
             u: [e3, u2, u3],
             om_rel: e3 * ad[0] + u2 * ad[1] + u3 * ad[2],
             lam_rel: du2_1 * (ad[0] * ad[1]) + (du3_1 * ad[0] + du3_2 * ad[1]) * ad[2],
+            cos2: c2,
         }
     }
 

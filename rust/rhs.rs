@@ -70,6 +70,37 @@ const COS_MIN: f64 = 1e-6;
 /// Guards on (t, y) (formulation.md §5): length, finiteness, R_p > 0, the
 /// coordinate singularities.
 pub fn check_state(p: &Params, t: f64, y: &[f64]) -> Result<(), ModelError> {
+    check_values(p, t, y)?;
+    let nr = p.n_rods();
+    check_cos(y[state::IDX_PHI + 1].cos(), || ModelError::ProbeOverPole { phi2: y[state::IDX_PHI + 1] })?;
+    check_axis(y[state::IDX_AP + 1].cos(), "probe", y[state::IDX_AP + 1])?;
+    for i in 0..nr {
+        let a2 = y[rod(i) + 1];
+        check_cos(a2.cos(), || ModelError::AxisVertical { body: format!("rod {}", i + 1), alpha2: a2 })?;
+    }
+    check_axis(y[orbiter(nr) + 1].cos(), "orbiter", y[orbiter(nr) + 1])
+}
+
+/// The singularity guard on a cosine (|cos| < [`COS_MIN`] is an error).
+#[inline]
+fn check_cos(cos: f64, err: impl FnOnce() -> ModelError) -> Result<(), ModelError> {
+    if cos.abs() < COS_MIN {
+        Err(err())
+    } else {
+        Ok(())
+    }
+}
+
+#[inline]
+fn check_axis(cos2: f64, body: &str, alpha2: f64) -> Result<(), ModelError> {
+    check_cos(cos2, || ModelError::AxisVertical { body: body.into(), alpha2 })
+}
+
+/// The guards of [`check_state`] before the singularities: length,
+/// finiteness, R_p > 0. ([`assemble`] checks the singularities on the
+/// cosines the kinematics computes anyway, in the same order and with the
+/// same messages.)
+fn check_values(p: &Params, t: f64, y: &[f64]) -> Result<(), ModelError> {
     let nr = p.n_rods();
     let n = p.n_coords();
     if y.len() != 2 * n {
@@ -83,24 +114,6 @@ pub fn check_state(p: &Params, t: f64, y: &[f64]) -> Result<(), ModelError> {
     }
     if !(y[state::IDX_R] > 0.0) {
         return Err(ModelError::RadiusNotPositive { value: y[0] });
-    }
-    let phi2 = y[state::IDX_PHI + 1];
-    if phi2.cos().abs() < COS_MIN {
-        return Err(ModelError::ProbeOverPole { phi2 });
-    }
-    let a2 = y[state::IDX_AP + 1];
-    if a2.cos().abs() < COS_MIN {
-        return Err(ModelError::AxisVertical { body: "probe".into(), alpha2: a2 });
-    }
-    for i in 0..nr {
-        let a2 = y[rod(i) + 1];
-        if a2.cos().abs() < COS_MIN {
-            return Err(ModelError::AxisVertical { body: format!("rod {}", i + 1), alpha2: a2 });
-        }
-    }
-    let a2 = y[orbiter(nr) + 1];
-    if a2.cos().abs() < COS_MIN {
-        return Err(ModelError::AxisVertical { body: "orbiter".into(), alpha2: a2 });
     }
     Ok(())
 }
@@ -144,7 +157,7 @@ fn end_body_terms(p: &Params, b: &EndBody, fr: &Frame, er: &EndAxes, r: &V3, rho
 
 /// Assemble M (lower triangle, `ws.mass`) and g = Q − h (`ws.gen`) at (t, y).
 pub fn assemble(p: &Params, ws: &mut Workspace, t: f64, y: &[f64]) -> Result<(), ModelError> {
-    check_state(p, t, y)?;
+    check_values(p, t, y)?;
     let nr = p.n_rods();
     let n = p.n_coords();
     debug_assert_eq!(ws.n, n, "workspace built for another parameter set");
@@ -156,10 +169,12 @@ pub fn assemble(p: &Params, ws: &mut Workspace, t: f64, y: &[f64]) -> Result<(),
     let e1 = V3::x();
     let e2 = V3::y();
     let fr = Frame::new(q[2], qd[1], qd[2], p.planet.rotation_rate);
+    check_cos(fr.w.z, || ModelError::ProbeOverPole { phi2: q[2] })?;
     let atm = p.atmosphere.as_ref();
 
     // ---- probe: R = R_p e1, ρ̇ = Ṙ_p e1, ρ̈0 = 0 ------------------------------
     let pr = EndAxes::new(angles3(q, 3), angles3(qd, 3));
+    check_axis(pr.cos2, "probe", q[4])?;
     let rpos = e1 * q[0];
     let rhod = e1 * qd[0];
     let (c1, c2) = fr.phi_columns(&rpos);
@@ -198,6 +213,7 @@ pub fn assemble(p: &Params, ws: &mut Workspace, t: f64, y: &[f64]) -> Result<(),
     for (i, seg) in p.tether.segments.iter().enumerate() {
         let k0 = rod(i);
         let rr = RodRot::new(q[k0], q[k0 + 1], qd[k0], qd[k0 + 1]);
+        check_cos(rr.ax.cos2, || ModelError::AxisVertical { body: format!("rod {}", i + 1), alpha2: q[k0 + 1] })?;
         let b = rr.ax.b;
         let (x, xd) = (q[k0 + 2], qd[k0 + 2]);
         let yl = seg.length;
@@ -282,6 +298,7 @@ pub fn assemble(p: &Params, ws: &mut Workspace, t: f64, y: &[f64]) -> Result<(),
     // ---- orbiter: O = B_{N+1} + T_o r_o(t) ----------------------------------
     let io = orbiter(nr);
     let or = EndAxes::new(angles3(q, io), angles3(qd, io));
+    check_axis(or.cos2, "orbiter", q[io + 1])?;
     let att = or.point(&(p.orbiter.attach + p.orbiter.attach_rate * t), &p.orbiter.attach_rate);
     let off = att.pos;
     let opos = b_pos + off;
