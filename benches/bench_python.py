@@ -632,7 +632,7 @@ def markdown(res: dict) -> str:
     if all(str(n) in crit or n in crit for n in FIT_SIZES):
         rows = {n: crit.get(n) or crit.get(str(n)) for n in FIT_SIZES}
         for k, label in (("assemble", "assembly of M and Q − h"),
-                         ("cholesky", "Cholesky factor (with the M copy)"),
+                         ("cholesky", "L D Lᵀ factor (with the M copy)"),
                          ("chol_solve", "triangular solves")):
             if all(k in rows[n] for n in FIT_SIZES):
                 pk = fit_exponent(FIT_SIZES, [rows[n][k]["best_sample"] for n in FIT_SIZES])
@@ -713,10 +713,10 @@ def markdown(res: dict) -> str:
           "uniform Mars-like tether with every feature on, random fixed state. Criterion's "
           "estimate / best sample, µs per call.")
         a("")
-        a("The Cholesky column has the copy of M that precedes each factorization "
+        a("The factor column has the copy of M that precedes each factorization "
           "(`copy_m`) subtracted.")
         a("")
-        a("| N | rhs_into | assemble (M and Q − h) | Cholesky factor | triangular solves |")
+        a("| N | rhs_into | assemble (M and Q − h) | L D Lᵀ factor | triangular solves |")
         a("|---|---|---|---|---|")
         for n, row in sorted(crit.items(), key=lambda kv: int(kv[0])):
             def cell(k, row=row):

@@ -8,14 +8,14 @@
 //! state 2n) one criterion group `rhs/N=<N>` with
 //!
 //! * `rhs_into`  — the whole right-hand side `dy/dt = [q̇, q̈]`
-//!   (`aerotether_core::rhs::rhs_into`): assembly + Cholesky + solve;
+//!   (`aerotether_core::rhs::rhs_into`): assembly + factorization + solve;
 //! * `assemble`  — the mass matrix M(q) and the generalized forces g = Q − h
 //!   (`rhs::assemble`, the two are built in one pass up the chain);
-//! * `cholesky`  — the in-place Cholesky factorization of that M
-//!   (`mass_matrix::cholesky_in_place`, on a fresh copy of M each iteration;
+//! * `cholesky`  — the in-place L D Lᵀ factorization of that M
+//!   (`mass_matrix::ldlt_in_place`, on a fresh copy of M each iteration;
 //!   the copy, an n² memcpy, is timed with it and reported alone as `copy_m`);
-//! * `chol_solve` — the two triangular solves `L Lᵀ x = g`
-//!   (`mass_matrix::cholesky_solve`).
+//! * `chol_solve` — the two triangular solves of `L D Lᵀ x = g`
+//!   (`mass_matrix::ldlt_solve`).
 //!
 //! Parameter set: a uniform Mars-like tether (the paper's Table 1: 64.47 kg,
 //! 21.05 km, 1.472 mm, E = 230 GPa, ζ = 0.05 of the fundamental axial mode)
@@ -29,7 +29,7 @@
 use std::hint::black_box;
 use std::time::Duration;
 
-use aerotether_core::mass_matrix::{cholesky_in_place, cholesky_solve, mass_matrix_into};
+use aerotether_core::mass_matrix::{ldlt_in_place, ldlt_solve, mass_matrix_into};
 use aerotether_core::params::{
     Atmosphere, EndBody, Params, Planet, Plate, Segment, Sphere, Tether,
 };
@@ -157,7 +157,7 @@ fn bench_size(c: &mut Criterion, nr: usize) {
     mass_matrix_into(&p, &mut ws, t, &y, &mut m).unwrap();
     let mut l = m.clone();
     let mut diag = vec![0.0; n];
-    cholesky_in_place(&mut l, n, &mut diag).expect("M is positive definite");
+    ldlt_in_place(&mut l, n, &mut diag).expect("M is positive definite");
     let g: Vec<f64> = dydt[n..]
         .iter()
         .enumerate()
@@ -181,14 +181,14 @@ fn bench_size(c: &mut Criterion, nr: usize) {
     grp.bench_function(BenchmarkId::new("cholesky", nr), |b| {
         b.iter(|| {
             a.copy_from_slice(black_box(&m));
-            cholesky_in_place(&mut a, n, &mut diag).unwrap();
+            ldlt_in_place(&mut a, n, &mut diag).unwrap();
         })
     });
     let mut x = g.clone();
     grp.bench_function(BenchmarkId::new("chol_solve", nr), |b| {
         b.iter(|| {
             x.copy_from_slice(black_box(&g));
-            cholesky_solve(black_box(&l), n, &diag, &mut x);
+            ldlt_solve(black_box(&l), n, &diag, &mut x);
         })
     });
     grp.finish();

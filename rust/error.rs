@@ -21,7 +21,7 @@ pub enum ModelError {
     ProbeOverPole { phi2: f64 },
     /// `|cos alpha_k2| < 1e-6` for the named body ("probe", "rod 2", "orbiter").
     AxisVertical { body: String, alpha2: f64 },
-    /// Cholesky factorization of M failed at the given coordinate.
+    /// The L D Lᵀ factorization of M failed (pivot not positive) at the given coordinate.
     MassMatrix { label: String },
     /// The computed derivative has a non-finite entry.
     NonFiniteResult { label: String },
@@ -60,7 +60,7 @@ impl fmt::Display for ModelError {
             ),
             ModelError::MassMatrix { label } => write!(
                 f,
-                "mass matrix is not positive definite (Cholesky failed at {label}); \
+                "mass matrix is not positive definite (its factorization failed at {label}); \
                  check masses, inertias and the state"
             ),
             ModelError::NonFiniteResult { label } => write!(

@@ -1,5 +1,6 @@
 //! The mass matrix `M = Σ_b m_b J_bᵀ J_b + W_bᵀ I^p_b W_b` (formulation.md §2)
-//! and its solve by an in-place dense Cholesky factorization.
+//! and its solve by an in-place dense L D Lᵀ factorization (Cholesky without
+//! the square roots).
 //!
 //! Storage: row-major n×n; the assembly fills the lower triangle only
 //! (`M[k][j]`, j <= k). Partial velocities are held structure-of-arrays
@@ -147,68 +148,58 @@ pub fn add_gram(mm: &mut [f64], n: usize, w: &[(usize, V3)], m: f64) {
     }
 }
 
-/// In-place Cholesky `M = L Lᵀ` from the lower triangle of a row-major n×n
-/// matrix. Right-looking: after column k of L is formed it is also stored,
-/// contiguously, in the (unused) upper part of row k, so the trailing update
-/// is a contiguous axpy per row (vectorizes; no reduction chains). On exit
-/// the lower triangle holds L and the strict upper triangle Lᵀ. On failure
-/// returns the index of the failing pivot: a pivot must exceed `1e-14` times
-/// its original diagonal entry. `diag` (length n) holds the original diagonal
-/// during the factorization and the reciprocal pivots `1 / L_kk` on exit,
-/// for [`cholesky_solve`] (a multiply, not a divide, on its critical path).
-///
-/// The sizes of 1..=8 rods (n = 12..=33) get their own instantiation, with n
-/// a constant: same operations in the same order (bitwise the same factor),
-/// loop bounds known to the compiler.
-pub fn cholesky_in_place(a: &mut [f64], n: usize, diag: &mut [f64]) -> Result<(), usize> {
-    assert!(a.len() >= n * n && diag.len() >= n, "cholesky_in_place: buffers shorter than n");
+/// In-place `M = L D Lᵀ` (L unit lower triangular, D diagonal) from the
+/// lower triangle of a row-major n×n matrix: no square roots, so the chain
+/// of dependent operations from one pivot to the next is a divide, a
+/// multiply and a subtract. On exit the strict lower triangle holds L, the
+/// strict upper part of row k the unscaled column `D_k L_ik` (i > k), and
+/// `inv_d` the reciprocal pivots `1 / D_k`. Panels of [`PANEL`] columns with
+/// a fused trailing update: every entry still receives its updates one at a
+/// time in increasing k, as in the unblocked right-looking loop, with a
+/// third of the passes over the trailing matrix. On failure returns
+/// the index of the failing pivot: a pivot must exceed `1e-14` times its
+/// original diagonal entry.
+pub fn ldlt_in_place(a: &mut [f64], n: usize, inv_d: &mut [f64]) -> Result<(), usize> {
+    assert!(a.len() >= n * n && inv_d.len() >= n, "ldlt_in_place: buffers shorter than n");
     match n {
-        12 => cholesky_sized(a, 12, diag),
-        15 => cholesky_sized(a, 15, diag),
-        18 => cholesky_sized(a, 18, diag),
-        21 => cholesky_sized(a, 21, diag),
-        24 => cholesky_sized(a, 24, diag),
-        27 => cholesky_sized(a, 27, diag),
-        30 => cholesky_sized(a, 30, diag),
-        33 => cholesky_sized(a, 33, diag),
-        _ => cholesky_sized(a, n, diag),
+        12 => ldlt_sized(a, 12, inv_d),
+        15 => ldlt_sized(a, 15, inv_d),
+        18 => ldlt_sized(a, 18, inv_d),
+        21 => ldlt_sized(a, 21, inv_d),
+        24 => ldlt_sized(a, 24, inv_d),
+        27 => ldlt_sized(a, 27, inv_d),
+        30 => ldlt_sized(a, 30, inv_d),
+        33 => ldlt_sized(a, 33, inv_d),
+        _ => ldlt_sized(a, n, inv_d),
     }
 }
 
 #[inline(always)]
-fn cholesky_sized(a: &mut [f64], n: usize, diag: &mut [f64]) -> Result<(), usize> {
+fn ldlt_sized(a: &mut [f64], n: usize, inv_d: &mut [f64]) -> Result<(), usize> {
     let a = &mut a[..n * n];
-    let diag = &mut diag[..n];
+    let inv_d = &mut inv_d[..n];
     for k in 0..n {
-        diag[k] = a[k * n + k];
+        inv_d[k] = a[k * n + k];
     }
-    // Panels of PANEL columns: factor the panel column by column (each column
-    // also updates the panel's later columns), then one fused rank-PANEL
-    // update of the trailing rows. Every entry still receives its updates
-    // one at a time in increasing k, as in the unblocked right-looking loop:
-    // the same operations in the same order, a third of the passes over the
-    // trailing matrix.
     let mut k0 = 0;
     while k0 < n {
         let kb = PANEL.min(n - k0);
         for k in k0..k0 + kb {
             let d = a[k * n + k];
-            if !(d > 1e-14 * diag[k]) || !d.is_finite() {
+            if !(d > 1e-14 * inv_d[k]) || !d.is_finite() {
                 return Err(k);
             }
-            let lkk = d.sqrt();
-            a[k * n + k] = lkk;
-            let inv = 1.0 / lkk;
-            diag[k] = inv;
+            let inv = 1.0 / d;
+            inv_d[k] = inv;
             for i in k + 1..n {
-                let v = a[i * n + k] * inv;
-                a[i * n + k] = v;
-                a[k * n + i] = v;
+                let t = a[i * n + k];
+                a[k * n + i] = t;
+                a[i * n + k] = t * inv;
             }
             for kk in k + 1..k0 + kb {
-                let lkk_k = a[kk * n + k];
+                let t_kk = a[k * n + kk];
                 for i in kk..n {
-                    a[i * n + kk] -= a[i * n + k] * lkk_k;
+                    a[i * n + kk] -= a[i * n + k] * t_kk;
                 }
             }
         }
@@ -244,53 +235,50 @@ fn cholesky_sized(a: &mut [f64], n: usize, diag: &mut [f64]) -> Result<(), usize
     Ok(())
 }
 
-/// Columns per panel of [`cholesky_in_place`] (n = 9 + 3N is a multiple).
-const PANEL: usize = 3;
-
-/// Solve `L Lᵀ x = b` in place (b <- x) with the factor and the reciprocal
-/// pivots `inv_diag` from [`cholesky_in_place`].
-///
-/// Both sweeps are column (axpy) oriented: once x_k is known it is removed
-/// from every later (forward) or earlier (backward) entry, so the inner
-/// loops are independent updates instead of one long dependency chain. The
-/// forward sweep uses Lᵀ (upper part of row k) and subtracts in the same
-/// order as the dot-product form; the backward sweep uses row k of L.
-pub fn cholesky_solve(l: &[f64], n: usize, inv_diag: &[f64], b: &mut [f64]) {
+/// Solve `L D Lᵀ x = b` in place (b <- x) with the factor from
+/// [`ldlt_in_place`]. Forward: `w = D⁻¹ L⁻¹ b` by the unscaled columns (upper
+/// part of row k), `w_k = b_k / D_k`, `b_i −= (D_k L_ik) w_k`; backward:
+/// `Lᵀ x = w` by the rows of L. Both sweeps are axpy-form (independent
+/// updates, no reduction chains).
+pub fn ldlt_solve(f: &[f64], n: usize, inv_d: &[f64], b: &mut [f64]) {
     match n {
-        12 => solve_sized(l, 12, inv_diag, b),
-        15 => solve_sized(l, 15, inv_diag, b),
-        18 => solve_sized(l, 18, inv_diag, b),
-        21 => solve_sized(l, 21, inv_diag, b),
-        24 => solve_sized(l, 24, inv_diag, b),
-        27 => solve_sized(l, 27, inv_diag, b),
-        30 => solve_sized(l, 30, inv_diag, b),
-        33 => solve_sized(l, 33, inv_diag, b),
-        _ => solve_sized(l, n, inv_diag, b),
+        12 => ldlt_solve_sized(f, 12, inv_d, b),
+        15 => ldlt_solve_sized(f, 15, inv_d, b),
+        18 => ldlt_solve_sized(f, 18, inv_d, b),
+        21 => ldlt_solve_sized(f, 21, inv_d, b),
+        24 => ldlt_solve_sized(f, 24, inv_d, b),
+        27 => ldlt_solve_sized(f, 27, inv_d, b),
+        30 => ldlt_solve_sized(f, 30, inv_d, b),
+        33 => ldlt_solve_sized(f, 33, inv_d, b),
+        _ => ldlt_solve_sized(f, n, inv_d, b),
     }
 }
 
 #[inline(always)]
-fn solve_sized(l: &[f64], n: usize, inv_diag: &[f64], b: &mut [f64]) {
-    let l = &l[..n * n];
-    let inv_diag = &inv_diag[..n];
+fn ldlt_solve_sized(f: &[f64], n: usize, inv_d: &[f64], b: &mut [f64]) {
+    let f = &f[..n * n];
+    let inv_d = &inv_d[..n];
     let b = &mut b[..n];
     for k in 0..n {
-        let xk = b[k] * inv_diag[k];
-        b[k] = xk;
-        let col = &l[k * n + k + 1..(k + 1) * n];
-        for (bi, v) in b[k + 1..].iter_mut().zip(col) {
-            *bi -= v * xk;
+        let bk = b[k];
+        let wk = bk * inv_d[k];
+        b[k] = wk;
+        let col = &f[k * n + k + 1..(k + 1) * n];
+        for (bi, t) in b[k + 1..].iter_mut().zip(col) {
+            *bi -= t * wk;
         }
     }
     for k in (0..n).rev() {
-        let xk = b[k] * inv_diag[k];
-        b[k] = xk;
-        let row = &l[k * n..k * n + k];
-        for (bi, v) in b[..k].iter_mut().zip(row) {
-            *bi -= v * xk;
+        let xk = b[k];
+        let row = &f[k * n..k * n + k];
+        for (bi, l) in b[..k].iter_mut().zip(row) {
+            *bi -= l * xk;
         }
     }
 }
+
+/// Columns per panel of [`ldlt_in_place`] (n = 9 + 3N is a multiple).
+const PANEL: usize = 3;
 
 /// The full (symmetric) mass matrix at (t, y), row-major into `out` (n×n).
 pub fn mass_matrix_into(p: &Params, ws: &mut Workspace, t: f64, y: &[f64], out: &mut [f64]) -> Result<(), ModelError> {
@@ -314,7 +302,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn cholesky_solves_a_spd_system() {
+    fn ldlt_solves_a_spd_system() {
         let n = 5;
         let mut a = vec![0.0; n * n];
         for i in 0..n {
@@ -326,67 +314,12 @@ mod tests {
         let x: Vec<f64> = (0..n).map(|i| i as f64 - 1.5).collect();
         let mut b: Vec<f64> = (0..n).map(|i| (0..n).map(|j| full[i * n + j] * x[j]).sum()).collect();
         let mut inv = vec![0.0; n];
-        cholesky_in_place(&mut a, n, &mut inv).unwrap();
-        cholesky_solve(&a, n, &inv, &mut b);
+        ldlt_in_place(&mut a, n, &mut inv).unwrap();
+        ldlt_solve(&a, n, &inv, &mut b);
         for i in 0..n {
             assert!((b[i] - x[i]).abs() < 1e-13);
         }
         let mut s = vec![1.0, 2.0, 2.0, 1.0];
-        assert_eq!(cholesky_in_place(&mut s, 2, &mut [0.0; 2]), Err(1));
-    }
-}
-
-#[cfg(test)]
-mod timing {
-    use super::*;
-    use std::time::Instant;
-
-    fn cholesky_naive(a: &mut [f64], n: usize) {
-        for k in 0..n {
-            let (head, tail) = a.split_at_mut(k * n);
-            let rowk = &mut tail[..n];
-            for j in 0..k {
-                let rowj = &head[j * n..j * n + j + 1];
-                let mut s = rowk[j];
-                for i in 0..j {
-                    s -= rowk[i] * rowj[i];
-                }
-                rowk[j] = s / rowj[j];
-            }
-            let mut d = rowk[k];
-            for i in 0..k {
-                d -= rowk[i] * rowk[i];
-            }
-            rowk[k] = d.sqrt();
-        }
-    }
-
-    #[test]
-    #[ignore]
-    fn timing_cholesky() {
-        let n = 39;
-        let mut a0 = vec![0.0; n * n];
-        for i in 0..n {
-            for j in 0..n {
-                a0[i * n + j] = 1.0 / (1.0 + (i + j) as f64) + if i == j { 2.0 } else { 0.0 };
-            }
-        }
-        let mut a = a0.clone();
-        let (mut t1, mut t2) = (f64::MAX, f64::MAX);
-        for _ in 0..30 {
-            let t0 = Instant::now();
-            for _ in 0..2000 {
-                a.copy_from_slice(&a0);
-                cholesky_naive(std::hint::black_box(&mut a), n);
-            }
-            t1 = t1.min(t0.elapsed().as_secs_f64() / 2000.0);
-            let t0 = Instant::now();
-            for _ in 0..2000 {
-                a.copy_from_slice(&a0);
-                cholesky_in_place(std::hint::black_box(&mut a), n, &mut [0.0; 39]).unwrap();
-            }
-            t2 = t2.min(t0.elapsed().as_secs_f64() / 2000.0);
-        }
-        eprintln!("cholesky n=39: naive {:.2} us, right-looking {:.2} us", t1 * 1e6, t2 * 1e6);
+        assert_eq!(ldlt_in_place(&mut s, 2, &mut [0.0; 2]), Err(1));
     }
 }

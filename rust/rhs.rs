@@ -22,7 +22,7 @@ use crate::chain_solve::{self, ChainWork};
 use crate::error::ModelError;
 use crate::forces::{drag, gravity, springs};
 use crate::kinematics::{inertia_p, EndAxes, EndRot, Frame, RodRot, M3, ROD_POINTS, V3};
-use crate::mass_matrix::{add_cross, add_dense, add_dense_force, add_gram, add_sparse, cholesky_in_place, cholesky_solve, fold_upper, Cols};
+use crate::mass_matrix::{add_cross, add_dense, add_dense_force, add_gram, add_sparse, fold_upper, ldlt_in_place, ldlt_solve, Cols};
 use crate::params::{EndBody, Params};
 use crate::state::{self, orbiter, rod, state_label};
 
@@ -30,7 +30,7 @@ use crate::state::{self, orbiter, rod, state_label};
 #[derive(Debug, Clone)]
 pub struct Workspace {
     n: usize,
-    /// n×n, lower triangle: M, then its Cholesky factor.
+    /// n×n, lower triangle: M, then its L D Lᵀ factor.
     pub(crate) mass: Vec<f64>,
     /// n: Q − h, then q̈.
     pub(crate) gen: Vec<f64>,
@@ -61,7 +61,7 @@ impl Workspace {
 }
 
 /// From this many rods on, `rhs_into` solves M q̈ = g by the O(N) chain
-/// elimination (`chain_solve`) instead of the dense O(n³) Cholesky.
+/// elimination (`chain_solve`) instead of the dense O(n³) L D Lᵀ.
 pub const CHAIN_SOLVE_MIN_RODS: usize = 6;
 
 /// `|cos| < 1e-6` guard threshold (formulation.md §5).
@@ -334,7 +334,7 @@ pub fn rhs_into(p: &Params, ws: &mut Workspace, t: f64, y: &[f64], dydt: &mut [f
     let solved = if p.n_rods() >= CHAIN_SOLVE_MIN_RODS {
         chain_solve::solve(&ws.mass, n, &mut ws.chain_work, &mut ws.gen)
     } else {
-        cholesky_in_place(&mut ws.mass, n, &mut ws.diag).map(|_| cholesky_solve(&ws.mass, n, &ws.diag, &mut ws.gen))
+        ldlt_in_place(&mut ws.mass, n, &mut ws.diag).map(|_| ldlt_solve(&ws.mass, n, &ws.diag, &mut ws.gen))
     };
     if let Err(k) = solved {
         return Err(ModelError::MassMatrix { label: state::coord_label(p.n_rods(), k) });
@@ -505,8 +505,8 @@ mod tests {
     }
 
     #[test]
-    fn chain_solve_matches_the_dense_cholesky() {
-        // The O(N) elimination (chain_solve) and the dense Cholesky solve the
+    fn chain_solve_matches_the_dense_factorization() {
+        // The O(N) elimination (chain_solve) and the dense L D Lᵀ solve the
         // same system: both to a backward error of a few ulps, and the
         // generators U_a, V_c reproduce every off-diagonal chain block of M.
         let mut rng = Rng(11);
@@ -537,9 +537,9 @@ mod tests {
                 chain_solve::solve(&m, n, &mut ws.chain_work, &mut x1).unwrap();
                 let mut l = m.clone();
                 let mut inv = vec![0.0; n];
-                cholesky_in_place(&mut l, n, &mut inv).unwrap();
+                ldlt_in_place(&mut l, n, &mut inv).unwrap();
                 let mut x2 = g.clone();
-                cholesky_solve(&l, n, &inv, &mut x2);
+                ldlt_solve(&l, n, &inv, &mut x2);
                 let (e1, e2) = (backward_error(&m, n, &x1, &g), backward_error(&m, n, &x2, &g));
                 assert!(e1 < 1e-14 && e2 < 1e-14, "N={nr}: backward errors {e1:e} {e2:e}");
             }
