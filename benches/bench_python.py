@@ -364,14 +364,21 @@ def bench_sweep(quick: bool) -> dict:
     print(f"  sweep, scipy + Rust rhs ({n_members} Mars members): workers=1 {dt1:.2f} s "
           f"({n_members / dt1:.2f}/s), all {cores} cores {dtn:.2f} s "
           f"({n_members / dtn:.2f}/s), speed-up {dt1 / dtn:.2f}", flush=True)
-    if has_batch or has_sim_batch:  # sweep(engine="auto") then uses the Rust batch, all cores
+    if has_batch or has_sim_batch:  # the default path: sweep(engine="auto") -> the Rust batch
         try:
-            dta, dfa = timed_sweep(None, "auto")
-            out["sweep_auto"] = {"engine": "auto (Rust batch)", "workers_all_s": dta,
-                                 "traj_per_s_all": n_members / dta,
+            best = {}
+            for w in (1, None):  # workers=1: the batch on one thread; None: every core
+                runs = [timed_sweep(w, "auto") for _ in range(2 if quick else 3)]
+                best[w] = min(r[0] for r in runs)
+                dfa = runs[0][1]
+            dta1, dtan = best[1], best[None]
+            out["sweep_auto"] = {"engine": "auto (Rust batch)", "workers_1_s": dta1,
+                                 "workers_all_s": dtan, "traj_per_s_1": n_members / dta1,
+                                 "traj_per_s_all": n_members / dtan, "speedup": dta1 / dtan,
                                  "outcomes": dfa["outcome"].value_counts().to_dict()}
-            print(f"  sweep, engine=auto (Rust batch): {dta:.2f} s ({n_members / dta:.1f}/s)",
-                  flush=True)
+            print(f"  sweep, engine=auto (Rust batch): workers=1 {dta1:.3f} s "
+                  f"({n_members / dta1:.1f}/s), all {cores} cores {dtan:.3f} s "
+                  f"({n_members / dtan:.1f}/s), speed-up {dta1 / dtan:.2f}", flush=True)
         except Exception as exc:  # noqa: BLE001 - a colleague's work in progress: record it
             out["sweep_auto"] = {"error": f"{type(exc).__name__}: {exc}"}
 
@@ -538,13 +545,16 @@ def targets(res: dict) -> list[tuple[str, str, str, bool | None]]:
                      f"{x:.0f}× ({ref['best']:.1f} s / {nat:.4f} s)",
                      x >= T["native_vs_scipy_ref"]))
     cores = sw["cores"]
-    s = sw["sweep"]
-    rows.append((f"Sweep speed-up, {cores} cores vs 1 (aerotether.sweep, engine {s['engine']})",
-                 f"≥ {T['sweep_speedup_2']}×", f"{s['speedup']:.2f}×",
-                 s["speedup"] >= T["sweep_speedup_2"] if cores >= 2 else None))
-    rows.append(("Mars trajectories / s / core (aerotether.sweep, workers=1)",
-                 f"≥ {T['traj_per_s_core']:.0f}", f"{s['traj_per_s_1']:.2f}",
-                 s["traj_per_s_1"] >= T["traj_per_s_core"]))
+    sa = sw.get("sweep_auto")
+    if sa and "error" not in sa:  # the default sweep path (the Rust batch)
+        rows.append((f"Sweep speed-up, {cores} cores vs 1 (aerotether.sweep, default engine)",
+                     f"≥ {T['sweep_speedup_2']}×", f"{sa['speedup']:.2f}×",
+                     sa["speedup"] >= T["sweep_speedup_2"] if cores >= 2 else None))
+        rows.append(("Mars trajectories / s / core (aerotether.sweep, workers=1)",
+                     f"≥ {T['traj_per_s_core']:.0f}", f"{sa['traj_per_s_1']:.1f}",
+                     sa["traj_per_s_1"] >= T["traj_per_s_core"]))
+    else:
+        rows.append(("aerotether.sweep, default engine (Rust batch)", "", "not measured", None))
     nv = sw["native"]
     rows.append((f"Sweep speed-up, {cores} threads vs 1 (Rust-native)",
                  f"≥ {T['sweep_speedup_2']}×", f"{nv['speedup']:.2f}×",
@@ -683,22 +693,26 @@ def markdown(res: dict) -> str:
     a("")
     a("| path | 1 core (s) | all cores (s) | traj/s, 1 core | traj/s, all | speed-up |")
     a("|---|---|---|---|---|---|")
-    s = sw["sweep"]
-    a(f"| `aerotether.sweep`, {s['engine']}, workers=1 vs default | {s['workers_1_s']:.2f} | "
-      f"{s['workers_all_s']:.2f} | {s['traj_per_s_1']:.2f} | {s['traj_per_s_all']:.2f} | "
-      f"{s['speedup']:.2f}× |")
     sa = sw.get("sweep_auto")
     if sa and "error" not in sa:
-        a(f"| `aerotether.sweep`, engine={sa['engine']} (uses every core itself) | — | "
-          f"{sa['workers_all_s']:.2f} | — | {sa['traj_per_s_all']:.2f} | — |")
+        a(f"| `aerotether.sweep`, default engine = {sa['engine']}, workers=1 vs default | "
+          f"{sa['workers_1_s']:.3f} | {sa['workers_all_s']:.3f} | {sa['traj_per_s_1']:.1f} | "
+          f"{sa['traj_per_s_all']:.1f} | {sa['speedup']:.2f}× |")
     elif sa:
         a(f"| `aerotether.sweep`, engine=auto (Rust batch) | failed: {sa['error']} | | | | |")
+    s = sw["sweep"]
+    a(f"| `aerotether.sweep`, engine=\"scipy\" ({s['engine']} in worker processes), workers=1 "
+      f"vs default | {s['workers_1_s']:.2f} | {s['workers_all_s']:.2f} | "
+      f"{s['traj_per_s_1']:.2f} | {s['traj_per_s_all']:.2f} | {s['speedup']:.2f}× |")
     nv = sw["native"]
     a(f"| Rust-native, {nv['how']} | {nv['threads_1_s']:.3f} | {nv['threads_all_s']:.3f} | "
       f"{nv['traj_per_s_1']:.1f} | {nv['traj_per_s_all']:.1f} | {nv['speedup']:.2f}× |")
     a("")
-    a("The sweep wall times include starting the worker processes and measuring each "
-      "trajectory (`aerotether.sweeps.measure`); the Rust-native rows are integration only.")
+    a("The `aerotether.sweep` wall times include planning, measuring each trajectory "
+      "(`aerotether.sweeps.measure`) and, for the scipy engine, starting the worker "
+      "processes; the Rust-native row is integration only. The scipy-engine row is for "
+      "comparison: each of its trajectories pays scipy's per-step Python work, so it cannot "
+      "approach the targets and is not one of the targets rows.")
     a("")
     crit = res.get("criterion")
     a("## 5. Rust kernels (criterion)")

@@ -352,18 +352,27 @@ def test_sweep_rows_equal_whichever_engine(monkeypatch):
     calls = []
     real = sweeps.native_batch
 
+    threads = []
+
     def counting():
         fn = real()
 
-        def batch(scs):
+        def batch(scs, n_threads=None):
             calls.append(len(scs))
-            return fn(scs)
+            threads.append(n_threads)
+            return fn(scs, n_threads=n_threads)
 
         return batch
 
     monkeypatch.setattr(sweeps, "native_batch", counting)
     auto = sweeps.sweep(base, grid=GRID, progress=False)
     assert sum(calls) == 4  # every member went through the batch
+    assert set(threads) == {None}  # default: the batch uses every core
+    k = len(threads)
+    one = sweeps.sweep(base, grid=GRID, progress=False, workers=1)
+    assert sum(calls) == 8 and set(threads[k:]) == {1}  # workers=1: the batch on one thread
+    cols = [c for c in auto.columns if c != "run_time"]
+    assert one[cols].equals(auto[cols])  # same members, same results, bit for bit
     monkeypatch.setattr(sweeps, "native_batch", real)
     rust = sweeps.sweep(base, grid=GRID, progress=False, engine="rust", workers=1)
     scipy_ = sweeps.sweep(base, grid=GRID, progress=False, engine="scipy", workers=1)

@@ -623,6 +623,7 @@ class Chunk:
     members: tuple  # ((member id, {path: value}), ...)
     runner: Any = None  # None: ScenarioRunner(engine)
     engine: str = "auto"
+    threads: Any = None  # Rust batch threads (None: all cores of the machine running it)
 
 
 def run_member(base: Mapping, mid: int, overrides: Mapping, runner: Callable) -> dict:
@@ -666,7 +667,7 @@ def _run_chunk_native(chunk: Chunk, batch) -> list[dict]:
         except Exception as exc:  # noqa: BLE001
             rows[mid] = _error_row(mid, ov, exc, t0)
     try:
-        results = list(batch([s for _, _, s in scns]))
+        results = list(batch([s for _, _, s in scns], n_threads=chunk.threads))
         if len(results) != len(scns):
             raise RuntimeError(f"batch returned {len(results)} results for {len(scns)} members")
     except Exception:  # noqa: BLE001 - the whole call failed: per member instead
@@ -922,17 +923,19 @@ def sweep_dataset(df, grid: Mapping[str, Sequence] | None = None):
 # ---------------------------------------------------------------------------
 
 
-def _chunks(plan: SweepPlan, todo: list[int], size: int, runner, engine) -> list[Chunk]:
+def _chunks(plan: SweepPlan, todo: list[int], size: int, runner, engine,
+            threads=None) -> list[Chunk]:
     out = []
     for i in range(0, len(todo), size):
         ids = todo[i:i + size]
         out.append(Chunk(base=plan.base, members=tuple((m, plan.members[m]) for m in ids),
-                         runner=runner, engine=engine))
+                         runner=runner, engine=engine, threads=threads))
     return out
 
 
 def _singletons(chunk: Chunk) -> list[Chunk]:
-    return [Chunk(chunk.base, (m,), chunk.runner, chunk.engine) for m in chunk.members]
+    return [Chunk(chunk.base, (m,), chunk.runner, chunk.engine, chunk.threads)
+            for m in chunk.members]
 
 
 def _broken_rows(chunk: Chunk, exc: BaseException) -> list[dict]:
@@ -1055,7 +1058,9 @@ def sweep(base, grid=None, samples=None, *, n_samples=None, seed=None, checkpoin
     executor : concurrent.futures.Executor, optional
         Run chunks on it (you own its lifetime).
     workers : int, optional
-        Local processes (default: all cores); 1 runs in this process.
+        Local processes (default: all cores); 1 runs in this process.  With
+        the Rust batch integrator (``engine="auto"``/``"native"``) the
+        members run in this process on ``workers`` threads instead.
     chunk_size : int, optional
         Members per task (default: ~4 tasks per worker, at most 16 members).
     progress : bool
@@ -1095,7 +1100,9 @@ def sweep(base, grid=None, samples=None, *, n_samples=None, seed=None, checkpoin
     chunk_size = int(chunk_size)
     if chunk_size < 1:
         raise ModelError(f"chunk_size: {chunk_size}; give a whole number >= 1")
-    chunks = _chunks(plan, todo, chunk_size, runner, engine)
+    # workers=k on this machine also bounds the Rust batch's threads
+    threads = int(workers) if workers and client is None and executor is None else None
+    chunks = _chunks(plan, todo, chunk_size, runner, engine, threads)
 
     bar = _Progress(len(plan), len(plan) - len(todo), progress and bool(todo))
 
