@@ -71,45 +71,43 @@ pub fn add_dense_force(g: &mut [f64], j: &Cols, c: usize, p: &V3) {
     }
 }
 
-/// `M += w (Cᵀ Δ + Δᵀ C)` (lower triangle) for dense C (columns `< c`) and
-/// sparse Δ given as (column index, vector): the cross terms of
-/// `(C + Δ)ᵀ (C + Δ)`. O(c) per sparse column. Call [`fold_upper`] after the
-/// last update.
+/// `M += w (Cᵀ Δ + Δᵀ C)` (lower triangle): the cross terms of
+/// `(C + Δ)ᵀ (C + Δ)` for dense C (columns `< c`) and the sparse Δ every body
+/// after the probe has: columns 1, 2 (the φ columns) and c, c+1, c+2 (the
+/// body's own block, right after the chain columns), given in that order in
+/// `d`. One pass over the chain columns updates all five rows. Entries
+/// (j, l) with j > l of the φ columns l = 1, 2 are accumulated transposed in
+/// the (otherwise empty) upper part of row l, which is contiguous;
+/// [`fold_upper`] moves them down after the last update. O(c).
 #[inline]
-pub fn add_cross(mm: &mut [f64], n: usize, cm: &Cols, c: usize, d: &[(usize, V3)], w: f64) {
+pub fn add_cross_chain(mm: &mut [f64], n: usize, cm: &Cols, c: usize, d: &[V3; 5], w: f64) {
+    assert!(c >= FOLD_ROWS && c + 3 <= n && mm.len() >= n * n, "add_cross_chain: bad block {c} of {n}");
+    let [p1, p2, b0, b1, b2] = d.map(|v| (w * v.x, w * v.y, w * v.z));
     let (cx, cy, cz) = (&cm.x[..c], &cm.y[..c], &cm.z[..c]);
-    for &(l, ref v) in d {
-        let (ax, ay, az) = (w * v.x, w * v.y, w * v.z);
-        // j <= l: row l, contiguous
-        let hi = l.min(c.saturating_sub(1));
-        if c > 0 {
-            let row = &mut mm[l * n..l * n + hi + 1];
-            for j in 0..=hi {
-                row[j] += ax * cx[j] + ay * cy[j] + az * cz[j];
-            }
-            if l < c {
-                // the diagonal gets C_l·Δ_l twice
-                mm[l * n + l] += ax * cx[l] + ay * cy[l] + az * cz[l];
-            }
-        }
-        // j > l: entries (j, l) of the lower triangle, accumulated transposed in
-        // the (otherwise empty) upper part of row l, which is contiguous;
-        // [`fold_upper`] moves them down. Only the φ columns (l < 3) get here.
-        debug_assert!(l < FOLD_ROWS || l + 1 >= c);
-        if l + 1 < c {
-            let row = &mut mm[l * n + l + 1..l * n + c];
-            let (cx, cy, cz) = (&cx[l + 1..], &cy[l + 1..], &cz[l + 1..]);
-            for j in 0..row.len() {
-                row[j] += ax * cx[j] + ay * cy[j] + az * cz[j];
-            }
-        }
+    let (top, rest) = mm.split_at_mut(c * n);
+    let (r1, r2) = top[n..3 * n].split_at_mut(n);
+    let (r1, r2) = (&mut r1[..c], &mut r2[..c]);
+    let (s0, tail) = rest.split_at_mut(n);
+    let (s1, s2) = tail.split_at_mut(n);
+    let (s0, s1, s2) = (&mut s0[..c], &mut s1[..c], &mut s2[..c]);
+    let dot = |a: (f64, f64, f64), x: f64, y: f64, z: f64| a.0 * x + a.1 * y + a.2 * z;
+    for j in 0..c {
+        let (x, y, z) = (cx[j], cy[j], cz[j]);
+        r1[j] += dot(p1, x, y, z);
+        r2[j] += dot(p2, x, y, z);
+        s0[j] += dot(b0, x, y, z);
+        s1[j] += dot(b1, x, y, z);
+        s2[j] += dot(b2, x, y, z);
     }
+    // the diagonal entries get C_l·Δ_l twice
+    r1[1] += dot(p1, cx[1], cy[1], cz[1]);
+    r2[2] += dot(p2, cx[2], cy[2], cz[2]);
 }
 
-/// Rows whose upper part [`add_cross`] may use as an accumulator.
+/// Rows whose upper part [`add_cross_chain`] may use as an accumulator.
 pub const FOLD_ROWS: usize = 3;
 
-/// Move the entries [`add_cross`] accumulated in the upper part of the first
+/// Move the entries [`add_cross_chain`] accumulated in the upper part of the first
 /// [`FOLD_ROWS`] rows into the lower triangle, and clear them.
 pub fn fold_upper(mm: &mut [f64], n: usize) {
     for l in 0..FOLD_ROWS.min(n) {
@@ -300,6 +298,41 @@ pub fn mass_matrix_into(p: &Params, ws: &mut Workspace, t: f64, y: &[f64], out: 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn add_cross_chain_is_the_cross_term_of_the_gram_matrix() {
+        // M += w (CᵀΔ + ΔᵀC) computed densely, against the sparse pass + fold
+        let (n, c) = (12, 6);
+        let mut cm = Cols::new(n);
+        let v = |k: usize| V3::new((k as f64 * 0.7).sin(), (k as f64 * 1.3).cos(), 0.1 * k as f64 - 0.4);
+        for j in 0..c {
+            cm.set(j, v(j));
+        }
+        let d = [v(20), v(21), v(22), v(23), v(24)];
+        let cols = [1, 2, c, c + 1, c + 2];
+        let w = 1.7;
+        let mut got = vec![0.0; n * n];
+        add_cross_chain(&mut got, n, &cm, c, &d, w);
+        fold_upper(&mut got, n);
+        let col = |k: usize, delta: bool| -> V3 {
+            if delta {
+                cols.iter().position(|&l| l == k).map_or(V3::zeros(), |i| d[i])
+            } else if k < c {
+                cm.get(k)
+            } else {
+                V3::zeros()
+            }
+        };
+        for k in 0..n {
+            for j in 0..=k {
+                let want = w * (col(k, false).dot(&col(j, true)) + col(k, true).dot(&col(j, false)));
+                assert!((got[k * n + j] - want).abs() < 1e-14, "({k},{j}): {} vs {want}", got[k * n + j]);
+            }
+            for j in k + 1..n {
+                assert_eq!(got[k * n + j], 0.0, "upper ({k},{j}) left behind");
+            }
+        }
+    }
 
     #[test]
     fn ldlt_solves_a_spd_system() {

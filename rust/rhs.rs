@@ -22,7 +22,7 @@ use crate::chain_solve::{self, ChainWork};
 use crate::error::ModelError;
 use crate::forces::{drag, gravity, springs};
 use crate::kinematics::{inertia_p, EndAxes, EndRot, Frame, RodRot, M3, ROD_POINTS, V3};
-use crate::mass_matrix::{add_cross, add_dense, add_dense_force, add_gram, add_sparse, fold_upper, ldlt_in_place, ldlt_solve, Cols};
+use crate::mass_matrix::{add_cross_chain, add_dense, add_dense_force, add_gram, add_sparse, fold_upper, ldlt_in_place, ldlt_solve, Cols};
 use crate::params::{EndBody, Params};
 use crate::state::{self, orbiter, rod, state_label};
 
@@ -261,8 +261,8 @@ pub fn assemble(p: &Params, ws: &mut Workspace, t: f64, y: &[f64]) -> Result<(),
         beyond -= seg.mass;
         let w1 = seg.mass * lc + beyond * len;
         let w2 = seg.mass * lc * lc + beyond * len * len;
-        let cross = [(1, wb * w1), (2, e2b * w1), (k0, rr.ax.db[0] * w1), (k0 + 1, rr.ax.db[1] * w1), (k0 + 2, b * beyond)];
-        add_cross(mass, n, chain, k0, &cross, 1.0);
+        let cross = [wb * w1, e2b * w1, rr.ax.db[0] * w1, rr.ax.db[1] * w1, b * beyond];
+        add_cross_chain(mass, n, chain, k0, &cross, 1.0);
         for (a, &(ia, va)) in j2.iter().enumerate() {
             for &(ic, vc) in &j2[..=a] {
                 mass[ia * n + ic] += w2 * va.dot(&vc);
@@ -308,7 +308,7 @@ pub fn assemble(p: &Params, ws: &mut Workspace, t: f64, y: &[f64]) -> Result<(),
     let e_orb = [(1, c1), (2, c2), (io, att.d[0]), (io + 1, att.d[1]), (io + 2, att.d[2])];
     let (ip, plin, pang, _) = end_body_terms(p, &p.orbiter, &fr, &or, &opos, &o_rhod, &o_rhodd0);
     let wcols = [(1, fr.w), (2, e2), (io, or.u[0]), (io + 1, or.u[1]), (io + 2, or.u[2])];
-    add_cross(mass, n, chain, io, &e_orb, p.orbiter.mass);
+    add_cross_chain(mass, n, chain, io, &e_orb.map(|(_, v)| v), p.orbiter.mass);
     let g_o = M3::from_columns(&att.d);
     chain_work.gens[nr] = (M3::zeros(), g_o * p.orbiter.mass);
     add_gram(mass, n, &e_orb, p.orbiter.mass);
