@@ -1062,7 +1062,10 @@ def sweep(base, grid=None, samples=None, *, n_samples=None, seed=None, checkpoin
         the Rust batch integrator (``engine="auto"``/``"native"``) the
         members run in this process on ``workers`` threads instead.
     chunk_size : int, optional
-        Members per task (default: ~4 tasks per worker, at most 16 members).
+        Members per task (default: ~4 tasks per worker, at most 16 members;
+        with the Rust batch in this process, one batch per chunk of at least
+        4 members per thread, up to 1/20 of the sweep (at most 256) so the
+        bar and the checkpoint advance as it goes).
     progress : bool
         tqdm bar, or a stderr line without tqdm.
     runner : callable(Scenario) -> mapping, optional
@@ -1095,8 +1098,13 @@ def sweep(base, grid=None, samples=None, *, n_samples=None, seed=None, checkpoin
             n_workers = max(1, sum(client.nthreads().values()))
         except Exception:  # noqa: BLE001, S110 - only sizes the chunks; keep the default
             pass
+    local_native = (client is None and executor is None and runner is None
+                    and engine in ("auto", "native") and native_batch() is not None)
     if chunk_size is None:
-        chunk_size = max(1, min(16, len(todo) // (4 * max(1, n_workers)) or 1))
+        if local_native:  # one batch per chunk, in this process: keep every thread busy
+            chunk_size = max(4 * n_workers, min(256, len(todo) // 20))
+        else:
+            chunk_size = max(1, min(16, len(todo) // (4 * max(1, n_workers)) or 1))
     chunk_size = int(chunk_size)
     if chunk_size < 1:
         raise ModelError(f"chunk_size: {chunk_size}; give a whole number >= 1")
@@ -1119,8 +1127,7 @@ def sweep(base, grid=None, samples=None, *, n_samples=None, seed=None, checkpoin
             _drive_dask(client, chunks, on_rows)
         elif executor is not None:
             _drive_executor(lambda: executor, chunks, on_rows, own=False)
-        elif n_workers == 1 or (runner is None and engine in ("auto", "native")
-                                and native_batch() is not None):
+        elif n_workers == 1 or local_native:
             for c in chunks:  # in this process (the batch integrator is parallel itself)
                 on_rows(run_chunk(c))
         else:
