@@ -31,7 +31,8 @@ pub fn plate(rho: f64, area: f64, n: &V3, wind: &V3) -> V3 {
 /// `I0 = (1 − E)/a, I1 = (1 − E(1+z))/a², I2 = (2 − E(2+2z+z²))/a³`, z = a y,
 /// E = e^{−z}; for `|z| < 1`, where they cancel catastrophically (a = 0 for
 /// a horizontal rod), the series `I_n = y^{n+1} Σ_k (−z)^k / (k! (n+k+1))`,
-/// summed by Horner's rule over k = 0..=19 with the coefficients
+/// summed over k = 0..=19 (Horner's rule in w⁴ on the four residue classes
+/// of k mod 4, w = −z) with the coefficients
 /// `1 / (k! (n+k+1))` tabulated ([`SERIES`]): the first omitted term is below
 /// `1/20! ≈ 4e-19` of the leading one. No division in the loop (the rod
 /// of a near-vertical tether is on this branch whenever its length is below
@@ -40,15 +41,23 @@ pub fn plate(rho: f64, area: f64, n: &V3, wind: &V3) -> V3 {
 pub fn rod_integrals(a: f64, y: f64) -> [f64; 3] {
     let z = a * y;
     if z.abs() < 1.0 {
+        // Σ_k c_k w^k = P0(w⁴) + w P1(w⁴) + w² (P2(w⁴) + w P3(w⁴)), P_r holding
+        // the terms k ≡ r (mod 4): twelve independent 5-step Horner chains
+        // instead of three 20-step ones (the chain latency was the cost).
         let w = -z;
-        let (mut s0, mut s1, mut s2) = (0.0, 0.0, 0.0);
-        for c in SERIES.iter().rev() {
-            s0 = s0 * w + c[0];
-            s1 = s1 * w + c[1];
-            s2 = s2 * w + c[2];
+        let w2 = w * w;
+        let w4 = w2 * w2;
+        let mut acc = [[0.0f64; 4]; 3];
+        for m in (0..SERIES_TERMS / 4).rev() {
+            for (i, a) in acc.iter_mut().enumerate() {
+                for (r, ar) in a.iter_mut().enumerate() {
+                    *ar = *ar * w4 + SERIES[4 * m + r][i];
+                }
+            }
         }
+        let s = acc.map(|a| (a[0] + w * a[1]) + w2 * (a[2] + w * a[3]));
         let y2 = y * y;
-        [y * s0, y2 * s1, y2 * y * s2]
+        [y * s[0], y2 * s[1], y2 * y * s[2]]
     } else {
         let e = (-z).exp();
         let a2 = a * a;
@@ -56,7 +65,7 @@ pub fn rod_integrals(a: f64, y: f64) -> [f64; 3] {
     }
 }
 
-/// Terms of the series branch of [`rod_integrals`].
+/// Terms of the series branch of [`rod_integrals`] (a multiple of 4).
 const SERIES_TERMS: usize = 20;
 
 /// `SERIES[k][n] = 1 / (k! (n + k + 1))`, k = 0..SERIES_TERMS.
