@@ -398,6 +398,76 @@ pub fn energies(p: &Params, t: f64, y: &[f64]) -> Result<(f64, f64), ModelError>
     Ok((tk + t2, v + v2))
 }
 
+/// What a sweep's summary of one state needs (formulation.md §1), SI:
+/// distances from the planet centre of the probe and orbiter c.m., the
+/// probe's dynamic pressure ½ρ|v_w|² (Pa; 0 in vacuum), and the system c.m.
+/// position and velocity in **inertial** components (`T_e = Rz(φ1) Ry(φ2)`
+/// applied to the p-frame values), for its osculating elements.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sample {
+    pub probe_radius: f64,
+    pub orbiter_radius: f64,
+    pub probe_q: f64,
+    pub cm_r: V3,
+    pub cm_v: V3,
+}
+
+/// [`Sample`] at (t, y), by the same chain walk as [`energies`].
+pub fn sample(p: &Params, t: f64, y: &[f64]) -> Result<Sample, ModelError> {
+    check_state(p, t, y)?;
+    let nr = p.n_rods();
+    let n = p.n_coords();
+    let (q, qd) = y.split_at(n);
+    let e1 = V3::x();
+    let fr = Frame::new(q[2], qd[1], qd[2], p.planet.rotation_rate);
+    let rpos = e1 * q[0];
+    let rhod = e1 * qd[0];
+    let v_probe = fr.velocity(&rpos, &rhod);
+    let mut m_tot = p.probe.mass;
+    let mut mr = rpos * p.probe.mass;
+    let mut mv = v_probe * p.probe.mass;
+    let pr = EndAxes::new(angles3(q, 3), angles3(qd, 3));
+    let att = pr.point(&(p.probe.attach + p.probe.attach_rate * t), &p.probe.attach_rate);
+    let mut b_pos = rpos + att.pos;
+    let mut b_rhod = rhod + att.rhod;
+    for (i, seg) in p.tether.segments.iter().enumerate() {
+        let k0 = rod(i);
+        let rr = RodRot::new(q[k0], q[k0 + 1], qd[k0], qd[k0 + 1]);
+        let b = rr.ax.b;
+        let lc = 0.5 * seg.length;
+        let rc = b_pos + b * lc;
+        mr += rc * seg.mass;
+        mv += fr.velocity(&rc, &(b_rhod + rr.bdot * lc)) * seg.mass;
+        m_tot += seg.mass;
+        let len = seg.length + seg.unstretched + q[k0 + 2];
+        b_pos += b * len;
+        b_rhod += rr.bdot * len + b * qd[k0 + 2];
+    }
+    let io = orbiter(nr);
+    let or = EndAxes::new(angles3(q, io), angles3(qd, io));
+    let att = or.point(&(p.orbiter.attach + p.orbiter.attach_rate * t), &p.orbiter.attach_rate);
+    let opos = b_pos + att.pos;
+    mr += opos * p.orbiter.mass;
+    mv += fr.velocity(&opos, &(b_rhod + att.rhod)) * p.orbiter.mass;
+    m_tot += p.orbiter.mass;
+    let probe_q = if p.atmosphere.is_some() {
+        0.5 * density_of(p, rpos.norm()) * fr.wind(&rpos, &v_probe).norm_squared()
+    } else {
+        0.0
+    };
+    let (s1, c1) = q[1].sin_cos();
+    let (s2, c2) = q[2].sin_cos();
+    // T_e = Rz(φ1) Ry(φ2)
+    let t_e = M3::new(c1 * c2, -s1, c1 * s2, s1 * c2, c1, s1 * s2, -s2, 0.0, c2);
+    Ok(Sample {
+        probe_radius: rpos.norm(),
+        orbiter_radius: opos.norm(),
+        probe_q,
+        cm_r: t_e * (mr / m_tot),
+        cm_v: t_e * (mv / m_tot),
+    })
+}
+
 /// Total energy `T + V` (J).
 pub fn energy(p: &Params, t: f64, y: &[f64]) -> Result<f64, ModelError> {
     energies(p, t, y).map(|(a, b)| a + b)

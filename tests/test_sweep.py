@@ -223,6 +223,46 @@ def metrics_runner(metrics):
     return lambda scn: dict(metrics)
 
 
+def test_rust_summary_equals_the_python_kinematics(mars):
+    """measure() takes altitudes, probe dynamic pressure and the c.m. state from
+    the Rust chain walk (System.sample_summary); the reference for them is the
+    Python kinematics (aerotether.kinematics / analysis), an implementation of
+    its own.  A real Mars trajectory (plus moving attachments and a rotating,
+    tilted start, so every term of the walk is exercised) must agree to
+    rounding, and so must the row measure() builds either way."""
+    from aerotether import analysis
+    from aerotether.kinematics import kinematics
+
+    params = copy.deepcopy(mars.params)
+    params["probe"]["attach_rate"] = [0.01, -0.02, 0.005]
+    params["orbiter"]["attach_rate"] = [-0.01, 0.01, 0.02]
+    sc = mars.replace(params=params)
+    traj = sc.run(t_end=300.0)
+    t, y = np.asarray(traj.t), np.asarray(traj.y)
+    s = sc.system._core.sample_summary(t, y)
+    kin = kinematics(params, y, t)
+    R = params["planet"]["radius"]
+    alts = analysis.altitudes(params, y, t, kin=kin)
+    aero = analysis.aero_loads(params, y, t, kin=kin)
+    np.testing.assert_allclose(s["probe_radius"] - R, alts["probe"], rtol=0, atol=1e-8)
+    np.testing.assert_allclose(s["orbiter_radius"] - R, alts["orbiter"], rtol=0, atol=1e-8)
+    np.testing.assert_allclose(s["probe_q"], aero["probe_q"], rtol=1e-12, atol=0)
+    np.testing.assert_allclose(s["cm_r"], kin.cm_r, rtol=0, atol=1e-8)
+    np.testing.assert_allclose(s["cm_v"], kin.cm_v, rtol=0, atol=1e-10)
+
+    class NoSystem:  # measure() on params alone takes the Python path
+        pass
+
+    ref = NoSystem()
+    ref.params = params
+    fast, slow = S.measure(sc, traj), S.measure(ref, traj)
+    assert fast.keys() == slow.keys()
+    for k in fast:
+        assert fast[k] == pytest.approx(slow[k], rel=1e-12, abs=1e-9), k
+    with pytest.raises(ModelError, match="shape"):
+        sc.system._core.sample_summary(t, y[:-1])
+
+
 def test_outcome_rules(mars):
     base = fake_metrics(RP0, 0.0, 9e-6)
     cases = [({"e_final": 0.5}, "captured"), ({"e_final": 1.0}, "escaped"),

@@ -496,32 +496,52 @@ def measure(scenario, traj) -> dict:
     """
     from aerotether import analysis
     from aerotether.kinematics import kinematics
+    from aerotether.orbits import elements
 
     params = scenario.params
     t = np.asarray(traj.t, dtype=float)
     y = np.asarray(traj.y, dtype=float)
-    n2 = 2 * (8 + 3 * len(params["tether"]["segments"]))
+    n2 = 2 * (9 + 3 * len(params["tether"]["segments"]))  # 2n, SPEC §3
     if y.ndim == 2 and y.shape[0] != n2 and y.shape[1] == n2:
         y = y.T
-    kin = kinematics(params, y, t)
-    el = analysis.cm_elements(params, y, t, kin=kin)
-    alts = analysis.altitudes(params, y, t, kin=kin)
     tens = analysis.spring_tensions(params, y)
-    aero = analysis.aero_loads(params, y, t, kin=kin)
+    core = getattr(_scenario_system(scenario), "_core", None)
+    if hasattr(core, "sample_summary"):
+        # the same quantities from the Rust chain walk (rhs::sample), ~10x
+        # cheaper than the full Python kinematics; tests hold the two equal
+        s = core.sample_summary(np.atleast_1d(t), y.reshape(n2, -1))
+        el = elements(s["cm_r"][:, [0, -1]], s["cm_v"][:, [0, -1]], float(params["planet"]["mu"]))
+        radius = float(params["planet"]["radius"])
+        alt_probe, alt_orbiter = s["probe_radius"] - radius, s["orbiter_radius"] - radius
+        q_probe = s["probe_q"]
+    else:
+        kin = kinematics(params, y, t)
+        el = analysis.cm_elements(params, y, t, kin=kin)
+        alts = analysis.altitudes(params, y, t, kin=kin)
+        alt_probe, alt_orbiter = alts["probe"], alts["orbiter"]
+        q_probe = analysis.aero_loads(params, y, t, kin=kin)["probe_q"]
     e = np.atleast_1d(el.e)
     inc = np.atleast_1d(el.i)
     row = {
         "e_final": float(e[-1]),
         "delta_i": float(inc[-1] - inc[0]),
-        "min_alt_probe": float(np.min(alts["probe"])),
-        "min_alt_orbiter": float(np.min(alts["orbiter"])),
+        "min_alt_probe": float(np.min(alt_probe)),
+        "min_alt_orbiter": float(np.min(alt_orbiter)),
         "peak_tension": float(np.max(tens)),
-        "peak_q_probe": float(np.max(aero["probe_q"])),
+        "peak_q_probe": float(np.max(q_probe)),
         "t_final": float(t[-1]),
     }
     if _reports_surface(traj) or min(row["min_alt_probe"], row["min_alt_orbiter"]) <= 0.0:
         row["outcome"] = "impact"
     return row
+
+
+def _scenario_system(scenario):
+    """The scenario's System if it is built or buildable, else None."""
+    try:
+        return scenario.system
+    except Exception:  # noqa: BLE001 - only picks the faster summary path
+        return None
 
 
 def _reports_surface(traj) -> bool:

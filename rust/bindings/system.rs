@@ -6,6 +6,7 @@
 //! Rust invariants of [`Params::validate`] are checked again. Methods:
 //! `rhs(t, y)` (a new float64 array each call: scipy keeps it),
 //! `mass_matrix(y, t=0)`, `energy(y, t=0)`, `spring_tensions(y)`,
+//! `sample_summary(t, y)` (the per-sample quantities of a sweep's summary),
 //! `state_labels()`, properties `n_rods`, `n_coords`, `state_size`.
 //!
 //! For other Rust bindings (e.g. `ode.rs`, the native integrator): take a
@@ -311,6 +312,51 @@ impl PySystem {
         })?
         .map_err(to_py)?;
         Ok(PyArray1::from_vec(py, v))
+    }
+
+    /// Per-sample summary of a trajectory for sweeps (`rhs::sample`): `t`
+    /// (K,) s, `y` (2n, K) with time along the last axis. Returns a dict of
+    /// float64 arrays: `probe_radius`, `orbiter_radius` (m, from the planet
+    /// centre), `probe_q` (Pa), `cm_r` (3, K) m and `cm_v` (3, K) m/s in
+    /// inertial components.
+    fn sample_summary<'py>(&self, py: Python<'py>, t: &Bound<'py, PyAny>, y: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyDict>> {
+        let tt: PyArrayLikeDyn<'_, f64, AllowTypeChange> =
+            t.extract().map_err(|_| ModelError::new_err("t: expected a 1-D array of floats"))?;
+        let yy: PyArrayLikeDyn<'_, f64, AllowTypeChange> =
+            y.extract().map_err(|_| ModelError::new_err("y: expected a 2-D array of floats"))?;
+        let n2 = self.params.state_size();
+        if tt.ndim() != 1 || yy.ndim() != 2 || yy.shape()[0] != n2 || yy.shape()[1] != tt.shape()[0] {
+            return Err(ModelError::new_err(format!(
+                "sample_summary: expected t of shape (K,) and y of shape ({n2}, K), got {:?} and {:?}",
+                tt.shape(),
+                yy.shape()
+            )));
+        }
+        let (tv, ya) = (tt.as_array(), yy.as_array());
+        let k = tv.len();
+        let (mut rp, mut ro, mut qp) = (vec![0.0; k], vec![0.0; k], vec![0.0; k]);
+        let (mut cr, mut cv) = (Array2::<f64>::zeros((3, k)), Array2::<f64>::zeros((3, k)));
+        let mut col = vec![0.0; n2];
+        for j in 0..k {
+            for (i, c) in col.iter_mut().enumerate() {
+                *c = ya[[i, j]];
+            }
+            let s = rhs::sample(&self.params, tv[j], &col).map_err(to_py)?;
+            rp[j] = s.probe_radius;
+            ro[j] = s.orbiter_radius;
+            qp[j] = s.probe_q;
+            for a in 0..3 {
+                cr[[a, j]] = s.cm_r[a];
+                cv[[a, j]] = s.cm_v[a];
+            }
+        }
+        let d = PyDict::new(py);
+        d.set_item("probe_radius", PyArray1::from_vec(py, rp))?;
+        d.set_item("orbiter_radius", PyArray1::from_vec(py, ro))?;
+        d.set_item("probe_q", PyArray1::from_vec(py, qp))?;
+        d.set_item("cm_r", cr.into_pyarray(py))?;
+        d.set_item("cm_v", cv.into_pyarray(py))?;
+        Ok(d)
     }
 
     /// N, the number of rods.
