@@ -20,6 +20,7 @@ inputs, so those are compared bit for bit.
 from __future__ import annotations
 
 import math
+import sys
 
 import numpy as np
 import pytest
@@ -295,6 +296,39 @@ def test_batch_equals_one_by_one():
     assert len(out) == 3
     for sc, got in zip(scs, out):
         assert_identical(got, run(sc, "rust"))
+
+
+def test_batch_progress_runs_in_chunks_with_the_same_results(capsys, monkeypatch):
+    """progress=True runs the members in chunks of 4 per thread (one batch call
+    each) and reports them; every member's trajectory is the one the single
+    batch call gives, bit for bit."""
+    import aerotether.simulation as sim_mod
+
+    scs = members()
+    systems, y0s, span, kw = batch_args(scs)
+    calls = []
+    real = sim_mod._core.integrate_batch
+
+    def spy(cores, *a, **k):
+        calls.append(len(cores))
+        return real(cores, *a, **k)
+
+    monkeypatch.setattr(sim_mod._core, "integrate_batch", spy)
+    monkeypatch.setattr(sim_mod.os, "cpu_count", lambda: 1)
+    monkeypatch.setitem(sys.modules, "tqdm", None)  # the plain stderr line
+    monkeypatch.setitem(sys.modules, "tqdm.auto", None)
+    ref = simulate_batch(systems, y0s, span, **kw)
+    assert calls == [3]
+    out = simulate_batch(systems, y0s, span, progress=True, n_threads=None, **kw)
+    assert calls == [3, 3]  # 3 members <= 4 per thread: one chunk
+    for a, b in zip(out, ref):
+        assert_identical(a, b)
+    assert "simulate_batch: 3/3 members" in capsys.readouterr().err
+    more = members() + members()
+    s2, y2, _, kw2 = batch_args(more)
+    calls.clear()
+    simulate_batch(s2, y2, span, progress=True, n_threads=1, **kw2)
+    assert calls == [4, 2]  # 6 members, chunks of 4 (4 per thread, 1 thread)
 
 
 def test_batch_member_failures_stay_with_their_member():

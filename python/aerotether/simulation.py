@@ -31,6 +31,7 @@ by ``__name__`` (or ``event_<k>``).
 from __future__ import annotations
 
 import math
+import os
 import sys
 from typing import Any, Callable, Sequence
 
@@ -39,6 +40,7 @@ from scipy import integrate
 from scipy.optimize import brentq
 
 from aerotether import _core
+from aerotether._progress import MemberProgress
 from aerotether.errors import IntegrationError, ModelError
 from aerotether.kinematics import n_coords, n_rods, params_of
 from aerotether.trajectory import Trajectory, state_labels
@@ -603,6 +605,7 @@ def simulate_batch(
     atmosphere_top_altitude: float | Sequence[float | None] | None = None,
     first_step: float | None = None,
     n_threads: int | None = None,
+    progress: bool = False,
 ) -> list[Trajectory | IntegrationError]:
     """Integrate many systems at once in the Rust DOP853, in parallel.
 
@@ -613,7 +616,9 @@ def simulate_batch(
     ``atmosphere_top_altitude`` may also be one value per member; None →
     each member's :func:`atmosphere_top`).  The members run on
     ``n_threads`` threads (None: all cores) with the GIL released, each with
-    its own solver and workspace.
+    its own solver and workspace.  ``progress=True`` shows members done and
+    the rate (tqdm if installed, else a stderr line); the members then run
+    in chunks of at least 4 per thread, one batch call each.
 
     Returns one entry per member, in order: its :class:`Trajectory`, or the
     :class:`~aerotether.errors.IntegrationError` ``simulate`` would have
@@ -650,10 +655,24 @@ def simulate_batch(
                  if np.ndim(atol) == 0 or len(atol) == 2 * n_coords(p) else list(atol)
                  for p in params]
     grid = _output_grid(t_eval, n_output, t0, t1)
-    results = _core.integrate_batch(
-        cores, [v.tolist() for v in y0s], t0, t1, rtol=rtol, atol=atols, max_step=max_step,
-        first_step=first_step, stop_on_exit=stop_on_exit, tension_limit=limits,
-        atmosphere_top=tops, n_threads=n_threads, t_eval=_rust_t_eval(grid, t0))
+    y0_lists = [v.tolist() for v in y0s]
+    if progress:
+        threads = n_threads or os.cpu_count() or 1
+        size = max(4 * threads, -(-m // 20))
+    else:
+        size = max(m, 1)
+    bar = MemberProgress(m, 0, progress and m > 0, desc="simulate_batch")
+    results = []
+    try:
+        for a in range(0, m, size):
+            sl = slice(a, a + size)
+            results += _core.integrate_batch(
+                cores[sl], y0_lists[sl], t0, t1, rtol=rtol, atol=atols[sl], max_step=max_step,
+                first_step=first_step, stop_on_exit=stop_on_exit, tension_limit=limits[sl],
+                atmosphere_top=tops[sl], n_threads=n_threads, t_eval=_rust_t_eval(grid, t0))
+            bar.update(len(cores[sl]))
+    finally:
+        bar.close()
     out: list[Trajectory | IntegrationError] = []
     for sys_, p, y0, res, lim, top, a in zip(systems, params, y0s, results, limits, tops, atols):
         N = n_rods(p)
