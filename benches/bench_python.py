@@ -329,6 +329,10 @@ def _state_dev(sc, y, y_ref) -> dict:
 # 4. sweep throughput
 # ---------------------------------------------------------------------------
 
+#: Repetitions (best of) of each whole-sweep timing in --full mode.
+THROUGHPUT_REPS = 6
+
+
 def _members(n_members: int) -> list[float]:
     return list(np.round(np.linspace(275.7, 285.7, n_members), 4))
 
@@ -366,11 +370,13 @@ def bench_sweep(quick: bool) -> dict:
           f"({n_members / dtn:.2f}/s), speed-up {dt1 / dtn:.2f}", flush=True)
     if has_batch or has_sim_batch:  # the default path: sweep(engine="auto") -> the Rust batch
         try:
-            best = {}
-            for w in (1, None):  # workers=1: the batch on one thread; None: every core
-                runs = [timed_sweep(w, "auto") for _ in range(2 if quick else 3)]
-                best[w] = min(r[0] for r in runs)
-                dfa = runs[0][1]
+            # workers=1: the batch on one thread; None: every core. The two are
+            # interleaved, best of REPS each, so a busy spell hits both alike.
+            best = {1: math.inf, None: math.inf}
+            for _ in range(2 if quick else THROUGHPUT_REPS):
+                for w in (1, None):
+                    dt, dfa = timed_sweep(w, "auto")
+                    best[w] = min(best[w], dt)
             dta1, dtan = best[1], best[None]
             out["sweep_auto"] = {"engine": "auto (Rust batch)", "workers_1_s": dta1,
                                  "workers_all_s": dtan, "traj_per_s_1": n_members / dta1,
@@ -439,14 +445,12 @@ def bench_sweep(quick: bool) -> dict:
     for how, fn in candidates:
         try:
             fn(1)  # warm-up and a check that this path works
-            times = {}
-            for k in (1, cores):
-                best = math.inf
-                for _ in range(2 if quick else 3):
+            times = {1: math.inf, cores: math.inf}
+            for _ in range(2 if quick else THROUGHPUT_REPS):  # interleaved, best of each
+                for k in (1, cores):
                     t0 = time.perf_counter()
                     fn(k)
-                    best = min(best, time.perf_counter() - t0)
-                times[k] = best
+                    times[k] = min(times[k], time.perf_counter() - t0)
         except Exception as exc:  # noqa: BLE001 - try the next path, record why
             errors.append(f"{how}: {type(exc).__name__}: {exc}")
             continue
@@ -603,7 +607,8 @@ def markdown(res: dict) -> str:
     a("Micro-benchmarks are the **best (minimum) of several repetitions** of a timed loop "
       "(the machine is shared and noisy; the minimum is the least disturbed figure); the "
       "median is in the JSON. Whole trajectories are the best of a few runs, except "
-      "scipy + reference (one run).")
+      "scipy + reference (one run); the sweep timings are the best of "
+      f"{THROUGHPUT_REPS} (`--full`), 1 core and all cores interleaved.")
     a("")
     a("## Targets")
     a("")
