@@ -733,7 +733,10 @@ def markdown(res: dict) -> str:
           "estimate / best sample, µs per call.")
         a("")
         a("The factor column has the copy of M that precedes each factorization "
-          "(`copy_m`) subtracted.")
+          "(`copy_m`) subtracted. The factor and solve columns time the dense L D Lᵀ, "
+          "which `rhs_into` uses below 6 rods; from 6 rods on it solves by the O(N) chain "
+          "elimination instead (docs/formulation.md §6), which is why its N = 30 and 100 "
+          "figures are far below assemble + factor.")
         a("")
         a("| N | rhs_into | assemble (M and Q − h) | L D Lᵀ factor | triangular solves |")
         a("|---|---|---|---|---|")
