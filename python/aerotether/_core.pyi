@@ -29,6 +29,9 @@ class System:
         """T + V, J."""
     def spring_tensions(self, y: ArrayLike) -> _F64:
         """k_i x_i + c_i xdot_i, (N,), N."""
+    def sample_summary(self, t: ArrayLike, y: ArrayLike) -> dict[str, _F64]:
+        """Per sample (t (K,), y (2n, K)): probe_radius, orbiter_radius (m),
+        probe_q (Pa), cm_r (3, K) m and cm_v (3, K) m/s inertial."""
     @property
     def n_rods(self) -> int: ...
     @property
