@@ -1,4 +1,4 @@
-//! `M q̈ = g` in O(N): block elimination along the tether (no dense Cholesky).
+//! `M q̈ = g` in O(N): block elimination along the tether (no dense factorization).
 //!
 //! Split q into the 6 "border" coordinates (R_p, φ1, φ2, α_p1..3) and K = N+1
 //! chain blocks of 3 (rod c: α_c1, α_c2, x_c; last: the orbiter's angles):
@@ -23,29 +23,44 @@
 //!                              Π += V'_c D'_c⁻¹ V'_cᵀ
 //! ```
 //!
-//! then the border is solved through its 6×6 Schur complement
-//! `A − Bᵀ C⁻¹ B`. Cost O(N) (the dense path is O(N³)); the pivots are Schur
-//! complements of the SPD M, hence SPD, and a failing one is reported as a
-//! mass-matrix error like the dense path's.
+//! with the border rows carried along in one 3×6 accumulator Ξ (see
+//! [`factor`]); the border is then solved through its 6×6 Schur complement
+//! `A − Bᵀ C⁻¹ B`, and the chain outward with one 3-vector. The factors are
+//! kept, so a second right-hand side ([`solve_factored`]) costs only the
+//! 3-vector passes: `rhs_into` uses that for one step of iterative
+//! refinement (formulation.md §6). Cost O(N) (the dense path is O(N³)); the
+//! pivots are Schur complements of the SPD M, hence SPD, and a failing one
+//! is reported as a mass-matrix error like the dense path's.
 
-use nalgebra::{Matrix3, SMatrix, SVector};
+use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
 use crate::kinematics::M3;
 
 /// Border size: R_p, φ1, φ2, α_p1, α_p2, α_p3.
 pub const BORDER: usize = 6;
-type R7 = SMatrix<f64, 3, 7>;
+type B3 = SMatrix<f64, 3, BORDER>;
 type M6 = SMatrix<f64, 6, 6>;
 type V6 = SVector<f64, 6>;
+type V3 = Vector3<f64>;
 
-/// Scratch for [`solve`], sized for K chain blocks. `gens[c] = (U_c, V_c)`
-/// is filled by the assembly (U of the last block is unused).
+/// Scratch and factors for [`factor`] / [`solve_factored`], sized for K
+/// chain blocks. `gens[c] = (U_c, V_c)` is filled by the assembly (U of the
+/// last block is unused).
 #[derive(Debug, Clone)]
 pub struct ChainWork {
     pub gens: Vec<(M3, M3)>,
+    /// D'_c⁻¹.
     dinv: Vec<M3>,
+    /// V'_c.
     vp: Vec<M3>,
-    z: Vec<R7>,
+    /// B'_c (3×6, the block's border columns after the inner eliminations).
+    bp: Vec<SMatrix<f64, 3, BORDER>>,
+    /// D'_c⁻¹ B'_c.
+    yb: Vec<SMatrix<f64, 3, BORDER>>,
+    /// Cholesky factor of the border's Schur complement.
+    border: Option<nalgebra::Cholesky<f64, nalgebra::Const<BORDER>>>,
+    /// Per-block 3-vectors of one right-hand side (D'⁻¹ g'_c).
+    yg: Vec<V3>,
 }
 
 impl ChainWork {
@@ -55,7 +70,10 @@ impl ChainWork {
             gens: vec![(M3::zeros(), M3::zeros()); k],
             dinv: vec![M3::zeros(); k],
             vp: vec![M3::zeros(); k],
-            z: vec![R7::zeros(); k],
+            bp: vec![SMatrix::zeros(); k],
+            yb: vec![SMatrix::zeros(); k],
+            border: None,
+            yg: vec![V3::zeros(); k],
         }
     }
 }
@@ -67,86 +85,94 @@ fn block3(m: &[f64], n: usize, r: usize, c: usize) -> M3 {
     Matrix3::from_fn(|i, j| get(r + i, c + j))
 }
 
-/// Inverse of a symmetric 3×3 through its Cholesky factor; `None` if it is
-/// not positive definite (pivot test as in the dense path: each pivot must
-/// exceed 1e-14 of its diagonal entry).
+/// Inverse of a symmetric 3×3 (lower triangle read) through its Cholesky
+/// factor, written out; `None` if it is not positive definite (pivot test
+/// as in the dense path: each pivot must exceed 1e-14 of its diagonal entry).
+#[inline]
 fn spd_inverse(d: &M3) -> Option<M3> {
-    for k in 0..3 {
-        if !(d[(k, k)] > 0.0) || !d[(k, k)].is_finite() {
-            return None;
-        }
+    let (d00, d11, d22) = (d[(0, 0)], d[(1, 1)], d[(2, 2)]);
+    if !(d00 > 0.0 && d11 > 0.0 && d22 > 0.0) || !(d00.is_finite() && d11.is_finite() && d22.is_finite()) {
+        return None;
     }
-    let ch = d.cholesky()?;
-    let l = ch.l();
-    for k in 0..3 {
-        if !(l[(k, k)] * l[(k, k)] > 1e-14 * d[(k, k)]) {
-            return None;
-        }
+    let l00 = d00.sqrt();
+    let (l10, l20) = (d[(1, 0)] / l00, d[(2, 0)] / l00);
+    let t11 = d11 - l10 * l10;
+    if !(t11 > 1e-14 * d11) {
+        return None;
     }
-    Some(ch.inverse())
+    let l11 = t11.sqrt();
+    let l21 = (d[(2, 1)] - l20 * l10) / l11;
+    let t22 = d22 - l20 * l20 - l21 * l21;
+    if !(t22 > 1e-14 * d22) {
+        return None;
+    }
+    let l22 = t22.sqrt();
+    // L⁻¹ (lower), then D⁻¹ = L⁻ᵀ L⁻¹
+    let (i00, i11, i22) = (1.0 / l00, 1.0 / l11, 1.0 / l22);
+    let i10 = -l10 * i00 * i11;
+    let i21 = -l21 * i11 * i22;
+    let i20 = -(l20 * i00 + l21 * i10) * i22;
+    let a00 = i00 * i00 + i10 * i10 + i20 * i20;
+    let a10 = i11 * i10 + i21 * i20;
+    let a20 = i22 * i20;
+    let a11 = i11 * i11 + i21 * i21;
+    let a21 = i22 * i21;
+    let a22 = i22 * i22;
+    Some(Matrix3::new(a00, a10, a20, a10, a11, a21, a20, a21, a22))
 }
 
-/// Solve `M x = g` in place (`g` <- x). `m`: the row-major n×n lower
-/// triangle of M (n = 6 + 3K); `cw.gens` must hold the generators of the
-/// same state. On failure returns the index of a coordinate whose pivot
-/// failed.
+/// Solve `M x = g` in place (`g` <- x): [`factor`] then [`solve_factored`].
 pub fn solve(m: &[f64], n: usize, cw: &mut ChainWork, g: &mut [f64]) -> Result<(), usize> {
+    factor(m, n, cw)?;
+    solve_factored(cw, g);
+    Ok(())
+}
+
+/// Factor M for [`solve_factored`]. `m`: the row-major n×n lower triangle
+/// of M (n = 6 + 3K); only the border columns (0..6) and the diagonal chain
+/// blocks are read, the off-diagonal chain blocks come from `cw.gens`, which
+/// must hold the generators of the same state. On failure returns the index
+/// of a coordinate whose pivot failed.
+///
+/// From the orbiter inward, with Π = Σ V'D'⁻¹V'ᵀ and Ξ = Σ V'D'⁻¹B' over
+/// the blocks already eliminated:
+///
+/// ```text
+///   D'_c = D_c − U_cᵀ Π U_c,   V'_c = V_c − Π U_c,   B'_c = B_c − U_cᵀ Ξ
+///   Π += V'_c D'_c⁻¹ V'_cᵀ,    Ξ += V'_c D'_c⁻¹ B'_c
+///   A −= B'_cᵀ D'_c⁻¹ B'_c                          (border Schur complement)
+/// ```
+pub fn factor(m: &[f64], n: usize, cw: &mut ChainWork) -> Result<(), usize> {
     let k = cw.gens.len();
     debug_assert_eq!(n, BORDER + 3 * k);
     let start = |c: usize| BORDER + 3 * c;
-
-    // ---- factor C from the outer end: D'_c, V'_c --------------------------
+    let mut sch = M6::from_fn(|i, j| if i >= j { m[i * n + j] } else { m[j * n + i] });
     let mut pi = M3::zeros();
+    let mut xi = B3::zeros();
     for c in (0..k).rev() {
         let s = start(c);
         let (u, v) = cw.gens[c];
-        let (dp, vp) = if c + 1 < k {
+        let mut d = block3(m, n, s, s);
+        let mut b = B3::from_fn(|i, j| m[(s + i) * n + j]);
+        let mut vp = v;
+        if c + 1 < k {
             let piu = pi * u;
-            (block3(m, n, s, s) - u.transpose() * piu, v - piu)
-        } else {
-            (block3(m, n, s, s), v)
-        };
-        let dinv = spd_inverse(&dp).ok_or(s)?;
-        pi += vp * dinv * vp.transpose();
+            let ut = u.transpose();
+            d -= ut * piu;
+            vp -= piu;
+            b -= ut * xi;
+        }
+        let dinv = spd_inverse(&d).ok_or(s)?;
+        let yb = dinv * b;
+        if c > 0 {
+            pi += vp * (dinv * vp.transpose());
+            xi += vp * yb;
+        }
+        sch -= b.transpose() * yb;
         cw.dinv[c] = dinv;
         cw.vp[c] = vp;
-    }
-
-    // ---- C⁻¹ [B | g_c] by elimination (outer end first), then back ---------
-    let mut rho = R7::zeros();
-    for c in (0..k).rev() {
-        let s = start(c);
-        let mut r = R7::zeros();
-        for i in 0..3 {
-            for j in 0..BORDER {
-                r[(i, j)] = m[(s + i) * n + j];
-            }
-            r[(i, 6)] = g[s + i];
-        }
-        if c + 1 < k {
-            r -= cw.gens[c].0.transpose() * rho;
-        }
-        rho += cw.vp[c] * (cw.dinv[c] * r);
-        cw.z[c] = r; // r'_c
-    }
-    let mut sigma = R7::zeros();
-    for c in 0..k {
-        let zc = cw.dinv[c] * (cw.z[c] - cw.vp[c].transpose() * sigma);
-        if c + 1 < k {
-            sigma += cw.gens[c].0 * zc;
-        }
-        cw.z[c] = zc; // rows of C⁻¹B (cols 0..6) and C⁻¹g_c (col 6)
-    }
-
-    // ---- border: (A − Bᵀ C⁻¹ B) x0 = g0 − Bᵀ C⁻¹ g_c ------------------------
-    let mut sch = M6::from_fn(|i, j| if i >= j { m[i * n + j] } else { m[j * n + i] });
-    let mut r0 = V6::from_fn(|i, _| g[i]);
-    for c in 0..k {
-        let s = start(c);
-        let bc = SMatrix::<f64, 3, 6>::from_fn(|i, j| m[(s + i) * n + j]);
-        let zc = &cw.z[c];
-        sch -= bc.transpose() * zc.fixed_columns::<6>(0);
-        r0 -= bc.transpose() * zc.column(6);
+        cw.bp[c] = b;
+        cw.yb[c] = yb;
     }
     let sch = 0.5 * (sch + sch.transpose());
     for i in 0..BORDER {
@@ -154,17 +180,45 @@ pub fn solve(m: &[f64], n: usize, cw: &mut ChainWork, g: &mut [f64]) -> Result<(
             return Err(i);
         }
     }
-    let x0 = sch.cholesky().ok_or(0usize)?.solve(&r0);
-    for i in 0..BORDER {
-        g[i] = x0[i];
+    cw.border = Some(sch.cholesky().ok_or(0usize)?);
+    Ok(())
+}
+
+/// Solve `M x = g` in place with the factors of [`factor`] (O(N), 3-vectors
+/// and one 6×6 triangular pair): inward `g'_c = g_c − U_cᵀ ξ`,
+/// `y_c = D'_c⁻¹ g'_c`, `ξ += V'_c y_c`, `g0 −= B'_cᵀ y_c`; the border
+/// `x0`; outward with σ = Σ_{a<c} U_a x_a,
+/// `x_c = y_c − D'_c⁻¹ B'_c x0 − D'_c⁻¹ V'_cᵀ σ`.
+pub fn solve_factored(cw: &mut ChainWork, g: &mut [f64]) {
+    let k = cw.gens.len();
+    let start = |c: usize| BORDER + 3 * c;
+    let mut r0 = V6::from_fn(|i, _| g[i]);
+    let mut xi = V3::zeros();
+    for c in (0..k).rev() {
+        let s = start(c);
+        let mut gc = V3::new(g[s], g[s + 1], g[s + 2]);
+        if c + 1 < k {
+            gc -= cw.gens[c].0.transpose() * xi;
+        }
+        let y = cw.dinv[c] * gc;
+        if c > 0 {
+            xi += cw.vp[c] * y;
+        }
+        r0 -= cw.bp[c].transpose() * y;
+        cw.yg[c] = y;
     }
+    let x0 = cw.border.as_ref().expect("factor() before solve_factored()").solve(&r0);
+    g[..BORDER].copy_from_slice(x0.as_slice());
+    let mut sigma = V3::zeros();
     for c in 0..k {
         let s = start(c);
-        let zc = &cw.z[c];
-        let xc = zc.column(6) - zc.fixed_columns::<6>(0) * x0;
-        for i in 0..3 {
-            g[s + i] = xc[i];
+        let mut xc = cw.yg[c] - cw.yb[c] * x0;
+        if c > 0 {
+            xc -= cw.dinv[c] * (cw.vp[c].transpose() * sigma);
         }
+        if c + 1 < k {
+            sigma += cw.gens[c].0 * xc;
+        }
+        g[s..s + 3].copy_from_slice(xc.as_slice());
     }
-    Ok(())
 }

@@ -42,6 +42,8 @@ pub struct Workspace {
     chain_work: ChainWork,
     /// 2n scratch, free for callers (e.g. the bindings' input/output copies).
     pub buf: Vec<f64>,
+    /// 2n: right-hand side and residual of the chain solve's refinement.
+    refine: Vec<f64>,
 }
 
 impl Workspace {
@@ -56,6 +58,7 @@ impl Workspace {
             jt: Cols::new(n),
             chain_work: ChainWork::new(p.n_rods()),
             buf: vec![0.0; 2 * n],
+            refine: vec![0.0; 2 * n],
         }
     }
 }
@@ -324,6 +327,20 @@ pub fn assemble(p: &Params, ws: &mut Workspace, t: f64, y: &[f64]) -> Result<(),
     Ok(())
 }
 
+/// `r = g − M x` with M symmetric, its lower triangle stored row-major.
+fn residual(m: &[f64], n: usize, x: &[f64], g: &[f64], r: &mut [f64]) {
+    r[..n].copy_from_slice(&g[..n]);
+    for k in 0..n {
+        let row = &m[k * n..k * n + k];
+        let (xk, mut acc) = (x[k], m[k * n + k] * x[k]);
+        for (j, &v) in row.iter().enumerate() {
+            acc += v * x[j];
+            r[j] -= v * xk;
+        }
+        r[k] -= acc;
+    }
+}
+
 /// `dy/dt = [q̇, q̈]` at (t, y) into `dydt` (length 2n). No allocation.
 pub fn rhs_into(p: &Params, ws: &mut Workspace, t: f64, y: &[f64], dydt: &mut [f64]) -> Result<(), ModelError> {
     let n = p.n_coords();
@@ -332,7 +349,19 @@ pub fn rhs_into(p: &Params, ws: &mut Workspace, t: f64, y: &[f64], dydt: &mut [f
     }
     assemble(p, ws, t, y)?;
     let solved = if p.n_rods() >= CHAIN_SOLVE_MIN_RODS {
-        chain_solve::solve(&ws.mass, n, &mut ws.chain_work, &mut ws.gen)
+        // the chain elimination, then one step of iterative refinement with the
+        // residual of the assembled M (formulation.md §6: without it the
+        // rounding of q̈ on badly scaled states defeats tight error control)
+        let (g0, r) = ws.refine.split_at_mut(n);
+        g0.copy_from_slice(&ws.gen);
+        chain_solve::factor(&ws.mass, n, &mut ws.chain_work).map(|_| {
+            chain_solve::solve_factored(&mut ws.chain_work, &mut ws.gen);
+            residual(&ws.mass, n, &ws.gen, g0, &mut r[..n]);
+            chain_solve::solve_factored(&mut ws.chain_work, &mut r[..n]);
+            for (x, d) in ws.gen.iter_mut().zip(&r[..n]) {
+                *x += d;
+            }
+        })
     } else {
         ldlt_in_place(&mut ws.mass, n, &mut ws.diag).map(|_| ldlt_solve(&ws.mass, n, &ws.diag, &mut ws.gen))
     };

@@ -41,6 +41,8 @@ from oracle.impls import build
 from oracle.scenarios import orbit_params, orbit_state
 
 RTOL = 1e-10
+#: An orbit takes ~25k rhs calls at RTOL; 10x that means the steps collapsed.
+MAX_RHS_CALLS = 250_000
 
 
 def n_coords(p):
@@ -70,12 +72,21 @@ def integrate(p, y0, *, n_out=201, fraction=1.0, extra=None):
     """DOP853 on System.rhs over `fraction` of an orbit."""
     S = build("rust", p)
     T = fraction * orbit_period(p, y0)
-    rhs = S.rhs
+    calls = [0]
+
+    def base_rhs(t, yy):  # fail fast, not hang, if the steps collapse (~25k calls an orbit)
+        calls[0] += 1
+        if calls[0] > MAX_RHS_CALLS:
+            raise RuntimeError(f"over {MAX_RHS_CALLS} rhs calls by t = {t:.1f} s of {T:.1f} s: "
+                               "the steps collapsed")
+        return S.rhs(t, yy)
+
+    rhs = base_rhs
     y_init = y0
     atol = atol_for(p, y0)
     if extra is not None:  # augment the state with ∫ extra(y) dt
         def rhs(t, yy):
-            return np.append(S.rhs(t, yy[:-1]), extra(yy[:-1]))
+            return np.append(base_rhs(t, yy[:-1]), extra(yy[:-1]))
 
         y_init = np.append(y0, 0.0)
         atol = np.append(atol, 1e-6)
@@ -99,7 +110,7 @@ def energy_check(p_integrate, p_measure, y0):
     return S, sol, E, drift, exchange
 
 
-@pytest.mark.parametrize("N", [2, 3])
+@pytest.mark.parametrize("N", [2, 3, 6])  # 6: the O(N) chain solve (rhs.rs CHAIN_SOLVE_MIN_RODS)
 def test_energy_conserved_over_one_orbit(N):
     # dampers off, no atmosphere (the planet's rotation enters only through the wind,
     # so it is left on), fixed attachments: L has no explicit t, T + V is the Jacobi integral
@@ -124,11 +135,14 @@ def test_energy_check_detects_a_one_percent_stiffness_error():
     assert drift > 1e-3 * exchange
 
 
-def test_angular_momentum_conserved():
+@pytest.mark.parametrize("N", [3, 6])  # the dense solve and the O(N) chain solve
+def test_angular_momentum_conserved(N):
     # planet not rotating, no drag.  Springs, dampers and the prescribed attachment
     # motion r(t) are internal (action-reaction at shared points, central gravity
     # on particles), so the total inertial H about the planet centre is constant.
-    p = orbit_params(3, rotating=False, damping=5.0, moving=True)
+    # At N = 6 this run is also the regression test for the chain solve's rounding:
+    # without its refinement step the steps collapsed (millions of rhs calls).
+    p = orbit_params(N, rotating=False, damping=5.0, moving=True)
     y0 = orbit_state(p, seed=4)
     _, sol = integrate(p, y0, n_out=101)
     parts = [angular_momentum_parts(p, y, t) for t, y in zip(sol.t, sol.y.T)]
