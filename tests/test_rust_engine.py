@@ -227,14 +227,68 @@ def test_failure_at_the_start_like_scipy():
         assert ei.value.trajectory.status == -1
 
 
-def test_rust_engine_refuses_what_it_cannot_do():
+def test_user_events_match_the_scipy_engine():
+    """User event functions (scipy's protocol: direction, terminal) in the Rust
+    engine: called back from Rust, located and recorded as the scipy engine
+    does (same times to EVENT_DT, same stop), on a grid and on the steps."""
+    sc = mars()
+    R = sc.params["planet"]["radius"]
+
+    def probe_below_100km(t, y):
+        return y[0] - R - 100e3
+
+    probe_below_100km.direction = -1
+
+    def probe_back_at_90km(t, y):  # terminal, on the way up
+        return y[0] - R - 90e3
+
+    probe_back_at_90km.direction = 1
+    probe_back_at_90km.terminal = True
+
+    def orbiter_spring_stretched(t, y):  # both directions, many crossings
+        return y[14] - 46.0
+
+    for n_output in (None, 200):
+        kw = dict(rtol=1e-9, stop_on_exit=True, n_output=n_output,
+                  events=[probe_below_100km, orbiter_spring_stretched, probe_back_at_90km])
+        r = simulate(sc.system, sc.y0, sc.t_span, engine="rust", **kw)
+        s = simulate(sc.system, sc.y0, sc.t_span, engine="scipy", **kw)
+        assert s.status == 1 and s.message.startswith("terminal event 'probe_back_at_90km'")
+        assert s.events["probe_below_100km"].size == 1
+        assert s.events["orbiter_spring_stretched"].size >= 2
+        assert_same_trajectory(r, s)
+        assert r.t[-1] == r.events["probe_back_at_90km"][-1]
+
+
+def test_a_failing_user_event_keeps_the_partial_trajectory_in_both_engines():
     sc = mars()
 
-    def my_event(t, y):
-        return y[0] - 3.5e6
+    def flaky(t, y):
+        if t > 100.0:
+            raise ZeroDivisionError("no more")
+        return 1.0
 
-    with pytest.raises(ValueError, match="built-in events"):
-        simulate(sc.system, sc.y0, (0.0, 10.0), engine="rust", events=my_event)
+    out = {}
+    for engine in ("scipy", "rust"):
+        with pytest.raises(IntegrationError) as info:
+            simulate(sc.system, sc.y0, sc.t_span, engine=engine, rtol=1e-9, events=flaky)
+        msg = str(info.value)
+        assert "event function 'flaky' raised ZeroDivisionError: no more" in msg, msg
+        out[engine] = info.value.trajectory
+    r, s = out["rust"], out["scipy"]
+    assert r.status == s.status == -1
+    assert 90.0 < s.t[-1] <= 100.0 and r.t.size == s.t.size
+    np.testing.assert_allclose(r.t, s.t, rtol=1e-12, atol=1e-9)
+
+    def not_a_number(t, y):
+        return "high"
+
+    with pytest.raises(IntegrationError, match="not_a_number"):
+        simulate(sc.system, sc.y0, (0.0, 10.0), engine="rust", events=not_a_number)
+
+
+def test_rust_engine_refuses_what_it_cannot_do():
+    sc = mars()
     with pytest.raises(ValueError, match="DOP853"):
         simulate(sc.system, sc.y0, (0.0, 10.0), engine="rust", method="RK45")
     with pytest.raises(ValueError, match="engine"):

@@ -25,7 +25,9 @@ event location as ``scipy.integrate.solve_ivp`` (``DOP853``, ``RK45``,
 
 User events follow scipy's protocol: ``event(t, y) -> float`` with optional
 attributes ``terminal`` (bool or a count) and ``direction``.  They are named
-by ``__name__`` (or ``event_<k>``).
+by ``__name__`` (or ``event_<k>``), work with either engine (the Rust one
+calls them back), and one that raises stops the run with IntegrationError
+naming it, the steps before kept.
 """
 
 from __future__ import annotations
@@ -99,7 +101,15 @@ class _Event:
         self.states: list[np.ndarray] = []
 
     def __call__(self, t, y):
-        return float(self.fn(t, y))
+        try:
+            return float(self.fn(t, y))
+        except Exception as exc:  # name the function; the engines stop with IntegrationError
+            raise _EventError(f"event function '{self.name}' raised "
+                              f"{type(exc).__name__}: {exc}") from exc
+
+
+class _EventError(Exception):
+    """A user's event function raised (the message names it)."""
 
 
 class _Radii:
@@ -299,9 +309,10 @@ def simulate(
     max_step : s.  first_step : s or None (solver's choice).
     engine : "scipy" (default): scipy's solver stepped here, the rhs in
         Rust; "rust": the whole trajectory in the Rust DOP853 (same steps,
-        events and output; method DOP853 and built-in events only; the
-        system must be Rust-backed: :class:`aerotether.System` or
-        ``_core.System``).
+        events and output; method DOP853 only; user event functions are
+        called back from Rust, holding the GIL, so only runs without them
+        release it; the system must be Rust-backed: :class:`aerotether.System`
+        or ``_core.System``).
     progress : show a progress bar (tqdm if installed, else a stderr line).
     stop_on_exit : make ``atmosphere_exit`` terminal.
     tension_limit : N; records ``tension_limit`` events when any spring's
@@ -317,10 +328,12 @@ def simulate(
 
     Raises
     ------
-    IntegrationError : the solver failed or ``rhs`` raised; ``.trajectory``
-        is the partial result (status −1) up to the last accepted step.
+    IntegrationError : the solver failed, ``rhs`` raised, or an event
+        function raised (the message names it); ``.trajectory`` is the
+        partial result (status −1) up to the last accepted step (the steps
+        before the one whose events could not be evaluated).
     NotImplementedError : engine="rust" with a system that is not Rust-backed.
-    ValueError : engine="rust" with another method or with user events.
+    ValueError : engine="rust" with another method.
     """
     if engine not in ("scipy", "rust"):
         raise ValueError(f"engine must be 'scipy' or 'rust', got {engine!r}")
@@ -377,17 +390,21 @@ def simulate(
         core = _rust_system(system, params)
         if method != "DOP853":
             raise ValueError(f"engine='rust' integrates with DOP853 only, got method={method!r}")
-        if any(not e.builtin for e in evs):
-            raise ValueError("engine='rust' supports the built-in events only (impacts, "
-                             "atmosphere_exit, tension_limit); use engine='scipy' for user events")
+        # user events are called back from Rust (with the GIL, as "user:k")
+        user = [e for e in evs if not e.builtin]
+        names = [e.name if e.builtin else f"user:{user.index(e)}" for e in evs]
         bar = _Progress(progress, t0, t1)
         try:
             try:
                 res = _core.integrate_system(
                     core, y0, t0, t1, rtol=rtol, atol=np.broadcast_to(atol, (2 * n,)).tolist(),
                     max_step=max_step, first_step=first_step,
-                    t_eval=_rust_t_eval(grid, t0), events=[e.name for e in evs],
-                    stop_on_exit=stop_on_exit, tension_limit=tension_limit, atmosphere_top=top)
+                    t_eval=_rust_t_eval(grid, t0), events=names,
+                    stop_on_exit=stop_on_exit, tension_limit=tension_limit, atmosphere_top=top,
+                    user_events=[(e, e.direction, e.max_count or None) for e in user] or None)
+                res["event_names"] = [e.name for e in evs]  # Rust calls user events "user"
+                if res.get("terminal_index") is not None:
+                    res["terminal_event"] = evs[int(res["terminal_index"])].name
             except ValueError as exc:  # scipy's ValueErrors: non-finite y0, bad options
                 res = _failed_start(y0, t0, grid, [e.name for e in evs], str(exc))
             traj = _rust_trajectory(res, system, params, y0, t0, grid, settings)
@@ -405,6 +422,15 @@ def simulate(
             message=message, events={e.name: np.array(e.times) for e in evs},
             event_states={e.name: np.array(e.states).T.reshape(2 * n, -1) for e in evs},
             system=system)
+
+    def event_failed(exc):
+        """As the Rust engine: the steps before this one (and, on a grid, the
+        solver's last state), then IntegrationError."""
+        if grid is not None and (not ts or ts[-1] != solver.t):
+            ts.append(solver.t)
+            ys.append(solver.y.copy())
+        return IntegrationError(f"integration failed at t = {solver.t:.9g} s: {exc}",
+                                result(-1, str(exc)))
 
     n_steps = 0
     bar = _Progress(progress, t0, t1)
@@ -441,7 +467,10 @@ def simulate(
             sol = None
             t_stop = None
             if evs:
-                g_new = np.array([e(t_new, y_new) for e in evs])
+                try:
+                    g_new = np.array([e(t_new, y_new) for e in evs])
+                except _EventError as exc:
+                    raise event_failed(exc) from exc
                 up = (g <= 0) & (g_new >= 0)
                 down = (g >= 0) & (g_new <= 0)
                 d = np.array([e.direction for e in evs])
@@ -451,8 +480,11 @@ def simulate(
                     roots = []
                     for j in active:
                         ev = evs[j]
-                        tr = brentq(lambda s: ev(s, sol(s)), t_old, t_new,
-                                    xtol=4 * _EPS, rtol=4 * _EPS)
+                        try:
+                            tr = brentq(lambda s: ev(s, sol(s)), t_old, t_new,
+                                        xtol=4 * _EPS, rtol=4 * _EPS)
+                        except _EventError as exc:
+                            raise event_failed(exc) from exc
                         roots.append((sgn * tr, j, tr))
                     for _, j, tr in sorted(roots):
                         ev = evs[j]
@@ -552,7 +584,8 @@ def _rust_trajectory(res, system, params, y0, t0, grid, settings):
     y_events = [rows(v, te.size) for v, te in zip(res["y_events"], t_events)]
     status = int(res["status"])
     no_start = status == -1 and bool(res.get("start_failed") or str(res["message"]).startswith(
-        "right-hand side failed at t ="))  # (the Rust driver's words for f(t0, y0) failing)
+        ("right-hand side failed at t =", "event function failed at t =")))  # (the Rust
+    # driver's words for f(t0, y0) or an event function failing at t0)
     if _grid_starts_at(grid, t0) and y0.size == n2:  # y0 itself, as the scipy engine records it
         t = np.concatenate([[t0], t])
         y = np.column_stack([y0, y])

@@ -240,13 +240,15 @@ fn check_threshold(what: &str, v: Option<f64>) -> PyResult<()> {
 }
 
 /// A run as a dict: solve_ivp's fields, `event_names`, `terminal_event`
-/// (its name, or None), `t_last` and `y_last` (the last accepted step).
+/// (its name, or None) and `terminal_index` (its position in the event
+/// list), `t_last` and `y_last` (the last accepted step).
 fn run_dict<'py>(py: Python<'py>, run: Run) -> PyResult<Bound<'py, PyDict>> {
     let names: Vec<&str> = run.events.iter().map(|e| e.name()).collect();
     let terminal = run.terminal.map(|i| names[i]);
     let d = solution_dict(py, run.sol)?;
     d.set_item("event_names", names)?;
     d.set_item("terminal_event", terminal)?;
+    d.set_item("terminal_index", run.terminal)?;
     d.set_item("t_last", run.t_last)?;
     d.set_item("y_last", PyArray1::from_vec(py, run.y_last))?;
     d.set_item("model_error", run.model_error)?;
@@ -273,11 +275,15 @@ fn failed_dict<'py>(py: Python<'py>, err: &RunError, events: &[TetherEvent], y0:
     Ok(d)
 }
 
-/// Integrate the tether model with the Rust DOP853 (GIL released).
+/// Integrate the tether model with the Rust DOP853 (GIL released, unless
+/// there are user events). `events` names the built-in events in order;
+/// `"user:k"` stands for `user_events[k] = (g, direction, terminal)` with
+/// `g(t, y) -> float` a Python callable (called with the GIL, y a new
+/// float64 array), `terminal` the count that stops the run or None.
 #[pyfunction]
 #[pyo3(signature = (system, y0, t0, t1, *, rtol=1e-3, atol=AtolArg::Scalar(1e-6), max_step=f64::INFINITY,
                     first_step=None, t_eval=None, events=None, stop_on_exit=false, tension_limit=None,
-                    atmosphere_top=None))]
+                    atmosphere_top=None, user_events=None))]
 fn integrate_system<'py>(
     py: Python<'py>,
     system: &Bound<'py, PySystem>,
@@ -293,8 +299,10 @@ fn integrate_system<'py>(
     stop_on_exit: bool,
     tension_limit: Option<f64>,
     atmosphere_top: Option<f64>,
+    user_events: Option<Vec<(Py<PyAny>, f64, Option<u32>)>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let sys: &PySystem = system.get();
+    let user = user_events.unwrap_or_default();
     let p = sys.params();
     if y0.len() != p.state_size() {
         return Err(PyValueError::new_err(
@@ -311,7 +319,18 @@ fn integrate_system<'py>(
         None => TetherEvent::builtin(stop_on_exit, tension_limit, atmosphere_top),
         Some(names) => names
             .iter()
-            .map(|e| parse_event(e, stop_on_exit, tension_limit, atmosphere_top))
+            .map(|e| match e.strip_prefix("user:") {
+                Some(k) => {
+                    let index: usize = k
+                        .parse()
+                        .map_err(|_| PyValueError::new_err(format!("event {e:?}: expected \"user:<index>\"")))?;
+                    let (_, direction, terminal) = user.get(index).ok_or_else(|| {
+                        PyValueError::new_err(format!("event {e:?}: only {} user_events given", user.len()))
+                    })?;
+                    Ok(TetherEvent::User { index, direction: *direction, terminal: *terminal })
+                }
+                None => parse_event(e, stop_on_exit, tension_limit, atmosphere_top),
+            })
             .collect::<PyResult<Vec<_>>>()?,
     };
     let opts = Options {
@@ -321,9 +340,17 @@ fn integrate_system<'py>(
         first_step,
     };
     let t_eval = t_eval.as_deref();
-    let run = py
-        .detach(|| tether::integrate(p, &y0, (t0, t1), &opts, &list, t_eval))
-        .map_err(|e| PyValueError::new_err(e.to_string()))?;
+    let run = if user.is_empty() {
+        py.detach(|| tether::integrate(p, &y0, (t0, t1), &opts, &list, t_eval))
+    } else {
+        // the user's functions need the GIL: run in this thread, holding it
+        let mut call = |k: usize, t: f64, y: &[f64]| -> Result<f64, String> {
+            let g = user[k].0.call1(py, (t, PyArray1::from_slice(py, y))).map_err(|e| e.value(py).to_string())?;
+            g.extract::<f64>(py).map_err(|_| format!("returned {}, not a float", g.bind(py).repr().map_or("?".into(), |r| r.to_string())))
+        };
+        tether::integrate_with(p, &y0, (t0, t1), &opts, &list, t_eval, Some(&mut call))
+    }
+    .map_err(|e| PyValueError::new_err(e.to_string()))?;
     run_dict(py, run)
 }
 

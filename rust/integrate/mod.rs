@@ -81,6 +81,13 @@ pub trait Events {
     }
     fn spec(&self, i: usize) -> EventSpec;
     fn g(&mut self, i: usize, t: f64, y: &[f64]) -> f64;
+    /// An error an event function met (e.g. a user's Python function
+    /// raised; its `g` then returned NaN). Checked after the events of the
+    /// start and of every step: `Some` ends the run with [`Status::Failed`]
+    /// and this message, keeping everything computed before.
+    fn failure(&mut self) -> Option<String> {
+        None
+    }
 }
 
 /// No events.

@@ -145,6 +145,12 @@ pub fn solve_ivp<R: OdeRhs, E: Events>(
 
     let specs: Vec<EventSpec> = (0..ne).map(|i| events.spec(i)).collect();
     let mut g: Vec<f64> = (0..ne).map(|i| events.g(i, t0, y0)).collect();
+    if let Some(msg) = events.failure() {
+        sol.nfev = solver.nfev();
+        sol.status = Status::Failed;
+        sol.message = format!("event function failed at t = {t0}: {msg}");
+        return Ok(sol);
+    }
     let mut g_new = vec![0.0; ne];
     let mut count = vec![0u32; ne];
     let mut active: Vec<usize> = Vec::with_capacity(ne);
@@ -218,6 +224,10 @@ pub fn solve_ivp<R: OdeRhs, E: Events>(
                 }
             }
             std::mem::swap(&mut g, &mut g_new);
+            if let Some(msg) = events.failure() {
+                sol.message = msg; // the accepted steps end at t_old
+                break Status::Failed;
+            }
         }
 
         match t_eval {

@@ -73,7 +73,14 @@ pub enum TetherEvent {
     AtmosphereExit { top: f64, terminal: bool },
     /// `limit`: tension (N).
     TensionLimit { limit: f64 },
+    /// The `index`-th function of the caller's [`UserEvents`] callback, with
+    /// its solve_ivp `direction` and `terminal` count.
+    User { index: usize, direction: f64, terminal: Option<u32> },
 }
+
+/// A caller's event functions: `(index, t, y) -> g`, or an error message
+/// (which stops the run, see [`Events::failure`]).
+pub type UserEvents<'a> = dyn FnMut(usize, f64, &[f64]) -> Result<f64, String> + 'a;
 
 impl TetherEvent {
     /// `simulate`'s name for it.
@@ -84,6 +91,7 @@ impl TetherEvent {
             TetherEvent::ImpactTether => "impact_tether",
             TetherEvent::AtmosphereExit { .. } => "atmosphere_exit",
             TetherEvent::TensionLimit { .. } => "tension_limit",
+            TetherEvent::User { .. } => "user",
         }
     }
 
@@ -107,6 +115,7 @@ impl TetherEvent {
             }
             TetherEvent::AtmosphereExit { terminal, .. } => EventSpec::new(1.0, terminal.then_some(1)),
             TetherEvent::TensionLimit { .. } => EventSpec::new(1.0, None),
+            TetherEvent::User { direction, terminal, .. } => EventSpec::new(direction, terminal),
         }
     }
 }
@@ -118,6 +127,8 @@ pub struct TetherEvents<'a> {
     key_t: f64,
     key_y: Vec<f64>,
     radii: Option<BodyRadii>,
+    user: Option<&'a mut UserEvents<'a>>,
+    failure: Option<String>,
 }
 
 impl<'a> TetherEvents<'a> {
@@ -128,7 +139,15 @@ impl<'a> TetherEvents<'a> {
             key_t: f64::NAN,
             key_y: Vec::new(),
             radii: None,
+            user: None,
+            failure: None,
         }
+    }
+
+    /// With the caller's functions for the [`TetherEvent::User`] entries.
+    pub fn with_user(mut self, user: &'a mut UserEvents<'a>) -> Self {
+        self.user = Some(user);
+        self
     }
 
     fn radii(&mut self, t: f64, y: &[f64]) -> BodyRadii {
@@ -160,6 +179,19 @@ impl Events for TetherEvents<'_> {
             TetherEvent::ImpactOrbiter => self.radii(t, y).orbiter - r,
             TetherEvent::ImpactTether => self.radii(t, y).tether_min - r,
             TetherEvent::AtmosphereExit { top, .. } => (self.radii(t, y).cm - r) - top,
+            TetherEvent::User { index, .. } => {
+                if self.failure.is_some() {
+                    return f64::NAN;
+                }
+                let result = match self.user.as_mut() {
+                    Some(f) => f(index, t, y),
+                    None => Err(format!("user event {index} has no function")),
+                };
+                result.unwrap_or_else(|e| {
+                    self.failure = Some(e);
+                    f64::NAN
+                })
+            }
             TetherEvent::TensionLimit { limit } => {
                 let n = self.p.n_coords();
                 let peak = self
@@ -176,6 +208,9 @@ impl Events for TetherEvents<'_> {
                 peak - limit
             }
         }
+    }
+    fn failure(&mut self) -> Option<String> {
+        self.failure.clone()
     }
 }
 
@@ -236,6 +271,20 @@ pub fn integrate(
     events: &[TetherEvent],
     t_eval: Option<&[f64]>,
 ) -> Result<Run, RunError> {
+    integrate_with(p, y0, t_span, opts, events, t_eval, None)
+}
+
+/// [`integrate`] with the caller's functions for the
+/// [`TetherEvent::User`] entries of `events`.
+pub fn integrate_with<'a>(
+    p: &'a Params,
+    y0: &[f64],
+    t_span: (f64, f64),
+    opts: &Options,
+    events: &[TetherEvent],
+    t_eval: Option<&[f64]>,
+    user: Option<&'a mut UserEvents<'a>>,
+) -> Result<Run, RunError> {
     if y0.len() != p.state_size() {
         return Err(RunError::StateLength {
             expected: p.state_size(),
@@ -245,6 +294,9 @@ pub fn integrate(
     let mut solver = Dop853::new(y0.len());
     let mut model = ModelRhs::new(p);
     let mut ev = TetherEvents::new(p, events.to_vec());
+    if let Some(u) = user {
+        ev = ev.with_user(u);
+    }
     let sol = solve_ivp(&mut solver, &mut model, &mut ev, t_span, y0, opts, t_eval)?;
     let terminal = (sol.status == Status::TerminalEvent).then(|| terminal_event(&sol, t_span)).flatten();
     let model_error = if sol.status == Status::Failed {
@@ -368,6 +420,38 @@ mod tests {
         let y = run.sol.y_last();
         let mut evs = TetherEvents::new(&p, ev.clone());
         assert!(evs.g(i, te, y).abs() < 1e-9, "g = {}", evs.g(i, te, y));
+    }
+
+    #[test]
+    fn user_events_are_located_stop_the_run_and_report_their_errors() {
+        let p = all_features(2);
+        let y0 = state(&p);
+        let mut ev = TetherEvent::builtin(false, None, None);
+        ev.push(TetherEvent::User { index: 0, direction: 1.0, terminal: None });
+        ev.push(TetherEvent::User { index: 1, direction: 0.0, terminal: Some(2) });
+        // g0 = t − 1.25 (one crossing), g1 = sin(2π (t − 1/4)) (roots at 0.25, 0.75, ...)
+        let mut f = |k: usize, t: f64, _y: &[f64]| -> Result<f64, String> {
+            Ok(if k == 0 { t - 1.25 } else { (2.0 * std::f64::consts::PI * (t - 0.25)).sin() })
+        };
+        let run = integrate_with(&p, &y0, (0.0, 5.0), &opts(), &ev, None, Some(&mut f)).unwrap();
+        assert_eq!(run.sol.status, Status::TerminalEvent);
+        assert_eq!(run.terminal, Some(4));
+        let (te0, te1) = (&run.sol.t_events[3], &run.sol.t_events[4]);
+        assert_eq!(te1.len(), 2);
+        assert!((te1[0] - 0.25).abs() < 1e-12 && (te1[1] - 0.75).abs() < 1e-12, "{te1:?}");
+        assert!(te0.is_empty(), "t = 1.25 is after the stop at t = 0.75: {te0:?}");
+        assert_eq!(*run.sol.t.last().unwrap(), te1[1]);
+        // a failing function ends the run with its message, keeping the steps
+        // before the one whose events it could not evaluate
+        let mut bad = |_k: usize, t: f64, _y: &[f64]| -> Result<f64, String> {
+            if t > 0.7 { Err("boom".into()) } else { Ok(-1.0) }
+        };
+        let ev1 = vec![TetherEvent::User { index: 0, direction: 0.0, terminal: None }];
+        let run = integrate_with(&p, &y0, (0.0, 5.0), &opts(), &ev1, None, Some(&mut bad)).unwrap();
+        assert_eq!(run.sol.status, Status::Failed);
+        assert!(run.sol.message.contains("boom"), "{}", run.sol.message);
+        let t_kept = *run.sol.t.last().unwrap();
+        assert!(run.sol.t.len() > 1 && t_kept <= 0.7 && run.t_last > 0.7, "{t_kept} {}", run.t_last);
     }
 
     #[test]
