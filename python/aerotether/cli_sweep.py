@@ -175,8 +175,9 @@ def add_commands(subparsers) -> None:
                     "continues with --resume.")
     p.add_argument("file", help="sweep TOML (base, [grid], [grid.linspace], [samples], ...)")
     p.add_argument("--out", help="parquet table to write (default: FILE with .parquet)")
-    p.add_argument("--workers", type=int, default=None, help="local processes (default: all "
-                   "cores; 1 runs in this process)")
+    p.add_argument("--workers", type=int, default=None, help="cores to use (default: all): "
+                   "threads of the Rust batch integrator, or local processes for the scipy "
+                   "engine (1 runs in this process)")
     p.add_argument("--resume", action="store_true", help="continue a checkpoint of the same "
                    "sweep at --out")
     p.add_argument("--overwrite", action="store_true", help="discard what is at --out")
