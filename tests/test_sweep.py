@@ -263,6 +263,12 @@ def test_rust_summary_equals_the_python_kinematics(mars):
         sc.system._core.sample_summary(t, y[:-1])
 
 
+@pytest.mark.parametrize("workers", [0, -2, 1.5, "2", True])
+def test_bad_workers_is_a_clear_error(mars, workers):
+    with pytest.raises(ModelError, match="workers"):
+        S.sweep(mars, GRID, runner=never_called, workers=workers, progress=False)
+
+
 def test_outcome_rules(mars):
     base = fake_metrics(RP0, 0.0, 9e-6)
     cases = [({"e_final": 0.5}, "captured"), ({"e_final": 1.0}, "escaped"),

@@ -88,6 +88,7 @@ import hashlib
 import itertools
 import json
 import math
+import numbers
 import os
 import re
 import shutil
@@ -1068,6 +1069,9 @@ def sweep(base, grid=None, samples=None, *, n_samples=None, seed=None, checkpoin
     done = ckpt.done_ids() if ckpt else set()
     todo = [m for m in range(len(plan)) if m not in done]
 
+    if workers is not None and (isinstance(workers, bool)
+                                or not isinstance(workers, numbers.Integral) or workers < 1):
+        raise ModelError(f"workers: {workers!r}; give a whole number >= 1 (or None: all cores)")
     n_workers = int(workers) if workers else (os.cpu_count() or 1)
     if client is not None:
         try:
