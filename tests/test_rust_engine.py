@@ -385,6 +385,16 @@ def test_batch_progress_runs_in_chunks_with_the_same_results(capsys, monkeypatch
     assert calls == [4, 2]  # 6 members, chunks of 4 (4 per thread, 1 thread)
 
 
+@pytest.mark.parametrize("n_threads", [0, -1, 2.0, "4"])
+def test_batch_bad_thread_count_is_a_clear_error(n_threads):
+    from aerotether.errors import ModelError
+
+    scs = members()
+    systems, y0s, span, kw = batch_args(scs)
+    with pytest.raises(ModelError, match="n_threads"):
+        simulate_batch(systems, y0s, span, n_threads=n_threads, **kw)
+
+
 def test_batch_member_failures_stay_with_their_member():
     scs = members()
     systems, y0s, span, kw = batch_args(scs)

@@ -33,6 +33,7 @@ naming it, the steps before kept.
 from __future__ import annotations
 
 import math
+import numbers
 import os
 import sys
 from typing import Any, Callable, Sequence
@@ -661,6 +662,9 @@ def simulate_batch(
     """
     if method != "DOP853":
         raise ValueError(f"simulate_batch integrates with DOP853 only, got method={method!r}")
+    if n_threads is not None and (isinstance(n_threads, bool) or not isinstance(
+            n_threads, numbers.Integral) or n_threads < 1):
+        raise ModelError(f"n_threads: {n_threads!r}; give a whole number >= 1 (or None: all cores)")
     systems = list(systems)
     y0s = [np.array(v, dtype=float).reshape(-1) for v in y0s]
     m = len(systems)
