@@ -552,7 +552,7 @@ def targets(res: dict) -> list[tuple[str, str, str, bool | None]]:
     sa = sw.get("sweep_auto")
     if sa and "error" not in sa:  # the default sweep path (the Rust batch)
         rows.append((f"Sweep speed-up, {cores} cores vs 1 (aerotether.sweep, default engine)",
-                     f"≥ {T['sweep_speedup_2']}×", f"{sa['speedup']:.2f}×",
+                     f"≥ {T['sweep_speedup_2']}×", f"{sa['speedup']:.3f}×",
                      sa["speedup"] >= T["sweep_speedup_2"] if cores >= 2 else None))
         rows.append(("Mars trajectories / s / core (aerotether.sweep, workers=1)",
                      f"≥ {T['traj_per_s_core']:.0f}", f"{sa['traj_per_s_1']:.1f}",
@@ -561,7 +561,7 @@ def targets(res: dict) -> list[tuple[str, str, str, bool | None]]:
         rows.append(("aerotether.sweep, default engine (Rust batch)", "", "not measured", None))
     nv = sw["native"]
     rows.append((f"Sweep speed-up, {cores} threads vs 1 (Rust-native)",
-                 f"≥ {T['sweep_speedup_2']}×", f"{nv['speedup']:.2f}×",
+                 f"≥ {T['sweep_speedup_2']}×", f"{nv['speedup']:.3f}×",
                  nv["speedup"] >= T["sweep_speedup_2"] if cores >= 2 else None))
     rows.append(("Mars trajectories / s / core (Rust-native, 1 thread)",
                  f"≥ {T['traj_per_s_core']:.0f}", f"{nv['traj_per_s_1']:.1f}",
