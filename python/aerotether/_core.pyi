@@ -2,10 +2,11 @@
 
 State vectors follow SPEC §3 (length 2n, n = 9 + 3N; SI units). Model
 errors raise :class:`aerotether.errors.ModelError` (a ValueError); invalid
-integrator options raise ValueError. Integrations release the GIL.
+integrator options raise ValueError. Integrations release the GIL (except a
+run with user event functions, which are called back holding it).
 """
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any, Literal, TypeAlias, TypedDict
 
 import numpy as np
@@ -58,13 +59,15 @@ class SolveResult(TypedDict):
 class _RunBase(SolveResult):
     event_names: list[str]
     terminal_event: str | None
+    terminal_index: int | None
     t_last: float
     y_last: _F64
     model_error: str | None
 
 class RunResult(_RunBase, total=False):
-    """A tether run: the event names (order of ``t_events``), the event that
-    ended it (status 1), the last accepted step, the model's error text
+    """A tether run: the event names (order of ``t_events``; a user event is
+    "user"), the event that ended it (status 1) and its index
+    (``terminal_index``), the last accepted step, the model's error text
     when that ended it; ``start_failed`` (True) for a batch member that
     could not start (bad y0, bad atol)."""
 
@@ -101,14 +104,18 @@ def integrate_system(
     max_step: float = ...,
     first_step: float | None = None,
     t_eval: Sequence[float] | None = None,
-    events: Sequence[_EventName] | None = None,
+    events: Sequence[_EventName | str] | None = None,
     stop_on_exit: bool = False,
     tension_limit: float | None = None,
     atmosphere_top: float | None = None,
+    user_events: Sequence[tuple[Callable[[float, _F64], float], float, int | None]] | None = None,
 ) -> RunResult:
     """The tether model in the Rust DOP853 with simulate's built-in events
     (events=None: impacts, then atmosphere_exit if atmosphere_top (m) is
-    given, then tension_limit (N) if given)."""
+    given, then tension_limit (N) if given).  ``"user:k"`` in ``events``
+    stands for ``user_events[k] = (g, direction, terminal count or None)``,
+    ``g(t, y) -> float`` called back with the GIL held (the run then does not
+    release it); an exception in ``g`` ends the run (status -1, its text)."""
 
 def integrate_batch(
     systems: Sequence[System],
