@@ -96,7 +96,7 @@ import sys
 import time
 import uuid
 from collections.abc import Callable, Iterable, Mapping, Sequence
-from concurrent.futures import Executor, as_completed
+from concurrent.futures import Executor, ThreadPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -680,23 +680,55 @@ def _run_chunk_native(chunk: Chunk, batch) -> list[dict]:
     of each trajectory; a member's exception, e.g. IntegrationError, is its
     ``error`` row); ``run_time`` is the member's share of the batch's wall
     time plus its own measuring."""
+    prep = _prepare_native(chunk)
+    return _finish_native(chunk, prep, _fly_native(prep, batch, chunk.threads))
+
+
+@dataclass
+class _Prepared:
+    """A chunk's members built for the batch: scenarios with their System and
+    initial state computed (the Python work before the flight)."""
+
+    seconds: float  # spent building them
+    rows: dict  # member id -> error row (members that could not be built)
+    scns: list  # (member id, overrides, Scenario)
+
+
+def _prepare_native(chunk: Chunk) -> _Prepared:
     t0 = time.perf_counter()
     rows: dict[int, dict] = {}
     scns = []
     for mid, ov in chunk.members:
         try:
-            scns.append((mid, ov, member_scenario(chunk.base, ov)))
+            scn = member_scenario(chunk.base, ov)
+            _ = (scn.system, scn.y0)  # built here, not inside the flight
+            scns.append((mid, ov, scn))
         except Exception as exc:  # noqa: BLE001
             rows[mid] = _error_row(mid, ov, exc, t0)
+    return _Prepared(time.perf_counter() - t0, rows, scns)
+
+
+def _fly_native(prep: _Prepared, batch, threads):
+    """(results, seconds) of the batch call, or the exception it raised."""
+    t0 = time.perf_counter()
     try:
-        results = list(batch([s for _, _, s in scns], n_threads=chunk.threads))
-        if len(results) != len(scns):
-            raise RuntimeError(f"batch returned {len(results)} results for {len(scns)} members")
-    except Exception:  # noqa: BLE001 - the whole call failed: per member instead
+        results = list(batch([s for _, _, s in prep.scns], n_threads=threads))
+        if len(results) != len(prep.scns):
+            raise RuntimeError(f"batch returned {len(results)} results for {len(prep.scns)} "
+                               "members")
+    except Exception as exc:  # noqa: BLE001 - handled per member in _finish_native
+        return exc
+    return results, time.perf_counter() - t0
+
+
+def _finish_native(chunk: Chunk, prep: _Prepared, flown) -> list[dict]:
+    if isinstance(flown, BaseException):  # the whole call failed: per member instead
         return [run_member(chunk.base, mid, ov, ScenarioRunner("auto"))
                 for mid, ov in chunk.members]
-    share = (time.perf_counter() - t0) / max(1, len(scns))
-    for (mid, ov, scn), res in zip(scns, results):
+    results, flight = flown
+    rows = dict(prep.rows)
+    share = (prep.seconds + flight) / max(1, len(prep.scns))  # of building and flying
+    for (mid, ov, scn), res in zip(prep.scns, results):
         t1 = time.perf_counter()
         try:
             if isinstance(res, BaseException):
@@ -707,6 +739,24 @@ def _run_chunk_native(chunk: Chunk, batch) -> list[dict]:
         except Exception as exc:  # noqa: BLE001
             rows[mid] = _error_row(mid, ov, exc, t1)
     return [rows[mid] for mid, _ in chunk.members]
+
+
+def _drive_native_pipelined(chunks, on_rows) -> None:
+    """The chunks in this process with the Python work overlapped: while
+    one chunk flies in the Rust batch (GIL released, on a helper thread),
+    this thread builds the next chunk's members and measures the previous
+    one's trajectories. Rows arrive in chunk order, as in the plain loop."""
+    batch = native_batch()
+    pending = None
+    with ThreadPoolExecutor(max_workers=1) as ex:
+        for c in chunks:
+            prep = _prepare_native(c)
+            fut = ex.submit(_fly_native, prep, batch, c.threads)
+            if pending is not None:
+                on_rows(_finish_native(pending[0], pending[1], pending[2].result()))
+            pending = (c, prep, fut)
+        if pending is not None:
+            on_rows(_finish_native(pending[0], pending[1], pending[2].result()))
 
 
 # ---------------------------------------------------------------------------
@@ -1107,8 +1157,10 @@ def sweep(base, grid=None, samples=None, *, n_samples=None, seed=None, checkpoin
             _drive_dask(client, chunks, on_rows)
         elif executor is not None:
             _drive_executor(lambda: executor, chunks, on_rows, own=False)
+        elif local_native and n_workers > 1:  # the batch is parallel itself
+            _drive_native_pipelined(chunks, on_rows)
         elif n_workers == 1 or local_native:
-            for c in chunks:  # in this process (the batch integrator is parallel itself)
+            for c in chunks:  # in this process
                 on_rows(run_chunk(c))
         else:
             _drive_executor(_pool_factory(min(n_workers, len(chunks))), chunks, on_rows,
