@@ -54,9 +54,9 @@ pub struct ChainWork {
     /// V'_c.
     vp: Vec<M3>,
     /// B'_c (3×6, the block's border columns after the inner eliminations).
-    bp: Vec<SMatrix<f64, 3, BORDER>>,
+    bp: Vec<B3>,
     /// D'_c⁻¹ B'_c.
-    yb: Vec<SMatrix<f64, 3, BORDER>>,
+    yb: Vec<B3>,
     /// Cholesky factor of the border's Schur complement.
     border: Option<nalgebra::Cholesky<f64, nalgebra::Const<BORDER>>>,
     /// Per-block 3-vectors of one right-hand side (D'⁻¹ g'_c).
@@ -70,8 +70,8 @@ impl ChainWork {
             gens: vec![(M3::zeros(), M3::zeros()); k],
             dinv: vec![M3::zeros(); k],
             vp: vec![M3::zeros(); k],
-            bp: vec![SMatrix::zeros(); k],
-            yb: vec![SMatrix::zeros(); k],
+            bp: vec![B3::zeros(); k],
+            yb: vec![B3::zeros(); k],
             border: None,
             yg: vec![V3::zeros(); k],
         }

@@ -146,6 +146,25 @@ pub fn add_gram(mm: &mut [f64], n: usize, w: &[(usize, V3)], m: f64) {
     }
 }
 
+/// `$body` with `$m` bound to `$n`, as a literal for the sizes of 1..=8 rods
+/// (n = 12..=33) so that the inlined kernel has every loop bound at compile
+/// time (N = 3: factor 438 vs 553 ns, solve 154 vs 178 ns), else as given.
+macro_rules! by_size {
+    ($n:expr, |$m:ident| $body:expr) => {
+        match $n {
+            12 => { let $m = 12; $body }
+            15 => { let $m = 15; $body }
+            18 => { let $m = 18; $body }
+            21 => { let $m = 21; $body }
+            24 => { let $m = 24; $body }
+            27 => { let $m = 27; $body }
+            30 => { let $m = 30; $body }
+            33 => { let $m = 33; $body }
+            other => { let $m = other; $body }
+        }
+    };
+}
+
 /// In-place `M = L D Lᵀ` (L unit lower triangular, D diagonal) from the
 /// lower triangle of a row-major n×n matrix: no square roots, so the chain
 /// of dependent operations from one pivot to the next is a divide, a
@@ -159,17 +178,7 @@ pub fn add_gram(mm: &mut [f64], n: usize, w: &[(usize, V3)], m: f64) {
 /// original diagonal entry.
 pub fn ldlt_in_place(a: &mut [f64], n: usize, inv_d: &mut [f64]) -> Result<(), usize> {
     assert!(a.len() >= n * n && inv_d.len() >= n, "ldlt_in_place: buffers shorter than n");
-    match n {
-        12 => ldlt_sized(a, 12, inv_d),
-        15 => ldlt_sized(a, 15, inv_d),
-        18 => ldlt_sized(a, 18, inv_d),
-        21 => ldlt_sized(a, 21, inv_d),
-        24 => ldlt_sized(a, 24, inv_d),
-        27 => ldlt_sized(a, 27, inv_d),
-        30 => ldlt_sized(a, 30, inv_d),
-        33 => ldlt_sized(a, 33, inv_d),
-        _ => ldlt_sized(a, n, inv_d),
-    }
+    by_size!(n, |m| ldlt_sized(a, m, inv_d))
 }
 
 #[inline(always)]
@@ -239,17 +248,7 @@ fn ldlt_sized(a: &mut [f64], n: usize, inv_d: &mut [f64]) -> Result<(), usize> {
 /// `Lᵀ x = w` by the rows of L. Both sweeps are axpy-form (independent
 /// updates, no reduction chains).
 pub fn ldlt_solve(f: &[f64], n: usize, inv_d: &[f64], b: &mut [f64]) {
-    match n {
-        12 => ldlt_solve_sized(f, 12, inv_d, b),
-        15 => ldlt_solve_sized(f, 15, inv_d, b),
-        18 => ldlt_solve_sized(f, 18, inv_d, b),
-        21 => ldlt_solve_sized(f, 21, inv_d, b),
-        24 => ldlt_solve_sized(f, 24, inv_d, b),
-        27 => ldlt_solve_sized(f, 27, inv_d, b),
-        30 => ldlt_solve_sized(f, 30, inv_d, b),
-        33 => ldlt_solve_sized(f, 33, inv_d, b),
-        _ => ldlt_solve_sized(f, n, inv_d, b),
-    }
+    by_size!(n, |m| ldlt_solve_sized(f, m, inv_d, b))
 }
 
 #[inline(always)]
