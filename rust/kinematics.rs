@@ -17,7 +17,7 @@
 //! acceleration at q̈ = 0 is
 //! `λ = ω̇0 + α̇1α̇2 ∂u2/∂α1 + α̇3 (α̇1 ∂u3/∂α1 + α̇2 ∂u3/∂α2) + ω × Ω`.
 
-use crate::dcm::{Rot321, RodAxis};
+use crate::dcm::RodAxis;
 use nalgebra::{Matrix3, Vector3};
 
 pub type V3 = Vector3<f64>;
@@ -75,44 +75,6 @@ impl Frame {
     }
 }
 
-/// Attitude of an end body (3-2-1 angles relative to p) and its rates.
-#[derive(Debug, Clone, Copy)]
-pub struct EndRot {
-    pub rot: Rot321,
-    /// `Ṫ`.
-    pub tdot: M3,
-    /// `T̈` at q̈ = 0.
-    pub tdd0: M3,
-    /// Partial angular velocities of the own angles: e3, u2, u3.
-    pub u: [V3; 3],
-    /// `ω_rel`.
-    pub om_rel: V3,
-    /// Component derivative of ω_rel at q̈ = 0.
-    pub lam_rel: V3,
-}
-
-impl EndRot {
-    pub fn new(a: [f64; 3], ad: [f64; 3]) -> Self {
-        let rot = Rot321::new(a);
-        let (s1, c1) = a[0].sin_cos();
-        let (s2, c2) = a[1].sin_cos();
-        let u2 = V3::new(-s1, c1, 0.0);
-        let u3 = V3::new(c1 * c2, s1 * c2, -s2);
-        let du2_1 = V3::new(-c1, -s1, 0.0);
-        let du3_1 = V3::new(-s1 * c2, c1 * c2, 0.0);
-        let du3_2 = V3::new(-c1 * s2, -s1 * s2, -c2);
-        let e3 = V3::z();
-        EndRot {
-            tdot: rot.rate(ad),
-            tdd0: rot.accel0(ad),
-            rot,
-            u: [e3, u2, u3],
-            om_rel: e3 * ad[0] + u2 * ad[1] + u3 * ad[2],
-            lam_rel: du2_1 * (ad[0] * ad[1]) + (du3_1 * ad[0] + du3_2 * ad[1]) * ad[2],
-        }
-    }
-}
-
 /// The attitude of an end body as `rhs` needs it: T in closed form and the
 /// rotation axes, no matrix partials. With the 3-2-1 axes u1 = e3, u2, u3
 /// (p components) every partial and rate of T is a cross product:
@@ -121,7 +83,8 @@ impl EndRot {
 ///   ∂T/∂α_a = [u_a]× T,   Ṫ = [ω_rel]× T,   T̈0 = ([λ_rel]× + [ω_rel]×[ω_rel]×) T
 /// ```
 ///
-/// (the same values as [`EndRot`]'s matrix products, to rounding), so for a
+/// (the same values as the matrix products of [`Rot321`](crate::dcm::Rot321),
+/// to rounding; tested below), so for a
 /// body-fixed point they are applied to the vector `T r` ([`EndAxes::point`]).
 #[derive(Debug, Clone, Copy)]
 pub struct EndAxes {
@@ -289,6 +252,7 @@ pub fn body_radii(p: &crate::params::Params, t: f64, q: &[f64]) -> BodyRadii {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::dcm::Rot321;
 
     #[test]
     fn rod_points_are_the_gauss_points() {
@@ -298,40 +262,41 @@ mod tests {
 
     #[test]
     fn angular_velocity_matches_rotation_rate() {
-        // Ω̃ = Ṫ Tᵀ for the 3-2-1 body relative to p.
+        // Ω̃ = Ṫ Tᵀ for the 3-2-1 body relative to p, Ṫ from the matrix partials
         let a = [0.4, -0.7, 1.1];
         let ad = [0.3, -0.2, 0.5];
-        let er = EndRot::new(a, ad);
-        let om = er.tdot * er.rot.t.transpose();
+        let rot = Rot321::new(a);
+        let ea = EndAxes::new(a, ad);
+        let om = rot.rate(ad) * rot.t.transpose();
         let v = V3::new(om[(2, 1)], om[(0, 2)], om[(1, 0)]);
-        assert!((v - er.om_rel).norm() < 1e-14);
+        assert!((v - ea.om_rel).norm() < 1e-14);
         // λ_rel = d/dt ω_rel by finite differences along the motion
         let h = 1e-6;
         let f = |s: f64| {
             let aa = [a[0] + s * ad[0], a[1] + s * ad[1], a[2] + s * ad[2]];
-            EndRot::new(aa, ad).om_rel
+            EndAxes::new(aa, ad).om_rel
         };
         let fd = (f(h) - f(-h)) / (2.0 * h);
-        assert!((fd - er.lam_rel).norm() < 1e-9);
+        assert!((fd - ea.lam_rel).norm() < 1e-9);
     }
 
     #[test]
-    fn end_axes_match_the_matrix_partials_of_end_rot() {
+    fn end_axes_match_the_matrix_partials_of_rot321() {
         let a = [0.4, -0.7, 1.1];
         let ad = [0.3, -0.2, 0.5];
-        let er = EndRot::new(a, ad);
+        let rot = Rot321::new(a);
+        let (tdot, tdd0) = (rot.rate(ad), rot.accel0(ad));
         let ea = EndAxes::new(a, ad);
-        assert!((ea.t - er.rot.t).abs().max() < 1e-15);
-        assert_eq!(ea.u, er.u);
-        assert!((ea.om_rel - er.om_rel).norm() < 1e-16 && (ea.lam_rel - er.lam_rel).norm() < 1e-16);
+        assert!((ea.t - rot.t).abs().max() < 1e-15);
+        assert!((ea.cos2 - a[1].cos()).abs() < 1e-16);
         let (r, rd) = (V3::new(0.3, -0.1, 0.2), V3::new(0.01, 0.02, -0.015));
         let pt = ea.point(&r, &rd);
-        assert!((pt.pos - er.rot.t * r).norm() < 1e-15);
+        assert!((pt.pos - rot.t * r).norm() < 1e-15);
         for k in 0..3 {
-            assert!((pt.d[k] - er.rot.dt[k] * r).norm() < 1e-15, "dT/da{k}");
+            assert!((pt.d[k] - rot.dt[k] * r).norm() < 1e-15, "dT/da{k}");
         }
-        assert!((pt.rhod - (er.tdot * r + er.rot.t * rd)).norm() < 1e-15);
-        assert!((pt.rhodd0 - (er.tdd0 * r + er.tdot * rd * 2.0)).norm() < 1e-15);
+        assert!((pt.rhod - (tdot * r + rot.t * rd)).norm() < 1e-15);
+        assert!((pt.rhodd0 - (tdd0 * r + tdot * rd * 2.0)).norm() < 1e-15);
     }
 
     #[test]

@@ -21,9 +21,9 @@ use crate::atmosphere::density_of;
 use crate::chain_solve::{self, ChainWork};
 use crate::error::ModelError;
 use crate::forces::{drag, gravity, springs};
-use crate::kinematics::{inertia_p, EndAxes, EndRot, Frame, RodRot, M3, ROD_POINTS, V3};
+use crate::kinematics::{inertia_p, EndAxes, Frame, RodRot, M3, ROD_POINTS, V3};
 use crate::mass_matrix::{add_cross_chain, add_dense, add_dense_force, add_gram, add_sparse, fold_upper, ldlt_in_place, ldlt_solve, Cols};
-use crate::params::{EndBody, Params};
+use crate::params::{EndBody, Params, Segment};
 use crate::state::{self, orbiter, rod, state_label};
 
 /// Preallocated scratch for one parameter set (one per thread).
@@ -376,55 +376,79 @@ pub fn rhs_into(p: &Params, ws: &mut Workspace, t: f64, y: &[f64], dydt: &mut [f
     Ok(())
 }
 
-/// Kinetic and potential energy `(T, V)` at (t, y) (formulation.md §4), J.
-/// Velocities from `v = ρ̇ + ω × R` along the chain.
-pub fn energies(p: &Params, t: f64, y: &[f64]) -> Result<(f64, f64), ModelError> {
-    check_state(p, t, y)?;
-    let nr = p.n_rods();
+/// One body of the chain at a state (p components, SI), as [`walk_chain`]
+/// visits them: the probe, the rods in order, the orbiter.
+enum Link<'a> {
+    /// Probe or orbiter: c.m. position `r` and velocity `v = ρ̇ + ω × R`.
+    End { body: &'a EndBody, axes: &'a EndAxes, r: V3, v: V3 },
+    /// Rod: base B_i, c.m. position and velocity, spring stretch x_i.
+    Rod { seg: &'a Segment, rot: &'a RodRot, base: V3, cm: V3, cm_v: V3, x: f64 },
+}
+
+/// The chain's positions and velocities (formulation.md §1) for
+/// [`energies`] and [`sample`]: one walk probe → rods → orbiter. `y` must
+/// have passed [`check_state`].
+fn walk_chain(p: &Params, t: f64, y: &[f64], fr: &Frame, mut visit: impl FnMut(Link<'_>)) {
     let n = p.n_coords();
     let (q, qd) = y.split_at(n);
-    let mu = p.planet.mu;
-    let e1 = V3::x();
-    let fr = Frame::new(q[2], qd[1], qd[2], p.planet.rotation_rate);
-    let rigid = |b: &EndBody, er: &EndRot, r: &V3, rhod: &V3| {
-        let v = fr.velocity(r, rhod);
-        let om = fr.om + er.om_rel;
-        let ip = inertia_p(&er.rot.t, &b.inertia);
-        (0.5 * b.mass * v.norm_squared() + 0.5 * om.dot(&(ip * om)), gravity::potential(mu, b.mass, r))
-    };
-    let pr = EndRot::new(angles3(q, 3), angles3(qd, 3));
-    let rpos = e1 * q[0];
-    let rhod = e1 * qd[0];
-    let (mut tk, mut v) = rigid(&p.probe, &pr, &rpos, &rhod);
-    let rp = p.probe.attach + p.probe.attach_rate * t;
-    let mut b_pos = rpos + pr.rot.t * rp;
-    let mut b_rhod = rhod + pr.tdot * rp + pr.rot.t * p.probe.attach_rate;
+    let rpos = V3::x() * q[0];
+    let rhod = V3::x() * qd[0];
+    let pr = EndAxes::new(angles3(q, 3), angles3(qd, 3));
+    visit(Link::End { body: &p.probe, axes: &pr, r: rpos, v: fr.velocity(&rpos, &rhod) });
+    let att = pr.point(&(p.probe.attach + p.probe.attach_rate * t), &p.probe.attach_rate);
+    let mut b_pos = rpos + att.pos;
+    let mut b_rhod = rhod + att.rhod;
     for (i, seg) in p.tether.segments.iter().enumerate() {
         let k0 = rod(i);
         let rr = RodRot::new(q[k0], q[k0 + 1], qd[k0], qd[k0 + 1]);
         let b = rr.ax.b;
-        let (x, xd) = (q[k0 + 2], qd[k0 + 2]);
         let lc = 0.5 * seg.length;
-        let vc = fr.velocity(&(b_pos + b * lc), &(b_rhod + rr.bdot * lc));
-        let om = fr.om + rr.om_rel;
-        let jr = seg.mass * seg.length * seg.length / 12.0;
-        let ob = om.dot(&b);
-        tk += 0.5 * seg.mass * vc.norm_squared() + 0.5 * jr * (om.norm_squared() - ob * ob);
-        for s in ROD_POINTS {
-            v += gravity::potential(mu, 0.5 * seg.mass, &(b_pos + b * (s * seg.length)));
-        }
-        v += springs::potential(seg, x);
-        let len = seg.length + seg.unstretched + x;
+        let cm = b_pos + b * lc;
+        let cm_v = fr.velocity(&cm, &(b_rhod + rr.bdot * lc));
+        visit(Link::Rod { seg, rot: &rr, base: b_pos, cm, cm_v, x: q[k0 + 2] });
+        let len = seg.length + seg.unstretched + q[k0 + 2];
         b_pos += b * len;
-        b_rhod += rr.bdot * len + b * xd;
+        b_rhod += rr.bdot * len + b * qd[k0 + 2];
     }
-    let io = orbiter(nr);
-    let or = EndRot::new(angles3(q, io), angles3(qd, io));
-    let ro = p.orbiter.attach + p.orbiter.attach_rate * t;
-    let opos = b_pos + or.rot.t * ro;
-    let o_rhod = b_rhod + or.tdot * ro + or.rot.t * p.orbiter.attach_rate;
-    let (t2, v2) = rigid(&p.orbiter, &or, &opos, &o_rhod);
-    Ok((tk + t2, v + v2))
+    let io = orbiter(p.n_rods());
+    let or = EndAxes::new(angles3(q, io), angles3(qd, io));
+    let att = or.point(&(p.orbiter.attach + p.orbiter.attach_rate * t), &p.orbiter.attach_rate);
+    let opos = b_pos + att.pos;
+    visit(Link::End { body: &p.orbiter, axes: &or, r: opos, v: fr.velocity(&opos, &(b_rhod + att.rhod)) });
+}
+
+fn frame_of(p: &Params, y: &[f64]) -> Frame {
+    let n = p.n_coords();
+    Frame::new(y[2], y[n + 1], y[n + 2], p.planet.rotation_rate)
+}
+
+/// Kinetic and potential energy `(T, V)` at (t, y) (formulation.md §4), J.
+/// Velocities from `v = ρ̇ + ω × R` along the chain.
+pub fn energies(p: &Params, t: f64, y: &[f64]) -> Result<(f64, f64), ModelError> {
+    check_state(p, t, y)?;
+    let mu = p.planet.mu;
+    let fr = frame_of(p, y);
+    let (mut tk, mut pe) = (0.0, 0.0);
+    walk_chain(p, t, y, &fr, |link| match link {
+        Link::End { body, axes, r, v } => {
+            let om = fr.om + axes.om_rel;
+            let ip = inertia_p(&axes.t, &body.inertia);
+            tk += 0.5 * body.mass * v.norm_squared() + 0.5 * om.dot(&(ip * om));
+            pe += gravity::potential(mu, body.mass, &r);
+        }
+        Link::Rod { seg, rot, base, cm_v, x, .. } => {
+            let b = rot.ax.b;
+            let om = fr.om + rot.om_rel;
+            let jr = seg.mass * seg.length * seg.length / 12.0;
+            let ob = om.dot(&b);
+            tk += 0.5 * seg.mass * cm_v.norm_squared() + 0.5 * jr * (om.norm_squared() - ob * ob);
+            for s in ROD_POINTS {
+                pe += gravity::potential(mu, 0.5 * seg.mass, &(base + b * (s * seg.length)));
+            }
+            pe += springs::potential(seg, x);
+        }
+    });
+    Ok((tk, pe))
 }
 
 /// What a sweep's summary of one state needs (formulation.md §1), SI:
@@ -441,56 +465,39 @@ pub struct Sample {
     pub cm_v: V3,
 }
 
-/// [`Sample`] at (t, y), by the same chain walk as [`energies`].
+/// [`Sample`] at (t, y), by the chain walk of [`energies`].
 pub fn sample(p: &Params, t: f64, y: &[f64]) -> Result<Sample, ModelError> {
     check_state(p, t, y)?;
-    let nr = p.n_rods();
-    let n = p.n_coords();
-    let (q, qd) = y.split_at(n);
-    let e1 = V3::x();
-    let fr = Frame::new(q[2], qd[1], qd[2], p.planet.rotation_rate);
-    let rpos = e1 * q[0];
-    let rhod = e1 * qd[0];
-    let v_probe = fr.velocity(&rpos, &rhod);
-    let mut m_tot = p.probe.mass;
-    let mut mr = rpos * p.probe.mass;
-    let mut mv = v_probe * p.probe.mass;
-    let pr = EndAxes::new(angles3(q, 3), angles3(qd, 3));
-    let att = pr.point(&(p.probe.attach + p.probe.attach_rate * t), &p.probe.attach_rate);
-    let mut b_pos = rpos + att.pos;
-    let mut b_rhod = rhod + att.rhod;
-    for (i, seg) in p.tether.segments.iter().enumerate() {
-        let k0 = rod(i);
-        let rr = RodRot::new(q[k0], q[k0 + 1], qd[k0], qd[k0 + 1]);
-        let b = rr.ax.b;
-        let lc = 0.5 * seg.length;
-        let rc = b_pos + b * lc;
-        mr += rc * seg.mass;
-        mv += fr.velocity(&rc, &(b_rhod + rr.bdot * lc)) * seg.mass;
-        m_tot += seg.mass;
-        let len = seg.length + seg.unstretched + q[k0 + 2];
-        b_pos += b * len;
-        b_rhod += rr.bdot * len + b * qd[k0 + 2];
-    }
-    let io = orbiter(nr);
-    let or = EndAxes::new(angles3(q, io), angles3(qd, io));
-    let att = or.point(&(p.orbiter.attach + p.orbiter.attach_rate * t), &p.orbiter.attach_rate);
-    let opos = b_pos + att.pos;
-    mr += opos * p.orbiter.mass;
-    mv += fr.velocity(&opos, &(b_rhod + att.rhod)) * p.orbiter.mass;
-    m_tot += p.orbiter.mass;
+    let fr = frame_of(p, y);
+    let (mut m_tot, mut mr, mut mv) = (0.0, V3::zeros(), V3::zeros());
+    let mut ends = [(V3::zeros(), V3::zeros()); 2]; // (r, v) of the probe, then the orbiter
+    let mut k = 0;
+    walk_chain(p, t, y, &fr, |link| {
+        let (m, r, v) = match link {
+            Link::End { body, r, v, .. } => {
+                ends[k] = (r, v);
+                k += 1;
+                (body.mass, r, v)
+            }
+            Link::Rod { seg, cm, cm_v, .. } => (seg.mass, cm, cm_v),
+        };
+        m_tot += m;
+        mr += r * m;
+        mv += v * m;
+    });
+    let [(r_probe, v_probe), (r_orbiter, _)] = ends;
     let probe_q = if p.atmosphere.is_some() {
-        0.5 * density_of(p, rpos.norm()) * fr.wind(&rpos, &v_probe).norm_squared()
+        0.5 * density_of(p, r_probe.norm()) * fr.wind(&r_probe, &v_probe).norm_squared()
     } else {
         0.0
     };
-    let (s1, c1) = q[1].sin_cos();
-    let (s2, c2) = q[2].sin_cos();
+    let (s1, c1) = y[1].sin_cos();
+    let (s2, c2) = y[2].sin_cos();
     // T_e = Rz(φ1) Ry(φ2)
     let t_e = M3::new(c1 * c2, -s1, c1 * s2, s1 * c2, c1, s1 * s2, -s2, 0.0, c2);
     Ok(Sample {
-        probe_radius: rpos.norm(),
-        orbiter_radius: opos.norm(),
+        probe_radius: r_probe.norm(),
+        orbiter_radius: r_orbiter.norm(),
         probe_q,
         cm_r: t_e * (mr / m_tot),
         cm_v: t_e * (mv / m_tot),
