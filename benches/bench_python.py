@@ -549,23 +549,22 @@ def targets(res: dict) -> list[tuple[str, str, str, bool | None]]:
                      f"{x:.0f}× ({ref['best']:.1f} s / {nat:.4f} s)",
                      x >= T["native_vs_scipy_ref"]))
     cores = sw["cores"]
+
+    def throughput(res, speedup_what, rate_what):  # the speed-up and per-core rows of a path
+        rows.append((f"Sweep speed-up, {cores} {speedup_what}",
+                     f"≥ {T['sweep_speedup_2']}×", f"{res['speedup']:.3f}×",
+                     res["speedup"] >= T["sweep_speedup_2"] if cores >= 2 else None))
+        rows.append((f"Mars trajectories / s / core ({rate_what})",
+                     f"≥ {T['traj_per_s_core']:.0f}", f"{res['traj_per_s_1']:.1f}",
+                     res["traj_per_s_1"] >= T["traj_per_s_core"]))
+
     sa = sw.get("sweep_auto")
     if sa and "error" not in sa:  # the default sweep path (the Rust batch)
-        rows.append((f"Sweep speed-up, {cores} cores vs 1 (aerotether.sweep, default engine)",
-                     f"≥ {T['sweep_speedup_2']}×", f"{sa['speedup']:.3f}×",
-                     sa["speedup"] >= T["sweep_speedup_2"] if cores >= 2 else None))
-        rows.append(("Mars trajectories / s / core (aerotether.sweep, workers=1)",
-                     f"≥ {T['traj_per_s_core']:.0f}", f"{sa['traj_per_s_1']:.1f}",
-                     sa["traj_per_s_1"] >= T["traj_per_s_core"]))
+        throughput(sa, "cores vs 1 (aerotether.sweep, default engine)",
+                   "aerotether.sweep, workers=1")
     else:
         rows.append(("aerotether.sweep, default engine (Rust batch)", "", "not measured", None))
-    nv = sw["native"]
-    rows.append((f"Sweep speed-up, {cores} threads vs 1 (Rust-native)",
-                 f"≥ {T['sweep_speedup_2']}×", f"{nv['speedup']:.3f}×",
-                 nv["speedup"] >= T["sweep_speedup_2"] if cores >= 2 else None))
-    rows.append(("Mars trajectories / s / core (Rust-native, 1 thread)",
-                 f"≥ {T['traj_per_s_core']:.0f}", f"{nv['traj_per_s_1']:.1f}",
-                 nv["traj_per_s_1"] >= T["traj_per_s_core"]))
+    throughput(sw["native"], "threads vs 1 (Rust-native)", "Rust-native, 1 thread")
     return rows
 
 
