@@ -747,16 +747,21 @@ def _drive_native_pipelined(chunks, on_rows) -> None:
     this thread builds the next chunk's members and measures the previous
     one's trajectories. Rows arrive in chunk order, as in the plain loop."""
     batch = native_batch()
+
+    def finish(entry):  # (chunk, prepared, future of its flight)
+        chunk, prep, fut = entry
+        on_rows(_finish_native(chunk, prep, fut.result()))
+
     pending = None
     with ThreadPoolExecutor(max_workers=1) as ex:
         for c in chunks:
             prep = _prepare_native(c)
-            fut = ex.submit(_fly_native, prep, batch, c.threads)
+            flying = (c, prep, ex.submit(_fly_native, prep, batch, c.threads))
             if pending is not None:
-                on_rows(_finish_native(pending[0], pending[1], pending[2].result()))
-            pending = (c, prep, fut)
+                finish(pending)
+            pending = flying
         if pending is not None:
-            on_rows(_finish_native(pending[0], pending[1], pending[2].result()))
+            finish(pending)
 
 
 # ---------------------------------------------------------------------------
@@ -1159,7 +1164,7 @@ def sweep(base, grid=None, samples=None, *, n_samples=None, seed=None, checkpoin
             _drive_executor(lambda: executor, chunks, on_rows, own=False)
         elif local_native and n_workers > 1:  # the batch is parallel itself
             _drive_native_pipelined(chunks, on_rows)
-        elif n_workers == 1 or local_native:
+        elif n_workers == 1:
             for c in chunks:  # in this process
                 on_rows(run_chunk(c))
         else:
