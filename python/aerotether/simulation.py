@@ -424,14 +424,15 @@ def simulate(
             event_states={e.name: np.array(e.states).T.reshape(2 * n, -1) for e in evs},
             system=system)
 
-    def event_failed(exc):
-        """As the Rust engine: the steps before this one (and, on a grid, the
-        solver's last state), then IntegrationError."""
+    def failed(what, message):
+        """IntegrationError with the partial trajectory: every accepted step is
+        in ts/ys already; on a grid the solver's last state is added (as the
+        Rust engine does)."""
         if grid is not None and (not ts or ts[-1] != solver.t):
             ts.append(solver.t)
             ys.append(solver.y.copy())
-        return IntegrationError(f"integration failed at t = {solver.t:.9g} s: {exc}",
-                                result(-1, str(exc)))
+        return IntegrationError(f"integration failed at t = {solver.t:.9g} s: {what}",
+                                result(-1, message))
 
     n_steps = 0
     bar = _Progress(progress, t0, t1)
@@ -450,19 +451,9 @@ def simulate(
             try:
                 msg = solver.step()
             except Exception as exc:
-                # every accepted step is in ts/ys; add the last one if output is on a grid
-                if grid is not None and (not ts or ts[-1] != solver.t):
-                    ts.append(solver.t)
-                    ys.append(solver.y.copy())
-                raise IntegrationError(
-                    f"integration failed at t = {solver.t:.9g} s: "
-                    f"{type(exc).__name__}: {exc}", result(-1, str(exc))) from exc
+                raise failed(f"{type(exc).__name__}: {exc}", str(exc)) from exc
             if solver.status == "failed":
-                if grid is not None and (not ts or ts[-1] != solver.t):
-                    ts.append(solver.t)
-                    ys.append(solver.y.copy())
-                raise IntegrationError(f"integration failed at t = {solver.t:.9g} s: {msg}",
-                                       result(-1, str(msg)))
+                raise failed(msg, str(msg))
             n_steps += 1
             t_new, y_new = solver.t, solver.y
             sol = None
@@ -471,7 +462,7 @@ def simulate(
                 try:
                     g_new = np.array([e(t_new, y_new) for e in evs])
                 except _EventError as exc:
-                    raise event_failed(exc) from exc
+                    raise failed(exc, str(exc)) from exc
                 up = (g <= 0) & (g_new >= 0)
                 down = (g >= 0) & (g_new <= 0)
                 d = np.array([e.direction for e in evs])
@@ -485,7 +476,7 @@ def simulate(
                             tr = brentq(lambda s: ev(s, sol(s)), t_old, t_new,
                                         xtol=4 * _EPS, rtol=4 * _EPS)
                         except _EventError as exc:
-                            raise event_failed(exc) from exc
+                            raise failed(exc, str(exc)) from exc
                         roots.append((sgn * tr, j, tr))
                     for _, j, tr in sorted(roots):
                         ev = evs[j]
