@@ -180,7 +180,7 @@ impl GemvPlan {
     /// `k` is known to hold only finite values (`false` is always safe).
     pub(crate) fn apply(&self, k: &[f64], n: usize, finite: &[bool], out: &mut [f64]) {
         #[cfg(target_arch = "x86_64")]
-        if std::is_x86_feature_detected!("fma") && std::is_x86_feature_detected!("avx2") {
+        if has_fma_avx2() {
             // SAFETY: the CPU has the features the function is compiled for.
             #[allow(unsafe_code)]
             return unsafe { self.apply_fma(k, n, finite, out) };
@@ -258,11 +258,19 @@ impl GemvPlan {
     }
 }
 
+/// Whether this CPU runs the `fma,avx2` instances below (std caches the
+/// detection; the check is a load and a test).
+#[cfg(target_arch = "x86_64")]
+#[inline]
+fn has_fma_avx2() -> bool {
+    std::is_x86_feature_detected!("fma") && std::is_x86_feature_detected!("avx2")
+}
+
 /// `out[i] = sum_j drow[j] K_j[i]` over all 16 stage rows: one row of
 /// numpy's `np.dot(D, K)`.
 pub(crate) fn gemm_row(k: &[f64], drow: &[f64; 16], n: usize, out: &mut [f64]) {
     #[cfg(target_arch = "x86_64")]
-    if std::is_x86_feature_detected!("fma") && std::is_x86_feature_detected!("avx2") {
+    if has_fma_avx2() {
         // SAFETY: the CPU has the features the function is compiled for.
         #[allow(unsafe_code)]
         return unsafe { gemm_row_fma(k, drow, n, out) };
@@ -312,7 +320,7 @@ fn gemm_row_impl(k: &[f64], drow: &[f64; 16], n: usize, out: &mut [f64]) {
 /// ```
 pub(crate) fn dot_self(x: &[f64]) -> f64 {
     #[cfg(target_arch = "x86_64")]
-    if std::is_x86_feature_detected!("fma") && std::is_x86_feature_detected!("avx2") {
+    if has_fma_avx2() {
         // SAFETY: the CPU has the features the function is compiled for.
         #[allow(unsafe_code)]
         return unsafe { dot_self_fma(x) };
