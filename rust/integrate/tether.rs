@@ -144,12 +144,6 @@ impl<'a> TetherEvents<'a> {
         }
     }
 
-    /// With the caller's functions for the [`TetherEvent::User`] entries.
-    pub fn with_user(mut self, user: &'a mut UserEvents<'a>) -> Self {
-        self.user = Some(user);
-        self
-    }
-
     fn radii(&mut self, t: f64, y: &[f64]) -> BodyRadii {
         if let Some(r) = self.radii {
             if t == self.key_t && y == self.key_y.as_slice() {
@@ -294,9 +288,7 @@ pub fn integrate_with<'a>(
     let mut solver = Dop853::new(y0.len());
     let mut model = ModelRhs::new(p);
     let mut ev = TetherEvents::new(p, events.to_vec());
-    if let Some(u) = user {
-        ev = ev.with_user(u);
-    }
+    ev.user = user;
     let sol = solve_ivp(&mut solver, &mut model, &mut ev, t_span, y0, opts, t_eval)?;
     let terminal = (sol.status == Status::TerminalEvent).then(|| terminal_event(&sol, t_span)).flatten();
     let model_error = if sol.status == Status::Failed {
