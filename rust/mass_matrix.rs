@@ -170,19 +170,121 @@ macro_rules! by_size {
 /// of dependent operations from one pivot to the next is a divide, a
 /// multiply and a subtract. On exit the strict lower triangle holds L, the
 /// strict upper part of row k the unscaled column `D_k L_ik` (i > k), and
-/// `inv_d` the reciprocal pivots `1 / D_k`. Panels of [`PANEL`] columns with
-/// a fused trailing update: every entry still receives its updates one at a
-/// time in increasing k, as in the unblocked right-looking loop, with a
-/// third of the passes over the trailing matrix. On failure returns
-/// the index of the failing pivot: a pivot must exceed `1e-14` times its
-/// original diagonal entry.
+/// `inv_d` the reciprocal pivots `1 / D_k`. On failure returns the index of
+/// the failing pivot: a pivot must exceed `1e-14` times its original
+/// diagonal entry.
+///
+/// The lower triangle is first mirrored, then eliminated right-looking in
+/// panels of [`PANEL`] rows: the panel's own rows by their pivots, then every
+/// trailing row by all of the panel's at once, over the full (square)
+/// trailing block. That is twice the multiply-adds of a triangle-only update
+/// but every pass is a contiguous row of fixed length, so it vectorises; with
+/// the panels unrolled for the sizes of [`by_size!`] every loop bound is a
+/// constant (N = 3, n = 18: 295 vs 446 ns with the triangular update of
+/// [`ldlt_triangle`], which larger n keep). Each entry still receives its
+/// updates one at a time, pivot by pivot in increasing order, each a
+/// multiply then a subtract (no fused multiply-add), so the AVX2 instance
+/// chosen at run time gives the same bits as the baseline one.
 pub fn ldlt_in_place(a: &mut [f64], n: usize, inv_d: &mut [f64]) -> Result<(), usize> {
     assert!(a.len() >= n * n && inv_d.len() >= n, "ldlt_in_place: buffers shorter than n");
-    by_size!(n, |m| ldlt_sized(a, m, inv_d))
+    if n > SQUARE_MAX {
+        return ldlt_triangle(a, n, inv_d);
+    }
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has the feature the function is compiled for.
+        #[allow(unsafe_code)]
+        return unsafe { ldlt_avx2(a, n, inv_d) };
+    }
+    by_size!(n, |m| ldlt_square(a, m, inv_d))
+}
+
+/// Largest n factored by the square update (the largest size of [`by_size!`]).
+const SQUARE_MAX: usize = 33;
+
+/// [`ldlt_in_place`] compiled with AVX2 (same operations, same bits).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn ldlt_avx2(a: &mut [f64], n: usize, inv_d: &mut [f64]) -> Result<(), usize> {
+    by_size!(n, |m| ldlt_square(a, m, inv_d))
 }
 
 #[inline(always)]
-fn ldlt_sized(a: &mut [f64], n: usize, inv_d: &mut [f64]) -> Result<(), usize> {
+fn ldlt_square(a: &mut [f64], n: usize, inv_d: &mut [f64]) -> Result<(), usize> {
+    let a = &mut a[..n * n];
+    let inv_d = &mut inv_d[..n];
+    for i in 0..n {
+        inv_d[i] = a[i * n + i]; // the original diagonal, for the pivot test
+        for j in 0..i {
+            a[j * n + i] = a[i * n + j];
+        }
+    }
+    let mut k0 = 0;
+    // eleven panels written out (n <= 33, the sizes of by_size!): with n a
+    // constant, each one's bounds are constants too; larger n loops
+    macro_rules! panel {
+        () => {
+            if k0 < n {
+                ldlt_panel(a, n, inv_d, k0)?;
+                k0 += PANEL.min(n - k0);
+            }
+        };
+    }
+    panel!(); panel!(); panel!(); panel!(); panel!(); panel!();
+    panel!(); panel!(); panel!(); panel!(); panel!();
+    while k0 < n {
+        ldlt_panel(a, n, inv_d, k0)?;
+        k0 += PANEL.min(n - k0);
+    }
+    Ok(())
+}
+
+/// One panel of [`ldlt_square`]: rows `k0..k0 + kb` by their own pivots, then
+/// the trailing rows by the whole panel. (Plain indexing: with n a constant
+/// it compiles to tighter loops than the slice iterators, 283 vs 446 ns.)
+#[inline(always)]
+fn ldlt_panel(a: &mut [f64], n: usize, inv_d: &mut [f64], k0: usize) -> Result<(), usize> {
+    let kb = PANEL.min(n - k0);
+    for k in k0..k0 + kb {
+        let d = a[k * n + k];
+        if !(d > 1e-14 * inv_d[k]) || !d.is_finite() {
+            return Err(k);
+        }
+        let inv = 1.0 / d;
+        inv_d[k] = inv;
+        for r in k + 1..k0 + kb {
+            let l = a[k * n + r] * inv;
+            a[r * n + k] = l;
+            for j in k + 1..n {
+                a[r * n + j] -= l * a[k * n + j];
+            }
+        }
+    }
+    let j0 = k0 + kb;
+    if j0 == n {
+        return Ok(());
+    }
+    // here kb == PANEL (a short panel is the last one)
+    let (i0, i1, i2) = (inv_d[k0], inv_d[k0 + 1], inv_d[k0 + 2]);
+    let (r0, r1, r2) = (k0 * n, (k0 + 1) * n, (k0 + 2) * n);
+    for i in j0..n {
+        let (l0, l1, l2) = (a[r0 + i] * i0, a[r1 + i] * i1, a[r2 + i] * i2);
+        let ri = i * n;
+        a[ri + k0] = l0;
+        a[ri + k0 + 1] = l1;
+        a[ri + k0 + 2] = l2;
+        for j in j0..n {
+            a[ri + j] = ((a[ri + j] - l0 * a[r0 + j]) - l1 * a[r1 + j]) - l2 * a[r2 + j];
+        }
+    }
+    Ok(())
+}
+
+/// [`ldlt_in_place`] above [`SQUARE_MAX`]: the same panels with the trailing
+/// update over the lower triangle only (half the multiply-adds of the square
+/// one, with rows of changing length; faster once n is not a constant: N = 10,
+/// n = 39: 3.2 vs 5.5 µs). The rhs solves by the chain elimination there.
+fn ldlt_triangle(a: &mut [f64], n: usize, inv_d: &mut [f64]) -> Result<(), usize> {
     let a = &mut a[..n * n];
     let inv_d = &mut inv_d[..n];
     for k in 0..n {
@@ -274,7 +376,8 @@ fn ldlt_solve_sized(f: &[f64], n: usize, inv_d: &[f64], b: &mut [f64]) {
     }
 }
 
-/// Columns per panel of [`ldlt_in_place`] (n = 9 + 3N is a multiple).
+/// Rows per panel of [`ldlt_in_place`] (n = 9 + 3N is a multiple; the code
+/// writes the trailing update for exactly 3).
 const PANEL: usize = 3;
 
 /// The full (symmetric) mass matrix at (t, y), row-major into `out` (n×n).
@@ -353,5 +456,66 @@ mod tests {
         }
         let mut s = vec![1.0, 2.0, 2.0, 1.0];
         assert_eq!(ldlt_in_place(&mut s, 2, &mut [0.0; 2]), Err(1));
+    }
+
+    /// A badly scaled SPD test matrix (a Gram matrix plus the identity, rows
+    /// and columns scaled over 8 decades, like q's mix of m, rad and R_p),
+    /// full storage, and b = M x for a known x.
+    fn scaled_spd(n: usize) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+        let g = |i: usize, k: usize| ((i * 7 + k * 13) as f64 * 0.37).sin();
+        let sc = |i: usize| 10f64.powi(2 * (i % 5) as i32);
+        let mut m = vec![0.0; n * n];
+        for i in 0..n {
+            for j in 0..n {
+                let dot: f64 = (0..n).map(|k| g(i, k) * g(j, k)).sum();
+                m[i * n + j] = (dot + if i == j { 1.0 } else { 0.0 }) * sc(i) * sc(j);
+            }
+        }
+        let x: Vec<f64> = (0..n).map(|i| if i % 2 == 0 { 1.0 + i as f64 } else { -0.5 - i as f64 } / sc(i)).collect();
+        let b = (0..n).map(|i| (0..n).map(|j| m[i * n + j] * x[j]).sum()).collect();
+        (m, x, b)
+    }
+
+    fn factor_solve(f: fn(&mut [f64], usize, &mut [f64]) -> Result<(), usize>, m: &[f64], n: usize, b: &[f64]) -> Vec<f64> {
+        let mut a = m.to_vec();
+        for i in 0..n {
+            for j in i + 1..n {
+                a[i * n + j] = f64::NAN; // the upper input must not be read
+            }
+        }
+        let mut inv = vec![0.0; n];
+        f(&mut a, n, &mut inv).unwrap();
+        let mut x = b.to_vec();
+        ldlt_solve(&a, n, &inv, &mut x);
+        x
+    }
+
+    #[test]
+    fn ldlt_square_triangle_and_avx2_instances_agree() {
+        // sizes of the square update (constant and not), and of the triangle
+        for n in [2, 5, 12, 18, 24, 33, 36, 39] {
+            let (m, x, b) = scaled_spd(n);
+            let got = factor_solve(ldlt_in_place, &m, n, &b);
+            // the solution against the known x, in the norm of M: backward
+            // stable means ‖M(x̂ − x)‖ ≲ n ε ‖M‖ ‖x̂‖, checked through b
+            let res: f64 = (0..n).map(|i| {
+                let mx: f64 = (0..n).map(|j| m[i * n + j] * got[j]).sum();
+                ((mx - b[i]) / (0..n).map(|j| (m[i * n + j] * got[j]).abs()).sum::<f64>()).abs()
+            }).fold(0.0, f64::max);
+            assert!(res < 1e-13, "n = {n}: relative residual {res:e}");
+            let tri = factor_solve(ldlt_triangle, &m, n, &b);
+            let sq = factor_solve(|a, n, d| by_size!(n, |k| ldlt_square(a, k, d)), &m, n, &b);
+            for i in 0..n {
+                let scale = x[i].abs();
+                // G Gᵀ + I has condition ~1e3 (the scaling does not matter to LDLᵀ)
+                assert!((tri[i] - sq[i]).abs() / scale < 1e-11, "n = {n}, x[{i}]: {} vs {}", tri[i], sq[i]);
+            }
+            #[cfg(target_arch = "x86_64")]
+            if n <= SQUARE_MAX && std::is_x86_feature_detected!("avx2") {
+                #[allow(unsafe_code)]
+                let avx = factor_solve(|a, n, d| unsafe { ldlt_avx2(a, n, d) }, &m, n, &b);
+                assert_eq!(avx, sq, "n = {n}: the AVX2 instance must give the same bits");
+            }
+        }
     }
 }
