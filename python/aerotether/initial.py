@@ -34,14 +34,30 @@ from aerotether.kinematics import (
     n_coords,
     n_rods,
     params_of,
-    rot_y,
-    rot_z,
 )
 from aerotether.orbits import Orbit
 
 __all__ = ["initial_state", "cartesian", "state_from_cartesian", "spin_stretch"]
 
 _SINGULAR = 1e-6  # |cos| below which a coordinate is singular (formulation §5)
+
+
+# 3-vector helpers: the same operations as np.cross / rot_z(a) @ rot_y(b) (so
+# the same bits), without their per-call overhead (this module runs once per
+# sweep member, where numpy's generic paths cost more than the arithmetic)
+def _cross(a, b):
+    """``a × b`` over the last axis (3,) or (K, 3), as np.cross computes it."""
+    a, b = np.asarray(a), np.asarray(b)
+    x = a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1]
+    y = a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2]
+    z = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+    return np.stack([x, y, z], axis=-1)
+
+
+def _rz_ry(a1, a2):
+    """``rot_z(a1) @ rot_y(a2)``: the p frame of spherical angles (φ1, φ2)."""
+    c1, s1, c2, s2 = np.cos(a1), np.sin(a1), np.cos(a2), np.sin(a2)
+    return np.array([[c1 * c2, -s1, c1 * s2], [s1 * c2, c1, s1 * s2], [-s2, 0.0, c2]])
 
 
 def cartesian(system_or_params: Any, y, t=0.0) -> Kinematics:
@@ -72,16 +88,21 @@ def _body_angles(T_p, omega_rel_p, what):
 
 
 def _rod_angles(b_p, bdot_p, what):
-    """Rod angles from its axis (p components) and the axis' p-component rate."""
+    """Rod angles from its axis (p components) and the axis' p-component rate.
+
+    ``ḃ = J (α̇1, α̇2)`` with J's columns ``∂b/∂α1 = c2 (−s1, c1, 0)`` and
+    ``∂b/∂α2 = (−c1 s2, −s1 s2, −c2)``, orthogonal with norms c2 and 1, so
+    the least-squares rates are the projections ``α̇1 = (∂b/∂α1 · ḃ) / c2²``,
+    ``α̇2 = ∂b/∂α2 · ḃ``."""
     b_p = b_p / np.linalg.norm(b_p)
     a1 = np.arctan2(b_p[1], b_p[0])
     a2 = np.arctan2(-b_p[2], np.hypot(b_p[0], b_p[1]))
     if abs(np.cos(a2)) < _SINGULAR:
         raise ModelError(f"{what}: axis along ±p3 (cos α2 = 0), rod angles singular")
     c1, s1, c2, s2 = np.cos(a1), np.sin(a1), np.cos(a2), np.sin(a2)
-    J = np.array([[-s1 * c2, -c1 * s2], [c1 * c2, -s1 * s2], [0.0, -c2]])
-    rates, *_ = np.linalg.lstsq(J, bdot_p, rcond=None)
-    return np.array([a1, a2]), rates
+    d1 = (-s1 * bdot_p[0] + c1 * bdot_p[1]) / c2
+    d2 = -c1 * s2 * bdot_p[0] - s1 * s2 * bdot_p[1] - c2 * bdot_p[2]
+    return np.array([a1, a2]), np.array([d1, d2])
 
 
 def state_from_cartesian(system_or_params: Any, cart, like=None) -> np.ndarray:
@@ -113,7 +134,7 @@ def state_from_cartesian(system_or_params: Any, cart, like=None) -> np.ndarray:
     ph2 = np.arctan2(-P[2], np.hypot(P[0], P[1]))
     if abs(np.cos(ph2)) < _SINGULAR:
         raise ModelError("probe over a pole (cos φ2 = 0): spherical coordinates singular")
-    T_e = rot_z(ph1) @ rot_y(ph2)
+    T_e = _rz_ry(ph1, ph2)
     v_p = T_e.T @ vP  # probe velocity, p components: (Ṙ_p, R_p φ̇1 cos φ2, -R_p φ̇2)
     Rpd = v_p[0]
     ph1d = v_p[1] / (Rp * np.cos(ph2))
@@ -143,7 +164,7 @@ def state_from_cartesian(system_or_params: Any, cart, like=None) -> np.ndarray:
         b = axes[i] / np.linalg.norm(axes[i])
         b_p = T_e.T @ b
         # p-component rate of b: T_eᵀ (Ω_rod × b) − ω × b_p
-        bdot_p = T_e.T @ np.cross(w_rods[i], b) - np.cross(omega, b_p)
+        bdot_p = T_e.T @ _cross(w_rods[i], b) - _cross(omega, b_p)
         j = 6 + 3 * i
         q[j : j + 2], qd[j : j + 2] = _rod_angles(b_p, bdot_p, f"rod {i + 1}")
         if x_given is not None:
@@ -169,22 +190,27 @@ def state_from_cartesian(system_or_params: Any, cart, like=None) -> np.ndarray:
 # --------------------------------------------------------------------------
 # spin tension
 # --------------------------------------------------------------------------
-def _axial_offsets(params, stretch, attach_p, attach_o):
-    """Masses and their signed positions along the tether line (m), measured
-    from the probe c.m.; bodies' attach vectors are taken along the line
-    (their component along the body 1-axis, which is the tether here)."""
+def _axial_offsets(params, attach_p, attach_o):
+    """Masses and a function of the stretches giving their signed positions
+    along the tether line (m), measured from the probe c.m.; bodies' attach
+    vectors are taken along the line (their component along the body 1-axis,
+    which is the tether here).  Masses: [probe, rod 1 a, rod 1 b, ..., rod N
+    b, orbiter]."""
     segs = params["tether"]["segments"]
-    m, s = [float(params["probe"]["mass"])], [0.0]
-    B = attach_p
-    for i, seg in enumerate(segs):
-        yi = float(seg["length"])
-        for f in ROD_POINT_FRACTIONS:
-            m.append(0.5 * float(seg["mass"]))
-            s.append(B + f * yi)
-        B += yi + float(seg["unstretched"]) + stretch[i]
-    m.append(float(params["orbiter"]["mass"]))
-    s.append(B + attach_o)
-    return np.array(m), np.array(s)
+    N = len(segs)
+    y = np.array([float(seg["length"]) for seg in segs])
+    span = y + np.array([float(seg["unstretched"]) for seg in segs])  # y_i + u_i
+    m = np.concatenate([[float(params["probe"]["mass"])],
+                        np.repeat([0.5 * float(seg["mass"]) for seg in segs], 2),
+                        [float(params["orbiter"]["mass"])]])
+    fy = (np.array(ROD_POINT_FRACTIONS)[None, :] * y[:, None]).ravel()  # f y_i per point
+
+    def positions(stretch):
+        # B_i: rod i's base; B_{N+1}: the tether's top (running sums, in order)
+        B = np.add.accumulate(np.concatenate([[attach_p], span + stretch]))
+        return np.concatenate([[0.0], np.repeat(B[:N], 2) + fy, [B[N] + attach_o]])
+
+    return m, positions
 
 
 def spin_stretch(params, omega2: float, *, attach_p=0.0, attach_o=0.0, iterations=50):
@@ -204,16 +230,17 @@ def spin_stretch(params, omega2: float, *, attach_p=0.0, attach_o=0.0, iteration
     k = np.array([float(s["stiffness"]) for s in segs])
     if np.any(k <= 0):
         raise ModelError("stretch='spin' needs every tether.segments[i].stiffness > 0")
+    m, positions = _axial_offsets(params, attach_p, attach_o)
+    M = m.sum()
     x = np.zeros(N)
     for _ in range(iterations):
-        m, s = _axial_offsets(params, x, attach_p, attach_o)
-        s = s - (m @ s) / m.sum()
-        # masses: [probe, rod1 a, rod1 b, ..., rodN b, orbiter]; spring i sits
-        # after rod i's two points, i.e. after index 2(i+1)
+        s = positions(x)
+        s = s - (m @ s) / M
+        # spring i sits after rod i's two points, i.e. after index 2(i+1)
         ms = m * s
         tension = np.array([omega2 * ms[2 * (i + 1) + 1 :].sum() for i in range(N)])
         x_new = tension / k
-        if np.allclose(x_new, x, rtol=1e-15, atol=1e-300):
+        if np.all(np.abs(x_new - x) <= 1e-300 + 1e-15 * np.abs(x)):  # np.allclose's test
             x = x_new
             break
         x = x_new
@@ -293,9 +320,9 @@ def initial_state(
     mu = float(params["planet"]["mu"])
     r_c, v_c = Orbit.from_dict(orbit).state_at_radius(mu, float(r_cm), inbound)
     rhat = r_c / np.linalg.norm(r_c)
-    h = np.cross(r_c, v_c)
+    h = _cross(r_c, v_c)
     hhat = h / np.linalg.norm(h)
-    that = np.cross(hhat, rhat)
+    that = _cross(hhat, rhat)
     u = np.cos(alpha0) * rhat + np.sin(alpha0) * that
     theta_dot = np.linalg.norm(h) / float(r_cm) ** 2
     if rate == "relative":
@@ -310,7 +337,7 @@ def initial_state(
     extra = set(attitudes) - {"probe", "orbiter"}
     if extra:
         raise ModelError(f"attitudes: unknown keys {sorted(extra)}; use 'probe', 'orbiter'")
-    default = np.column_stack([u, np.cross(hhat, u), hhat])
+    default = np.column_stack([u, _cross(hhat, u), hhat])
     probe, orbiter = params["probe"], params["orbiter"]
     segs = params["tether"]["segments"]
     N = len(segs)
@@ -324,10 +351,12 @@ def initial_state(
     ro, rod_ = attach(orbiter)
 
     # attitudes need T_e at the probe, which depends on where the probe is; the
-    # dependence enters only through the optional 3-angle form, so iterate.
+    # dependence enters only through the optional 3-angle form, so iterate
+    # then (otherwise a second pass would repeat the first exactly).
+    angle_form = any(np.shape(attitudes.get(b)) == (3,) for b in ("probe", "orbiter"))
     P = r_c.copy()
-    for _ in range(3):
-        T_e = rot_z(np.arctan2(P[1], P[0])) @ rot_y(np.arctan2(-P[2], np.hypot(P[0], P[1])))
+    for _ in range(3 if angle_form else 1):
+        T_e = _rz_ry(np.arctan2(P[1], P[0]), np.arctan2(-P[2], np.hypot(P[0], P[1])))
         A_p = _attitude_dcm(attitudes.get("probe"), T_e, default, "probe")
         A_o = _attitude_dcm(attitudes.get("orbiter"), T_e, default, "orbiter")
 
@@ -353,7 +382,7 @@ def initial_state(
         M = float(probe["mass"]) + float(orbiter["mass"]) + m_r.sum()
         cm_rel = (float(orbiter["mass"]) * O_rel + m_r @ rod_cm) / M
         P_new = r_c - cm_rel
-        if np.allclose(P_new, P, rtol=0, atol=1e-12 * np.linalg.norm(r_c)):
+        if not angle_form or np.allclose(P_new, P, rtol=0, atol=1e-12 * np.linalg.norm(r_c)):
             P = P_new
             break
         P = P_new
@@ -362,9 +391,9 @@ def initial_state(
     nodes_abs = P + nodes
     arm_p = A_p @ rpd  # d/dt of the attach vector seen in the body
     arm_o = A_o @ rod_
-    rel_v_nodes = np.cross(Wv, nodes) + arm_p  # relative to the probe c.m.
-    rel_v_O = np.cross(Wv, O_rel) + arm_p + arm_o
-    rel_v_rodcm = np.cross(Wv, rod_cm) + arm_p
+    rel_v_nodes = _cross(Wv, nodes) + arm_p  # relative to the probe c.m.
+    rel_v_O = _cross(Wv, O_rel) + arm_p + arm_o
+    rel_v_rodcm = _cross(Wv, rod_cm) + arm_p
     v_rel_cm = (float(orbiter["mass"]) * rel_v_O + m_r @ rel_v_rodcm) / M
     vP = v_c - v_rel_cm
 
