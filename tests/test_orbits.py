@@ -7,7 +7,13 @@ import numpy as np
 import pytest
 
 from aerotether.errors import ModelError
-from aerotether.orbits import Orbit, elements, state_at_radius, state_from_elements
+from aerotether.orbits import (
+    Orbit,
+    eccentricity_inclination,
+    elements,
+    state_at_radius,
+    state_from_elements,
+)
 
 MU = 4.2828e13
 
@@ -46,6 +52,26 @@ def test_round_trip_elements_state_elements(e):
         assert np.all(el.a < 0) and np.all(np.isinf(el.r_apoapsis))
     else:
         assert np.allclose(el.r_apoapsis, el.a * (1 + e), rtol=1e-9)
+
+
+@pytest.mark.parametrize("e", [0.3, 0.9992, 1.45])
+def test_eccentricity_inclination_recovers_the_conic(e):
+    """The sweep's slim (e, i): the e and i the states were built from
+    (state_from_elements), batched and single, and radial input refused."""
+    rng = np.random.default_rng(int(e * 100))
+    K = 50
+    i = rng.uniform(0.05, np.pi - 0.05, K)
+    numax = np.arccos(-1 / e) - 0.05 if e > 1 else np.pi
+    r, v = state_from_elements(rng.uniform(3.5e6, 2e7, K), e, i, rng.uniform(0, 2 * np.pi, K),
+                               rng.uniform(0, 2 * np.pi, K), rng.uniform(-numax, numax, K), MU)
+    e_got, i_got = eccentricity_inclination(r, v, MU)
+    assert e_got.shape == (K,) and np.allclose(e_got, e, rtol=1e-12, atol=0)
+    assert np.allclose(i_got, i, rtol=0, atol=1e-12)
+    e1, i1 = eccentricity_inclination(r[:, 3], v[:, 3], MU)
+    assert isinstance(e1, float) and e1 == pytest.approx(e, rel=1e-12)
+    assert i1 == pytest.approx(i[3], abs=1e-12)
+    with pytest.raises(ModelError, match="radial"):
+        eccentricity_inclination(r[:, 0], 2.0 * r[:, 0], MU)
 
 
 def test_circular_and_equatorial_conventions():

@@ -40,6 +40,7 @@ __all__ = [
     "Elements",
     "Orbit",
     "elements",
+    "eccentricity_inclination",
     "state_from_elements",
     "state_at_radius",
     "true_anomaly_at_radius",
@@ -86,13 +87,15 @@ def _unit(v):
     return v / np.linalg.norm(v, axis=0)
 
 
-def elements(r, v, mu: float, tol: float = _TOL) -> Elements:
-    """Osculating elements from position ``r`` (m) and velocity ``v`` (m/s).
+def _cross0(a, b):
+    """``np.cross(a, b, axis=0)`` for (3, K) arrays, the same operations."""
+    return np.stack([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
+                     a[0] * b[1] - a[1] * b[0]])
 
-    Works for ellipses, hyperbolas, circular and equatorial orbits (see the
-    module conventions).  Radial trajectories (h = 0) have undefined plane
-    angles and raise :class:`ModelError`.
-    """
+
+def _shape_and_plane(r, v, mu: float, tol: float):
+    """The part of :func:`elements` that gives e and i: (r, v) as (3, K),
+    single, |r|, |v|², h, |h|, e vector, e, i."""
     r = np.asarray(r, dtype=float)
     v = np.asarray(v, dtype=float)
     single = r.ndim == 1
@@ -100,20 +103,38 @@ def elements(r, v, mu: float, tol: float = _TOL) -> Elements:
         r, v = r[:, None], v[:, None]
     if r.shape[0] != 3 or r.shape != v.shape:
         raise ModelError(f"elements: r and v must both be (3,) or (3, K); got {r.shape}, {v.shape}")
-    rn = np.linalg.norm(r, axis=0)
+    rn = np.sqrt(np.einsum("ij,ij->j", r, r))
     vn2 = np.einsum("ij,ij->j", v, v)
-    hv = np.cross(r, v, axis=0)
-    hn = np.linalg.norm(hv, axis=0)
+    hv = _cross0(r, v)
+    hn = np.sqrt(np.einsum("ij,ij->j", hv, hv))
     if np.any(hn <= tol * rn * np.sqrt(vn2)):
         raise ModelError("elements: zero angular momentum (radial trajectory); plane undefined")
+    evec = _cross0(v, hv) / mu - r / rn
+    e = np.sqrt(np.einsum("ij,ij->j", evec, evec))
+    i = np.arccos(np.clip(hv[2] / hn, -1.0, 1.0))
+    return r, v, single, rn, vn2, hv, hn, evec, e, i
+
+
+def eccentricity_inclination(r, v, mu: float, tol: float = _TOL):
+    """``(e, i)`` of :func:`elements` (the same values) without the other
+    elements: floats for (3,) input, (K,) arrays for (3, K)."""
+    *_, single, _rn, _vn2, _hv, _hn, _evec, e, i = _shape_and_plane(r, v, mu, tol)
+    return (float(e[0]), float(i[0])) if single else (e, i)
+
+
+def elements(r, v, mu: float, tol: float = _TOL) -> Elements:
+    """Osculating elements from position ``r`` (m) and velocity ``v`` (m/s).
+
+    Works for ellipses, hyperbolas, circular and equatorial orbits (see the
+    module conventions).  Radial trajectories (h = 0) have undefined plane
+    angles and raise :class:`ModelError`.
+    """
+    r, v, single, rn, vn2, hv, hn, evec, e, i = _shape_and_plane(r, v, mu, tol)
     hhat = hv / hn
     energy = 0.5 * vn2 - mu / rn
-    evec = np.cross(v, hv, axis=0) / mu - r / rn
-    e = np.linalg.norm(evec, axis=0)
     p = hn**2 / mu
     with np.errstate(divide="ignore"):
         a = np.where(energy != 0.0, -mu / (2.0 * energy), np.inf)
-    i = np.arccos(np.clip(hhat[2], -1.0, 1.0))
 
     nvec = np.stack([-hv[1], hv[0], np.zeros_like(hn)])  # e3 × h
     nn = np.linalg.norm(nvec, axis=0)

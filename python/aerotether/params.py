@@ -211,7 +211,9 @@ _CONSTRAINTS = {
 
 
 def _number(value: Any, path: str, fix: str, constraint: str | None = None) -> float:
-    if not _is_number(value):
+    # plain floats and ints first (the canonical dict holds floats; `type is`
+    # excludes bool): validate runs on every sweep member
+    if type(value) is not float and type(value) is not int and not _is_number(value):
         what = "a bool" if isinstance(value, (bool, np.bool_)) else _type_name(value)
         raise _fail(path, f"expected a number, got {what}", fix)
     x = float(value)

@@ -158,12 +158,15 @@ def scenario_spec(scenario) -> dict:
     }
 
 
-def _spec_scenario(spec: Mapping):
+def _spec_scenario(spec: Mapping, copy_spec: bool = True):
+    """The Scenario of a spec; ``copy_spec=False`` when the spec is a fresh
+    copy of the caller's own (it then becomes the Scenario's data)."""
     from aerotether.scenarios import Scenario
 
-    return Scenario(params=copy.deepcopy(spec["params"]), orbit=copy.deepcopy(spec["orbit"]),
-                    initial=copy.deepcopy(spec["initial"]),
-                    simulation=copy.deepcopy(spec["simulation"]), name=spec.get("name", "member"))
+    dup = copy.deepcopy if copy_spec else (lambda v: v)
+    return Scenario(params=dup(spec["params"]), orbit=dup(spec["orbit"]),
+                    initial=dup(spec["initial"]), simulation=dup(spec["simulation"]),
+                    name=spec.get("name", "member"))
 
 
 @dataclass(frozen=True)
@@ -352,7 +355,7 @@ def apply_overrides(spec: Mapping, overrides: Mapping[str, Any]) -> dict:
 def member_scenario(base, overrides: Mapping[str, Any]):
     """The base Scenario (or spec dict) with ``overrides`` applied, as a new Scenario."""
     spec = base if isinstance(base, Mapping) else scenario_spec(base)
-    return _spec_scenario(apply_overrides(spec, overrides))
+    return _spec_scenario(apply_overrides(spec, overrides), copy_spec=False)  # a fresh copy
 
 
 # ---------------------------------------------------------------------------
@@ -498,7 +501,7 @@ def measure(scenario, traj) -> dict:
     """
     from aerotether import analysis
     from aerotether.kinematics import kinematics
-    from aerotether.orbits import elements
+    from aerotether.orbits import eccentricity_inclination
 
     params = scenario.params
     t = np.asarray(traj.t, dtype=float)
@@ -512,18 +515,19 @@ def measure(scenario, traj) -> dict:
         # the same quantities from the Rust chain walk (rhs::sample), ~10x
         # cheaper than the full Python kinematics; tests hold the two equal
         s = core.sample_summary(np.atleast_1d(t), y.reshape(n2, -1))
-        el = elements(s["cm_r"][:, [0, -1]], s["cm_v"][:, [0, -1]], float(params["planet"]["mu"]))
+        e, inc = eccentricity_inclination(s["cm_r"][:, [0, -1]], s["cm_v"][:, [0, -1]],
+                                          float(params["planet"]["mu"]))
         radius = float(params["planet"]["radius"])
         alt_probe, alt_orbiter = s["probe_radius"] - radius, s["orbiter_radius"] - radius
         q_probe = s["probe_q"]
     else:
         kin = kinematics(params, y, t)
         el = analysis.cm_elements(params, y, t, kin=kin)
+        e, inc = el.e, el.i
         alts = analysis.altitudes(params, y, t, kin=kin)
         alt_probe, alt_orbiter = alts["probe"], alts["orbiter"]
         q_probe = analysis.aero_loads(params, y, t, kin=kin)["probe_q"]
-    e = np.atleast_1d(el.e)
-    inc = np.atleast_1d(el.i)
+    e, inc = np.atleast_1d(e), np.atleast_1d(inc)
     row = {
         "e_final": float(e[-1]),
         "delta_i": float(inc[-1] - inc[0]),
