@@ -194,25 +194,51 @@ pub fn ldlt_in_place(a: &mut [f64], n: usize, inv_d: &mut [f64]) -> Result<(), u
     if std::is_x86_feature_detected!("avx2") {
         // SAFETY: the CPU has the feature the function is compiled for.
         #[allow(unsafe_code)]
-        return unsafe { ldlt_avx2(a, n, inv_d) };
+        return unsafe { ldlt_avx2(a, n, inv_d, &mut []) };
     }
-    by_size!(n, |m| ldlt_square(a, m, inv_d))
+    by_size!(n, |m| ldlt_square(a, m, inv_d, &mut []))
+}
+
+/// Solve `M x = b` (b <- x) from the lower triangle of M, factoring it in
+/// place as [`ldlt_in_place`] does: the same factor, with the forward
+/// substitution `b <- L⁻¹ b` carried along in the factorization's row
+/// updates (independent scalar updates beside the vector work, instead of a
+/// separate sweep whose steps wait on each other), then `x = L⁻ᵀ D⁻¹ b`.
+/// N = 3: the rhs 1291 -> 1216 ns. On failure returns the failing pivot's index
+/// and leaves `b` partly transformed.
+pub fn ldlt_factor_solve(a: &mut [f64], n: usize, inv_d: &mut [f64], b: &mut [f64]) -> Result<(), usize> {
+    assert!(a.len() >= n * n && inv_d.len() >= n && b.len() >= n, "ldlt_factor_solve: buffers shorter than n");
+    if n > SQUARE_MAX {
+        ldlt_triangle(a, n, inv_d)?;
+        ldlt_solve(a, n, inv_d, b);
+        return Ok(());
+    }
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has the feature the function is compiled for.
+        #[allow(unsafe_code)]
+        return unsafe { ldlt_avx2(a, n, inv_d, b) };
+    }
+    by_size!(n, |m| ldlt_square(a, m, inv_d, b))
 }
 
 /// Largest n factored by the square update (the largest size of [`by_size!`]).
 const SQUARE_MAX: usize = 33;
 
-/// [`ldlt_in_place`] compiled with AVX2 (same operations, same bits).
+/// [`ldlt_square`] compiled with AVX2 (same operations, same bits).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-fn ldlt_avx2(a: &mut [f64], n: usize, inv_d: &mut [f64]) -> Result<(), usize> {
-    by_size!(n, |m| ldlt_square(a, m, inv_d))
+fn ldlt_avx2(a: &mut [f64], n: usize, inv_d: &mut [f64], b: &mut [f64]) -> Result<(), usize> {
+    by_size!(n, |m| ldlt_square(a, m, inv_d, b))
 }
 
+/// The square-update factorization; with `b` non-empty, also the forward
+/// substitution into it and then the rest of the solve (b <- M⁻¹ b).
 #[inline(always)]
-fn ldlt_square(a: &mut [f64], n: usize, inv_d: &mut [f64]) -> Result<(), usize> {
+fn ldlt_square(a: &mut [f64], n: usize, inv_d: &mut [f64], b: &mut [f64]) -> Result<(), usize> {
     let a = &mut a[..n * n];
     let inv_d = &mut inv_d[..n];
+    let with_b = !b.is_empty();
     for i in 0..n {
         inv_d[i] = a[i * n + i]; // the original diagonal, for the pivot test
         for j in 0..i {
@@ -225,7 +251,7 @@ fn ldlt_square(a: &mut [f64], n: usize, inv_d: &mut [f64]) -> Result<(), usize> 
     macro_rules! panel {
         () => {
             if k0 < n {
-                ldlt_panel(a, n, inv_d, k0)?;
+                ldlt_panel(a, n, inv_d, b, k0)?;
                 k0 += PANEL.min(n - k0);
             }
         };
@@ -233,8 +259,15 @@ fn ldlt_square(a: &mut [f64], n: usize, inv_d: &mut [f64]) -> Result<(), usize> 
     panel!(); panel!(); panel!(); panel!(); panel!(); panel!();
     panel!(); panel!(); panel!(); panel!(); panel!();
     while k0 < n {
-        ldlt_panel(a, n, inv_d, k0)?;
+        ldlt_panel(a, n, inv_d, b, k0)?;
         k0 += PANEL.min(n - k0);
+    }
+    if with_b {
+        let b = &mut b[..n];
+        for (bk, d) in b.iter_mut().zip(inv_d.iter()) {
+            *bk *= d;
+        }
+        back_substitute(a, n, b);
     }
     Ok(())
 }
@@ -243,8 +276,9 @@ fn ldlt_square(a: &mut [f64], n: usize, inv_d: &mut [f64]) -> Result<(), usize> 
 /// the trailing rows by the whole panel. (Plain indexing: with n a constant
 /// it compiles to tighter loops than the slice iterators, 283 vs 446 ns.)
 #[inline(always)]
-fn ldlt_panel(a: &mut [f64], n: usize, inv_d: &mut [f64], k0: usize) -> Result<(), usize> {
+fn ldlt_panel(a: &mut [f64], n: usize, inv_d: &mut [f64], b: &mut [f64], k0: usize) -> Result<(), usize> {
     let kb = PANEL.min(n - k0);
+    let with_b = !b.is_empty();
     for k in k0..k0 + kb {
         let d = a[k * n + k];
         if !(d > 1e-14 * inv_d[k]) || !d.is_finite() {
@@ -257,6 +291,9 @@ fn ldlt_panel(a: &mut [f64], n: usize, inv_d: &mut [f64], k0: usize) -> Result<(
             a[r * n + k] = l;
             for j in k + 1..n {
                 a[r * n + j] -= l * a[k * n + j];
+            }
+            if with_b {
+                b[r] -= l * b[k];
             }
         }
     }
@@ -275,6 +312,9 @@ fn ldlt_panel(a: &mut [f64], n: usize, inv_d: &mut [f64], k0: usize) -> Result<(
         a[ri + k0 + 2] = l2;
         for j in j0..n {
             a[ri + j] = ((a[ri + j] - l0 * a[r0 + j]) - l1 * a[r1 + j]) - l2 * a[r2 + j];
+        }
+        if with_b {
+            b[i] = ((b[i] - l0 * b[k0]) - l1 * b[k0 + 1]) - l2 * b[k0 + 2];
         }
     }
     Ok(())
@@ -367,6 +407,12 @@ fn ldlt_solve_sized(f: &[f64], n: usize, inv_d: &[f64], b: &mut [f64]) {
             *bi -= t * wk;
         }
     }
+    back_substitute(f, n, b);
+}
+
+/// `Lᵀ x = w` in place (b holds w on entry, x on exit) by the rows of L.
+#[inline(always)]
+fn back_substitute(f: &[f64], n: usize, b: &mut [f64]) {
     for k in (0..n).rev() {
         let xk = b[k];
         let row = &f[k * n..k * n + k];
@@ -504,17 +550,37 @@ mod tests {
             }).fold(0.0, f64::max);
             assert!(res < 1e-13, "n = {n}: relative residual {res:e}");
             let tri = factor_solve(ldlt_triangle, &m, n, &b);
-            let sq = factor_solve(|a, n, d| by_size!(n, |k| ldlt_square(a, k, d)), &m, n, &b);
+            let sq = factor_solve(|a, n, d| by_size!(n, |k| ldlt_square(a, k, d, &mut [])), &m, n, &b);
             for i in 0..n {
                 let scale = x[i].abs();
                 // G Gᵀ + I has condition ~1e3 (the scaling does not matter to LDLᵀ)
                 assert!((tri[i] - sq[i]).abs() / scale < 1e-11, "n = {n}, x[{i}]: {} vs {}", tri[i], sq[i]);
             }
+            // the solve carried along in the factorization: the same x to rounding
+            let mut a = m.clone();
+            let (mut inv, mut fused) = (vec![0.0; n], b.clone());
+            ldlt_factor_solve(&mut a, n, &mut inv, &mut fused).unwrap();
+            for i in 0..n {
+                assert!((fused[i] - got[i]).abs() / x[i].abs() < 1e-11, "n = {n}, fused x[{i}]: {} vs {}", fused[i], got[i]);
+            }
+            let plain = |b: &[f64]| {
+                let (mut a, mut inv, mut x) = (m.clone(), vec![0.0; n], b.to_vec());
+                by_size!(n, |k| ldlt_square(&mut a, k, &mut inv, &mut x)).unwrap();
+                x
+            };
+            if n <= SQUARE_MAX {
+                assert_eq!(plain(&b), fused, "n = {n}: ldlt_factor_solve is the square kernel with b");
+            }
             #[cfg(target_arch = "x86_64")]
             if n <= SQUARE_MAX && std::is_x86_feature_detected!("avx2") {
                 #[allow(unsafe_code)]
-                let avx = factor_solve(|a, n, d| unsafe { ldlt_avx2(a, n, d) }, &m, n, &b);
+                let avx = factor_solve(|a, n, d| unsafe { ldlt_avx2(a, n, d, &mut []) }, &m, n, &b);
                 assert_eq!(avx, sq, "n = {n}: the AVX2 instance must give the same bits");
+                let mut a = m.clone();
+                let (mut inv, mut avx_b) = (vec![0.0; n], b.clone());
+                #[allow(unsafe_code)]
+                unsafe { ldlt_avx2(&mut a, n, &mut inv, &mut avx_b) }.unwrap();
+                assert_eq!(avx_b, plain(&b), "n = {n}: the AVX2 fused solve must give the same bits");
             }
         }
     }

@@ -22,7 +22,7 @@ use crate::chain_solve::{self, ChainWork};
 use crate::error::ModelError;
 use crate::forces::{drag, gravity, springs};
 use crate::kinematics::{inertia_p, EndAxes, Frame, RodRot, M3, ROD_POINTS, V3};
-use crate::mass_matrix::{add_cross_chain, add_dense, add_dense_force, add_gram, add_sparse, fold_upper, ldlt_in_place, ldlt_solve, Cols};
+use crate::mass_matrix::{add_cross_chain, add_dense, add_dense_force, add_gram, add_sparse, fold_upper, ldlt_factor_solve, Cols};
 use crate::params::{EndBody, Params, Segment};
 use crate::state::{self, orbiter, rod, state_label};
 
@@ -363,7 +363,7 @@ pub fn rhs_into(p: &Params, ws: &mut Workspace, t: f64, y: &[f64], dydt: &mut [f
             }
         })
     } else {
-        ldlt_in_place(&mut ws.mass, n, &mut ws.diag).map(|_| ldlt_solve(&ws.mass, n, &ws.diag, &mut ws.gen))
+        ldlt_factor_solve(&mut ws.mass, n, &mut ws.diag, &mut ws.gen)
     };
     if let Err(k) = solved {
         return Err(ModelError::MassMatrix { label: state::coord_label(p.n_rods(), k) });
@@ -531,6 +531,7 @@ mod tests {
     //! of the Lagrangian and of positions (formulation.md §2-4).
     use super::*;
     use crate::dcm::{ry, rz};
+    use crate::mass_matrix::{ldlt_in_place, ldlt_solve};
     use crate::params::testing::{all_features, conservative};
 
     /// xorshift64*: deterministic random numbers in [-1, 1).
