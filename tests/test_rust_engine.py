@@ -19,8 +19,11 @@ inputs, so those are compared bit for bit.
 
 from __future__ import annotations
 
+import itertools
 import math
+import os
 import sys
+import time
 
 import numpy as np
 import pytest
@@ -450,7 +453,7 @@ def test_sweep_rows_equal_whichever_engine(monkeypatch):
     calls = []
     real = sweeps.native_batch
 
-    threads = []
+    threads, spans = [], []
 
     def counting():
         fn = real()
@@ -458,14 +461,20 @@ def test_sweep_rows_equal_whichever_engine(monkeypatch):
         def batch(scs, n_threads=None):
             calls.append(len(scs))
             threads.append(n_threads)
-            return fn(scs, n_threads=n_threads)
+            t0 = time.perf_counter()
+            out = fn(scs, n_threads=n_threads)
+            spans.append((t0, time.perf_counter()))
+            return out
 
         return batch
 
     monkeypatch.setattr(sweeps, "native_batch", counting)
     auto = sweeps.sweep(base, grid=GRID, progress=False)
-    assert sum(calls) == 4  # every member went through the batch
-    assert set(threads) == {None}  # default: the batch uses every core
+    assert calls == [1, 1, 1, 1]  # every member through the batch, each flown on its own
+    assert set(threads) == {1}
+    if (os.cpu_count() or 1) > 1:  # default: on every core, i.e. flights overlap in time
+        spans.sort()
+        assert any(b[0] < a[1] for a, b in itertools.pairwise(spans)), spans
     k = len(threads)
     one = sweeps.sweep(base, grid=GRID, progress=False, workers=1)
     assert sum(calls) == 8 and set(threads[k:]) == {1}  # workers=1: the batch on one thread
@@ -501,3 +510,9 @@ def test_sweep_member_failure_in_the_batch_is_an_error_row():
             "positive"), df["message"][0]
     assert auto["outcome"][1] != "error"
     assert abs(auto["e_final"][1] - scipy_["e_final"][1]) <= 1e-6
+    # a member that cannot be built (bad parameter) on the default all-core
+    # path: its error row names the field, the members around it fly
+    bad = sweeps.sweep(base, grid={"atmosphere.rho_ref": [1.4e-5, -1.0, 1.5e-5]},
+                       progress=False, chunk_size=2)
+    assert list(bad["outcome"] == "error") == [False, True, False]
+    assert "rho_ref" in bad["message"][1]

@@ -745,25 +745,35 @@ def _finish_native(chunk: Chunk, prep: _Prepared, flown) -> list[dict]:
     return [rows[mid] for mid, _ in chunk.members]
 
 
-def _drive_native_pipelined(chunks, on_rows) -> None:
-    """The chunks in this process with the Python work overlapped: while
-    one chunk flies in the Rust batch (GIL released, on a helper thread),
-    this thread builds the next chunk's members and measures the previous
-    one's trajectories. Rows arrive in chunk order, as in the plain loop."""
+def _drive_native_pipelined(chunks, on_rows, threads: int) -> None:
+    """The chunks in this process with the Python work overlapped and the
+    cores kept busy to the last member: each member is built here, then
+    flown on its own (a one-thread Rust batch call, GIL released) by a pool
+    of ``threads`` helper threads as soon as it is built, while this thread
+    builds the next members and measures finished ones. A chunk's rows are
+    handed on, in chunk order, once all of its members have landed.
+
+    (Flying a whole chunk per batch call instead left a core idle while the
+    chunk's last member finished, up to one flight per chunk: 8-member chunks
+    on 2 cores ran ~15 % over the ideal.)"""
     batch = native_batch()
 
-    def finish(entry):  # (chunk, prepared, future of its flight)
-        chunk, prep, fut = entry
-        on_rows(_finish_native(chunk, prep, fut.result()))
+    def finish(flights):  # [(single-member chunk, prepared, future), ...] of one chunk
+        rows = []
+        for single, prep, fut in flights:
+            rows += _finish_native(single, prep, fut.result())
+        on_rows(rows)
 
     pending = None
-    with ThreadPoolExecutor(max_workers=1) as ex:
+    with ThreadPoolExecutor(max_workers=max(1, threads)) as ex:
         for c in chunks:
-            prep = _prepare_native(c)
-            flying = (c, prep, ex.submit(_fly_native, prep, batch, c.threads))
+            flights = []
+            for single in _singletons(c):
+                prep = _prepare_native(single)
+                flights.append((single, prep, ex.submit(_fly_native, prep, batch, 1)))
             if pending is not None:
                 finish(pending)
-            pending = flying
+            pending = flights
         if pending is not None:
             finish(pending)
 
@@ -1096,12 +1106,15 @@ def sweep(base, grid=None, samples=None, *, n_samples=None, seed=None, checkpoin
     workers : int, optional
         Local processes (default: all cores); 1 runs in this process.  With
         the Rust batch integrator (``engine="auto"``/``"native"``) the
-        members run in this process on ``workers`` threads instead.
+        members run in this process on ``workers`` threads instead: each
+        member is flown in Rust (GIL released) by one of ``workers`` helper
+        threads as soon as this thread has built it, while this thread builds
+        the next ones and measures finished ones.
     chunk_size : int, optional
         Members per task (default: ~4 tasks per worker, at most 16 members;
-        with the Rust batch in this process, one batch per chunk of at least
-        4 members per thread, up to 1/20 of the sweep (at most 256) so the
-        bar and the checkpoint advance as it goes).
+        with the Rust batch in this process, at least 4 members per thread,
+        up to 1/20 of the sweep (at most 256)). A chunk is also the unit of
+        the checkpoint and of the bar's steps.
     progress : bool
         tqdm bar, or a stderr line without tqdm.
     runner : callable(Scenario) -> mapping, optional
@@ -1140,7 +1153,7 @@ def sweep(base, grid=None, samples=None, *, n_samples=None, seed=None, checkpoin
     local_native = (client is None and executor is None and runner is None
                     and engine in ("auto", "native") and native_batch() is not None)
     if chunk_size is None:
-        if local_native:  # one batch per chunk, in this process: keep every thread busy
+        if local_native:  # in this process: checkpoint and bar steps as it goes
             chunk_size = max(4 * n_workers, min(256, len(todo) // 20))
         else:
             chunk_size = max(1, min(16, len(todo) // (4 * max(1, n_workers)) or 1))
@@ -1166,8 +1179,8 @@ def sweep(base, grid=None, samples=None, *, n_samples=None, seed=None, checkpoin
             _drive_dask(client, chunks, on_rows)
         elif executor is not None:
             _drive_executor(lambda: executor, chunks, on_rows, own=False)
-        elif local_native and n_workers > 1:  # the batch is parallel itself
-            _drive_native_pipelined(chunks, on_rows)
+        elif local_native and n_workers > 1:  # members flown in parallel in Rust
+            _drive_native_pipelined(chunks, on_rows, n_workers)
         elif n_workers == 1:
             for c in chunks:  # in this process
                 on_rows(run_chunk(c))

@@ -353,6 +353,7 @@ pub fn integrate_batch(
     };
     match n_threads {
         None => members.par_iter().map(one).collect(),
+        Some(1) => members.iter().map(one).collect(), // on the calling thread
         Some(k) => match rayon::ThreadPoolBuilder::new().num_threads(k.max(1)).build() {
             Ok(pool) => pool.install(|| members.par_iter().map(one).collect()),
             Err(e) => {
