@@ -330,7 +330,7 @@ def _state_dev(sc, y, y_ref) -> dict:
 # ---------------------------------------------------------------------------
 
 #: Repetitions (best of) of each whole-sweep timing in --full mode.
-THROUGHPUT_REPS = 6
+THROUGHPUT_REPS = 10  # the machine slows by 5-10 % for seconds at a time: more tries, a truer best
 
 
 def _members(n_members: int) -> list[float]:
@@ -732,10 +732,12 @@ def markdown(res: dict) -> str:
           "estimate / best sample, µs per call.")
         a("")
         a("The factor column has the copy of M that precedes each factorization "
-          "(`copy_m`) subtracted. The factor and solve columns time the dense L D Lᵀ, "
-          "which `rhs_into` uses below 6 rods; from 6 rods on it solves by the O(N) chain "
-          "elimination instead (docs/formulation.md §6), which is why its N = 30 and 100 "
-          "figures are far below assemble + factor.")
+          "(`copy_m`) subtracted. The factor and solve columns time the dense L D Lᵀ "
+          "(`ldlt_in_place`, `ldlt_solve`), which `rhs_into` uses below 6 rods, there "
+          "with the forward substitution carried along in the factorization "
+          "(`ldlt_factor_solve`: less than factor + solves); from 6 rods on it solves by "
+          "the O(N) chain elimination instead (docs/formulation.md §6), which is why its "
+          "N = 30 and 100 figures are far below assemble + factor.")
         a("")
         a("| N | rhs_into | assemble (M and Q − h) | L D Lᵀ factor | triangular solves |")
         a("|---|---|---|---|---|")
