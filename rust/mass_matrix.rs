@@ -272,6 +272,20 @@ fn ldlt_square(a: &mut [f64], n: usize, inv_d: &mut [f64], b: &mut [f64]) -> Res
     Ok(())
 }
 
+/// Pivot k of the elimination: its reciprocal, kept in `inv_d[k]` (which held
+/// the original diagonal entry), or `Err(k)` unless it exceeds `1e-14` times
+/// that entry.
+#[inline(always)]
+fn pivot(a: &[f64], n: usize, inv_d: &mut [f64], k: usize) -> Result<f64, usize> {
+    let d = a[k * n + k];
+    if !(d > 1e-14 * inv_d[k]) || !d.is_finite() {
+        return Err(k);
+    }
+    let inv = 1.0 / d;
+    inv_d[k] = inv;
+    Ok(inv)
+}
+
 /// One panel of [`ldlt_square`]: rows `k0..k0 + kb` by their own pivots, then
 /// the trailing rows by the whole panel. (Plain indexing: with n a constant
 /// it compiles to tighter loops than the slice iterators, 283 vs 446 ns.)
@@ -280,12 +294,7 @@ fn ldlt_panel(a: &mut [f64], n: usize, inv_d: &mut [f64], b: &mut [f64], k0: usi
     let kb = PANEL.min(n - k0);
     let with_b = !b.is_empty();
     for k in k0..k0 + kb {
-        let d = a[k * n + k];
-        if !(d > 1e-14 * inv_d[k]) || !d.is_finite() {
-            return Err(k);
-        }
-        let inv = 1.0 / d;
-        inv_d[k] = inv;
+        let inv = pivot(a, n, inv_d, k)?;
         for r in k + 1..k0 + kb {
             let l = a[k * n + r] * inv;
             a[r * n + k] = l;
@@ -334,12 +343,7 @@ fn ldlt_triangle(a: &mut [f64], n: usize, inv_d: &mut [f64]) -> Result<(), usize
     while k0 < n {
         let kb = PANEL.min(n - k0);
         for k in k0..k0 + kb {
-            let d = a[k * n + k];
-            if !(d > 1e-14 * inv_d[k]) || !d.is_finite() {
-                return Err(k);
-            }
-            let inv = 1.0 / d;
-            inv_d[k] = inv;
+            let inv = pivot(a, n, inv_d, k)?;
             for i in k + 1..n {
                 let t = a[i * n + k];
                 a[k * n + i] = t;
