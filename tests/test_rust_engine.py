@@ -516,3 +516,22 @@ def test_sweep_member_failure_in_the_batch_is_an_error_row():
                        progress=False, chunk_size=2)
     assert list(bad["outcome"] == "error") == [False, True, False]
     assert "rho_ref" in bad["message"][1]
+
+
+def test_all_core_driver_hands_on_whole_chunks_in_order():
+    """The all-core driver flies members on several threads, so they land out
+    of order; what it hands on (what the checkpoint writes) must still be
+    whole chunks, in chunk order, with the serial loop's rows."""
+    base = mars()
+    # flights of very different lengths so members land out of order
+    grid = {"simulation.t_end": [60.0, 2.0, 40.0, 2.0, 2.0, 30.0, 2.0]}
+    plan = sweeps.plan_sweep(base, grid=grid)
+    chunks = sweeps._chunks(plan, list(range(len(plan))), 2, None, "auto")
+    handed = []
+    sweeps._drive_native_pipelined(chunks, handed.append, 2)
+    assert [[r["member"] for r in rows] for rows in handed] == [
+        [m for m, _ in c.members] for c in chunks]
+    serial = [sweeps.run_chunk(c) for c in chunks]
+    cols = [k for k in serial[0][0] if k != "run_time"]
+    for got, want in zip(handed, serial):
+        assert [[r[k] for k in cols] for r in got] == [[r[k] for k in cols] for r in want]
