@@ -733,9 +733,9 @@ def markdown(res: dict) -> str:
         a("")
         a("The factor column has the copy of M that precedes each factorization "
           "(`copy_m`) subtracted. The factor and solve columns time the dense L D Lᵀ "
-          "(`ldlt_in_place`, `ldlt_solve`), which `rhs_into` uses below 6 rods, there "
+          "(`ldlt_in_place`, `ldlt_solve`), which `rhs_into` uses below 8 rods, there "
           "with the forward substitution carried along in the factorization "
-          "(`ldlt_factor_solve`: less than factor + solves); from 6 rods on it solves by "
+          "(`ldlt_factor_solve`: less than factor + solves); from 8 rods on it solves by "
           "the O(N) chain elimination instead (docs/formulation.md §6), which is why its "
           "N = 30 and 100 figures are far below assemble + factor.")
         a("")

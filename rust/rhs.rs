@@ -64,8 +64,10 @@ impl Workspace {
 }
 
 /// From this many rods on, `rhs_into` solves M q̈ = g by the O(N) chain
-/// elimination (`chain_solve`) instead of the dense O(n³) L D Lᵀ.
-pub const CHAIN_SOLVE_MIN_RODS: usize = 6;
+/// elimination (`chain_solve`) instead of the dense O(n³) L D Lᵀ: where the
+/// two break even (Mars-like parameters, `rhs_into`: N = 6 dense 2.48 vs
+/// chain 2.81 µs, N = 7 2.97 vs 3.20, N = 8 3.58 vs 3.63; formulation.md §6).
+pub const CHAIN_SOLVE_MIN_RODS: usize = 8;
 
 /// `|cos| < 1e-6` guard threshold (formulation.md §5).
 const COS_MIN: f64 = 1e-6;

@@ -110,7 +110,7 @@ def energy_check(p_integrate, p_measure, y0):
     return S, sol, E, drift, exchange
 
 
-@pytest.mark.parametrize("N", [2, 3, 6])  # 6: the O(N) chain solve (rhs.rs CHAIN_SOLVE_MIN_RODS)
+@pytest.mark.parametrize("N", [2, 3, 8])  # 8: the O(N) chain solve (rhs.rs CHAIN_SOLVE_MIN_RODS)
 def test_energy_conserved_over_one_orbit(N):
     # dampers off, no atmosphere (the planet's rotation enters only through the wind,
     # so it is left on), fixed attachments: L has no explicit t, T + V is the Jacobi integral
@@ -135,13 +135,13 @@ def test_energy_check_detects_a_one_percent_stiffness_error():
     assert drift > 1e-3 * exchange
 
 
-@pytest.mark.parametrize("N", [3, 6])  # the dense solve and the O(N) chain solve
+@pytest.mark.parametrize("N", [3, 8])  # the dense solve and the O(N) chain solve
 def test_angular_momentum_conserved(N):
     # planet not rotating, no drag.  Springs, dampers and the prescribed attachment
     # motion r(t) are internal (action-reaction at shared points, central gravity
     # on particles), so the total inertial H about the planet centre is constant.
-    # At N = 6 this run is also the regression test for the chain solve's rounding:
-    # without its refinement step the steps collapsed (millions of rhs calls).
+    # At N = 8 this run is also the regression test for the chain solve's rounding:
+    # without its refinement step the steps collapsed (18.8 million rhs calls).
     p = orbit_params(N, rotating=False, damping=5.0, moving=True)
     y0 = orbit_state(p, seed=4)
     _, sol = integrate(p, y0, n_out=101)
