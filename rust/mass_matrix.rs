@@ -187,16 +187,7 @@ macro_rules! by_size {
 /// chosen at run time gives the same bits as the baseline one.
 pub fn ldlt_in_place(a: &mut [f64], n: usize, inv_d: &mut [f64]) -> Result<(), usize> {
     assert!(a.len() >= n * n && inv_d.len() >= n, "ldlt_in_place: buffers shorter than n");
-    if n > SQUARE_MAX {
-        return ldlt_triangle(a, n, inv_d);
-    }
-    #[cfg(target_arch = "x86_64")]
-    if std::is_x86_feature_detected!("avx2") {
-        // SAFETY: the CPU has the feature the function is compiled for.
-        #[allow(unsafe_code)]
-        return unsafe { ldlt_avx2(a, n, inv_d, &mut []) };
-    }
-    by_size!(n, |m| ldlt_square(a, m, inv_d, &mut []))
+    ldlt(a, n, inv_d, &mut [])
 }
 
 /// Solve `M x = b` (b <- x) from the lower triangle of M, factoring it in
@@ -208,9 +199,18 @@ pub fn ldlt_in_place(a: &mut [f64], n: usize, inv_d: &mut [f64]) -> Result<(), u
 /// and leaves `b` partly transformed.
 pub fn ldlt_factor_solve(a: &mut [f64], n: usize, inv_d: &mut [f64], b: &mut [f64]) -> Result<(), usize> {
     assert!(a.len() >= n * n && inv_d.len() >= n && b.len() >= n, "ldlt_factor_solve: buffers shorter than n");
+    ldlt(a, n, inv_d, &mut b[..n])
+}
+
+/// The factorization by size and CPU, and with a non-empty `b` the solve:
+/// the square update (AVX2 instance when the CPU has it) up to
+/// [`SQUARE_MAX`], the triangular one above (then [`ldlt_solve`] for `b`).
+fn ldlt(a: &mut [f64], n: usize, inv_d: &mut [f64], b: &mut [f64]) -> Result<(), usize> {
     if n > SQUARE_MAX {
         ldlt_triangle(a, n, inv_d)?;
-        ldlt_solve(a, n, inv_d, b);
+        if !b.is_empty() {
+            ldlt_solve(a, n, inv_d, b);
+        }
         return Ok(());
     }
     #[cfg(target_arch = "x86_64")]
@@ -358,28 +358,17 @@ fn ldlt_triangle(a: &mut [f64], n: usize, inv_d: &mut [f64]) -> Result<(), usize
         }
         let j0 = k0 + kb;
         if j0 < n {
+            // here kb == PANEL (a short panel is the last one)
             let (head, tail) = a.split_at_mut(j0 * n);
-            if kb == PANEL {
-                let c0 = &head[k0 * n + j0..(k0 + 1) * n];
-                let c1 = &head[(k0 + 1) * n + j0..(k0 + 2) * n];
-                let c2 = &head[(k0 + 2) * n + j0..(k0 + 3) * n];
-                for (r, row) in tail.chunks_exact_mut(n).enumerate() {
-                    let (l0, l1, l2) = (row[k0], row[k0 + 1], row[k0 + 2]);
-                    let m = r + 1;
-                    let it = row[j0..=j0 + r].iter_mut().zip(&c0[..m]).zip(&c1[..m]).zip(&c2[..m]);
-                    for (((x, &y0), &y1), &y2) in it {
-                        *x = ((*x - l0 * y0) - l1 * y1) - l2 * y2;
-                    }
-                }
-            } else {
-                for (r, row) in tail.chunks_exact_mut(n).enumerate() {
-                    for k in k0..j0 {
-                        let lik = row[k];
-                        let src = &head[k * n + j0..k * n + j0 + r + 1];
-                        for (x, y) in row[j0..=j0 + r].iter_mut().zip(src) {
-                            *x -= lik * y;
-                        }
-                    }
+            let c0 = &head[k0 * n + j0..(k0 + 1) * n];
+            let c1 = &head[(k0 + 1) * n + j0..(k0 + 2) * n];
+            let c2 = &head[(k0 + 2) * n + j0..(k0 + 3) * n];
+            for (r, row) in tail.chunks_exact_mut(n).enumerate() {
+                let (l0, l1, l2) = (row[k0], row[k0 + 1], row[k0 + 2]);
+                let m = r + 1;
+                let it = row[j0..=j0 + r].iter_mut().zip(&c0[..m]).zip(&c1[..m]).zip(&c2[..m]);
+                for (((x, &y0), &y1), &y2) in it {
+                    *x = ((*x - l0 * y0) - l1 * y1) - l2 * y2;
                 }
             }
         }
