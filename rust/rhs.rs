@@ -19,6 +19,7 @@
 
 use crate::atmosphere::density_of;
 use crate::chain_solve::{self, ChainWork};
+use crate::dcm::{ry, rz};
 use crate::error::ModelError;
 use crate::forces::{drag, gravity, springs};
 use crate::kinematics::{inertia_p, EndAxes, Frame, RodRot, M3, ROD_POINTS, V3};
@@ -493,10 +494,7 @@ pub fn sample(p: &Params, t: f64, y: &[f64]) -> Result<Sample, ModelError> {
     } else {
         0.0
     };
-    let (s1, c1) = y[1].sin_cos();
-    let (s2, c2) = y[2].sin_cos();
-    // T_e = Rz(φ1) Ry(φ2)
-    let t_e = M3::new(c1 * c2, -s1, c1 * s2, s1 * c2, c1, s1 * s2, -s2, 0.0, c2);
+    let t_e = rz(y[1]) * ry(y[2]); // T_e = Rz(φ1) Ry(φ2)
     Ok(Sample {
         probe_radius: r_probe.norm(),
         orbiter_radius: r_orbiter.norm(),
@@ -532,7 +530,6 @@ mod tests {
     //! Self-checks of Kane's form against finite differences of the energy,
     //! of the Lagrangian and of positions (formulation.md §2-4).
     use super::*;
-    use crate::dcm::{ry, rz};
     use crate::mass_matrix::{ldlt_in_place, ldlt_solve};
     use crate::params::testing::{all_features, conservative};
 
