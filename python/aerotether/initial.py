@@ -28,6 +28,7 @@ from aerotether.errors import ModelError
 from aerotether.kinematics import (
     ROD_POINT_FRACTIONS,
     Kinematics,
+    cross3,
     euler_321,
     euler_321_angles,
     kinematics,
@@ -42,20 +43,10 @@ __all__ = ["initial_state", "cartesian", "state_from_cartesian", "spin_stretch"]
 _SINGULAR = 1e-6  # |cos| below which a coordinate is singular (formulation §5)
 
 
-# 3-vector helpers: the same operations as np.cross / rot_z(a) @ rot_y(b) (so
-# the same bits), without their per-call overhead (this module runs once per
-# sweep member, where numpy's generic paths cost more than the arithmetic)
-def _cross(a, b):
-    """``a × b`` over the last axis (3,) or (K, 3), as np.cross computes it."""
-    a, b = np.asarray(a), np.asarray(b)
-    x = a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1]
-    y = a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2]
-    z = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
-    return np.stack([x, y, z], axis=-1)
-
-
 def _rz_ry(a1, a2):
-    """``rot_z(a1) @ rot_y(a2)``: the p frame of spherical angles (φ1, φ2)."""
+    """``rot_z(a1) @ rot_y(a2)``: the p frame of spherical angles (φ1, φ2),
+    written out (the same bits, without the batched builders' overhead: this
+    module runs once per sweep member)."""
     c1, s1, c2, s2 = np.cos(a1), np.sin(a1), np.cos(a2), np.sin(a2)
     return np.array([[c1 * c2, -s1, c1 * s2], [s1 * c2, c1, s1 * s2], [-s2, 0.0, c2]])
 
@@ -164,7 +155,7 @@ def state_from_cartesian(system_or_params: Any, cart, like=None) -> np.ndarray:
         b = axes[i] / np.linalg.norm(axes[i])
         b_p = T_e.T @ b
         # p-component rate of b: T_eᵀ (Ω_rod × b) − ω × b_p
-        bdot_p = T_e.T @ _cross(w_rods[i], b) - _cross(omega, b_p)
+        bdot_p = T_e.T @ cross3(w_rods[i], b) - cross3(omega, b_p)
         j = 6 + 3 * i
         q[j : j + 2], qd[j : j + 2] = _rod_angles(b_p, bdot_p, f"rod {i + 1}")
         if x_given is not None:
@@ -320,9 +311,9 @@ def initial_state(
     mu = float(params["planet"]["mu"])
     r_c, v_c = Orbit.from_dict(orbit).state_at_radius(mu, float(r_cm), inbound)
     rhat = r_c / np.linalg.norm(r_c)
-    h = _cross(r_c, v_c)
+    h = cross3(r_c, v_c)
     hhat = h / np.linalg.norm(h)
-    that = _cross(hhat, rhat)
+    that = cross3(hhat, rhat)
     u = np.cos(alpha0) * rhat + np.sin(alpha0) * that
     theta_dot = np.linalg.norm(h) / float(r_cm) ** 2
     if rate == "relative":
@@ -337,7 +328,7 @@ def initial_state(
     extra = set(attitudes) - {"probe", "orbiter"}
     if extra:
         raise ModelError(f"attitudes: unknown keys {sorted(extra)}; use 'probe', 'orbiter'")
-    default = np.column_stack([u, _cross(hhat, u), hhat])
+    default = np.column_stack([u, cross3(hhat, u), hhat])
     probe, orbiter = params["probe"], params["orbiter"]
     segs = params["tether"]["segments"]
     N = len(segs)
@@ -391,9 +382,9 @@ def initial_state(
     nodes_abs = P + nodes
     arm_p = A_p @ rpd  # d/dt of the attach vector seen in the body
     arm_o = A_o @ rod_
-    rel_v_nodes = _cross(Wv, nodes) + arm_p  # relative to the probe c.m.
-    rel_v_O = _cross(Wv, O_rel) + arm_p + arm_o
-    rel_v_rodcm = _cross(Wv, rod_cm) + arm_p
+    rel_v_nodes = cross3(Wv, nodes) + arm_p  # relative to the probe c.m.
+    rel_v_O = cross3(Wv, O_rel) + arm_p + arm_o
+    rel_v_rodcm = cross3(Wv, rod_cm) + arm_p
     v_rel_cm = (float(orbiter["mass"]) * rel_v_O + m_r @ rel_v_rodcm) / M
     vP = v_c - v_rel_cm
 

@@ -145,6 +145,17 @@ def _mv(M, v):
     return np.einsum("...ij,...j->...i", M, v)
 
 
+def cross3(a, b):
+    """``a × b`` over the last axis ((3,) or (..., 3)): the operations of
+    ``np.cross`` (so the same bits) without its per-call overhead, which is
+    most of the cost on single vectors."""
+    a, b = np.asarray(a), np.asarray(b)
+    x = a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1]
+    y = a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2]
+    z = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+    return np.stack([x, y, z], axis=-1)
+
+
 def _omega_rel(a1, a2, d1, d2, d3=None):
     """Angular velocity of a 3-2-1 body relative to p, p components (K,3)."""
     c1, s1, c2, s2 = np.cos(a1), np.sin(a1), np.cos(a2), np.sin(a2)

@@ -35,6 +35,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from aerotether.errors import ModelError
+from aerotether.kinematics import cross3
 
 __all__ = [
     "Elements",
@@ -87,12 +88,6 @@ def _unit(v):
     return v / np.linalg.norm(v, axis=0)
 
 
-def _cross0(a, b):
-    """``np.cross(a, b, axis=0)`` for (3, K) arrays, the same operations."""
-    return np.stack([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
-                     a[0] * b[1] - a[1] * b[0]])
-
-
 def _shape_and_plane(r, v, mu: float, tol: float):
     """The part of :func:`elements` that gives e and i: (r, v) as (3, K),
     single, |r|, |v|², h, |h|, e vector, e, i."""
@@ -105,11 +100,11 @@ def _shape_and_plane(r, v, mu: float, tol: float):
         raise ModelError(f"elements: r and v must both be (3,) or (3, K); got {r.shape}, {v.shape}")
     rn = np.sqrt(np.einsum("ij,ij->j", r, r))
     vn2 = np.einsum("ij,ij->j", v, v)
-    hv = _cross0(r, v)
+    hv = cross3(r.T, v.T).T  # (3, K)
     hn = np.sqrt(np.einsum("ij,ij->j", hv, hv))
     if np.any(hn <= tol * rn * np.sqrt(vn2)):
         raise ModelError("elements: zero angular momentum (radial trajectory); plane undefined")
-    evec = _cross0(v, hv) / mu - r / rn
+    evec = cross3(v.T, hv.T).T / mu - r / rn
     e = np.sqrt(np.einsum("ij,ij->j", evec, evec))
     i = np.arccos(np.clip(hv[2] / hn, -1.0, 1.0))
     return r, v, single, rn, vn2, hv, hn, evec, e, i
