@@ -156,6 +156,14 @@ _UNIFORM_OPTIONAL = {
 # ---------------------------------------------------------------------------
 
 
+def check_cores(value: Any, field: str) -> None:
+    """A count of threads or processes: None (all cores) or a whole number
+    >= 1; anything else is a ModelError naming ``field``."""
+    if value is not None and (isinstance(value, bool) or not isinstance(value, numbers.Integral)
+                              or value < 1):
+        raise ModelError(f"{field}: {value!r}; give a whole number >= 1 (or None: all cores)")
+
+
 def _fail(path: str, problem: str, fix: str) -> ModelError:
     return ModelError(f"{path}: {problem}; give {fix}")
 

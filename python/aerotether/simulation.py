@@ -33,7 +33,6 @@ naming it, the steps before kept.
 from __future__ import annotations
 
 import math
-import numbers
 import os
 import sys
 from typing import Any, Callable, Sequence
@@ -46,6 +45,7 @@ from aerotether import _core
 from aerotether._progress import MemberProgress
 from aerotether.errors import IntegrationError, ModelError
 from aerotether.kinematics import n_coords, n_rods, params_of
+from aerotether.params import check_cores
 from aerotether.trajectory import Trajectory, state_labels
 
 __all__ = ["simulate", "simulate_batch", "simulate_scenarios", "default_atol",
@@ -653,9 +653,7 @@ def simulate_batch(
     """
     if method != "DOP853":
         raise ValueError(f"simulate_batch integrates with DOP853 only, got method={method!r}")
-    if n_threads is not None and (isinstance(n_threads, bool) or not isinstance(
-            n_threads, numbers.Integral) or n_threads < 1):
-        raise ModelError(f"n_threads: {n_threads!r}; give a whole number >= 1 (or None: all cores)")
+    check_cores(n_threads, "n_threads")
     systems = list(systems)
     y0s = [np.array(v, dtype=float).reshape(-1) for v in y0s]
     m = len(systems)

@@ -88,7 +88,6 @@ import hashlib
 import itertools
 import json
 import math
-import numbers
 import os
 import re
 import shutil
@@ -105,6 +104,7 @@ import numpy as np
 
 from aerotether._progress import MemberProgress
 from aerotether.errors import ModelError
+from aerotether.params import check_cores
 
 __all__ = [
     "METRICS",
@@ -779,11 +779,6 @@ def _drive_native_pipelined(chunks, on_rows, threads: int) -> None:
 
 
 # ---------------------------------------------------------------------------
-# Progress
-# ---------------------------------------------------------------------------
-
-
-# ---------------------------------------------------------------------------
 # Checkpoints
 # ---------------------------------------------------------------------------
 
@@ -1141,9 +1136,7 @@ def sweep(base, grid=None, samples=None, *, n_samples=None, seed=None, checkpoin
     done = ckpt.done_ids() if ckpt else set()
     todo = [m for m in range(len(plan)) if m not in done]
 
-    if workers is not None and (isinstance(workers, bool)
-                                or not isinstance(workers, numbers.Integral) or workers < 1):
-        raise ModelError(f"workers: {workers!r}; give a whole number >= 1 (or None: all cores)")
+    check_cores(workers, "workers")
     n_workers = int(workers) if workers else (os.cpu_count() or 1)
     if client is not None:
         try:
