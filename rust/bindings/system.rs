@@ -332,24 +332,31 @@ impl PySystem {
                 yy.shape()
             )));
         }
-        let (tv, ya) = (tt.as_array(), yy.as_array());
-        let k = tv.len();
-        let (mut rp, mut ro, mut qp) = (vec![0.0; k], vec![0.0; k], vec![0.0; k]);
-        let (mut cr, mut cv) = (Array2::<f64>::zeros((3, k)), Array2::<f64>::zeros((3, k)));
-        let mut col = vec![0.0; n2];
-        for j in 0..k {
-            for (i, c) in col.iter_mut().enumerate() {
-                *c = ya[[i, j]];
-            }
-            let s = rhs::sample(&self.params, tv[j], &col).map_err(to_py)?;
-            rp[j] = s.probe_radius;
-            ro[j] = s.orbiter_radius;
-            qp[j] = s.probe_q;
-            for a in 0..3 {
-                cr[[a, j]] = s.cm_r[a];
-                cv[[a, j]] = s.cm_v[a];
-            }
-        }
+        // owned copies, so the samples are evaluated with the GIL released
+        let (tv, ya) = (tt.as_array().to_owned(), yy.as_array().to_owned());
+        let params = &self.params;
+        let (rp, ro, qp, cr, cv) = py
+            .detach(|| {
+                let k = tv.len();
+                let (mut rp, mut ro, mut qp) = (vec![0.0; k], vec![0.0; k], vec![0.0; k]);
+                let (mut cr, mut cv) = (Array2::<f64>::zeros((3, k)), Array2::<f64>::zeros((3, k)));
+                let mut col = vec![0.0; n2];
+                for j in 0..k {
+                    for (i, c) in col.iter_mut().enumerate() {
+                        *c = ya[[i, j]];
+                    }
+                    let s = rhs::sample(params, tv[j], &col)?;
+                    rp[j] = s.probe_radius;
+                    ro[j] = s.orbiter_radius;
+                    qp[j] = s.probe_q;
+                    for a in 0..3 {
+                        cr[[a, j]] = s.cm_r[a];
+                        cv[[a, j]] = s.cm_v[a];
+                    }
+                }
+                Ok((rp, ro, qp, cr, cv))
+            })
+            .map_err(to_py)?;
         let d = PyDict::new(py);
         d.set_item("probe_radius", PyArray1::from_vec(py, rp))?;
         d.set_item("orbiter_radius", PyArray1::from_vec(py, ro))?;
