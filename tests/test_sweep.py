@@ -282,6 +282,35 @@ def test_outcome_rules(mars):
     assert bad["outcome"] == "error" and "orbiting" in bad["message"]
 
 
+def test_table_columns_dtypes_and_gaps(mars):
+    """The table built from rows in any order: sorted by member, the first copy
+    of a member wins, fixed columns first then a runner's extras, metrics
+    float64 (a missing one NaN), outcome/message strings; an empty sweep keeps
+    the columns and dtypes. Expected values are the rows written here."""
+    plan = S.plan_sweep(mars, {"initial.alpha0_deg": [1.0, 2.0, 3.0]})
+    good = {"outcome": "captured", "message": "", **{k: 0.5 for k in S.METRICS}}
+    rows = [{"member": 2, "initial.alpha0_deg": 3.0, **good, "run_time": 0.3, "spin": 7.0},
+            {"member": 0, "initial.alpha0_deg": 1.0, **good, "run_time": 0.1},
+            {"member": 2, "initial.alpha0_deg": 3.0, **good, "run_time": 9.9},  # a rerun copy
+            {"member": 1, "initial.alpha0_deg": 2.0, "outcome": "error", "message": "boom",
+             **{k: math.nan for k in S.METRICS}, "run_time": 0.2}]
+    df = S._table(rows, plan)
+    assert list(df.columns) == ["member", "initial.alpha0_deg", "outcome", "message",
+                                *S.METRICS, "spin", "run_time"]
+    assert df["member"].tolist() == [0, 1, 2] and df["member"].dtype == np.int64
+    assert df["run_time"].tolist() == [0.1, 0.2, 0.3]
+    assert df["outcome"].tolist() == ["captured", "error", "captured"]
+    assert df["message"].tolist() == ["", "boom", ""]
+    assert all(df[k].dtype == np.float64 for k in (*S.METRICS, "run_time"))
+    assert np.isnan(df["spin"][0]) and np.isnan(df["spin"][1]) and df["spin"][2] == 7.0
+    assert df.loc[1, list(S.METRICS)].isna().all()
+    empty = S._table([], plan)
+    assert len(empty) == 0 and list(empty.columns) == ["member", "initial.alpha0_deg",
+                                                       "outcome", "message", *S.METRICS,
+                                                       "run_time"]
+    assert empty["member"].dtype == np.int64 and empty["e_final"].dtype == np.float64
+
+
 def test_failing_members_are_marked_and_the_sweep_completes(mars):
     df = S.sweep(mars, GRID, runner=FakeRunner(fail_above=RP0), workers=1, chunk_size=4,
                  progress=False)
