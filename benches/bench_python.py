@@ -28,7 +28,10 @@ measured figures) and ``benches/results.json`` (every raw number), unless
    ``aerotether.sweep`` with ``workers=1`` and with all cores, and with the
    Rust-native integrator on 1 and on all threads (``_core.integrate_batch``
    when the extension has it, else ``integrate_system`` from a thread pool:
-   it releases the GIL).
+   it releases the GIL). Beside the sweep timings, interleaved with them, a
+   control: the same number of Mars flights in one process against shared
+   out over one process per core (``MachineScaling``), the machine's own
+   scaling on this workload at that moment (on free cores, the core count).
 5. Optionally, the criterion results of ``cargo bench --no-default-features
    --bench rhs`` found under ``target/criterion`` (read, not run).
 
@@ -337,6 +340,60 @@ def _members(n_members: int) -> list[float]:
     return list(np.round(np.linspace(275.7, 285.7, n_members), 4))
 
 
+#: A process of the machine-scaling control: flies the Mars preset (one
+#: thread, to atmosphere exit) as many times as each stdin line says, and
+#: answers with the monotonic clock (system-wide) at its start and end.
+_CONTROL_WORKER = r"""
+import sys, time
+import aerotether as at
+from aerotether.simulation import simulate_batch
+sc = at.mars_aerocapture(3)
+rtol = float(sc.simulation["rtol"])
+def fly():
+    simulate_batch([sc.system], [sc.y0], sc.t_span, rtol=rtol, stop_on_exit=True, n_threads=1)
+fly()
+print("ready", flush=True)
+for line in sys.stdin:
+    n = int(line)
+    t0 = time.monotonic()
+    for _ in range(n):
+        fly()
+    print(t0, time.monotonic(), flush=True)
+"""
+
+
+class MachineScaling:
+    """The machine's own multi-core scaling on this workload, the ceiling a
+    sweep's speed-up is measured against: ``cores`` independent processes
+    (no shared interpreter, allocator or GIL) flying the Mars trajectory
+    ``n_flights`` times between them, against one process flying all of them.
+    The processes start (and import) once; each timing is one round of
+    flights, so it can be interleaved with the sweep timings it explains."""
+
+    def __init__(self, cores: int, n_flights: int):
+        self.cores, self.n = cores, n_flights
+        self.procs = [subprocess.Popen([sys.executable, "-c", _CONTROL_WORKER],
+                                       stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                       text=True, bufsize=1) for _ in range(cores)]
+        for p in self.procs:
+            if p.stdout.readline().strip() != "ready":
+                raise RuntimeError("machine-scaling control process did not start")
+
+    def round(self, k: int) -> float:
+        """Wall time (s) of n_flights shared out over k processes."""
+        share = [self.n // k + (j < self.n % k) for j in range(k)]
+        for p, m in zip(self.procs, share):
+            p.stdin.write(f"{m}\n")
+            p.stdin.flush()
+        spans = [tuple(map(float, p.stdout.readline().split())) for p in self.procs[:k]]
+        return max(e for _, e in spans) - min(b for b, _ in spans)
+
+    def close(self):
+        for p in self.procs:
+            p.stdin.close()
+            p.wait(timeout=30)
+
+
 def bench_sweep(quick: bool) -> dict:
     import aerotether as at
     from aerotether import _core
@@ -373,10 +430,28 @@ def bench_sweep(quick: bool) -> dict:
             # workers=1: the batch on one thread; None: every core. The two are
             # interleaved, best of REPS each, so a busy spell hits both alike.
             best = {1: math.inf, None: math.inf}
-            for _ in range(2 if quick else THROUGHPUT_REPS):
-                for w in (1, None):
-                    dt, dfa = timed_sweep(w, "auto")
-                    best[w] = min(best[w], dt)
+            ctl = MachineScaling(cores, n_members) if cores >= 2 else None
+            ctl_best = {1: math.inf, cores: math.inf}
+            try:
+                for _ in range(2 if quick else THROUGHPUT_REPS):
+                    for w in (1, None):
+                        dt, dfa = timed_sweep(w, "auto")
+                        best[w] = min(best[w], dt)
+                    for k in (ctl_best if ctl else ()):
+                        ctl_best[k] = min(ctl_best[k], ctl.round(k))
+            finally:
+                if ctl:
+                    ctl.close()
+            if ctl:
+                out["machine_scaling"] = {
+                    "how": f"{n_members} Mars flights (the preset, Rust batch, 1 thread) in 1 "
+                           f"process vs shared out over {cores} processes; interleaved with "
+                           "the aerotether.sweep timings, best of each",
+                    "processes_1_s": ctl_best[1], "processes_all_s": ctl_best[cores],
+                    "speedup": ctl_best[1] / ctl_best[cores]}
+                print(f"  machine scaling ({cores} processes vs 1, same flights): "
+                      f"{ctl_best[1]:.3f} s vs {ctl_best[cores]:.3f} s, "
+                      f"{ctl_best[1] / ctl_best[cores]:.2f}x", flush=True)
             dta1, dtan = best[1], best[None]
             out["sweep_auto"] = {"engine": "auto (Rust batch)", "workers_1_s": dta1,
                                  "workers_all_s": dtan, "traj_per_s_1": n_members / dta1,
@@ -565,6 +640,10 @@ def targets(res: dict) -> list[tuple[str, str, str, bool | None]]:
     else:
         rows.append(("aerotether.sweep, default engine (Rust batch)", "", "not measured", None))
     throughput(sw["native"], "threads vs 1 (Rust-native)", "Rust-native, 1 thread")
+    ms = sw.get("machine_scaling")
+    if ms:  # not a target: the ceiling the speed-ups above are measured against
+        rows.append((f"(context) the machine's own scaling, {cores} processes vs 1, same "
+                     "flights", "—", f"{ms['speedup']:.3f}×", None))
     return rows
 
 
@@ -712,6 +791,15 @@ def markdown(res: dict) -> str:
     a(f"| Rust-native, {nv['how']} | {nv['threads_1_s']:.3f} | {nv['threads_all_s']:.3f} | "
       f"{nv['traj_per_s_1']:.1f} | {nv['traj_per_s_all']:.1f} | {nv['speedup']:.2f}× |")
     a("")
+    ms = sw.get("machine_scaling")
+    if ms:
+        a(f"**The machine's own scaling**, measured in the same run: {ms['how']}: "
+          f"{ms['processes_1_s']:.3f} s vs {ms['processes_all_s']:.3f} s, "
+          f"**{ms['speedup']:.2f}×**. Independent processes share nothing but the machine, "
+          "so this is the most any sweep driver could reach here at that moment; on free "
+          f"cores it is {sw['cores']}×. A speed-up target below it is missed by the code, "
+          "above it by the machine.")
+        a("")
     a("The `aerotether.sweep` wall times include planning, measuring each trajectory "
       "(`aerotether.sweeps.measure`) and, for the scipy engine, starting the worker "
       "processes; the Rust-native row is integration only. The scipy-engine row is for "
