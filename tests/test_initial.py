@@ -11,7 +11,7 @@ from test_kinematics import make_params, random_state
 
 from aerotether import analysis
 from aerotether.errors import ModelError
-from aerotether.initial import cartesian, initial_state, state_from_cartesian
+from aerotether.initial import cartesian, initial_state, spin_stretch, state_from_cartesian
 from aerotether.kinematics import euler_321, n_coords
 from aerotether.orbits import Orbit, elements, state_at_radius
 
@@ -114,6 +114,24 @@ def test_spin_stretch_balances_centripetal_load():
         expect = ALPHA_DOT0**2 * np.dot(m_out, s_out)
         assert tension[i] == pytest.approx(expect, rel=1e-12)
     assert tension[0] > tension[2] > 0  # largest nearest the c.m.
+
+
+def test_spin_stretch_exists_below_the_dumbbell_limit_only():
+    """One spring between two point masses (a near-massless rod) spinning at ω:
+    k x = ω² m_red (L0 + x), so x = ω² m_red L0 / (k − ω² m_red), and there is
+    no equilibrium for ω² ≥ k / m_red (the load outgrows the spring). Physics,
+    not the code: below the limit the stretch is that value; above it, a
+    ModelError naming initial.alpha_dot0 (it used to return a diverged 1e74 m)."""
+    params = make_params(N=1, attach=False, seg_mass=1e-9)
+    seg = params["tether"]["segments"][0]
+    k, L0 = seg["stiffness"], seg["length"] + seg["unstretched"]
+    m_red = 1000.0 * 1000.0 / 2000.0
+    w2 = 0.5 * k / m_red
+    x = spin_stretch(params, w2)
+    assert x[0] == pytest.approx(w2 * m_red * L0 / (k - w2 * m_red), rel=1e-9)
+    for factor in (1.01, 57.3**2, 1e12):  # just over; a deg/s rate; absurd
+        with pytest.raises(ModelError, match=r"^initial\.alpha_dot0: .*rad/s"):
+            spin_stretch(params, factor * k / m_red)
 
 
 def test_spin_stretch_puts_springs_in_equilibrium():

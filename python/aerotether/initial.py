@@ -20,6 +20,7 @@ state_from_cartesian(system_or_params, cart, like=None) -> y (2n,)
 
 from __future__ import annotations
 
+import math
 from typing import Any, Mapping
 
 import numpy as np
@@ -204,7 +205,7 @@ def _axial_offsets(params, attach_p, attach_o):
     return m, positions
 
 
-def spin_stretch(params, omega2: float, *, attach_p=0.0, attach_o=0.0, iterations=50):
+def spin_stretch(params, omega2: float, *, attach_p=0.0, attach_o=0.0, iterations=200):
     """Stretches x_i (m) of a straight tether turning rigidly with the load
     factor ``omega2`` (1/s², e.g. ω² + gravity-gradient term).
 
@@ -215,6 +216,12 @@ def spin_stretch(params, omega2: float, *, attach_p=0.0, attach_o=0.0, iteration
     moves the masses and the c.m., so ``x_i = T_i / k_i`` is iterated to a
     fixed point (converges geometrically with ratio ~ omega2 · m / k ≪ 1).
     Quasi-static, rods straight and collinear, dampers idle (ẋ = 0).
+
+    When the ratio is not below 1 there is no such state: the load grows
+    with the stretch faster than the springs resist it (a spin too fast for
+    the tether's stiffness, e.g. a rate given in deg/s, or a stiffness in
+    GPa).  That raises a :class:`ModelError` naming ``initial.alpha_dot0``
+    instead of returning a diverged stretch.
     """
     segs = params["tether"]["segments"]
     N = len(segs)
@@ -224,18 +231,36 @@ def spin_stretch(params, omega2: float, *, attach_p=0.0, attach_o=0.0, iteration
     m, positions = _axial_offsets(params, attach_p, attach_o)
     M = m.sum()
     x = np.zeros(N)
-    for _ in range(iterations):
-        s = positions(x)
-        s = s - (m @ s) / M
-        # spring i sits after rod i's two points, i.e. after index 2(i+1)
-        ms = m * s
-        tension = np.array([omega2 * ms[2 * (i + 1) + 1 :].sum() for i in range(N)])
-        x_new = tension / k
-        if np.all(np.abs(x_new - x) <= 1e-300 + 1e-15 * np.abs(x)):  # np.allclose's test
-            x = x_new
-            break
-        x = x_new
-    return x
+    step, growing = math.inf, 0
+    with np.errstate(over="ignore", invalid="ignore"):
+        for _ in range(iterations):
+            s = positions(x)
+            s = s - (m @ s) / M
+            # spring i sits after rod i's two points, i.e. after index 2(i+1)
+            ms = m * s
+            tension = np.array([omega2 * ms[2 * (i + 1) + 1 :].sum() for i in range(N)])
+            x_new = tension / k
+            dx = np.abs(x_new - x)
+            if np.all(dx <= 1e-300 + 1e-15 * np.abs(x)):  # np.allclose's test
+                return x_new
+            new_step = float(dx.max())
+            # the map is affine, x -> A x + b: its steps A^n b die out when
+            # A's spectral radius is below 1 (a step may grow once or twice
+            # on the way); steps that keep growing never settle
+            growing = growing + 1 if new_step >= step else 0
+            if not math.isfinite(new_step) or growing >= 4:
+                break
+            step, x = new_step, x_new
+        else:
+            if step <= 1e-9 * max(1.0, float(np.abs(x).max())):  # converging, slowly
+                return x
+    raise ModelError(
+        f"initial.alpha_dot0: the tether cannot hold this spin: with a load factor "
+        f"omega^2 = {omega2:.4g} 1/s^2 the spring pre-stretch (initial.stretch = 'spin') has "
+        f"no equilibrium, since the centripetal load grows with the stretch faster than the "
+        f"springs (stiffness {k.min():.4g} N/m at the softest) resist it. Check that "
+        "alpha_dot0 is in rad/s (not deg/s) and the tether stiffness in N/m (Young's "
+        "modulus in Pa); or start unstretched with initial.stretch = 'none'.")
 
 
 # --------------------------------------------------------------------------
