@@ -159,6 +159,11 @@ impl EndBody {
     }
 }
 
+/// The most rods a tether may have. The dense mass matrix and its factor
+/// take (9 + 3N)² doubles each: 72 MB at N = 1000, 7 GB at 10 000 (an
+/// allocation that size aborts the process instead of failing).
+pub const MAX_RODS: usize = 1000;
+
 impl Params {
     /// Check the invariants (finite, masses > 0, >= 1 segment, plate normals
     /// non-zero, inertias symmetric positive definite) and normalize plate
@@ -177,6 +182,12 @@ impl Params {
         nonneg("tether.cd", self.tether.cd)?;
         if self.tether.segments.is_empty() {
             return Err(ModelError::param("tether.segments", "needs at least one segment"));
+        }
+        if self.tether.segments.len() > MAX_RODS {
+            return Err(ModelError::param(
+                "tether.segments",
+                format!("{} segments; at most {MAX_RODS} (the mass matrix grows as (9 + 3N)^2)", self.tether.segments.len()),
+            ));
         }
         for (i, s) in self.tether.segments.iter().enumerate() {
             let f = |k: &str| format!("tether.segments[{i}].{k}");

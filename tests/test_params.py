@@ -327,6 +327,28 @@ def test_uniform_bad_arguments(kwargs, field):
     assert str(info.value).startswith(field + ":"), str(info.value)
 
 
+def test_too_many_rods_is_refused_before_any_allocation():
+    """More than MAX_RODS rods is a ModelError in Python and in Rust alike
+    (200 000 rods used to abort the process allocating a 2.9 TB mass matrix);
+    MAX_RODS itself builds and evaluates."""
+    from aerotether import _core, mars_aerocapture
+    from aerotether.params import MAX_RODS
+
+    assert _core.MAX_RODS == MAX_RODS
+    with pytest.raises(ModelError, match=r"^n_rods: 1001 rods; at most 1000"):
+        uniform_tether(**PAPER, n_rods=MAX_RODS + 1, mass=64.0)
+    with pytest.raises(ModelError, match=r"^n_rods: 1000000000 rods"):  # not built first
+        uniform_tether(**PAPER, n_rods=10**9, mass=64.0)
+    sc = mars_aerocapture(MAX_RODS)
+    assert np.all(np.isfinite(sc.system.rhs(0.0, sc.y0)))
+    p = copy.deepcopy(sc.params)
+    p["tether"]["segments"].append(dict(p["tether"]["segments"][0]))
+    with pytest.raises(ModelError, match=r"^tether\.segments: 1001 segments; at most 1000"):
+        validate(p)
+    with pytest.raises(ModelError, match=r"tether\.segments: 1001 segments; at most 1000"):
+        _core.System(p)  # the extension's own check, without Python's validate
+
+
 def test_uniform_bad_diameter():
     with pytest.raises(ModelError, match=r"^diameter: must be > 0"):
         uniform_tether(mass=1.0, length=1.0, diameter=0.0, youngs_modulus=1.0,

@@ -117,6 +117,11 @@ _PLATE = {
     "normal": "the plate normal, a non-zero 3-vector in the body frame",
     "center": "the plate's centre of pressure from the c.m., a 3-vector in m, body frame",
 }
+#: The most rods a tether may have (``aerotether._core.MAX_RODS`` is the
+#: same number): the dense mass matrix takes (9 + 3N)² doubles, 72 MB at
+#: N = 1000; an allocation much larger aborts the process.
+MAX_RODS = 1000
+
 _TETHER = {
     "cd": "the tether's drag coefficient (>= 0; 2.2 near free-molecular flow)",
     "segments": "a non-empty list of segment tables, segment 1 at the probe",
@@ -137,7 +142,7 @@ _UNIFORM_REQUIRED = {
     "diameter": "the tether diameter in m (> 0)",
     "youngs_modulus": "Young's modulus in Pa (> 0; carbon fibre ~230e9)",
     "damping_ratio": "the axial damping ratio zeta (>= 0)",
-    "n_rods": "the number of rods, an integer >= 1",
+    "n_rods": "the number of rods, an integer from 1 to 1000",
 }
 _UNIFORM_OPTIONAL = {
     "mass": "the total tether mass in kg (> 0); give mass or density",
@@ -386,6 +391,9 @@ def _tether(sec: Any) -> dict:
     if len(segs) == 0:
         raise _fail("tether.segments", "is empty: the tether needs at least one rod",
                     _TETHER["segments"])
+    if len(segs) > MAX_RODS:
+        raise _fail("tether.segments", f"{len(segs)} segments; at most {MAX_RODS} "
+                    "(the dense mass matrix grows as (9 + 3N)^2 doubles)", _TETHER["segments"])
     return {
         "cd": _number(sec["cd"], "tether.cd", _TETHER["cd"], "nonneg"),
         "segments": [_segment(s, f"tether.segments[{i}]") for i, s in enumerate(segs)],
@@ -544,6 +552,9 @@ def _uniform(a: dict, path: str) -> dict:
     n = a["n_rods"]
     if isinstance(n, (bool, np.bool_)) or not isinstance(n, numbers.Integral) or n < 1:
         raise _fail(p("n_rods"), f"expected an integer >= 1, got {n!r}", fix("n_rods"))
+    if n > MAX_RODS:
+        raise _fail(p("n_rods"), f"{n} rods; at most {MAX_RODS} (the dense mass matrix "
+                    "grows as (9 + 3N)^2 doubles: 72 MB at 1000 rods)", fix("n_rods"))
     n = int(n)
     length = _number(a["length"], p("length"), fix("length"), "pos")
     d = _number(a["diameter"], p("diameter"), fix("diameter"), "pos")

@@ -10,6 +10,7 @@ mod system;
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let profile = if cfg!(debug_assertions) { "debug" } else { "release" };
     m.add("build_profile", profile)?;
+    m.add("MAX_RODS", crate::params::MAX_RODS)?;
     system::register(m)?;
     ode::register(m)?;
     Ok(())
