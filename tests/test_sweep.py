@@ -369,6 +369,46 @@ def test_grid_times_samples_and_given_arrays(mars):
         S.plan_sweep(mars, samples={"atmosphere.rho_ref": ("gamma", 1, 2)}, n_samples=4)
 
 
+@pytest.mark.parametrize("how, fragment", [
+    (("normal", 1.4e-5, -1e-6), "must be >= 0"),     # numpy raised a bare 'scale < 0'
+    (("lognormal", -11.6, -0.2), "must be >= 0"),
+    (("uniform", 2e-5, 1e-5), "lo <= hi"),            # numpy drew from the swapped range
+    (("normal", math.nan, 1e-6), "must be finite"),
+])
+def test_bad_distribution_parameters_are_named(mars, how, fragment):
+    with pytest.raises(ModelError) as err:
+        S.plan_sweep(mars, samples={"atmosphere.rho_ref": how}, n_samples=4, seed=1)
+    assert str(err.value).startswith("samples['atmosphere.rho_ref']: ") and fragment in str(
+        err.value)
+
+
+def test_sweep_without_pandas_says_which_extra_before_flying(mars, monkeypatch):
+    """Without pandas (the [data] extra) the sweep stops before any member is
+    flown (it used to fly them all, then fail importing pandas)."""
+    import builtins
+
+    real = builtins.__import__
+
+    def no_pandas(name, *a, **k):
+        if name.split(".")[0] in ("pandas", "pyarrow"):
+            raise ModuleNotFoundError(f"No module named {name!r}")
+        return real(name, *a, **k)
+
+    monkeypatch.setattr(builtins, "__import__", no_pandas)
+    with pytest.raises(ImportError, match=r"pip install 'aerotether\[data\]'"):
+        S.sweep(mars, {"initial.alpha0_deg": [280.0]}, runner=never_called, workers=1,
+                progress=False)
+
+
+def test_load_sweep_of_a_file_that_is_not_parquet(tmp_path):
+    bad = tmp_path / "x.nc"
+    bad.write_bytes(b"CDF\x01 not parquet")
+    with pytest.raises(ModelError, match=r"x\.nc: not a parquet file written by aerotether"):
+        S.load_sweep(bad)
+    with pytest.raises(FileNotFoundError):
+        S.load_sweep(tmp_path / "missing.parquet")
+
+
 # ---------------------------------------------------------------------------
 # executors
 # ---------------------------------------------------------------------------

@@ -370,6 +370,15 @@ def _draw(rng, path: str, how, n: int) -> list:
             args = [float(a) for a in args]
         except (TypeError, ValueError):
             raise ModelError(f"samples[{path!r}]: {how!r}; the parameters must be numbers")
+        if len(args) == 2 and kind in ("lognormal", "uniform", "normal"):
+            if not all(math.isfinite(a) for a in args):
+                raise ModelError(f"samples[{path!r}]: {how!r}; the parameters must be finite")
+            if kind == "uniform" and not args[0] <= args[1]:
+                raise ModelError(f"samples[{path!r}]: {how!r}; give ('uniform', lo, hi) with "
+                                 "lo <= hi")
+            if kind != "uniform" and args[1] < 0:
+                raise ModelError(f"samples[{path!r}]: {how!r}; the spread (the second "
+                                 "parameter: sigma or sd) must be >= 0")
         if kind == "lognormal" and len(args) == 2:
             return rng.lognormal(args[0], args[1], n).tolist()
         if kind == "uniform" and len(args) == 2:
@@ -924,12 +933,33 @@ def _table(rows: Iterable[dict], plan: SweepPlan):
     return df
 
 
+def _need_data_extra(what: str, parquet: bool) -> None:
+    """pandas (and pyarrow for parquet files) or an ImportError that says
+    which extra to install, before any work is done."""
+    names = ("pandas", "pyarrow") if parquet else ("pandas",)
+    for name in names:
+        try:
+            __import__(name)
+        except ImportError as exc:
+            raise ImportError(f"{what} needs {' and '.join(names)}: pip install "
+                              "'aerotether[data]'") from exc
+
+
 def load_sweep(path):
     """Read a consolidated sweep parquet file, restoring ``df.attrs["sweep"]``."""
+    _need_data_extra("reading a sweep file", parquet=True)
     import pandas as pd
+    import pyarrow as pa
     import pyarrow.parquet as pq
 
-    df = pd.read_parquet(path)
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(2, "no such file", str(path))
+    try:
+        df = pd.read_parquet(path)
+    except (pa.ArrowException, OSError) as exc:
+        raise ModelError(f"{path}: not a parquet file written by aerotether sweep "
+                         f"({type(exc).__name__}: {exc})") from exc
     meta = pq.read_schema(path).metadata or {}
     stored = json.loads(meta.get(_META_KEY, b"{}"))
     if stored:
@@ -1133,6 +1163,7 @@ def sweep(base, grid=None, samples=None, *, n_samples=None, seed=None, checkpoin
         One row per member, sorted by ``member``; ``df.attrs["sweep"]``
         describes the sweep (:func:`sweep_dataset` uses it).
     """
+    _need_data_extra("aerotether.sweep", parquet=checkpoint is not None)
     plan = plan_sweep(base, grid, samples, n_samples=n_samples, seed=seed)
     if checkpoint is not None and plan.samples and seed is None:
         raise ModelError("seed: a checkpointed Monte Carlo sweep needs a seed, or a rerun "
