@@ -167,6 +167,21 @@ def test_from_toml_example():
     assert System.from_dict(s.to_dict()).to_dict() == s.to_dict()
 
 
+def test_from_toml_refuses_a_misspelled_section(tmp_path):
+    """A typo in a table name is an error (from_toml used to drop it: a
+    misspelled [atmosphere] gave a vacuum model); scenario tables are fine."""
+    text = (EXAMPLES / "minimal.toml").read_text()
+    assert "[atmosphere]" in text
+    bad = tmp_path / "typo.toml"
+    bad.write_text(text.replace("[atmosphere]", "[atmosphre]"))
+    with pytest.raises(ModelError, match=r"^atmosphre: unknown section in .*typo\.toml; "
+                                         r"did you mean \[atmosphere\]"):
+        System.from_toml(bad)
+    ok = tmp_path / "scenario.toml"
+    ok.write_text(text + '\n[orbit]\nkind = "hyperbolic"\n[simulation]\nt_end = 10.0\n')
+    assert System.from_toml(ok).to_dict() == System.from_toml(EXAMPLES / "minimal.toml").to_dict()
+
+
 def test_repr_summarizes(sys3):
     r = repr(sys3)
     assert "3 rods" in r and "1000 kg" in r and "64.47 kg" in r and "21.05 km" in r

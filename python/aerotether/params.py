@@ -74,8 +74,23 @@ __all__ = [
 #: scenario file (``orbit``, ``initial``, ``simulation``, ...) belongs to the
 #: simulation layer (see :func:`split_scenario`).
 MODEL_SECTIONS = ("planet", "atmosphere", "probe", "orbiter", "tether")
+#: The other tables a scenario file may hold (read by aerotether.scenarios).
+SCENARIO_SECTIONS = ("orbit", "initial", "simulation", "name")
 
-_SIM_SECTIONS = ("orbit", "initial", "simulation")
+
+def check_sections(raw: Mapping, path: str = "") -> None:
+    """Refuse a table that is neither a model section nor a scenario one
+    (a misspelled ``[atmosphre]`` would otherwise be dropped: a vacuum)."""
+    import difflib
+
+    known = (*MODEL_SECTIONS, *SCENARIO_SECTIONS)
+    for key in raw:
+        if key not in known:
+            close = difflib.get_close_matches(str(key), known, n=1)
+            hint = f"did you mean [{close[0]}]?" if close else f"allowed: {', '.join(known)}"
+            where = f" in {path}" if path else ""
+            raise ModelError(f"{key}: unknown section{where}; {hint}")
+
 
 # Relative tolerance for the symmetry of an inertia matrix.
 _SYM_RTOL = 1e-9
@@ -425,7 +440,7 @@ def validate(params: Mapping) -> dict:
     """
     params = _section(params, "params", "a mapping with the sections " + ", ".join(MODEL_SECTIONS))
     for key in params:
-        if key in _SIM_SECTIONS:
+        if key in SCENARIO_SECTIONS:
             raise ModelError(
                 f"{key}: not a model section; separate the model from the simulation "
                 f"settings with aerotether.params.split_scenario(raw)"

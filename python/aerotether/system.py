@@ -22,7 +22,7 @@ import numpy as np
 
 from aerotether import _core
 from aerotether.errors import ModelError
-from aerotether.params import load_toml, split_scenario, validate
+from aerotether.params import check_sections, load_toml, split_scenario, validate
 
 __all__ = ["System"]
 
@@ -74,10 +74,14 @@ class System:
     def from_toml(cls, path: str | Path) -> System:
         """Build the model from the model sections of a scenario TOML file.
 
-        Other tables in the file (``[orbit]``, ``[initial]``, ...) are ignored
-        here; see :func:`aerotether.params.split_scenario`.
+        The scenario tables (``[orbit]``, ``[initial]``, ``[simulation]``)
+        are ignored here (see :func:`aerotether.params.split_scenario`); any
+        other table is an error naming it, as a misspelled model section
+        would otherwise be silently left out.
         """
-        model, _extras = split_scenario(load_toml(path))
+        raw = load_toml(path)
+        check_sections(raw, str(path))
+        model, _extras = split_scenario(raw)
         return cls(model)
 
     def to_dict(self) -> dict:
