@@ -118,6 +118,16 @@ def test_run_mars_end_to_end(tmp_path, capsys):
     assert traj.settings["tension_limit"] > 0  # what `plot` reads for the Fig. 5 line
 
 
+def test_a_run_ending_in_the_atmosphere_is_undecided(tmp_path, capsys):
+    """10 s into the Mars pass the probe is still in the atmosphere (it exits
+    near 570 s): the hyperbolic e >= 1 there is not yet the pass's outcome."""
+    rc, out, _ = run_main(capsys, "run", "mars", "--t-end", "10", "--no-progress",
+                          "--out", str(tmp_path / "short.nc"))
+    assert rc == 0
+    line = summary_value(out, "outcome")
+    assert line.startswith("undecided, escaped so far") and "still in the atmosphere" in line
+
+
 def test_integration_failure_saves_the_partial_trajectory(tmp_path, monkeypatch, capsys):
     """rhs fed a non-finite state after t = 30 s (the real model then raises
     ModelError): exit code 1, the message printed, the partial trajectory saved."""

@@ -262,7 +262,10 @@ def summarize(scenario, traj, out_path=None, run_time=None) -> str:
         note = f" (e_final {'<' if outcome == 'captured' else '>='} 1"
         note += "; bound from the start)" if e0 < 1.0 and outcome == "captured" else ")"
         if atm and "atmosphere_exit" in traj.events and not traj.events["atmosphere_exit"].size:
-            note += "; still in the atmosphere at the end of the run"
+            # the pass is not over: drag may still change the verdict
+            outcome = f"undecided, {outcome} so far"
+            note += ("; still in the atmosphere at the end of the run: a later "
+                     "simulation.t_end (or --t-end) flies it to atmosphere exit")
     add("outcome", outcome + note)
     add("e_final", f"{_num(row['e_final'], 6)}   (from {_num(e0, 6)})")
     di = math.degrees(row["delta_i"])
