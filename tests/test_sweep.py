@@ -309,6 +309,8 @@ def test_table_columns_dtypes_and_gaps(mars):
                                                        "outcome", "message", *S.METRICS,
                                                        "run_time"]
     assert empty["member"].dtype == np.int64 and empty["e_final"].dtype == np.float64
+    assert df.attrs["units"]["delta_i"] == "rad" and df.attrs["units"]["peak_tension"] == "N"
+    assert set(df.attrs["units"]) == {*S.METRICS, "run_time"}
 
 
 def test_failing_members_are_marked_and_the_sweep_completes(mars):

@@ -52,7 +52,8 @@ Rows (units SI)
     initial c.m. inclination), ``min_alt_probe``, ``min_alt_orbiter`` (m,
     above ``planet.radius``), ``peak_tension`` (N, largest spring tension
     over the output samples), ``peak_q_probe`` (Pa, ½ρ|v − Ω×r|² at the
-    probe), ``t_final`` (s), ``run_time`` (s, wall clock of the member).
+    probe), ``t_final`` (s), ``run_time`` (s, wall clock of the member);
+    ``df.attrs["units"]`` gives these units by column.
     Outcome: impact if a body reached the surface, else captured if
     e_final < 1, else escaped; any exception is ``error`` and never stops
     the sweep.
@@ -127,6 +128,9 @@ OUTCOMES = ("captured", "escaped", "impact", "error")
 #: Numeric result columns, in table order (``run_time`` comes last).
 METRICS = ("e_final", "delta_i", "min_alt_probe", "min_alt_orbiter", "peak_tension",
            "peak_q_probe", "t_final")
+#: Units of the result columns (also in ``df.attrs["units"]``).
+UNITS = {"e_final": "1", "delta_i": "rad", "min_alt_probe": "m", "min_alt_orbiter": "m",
+         "peak_tension": "N", "peak_q_probe": "Pa", "t_final": "s", "run_time": "s"}
 
 _FORMAT = 1  # checkpoint / definition format
 _META_KEY = b"aerotether.sweep"
@@ -927,6 +931,7 @@ def _table(rows: Iterable[dict], plan: SweepPlan):
         else:
             cols[c] = vals
     df = pd.DataFrame(cols)
+    df.attrs["units"] = dict(UNITS)
     df.attrs["sweep"] = {"digest": plan.digest, "grid": plan.grid,
                          "columns": list(plan.columns), "seed": plan.seed,
                          "n_samples": plan.n_samples, "samples": plan.definition["samples"]}
