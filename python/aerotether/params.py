@@ -290,7 +290,8 @@ def _inertia(value: Any, path: str) -> list[list[float]]:
         i, j = np.unravel_index(int(np.argmax(np.abs(m - m.T))), m.shape)
         raise _fail(
             path,
-            f"not symmetric ([{i}][{j}] = {m[i, j]!r} but [{j}][{i}] = {m[j, i]!r})",
+            f"not symmetric ([{i}][{j}] = {float(m[i, j])!r} but "
+            f"[{j}][{i}] = {float(m[j, i])!r})",
             "the 3x3 inertia about the c.m. in kg m^2",
         )
     m = 0.5 * (m + m.T)  # exact no-op on an exactly symmetric matrix
