@@ -495,19 +495,36 @@ def test_sweep_rows_equal_whichever_engine(monkeypatch):
             np.testing.assert_allclose(df["peak_tension"], scipy_["peak_tension"], rtol=1e-6)
 
 
-def test_sweep_member_failure_in_the_batch_is_an_error_row():
-    """A member that cannot start (max_step = 0) is an error row, as with
-    scipy, and the other members of its chunk are unaffected."""
+def test_sweep_member_failure_in_the_batch_is_an_error_row(monkeypatch):
+    """A member that is built but fails in flight (an IntegrationError from
+    the batch) is an error row carrying the message, on the one-thread and
+    the all-core paths; the other members are unaffected. A member with a bad
+    setting (max_step = 0) fails when it is built, as a ModelError naming the
+    field, in both engines."""
     base = mars(t_end=100.0)
+    real = sweeps.native_batch()
+
+    def batch(scns, n_threads=None):  # the real batch, with member 0's flight failed
+        out = real(scns, n_threads=n_threads)
+        return [IntegrationError("integration failed at t = 1.5 s: boom")
+                if abs(sc.initial["alpha0"] - math.radians(279.0)) < 1e-12 else r
+                for sc, r in zip(scns, out)]
+
+    monkeypatch.setattr(sweeps, "native_batch", lambda: batch)
+    grid = {"initial.alpha0_deg": [279.0, 280.7, 282.0]}
+    for workers in (1, None):
+        df = sweeps.sweep(base, grid=grid, progress=False, chunk_size=3, workers=workers)
+        assert list(df["outcome"] == "error") == [True, False, False]
+        assert df["message"][0] == "IntegrationError: integration failed at t = 1.5 s: boom"
+        assert np.isnan(df["e_final"][0]) and np.isfinite(df["e_final"][1:]).all()
+    monkeypatch.undo()
     grid = {"simulation.max_step": [0.0, 50.0]}
     auto = sweeps.sweep(base, grid=grid, progress=False, chunk_size=2)
     scipy_ = sweeps.sweep(base, grid=grid, progress=False, engine="scipy", workers=1)
     assert list(auto["outcome"]) == list(scipy_["outcome"])
     assert auto["outcome"][0] == "error"
     for df in (auto, scipy_):
-        assert df["message"][0].startswith(
-            "IntegrationError: integration could not start at t = 0.0 s: `max_step` must be "
-            "positive"), df["message"][0]
+        assert df["message"][0].startswith("ModelError: simulation.max_step: "), df["message"][0]
     assert auto["outcome"][1] != "error"
     assert abs(auto["e_final"][1] - scipy_["e_final"][1]) <= 1e-6
     # a member that cannot be built (bad parameter) on the default all-core

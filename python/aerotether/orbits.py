@@ -36,6 +36,7 @@ import numpy as np
 
 from aerotether.errors import ModelError
 from aerotether.kinematics import cross3
+from aerotether.params import _number
 
 __all__ = [
     "Elements",
@@ -202,6 +203,25 @@ def true_anomaly_at_radius(p: float, e: float, radius: float, inbound: bool = Tr
     return -nu if inbound else nu
 
 
+_ORBIT_FIX = {
+    "kind": '"hyperbolic" (give v_inf) or "elliptic" (give a or r_apoapsis)',
+    "r_periapsis": "the periapsis radius in m from the planet centre (not an altitude, not km)",
+    "inclination": "the inclination in rad, 0..pi (or inclination_deg, 0..180)",
+    "raan": "the longitude of the ascending node in rad (or raan_deg in degrees)",
+    "arg_periapsis": "the argument of periapsis in rad (or arg_periapsis_deg in degrees)",
+    "v_inf": "the hyperbolic excess speed in m/s (> 0)",
+    "a": "the semi-major axis in m (>= r_periapsis)",
+    "r_apoapsis": "the apoapsis radius in m from the planet centre (>= r_periapsis)",
+}
+# Slack (rad) on the angle ranges, for values converted from degrees.
+_ANGLE_TOL = 1e-12
+
+
+def _orbit_number(value: Any, key: str) -> float:
+    """A finite real number (int, float, numpy scalar; not bool or str)."""
+    return _number(value, f"orbit.{key}", _ORBIT_FIX[key])
+
+
 @dataclass(frozen=True)
 class Orbit:
     """A two-body conic about the planet.
@@ -237,16 +257,77 @@ class Orbit:
 
     @classmethod
     def from_dict(cls, d: "Orbit | Mapping[str, Any]") -> "Orbit":
+        """Check an orbit table (keys: the field names) and build the Orbit.
+
+        Every problem is a :class:`ModelError` starting with the field's path
+        (``orbit.inclination: ...``): ``kind`` "hyperbolic" (with ``v_inf`` >
+        0, m/s) or "elliptic" (with exactly one of ``a`` and ``r_apoapsis``,
+        each >= r_periapsis, m); ``r_periapsis`` > 0 (m); ``inclination`` in
+        [0, π], ``raan`` and ``arg_periapsis`` within ±2π (rad). Numbers are
+        int, float or numpy scalars (not bool or str); None is the same as
+        leaving an optional key out.
+        """
         if isinstance(d, Orbit):
             return d
+        if not isinstance(d, Mapping):
+            raise ModelError(f"orbit: expected a table (mapping), got {type(d).__name__}; give "
+                             "{kind, r_periapsis, v_inf | a | r_apoapsis, inclination, ...}")
         d = dict(d)
-        known = {f.name for f in fields(cls)}
-        extra = set(d) - known
+        known = [f.name for f in fields(cls)]
+        extra = [k for k in d if k not in known]
         if extra:
-            raise ModelError(f"orbit: unknown keys {sorted(extra)}; allowed {sorted(known)}")
-        if "kind" not in d or "r_periapsis" not in d:
-            raise ModelError("orbit: 'kind' and 'r_periapsis' are required")
-        o = cls(**{k: (v if k == "kind" or v is None else float(v)) for k, v in d.items()})
+            import difflib
+
+            close = difflib.get_close_matches(str(extra[0]), known, n=1)
+            hint = f"did you mean {close[0]!r}? " if close else ""
+            raise ModelError(f"orbit.{extra[0]}: unknown keys {sorted(map(str, extra))}; "
+                             f"{hint}allowed {sorted(known)}")
+        for key in ("kind", "r_periapsis"):
+            if d.get(key) is None:
+                raise ModelError(f"orbit.{key}: missing; 'kind' and 'r_periapsis' are required "
+                                 f"(give {_ORBIT_FIX[key]})")
+        kind = d["kind"]
+        if not isinstance(kind, str) or kind not in ("hyperbolic", "elliptic"):
+            raise ModelError(f"orbit.kind: {kind!r}; use {_ORBIT_FIX['kind']}")
+        vals = {key: _orbit_number(d[key], key) for key in known[1:] if d.get(key) is not None}
+        rp = vals["r_periapsis"]
+        if not rp > 0:
+            raise ModelError(f"orbit.r_periapsis: {rp!r} m must be > 0; "
+                             f"give {_ORBIT_FIX['r_periapsis']}")
+        i = vals.get("inclination", 0.0)
+        if not -_ANGLE_TOL <= i <= np.pi + _ANGLE_TOL:
+            raise ModelError(f"orbit.inclination: {i!r} rad is outside [0, pi] (0..180 deg); "
+                             f"give {_ORBIT_FIX['inclination']} (a retrograde orbit has "
+                             "i > pi/2, not i < 0)")
+        for key in ("raan", "arg_periapsis"):
+            x = vals.get(key, 0.0)
+            if not abs(x) <= 2 * np.pi + _ANGLE_TOL:
+                raise ModelError(f"orbit.{key}: {x!r} rad is outside [-2 pi, 2 pi] "
+                                 f"(+-360 deg); give {_ORBIT_FIX[key]}")
+        if kind == "hyperbolic":
+            for key in ("a", "r_apoapsis"):
+                if key in vals:
+                    raise ModelError(f"orbit.{key}: not used by a hyperbolic orbit (v_inf sets "
+                                     "its shape); drop it, or use kind = \"elliptic\"")
+            if "v_inf" not in vals:
+                raise ModelError(f"orbit.v_inf: missing; a hyperbolic orbit needs "
+                                 f"{_ORBIT_FIX['v_inf']}")
+            if not vals["v_inf"] > 0:
+                raise ModelError(f"orbit.v_inf: {vals['v_inf']!r} m/s must be > 0; give "
+                                 f"{_ORBIT_FIX['v_inf']} (for a bound orbit use "
+                                 "kind = \"elliptic\")")
+        else:
+            if "v_inf" in vals:
+                raise ModelError("orbit.v_inf: not used by an elliptic orbit; drop it, or use "
+                                 "kind = \"hyperbolic\"")
+            if ("a" in vals) == ("r_apoapsis" in vals):
+                raise ModelError("orbit.a: an elliptic orbit needs exactly one of 'a' or "
+                                 f"'r_apoapsis' (m), {'both' if 'a' in vals else 'neither'} given")
+            key = "a" if "a" in vals else "r_apoapsis"  # ra >= rp, so a = (rp + ra)/2 >= rp
+            if not vals[key] >= rp * (1 - 1e-14):
+                raise ModelError(f"orbit.{key}: {vals[key]!r} m is below orbit.r_periapsis = "
+                                 f"{rp!r} m; give {_ORBIT_FIX[key]}")
+        o = cls(kind, **vals)
         o.conic(1.0)  # validate
         return o
 

@@ -11,7 +11,17 @@ integration settings.  It reads and writes one TOML file::
     [initial]     r_cm (m, c.m. radius at the start), alpha0 (rad; or alpha0_deg),
                   alpha_dot0 (rad/s), rate = "relative" | "inertial",
                   inbound = true, stretch = "spin" | "none"
-    [simulation]  t_end (s), rtol, stop_on_exit = true, n_output, tension_limit (N)
+    [simulation]  t_start = 0, t_end (s), rtol, atol, stop_on_exit = true,
+                  n_output, tension_limit (N), method = "DOP853", max_step (s),
+                  engine = "scipy" | "rust"
+
+Every field is checked when the scenario is built (``Scenario(...)``,
+:meth:`Scenario.from_dict`, :meth:`Scenario.from_toml`, :meth:`Scenario.replace`,
+and the overrides of :meth:`Scenario.run`): numbers must be real numbers (int,
+float or numpy scalars; not bool, not strings), finite, in range; booleans
+must be booleans; a problem raises :class:`~aerotether.errors.ModelError`
+whose message starts with the field's path (``simulation.rtol: ...``) and
+says what to give instead.
 
 :func:`mars_aerocapture` is the paper's numerical example (Biswell et al.
 1998, Section VII, Tables 1 and 2) with the constants the paper omits taken
@@ -22,12 +32,23 @@ from __future__ import annotations
 
 import copy
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from aerotether.errors import ModelError
-from aerotether.params import load_toml, split_scenario, to_toml, uniform_tether, validate
+from aerotether.params import (
+    _number,
+    check_sections,
+    load_toml,
+    split_scenario,
+    to_toml,
+    uniform_tether,
+    validate,
+)
 
 __all__ = [
     "Scenario",
@@ -38,6 +59,11 @@ __all__ = [
 ]
 
 _ORBIT_ANGLES = ("inclination", "raan", "arg_periapsis")
+_ORBIT_KEYS = {"kind", "r_periapsis", "v_inf", "a", "r_apoapsis", *_ORBIT_ANGLES}
+# The ranges of the *_deg forms (degrees); the radian forms are checked by
+# Orbit.from_dict: inclination in [0, pi], raan and arg_periapsis within +-2 pi.
+_ORBIT_DEG_LIMITS = {"inclination": (0.0, 180.0), "raan": (-360.0, 360.0),
+                     "arg_periapsis": (-360.0, 360.0)}
 _INITIAL_KEYS = {"r_cm", "alpha0", "alpha_dot0", "rate", "inbound", "stretch"}
 _SIM_KEYS = {"t_end", "t_start", "rtol", "atol", "stop_on_exit", "n_output", "tension_limit",
              "method", "max_step", "engine"}
@@ -45,14 +71,59 @@ _SIM_DEFAULTS = {"t_start": 0.0, "t_end": 1000.0, "rtol": 1e-9, "stop_on_exit": 
                  "method": "DOP853"}
 
 
-def _degrees_to_radians(section: dict, names, path: str) -> dict:
+# ---------------------------------------------------------------------------
+# Checks of the [orbit], [initial] and [simulation] sections
+# ---------------------------------------------------------------------------
+
+_INITIAL_FIX = {
+    "r_cm": "the c.m.'s starting radius in m from the planet centre (not km, not an altitude)",
+    "alpha0": "the tether angle from the local vertical in rad (or alpha0_deg in degrees)",
+    "alpha_dot0": "the tether rate in rad/s",
+}
+_SIM_FIX = {
+    "t_start": "the start time in s (default 0)",
+    "t_end": "the end time in s, later than t_start",
+    "tension_limit": "the tension in N above which tension_limit events are recorded "
+                     "(> 0; leave it out for none)",
+}
+
+
+def _plain(value: Any) -> Any:
+    """numpy scalars -> Python ones (what a TOML file or a sweep gives)."""
+    return value.item() if isinstance(value, np.generic) else value
+
+
+def _bool(value: Any, path: str, what: str) -> bool:
+    if not isinstance(value, (bool, np.bool_)):
+        raise ModelError(f"{path}: {value!r} is not a boolean; give true or false ({what})")
+    return bool(value)
+
+
+def _choice(value: Any, path: str, allowed: tuple) -> str:
+    if not isinstance(value, str) or value not in allowed:
+        import difflib
+
+        close = difflib.get_close_matches(value, allowed, n=1) if isinstance(value, str) else []
+        hint = f" (did you mean {close[0]!r}?)" if close else ""
+        raise ModelError(f"{path}: {value!r}; use {' or '.join(repr(a) for a in allowed)}{hint}")
+    return value
+
+
+def _degrees_to_radians(section: dict, names, path: str, limits: dict) -> dict:
+    """``<name>_deg`` (degrees, checked against ``limits[name] = (lo, hi)``
+    in degrees) -> ``<name>`` in rad."""
     out = dict(section)
     for name in names:
         deg = name + "_deg"
         if deg in out:
             if name in out:
                 raise ModelError(f"{path}.{deg}: give {name} (rad) or {deg} (degrees), not both")
-            out[name] = math.radians(float(out.pop(deg)))
+            lo, hi = limits[name]
+            x = _number(out.pop(deg), f"{path}.{deg}", f"an angle in degrees, {lo:g}..{hi:g}")
+            if not lo <= x <= hi:
+                raise ModelError(f"{path}.{deg}: {x!r} deg is outside {lo:g}..{hi:g} deg; give "
+                                 f"an angle in degrees in that range")
+            out[name] = math.radians(x)
     return out
 
 
@@ -60,10 +131,121 @@ def _check_section(section: dict, allowed: set, path: str) -> None:
     import difflib
 
     for key in section:
+        if not isinstance(key, str):
+            raise ModelError(f"{path}.{key!r}: keys must be strings; allowed: {sorted(allowed)}")
         if key not in allowed:
             close = difflib.get_close_matches(key, sorted(allowed), n=1)
             hint = f"; did you mean {close[0]!r}?" if close else f"; allowed: {sorted(allowed)}"
             raise ModelError(f"{path}.{key}: unknown key{hint}")
+
+
+def _mapping(value: Any, path: str, fix: str) -> dict:
+    if not isinstance(value, Mapping):
+        raise ModelError(f"{path}: expected a table (mapping), got {type(value).__name__}; "
+                         f"give {fix}")
+    return dict(value)
+
+
+def _orbit_section(orbit: Any, params: dict) -> dict:
+    """The checked [orbit] table (angles in rad); Orbit.from_dict checks the
+    conic, this adds the *_deg forms and the planet: r_periapsis > radius."""
+    from aerotether.orbits import Orbit
+
+    sec = _mapping(orbit, "orbit", "a table {kind, r_periapsis, v_inf | a | r_apoapsis, ...}")
+    _check_section(sec, _ORBIT_KEYS | {k + "_deg" for k in _ORBIT_ANGLES}, "orbit")
+    sec = _degrees_to_radians(sec, _ORBIT_ANGLES, "orbit", _ORBIT_DEG_LIMITS)
+    o = Orbit.from_dict(sec)
+    radius = params["planet"]["radius"]
+    if not o.r_periapsis > radius:
+        raise ModelError(
+            f"orbit.r_periapsis: {o.r_periapsis!r} m is not above the planet's surface "
+            f"(planet.radius = {radius!r} m); give the periapsis radius in m from the planet "
+            f"centre, not km or an altitude (e.g. radius + 75e3 = {radius + 75e3!r} m)")
+    return {k: _plain(v) for k, v in sec.items()}
+
+
+def _initial_section(initial: Any, orbit: dict, params: dict) -> dict:
+    """The checked [initial] table (alpha0 in rad, defaults filled in)."""
+    from aerotether.orbits import Orbit
+
+    sec = _mapping(initial, "initial", "a table {r_cm, alpha0 | alpha0_deg, alpha_dot0, ...}")
+    _check_section(sec, _INITIAL_KEYS | {"alpha0_deg"}, "initial")
+    init = _degrees_to_radians(sec, ("alpha0",), "initial", {"alpha0": (-360.0, 360.0)})
+    for key in ("r_cm", "alpha0", "alpha_dot0"):
+        if key not in init:
+            raise ModelError(f"initial.{key}: missing (r_cm in m, alpha0 in rad or "
+                             "alpha0_deg in degrees, alpha_dot0 in rad/s)")
+    for key in ("r_cm", "alpha0", "alpha_dot0"):
+        _number(init[key], f"initial.{key}", _INITIAL_FIX[key])
+        init[key] = _plain(init[key])
+    a0 = float(init["alpha0"])
+    if not abs(a0) <= 2 * math.pi + 1e-12:
+        raise ModelError(f"initial.alpha0: {a0!r} rad is outside [-2 pi, 2 pi]; this looks "
+                         f"like degrees: write alpha0_deg = {a0!r} (or alpha0 in rad)")
+    init.setdefault("rate", "relative")
+    init.setdefault("inbound", True)
+    init.setdefault("stretch", "spin")
+    _choice(init["rate"], "initial.rate", ("relative", "inertial"))
+    _choice(init["stretch"], "initial.stretch", ("spin", "none"))
+    init["inbound"] = _bool(init["inbound"], "initial.inbound",
+                            "true: start before periapsis, false: after")
+    # r_cm on the conic: the check initial_state makes, named here
+    from aerotether.orbits import true_anomaly_at_radius
+
+    p, e = Orbit.from_dict(orbit).conic(float(params["planet"]["mu"]))
+    try:
+        true_anomaly_at_radius(p, e, float(init["r_cm"]))
+    except ModelError as exc:
+        raise ModelError(f"initial.r_cm: {exc}; give {_INITIAL_FIX['r_cm']}, on the orbit "
+                         "(between its periapsis and apoapsis radii)") from None
+    return init
+
+
+def _simulation_section(simulation: Any, params: dict) -> dict:
+    """The checked [simulation] table, defaults filled in (None: the default
+    for atol, n_output, tension_limit, max_step and engine)."""
+    from aerotether.kinematics import n_coords
+    from aerotether.simulation import (
+        _check_atol,
+        _check_max_step,
+        _check_method_engine,
+        _check_n_output,
+        _check_rtol,
+    )
+
+    sim = dict(_SIM_DEFAULTS)
+    if simulation is not None:
+        sim.update(_mapping(simulation, "simulation", "a table {t_end, rtol, ...}"))
+    _check_section(sim, _SIM_KEYS, "simulation")
+    for key in ("t_start", "t_end"):
+        _number(sim[key], f"simulation.{key}", _SIM_FIX[key])
+        sim[key] = _plain(sim[key])
+    if not float(sim["t_end"]) > float(sim["t_start"]):
+        raise ModelError(f"simulation.t_end: {sim['t_end']!r} s must be later than t_start = "
+                         f"{sim['t_start']!r} s; give {_SIM_FIX['t_end']}")
+    sim["rtol"] = _plain(sim["rtol"])
+    _check_rtol(sim["rtol"], "simulation.")
+    atol = _check_atol(sim.get("atol"), 2 * n_coords(params), "simulation.")
+    if isinstance(sim.get("atol"), (list, tuple, np.ndarray)):
+        sim["atol"] = atol  # a list of floats
+    elif "atol" in sim:
+        sim["atol"] = _plain(sim["atol"])
+    sim["stop_on_exit"] = _bool(sim["stop_on_exit"], "simulation.stop_on_exit",
+                                "true: stop when the c.m. leaves the atmosphere")
+    if sim.get("n_output") is not None:
+        sim["n_output"] = _check_n_output(sim["n_output"], "simulation.")
+    if sim.get("tension_limit") is not None:
+        lim = _number(sim["tension_limit"], "simulation.tension_limit", _SIM_FIX["tension_limit"])
+        if not lim > 0:
+            raise ModelError(f"simulation.tension_limit: {lim!r} N must be > 0; give "
+                             f"{_SIM_FIX['tension_limit']}")
+        sim["tension_limit"] = _plain(sim["tension_limit"])
+    if sim.get("max_step") is not None:
+        _check_max_step(sim["max_step"], "simulation.")
+        sim["max_step"] = _plain(sim["max_step"])
+    _check_method_engine(sim["method"], "scipy" if sim.get("engine") is None else sim["engine"],
+                         "simulation.")
+    return sim
 
 
 @dataclass
@@ -98,28 +280,11 @@ class Scenario:
 
     def __post_init__(self):
         self.params = validate(self.params)
-        self.orbit = _degrees_to_radians(dict(self.orbit), _ORBIT_ANGLES, "orbit")
-        init = _degrees_to_radians(dict(self.initial), ("alpha0",), "initial")
-        _check_section(init, _INITIAL_KEYS, "initial")
-        for key in ("r_cm", "alpha0", "alpha_dot0"):
-            if key not in init:
-                raise ModelError(f"initial.{key}: missing (r_cm in m, alpha0 in rad or "
-                                 "alpha0_deg in degrees, alpha_dot0 in rad/s)")
-        init.setdefault("rate", "relative")
-        init.setdefault("inbound", True)
-        init.setdefault("stretch", "spin")
-        if init["rate"] not in ("relative", "inertial"):
-            raise ModelError(f"initial.rate: {init['rate']!r}; use 'relative' or 'inertial'")
-        self.initial = init
-        sim = dict(_SIM_DEFAULTS)
-        sim.update(self.simulation or {})
-        _check_section(sim, _SIM_KEYS, "simulation")
-        if not float(sim["t_end"]) > float(sim["t_start"]):
-            raise ModelError("simulation.t_end: must be later than t_start (s)")
-        self.simulation = sim
-        from aerotether.orbits import Orbit
-
-        Orbit.from_dict(self.orbit)  # validates the conic
+        self.orbit = _orbit_section(self.orbit, self.params)
+        self.initial = _initial_section(self.initial, self.orbit, self.params)
+        self.simulation = _simulation_section(self.simulation, self.params)
+        if not isinstance(self.name, str):
+            raise ModelError(f"name: {self.name!r}; give the scenario's name as a string")
         self._system = None
         self._y0 = None
 
@@ -155,7 +320,11 @@ class Scenario:
         def merged(old, new):
             out = copy.deepcopy(old)
             if new:
-                out.update(copy.deepcopy(new))
+                new = copy.deepcopy(dict(new))
+                for key in list(new):  # a new angle in degrees replaces the old one in rad
+                    if key.endswith("_deg") and key[:-4] not in new:
+                        out.pop(key[:-4], None)
+                out.update(new)
             return out
 
         return Scenario(
@@ -176,26 +345,54 @@ class Scenario:
 
     # -- running ----------------------------------------------------------
     def run(self, **overrides):
-        """Fly the scenario with :func:`aerotether.simulate`; returns a Trajectory."""
+        """Fly the scenario with :func:`aerotether.simulate`; returns a Trajectory.
+
+        ``overrides`` of the ``[simulation]`` fields (``t_end=10.0``,
+        ``engine="rust"``, ...) replace the scenario's for this run and are
+        checked as the section is; the other :func:`~aerotether.simulate`
+        arguments (``progress``, ``events``, ``t_eval``, ...) are passed on.
+        """
+        import inspect
+
         from aerotether.simulation import simulate
 
-        sim = dict(self.simulation)
-        sim.update(overrides)
-        kwargs = {k: v for k, v in sim.items() if k not in ("t_start", "t_end")}
-        return simulate(self.system, self.y0, self.t_span, **kwargs)
+        sig = inspect.signature(simulate).parameters
+        allowed = set(sig) - {"system", "y0", "t_span"}
+        open_ = any(a.kind is inspect.Parameter.VAR_KEYWORD for a in sig.values())
+        section = {k: v for k, v in overrides.items() if k in _SIM_KEYS}
+        passed = {k: v for k, v in overrides.items() if k not in _SIM_KEYS}
+        for key in passed:
+            if key not in allowed and not open_:
+                import difflib
+
+                close = difflib.get_close_matches(key, sorted(allowed | _SIM_KEYS), n=1)
+                hint = f"did you mean {close[0]!r}?" if close else (
+                    f"allowed: {', '.join(sorted(allowed | _SIM_KEYS))}")
+                raise ModelError(f"run: unknown argument {key!r}; {hint}")
+        sim = _simulation_section({**self.simulation, **section}, self.params) if section else (
+            self.simulation)
+        kwargs = {k: v for k, v in sim.items()
+                  if k not in ("t_start", "t_end") and v is not None}
+        kwargs.update(passed)
+        return simulate(self.system, self.y0, (float(sim["t_start"]), float(sim["t_end"])),
+                        **kwargs)
 
     # -- files --------------------------------------------------------------
     @classmethod
     def from_dict(cls, raw: dict, name: str = "scenario") -> "Scenario":
+        if isinstance(raw, Mapping):
+            check_sections(raw)  # a misspelled table is an error, with a did-you-mean
         model, extras = split_scenario(raw)
-        unknown = set(extras) - {"orbit", "initial", "simulation", "name"}
-        if unknown:
-            raise ModelError(f"{sorted(unknown)[0]}: unknown section; a scenario has "
-                             "[planet] [atmosphere] [probe] [orbiter] [tether] [orbit] "
-                             "[initial] [simulation]")
         for sec in ("orbit", "initial"):
             if sec not in extras:
-                raise ModelError(f"{sec}: missing section (see aerotether.scenarios docs)")
+                only_model = not ({"orbit", "initial"} & set(extras))
+                raise ModelError(
+                    f"{sec}: missing section; a scenario needs [orbit] (the arrival conic) "
+                    "and [initial] (the tether's starting state) besides the model tables"
+                    + ("; this looks like a model-only file (for System.from_toml)"
+                       if only_model else "")
+                    + ": see examples/mars.toml, or start from "
+                    "`aerotether show-scenario mars > my.toml`")
         return cls(params=model, orbit=extras["orbit"], initial=extras["initial"],
                    simulation=extras.get("simulation", {}), name=extras.get("name", name))
 
@@ -219,12 +416,16 @@ class Scenario:
 
 
 def _toml_value(v: Any) -> str:
-    if isinstance(v, bool):
+    if isinstance(v, (bool, np.bool_)):
         return "true" if v else "false"
     if isinstance(v, str):
         return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
-    if isinstance(v, (int, float)):
-        return repr(float(v)) if isinstance(v, float) else str(v)
+    if isinstance(v, (list, tuple, np.ndarray)):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    if isinstance(v, (int, np.integer)):
+        return str(int(v))
+    if isinstance(v, (float, np.floating)):
+        return repr(float(v))  # inf -> "inf", valid TOML
     raise TypeError(f"cannot write {v!r} to TOML")
 
 
