@@ -176,10 +176,32 @@ def test_engine_and_argument_errors():
         simulate(FreeFall(params), y0[:-1], (0, 1))
 
 
-def test_progress_runs(capsys):
+@pytest.mark.parametrize("tqdm", [True, False])
+def test_progress_says_where_a_run_stopped(capsys, monkeypatch, tqdm):
+    """A full run ends its bar at t_end; a fall from 100 km hits the ground
+    (impact event, after ~230 s) long before t_end = 1000 s, and the bar says
+    so, with tqdm and with the plain stderr line alike."""
+    if not tqdm:
+        import builtins
+
+        real = builtins.__import__
+
+        def no_tqdm(name, *a, **k):
+            if name.split(".")[0] == "tqdm":
+                raise ModuleNotFoundError("No module named 'tqdm'")
+            return real(name, *a, **k)
+
+        monkeypatch.setattr(builtins, "__import__", no_tqdm)
+    else:
+        pytest.importorskip("tqdm")
     params = make_params(N=1, atmosphere=False)
-    tr = simulate(FreeFall(params), vertical_state(params, MARS_R + 1e5), (0, 10), progress=True)
-    assert tr.status == 0
+    y0 = vertical_state(params, MARS_R + 1e5)
+    tr = simulate(FreeFall(params), y0, (0, 10), progress=True)
+    assert tr.status == 0 and "stopped" not in capsys.readouterr().err
+    tr = simulate(FreeFall(params), y0, (0, 1000.0), progress=True)
+    assert tr.status == 1 and 200.0 < tr.t[-1] < 260.0
+    last = capsys.readouterr().err.strip().splitlines()[-1]
+    assert f"t = {tr.t[-1]:.6g} s" in last and "before t_end = 1000 s" in last, last
 
 
 def test_save_load_round_trip(tmp_path):

@@ -45,7 +45,7 @@ from aerotether import _core
 from aerotether._progress import MemberProgress
 from aerotether.errors import IntegrationError, ModelError
 from aerotether.kinematics import n_coords, n_rods, params_of
-from aerotether.params import check_cores
+from aerotether.params import _is_number, check_cores
 from aerotether.trajectory import Trajectory, state_labels
 
 __all__ = ["simulate", "simulate_batch", "simulate_scenarios", "default_atol",
@@ -59,6 +59,122 @@ _EPS = np.finfo(float).eps
 #: density (kg/m³) below which the atmosphere is taken as negligible for the
 #: default ``atmosphere_top``.
 RHO_NEGLIGIBLE = 1e-12
+
+
+# ---------------------------------------------------------------------------
+# Argument checks (shared with the [simulation] section of a Scenario)
+# ---------------------------------------------------------------------------
+
+#: The engines :func:`simulate` knows: scipy's solver stepped in Python with
+#: the rhs in Rust, or the whole trajectory in the Rust DOP853.
+_ENGINES = ("scipy", "rust")
+#: The smallest rtol the solvers honour: scipy raises a smaller one to this
+#: (with a warning), the Rust DOP853 silently.
+_RTOL_MIN = 100 * _EPS
+
+
+def _opt_fail(prefix: str, name: str, value, problem: str, fix: str) -> ModelError:
+    return ModelError(f"{prefix}{name}: {value!r} {problem}; {fix}")
+
+
+def _real(value, prefix: str, name: str, fix: str) -> float:
+    """A real number (int, float, numpy scalar; never bool or str) as float."""
+    if type(value) is not float and type(value) is not int and not _is_number(value):
+        what = "a bool" if isinstance(value, (bool, np.bool_)) else type(value).__name__
+        raise ModelError(f"{prefix}{name}: expected a number, got {what}; {fix}")
+    return float(value)
+
+
+def _check_rtol(rtol, prefix: str = "") -> float:
+    """rtol: a real number in [100 eps, 1); ModelError naming ``prefix + "rtol"``."""
+    fix = "give the relative tolerance, a number in (0, 1), e.g. 1e-9"
+    x = _real(rtol, prefix, "rtol", fix)
+    if not math.isfinite(x):
+        raise _opt_fail(prefix, "rtol", x, "is not finite", fix)
+    if not 0.0 < x < 1.0:
+        raise _opt_fail(prefix, "rtol", x, "is outside (0, 1)", fix)
+    if x < _RTOL_MIN:
+        raise _opt_fail(prefix, "rtol", x,
+                        f"is below 100 x machine epsilon = {_RTOL_MIN:.3g}, the smallest "
+                        "the solvers honour (scipy raises it to that with a warning)",
+                        f"give rtol >= {_RTOL_MIN:.3g}, e.g. 1e-9")
+    return x
+
+
+def _check_atol(atol, n2: int | None, prefix: str = ""):
+    """atol: None, a number > 0, or ``n2`` numbers > 0 (one per state
+    component; ``n2=None`` skips the length check). Returns None, a float or
+    a list of floats."""
+    if atol is None:
+        return None
+    fix = ("give the absolute tolerance, a number > 0 (e.g. 1e-12), a list of one per "
+           f"state component{'' if n2 is None else f' ({n2})'}, or leave it out for "
+           "aerotether.simulation.default_atol")
+    if isinstance(atol, (list, tuple)) or (isinstance(atol, np.ndarray) and atol.ndim > 0):
+        arr = np.asarray(atol, dtype=object)
+        if arr.ndim != 1 or (n2 is not None and arr.size != n2):
+            raise ModelError(f"{prefix}atol: expected {n2 if n2 is not None else 'a list of'} "
+                             f"numbers, got shape {arr.shape}; {fix}")
+        out = [_real(v, prefix, f"atol[{i}]", fix) for i, v in enumerate(atol)]
+        for i, x in enumerate(out):
+            if not (math.isfinite(x) and x > 0.0):
+                raise _opt_fail(prefix, f"atol[{i}]", x, "must be finite and > 0", fix)
+        return out
+    x = _real(atol, prefix, "atol", fix)
+    if not (math.isfinite(x) and x > 0.0):
+        raise _opt_fail(prefix, "atol", x, "must be finite and > 0", fix)
+    return x
+
+
+def _check_max_step(max_step, prefix: str = ""):
+    """max_step: None or a number > 0 (s; inf = no limit)."""
+    if max_step is None:
+        return None
+    fix = "give the largest step in s, a number > 0 (inf, the default, for no limit)"
+    x = _real(max_step, prefix, "max_step", fix)
+    if not x > 0.0:  # NaN fails too
+        raise _opt_fail(prefix, "max_step", x, "must be > 0", fix)
+    return x
+
+
+def _check_n_output(n_output, prefix: str = ""):
+    """n_output: None (every accepted step) or a whole number >= 2."""
+    if n_output is None:
+        return None
+    fix = ("give the number of equally spaced output samples, a whole number >= 2 "
+           "(or leave it out: every step)")
+    if isinstance(n_output, (bool, np.bool_)) or not (
+            isinstance(n_output, (int, np.integer)) or (
+                isinstance(n_output, (float, np.floating)) and float(n_output).is_integer())):
+        raise _opt_fail(prefix, "n_output", n_output, "is not a whole number", fix)
+    if n_output < 2:
+        raise _opt_fail(prefix, "n_output", n_output, "is < 2", fix)
+    return int(n_output)
+
+
+def _check_method_engine(method, engine, prefix: str = "") -> None:
+    """method: a key of METHODS; engine: one of _ENGINES; "rust" only with DOP853."""
+    if not isinstance(engine, str) or engine not in _ENGINES:
+        raise ModelError(f"{prefix}engine: {engine!r}; use one of "
+                         f"{', '.join(repr(e) for e in _ENGINES)}")
+    if not isinstance(method, str) or method not in METHODS:
+        raise ModelError(f"{prefix}method: {method!r}; use one of "
+                         f"{', '.join(repr(m) for m in METHODS)}")
+    if engine == "rust" and method != "DOP853":
+        raise ModelError(f"{prefix}method: engine='rust' integrates with DOP853 only, got "
+                         f"method={method!r}; use method 'DOP853' or engine 'scipy'")
+
+
+def _check_t_span(t_span) -> tuple[float, float]:
+    try:
+        t0, t1 = t_span
+    except (TypeError, ValueError):
+        raise ModelError(f"t_span: {t_span!r}; give (t0, t1) in s") from None
+    fix = "give (t0, t1) in s"
+    t0, t1 = _real(t0, "", "t_span[0]", fix), _real(t1, "", "t_span[1]", fix)
+    if not (math.isfinite(t0) and math.isfinite(t1)):
+        raise ModelError(f"t_span: ({t0!r}, {t1!r}) is not finite; {fix}")
+    return t0, t1
 
 
 def default_atol(params, rtol: float) -> np.ndarray:
@@ -223,11 +339,17 @@ def _user_events(events, taken):
 
 
 class _Progress:
+    """Simulated time done of t_span: a tqdm bar, or without tqdm a stderr
+    line (rewritten in place on a terminal; in 10 % steps, one line each,
+    into a file or pipe). A run that stops early (atmosphere exit, an event)
+    says so when it closes."""
+
     def __init__(self, enabled, t0, t1):
         self.bar, self.t0, self.span, self.last = None, t0, abs(t1 - t0) or 1.0, -1
-        self.enabled = enabled
+        self.t1, self.t, self.enabled = t1, t0, enabled
         if not enabled:
             return
+        self.tty = bool(getattr(sys.stderr, "isatty", lambda: False)())
         try:
             from tqdm.auto import tqdm
             self.bar = tqdm(
@@ -242,24 +364,35 @@ class _Progress:
     def update(self, t):
         if not self.enabled:
             return
+        self.t = t
         done = min(abs(t - self.t0), self.span)
         if self.bar is not None:
             self.bar.update(done - self.pos)
             self.pos = done
         else:
             pct = int(100 * done / self.span)
+            if not self.tty:
+                pct -= pct % 10
             if pct != self.last:
                 self.last = pct
-                sys.stderr.write(f"\rsimulate: t = {t:.6g} s ({pct:3d}%)")
+                sys.stderr.write(f"{chr(13) if self.tty else ''}simulate: t = {t:.6g} s "
+                                 f"({pct:3d}%){'' if self.tty else chr(10)}")
                 sys.stderr.flush()
 
     def close(self):
         if not self.enabled:
             return
+        early = abs(self.t - self.t0) < self.span * (1 - 1e-9)
         if self.bar is not None:
             self.bar.close()
+            if early:
+                sys.stderr.write(f"simulate: stopped at t = {self.t:.6g} s, before "
+                                 f"t_end = {self.t1:.6g} s\n")
         else:
-            sys.stderr.write("\n")
+            end = (f", stopped before t_end = {self.t1:.6g} s" if early else "")
+            sys.stderr.write(f"{chr(13) if self.tty else ''}simulate: t = {self.t:.6g} s"
+                             f"{end}{' ' * 8 if self.tty else ''}\n")
+        sys.stderr.flush()
 
 
 def _output_grid(t_eval, n_output, t0: float, t1: float):
@@ -334,19 +467,25 @@ def simulate(
         partial result (status −1) up to the last accepted step (the steps
         before the one whose events could not be evaluated).
     NotImplementedError : engine="rust" with a system that is not Rust-backed.
-    ValueError : engine="rust" with another method.
+    ModelError : (a ValueError) a bad argument, before integrating, the
+        message naming it: an unknown method or engine, engine="rust" with
+        another method, rtol outside [100 eps, 1), atol not > 0 (or not 2n
+        long), max_step not > 0, n_output not a whole number >= 2, t_span
+        not finite, y0 of the wrong length.
     """
-    if engine not in ("scipy", "rust"):
-        raise ValueError(f"engine must be 'scipy' or 'rust', got {engine!r}")
-    if method not in METHODS:
-        raise ValueError(f"method must be one of {sorted(METHODS)}, got {method!r}")
+    _check_method_engine(method, engine)
+    rtol = _check_rtol(rtol)
+    max_step = _check_max_step(max_step)
+    max_step = np.inf if max_step is None else max_step
+    n_output = _check_n_output(n_output)
     params = params_of(system)
     n = n_coords(params)
+    atol = _check_atol(atol, 2 * n)
     y0 = np.array(y0, dtype=float).reshape(-1)
     if y0.size != 2 * n:
         raise ModelError(f"y0: expected {2 * n} entries for N = {n_rods(params)} rods, "
                          f"got {y0.size}")
-    t0, t1 = (float(v) for v in t_span)
+    t0, t1 = _check_t_span(t_span)
     if atol is None:
         atol = default_atol(params, rtol)
     top = atmosphere_top_altitude if atmosphere_top_altitude is not None else (
@@ -652,14 +791,20 @@ def simulate_batch(
     same way (message names y0).
     """
     if method != "DOP853":
-        raise ValueError(f"simulate_batch integrates with DOP853 only, got method={method!r}")
+        raise ModelError(f"method: simulate_batch integrates with DOP853 only, got "
+                         f"method={method!r}; use 'DOP853' (or simulate(..., engine='scipy'))")
+    rtol = _check_rtol(rtol)
+    atol = _check_atol(atol, None)  # the length is checked per member, by the Rust core
+    max_step = _check_max_step(max_step)
+    max_step = np.inf if max_step is None else max_step
+    n_output = _check_n_output(n_output)
     check_cores(n_threads, "n_threads")
     systems = list(systems)
     y0s = [np.array(v, dtype=float).reshape(-1) for v in y0s]
     m = len(systems)
     if len(y0s) != m:
         raise ValueError(f"{m} systems but {len(y0s)} initial states")
-    t0, t1 = (float(v) for v in t_span)
+    t0, t1 = _check_t_span(t_span)
 
     def per_member(v, what):
         if v is None or np.isscalar(v):
