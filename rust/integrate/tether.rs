@@ -351,11 +351,17 @@ pub fn integrate_batch(
         catch_unwind(AssertUnwindSafe(|| integrate(m.params, m.y0, t_span, &opts, &m.events, t_eval)))
             .unwrap_or_else(|e| Err(RunError::Panic(panic_message(&e))))
     };
+    // One member per rayon job (`with_max_len(1)`): a free thread can then
+    // take any member not yet started. Rayon's default splitting stops at
+    // about members / (2 threads) per job, so a thread that ran out of work
+    // sat idle while the other flew the rest of its share: 16 Mars members of
+    // slightly different lengths ran at 88 % of the 2-thread ideal.
+    let fly_all = || members.par_iter().with_max_len(1).map(one).collect();
     match n_threads {
-        None => members.par_iter().map(one).collect(),
+        None => fly_all(),
         Some(1) => members.iter().map(one).collect(), // on the calling thread
         Some(k) => match rayon::ThreadPoolBuilder::new().num_threads(k.max(1)).build() {
-            Ok(pool) => pool.install(|| members.par_iter().map(one).collect()),
+            Ok(pool) => pool.install(fly_all),
             Err(e) => {
                 let msg = format!("could not start {k} threads: {e}");
                 members.iter().map(|_| Err(RunError::Panic(msg.clone()))).collect()
