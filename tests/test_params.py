@@ -412,6 +412,27 @@ def test_to_toml_round_trip_is_exact(tmp_path):
     assert validate(tomllib.loads(to_toml(v))) == v
 
 
+def test_toml_value_round_trips_every_kind_of_value():
+    """The one TOML writer (model, scenario and show-scenario files): what
+    tomllib reads back is the value written, bit for bit, numpy scalars and
+    arrays included; anything else is refused."""
+    import tomllib
+
+    from aerotether.params import toml_value
+
+    for v in [True, np.bool_(False), 'a"b\\c', 3, np.int64(-7), 0.1, np.float64(1e-300),
+              -0.0, math.inf, -math.inf, 5e-324, [1.0, 2, "x"], np.array([1e-12, 2.5])]:
+        back = tomllib.loads(f"x = {toml_value(v)}")["x"]
+        expect = v.tolist() if isinstance(v, np.ndarray) else (
+            v.item() if isinstance(v, np.generic) else v)
+        assert back == expect and type(back) is type(expect), (v, back)
+        if isinstance(expect, float):
+            assert math.copysign(1.0, back) == math.copysign(1.0, expect)
+    assert math.isnan(tomllib.loads(f"x = {toml_value(math.nan)}")["x"])
+    with pytest.raises(TypeError, match="cannot write"):
+        toml_value({"a": 1})
+
+
 def test_dict_to_toml_to_dict_for_the_uniform_form():
     raw = base()
     raw["tether"] = {"uniform": dict(density=1800.0, n_rods=5, **PAPER)}

@@ -40,7 +40,6 @@ import sys
 import time
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
 
 __all__ = ["main", "load_scenario", "summarize", "scenario_toml", "PRESETS"]
 
@@ -123,25 +122,6 @@ _UNITS = {
 }
 
 
-def _toml_value(v: Any) -> str:
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, str):
-        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
-    if isinstance(v, int):
-        return str(v)
-    if isinstance(v, float):
-        if math.isinf(v):
-            return "inf" if v > 0 else "-inf"
-        return repr(v)
-    if isinstance(v, (list, tuple)):
-        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
-    try:  # numpy scalars
-        return _toml_value(v.item())
-    except AttributeError:
-        raise TypeError(f"cannot write {v!r} to TOML") from None
-
-
 def _as_degrees(rad: float) -> float | None:
     """Degrees that read back as exactly ``rad`` (rounded when that is exact)."""
     deg = math.degrees(rad)
@@ -159,7 +139,7 @@ def scenario_toml(scenario, source: str | None = None) -> str:
     import textwrap
 
     from aerotether import __version__
-    from aerotether.params import to_toml
+    from aerotether.params import to_toml, toml_value
 
     out = [f"# aerotether scenario {scenario.name!r} (SI units: m, kg, s, rad; *_deg in degrees)",
            f"# written by `aerotether show-scenario` (aerotether {__version__}).",
@@ -172,7 +152,7 @@ def scenario_toml(scenario, source: str | None = None) -> str:
         for k, (value, why) in scenario.assumptions.items():
             out += textwrap.wrap(f"{k:<{width}}  {value}: {why}", 99,
                                  initial_indent="#   ", subsequent_indent="#" + " " * (width + 5))
-    out += ["", f"name = {_toml_value(scenario.name)}", ""]
+    out += ["", f"name = {toml_value(scenario.name)}", ""]
     model = to_toml(scenario.params).splitlines()
     while model and (model[0].startswith("# aerotether model parameters") or not model[0]):
         model = model[1:]
@@ -190,7 +170,7 @@ def scenario_toml(scenario, source: str | None = None) -> str:
                 deg = _as_degrees(float(v))
                 if deg is not None:
                     k, v = k + "_deg", deg
-            line = f"{k} = {_toml_value(v)}"
+            line = f"{k} = {toml_value(v)}"
             note = _UNITS[sec_name].get(k)
             out.append(f"{line:<34} # {note}" if note else line)
         out.append("")

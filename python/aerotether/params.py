@@ -665,13 +665,22 @@ def split_scenario(raw: Mapping) -> tuple[dict, dict]:
     return model, extras
 
 
-def _fmt(value: Any) -> str:
+def toml_value(value: Any) -> str:
+    """One value as TOML: booleans, strings, whole numbers, floats (the
+    shortest round-trip repr; inf and nan as TOML writes them) and lists of
+    these; numpy scalars and arrays too. The one writer behind
+    :func:`to_toml`, ``Scenario.to_toml`` and ``aerotether show-scenario``."""
+    if isinstance(value, (bool, np.bool_)):
+        return "true" if value else "false"
     if isinstance(value, str):
         return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
-    if isinstance(value, (list, tuple)):
-        return "[" + ", ".join(_fmt(v) for v in value) + "]"
-    x = float(value)
-    return repr(x)  # shortest round-trip repr; always has "." or "e", valid TOML
+    if isinstance(value, (list, tuple, np.ndarray)):
+        return "[" + ", ".join(toml_value(v) for v in value) + "]"
+    if isinstance(value, numbers.Integral):
+        return str(int(value))
+    if isinstance(value, numbers.Real):
+        return repr(float(value))  # always has "." or "e" (or is inf / nan): a TOML float
+    raise TypeError(f"cannot write {value!r} to TOML")
 
 
 def to_toml(params: Mapping) -> str:
@@ -687,7 +696,7 @@ def to_toml(params: Mapping) -> str:
         out.append(f"[{name}]")
         for key, value in sec.items():
             if not isinstance(value, Mapping):
-                out.append(f"{key} = {_fmt(value)}")
+                out.append(f"{key} = {toml_value(value)}")
         out.append("")
         for key, value in sec.items():
             if isinstance(value, Mapping):
@@ -697,11 +706,11 @@ def to_toml(params: Mapping) -> str:
         if name in p:
             table(name, p[name])
     out.append("[tether]")
-    out.append(f"cd = {_fmt(p['tether']['cd'])}")
+    out.append(f"cd = {toml_value(p['tether']['cd'])}")
     out.append("")
     for i, seg in enumerate(p["tether"]["segments"], start=1):
         out.append(f"[[tether.segments]]  # {i}" + (" (at the probe)" if i == 1 else ""))
         for key, value in seg.items():
-            out.append(f"{key} = {_fmt(value)}")
+            out.append(f"{key} = {toml_value(value)}")
         out.append("")
     return "\n".join(out)

@@ -46,6 +46,7 @@ from aerotether.params import (
     load_toml,
     split_scenario,
     to_toml,
+    toml_value,
     uniform_tether,
     validate,
 )
@@ -410,23 +411,9 @@ class Scenario:
             for k, v in sec.items():
                 if v is None:
                     continue
-                lines.append(f"{k} = {_toml_value(v)}")
+                lines.append(f"{k} = {toml_value(v)}")
             lines.append("")
         return "\n".join(lines)
-
-
-def _toml_value(v: Any) -> str:
-    if isinstance(v, (bool, np.bool_)):
-        return "true" if v else "false"
-    if isinstance(v, str):
-        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
-    if isinstance(v, (list, tuple, np.ndarray)):
-        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
-    if isinstance(v, (int, np.integer)):
-        return str(int(v))
-    if isinstance(v, (float, np.floating)):
-        return repr(float(v))  # inf -> "inf", valid TOML
-    raise TypeError(f"cannot write {v!r} to TOML")
 
 
 # ---------------------------------------------------------------------------
