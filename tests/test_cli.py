@@ -125,7 +125,7 @@ def test_a_run_ending_in_the_atmosphere_is_undecided(tmp_path, capsys):
                           "--out", str(tmp_path / "short.nc"))
     assert rc == 0
     line = summary_value(out, "outcome")
-    assert line.startswith("undecided, escaped so far") and "still in the atmosphere" in line
+    assert line.startswith("undecided, escaped so far") and "before the pass was over" in line
 
 
 def test_integration_failure_saves_the_partial_trajectory(tmp_path, monkeypatch, capsys):

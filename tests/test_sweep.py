@@ -257,7 +257,8 @@ def test_rust_summary_equals_the_python_kinematics(mars):
     ref.params = params
     fast, slow = S.measure(sc, traj), S.measure(ref, traj)
     assert fast.keys() == slow.keys()
-    for k in fast:
+    assert fast["outcome"] == slow["outcome"] == "undecided"  # 300 s: still in the pass
+    for k in S.METRICS:
         assert fast[k] == pytest.approx(slow[k], rel=1e-12, abs=1e-9), k
     with pytest.raises(ModelError, match="shape"):
         sc.system._core.sample_summary(t, y[:-1])
@@ -311,6 +312,39 @@ def test_table_columns_dtypes_and_gaps(mars):
     assert empty["member"].dtype == np.int64 and empty["e_final"].dtype == np.float64
     assert df.attrs["units"]["delta_i"] == "rad" and df.attrs["units"]["peak_tension"] == "N"
     assert set(df.attrs["units"]) == {*S.METRICS, "run_time"}
+
+
+def test_a_member_whose_pass_is_not_over_is_undecided(mars):
+    """10 s into the Mars pass (exit near 571 s) the c.m. is still coming in:
+    the hyperbolic e there is not the pass's outcome, so the member is
+    'undecided', not 'escaped'; flown to exit, the same member is captured
+    (the preset is calibrated to e = 0.9992)."""
+    df = S.sweep(mars, {"simulation.t_end": [10.0, 1200.0]}, workers=1, progress=False)
+    assert list(df["outcome"]) == ["undecided", "captured"], df[["outcome", "e_final"]]
+    assert df["e_final"][0] > 1.0 > df["e_final"][1]
+
+
+def test_pass_undecided_rules(mars):
+    """The rule by cases (c.m. radius and velocity given here): inside the
+    atmosphere, or above it still coming in: undecided; above it going out,
+    or with an atmosphere_exit recorded, or in vacuum: decided."""
+    from types import SimpleNamespace
+
+    from aerotether.simulation import atmosphere_top
+
+    p = mars.params
+    top = atmosphere_top(p)
+    R = p["planet"]["radius"]
+    none = SimpleNamespace(events={"atmosphere_exit": np.array([])})
+    exited = SimpleNamespace(events={"atmosphere_exit": np.array([571.0])})
+    inside, above = np.array([R + 0.5 * top, 0, 0]), np.array([R + 2 * top, 0, 0])
+    v_in, v_out = np.array([-1.0, 5e3, 0]), np.array([1.0, 5e3, 0])
+    assert S.pass_undecided(p, none, inside, v_out)
+    assert S.pass_undecided(p, none, above, v_in)
+    assert not S.pass_undecided(p, none, above, v_out)
+    assert not S.pass_undecided(p, exited, inside, v_in)
+    vacuum = {k: v for k, v in p.items() if k != "atmosphere"}
+    assert not S.pass_undecided(vacuum, none, inside, v_in)
 
 
 def test_failing_members_are_marked_and_the_sweep_completes(mars):

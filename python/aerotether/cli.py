@@ -185,7 +185,8 @@ def _outcome(traj, row) -> str:
         return "impact"
     if traj.status == -1:
         return "incomplete (integration failed)"
-    return "captured" if row["e_final"] < 1.0 else "escaped"
+    so_far = "captured" if row["e_final"] < 1.0 else "escaped"
+    return f"undecided, {so_far} so far" if row.get("outcome") == "undecided" else so_far
 
 
 def _num(x: float, decimals: int) -> str:
@@ -238,14 +239,14 @@ def summarize(scenario, traj, out_path=None, run_time=None) -> str:
         lines.append(f"  {label:<24}{text}")
 
     note = ""
-    if outcome in ("captured", "escaped"):
-        note = f" (e_final {'<' if outcome == 'captured' else '>='} 1"
-        note += "; bound from the start)" if e0 < 1.0 and outcome == "captured" else ")"
-        if atm and "atmosphere_exit" in traj.events and not traj.events["atmosphere_exit"].size:
-            # the pass is not over: drag may still change the verdict
-            outcome = f"undecided, {outcome} so far"
-            note += ("; still in the atmosphere at the end of the run: a later "
-                     "simulation.t_end (or --t-end) flies it to atmosphere exit")
+    if outcome.endswith(("captured", "escaped", "so far")):
+        bound = row["e_final"] < 1.0
+        note = f" (e_final {'<' if bound else '>='} 1"
+        note += "; bound from the start)" if e0 < 1.0 and bound else ")"
+        if row.get("outcome") == "undecided":  # the pass is not over: drag may still decide
+            note += ("; the run ended before the pass was over (the c.m. still in, or not "
+                     "yet through, the atmosphere): a later simulation.t_end (or --t-end) "
+                     "flies it to atmosphere exit")
     add("outcome", outcome + note)
     add("e_final", f"{_num(row['e_final'], 6)}   (from {_num(e0, 6)})")
     di = math.degrees(row["delta_i"])

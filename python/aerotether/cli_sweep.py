@@ -131,7 +131,7 @@ def _load_runner(spec: str):
 
 
 def _cmd_sweep(args) -> int:
-    from aerotether.sweeps import sweep
+    from aerotether.sweeps import OUTCOMES, sweep
 
     spec = load_sweep_file(args.file)
     out = Path(args.out) if args.out else Path(args.file).with_suffix(".parquet")
@@ -145,9 +145,12 @@ def _cmd_sweep(args) -> int:
                workers=args.workers, chunk_size=args.chunk_size,
                progress=not args.no_progress, runner=runner, engine=args.engine)
     counts = df["outcome"].value_counts()
-    summary = ", ".join(f"{k} {counts.get(k, 0)}" for k in ("captured", "escaped", "impact",
-                                                              "error"))
+    summary = ", ".join(f"{k} {counts.get(k, 0)}" for k in OUTCOMES
+                        if k != "undecided" or counts.get(k, 0))
     print(f"{out}: {len(df)} members ({summary})")
+    if counts.get("undecided", 0):
+        print(f"  {counts['undecided']} members ended before their pass was over (still in, "
+              "or not yet through, the atmosphere): give a later simulation.t_end")
     errors = df[df["outcome"] == "error"]
     for _, r in errors.head(5).iterrows():
         print(f"  member {r['member']}: {r['message']}", file=sys.stderr)

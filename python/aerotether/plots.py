@@ -496,7 +496,7 @@ def save_paper_figures(traj, outdir, breaking_load: float | None = None,
 # Sweeps: the capture-corridor map (``aerotether plot-sweep``)
 # ---------------------------------------------------------------------------
 _OUTCOME_COLOURS = {"captured": "#2ca02c", "escaped": "#1f77b4", "impact": "#d62728",
-                    "error": "#7f7f7f"}
+                    "undecided": "#ff7f0e", "error": "#7f7f7f"}
 
 _LABELS = {
     "orbit.r_periapsis": "periapsis radius r_p (km)",

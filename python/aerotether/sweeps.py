@@ -46,7 +46,7 @@ Members
 
 Rows (units SI)
     ``member``, one column per varied path (the value as given, e.g. degrees
-    for ``*_deg``), ``outcome`` (captured | escaped | impact | error),
+    for ``*_deg``), ``outcome`` (captured | escaped | impact | undecided | error),
     ``message`` (the error text of a failed member, else ""), ``e_final``
     (c.m. osculating eccentricity at the end), ``delta_i`` (rad, final minus
     initial c.m. inclination), ``min_alt_probe``, ``min_alt_orbiter`` (m,
@@ -54,9 +54,11 @@ Rows (units SI)
     over the output samples), ``peak_q_probe`` (Pa, ½ρ|v − Ω×r|² at the
     probe), ``t_final`` (s), ``run_time`` (s, wall clock of the member);
     ``df.attrs["units"]`` gives these units by column.
-    Outcome: impact if a body reached the surface, else captured if
-    e_final < 1, else escaped; any exception is ``error`` and never stops
-    the sweep.
+    Outcome: impact if a body reached the surface; else undecided if the
+    run ended before the pass was over (the c.m. still in the atmosphere,
+    or above it but still coming in: give a later ``simulation.t_end``);
+    else captured if e_final < 1, else escaped. Any exception is ``error``
+    and never stops the sweep.
 
 Checkpoints
     ``checkpoint="sweep.parquet"`` keeps ``sweep.parquet.parts/``: a
@@ -124,7 +126,7 @@ __all__ = [
 ]
 
 #: Possible values of the ``outcome`` column.
-OUTCOMES = ("captured", "escaped", "impact", "error")
+OUTCOMES = ("captured", "escaped", "impact", "undecided", "error")
 #: Numeric result columns, in table order (``run_time`` comes last).
 METRICS = ("e_final", "delta_i", "min_alt_probe", "min_alt_orbiter", "peak_tension",
            "peak_q_probe", "t_final")
@@ -533,6 +535,7 @@ def measure(scenario, traj) -> dict:
         radius = float(params["planet"]["radius"])
         alt_probe, alt_orbiter = s["probe_radius"] - radius, s["orbiter_radius"] - radius
         q_probe = s["probe_q"]
+        r_end, v_end = s["cm_r"][:, -1], s["cm_v"][:, -1]
     else:
         kin = kinematics(params, y, t)
         el = analysis.cm_elements(params, y, t, kin=kin)
@@ -540,6 +543,8 @@ def measure(scenario, traj) -> dict:
         alts = analysis.altitudes(params, y, t, kin=kin)
         alt_probe, alt_orbiter = alts["probe"], alts["orbiter"]
         q_probe = analysis.aero_loads(params, y, t, kin=kin)["probe_q"]
+        r_end = np.asarray(kin.cm_r).reshape(3, -1)[:, -1]
+        v_end = np.asarray(kin.cm_v).reshape(3, -1)[:, -1]
     e, inc = np.atleast_1d(e), np.atleast_1d(inc)
     row = {
         "e_final": float(e[-1]),
@@ -552,7 +557,28 @@ def measure(scenario, traj) -> dict:
     }
     if _reports_surface(traj) or min(row["min_alt_probe"], row["min_alt_orbiter"]) <= 0.0:
         row["outcome"] = "impact"
+    elif pass_undecided(params, traj, r_end, v_end):
+        row["outcome"] = "undecided"
     return row
+
+
+def pass_undecided(params, traj, r_end, v_end) -> bool:
+    """Whether the atmospheric pass is not over when the run ends, so that
+    e_final is not yet the pass's outcome: the c.m. is still inside the
+    atmosphere (below ``simulation.atmosphere_top``), or above it but still
+    coming in (r · v < 0), and no ``atmosphere_exit`` was recorded. Never in
+    vacuum."""
+    from aerotether.simulation import atmosphere_top
+
+    top = atmosphere_top(params)
+    if top is None:
+        return False
+    exits = (getattr(traj, "events", None) or {}).get("atmosphere_exit")
+    if exits is not None and np.size(exits):
+        return False
+    r_end, v_end = np.asarray(r_end, dtype=float), np.asarray(v_end, dtype=float)
+    altitude = float(np.linalg.norm(r_end)) - float(params["planet"]["radius"])
+    return altitude < top or float(r_end @ v_end) < 0.0
 
 
 def _scenario_system(scenario):
