@@ -139,12 +139,25 @@ def test_dotted_paths_reach_every_section(mars):
         "damping"]
     assert p["probe"]["attach"] == [2.0, 0.0, 0.0]
     assert out["orbit"]["r_periapsis"] == 3.48e6 and out["orbit"]["v_inf"] == 2500.0
-    assert out["initial"]["alpha0"] == pytest.approx(math.radians(270.0), rel=1e-15)
+    # a *_deg path is handed to the scenario in degrees (it converts and range-checks it)
+    assert out["initial"]["alpha0_deg"] == 270.0 and "alpha0" not in out["initial"]
+    assert S._spec_scenario(out).initial["alpha0"] == pytest.approx(math.radians(270.0),
+                                                                    rel=1e-15)
     assert out["initial"]["alpha_dot0"] == -0.02
     assert out["simulation"]["rtol"] == 1e-7
     assert spec["params"]["atmosphere"]["rho_ref"] != 1e-5  # base untouched
     scn = S.member_scenario(mars, {"orbit.inclination_deg": 10.0})
     assert scn.orbit["inclination"] == pytest.approx(math.radians(10.0), rel=1e-15)
+
+
+def test_a_degree_path_out_of_range_is_named_in_degrees(mars):
+    """A sweep value of a *_deg path out of range is reported under that path,
+    in degrees (it was reported as 'initial.alpha0: 6.98 rad ... looks like
+    degrees', the wrong field and the wrong fix)."""
+    df = S.sweep(mars, {"initial.alpha0_deg": [400.0]}, runner=never_called, workers=1,
+                 progress=False)
+    assert df["message"][0].startswith(
+        "ModelError: initial.alpha0_deg: 400.0 deg is outside -360..360 deg")
 
 
 @pytest.mark.parametrize("path, fragment", [

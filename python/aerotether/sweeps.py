@@ -345,13 +345,14 @@ def apply_overrides(spec: Mapping, overrides: Mapping[str, Any]) -> dict:
         if path.n_rods:
             out["params"]["tether"] = _rebuild_n_rods(out["params"]["tether"], value)
             continue
-        if path.degrees:
-            value = math.radians(float(value))
         if path.section == "params":
             _set_in(out["params"], path.tokens, value)
         else:
             key = path.tokens[0][0]
             sec = out[path.section]
+            if path.degrees:  # the scenario converts (and range-checks) <key>_deg itself
+                sec.pop(key, None)
+                key += "_deg"
             sec[key] = value
             if path.section == "orbit" and key in ("a", "r_apoapsis"):
                 sec.pop("r_apoapsis" if key == "a" else "a", None)
