@@ -150,6 +150,12 @@ def test_dotted_paths_reach_every_section(mars):
     assert scn.orbit["inclination"] == pytest.approx(math.radians(10.0), rel=1e-15)
 
 
+def test_unknown_engine_is_refused_before_any_member(mars):
+    with pytest.raises(ModelError, match=r"^engine: 'bogus'; use one of 'auto', 'native'"):
+        S.sweep(mars, {"initial.alpha0_deg": [280.0]}, runner=never_called, engine="bogus",
+                workers=1, progress=False)
+
+
 def test_a_degree_path_out_of_range_is_named_in_degrees(mars):
     """A sweep value of a *_deg path out of range is reported under that path,
     in degrees (it was reported as 'initial.alpha0: 6.98 rad ... looks like

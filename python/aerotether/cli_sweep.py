@@ -171,6 +171,8 @@ def _cmd_plot(args) -> int:
 
 def add_commands(subparsers) -> None:
     """Register ``sweep`` and ``plot-sweep`` on an argparse subparsers object."""
+    from aerotether.sweeps import SWEEP_ENGINES
+
     p = subparsers.add_parser(
         "sweep", help="run a parameter sweep from a sweep TOML into a parquet table",
         description="Run every member of a grid / Monte Carlo sweep (aerotether.sweep); "
@@ -185,7 +187,10 @@ def add_commands(subparsers) -> None:
                    "sweep at --out")
     p.add_argument("--overwrite", action="store_true", help="discard what is at --out")
     p.add_argument("--chunk-size", type=int, default=None, help="members per task")
-    p.add_argument("--engine", default="auto", help="integrator engine (default: auto)")
+    p.add_argument("--engine", default="auto", choices=SWEEP_ENGINES,
+                   help="integrator: auto (default; the Rust batch on every core), native "
+                        "(the Rust batch or an error), scipy or rust (Scenario.run's engines, "
+                        "member by member)")
     p.add_argument("--runner", default=None, help="module:attr of a custom member runner")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_sweep)

@@ -127,6 +127,9 @@ __all__ = [
 
 #: Possible values of the ``outcome`` column.
 OUTCOMES = ("captured", "escaped", "impact", "undecided", "error")
+#: ``sweep(engine=...)``: the Rust batch when present (else the scenario's
+#: own engine), the Rust batch or an error row, or Scenario.run's engines.
+SWEEP_ENGINES = ("auto", "native", "scipy", "rust")
 #: Numeric result columns, in table order (``run_time`` comes last).
 METRICS = ("e_final", "delta_i", "min_alt_probe", "min_alt_orbiter", "peak_tension",
            "peak_q_probe", "t_final")
@@ -1195,6 +1198,9 @@ def sweep(base, grid=None, samples=None, *, n_samples=None, seed=None, checkpoin
         One row per member, sorted by ``member``; ``df.attrs["sweep"]``
         describes the sweep (:func:`sweep_dataset` uses it).
     """
+    if engine not in SWEEP_ENGINES:
+        raise ModelError(f"engine: {engine!r}; use one of "
+                         f"{', '.join(repr(e) for e in SWEEP_ENGINES)} (module doc)")
     _need_data_extra("aerotether.sweep", parquet=checkpoint is not None)
     plan = plan_sweep(base, grid, samples, n_samples=n_samples, seed=seed)
     if checkpoint is not None and plan.samples and seed is None:
