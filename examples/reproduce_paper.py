@@ -1,9 +1,11 @@
 """Reproduce the numerical example of Biswell et al. (1998), Section VII.
 
 Runs the Mars aerocapture preset (3 rods, both readings of the paper's
-alpha_dot0, and 10 rods), optionally re-runs the density calibration, writes
-the paper's Figs. 3-9 to ``docs/figures/`` and prints the comparison table
-of ``docs/paper-reproduction.md`` (markdown) to stdout.
+alpha_dot0, and 10 rods), calibrates the density of the inertial reading
+(and, with --calibrate, of the relative one too: the preset ships it),
+writes the paper's Figs. 3-9 to ``docs/figures/`` (relative to the current
+directory; ``--figures ''`` writes none) and prints the comparison table of
+``docs/paper-reproduction.md`` (markdown) to stdout. About 10-20 s.
 
     python examples/reproduce_paper.py [--calibrate] [--figures docs/figures]
 """
@@ -47,8 +49,11 @@ def flight_numbers(sc, traj) -> dict:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--calibrate", action="store_true",
-                    help="re-run the rho_ref root solve (about 10 flights per reading)")
-    ap.add_argument("--figures", default="docs/figures", help="where to write the PNGs")
+                    help="re-run the rho_ref root solve for the relative reading too (about 17 "
+                         "flights; the inertial reading is always calibrated)")
+    ap.add_argument("--figures", default="docs/figures",
+                    help="where to write the PNGs (relative to the current directory; '' for "
+                         "none)")
     args = ap.parse_args(argv)
 
     runs = {}

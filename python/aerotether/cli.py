@@ -118,7 +118,8 @@ _UNITS = {
                    "stop_on_exit": "stop when the c.m. leaves the atmosphere",
                    "n_output": "output samples (default: every step)",
                    "tension_limit": "N, breaking load (recorded, drawn in Fig. 5)",
-                   "method": "scipy solver", "max_step": "s", "engine": '"scipy"'},
+                   "method": "scipy solver", "max_step": "s",
+                   "engine": '"scipy" (default) or "rust"'},
 }
 
 

@@ -22,7 +22,8 @@ A sweep file (TOML)::
     "orbit.r_periapsis" = [3.4678e6, 3.4778e6, 5]
 
     [samples]                     # path = ["lognormal", mean, sigma] | ["uniform", lo, hi]
-    "atmosphere.rho_ref" = ["lognormal", -11.62, 0.1]   # | ["normal", mu, sd] | [values]
+    "atmosphere.rho_ref" = ["lognormal", -11.13, 0.1]   # median e^-11.13 = 1.46e-5 (the preset)
+                                  # | ["normal", mu, sd] | [values]
 
 Paths are those of :mod:`aerotether.sweeps`; quote them (dotted bare keys
 would be read as nested tables, which are also accepted and joined back).

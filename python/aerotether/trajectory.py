@@ -12,7 +12,10 @@ ncdump, xarray, netCDF4).  Layout:
 * dimension ``time`` (K); variable ``time`` (s);
 * one variable per state entry, named by its label (``R_p``, ``phi1``, …,
   ``x_1_dot``), each with ``units`` and ``long_name``;
-* per event ``event_<name>`` over dimension ``n_event_<name>`` (s);
+* per event k (its index in ``event_names``) that fired: ``event_<k>``
+  over dimension ``n_event_<k>`` (times, s; ``long_name`` names the event)
+  and ``event_<k>_state`` over (``state``, ``n_event_<k>``) (the states
+  there); events that never fired have no variables;
 * global attributes: ``title``, ``Conventions``, ``state_labels`` (JSON
   list), ``params`` / ``settings`` / ``events`` / ``event_names`` (JSON),
   ``status``, ``message``, ``aerotether_version``.
