@@ -537,6 +537,19 @@ def test_checkpoint_resumes_after_an_interrupt(mars, tmp_path):
     pd.testing.assert_frame_equal(again, df.astype(again.dtypes.to_dict()))
 
 
+def test_a_loaded_sweep_keeps_the_grid_order(mars, tmp_path):
+    """The file stores the grid with sorted keys; load_sweep gives it back in
+    the sweep's order, so sweep_dataset has the same dims before and after
+    (it had (alpha0, r_periapsis) after loading, (r_periapsis, alpha0) before)."""
+    pytest.importorskip("xarray")
+    grid = {"orbit.r_periapsis": [RP0, RP0 + 1e3], "initial.alpha0_deg": [280.0, 281.0]}
+    path = tmp_path / "c.parquet"
+    df = S.sweep(mars, grid, runner=FakeRunner(), checkpoint=path, workers=1, progress=False)
+    back = S.load_sweep(path)
+    assert list(back.attrs["sweep"]["grid"]) == list(grid)
+    assert list(S.sweep_dataset(back).dims) == list(S.sweep_dataset(df).dims) == list(grid)
+
+
 def test_checkpoint_of_another_sweep_is_refused(mars, tmp_path):
     ck = tmp_path / "c.parquet"
     S.sweep(mars, GRID, runner=FakeRunner(), workers=1, checkpoint=ck, progress=False)

@@ -999,8 +999,11 @@ def load_sweep(path):
     stored = json.loads(meta.get(_META_KEY, b"{}"))
     if stored:
         d = stored.get("definition", {})
-        df.attrs["sweep"] = {"digest": stored.get("digest"), "grid": stored.get("grid", {}),
-                             "columns": stored.get("columns", []), "seed": d.get("seed"),
+        cols = stored.get("columns", [])
+        grid = stored.get("grid", {})  # stored with sorted keys: back in the sweep's order
+        grid = {**{c: grid[c] for c in cols if c in grid}, **grid}
+        df.attrs["sweep"] = {"digest": stored.get("digest"), "grid": grid,
+                             "columns": cols, "seed": d.get("seed"),
                              "n_samples": d.get("n_samples"), "samples": d.get("samples", {})}
     return df
 
