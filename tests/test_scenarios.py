@@ -125,11 +125,13 @@ def test_calibration_reproduces_the_shipped_density():
 
 def test_scenario_toml_round_trip(tmp_path):
     sc = mars_aerocapture()
-    path = tmp_path / "mars.toml"
+    path = tmp_path / "other_stem.toml"
     path.write_text(sc.to_toml())
     back = Scenario.from_toml(path)
     assert back.params == sc.params
     assert back.orbit == sc.orbit and back.initial == sc.initial
+    assert back.simulation == sc.simulation
+    assert back.name == sc.name  # written in the file (it came back as the file's stem)
     np.testing.assert_array_equal(back.y0, sc.y0)
 
 

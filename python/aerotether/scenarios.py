@@ -403,8 +403,9 @@ class Scenario:
         return cls.from_dict(raw, name=Path(path).stem)
 
     def to_toml(self) -> str:
-        """The scenario as TOML text (model sections, then orbit/initial/simulation)."""
-        lines = [to_toml(self.params).rstrip(), ""]
+        """The scenario as TOML text: its name, the model sections, then
+        orbit/initial/simulation (:meth:`from_toml` reads it back equal)."""
+        lines = [f"name = {toml_value(self.name)}", "", to_toml(self.params).rstrip(), ""]
         for sec_name, sec in (("orbit", self.orbit), ("initial", self.initial),
                               ("simulation", self.simulation)):
             lines.append(f"[{sec_name}]")
