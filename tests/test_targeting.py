@@ -39,6 +39,15 @@ def test_no_bracket_is_a_clear_error():
         target(sc, "atmosphere.rho_ref", (1e-7, 2e-7), e_final=0.99, margin=False)
 
 
+def test_a_flight_that_ends_mid_pass_is_not_targeted():
+    """With t_end = 100 s the Mars pass (exit near 571 s) is not over: the
+    flight's e is still hyperbolic and is not a final orbit to solve on."""
+    sc = mars_aerocapture().replace(simulation={"t_end": 100.0})
+    with pytest.raises(TargetingError, match=r"ended at t = 100\.0 s before its pass was over"):
+        target(sc, "initial.alpha0_deg", (270.0, 290.0), e_final=0.995, margin=False,
+               engine="rust")
+
+
 def test_bad_targets_are_rejected():
     sc = mars_aerocapture()
     with pytest.raises(TargetingError, match="exactly one"):

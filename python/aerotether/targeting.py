@@ -58,13 +58,21 @@ def final_orbit(scenario, **run_kw) -> tuple[float, float, object]:
     """Fly ``scenario``; return (e_final, r_apoapsis in m (inf if e >= 1), trajectory)."""
     from aerotether.analysis import elements_of
 
+    from aerotether.kinematics import kinematics
+    from aerotether.sweeps import pass_undecided
+
     traj = scenario.run(**run_kw)
-    if traj.events.get("impact_probe", np.empty(0)).size or traj.events.get(
-        "impact_orbiter", np.empty(0)
-    ).size:
+    if any(traj.events.get(k, np.empty(0)).size
+           for k in ("impact_probe", "impact_orbiter", "impact_tether")):
         raise TargetingError(
             f"the flight hit the surface at t = {traj.t[-1]:.1f} s; no final orbit to target"
         )
+    end = kinematics(traj.params, traj.y[:, -1], float(traj.t[-1]))
+    if pass_undecided(traj.params, traj, end.cm_r, end.cm_v):
+        raise TargetingError(
+            f"the flight ended at t = {traj.t[-1]:.1f} s before its pass was over (the c.m. "
+            "still in, or not yet through, the atmosphere): its e is not the final orbit's; "
+            "give a later simulation.t_end")
     el = elements_of(traj)
     e, a = float(el.e[-1]), float(el.a[-1])
     ra = a * (1.0 + e) if e < 1.0 else math.inf
@@ -94,7 +102,10 @@ def target(scenario, path: str, bracket, *, e_final: float | None = None,
     Raises
     ------
     TargetingError : when no bracket exists (both ends on the same side of
-        the target), naming the two final orbits, or a flight hit the surface.
+        the target), naming the two final orbits; a flight hit the surface;
+        or a flight ended before its pass was over (``simulation.t_end``
+        too early: its e is not yet the final orbit's).
+    ModelError : a bad path, bracket end or run setting (naming it).
     """
     from scipy.optimize import brentq
 
