@@ -1,0 +1,983 @@
+"""Property-based fuzzing of the input boundary (SPEC §3 state layout, §4 schema).
+
+The project's rule for bad input: a :class:`~aerotether.errors.ModelError`
+(a ValueError) whose message starts with the offending field's path — never
+a Rust panic (``pyo3_runtime.PanicException``, a BaseException), never
+another exception type, never a NaN/inf result, never a hang, never a
+silently wrong answer. Three boundaries are fuzzed here:
+
+1. ``System.from_dict`` on mutated copies of valid canonical dictionaries
+   (the Mars preset, ``uniform_tether`` tethers, a ``tether.uniform`` table,
+   a body with a plate): leaves replaced by extreme floats, wrong types,
+   keys deleted or added, lists resized or retyped. Property: a System with
+   finite canonical parameters, or a ModelError whose message starts with a
+   field path that is related to the mutated field (for a single mutation).
+   Systems that build are also evaluated at a plausible state.
+2. ``rhs``, ``mass_matrix``, ``energy``, ``spring_tensions`` on perturbed
+   preset states, states with extreme entries, and states of wrong shape or
+   type. Property: a finite result of the right shape, or a ModelError that
+   names the entry (``y...``, ``t...``, or a named coordinate singularity).
+3. The Rust DOP853 (``simulate(engine="rust")``, ``simulate_batch``) on short
+   spans with fuzzed but valid-looking parameters. Property: a Trajectory
+   with finite samples, or ModelError/IntegrationError with a message.
+
+Known findings (inputs that break the rule today) are pinned by the
+``test_finding_*`` cases at the bottom, each ``xfail(strict=True)``: they
+flip to XPASS (a failure, with xfail_strict) when the code is fixed. The
+property tests tolerate exactly those findings (``_KNOWN``), so that they
+keep hunting for new ones; when a finding is fixed, delete its xfail case
+and its entry in ``_KNOWN``.
+
+Runtime: about 15 s in total on a 2-core machine, examples derandomized
+(deterministic in CI). To hunt with more examples locally::
+
+    AEROTETHER_FUZZ_SCALE=20 AEROTETHER_FUZZ_RANDOM=1 python -m pytest tests/test_fuzz_inputs.py
+"""
+
+from __future__ import annotations
+
+import collections
+import copy
+import functools
+import math
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+import warnings
+
+import aerotether as at
+import numpy as np
+import pytest
+from aerotether.errors import IntegrationError, ModelError
+from aerotether.params import uniform_tether, validate
+from aerotether.simulation import simulate_batch
+from hypothesis import HealthCheck, assume, given, note, settings
+from hypothesis import strategies as st
+
+# ---------------------------------------------------------------------------
+# Settings
+# ---------------------------------------------------------------------------
+
+_SCALE = max(1, int(os.environ.get("AEROTETHER_FUZZ_SCALE", "1")))
+_RANDOM = os.environ.get("AEROTETHER_FUZZ_RANDOM", "") not in ("", "0")
+
+
+def _fuzz(max_examples: int, deadline_ms: int | None = 20_000):
+    return settings(
+        max_examples=max_examples * _SCALE,
+        deadline=deadline_ms,
+        derandomize=not _RANDOM,
+        database=None,
+        suppress_health_check=[
+            HealthCheck.too_slow,
+            HealthCheck.filter_too_much,
+            HealthCheck.data_too_large,
+        ],
+    )
+
+
+# ---------------------------------------------------------------------------
+# Base inputs
+# ---------------------------------------------------------------------------
+
+
+@functools.cache
+def _preset():
+    sc = at.mars_aerocapture(3)
+    return sc.params, tuple(float(v) for v in sc.y0)
+
+
+def _preset_params() -> dict:
+    return copy.deepcopy(_preset()[0])
+
+
+def _preset_y0() -> np.ndarray:
+    return np.array(_preset()[1])
+
+
+_UNIFORM_ARGS = {"mass": 64.47, "length": 21050.0, "diameter": 1.472e-3,
+                 "youngs_modulus": 230e9, "damping_ratio": 0.1, "n_rods": 3}
+
+
+def _state_for(n_rods: int, stretch: float = 0.0) -> np.ndarray:
+    """A plausible state for an N-rod tether: the preset's probe, orbiter and
+    rod-1 angles and rates, every rod like rod 1, spring stretch ``stretch``."""
+    y3 = _preset_y0()
+    n3 = 18
+    q3, qd3 = y3[:n3], y3[n3:]
+    rod_q, rod_qd = q3[6:9].copy(), qd3[6:9].copy()
+    rod_q[2], rod_qd[2] = stretch, 0.0
+    q = np.concatenate([q3[:6], np.tile(rod_q, n_rods), q3[15:18]])
+    qd = np.concatenate([qd3[:6], np.tile(rod_qd, n_rods), qd3[15:18]])
+    return np.concatenate([q, qd])
+
+
+def _base_dicts():
+    """(name, dict) pairs of valid inputs the mutations start from."""
+    p = _preset_params()
+    out = [("preset", p)]
+    u = _preset_params()
+    u["tether"] = uniform_tether(**{**_UNIFORM_ARGS, "n_rods": 2, "unstretched_fraction": 0.1})
+    out.append(("uniform_tether", u))
+    t = _preset_params()
+    t["tether"] = {"uniform": dict(_UNIFORM_ARGS, cd=2.2, end_mass=[1000.0, 1000.0])}
+    out.append(("tether.uniform", t))
+    pl = _preset_params()
+    pl["orbiter"]["plate"] = {"area": 10.0, "normal": [1.0, 0.5, 0.0], "center": [0.1, 0.0, 0.0]}
+    pl["orbiter"]["sphere"] = {"cd": 1.2, "area": 3.0}
+    pl["probe"]["attach_rate"] = [0.0, 0.01, 0.0]
+    out.append(("plate", pl))
+    return out
+
+
+# ---------------------------------------------------------------------------
+# Known findings (see the test_finding_* cases): tolerated by the properties
+# ---------------------------------------------------------------------------
+
+_KNOWN_EXC = {
+    # validate: float(10**400) raises OverflowError (params._number)
+    "int-overflow": lambda e: isinstance(e, OverflowError) and "int too large" in str(e),
+    # validate: an inertia with entries near 1.8e308 overflows in m + m.T, then
+    # np.linalg.eigvalsh raises LinAlgError (params._inertia)
+    "inertia-overflow": lambda e: type(e).__name__ == "LinAlgError",
+    # uniform: length/n_rods underflows to 0 -> k_i = E A / 0 (params._uniform)
+    "uniform-zero-division": lambda e: isinstance(e, ZeroDivisionError),
+}
+
+
+_SEEN: collections.Counter = collections.Counter()
+
+
+def _known(name: str, detail: object = "") -> None:
+    """Record that an example hit a known finding (shown by hypothesis on a
+    failure; counted for AEROTETHER_FUZZ_REPORT=1)."""
+    _SEEN[name] += 1
+    note(f"known finding {name}: {detail}")
+
+
+@pytest.fixture(scope="module", autouse=True)
+def _report_known_findings():
+    yield
+    if os.environ.get("AEROTETHER_FUZZ_REPORT"):
+        print("\nknown findings hit by the fuzzers:", dict(_SEEN), file=sys.stderr)
+
+
+def _known_exc(exc: BaseException) -> str | None:
+    for name, test in _KNOWN_EXC.items():
+        if test(exc):
+            return name
+    return None
+
+
+def _known_message(msg: str, mutated: list | None) -> str | None:
+    # Rust's plate check: a non-zero normal whose norm over/underflows is
+    # rejected as "must be non-zero" (Python's validate let it through)
+    if re.match(r"^(probe|orbiter)\.plate\.normal: must be non-zero$", msg):
+        return "plate-normal-norm"
+    # an empty-string key: the path is empty ("": unknown key) or ends in "."
+    if re.match(r"^([^\s:]*\.)?: unknown key", msg):
+        return "empty-key-path"
+    # a derived segment value of a tether.uniform table overflows: the message
+    # names tether.segments[i].<x>, a field the user never wrote
+    if mutated and mutated[:2] == ["tether", "uniform"] and msg.startswith("tether.segments["):
+        return "uniform-derived-path"
+    return None
+
+
+# ---------------------------------------------------------------------------
+# Checks
+# ---------------------------------------------------------------------------
+
+_SEG = r"[^\s.\[\]:]*"
+_PATH_RE = re.compile(rf"^({_SEG}(\[\d+\])*(\.{_SEG}(\[\d+\])*)*): ")
+
+
+def _path_of(msg: str) -> list[str] | None:
+    """The field path a message starts with, split into components."""
+    m = _PATH_RE.match(msg)
+    if not m or not m.group(1):
+        return None
+    return [c for c in re.split(r"[.\[\]]+", m.group(1)) if c != ""]
+
+
+def _call(fn):
+    """(result, None) or (None, exception), catching BaseException (a pyo3
+    PanicException is one) but letting KeyboardInterrupt/SystemExit through."""
+    try:
+        return fn(), None
+    except (KeyboardInterrupt, SystemExit):
+        raise
+    except BaseException as exc:  # noqa: BLE001 - the point is to see everything
+        return None, exc
+
+
+def _fail_exc(what: str, exc: BaseException):
+    raise AssertionError(
+        f"{what}: {type(exc).__module__}.{type(exc).__name__}: {exc}"
+    ) from exc
+
+
+def _all_finite(obj) -> bool:
+    if isinstance(obj, dict):
+        return all(_all_finite(v) for v in obj.values())
+    if isinstance(obj, (list, tuple)):
+        return all(_all_finite(v) for v in obj)
+    if isinstance(obj, float):
+        return math.isfinite(obj)
+    return True
+
+
+def _check_param_error(exc: BaseException, mutated: list | None, action: str | None) -> None:
+    """The from_dict property for an exception: ModelError, path first, and
+    (single mutation) the path is related to the field that was mutated."""
+    if _known_exc(exc):
+        _known(_known_exc(exc), f"{exc!r}")
+        return
+    if not isinstance(exc, ModelError):
+        _fail_exc("from_dict raised a non-ModelError", exc)
+    msg = str(exc)
+    if _known_message(msg, mutated):
+        _known(_known_message(msg, mutated), f"{msg}")
+        return
+    path = _path_of(msg)
+    assert path is not None, f"ModelError message does not start with a field path: {msg!r}"
+    if mutated is not None:
+        mp = [str(c) for c in mutated]
+        # a deleted or added key may surface as its sibling ("missing", "not allowed next to")
+        need = min(len(mp) - (1 if action in ("delete", "add_key") else 0), len(path), 2)
+        common = 0
+        for a, b in zip(mp, path):
+            if a != b:
+                break
+            common += 1
+        assert common >= need, (
+            f"mutated {'.'.join(mp)} ({action}) but the message blames {'.'.join(path)}: {msg!r}"
+        )
+
+
+_SINGULAR_RE = re.compile(r"^(probe over a pole|(probe|orbiter|rod \d+): body 1-axis)")
+# rhs/mass-matrix messages that do not name the state entry (findings)
+_UNNAMED_STATE = {
+    "rhs-unnamed-nonfinite": re.compile(r"^the derivative is not finite at "),
+    "rhs-unnamed-mass-matrix": re.compile(r"^mass matrix is not positive definite"),
+}
+
+
+def _check_state_error(exc: BaseException, what: str) -> None:
+    if not isinstance(exc, ModelError):
+        _fail_exc(f"{what} raised a non-ModelError", exc)
+    msg = str(exc)
+    assert msg, f"{what}: empty ModelError message"
+    if re.match(r"^(y|t)\b", msg) or _SINGULAR_RE.match(msg):
+        return
+    for name, rx in _UNNAMED_STATE.items():
+        if rx.match(msg):
+            _known(name, f"{msg}")
+            return
+    raise AssertionError(f"{what}: ModelError does not name the state entry: {msg!r}")
+
+
+def _eval_methods(system: at.System, y, *, tolerate_nonfinite: bool = True) -> None:
+    """The state property for all four methods at (t = 0, y)."""
+    n2, n, nr = system.state_size, system.n_coords, system.n_rods
+    cases = [
+        ("rhs", lambda: system.rhs(0.0, y), (n2,)),
+        ("mass_matrix", lambda: system.mass_matrix(y), (n, n)),
+        ("energy", lambda: system.energy(y), ()),
+        ("spring_tensions", lambda: system.spring_tensions(y), (nr,)),
+    ]
+    for name, fn, shape in cases:
+        res, exc = _call(fn)
+        if exc is not None:
+            _check_state_error(exc, name)
+            continue
+        arr = np.asarray(res)
+        assert arr.shape == shape, f"{name}: shape {arr.shape}, expected {shape}"
+        assert arr.dtype == np.float64 or name == "energy", f"{name}: dtype {arr.dtype}"
+        if not np.all(np.isfinite(arr)):
+            # rhs checks its own result; the other three do not (findings
+            # energy-nonfinite, mass-matrix-nonfinite, tensions-nonfinite)
+            assert name != "rhs" and tolerate_nonfinite, (
+                f"{name} returned a non-finite result without an error: {arr!r}"
+            )
+            _known(f"{name}-nonfinite")
+
+
+# ---------------------------------------------------------------------------
+# 1. System.from_dict on mutated dictionaries
+# ---------------------------------------------------------------------------
+
+_EXTREME_FLOATS = [0.0, -0.0, 5e-324, 1e-300, -1e-300, 1e-20, 1e300, -1e300,
+                   1.7976931348623157e308, -1.0, math.inf, -math.inf, math.nan]
+
+_WEIRD = st.one_of(
+    st.sampled_from(_EXTREME_FLOATS),
+    st.sampled_from([
+        0, 1, -1, True, False, None, "", "1.0", "exponential", "nan", b"1",
+        [], {}, (), [1.0, 2.0], [0.0, 0.0, 0.0], [1.0, 2.0, 3.0], [1.0, 2.0, 3.0, 4.0],
+        [[1.0, 0.0], [0.0, 1.0]], [[1.0, 0.0, 0.0]] * 4, [math.nan] * 3, [[math.inf] * 3] * 3,
+        [1.0, [2.0], 3.0], {"cd": 1.0}, {"area": 1.0, "normal": [0.0, 0.0, 0.0], "center": [0, 0, 0]},
+        np.float64(math.nan), np.float32(1e30), np.int64(3), np.array(2.0), np.array([1.0, 2.0, 3.0]),
+        np.eye(3), np.zeros((3, 3)), np.bool_(True), 10**400, -(10**400), complex(1.0, 0.0),
+        object(),
+    ]),
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.integers(-(10**20), 10**20),
+    st.lists(st.floats(-1e6, 1e6), max_size=4),
+    st.text(max_size=3),
+).map(copy.deepcopy)  # the sampled containers are mutated later: never share them
+_NEW_KEYS = st.sampled_from(["zzz", "Mass", "stiffnes", "orbit", "uniform", "segments", "cd",
+                             "kind", "", "1", 1, None, ("a",)])
+
+
+def _nodes(obj, path=()):
+    """Every (path, value) below obj (dict entries and list items)."""
+    if isinstance(obj, dict):
+        for k, v in obj.items():
+            yield path + (k,), v
+            yield from _nodes(v, path + (k,))
+    elif isinstance(obj, list):
+        for i, v in enumerate(obj):
+            yield path + (i,), v
+            yield from _nodes(v, path + (i,))
+
+
+def _parent(root, path):
+    node = root
+    for k in path[:-1]:
+        node = node[k]
+    return node
+
+
+def _to_array(v: list) -> np.ndarray:
+    try:
+        return np.array(v, dtype=float)
+    except (TypeError, ValueError):  # ragged or non-numeric: an object array
+        out = np.empty(len(v), dtype=object)
+        out[:] = v
+        return out
+
+
+def _mutate(data, root: dict) -> tuple[list, str]:
+    """Apply one random mutation to root in place; return (path, action)."""
+    nodes = list(_nodes(root))
+    containers = [((), root)] + [(p, v) for p, v in nodes if isinstance(v, (dict, list))]
+    action = data.draw(st.sampled_from(["replace", "replace", "replace", "scale", "delete",
+                                        "add_key", "resize", "retype"]))
+    if action == "scale":
+        nums = [(p, v) for p, v in nodes if isinstance(v, float)]
+        path, v = data.draw(st.sampled_from(nums))
+        factor = data.draw(st.sampled_from([0.0, -1.0, 1e-300, 1e-20, 1e20, 1e300, math.inf]))
+        _parent(root, path)[path[-1]] = v * factor if factor != math.inf else math.inf
+        return list(path), action
+    if action in ("replace", "delete"):
+        path, _ = data.draw(st.sampled_from(nodes))
+        parent = _parent(root, path)
+        if action == "delete":
+            del parent[path[-1]]
+        else:
+            parent[path[-1]] = data.draw(_WEIRD)
+        return list(path), action
+    if action == "add_key":
+        dicts = [(p, v) for p, v in containers if isinstance(v, dict)]
+        path, d = data.draw(st.sampled_from(dicts))
+        key = data.draw(_NEW_KEYS)
+        d[key] = data.draw(_WEIRD)
+        return list(path) + [key], action
+    lists = [(p, v) for p, v in containers if isinstance(v, list)]
+    path, lst = data.draw(st.sampled_from(lists))
+    if action == "resize":
+        how = data.draw(st.sampled_from(["append_copy", "append_weird", "pop", "clear", "double"]))
+        if how == "append_copy" and lst:
+            lst.append(copy.deepcopy(lst[-1]))
+        elif how == "append_weird":
+            lst.append(data.draw(_WEIRD))
+        elif how == "pop" and lst:
+            lst.pop()
+        elif how == "clear":
+            lst.clear()
+        elif how == "double":
+            lst.extend(copy.deepcopy(lst))
+        return list(path), action
+    # retype: list -> tuple / ndarray / dict / str
+    new = data.draw(st.sampled_from(["tuple", "array", "dict", "str", "set"]))
+    conv = {
+        "tuple": tuple,
+        "array": _to_array,
+        "dict": lambda v: {str(i): x for i, x in enumerate(v)},
+        "str": str,
+        "set": lambda v: set(map(repr, v)),
+    }[new]
+    if path:
+        _parent(root, path)[path[-1]] = conv(lst)
+    return list(path), action
+
+
+def _check_built(system: at.System) -> None:
+    p = system.params
+    assert _all_finite(p), f"a System built with non-finite canonical parameters: {p}"
+    assert validate(p) == p, "canonical parameters are not a fixed point of validate"
+    # a plausible state for this parameter set: the preset's attitude
+    _eval_methods(system, _state_for(system.n_rods))
+
+
+@_fuzz(800, deadline_ms=None)
+@given(data=st.data())
+def test_from_dict_mutations(data):
+    bases = _base_dicts()
+    name, params = data.draw(st.sampled_from(bases), label="base")
+    n_mut = data.draw(st.integers(1, 3), label="n_mutations")
+    muts = []
+    for _ in range(n_mut):
+        muts.append(_mutate(data, params))
+    note(f"base {name}, mutations {muts}")
+    system, exc = _call(lambda: at.System.from_dict(params))
+    if exc is not None:
+        mutated, action = muts[0] if n_mut == 1 else (None, None)
+        _check_param_error(exc, mutated, action)
+        return
+    _check_built(system)
+
+
+_POS_EXTREME = st.sampled_from([5e-324, 1e-300, 1e-30, 1e-6, 1.0, 1e6, 1e30, 1e150, 1e300,
+                                1.7976931348623157e308])
+
+
+@_fuzz(150, deadline_ms=None)
+@given(
+    mass=_POS_EXTREME, length=_POS_EXTREME, diameter=_POS_EXTREME, youngs=_POS_EXTREME,
+    zeta=st.sampled_from([0.0, 1e-300, 0.1, 1.0, 1e300]),
+    n_rods=st.sampled_from([1, 2, 3, 8, 1000]),
+    frac=st.sampled_from([0.0, 0.5, 1.0 - 2**-53]),
+    end_mass=st.sampled_from([None, 1e-300, 1000.0, 1e300, [1000.0, 1e-300], [1e300, 1e300]]),
+    as_table=st.booleans(),
+)
+def test_uniform_tether_extremes(mass, length, diameter, youngs, zeta, n_rods, frac, end_mass,
+                                 as_table):
+    """uniform_tether / tether.uniform with extreme but individually valid
+    arguments: a finite canonical tether, or a ModelError naming an argument."""
+    if n_rods == 1000 and not as_table:
+        n_rods = 1  # building 1000 rods is cheap; evaluating them is not
+    args = {"mass": mass, "length": length, "diameter": diameter, "youngs_modulus": youngs,
+            "damping_ratio": zeta, "n_rods": n_rods, "unstretched_fraction": frac,
+            "end_mass": end_mass}
+    if as_table:
+        p = _preset_params()
+        p["tether"] = {"uniform": args}
+        res, exc = _call(lambda: validate(p))
+        prefix = "tether.uniform."
+    else:
+        res, exc = _call(lambda: uniform_tether(**args))
+        prefix = ""
+    if exc is not None:
+        if _known_exc(exc):
+            _known(_known_exc(exc), repr(exc))
+            return
+        if not isinstance(exc, ModelError):
+            _fail_exc("uniform tether raised a non-ModelError", exc)
+        msg = str(exc)
+        assert msg.startswith(prefix) and _path_of(msg), msg
+        return
+    tether = res["tether"] if as_table else res
+    valid = _all_finite(tether) and all(s["mass"] > 0 and s["length"] > 0
+                                        for s in tether["segments"])
+    if not valid:
+        # finding uniform-invalid: uniform_tether returns segments with an inf
+        # stiffness/damping or a zero mass/length (validate() then blames
+        # tether.segments[i], a field the user never wrote)
+        # finding validate-uniform-unchecked: validate() expands a
+        # tether.uniform table into such segments and returns them unchecked
+        _known("validate-uniform-unchecked" if as_table else "uniform-invalid")
+        return
+
+
+# ---------------------------------------------------------------------------
+# 2. Model evaluations on random states
+# ---------------------------------------------------------------------------
+
+
+@functools.cache
+def _systems():
+    """name -> System: the preset (N = 3), a 1-rod and a 9-rod uniform tether
+    (N >= 8 takes the chain solve, rust/chain_solve.rs), all features on."""
+    out = {"preset": at.System.from_dict(_preset_params())}
+    for n in (1, 9):
+        p = _base_dicts()[3][1]  # the one with plates, spheres, attach_rate
+        p["tether"] = uniform_tether(**{**_UNIFORM_ARGS, "n_rods": n}, end_mass=[1000.0, 1000.0])
+        out[f"uniform{n}"] = at.System.from_dict(p)
+    return out
+
+
+# per-entry perturbation scale of a sensible state: R_p, phi, alpha, x, rates
+def _scales(n_rods: int) -> np.ndarray:
+    q = [1e4, 0.3, 0.3, 1.0, 0.5, 1.0] + [1.0, 0.5, 50.0] * n_rods + [1.0, 0.5, 1.0]
+    qd = [100.0, 1e-3, 1e-3, 0.05, 0.05, 0.05] + [0.05, 0.05, 1.0] * n_rods + [0.05] * 3
+    return np.array(q + qd)
+
+
+_EXTREME_ENTRY = st.sampled_from(_EXTREME_FLOATS + [1e155, -1e155, 1e17, math.pi / 2,
+                                                    -math.pi / 2, 3 * math.pi / 2])
+
+
+@_fuzz(400, deadline_ms=None)
+@given(
+    which=st.sampled_from(["preset", "uniform1", "uniform9"]),
+    data=st.data(),
+)
+def test_methods_on_random_states(which, data):
+    system = _systems()[which]
+    n2 = system.state_size
+    y = _state_for(system.n_rods, stretch=10.0) if which != "preset" else _preset_y0()
+    delta = np.array(data.draw(st.lists(st.floats(-1.0, 1.0), min_size=n2, max_size=n2),
+                               label="delta"))
+    y = y + delta * _scales(system.n_rods)
+    n_extreme = data.draw(st.integers(0, 3), label="n_extreme")
+    for _ in range(n_extreme):
+        j = data.draw(st.integers(0, n2 - 1), label="index")
+        y[j] = data.draw(_EXTREME_ENTRY, label="value")
+    note(f"y = {y.tolist()}")
+    _eval_methods(system, y)
+    if n_extreme == 0:
+        # a sensible state: everything must simply work
+        for name, fn in [("rhs", lambda: system.rhs(0.0, y)), ("energy", lambda: system.energy(y)),
+                         ("mass_matrix", lambda: system.mass_matrix(y))]:
+            res, exc = _call(fn)
+            assert exc is None, f"{name} failed on a sensible state: {exc!r}"
+            assert np.all(np.isfinite(res)), name
+
+
+def _odd_states(n2: int):
+    y = _preset_y0()
+    return [
+        ("short", y[:-1]), ("long", np.append(y, 1.0)), ("empty", np.array([])),
+        ("double", np.tile(y, 2)), ("2-D column", y.reshape(-1, 1)), ("2-D row", y.reshape(1, -1)),
+        ("2-D square", y.reshape(6, 6)), ("3-D", y.reshape(2, 3, 6)), ("0-D", np.array(1.0)),
+        ("scalar", 3.0), ("None", None), ("str", "abc"), ("list of str", ["a"] * n2),
+        ("object array", np.array([object()] * n2)), ("dict", {"y": 1}),
+        ("ragged", [1.0, [2.0, 3.0]] + [0.0] * (n2 - 2)),
+        ("list", list(y)), ("tuple", tuple(y)), ("int array", np.round(y).astype(np.int64)),
+        ("float32", y.astype(np.float32)), ("non-contiguous", np.repeat(y, 2)[::2]),
+        ("read-only", np.frombuffer(y.tobytes())), ("big-endian", y.astype(">f8")),
+        ("fortran 1-D view", np.asfortranarray(y)),
+    ]
+
+
+@pytest.mark.parametrize("which", ["preset", "uniform9"])
+def test_methods_on_odd_shapes(which):
+    system = _systems()[which]
+    n2 = system.state_size
+    for label, y in _odd_states(n2):
+        if label in ("list", "tuple", "int array", "float32", "non-contiguous", "read-only",
+                     "big-endian", "fortran 1-D view") and which != "preset":
+            continue
+        _eval_methods(system, y)
+        for name, fn in [("rhs", lambda y=y: system.rhs(0.0, y)),
+                         ("energy", lambda y=y: system.energy(y))]:
+            _, exc = _call(fn)
+            if exc is None:
+                # only same-length 1-D array-likes of numbers may succeed
+                assert np.asarray(y, dtype=float).shape == (n2,), (label, name)
+
+
+@_fuzz(60, deadline_ms=None)
+@given(t=st.one_of(st.sampled_from([math.nan, math.inf, -math.inf, 1e300, -1e300, 0.0, -0.0,
+                                    5e-324]), st.floats()))
+def test_methods_at_odd_times(t):
+    system = _systems()["uniform1"]  # attach_rate: t matters
+    y = _state_for(1, stretch=10.0)
+    for name, fn in [("rhs", lambda: system.rhs(t, y)),
+                     ("mass_matrix", lambda: system.mass_matrix(y, t)),
+                     ("energy", lambda: system.energy(y, t))]:
+        res, exc = _call(fn)
+        if exc is not None:
+            _check_state_error(exc, name)
+        elif not np.all(np.isfinite(res)):
+            assert name != "rhs", f"rhs at t={t} is not finite"
+            _known(f"{name}-nonfinite", t)
+
+
+# ---------------------------------------------------------------------------
+# 3. The Rust integrator on short spans, fuzzed valid-looking parameters
+# ---------------------------------------------------------------------------
+
+
+def _log(lo, hi):
+    return st.floats(lo, hi).map(lambda e: float(10.0**e))
+
+
+_SEGMENT_ST = st.fixed_dictionaries({
+    "mass": _log(-6, 3), "length": _log(0, 4), "diameter": st.one_of(st.just(0.0), _log(-4, -1)),
+    "unstretched": st.one_of(st.just(0.0), _log(-2, 3)), "stiffness": _log(-3, 9),
+    "damping": st.one_of(st.just(0.0), _log(-3, 6)),
+})
+
+
+# simulate_batch takes no event functions (no watchdog): its members are kept
+# to mass ratios <= 1e4 and moderate stiffness, away from step-collapse
+_MILD_SEGMENT_ST = st.fixed_dictionaries({
+    "mass": _log(0, 2), "length": _log(0, 3), "diameter": st.one_of(st.just(0.0), _log(-4, -2)),
+    "unstretched": st.one_of(st.just(0.0), _log(-2, 2)), "stiffness": _log(-3, 5),
+    "damping": st.one_of(st.just(0.0), _log(-3, 2)),
+})
+
+
+@st.composite
+def _fuzzed_model(draw, mild=False):
+    """A valid-looking parameter set around the preset, plus the longest
+    explicit-integration time constant's inverse (for the span budget)."""
+    p = _preset_params()
+    n_rods = draw(st.integers(1, 4))
+    same = draw(st.booleans())
+    seg_st = _MILD_SEGMENT_ST if mild else _SEGMENT_ST
+    seg = draw(seg_st)
+    segs = [dict(seg) if same else draw(seg_st) for _ in range(n_rods)]
+    p["tether"]["segments"] = segs
+    for body in ("probe", "orbiter"):
+        m = draw(_log(2, 4) if mild else _log(-6, 6))
+        r = draw(_log(-1, 1))
+        p[body]["mass"] = m
+        p[body]["inertia"] = [m * r * r, m * r * r, 1.5 * m * r * r]
+        p[body]["attach"] = [draw(st.floats(-2.0, 2.0)), 0.0, 0.0]
+    if draw(st.booleans()):
+        p.pop("atmosphere")
+    # stiffest explicit rates: sqrt(k / m) and c / m over the lightest neighbour
+    m_min = min([s["mass"] for s in segs] + [p["probe"]["mass"], p["orbiter"]["mass"]])
+    rate = max(max(math.sqrt(s["stiffness"] / m_min), s["damping"] / m_min) for s in segs)
+    return p, rate
+
+
+# A span that needs more than this many stiff time constants is legitimately
+# slow for an explicit solver (not a bug); such examples are skipped.
+_MAX_STIFF_CYCLES = 2e4
+# Wall-clock budget of one fuzzed run (s). A run still going after it is the
+# finding step-collapse (see test_finding_step_size_collapse).
+_RUN_BUDGET = 5.0
+
+
+class _Watchdog:
+    """A user event function that raises once the run exceeds its wall-clock
+    budget: the only way to stop a Rust-engine run from inside the process
+    (the engine calls user events back, holding the GIL; an exception ends
+    the run with an IntegrationError)."""
+
+    __name__ = "watchdog"
+
+    def __init__(self, budget: float):
+        self.deadline = time.monotonic() + budget
+        self.fired = False
+
+    def __call__(self, t, y):
+        if time.monotonic() > self.deadline:
+            self.fired = True
+            raise TimeoutError(f"watchdog: still integrating at t = {t!r} s")
+        return 1.0
+
+
+@_fuzz(25)
+@given(model=_fuzzed_model(), t1=_log(-3, -0.7), rtol=st.sampled_from([1e-6, 1e-9]),
+       stretch=st.sampled_from([0.0, 1.0, -0.5]))
+def test_rust_simulate_short_span(model, t1, rtol, stretch):
+    params, rate = model
+    assume(rate * t1 < _MAX_STIFF_CYCLES)
+    system = at.System.from_dict(params)
+    y0 = _state_for(system.n_rods, stretch=stretch)
+    start = time.monotonic()
+    dog = _Watchdog(_RUN_BUDGET)
+    traj, exc = _call(lambda: at.simulate(system, y0, (0.0, t1), engine="rust", rtol=rtol,
+                                          events=[dog]))
+    note(f"{time.monotonic() - start:.2f} s")
+    if dog.fired:
+        _known("step-collapse", f"{exc}")
+        return
+    if exc is not None:
+        if not isinstance(exc, (ModelError, IntegrationError)):
+            _fail_exc("simulate(engine='rust') raised", exc)
+        assert str(exc), "empty error message"
+        part = getattr(exc, "trajectory", None)
+        if part is not None:
+            assert np.all(np.isfinite(part.y)), "a partial trajectory with non-finite states"
+        return
+    assert np.all(np.isfinite(traj.t)) and np.all(np.isfinite(traj.y)), "non-finite trajectory"
+    assert traj.y.shape == (system.state_size, traj.t.size)
+    assert traj.t[0] == 0.0 and (traj.status == 1 or traj.t[-1] == t1)
+
+
+@_fuzz(12)
+@given(models=st.lists(_fuzzed_model(mild=True), min_size=1, max_size=3), t1=_log(-3, -1.5),
+       bad=st.sampled_from([None, "short", "nan", "inf", "R_p<0", "pole"]),
+       n_threads=st.sampled_from([None, 1, 2]))
+def test_rust_simulate_batch(models, t1, bad, n_threads):
+    for _, rate in models:
+        assume(rate * t1 < _MAX_STIFF_CYCLES)
+    systems = [at.System.from_dict(p) for p, _ in models]
+    y0s = [_state_for(s.n_rods) for s in systems]
+    if bad is not None:
+        y = y0s[-1]
+        if bad == "short":
+            y0s[-1] = y[:-1]
+        else:
+            j, v = {"nan": (3, math.nan), "inf": (systems[-1].n_coords, math.inf),
+                    "R_p<0": (0, -1.0), "pole": (2, math.pi / 2)}[bad]
+            y[j] = v
+    res, exc = _call(lambda: simulate_batch(systems, y0s, (0.0, t1), rtol=1e-6,
+                                            n_threads=n_threads))
+    if exc is not None:
+        _fail_exc("simulate_batch raised (members should fail individually)", exc)
+    assert len(res) == len(systems)
+    for k, r in enumerate(res):
+        if isinstance(r, IntegrationError):
+            assert str(r)
+            if r.trajectory is not None:
+                assert np.all(np.isfinite(r.trajectory.y))
+            continue
+        assert isinstance(r, at.Trajectory), type(r)
+        assert not (bad is not None and k == len(res) - 1), f"bad y0 ({bad}) integrated"
+        assert np.all(np.isfinite(r.y)), f"member {k}: non-finite trajectory"
+
+
+# ---------------------------------------------------------------------------
+# Findings: minimal reproducers, xfail(strict) until fixed
+# ---------------------------------------------------------------------------
+
+
+def _expect_model_error(fn, prefix: str):
+    with pytest.raises(ModelError) as info:
+        fn()
+    assert str(info.value).startswith(prefix), str(info.value)
+
+
+def _with(path, value):
+    p = _preset_params()
+    node = p
+    for k in path[:-1]:
+        node = node[k]
+    node[path[-1]] = value
+    return p
+
+
+@pytest.mark.xfail(strict=True, reason="finding: float(10**400) -> OverflowError, not ModelError")
+def test_finding_huge_int_parameter():
+    _expect_model_error(lambda: at.System.from_dict(_with(("probe", "mass"), 10**400)),
+                        "probe.mass")
+
+
+@pytest.mark.xfail(strict=True, reason="finding: inertia near 1.8e308 -> numpy LinAlgError")
+def test_finding_inertia_overflow():
+    big = 1.7976931348623157e308
+    inertia = [[big, big, 0.0], [big, big, 0.0], [0.0, 0.0, 1.0]]
+    _expect_model_error(lambda: at.System.from_dict(_with(("probe", "inertia"), inertia)),
+                        "probe.inertia")
+
+
+@pytest.mark.xfail(strict=True, reason="finding: uniform length/n_rods underflow -> "
+                                       "ZeroDivisionError")
+def test_finding_uniform_zero_division():
+    _expect_model_error(lambda: uniform_tether(**{**_UNIFORM_ARGS, "length": 5e-324}), "length")
+
+
+@pytest.mark.xfail(strict=True, reason="finding: uniform_tether returns a non-finite stiffness "
+                                       "instead of raising")
+def test_finding_uniform_tether_nonfinite():
+    _expect_model_error(lambda: uniform_tether(**{**_UNIFORM_ARGS, "diameter": 1e200}),
+                        "diameter")
+
+
+@pytest.mark.xfail(strict=True, reason="finding: uniform_tether returns a zero segment mass "
+                                       "(mass/n_rods underflow) instead of raising")
+def test_finding_uniform_tether_zero_mass():
+    _expect_model_error(lambda: uniform_tether(**{**_UNIFORM_ARGS, "mass": 5e-324}), "mass")
+
+
+@pytest.mark.xfail(strict=True, reason="finding: tether.uniform overflow blamed on "
+                                       "tether.segments[0].stiffness (not in the input)")
+def test_finding_uniform_table_path():
+    p = _preset_params()
+    p["tether"] = {"uniform": {**_UNIFORM_ARGS, "diameter": 1e200}}
+    _expect_model_error(lambda: at.System.from_dict(p), "tether.uniform")
+
+
+@pytest.mark.xfail(strict=True, reason="finding: uniform mass/n_rods underflow -> 'segments[0]'")
+def test_finding_uniform_table_mass_underflow():
+    p = _preset_params()
+    p["tether"] = {"uniform": {**_UNIFORM_ARGS, "mass": 5e-324}}
+    _expect_model_error(lambda: at.System.from_dict(p), "tether.uniform.mass")
+
+
+@pytest.mark.xfail(strict=True, reason="finding: validate() returns an expanded tether.uniform "
+                                       "unchecked (segment length 0.0; not a fixed point)")
+def test_finding_validate_uniform_unchecked():
+    p = _preset_params()
+    p["tether"] = {"uniform": {**_UNIFORM_ARGS, "length": 5e-324, "n_rods": 1,
+                               "unstretched_fraction": 1.0 - 2**-53}}
+    res, exc = _call(lambda: validate(p))
+    if exc is not None:
+        assert isinstance(exc, ModelError) and str(exc).startswith("tether.uniform"), repr(exc)
+        return
+    assert validate(res) == res  # today: ModelError tether.segments[0].length: must be > 0
+
+
+@pytest.mark.xfail(strict=True, reason="finding: a large non-zero plate normal is rejected as "
+                                       "'must be non-zero' (its norm overflows in Rust)")
+def test_finding_plate_normal_norm_overflow():
+    plate = {"area": 1.0, "normal": [1e200, 0.0, 0.0], "center": [0.0, 0.0, 0.0]}
+    p = _with(("probe", "plate"), plate)
+    # either accepted (the direction is all the core uses) or a message that is true
+    _, exc = _call(lambda: at.System.from_dict(p))
+    assert exc is None or "non-zero" not in str(exc), str(exc)
+
+
+@pytest.mark.xfail(strict=True, reason="finding: an empty-string key gives the message "
+                                       "': unknown key' / 'probe.: unknown key' (no usable path)")
+def test_finding_empty_key_message():
+    p = _preset_params()
+    p["probe"][""] = 1.0
+    _expect_model_error(lambda: at.System.from_dict(p), "probe.''")
+
+
+@pytest.mark.xfail(strict=True, reason="finding: energy() returns inf/nan for finite states")
+def test_finding_energy_nonfinite():
+    system = _systems()["preset"]
+    y = _preset_y0()
+    y[0] = 1e-300  # probe at the planet centre: V = -inf
+    _expect_model_error(lambda: system.energy(y), "y")
+
+
+@pytest.mark.xfail(strict=True, reason="finding: mass_matrix() returns inf for finite states")
+def test_finding_mass_matrix_nonfinite():
+    system = _systems()["preset"]
+    y = _preset_y0()
+    y[8] = 1e300  # spring 1 stretch
+    m = system.mass_matrix(y)
+    assert np.all(np.isfinite(m))
+
+
+@pytest.mark.xfail(strict=True, reason="finding: spring_tensions() overflows to inf silently")
+def test_finding_spring_tensions_nonfinite():
+    system = _systems()["preset"]
+    y = _preset_y0()
+    y[8] = 1e308
+    _expect_model_error(lambda: system.spring_tensions(y), "y")
+
+
+@pytest.mark.xfail(strict=True, reason="finding: rhs ModelError for a huge finite entry does not "
+                                       "name it ('the derivative is not finite at R_p_ddot')")
+def test_finding_rhs_nonfinite_message_unnamed():
+    system = _systems()["preset"]
+    y = _preset_y0()
+    y[18] = 1e300  # R_p_dot
+    _expect_model_error(lambda: system.rhs(0.0, y), "y")
+
+
+@pytest.mark.xfail(strict=True, reason="finding: rhs blames the mass matrix at phi1 for a huge "
+                                       "R_p (y[0] = 1e300)")
+def test_finding_rhs_mass_matrix_message_unnamed():
+    system = _systems()["preset"]
+    y = _preset_y0()
+    y[0] = 1e300
+    _expect_model_error(lambda: system.rhs(0.0, y), "y")
+
+
+@pytest.mark.xfail(strict=True, reason="finding: a complex state is silently truncated to its "
+                                       "real part (ComplexWarning only)")
+def test_finding_complex_state():
+    system = _systems()["preset"]
+    y = _preset_y0().astype(complex) + 1j
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # numpy's ComplexWarning is all the user gets today
+        _expect_model_error(lambda: system.rhs(0.0, y), "y")
+
+
+@pytest.mark.xfail(strict=True, reason="finding: simulate(y0 of strings) raises a bare "
+                                       "ValueError, not ModelError")
+def test_finding_simulate_y0_strings():
+    system = _systems()["preset"]
+    with pytest.raises(ModelError):
+        at.simulate(system, ["a"] * system.state_size, (0.0, 1.0), engine="rust")
+
+
+@pytest.mark.xfail(strict=True, reason="finding: simulate_batch length mismatch raises a bare "
+                                       "ValueError, not ModelError")
+def test_finding_simulate_batch_length_mismatch():
+    system = _systems()["preset"]
+    with pytest.raises(ModelError):
+        simulate_batch([system, system], [_preset_y0()], (0.0, 1.0))
+
+
+@pytest.mark.xfail(strict=True, reason="finding: simulate accepts a 2-D y0 (reshaped silently) "
+                                       "where every System method rejects it")
+def test_finding_simulate_2d_y0():
+    system = _systems()["preset"]
+    with pytest.raises(ModelError):
+        at.simulate(system, _preset_y0().reshape(6, 6), (0.0, 0.01), engine="rust")
+
+
+_LONG_RUN = """
+import signal, numpy as np, aerotether as at
+signal.signal(signal.SIGINT, signal.default_int_handler)
+sc = at.mars_aerocapture(3)
+print("ready", flush=True)
+try:
+    # 1e12 steps: a typo in max_step (1e-12 for 1e-2); no step limit stops it
+    at.simulate(at.System.from_dict(sc.params), sc.y0, (0.0, 1.0), engine="rust",
+                max_step=1e-12, builtin_events=False)
+except KeyboardInterrupt:
+    print("interrupted", flush=True)
+except Exception as exc:
+    print("error", type(exc).__name__, exc, flush=True)
+"""
+
+
+@pytest.mark.skipif(sys.platform == "win32", reason="POSIX signals")
+@pytest.mark.xfail(strict=True, reason="finding: a Rust-engine run cannot be interrupted "
+                                       "(Ctrl-C ignored while it holds no GIL; no step limit)")
+def test_finding_rust_engine_uninterruptible():
+    proc = subprocess.Popen([sys.executable, "-c", _LONG_RUN], stdout=subprocess.PIPE, text=True)
+    try:
+        assert proc.stdout.readline().strip() == "ready"
+        time.sleep(1.0)
+        proc.send_signal(signal.SIGINT)
+        out, _ = proc.communicate(timeout=3.0)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.communicate()
+        raise AssertionError("simulate(engine='rust') still running 3 s after SIGINT") from None
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert out.strip(), out
+
+
+def _collapse_params() -> dict:
+    """Found by test_rust_simulate_short_span: every value in the fuzzed
+    ranges, mass ratio ~4e7, cond(M) ~ 1e21 at the start state."""
+    p = _preset_params()
+    p["probe"].update(mass=1.0, inertia=[0.01714, 0.01714, 0.02571], attach=[0.2889, 0.0, 0.0])
+    p["orbiter"].update(mass=431064.3, inertia=[331566.9, 331566.9, 497350.3],
+                        attach=[-1.938, 0.0, 0.0])
+    seg = {"diameter": 0.0, "unstretched": 0.0, "damping": 0.0}
+    p["tether"]["segments"] = [
+        {**seg, "mass": 1000.0, "length": 10.656, "stiffness": 0.03162},
+        {**seg, "mass": 0.13736, "length": 1.0, "diameter": 0.0285, "unstretched": 1000.0,
+         "stiffness": 0.005133, "damping": 1.0},
+        {**seg, "mass": 0.01103, "length": 1.0, "unstretched": 1.0, "stiffness": 6.546e8,
+         "damping": 127870.2},
+    ]
+    return p
+
+
+@pytest.mark.xfail(strict=True, reason="finding: step size collapses to ~1e-14 s on an "
+                                       "ill-conditioned mass matrix; a 1 us span never ends")
+def test_finding_step_size_collapse():
+    system = at.System.from_dict(_collapse_params())
+    y0 = _state_for(3, stretch=1.0)
+    dog = _Watchdog(3.0)
+    try:
+        traj = at.simulate(system, y0, (0.0, 1e-6), engine="rust", events=[dog])
+    except IntegrationError as exc:
+        # a prompt, explicit failure would be fine; the watchdog firing is not
+        assert not dog.fired, str(exc)
+        return
+    assert np.all(np.isfinite(traj.y))
