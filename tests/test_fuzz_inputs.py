@@ -137,14 +137,8 @@ def _base_dicts():
 # Known findings (see the test_finding_* cases): tolerated by the properties
 # ---------------------------------------------------------------------------
 
-_KNOWN_EXC = {
-    # validate: float(10**400) raises OverflowError (params._number)
-    "int-overflow": lambda e: isinstance(e, OverflowError) and "int too large" in str(e),
-    # validate: an inertia with entries near 1.8e308 overflows in m + m.T, then
-    # np.linalg.eigvalsh raises LinAlgError (params._inertia)
-    "inertia-overflow": lambda e: type(e).__name__ == "LinAlgError",
-    # uniform: length/n_rods underflows to 0 -> k_i = E A / 0 (params._uniform)
-    "uniform-zero-division": lambda e: isinstance(e, ZeroDivisionError),
+_KNOWN_EXC: dict = {  # findings still open that raise a non-ModelError (none now: int
+    # overflow, inertia overflow and the uniform tether's zero division are fixed)
 }
 
 
@@ -180,10 +174,6 @@ def _known_message(msg: str, mutated: list | None) -> str | None:
     # an empty-string key: the path is empty ("": unknown key) or ends in "."
     if re.match(r"^([^\s:]*\.)?: unknown key", msg):
         return "empty-key-path"
-    # a derived segment value of a tether.uniform table overflows: the message
-    # names tether.segments[i].<x>, a field the user never wrote
-    if mutated and mutated[:2] == ["tether", "uniform"] and msg.startswith("tether.segments["):
-        return "uniform-derived-path"
     return None
 
 
@@ -758,57 +748,44 @@ def _with(path, value):
     return p
 
 
-@pytest.mark.xfail(strict=True, reason="finding: float(10**400) -> OverflowError, not ModelError")
-def test_finding_huge_int_parameter():
+def test_fixed_huge_int_parameter():
     _expect_model_error(lambda: at.System.from_dict(_with(("probe", "mass"), 10**400)),
                         "probe.mass")
 
 
-@pytest.mark.xfail(strict=True, reason="finding: inertia near 1.8e308 -> numpy LinAlgError")
-def test_finding_inertia_overflow():
+def test_fixed_inertia_overflow():
     big = 1.7976931348623157e308
     inertia = [[big, big, 0.0], [big, big, 0.0], [0.0, 0.0, 1.0]]
     _expect_model_error(lambda: at.System.from_dict(_with(("probe", "inertia"), inertia)),
                         "probe.inertia")
 
 
-@pytest.mark.xfail(strict=True, reason="finding: uniform length/n_rods underflow -> "
-                                       "ZeroDivisionError")
-def test_finding_uniform_zero_division():
+def test_fixed_uniform_zero_division():
     _expect_model_error(lambda: uniform_tether(**{**_UNIFORM_ARGS, "length": 5e-324}), "length")
 
 
-@pytest.mark.xfail(strict=True, reason="finding: uniform_tether returns a non-finite stiffness "
-                                       "instead of raising")
-def test_finding_uniform_tether_nonfinite():
+def test_fixed_uniform_tether_nonfinite():
     _expect_model_error(lambda: uniform_tether(**{**_UNIFORM_ARGS, "diameter": 1e200}),
                         "diameter")
 
 
-@pytest.mark.xfail(strict=True, reason="finding: uniform_tether returns a zero segment mass "
-                                       "(mass/n_rods underflow) instead of raising")
-def test_finding_uniform_tether_zero_mass():
+def test_fixed_uniform_tether_zero_mass():
     _expect_model_error(lambda: uniform_tether(**{**_UNIFORM_ARGS, "mass": 5e-324}), "mass")
 
 
-@pytest.mark.xfail(strict=True, reason="finding: tether.uniform overflow blamed on "
-                                       "tether.segments[0].stiffness (not in the input)")
-def test_finding_uniform_table_path():
+def test_fixed_uniform_table_path():
     p = _preset_params()
     p["tether"] = {"uniform": {**_UNIFORM_ARGS, "diameter": 1e200}}
     _expect_model_error(lambda: at.System.from_dict(p), "tether.uniform")
 
 
-@pytest.mark.xfail(strict=True, reason="finding: uniform mass/n_rods underflow -> 'segments[0]'")
-def test_finding_uniform_table_mass_underflow():
+def test_fixed_uniform_table_mass_underflow():
     p = _preset_params()
     p["tether"] = {"uniform": {**_UNIFORM_ARGS, "mass": 5e-324}}
     _expect_model_error(lambda: at.System.from_dict(p), "tether.uniform.mass")
 
 
-@pytest.mark.xfail(strict=True, reason="finding: validate() returns an expanded tether.uniform "
-                                       "unchecked (segment length 0.0; not a fixed point)")
-def test_finding_validate_uniform_unchecked():
+def test_fixed_validate_uniform_unchecked():
     p = _preset_params()
     p["tether"] = {"uniform": {**_UNIFORM_ARGS, "length": 5e-324, "n_rods": 1,
                                "unstretched_fraction": 1.0 - 2**-53}}

@@ -244,7 +244,10 @@ def _number(value: Any, path: str, fix: str, constraint: str | None = None) -> f
     if type(value) is not float and type(value) is not int and not _is_number(value):
         what = "a bool" if isinstance(value, (bool, np.bool_)) else _type_name(value)
         raise _fail(path, f"expected a number, got {what}", fix)
-    x = float(value)
+    try:
+        x = float(value)
+    except OverflowError:  # an int beyond the float range
+        raise _fail(path, f"too large for a float ({str(value)[:12]}...)", fix) from None
     if not math.isfinite(x):
         raise _fail(path, f"not finite ({x})", fix)
     ok, problem = _CONSTRAINTS[constraint]
@@ -294,6 +297,9 @@ def _inertia(value: Any, path: str) -> list[list[float]]:
             f"[{j}][{i}] = {float(m[j, i])!r})",
             "the 3x3 inertia about the c.m. in kg m^2",
         )
+    if not scale < 1e300:  # 0.5 (m + m^T) and the eigenvalues would overflow
+        raise _fail(path, f"entries up to {scale:.3g} kg m^2 are beyond the model's range",
+                    "the 3x3 inertia about the c.m. in kg m^2")
     m = 0.5 * (m + m.T)  # exact no-op on an exactly symmetric matrix
     eig = np.linalg.eigvalsh(m)
     if not eig[0] > 0.0:
@@ -594,7 +600,22 @@ def _uniform(a: dict, path: str) -> dict:
     m_i = total / n
     y_i = length * (1.0 - f) / n
     u_i = length * f / n
+    # each rod's share must be a positive, finite number (1e-320 m or kg cut
+    # into n underflows to 0; a 1e200 m diameter overflows the stiffness)
+    for key, share, what in (("mass", m_i, "mass per rod (kg)"),
+                             ("length", y_i, "rod length (m)")):
+        if not share > 0.0:
+            src = key if a.get(key) is not None or key == "length" else "density"
+            raise _fail(p(src), f"gives a {what} of {share!r} with {n} rods: too small",
+                        fix(src))
+    if not (area > 0.0 or d == 0.0) or not math.isfinite(area):
+        raise _fail(p("diameter"), f"{d!r} m gives a cross-section of {area!r} m^2",
+                    fix("diameter"))
     k_i = e_mod * area / (y_i + u_i)
+    if not (math.isfinite(k_i) and math.isfinite(m_i)):
+        raise _fail(p("youngs_modulus"), f"with diameter {d!r} m the spring stiffness "
+                    f"E A / (rod + spring length) = {k_i!r} N/m is beyond the float range",
+                    fix("youngs_modulus"))
 
     end = a["end_mass"]
     if end is None:
@@ -607,6 +628,9 @@ def _uniform(a: dict, path: str) -> dict:
             raise _fail(p("end_mass"), f"masses must be > 0 (got {pair})", fix("end_mass"))
         m_eff = n * pair[0] * pair[1] / (pair[0] + pair[1])
     c_i = 2.0 * zeta * math.sqrt(k_i * m_eff)
+    if not math.isfinite(c_i):
+        raise _fail(p("damping_ratio"), f"gives a damping of {c_i!r} N s/m: beyond the float "
+                    "range", fix("damping_ratio"))
 
     seg = {"mass": m_i, "length": y_i, "diameter": d, "unstretched": u_i,
            "stiffness": k_i, "damping": c_i}
