@@ -270,7 +270,7 @@ def _check_state_error(exc: BaseException, what: str) -> None:
     raise AssertionError(f"{what}: ModelError does not name the state entry: {msg!r}")
 
 
-def _eval_methods(system: at.System, y, *, tolerate_nonfinite: bool = True) -> None:
+def _eval_methods(system: at.System, y) -> None:
     """The state property for all four methods at (t = 0, y)."""
     n2, n, nr = system.state_size, system.n_coords, system.n_rods
     cases = [
@@ -287,13 +287,9 @@ def _eval_methods(system: at.System, y, *, tolerate_nonfinite: bool = True) -> N
         arr = np.asarray(res)
         assert arr.shape == shape, f"{name}: shape {arr.shape}, expected {shape}"
         assert arr.dtype == np.float64 or name == "energy", f"{name}: dtype {arr.dtype}"
-        if not np.all(np.isfinite(arr)):
-            # rhs checks its own result; the other three do not (findings
-            # energy-nonfinite, mass-matrix-nonfinite, tensions-nonfinite)
-            assert name != "rhs" and tolerate_nonfinite, (
-                f"{name} returned a non-finite result without an error: {arr!r}"
-            )
-            _known(f"{name}-nonfinite")
+        # every method checks its own result (a non-finite one is a ModelError)
+        assert np.all(np.isfinite(arr)), (
+            f"{name} returned a non-finite result without an error: {arr!r}")
 
 
 # ---------------------------------------------------------------------------
@@ -584,9 +580,8 @@ def test_methods_at_odd_times(t):
         res, exc = _call(fn)
         if exc is not None:
             _check_state_error(exc, name)
-        elif not np.all(np.isfinite(res)):
-            assert name != "rhs", f"rhs at t={t} is not finite"
-            _known(f"{name}-nonfinite", t)
+        else:
+            assert np.all(np.isfinite(res)), f"{name} at t={t} is not finite"
 
 
 # ---------------------------------------------------------------------------
@@ -814,25 +809,21 @@ def test_finding_empty_key_message():
     _expect_model_error(lambda: at.System.from_dict(p), "probe.''")
 
 
-@pytest.mark.xfail(strict=True, reason="finding: energy() returns inf/nan for finite states")
-def test_finding_energy_nonfinite():
+def test_fixed_energy_nonfinite():
     system = _systems()["preset"]
     y = _preset_y0()
     y[0] = 1e-300  # probe at the planet centre: V = -inf
     _expect_model_error(lambda: system.energy(y), "y")
 
 
-@pytest.mark.xfail(strict=True, reason="finding: mass_matrix() returns inf for finite states")
-def test_finding_mass_matrix_nonfinite():
+def test_fixed_mass_matrix_nonfinite():
     system = _systems()["preset"]
     y = _preset_y0()
     y[8] = 1e300  # spring 1 stretch
-    m = system.mass_matrix(y)
-    assert np.all(np.isfinite(m))
+    _expect_model_error(lambda: system.mass_matrix(y), "y")
 
 
-@pytest.mark.xfail(strict=True, reason="finding: spring_tensions() overflows to inf silently")
-def test_finding_spring_tensions_nonfinite():
+def test_fixed_spring_tensions_nonfinite():
     system = _systems()["preset"]
     y = _preset_y0()
     y[8] = 1e308

@@ -38,6 +38,18 @@ use crate::{mass_matrix, state};
 
 pyo3::import_exception!(aerotether.errors, ModelError);
 
+/// A result computed from a finite state can still overflow (a stretch of
+/// 1e300 m, a probe at the planet centre): refuse it, naming the input.
+fn finite_out(what: &str, vals: &[f64]) -> PyResult<()> {
+    match vals.iter().find(|v| !v.is_finite()) {
+        None => Ok(()),
+        Some(v) => Err(ModelError::new_err(format!(
+            "y: the state is outside the model's range: its {what} is not finite ({v}); check \
+             the entries' units (m, rad, m/s, rad/s; R_p from the planet centre)"
+        ))),
+    }
+}
+
 fn to_py(e: CoreError) -> PyErr {
     ModelError::new_err(e.to_string())
 }
@@ -293,6 +305,7 @@ impl PySystem {
             mass_matrix::mass_matrix_into(&self.params, &mut ws, t, y, &mut out).map(|_| out)
         })?
         .map_err(to_py)?;
+        finite_out("mass matrix", &m)?;
         let a = Array2::from_shape_vec((n, n), m).map_err(|e| ModelError::new_err(e.to_string()))?;
         Ok(a.into_pyarray(py))
     }
@@ -300,7 +313,9 @@ impl PySystem {
     /// Total energy T + V (J) at (t, y).
     #[pyo3(signature = (y, t = 0.0))]
     fn energy(&self, y: &Bound<'_, PyAny>, t: f64) -> PyResult<f64> {
-        with_state(y, |y| rhs::energy(&self.params, t, y))?.map_err(to_py)
+        let e = with_state(y, |y| rhs::energy(&self.params, t, y))?.map_err(to_py)?;
+        finite_out("energy", &[e])?;
+        Ok(e)
     }
 
     /// Spring tensions k_i x_i + c_i ẋ_i (N), shape (N,).
@@ -311,6 +326,7 @@ impl PySystem {
             rhs::spring_tensions(&self.params, y, &mut out).map(|_| out)
         })?
         .map_err(to_py)?;
+        finite_out("spring tension", &v)?;
         Ok(PyArray1::from_vec(py, v))
     }
 
