@@ -25,6 +25,8 @@ pub enum ModelError {
     MassMatrix { label: String },
     /// The computed derivative has a non-finite entry.
     NonFiniteResult { label: String },
+    /// The run was cancelled ([`crate::integrate::tether::cancel_running`]).
+    Cancelled,
 }
 
 impl ModelError {
@@ -67,6 +69,7 @@ impl fmt::Display for ModelError {
                 f,
                 "the derivative is not finite at {label}; the state is outside the model's range"
             ),
+            ModelError::Cancelled => write!(f, "cancelled (interrupted)"),
         }
     }
 }

@@ -899,9 +899,7 @@ except Exception as exc:
 
 
 @pytest.mark.skipif(sys.platform == "win32", reason="POSIX signals")
-@pytest.mark.xfail(strict=True, reason="finding: a Rust-engine run cannot be interrupted "
-                                       "(Ctrl-C ignored while it holds no GIL; no step limit)")
-def test_finding_rust_engine_uninterruptible():
+def test_fixed_rust_engine_run_stops_on_ctrl_c():
     proc = subprocess.Popen([sys.executable, "-c", _LONG_RUN], stdout=subprocess.PIPE, text=True)
     try:
         assert proc.stdout.readline().strip() == "ready"

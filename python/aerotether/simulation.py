@@ -10,6 +10,10 @@ event location as ``scipy.integrate.solve_ivp`` (``DOP853``, ``RK45``,
   accepted step: it raises :class:`~aerotether.errors.IntegrationError`
   whose ``.trajectory`` holds the partial :class:`Trajectory`;
 * a progress bar can follow the steps;
+* Ctrl-C stops a run with either engine (KeyboardInterrupt): the Rust one
+  (``engine="rust"``, :func:`simulate_batch`, sweeps) runs on a helper
+  thread while the calling thread watches for the signal, and every Rust
+  run in progress stops at its next rhs call;
 * built-in events are available (times in s, altitudes in m):
 
   ``impact_probe``, ``impact_orbiter``, ``impact_tether``

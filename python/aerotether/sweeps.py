@@ -85,6 +85,7 @@ Runners
 
 from __future__ import annotations
 
+import contextlib
 import copy
 import difflib
 import hashlib
@@ -788,6 +789,20 @@ def _finish_native(chunk: Chunk, prep: _Prepared, flown) -> list[dict]:
     return [rows[mid] for mid, _ in chunk.members]
 
 
+@contextlib.contextmanager
+def _cancel_flights_on_interrupt():
+    """On Ctrl-C in this (main) thread, stop the flights the helper threads
+    are running (signals never reach them), so the pool shuts down at once;
+    finished chunks are already handed on (and checkpointed)."""
+    try:
+        yield
+    except KeyboardInterrupt:
+        from aerotether import _core
+
+        _core.cancel_running()
+        raise
+
+
 def _drive_native_pipelined(chunks, on_rows, threads: int) -> None:
     """The chunks in this process with the Python work overlapped and the
     cores kept busy to the last member: each member is built here, then
@@ -808,7 +823,7 @@ def _drive_native_pipelined(chunks, on_rows, threads: int) -> None:
         on_rows(rows)
 
     pending = None
-    with ThreadPoolExecutor(max_workers=max(1, threads)) as ex:
+    with ThreadPoolExecutor(max_workers=max(1, threads)) as ex, _cancel_flights_on_interrupt():
         for c in chunks:
             flights = []
             for single in _singletons(c):

@@ -53,6 +53,50 @@ use crate::integrate::toy::{Arenstorf, Kepler, ToyEvent, ToyEvents, VanDerPol};
 use crate::integrate::{dot_self, gemm_row, solve_ivp, GemvPlan, Atol, Dop853, OdeRhs, Options, Solution, Status};
 use crate::params::Params;
 
+/// Run `f` (whole trajectories in Rust) on a helper thread with the GIL
+/// released, while this thread looks for Ctrl-C every 50 ms. When Python's
+/// signal handler raises (KeyboardInterrupt), every run in progress is
+/// cancelled ([`tether::cancel_running`]: they stop at their next rhs call),
+/// the helper is joined and the exception is returned: a Rust run is
+/// interrupted like Python code instead of running on to its end.
+/// (Signals reach only the main thread; elsewhere the check is a no-op.)
+fn run_interruptible<T: Send>(py: Python<'_>, f: impl FnOnce() -> T + Send) -> PyResult<T> {
+    use std::sync::mpsc::{channel, RecvTimeoutError};
+    use std::time::Duration;
+
+    let mut interrupt: Option<PyErr> = None;
+    let joined = py.detach(|| {
+        std::thread::scope(|s| {
+            let (done, finished) = channel::<()>();
+            let helper = s.spawn(move || {
+                let out = f();
+                let _ = done.send(());
+                out
+            });
+            while let Err(RecvTimeoutError::Timeout) = finished.recv_timeout(Duration::from_millis(50)) {
+                if interrupt.is_none() {
+                    if let Err(e) = Python::attach(|py| py.check_signals()) {
+                        interrupt = Some(e);
+                        tether::cancel_running();
+                    }
+                }
+            }
+            helper.join()
+        })
+    });
+    if let Some(e) = interrupt {
+        return Err(e);
+    }
+    joined.map_err(|_| PyValueError::new_err("the Rust integrator panicked (a bug: please report it)"))
+}
+
+/// `_core.cancel_running()`: stop every Rust run in progress in this process
+/// (each ends at its next rhs call, as a failed run saying "cancelled").
+#[pyfunction]
+fn cancel_running() {
+    tether::cancel_running();
+}
+
 /// `atol` as a float or a sequence of floats.
 #[derive(FromPyObject)]
 enum AtolArg {
@@ -341,7 +385,7 @@ fn integrate_system<'py>(
     };
     let t_eval = t_eval.as_deref();
     let run = if user.is_empty() {
-        py.detach(|| tether::integrate(p, &y0, (t0, t1), &opts, &list, t_eval))
+        run_interruptible(py, || tether::integrate(p, &y0, (t0, t1), &opts, &list, t_eval))?
     } else {
         // the user's functions need the GIL: run in this thread, holding it
         let mut call = |k: usize, t: f64, y: &[f64]| -> Result<f64, String> {
@@ -446,7 +490,7 @@ fn integrate_batch<'py>(
         first_step,
     };
     let t_eval = t_eval.as_deref();
-    let results = py.detach(|| tether::integrate_batch(&members, (t0, t1), &base, t_eval, n_threads));
+    let results = run_interruptible(py, || tether::integrate_batch(&members, (t0, t1), &base, t_eval, n_threads))?;
     let out = PyList::empty(py);
     for (k, r) in results.into_iter().enumerate() {
         let d = match r {
@@ -513,6 +557,7 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(dop853_toy, m)?)?;
     m.add_function(wrap_pyfunction!(integrate_system, m)?)?;
     m.add_function(wrap_pyfunction!(integrate_batch, m)?)?;
+    m.add_function(wrap_pyfunction!(cancel_running, m)?)?;
     m.add_function(wrap_pyfunction!(numpy_order_gemv, m)?)?;
     m.add_function(wrap_pyfunction!(numpy_order_gemm_row, m)?)?;
     m.add_function(wrap_pyfunction!(numpy_order_dot_self, m)?)?;

@@ -27,6 +27,8 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 use rayon::prelude::*;
 
 use super::{solve_ivp, Atol, Dop853, EventSpec, Events, OdeRhs, Options, SetupError, Solution, Status};
+use std::sync::atomic::{AtomicU64, Ordering};
+
 use crate::error::ModelError;
 use crate::kinematics::{body_radii, BodyRadii};
 use crate::params::Params;
@@ -40,6 +42,8 @@ pub struct ModelRhs<'a> {
     pub p: &'a Params,
     pub ws: Workspace,
     pub last_error: Option<ModelError>,
+    /// [`CANCEL_EPOCH`] when the run started: a later one cancels it.
+    epoch: u64,
 }
 
 impl<'a> ModelRhs<'a> {
@@ -48,13 +52,29 @@ impl<'a> ModelRhs<'a> {
             p,
             ws: Workspace::new(p),
             last_error: None,
+            epoch: CANCEL_EPOCH.load(Ordering::Relaxed),
         }
     }
+}
+
+/// Bumped by [`cancel_running`]; every run started before stops at its next
+/// right-hand side evaluation with [`ModelError::Cancelled`]. (A counter
+/// rather than a flag: runs started after a cancel are not affected.)
+static CANCEL_EPOCH: AtomicU64 = AtomicU64::new(0);
+
+/// Stop every run in progress in this process (the Python bindings call it
+/// on Ctrl-C: a trajectory in Rust cannot otherwise be interrupted).
+pub fn cancel_running() {
+    CANCEL_EPOCH.fetch_add(1, Ordering::Relaxed);
 }
 
 impl OdeRhs for ModelRhs<'_> {
     type Error = ModelError;
     fn rhs(&mut self, t: f64, y: &[f64], dydt: &mut [f64]) -> Result<(), ModelError> {
+        if CANCEL_EPOCH.load(Ordering::Relaxed) != self.epoch {
+            self.last_error = Some(ModelError::Cancelled);
+            return Err(ModelError::Cancelled);
+        }
         let r = rhs::rhs_into(self.p, &mut self.ws, t, y, dydt);
         if let Err(e) = &r {
             self.last_error = Some(e.clone());
