@@ -64,6 +64,11 @@ fn run_interruptible<T: Send>(py: Python<'_>, f: impl FnOnce() -> T + Send) -> P
     use std::sync::mpsc::{channel, RecvTimeoutError};
     use std::time::Duration;
 
+    if !on_main_thread(py) {
+        // no signal ever reaches this thread: no watcher, no helper thread
+        // (a sweep's flier threads; their driver cancels them on Ctrl-C)
+        return Ok(py.detach(f));
+    }
     let mut interrupt: Option<PyErr> = None;
     let joined = py.detach(|| {
         std::thread::scope(|s| {
@@ -88,6 +93,17 @@ fn run_interruptible<T: Send>(py: Python<'_>, f: impl FnOnce() -> T + Send) -> P
         return Err(e);
     }
     joined.map_err(|_| PyValueError::new_err("the Rust integrator panicked (a bug: please report it)"))
+}
+
+/// Whether this is Python's main thread (the one its signal handlers run in).
+fn on_main_thread(py: Python<'_>) -> bool {
+    let check = || -> PyResult<bool> {
+        let threading = py.import("threading")?;
+        let current = threading.call_method0("current_thread")?;
+        let main = threading.call_method0("main_thread")?;
+        Ok(current.is(&main))
+    };
+    check().unwrap_or(true)
 }
 
 /// `_core.cancel_running()`: stop every Rust run in progress in this process
