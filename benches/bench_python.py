@@ -630,7 +630,7 @@ def targets(res: dict) -> list[tuple[str, str, str, bool | None]]:
                      f"≥ {T['sweep_speedup_2']}×", f"{res['speedup']:.3f}×",
                      res["speedup"] >= T["sweep_speedup_2"] if cores >= 2 else None))
         rows.append((f"Mars trajectories / s / core ({rate_what})",
-                     f"≥ {T['traj_per_s_core']:.0f}", f"{res['traj_per_s_1']:.1f}",
+                     f"≥ {T['traj_per_s_core']:.0f}", f"{res['traj_per_s_1']:.2f}",
                      res["traj_per_s_1"] >= T["traj_per_s_core"]))
 
     sa = sw.get("sweep_auto")
