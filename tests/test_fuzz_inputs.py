@@ -858,25 +858,19 @@ def test_finding_complex_state():
         _expect_model_error(lambda: system.rhs(0.0, y), "y")
 
 
-@pytest.mark.xfail(strict=True, reason="finding: simulate(y0 of strings) raises a bare "
-                                       "ValueError, not ModelError")
-def test_finding_simulate_y0_strings():
+def test_fixed_simulate_y0_strings():
     system = _systems()["preset"]
     with pytest.raises(ModelError):
         at.simulate(system, ["a"] * system.state_size, (0.0, 1.0), engine="rust")
 
 
-@pytest.mark.xfail(strict=True, reason="finding: simulate_batch length mismatch raises a bare "
-                                       "ValueError, not ModelError")
-def test_finding_simulate_batch_length_mismatch():
+def test_fixed_simulate_batch_length_mismatch():
     system = _systems()["preset"]
     with pytest.raises(ModelError):
         simulate_batch([system, system], [_preset_y0()], (0.0, 1.0))
 
 
-@pytest.mark.xfail(strict=True, reason="finding: simulate accepts a 2-D y0 (reshaped silently) "
-                                       "where every System method rejects it")
-def test_finding_simulate_2d_y0():
+def test_fixed_simulate_2d_y0():
     system = _systems()["preset"]
     with pytest.raises(ModelError):
         at.simulate(system, _preset_y0().reshape(6, 6), (0.0, 0.01), engine="rust")

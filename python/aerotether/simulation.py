@@ -169,6 +169,19 @@ def _check_method_engine(method, engine, prefix: str = "") -> None:
                          f"method={method!r}; use method 'DOP853' or engine 'scipy'")
 
 
+def _state_vector(y0, what: str = "y0") -> np.ndarray:
+    """A 1-D float state (a copy), or a ModelError naming ``what``."""
+    try:
+        y = np.array(y0, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise ModelError(f"{what}: expected a 1-D array of 2n numbers (SPEC §3 layout), "
+                         f"got {type(y0).__name__} ({exc})") from None
+    if y.ndim != 1:
+        raise ModelError(f"{what}: expected a 1-D array of 2n numbers (SPEC §3 layout), "
+                         f"got shape {y.shape}")
+    return y
+
+
 def _check_t_span(t_span) -> tuple[float, float]:
     try:
         t0, t1 = t_span
@@ -485,7 +498,7 @@ def simulate(
     params = params_of(system)
     n = n_coords(params)
     atol = _check_atol(atol, 2 * n)
-    y0 = np.array(y0, dtype=float).reshape(-1)
+    y0 = _state_vector(y0)
     if y0.size != 2 * n:
         raise ModelError(f"y0: expected {2 * n} entries for N = {n_rods(params)} rods, "
                          f"got {y0.size}")
@@ -804,10 +817,10 @@ def simulate_batch(
     n_output = _check_n_output(n_output)
     check_cores(n_threads, "n_threads")
     systems = list(systems)
-    y0s = [np.array(v, dtype=float).reshape(-1) for v in y0s]
+    y0s = [_state_vector(v, f"y0s[{k}]") for k, v in enumerate(y0s)]
     m = len(systems)
     if len(y0s) != m:
-        raise ValueError(f"{m} systems but {len(y0s)} initial states")
+        raise ModelError(f"y0s: {len(y0s)} initial states for {m} systems; give one each")
     t0, t1 = _check_t_span(t_span)
 
     def per_member(v, what):
@@ -815,7 +828,8 @@ def simulate_batch(
             return [v] * m
         v = list(v)
         if len(v) != m:
-            raise ValueError(f"{what}: {len(v)} values for {m} members")
+            raise ModelError(f"{what}: {len(v)} values for {m} members; give one each (or "
+                             "one value for all)")
         return v
 
     limits = [None if v is None else float(v) for v in per_member(tension_limit, "tension_limit")]
