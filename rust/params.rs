@@ -149,10 +149,17 @@ impl EndBody {
             nonneg(&format!("{name}.plate.area"), p.area)?;
             finite_vec(&format!("{name}.plate.normal"), &p.normal)?;
             finite_vec(&format!("{name}.plate.center"), &p.center)?;
-            let nn = p.normal.norm();
-            if !(nn > 0.0) || !nn.is_finite() {
-                return Err(ModelError::param(format!("{name}.plate.normal"), "must be non-zero"));
+            // scaled by its largest component first, so a finite normal of
+            // any size normalizes (1e200 or 1e-320 would over/underflow |n|)
+            let big = p.normal.amax();
+            if !(big > 0.0) {
+                return Err(ModelError::param(
+                    format!("{name}.plate.normal"),
+                    "must be non-zero; give the plate normal, a non-zero 3-vector in the body frame",
+                ));
             }
+            p.normal /= big;
+            let nn = p.normal.norm();
             p.normal /= nn;
         }
         Ok(())

@@ -167,13 +167,7 @@ def _known_exc(exc: BaseException) -> str | None:
 
 
 def _known_message(msg: str, mutated: list | None) -> str | None:
-    # Rust's plate check: a non-zero normal whose norm over/underflows is
-    # rejected as "must be non-zero" (Python's validate let it through)
-    if re.match(r"^(probe|orbiter)\.plate\.normal: must be non-zero$", msg):
-        return "plate-normal-norm"
-    # an empty-string key: the path is empty ("": unknown key) or ends in "."
-    if re.match(r"^([^\s:]*\.)?: unknown key", msg):
-        return "empty-key-path"
+    # (the plate-normal and empty-key findings are fixed: no tolerance left)
     return None
 
 
@@ -791,9 +785,7 @@ def test_fixed_validate_uniform_unchecked():
     assert validate(res) == res  # today: ModelError tether.segments[0].length: must be > 0
 
 
-@pytest.mark.xfail(strict=True, reason="finding: a large non-zero plate normal is rejected as "
-                                       "'must be non-zero' (its norm overflows in Rust)")
-def test_finding_plate_normal_norm_overflow():
+def test_fixed_plate_normal_norm_overflow():
     plate = {"area": 1.0, "normal": [1e200, 0.0, 0.0], "center": [0.0, 0.0, 0.0]}
     p = _with(("probe", "plate"), plate)
     # either accepted (the direction is all the core uses) or a message that is true
@@ -801,9 +793,7 @@ def test_finding_plate_normal_norm_overflow():
     assert exc is None or "non-zero" not in str(exc), str(exc)
 
 
-@pytest.mark.xfail(strict=True, reason="finding: an empty-string key gives the message "
-                                       "': unknown key' / 'probe.: unknown key' (no usable path)")
-def test_finding_empty_key_message():
+def test_fixed_empty_key_message():
     p = _preset_params()
     p["probe"][""] = 1.0
     _expect_model_error(lambda: at.System.from_dict(p), "probe.''")

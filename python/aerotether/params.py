@@ -204,7 +204,9 @@ def _check_keys(
     for key in section:
         if key in allowed:
             continue
-        where = _join(path, str(key))
+        where = _join(path, str(key) if key != "" else "''")
+        if key == "":
+            raise ModelError(f"{where}: an empty key; allowed keys: {', '.join(allowed)}")
         if not isinstance(key, str):
             raise ModelError(f"{where}: keys must be strings; allowed keys: {', '.join(allowed)}")
         lower = {a.lower(): a for a in allowed}
