@@ -240,16 +240,34 @@ _CONSTRAINTS = {
 }
 
 
-def _number(value: Any, path: str, fix: str, constraint: str | None = None) -> float:
+def plain_value(value):
+    """numpy scalars/arrays -> Python values (for dicts, TOML and JSON)."""
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, (list, tuple)):
+        return [plain_value(v) for v in value]
+    return value
+
+
+def _as_float(value: Any, path: str, fix: str) -> float:
+    """A real number (int, float, numpy scalar; not bool, not str) as a float,
+    inf and nan included; else a ModelError naming ``path``."""
     # plain floats and ints first (the canonical dict holds floats; `type is`
     # excludes bool): validate runs on every sweep member
     if type(value) is not float and type(value) is not int and not _is_number(value):
         what = "a bool" if isinstance(value, (bool, np.bool_)) else _type_name(value)
         raise _fail(path, f"expected a number, got {what}", fix)
     try:
-        x = float(value)
+        return float(value)
     except OverflowError:  # an int beyond the float range
         raise _fail(path, f"too large for a float ({str(value)[:12]}...)", fix) from None
+
+
+def _number(value: Any, path: str, fix: str, constraint: str | None = None) -> float:
+    """:func:`_as_float`, finite, and meeting ``constraint``."""
+    x = _as_float(value, path, fix)
     if not math.isfinite(x):
         raise _fail(path, f"not finite ({x})", fix)
     ok, problem = _CONSTRAINTS[constraint]

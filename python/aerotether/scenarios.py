@@ -44,6 +44,7 @@ from aerotether.params import (
     _number,
     check_sections,
     load_toml,
+    plain_value,
     split_scenario,
     to_toml,
     toml_value,
@@ -87,11 +88,6 @@ _SIM_FIX = {
     "tension_limit": "the tension in N above which tension_limit events are recorded "
                      "(> 0; leave it out for none)",
 }
-
-
-def _plain(value: Any) -> Any:
-    """numpy scalars -> Python ones (what a TOML file or a sweep gives)."""
-    return value.item() if isinstance(value, np.generic) else value
 
 
 def _bool(value: Any, path: str, what: str) -> bool:
@@ -162,7 +158,7 @@ def _orbit_section(orbit: Any, params: dict) -> dict:
             f"orbit.r_periapsis: {o.r_periapsis!r} m is not above the planet's surface "
             f"(planet.radius = {radius!r} m); give the periapsis radius in m from the planet "
             f"centre, not km or an altitude (e.g. radius + 75e3 = {radius + 75e3!r} m)")
-    return {k: _plain(v) for k, v in sec.items()}
+    return {k: plain_value(v) for k, v in sec.items()}
 
 
 def _initial_section(initial: Any, orbit: dict, params: dict) -> dict:
@@ -178,7 +174,7 @@ def _initial_section(initial: Any, orbit: dict, params: dict) -> dict:
                              "alpha0_deg in degrees, alpha_dot0 in rad/s)")
     for key in ("r_cm", "alpha0", "alpha_dot0"):
         _number(init[key], f"initial.{key}", _INITIAL_FIX[key])
-        init[key] = _plain(init[key])
+        init[key] = plain_value(init[key])
     a0 = float(init["alpha0"])
     if not abs(a0) <= 2 * math.pi + 1e-12:
         raise ModelError(f"initial.alpha0: {a0!r} rad is outside [-2 pi, 2 pi]; this looks "
@@ -220,17 +216,17 @@ def _simulation_section(simulation: Any, params: dict) -> dict:
     _check_section(sim, _SIM_KEYS, "simulation")
     for key in ("t_start", "t_end"):
         _number(sim[key], f"simulation.{key}", _SIM_FIX[key])
-        sim[key] = _plain(sim[key])
+        sim[key] = plain_value(sim[key])
     if not float(sim["t_end"]) > float(sim["t_start"]):
         raise ModelError(f"simulation.t_end: {sim['t_end']!r} s must be later than t_start = "
                          f"{sim['t_start']!r} s; give {_SIM_FIX['t_end']}")
-    sim["rtol"] = _plain(sim["rtol"])
+    sim["rtol"] = plain_value(sim["rtol"])
     _check_rtol(sim["rtol"], "simulation.")
     atol = _check_atol(sim.get("atol"), 2 * n_coords(params), "simulation.")
     if isinstance(sim.get("atol"), (list, tuple, np.ndarray)):
         sim["atol"] = atol  # a list of floats
     elif "atol" in sim:
-        sim["atol"] = _plain(sim["atol"])
+        sim["atol"] = plain_value(sim["atol"])
     sim["stop_on_exit"] = _bool(sim["stop_on_exit"], "simulation.stop_on_exit",
                                 "true: stop when the c.m. leaves the atmosphere")
     if sim.get("n_output") is not None:
@@ -240,10 +236,10 @@ def _simulation_section(simulation: Any, params: dict) -> dict:
         if not lim > 0:
             raise ModelError(f"simulation.tension_limit: {lim!r} N must be > 0; give "
                              f"{_SIM_FIX['tension_limit']}")
-        sim["tension_limit"] = _plain(sim["tension_limit"])
+        sim["tension_limit"] = plain_value(sim["tension_limit"])
     if sim.get("max_step") is not None:
         _check_max_step(sim["max_step"], "simulation.")
-        sim["max_step"] = _plain(sim["max_step"])
+        sim["max_step"] = plain_value(sim["max_step"])
     _check_method_engine(sim["method"], "scipy" if sim.get("engine") is None else sim["engine"],
                          "simulation.")
     return sim

@@ -49,7 +49,7 @@ from aerotether import _core
 from aerotether._progress import MemberProgress
 from aerotether.errors import IntegrationError, ModelError
 from aerotether.kinematics import n_coords, n_rods, params_of
-from aerotether.params import _is_number, check_cores
+from aerotether.params import _as_float, check_cores
 from aerotether.trajectory import Trajectory, state_labels
 
 __all__ = ["simulate", "simulate_batch", "simulate_scenarios", "default_atol",
@@ -78,21 +78,13 @@ _RTOL_MIN = 100 * _EPS
 
 
 def _opt_fail(prefix: str, name: str, value, problem: str, fix: str) -> ModelError:
-    return ModelError(f"{prefix}{name}: {value!r} {problem}; {fix}")
-
-
-def _real(value, prefix: str, name: str, fix: str) -> float:
-    """A real number (int, float, numpy scalar; never bool or str) as float."""
-    if type(value) is not float and type(value) is not int and not _is_number(value):
-        what = "a bool" if isinstance(value, (bool, np.bool_)) else type(value).__name__
-        raise ModelError(f"{prefix}{name}: expected a number, got {what}; {fix}")
-    return float(value)
+    return ModelError(f"{prefix}{name}: {value!r} {problem}; give {fix}")
 
 
 def _check_rtol(rtol, prefix: str = "") -> float:
     """rtol: a real number in [100 eps, 1); ModelError naming ``prefix + "rtol"``."""
-    fix = "give the relative tolerance, a number in (0, 1), e.g. 1e-9"
-    x = _real(rtol, prefix, "rtol", fix)
+    fix = "the relative tolerance, a number in (0, 1), e.g. 1e-9"
+    x = _as_float(rtol, prefix + "rtol", fix)
     if not math.isfinite(x):
         raise _opt_fail(prefix, "rtol", x, "is not finite", fix)
     if not 0.0 < x < 1.0:
@@ -101,7 +93,7 @@ def _check_rtol(rtol, prefix: str = "") -> float:
         raise _opt_fail(prefix, "rtol", x,
                         f"is below 100 x machine epsilon = {_RTOL_MIN:.3g}, the smallest "
                         "the solvers honour (scipy raises it to that with a warning)",
-                        f"give rtol >= {_RTOL_MIN:.3g}, e.g. 1e-9")
+                        f"rtol >= {_RTOL_MIN:.3g}, e.g. 1e-9")
     return x
 
 
@@ -111,20 +103,20 @@ def _check_atol(atol, n2: int | None, prefix: str = ""):
     a list of floats."""
     if atol is None:
         return None
-    fix = ("give the absolute tolerance, a number > 0 (e.g. 1e-12), a list of one per "
+    fix = ("the absolute tolerance, a number > 0 (e.g. 1e-12), a list of one per "
            f"state component{'' if n2 is None else f' ({n2})'}, or leave it out for "
            "aerotether.simulation.default_atol")
     if isinstance(atol, (list, tuple)) or (isinstance(atol, np.ndarray) and atol.ndim > 0):
         arr = np.asarray(atol, dtype=object)
         if arr.ndim != 1 or (n2 is not None and arr.size != n2):
             raise ModelError(f"{prefix}atol: expected {n2 if n2 is not None else 'a list of'} "
-                             f"numbers, got shape {arr.shape}; {fix}")
-        out = [_real(v, prefix, f"atol[{i}]", fix) for i, v in enumerate(atol)]
+                             f"numbers, got shape {arr.shape}; give {fix}")
+        out = [_as_float(v, f"{prefix}atol[{i}]", fix) for i, v in enumerate(atol)]
         for i, x in enumerate(out):
             if not (math.isfinite(x) and x > 0.0):
                 raise _opt_fail(prefix, f"atol[{i}]", x, "must be finite and > 0", fix)
         return out
-    x = _real(atol, prefix, "atol", fix)
+    x = _as_float(atol, prefix + "atol", fix)
     if not (math.isfinite(x) and x > 0.0):
         raise _opt_fail(prefix, "atol", x, "must be finite and > 0", fix)
     return x
@@ -134,8 +126,8 @@ def _check_max_step(max_step, prefix: str = ""):
     """max_step: None or a number > 0 (s; inf = no limit)."""
     if max_step is None:
         return None
-    fix = "give the largest step in s, a number > 0 (inf, the default, for no limit)"
-    x = _real(max_step, prefix, "max_step", fix)
+    fix = "the largest step in s, a number > 0 (inf, the default, for no limit)"
+    x = _as_float(max_step, prefix + "max_step", fix)
     if not x > 0.0:  # NaN fails too
         raise _opt_fail(prefix, "max_step", x, "must be > 0", fix)
     return x
@@ -145,7 +137,7 @@ def _check_n_output(n_output, prefix: str = ""):
     """n_output: None (every accepted step) or a whole number >= 2."""
     if n_output is None:
         return None
-    fix = ("give the number of equally spaced output samples, a whole number >= 2 "
+    fix = ("the number of equally spaced output samples, a whole number >= 2 "
            "(or leave it out: every step)")
     if isinstance(n_output, (bool, np.bool_)) or not (
             isinstance(n_output, (int, np.integer)) or (
@@ -187,10 +179,10 @@ def _check_t_span(t_span) -> tuple[float, float]:
         t0, t1 = t_span
     except (TypeError, ValueError):
         raise ModelError(f"t_span: {t_span!r}; give (t0, t1) in s") from None
-    fix = "give (t0, t1) in s"
-    t0, t1 = _real(t0, "", "t_span[0]", fix), _real(t1, "", "t_span[1]", fix)
+    fix = "(t0, t1) in s"
+    t0, t1 = _as_float(t0, "t_span[0]", fix), _as_float(t1, "t_span[1]", fix)
     if not (math.isfinite(t0) and math.isfinite(t1)):
-        raise ModelError(f"t_span: ({t0!r}, {t1!r}) is not finite; {fix}")
+        raise ModelError(f"t_span: ({t0!r}, {t1!r}) is not finite; give {fix}")
     return t0, t1
 
 

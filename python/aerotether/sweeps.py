@@ -108,7 +108,7 @@ import numpy as np
 
 from aerotether._progress import MemberProgress
 from aerotether.errors import ModelError
-from aerotether.params import check_cores
+from aerotether.params import check_cores, plain_value
 
 __all__ = [
     "METRICS",
@@ -329,21 +329,10 @@ def _rebuild_n_rods(tether: dict, n_new) -> dict:
     return out
 
 
-def _plain(value):
-    """numpy scalars/arrays -> Python values (for dicts, TOML and JSON)."""
-    if isinstance(value, np.generic):
-        return value.item()
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    if isinstance(value, (list, tuple)):
-        return [_plain(v) for v in value]
-    return value
-
-
 def apply_overrides(spec: Mapping, overrides: Mapping[str, Any]) -> dict:
     """A new scenario spec with each ``path: value`` applied (``tether.n_rods`` first)."""
     out = copy.deepcopy(dict(spec))
-    parsed = [(parse_path(p, spec), _plain(v)) for p, v in overrides.items()]
+    parsed = [(parse_path(p, spec), plain_value(v)) for p, v in overrides.items()]
     parsed.sort(key=lambda pv: not pv[0].n_rods)  # stable: n_rods first
     for path, value in parsed:
         if path.n_rods:
@@ -398,7 +387,7 @@ def _draw(rng, path: str, how, n: int) -> list:
             return rng.normal(args[0], args[1], n).tolist()
         raise ModelError(f"samples[{path!r}]: {how!r}; use ('lognormal', mean, sigma), "
                          "('uniform', lo, hi), ('normal', mu, sd) or an array of values")
-    values = _plain(list(np.asarray(how).ravel()) if isinstance(how, np.ndarray) else how)
+    values = plain_value(list(np.asarray(how).ravel()) if isinstance(how, np.ndarray) else how)
     if not isinstance(values, list) or len(values) != n:
         got = len(values) if isinstance(values, list) else type(values).__name__
         raise ModelError(f"samples[{path!r}]: an array of values must have n_samples = {n} "
@@ -450,11 +439,11 @@ def plan_sweep(base, grid=None, samples=None, *, n_samples=None, seed=None) -> S
         parse_path(p, spec)
     axes = {}
     for p, values in grid.items():
-        vals = _plain(list(np.asarray(values).ravel()) if isinstance(values, np.ndarray)
+        vals = plain_value(list(np.asarray(values).ravel()) if isinstance(values, np.ndarray)
                       else values)
         if isinstance(vals, (str, bytes)) or not isinstance(vals, Iterable):
             raise ModelError(f"grid[{p!r}]: give a list of values, got {values!r}")
-        vals = [_plain(v) for v in vals]
+        vals = [plain_value(v) for v in vals]
         if not vals:
             raise ModelError(f"grid[{p!r}]: no values")
         axes[p] = vals
@@ -488,7 +477,7 @@ def plan_sweep(base, grid=None, samples=None, *, n_samples=None, seed=None) -> S
         "format": _FORMAT,
         "base": {k: spec[k] for k in ("params", "orbit", "initial", "simulation")},
         "grid": axes,
-        "samples": {p: _plain(list(h)) if isinstance(h, (tuple, list, np.ndarray)) else h
+        "samples": {p: plain_value(list(h)) if isinstance(h, (tuple, list, np.ndarray)) else h
                     for p, h in samples.items()},
         "n_samples": n_samples if samples else None,
         "seed": int(seed) if samples else None,
@@ -504,7 +493,7 @@ def plan_sweep(base, grid=None, samples=None, *, n_samples=None, seed=None) -> S
 
 
 def _canonical_json(obj) -> str:
-    return json.dumps(obj, sort_keys=True, separators=(",", ":"), default=_plain,
+    return json.dumps(obj, sort_keys=True, separators=(",", ":"), default=plain_value,
                       allow_nan=True)
 
 
@@ -651,14 +640,14 @@ def _nan_row() -> dict:
 
 
 def _finish_row(mid: int, inputs: Mapping, result, scenario, t0: float) -> dict:
-    row = {"member": int(mid), **{k: _plain(v) for k, v in inputs.items()}}
+    row = {"member": int(mid), **{k: plain_value(v) for k, v in inputs.items()}}
     row.update(outcome="error", message="", **_nan_row())
     if hasattr(result, "t") and hasattr(result, "y") and not isinstance(result, Mapping):
         result = measure(scenario, result)
     if not isinstance(result, Mapping):
         raise TypeError(f"runner returned {type(result).__name__}; expected a mapping of "
                         f"metrics ({', '.join(METRICS)}) or a Trajectory")
-    extra = {k: _plain(v) for k, v in result.items() if k not in ("outcome", "message")}
+    extra = {k: plain_value(v) for k, v in result.items() if k not in ("outcome", "message")}
     row.update(extra)
     outcome = result.get("outcome")
     if outcome is None:
@@ -677,7 +666,7 @@ def _finish_row(mid: int, inputs: Mapping, result, scenario, t0: float) -> dict:
 
 
 def _error_row(mid: int, inputs: Mapping, exc: BaseException, t0: float) -> dict:
-    row = {"member": int(mid), **{k: _plain(v) for k, v in inputs.items()}}
+    row = {"member": int(mid), **{k: plain_value(v) for k, v in inputs.items()}}
     msg = str(exc)
     row.update(outcome="error", message=f"{type(exc).__name__}: {msg}" if msg
                else type(exc).__name__, **_nan_row())
@@ -928,7 +917,7 @@ def _read_rows(path: Path) -> list[dict]:
     import pandas as pd
 
     df = pd.read_parquet(path)
-    return [{k: _plain(v) for k, v in r.items()} for r in df.to_dict("records")]
+    return [{k: plain_value(v) for k, v in r.items()} for r in df.to_dict("records")]
 
 
 def _write_table(df, path: Path, plan: SweepPlan) -> None:
