@@ -215,7 +215,7 @@ def summarize(scenario, traj, out_path=None, run_time=None) -> str:
     import numpy as np
 
     from aerotether.plots import breaking_load_of  # matplotlib-free helpers
-    from aerotether.sweeps import measure
+    from aerotether.sweeps import NOT_THROUGH, measure
 
     row = measure(scenario, traj)
     an = traj.analysis
@@ -240,14 +240,13 @@ def summarize(scenario, traj, out_path=None, run_time=None) -> str:
         lines.append(f"  {label:<24}{text}")
 
     note = ""
-    if outcome.endswith(("captured", "escaped", "so far")):
+    if row.get("outcome") != "impact" and traj.status != -1:  # captured/escaped (so far)
         bound = row["e_final"] < 1.0
         note = f" (e_final {'<' if bound else '>='} 1"
         note += "; bound from the start)" if e0 < 1.0 and bound else ")"
         if row.get("outcome") == "undecided":  # the pass is not over: drag may still decide
-            note += ("; the run ended before the pass was over (the c.m. still in, or not "
-                     "yet through, the atmosphere): a later simulation.t_end (or --t-end) "
-                     "flies it to atmosphere exit")
+            note += (f"; the run ended before the pass was over ({NOT_THROUGH}): a later "
+                     "simulation.t_end (or --t-end) flies it to atmosphere exit")
     add("outcome", outcome + note)
     add("e_final", f"{_num(row['e_final'], 6)}   (from {_num(e0, 6)})")
     di = math.degrees(row["delta_i"])

@@ -132,7 +132,7 @@ def _load_runner(spec: str):
 
 
 def _cmd_sweep(args) -> int:
-    from aerotether.sweeps import OUTCOMES, sweep
+    from aerotether.sweeps import NOT_THROUGH, OUTCOMES, sweep
 
     spec = load_sweep_file(args.file)
     out = Path(args.out) if args.out else Path(args.file).with_suffix(".parquet")
@@ -150,8 +150,8 @@ def _cmd_sweep(args) -> int:
                         if k != "undecided" or counts.get(k, 0))
     print(f"{out}: {len(df)} members ({summary})")
     if counts.get("undecided", 0):
-        print(f"  {counts['undecided']} members ended before their pass was over (still in, "
-              "or not yet through, the atmosphere): give a later simulation.t_end")
+        print(f"  {counts['undecided']} members ended before their pass was over "
+              f"({NOT_THROUGH}): give a later simulation.t_end")
     errors = df[df["outcome"] == "error"]
     for _, r in errors.head(5).iterrows():
         print(f"  member {r['member']}: {r['message']}", file=sys.stderr)

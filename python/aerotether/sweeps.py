@@ -112,7 +112,10 @@ from aerotether.params import check_cores, plain_value
 
 __all__ = [
     "METRICS",
+    "NOT_THROUGH",
     "OUTCOMES",
+    "SWEEP_ENGINES",
+    "pass_undecided",
     "ScenarioRunner",
     "SweepPlan",
     "apply_overrides",
@@ -554,6 +557,10 @@ def measure(scenario, traj) -> dict:
     elif pass_undecided(params, traj, r_end, v_end):
         row["outcome"] = "undecided"
     return row
+
+
+#: Why a pass is undecided, as the messages say it (:func:`pass_undecided`).
+NOT_THROUGH = "the c.m. still in, or not yet through, the atmosphere"
 
 
 def pass_undecided(params, traj, r_end, v_end) -> bool:

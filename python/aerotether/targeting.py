@@ -59,7 +59,7 @@ def final_orbit(scenario, **run_kw) -> tuple[float, float, object]:
     from aerotether.analysis import elements_of
 
     from aerotether.kinematics import kinematics
-    from aerotether.sweeps import pass_undecided
+    from aerotether.sweeps import NOT_THROUGH, pass_undecided
 
     traj = scenario.run(**run_kw)
     if any(traj.events.get(k, np.empty(0)).size
@@ -70,9 +70,8 @@ def final_orbit(scenario, **run_kw) -> tuple[float, float, object]:
     end = kinematics(traj.params, traj.y[:, -1], float(traj.t[-1]))
     if pass_undecided(traj.params, traj, end.cm_r, end.cm_v):
         raise TargetingError(
-            f"the flight ended at t = {traj.t[-1]:.1f} s before its pass was over (the c.m. "
-            "still in, or not yet through, the atmosphere): its e is not the final orbit's; "
-            "give a later simulation.t_end")
+            f"the flight ended at t = {traj.t[-1]:.1f} s before its pass was over "
+            f"({NOT_THROUGH}): its e is not the final orbit's; give a later simulation.t_end")
     el = elements_of(traj)
     e, a = float(el.e[-1]), float(el.a[-1])
     ra = a * (1.0 + e) if e < 1.0 else math.inf
