@@ -62,10 +62,15 @@ ROD_POINT_FRACTIONS = ((3.0 - np.sqrt(3.0)) / 6.0, (3.0 + np.sqrt(3.0)) / 6.0)
 # --------------------------------------------------------------------------
 def params_of(system_or_params: Any) -> Mapping[str, Any]:
     """The canonical parameter dict of a System (``.to_dict()`` / ``.params``)
-    or the dict itself."""
+    or the dict itself, to read: an :class:`aerotether.System`'s own dict is
+    returned uncopied, so copy it (:func:`aerotether.params.plain_copy`)
+    before changing it or handing it on."""
     obj = system_or_params
     if isinstance(obj, Mapping):
         return obj
+    view = getattr(obj, "_params_view", None)  # an aerotether.System: its own dict,
+    if view is not None:  # uncopied (callers here only read it; results copy it)
+        return view()
     for name in ("to_dict", "params"):
         attr = getattr(obj, name, None)
         if attr is None:
@@ -150,6 +155,12 @@ def cross3(a, b):
     ``np.cross`` (so the same bits) without its per-call overhead, which is
     most of the cost on single vectors."""
     a, b = np.asarray(a), np.asarray(b)
+    if a.shape == b.shape == (3,) and a.dtype == b.dtype == np.float64:
+        # one pair of vectors (initial states: a dozen per sweep member):
+        # the same products and differences in Python floats, 10x cheaper
+        a1, a2, a3 = a.tolist()
+        b1, b2, b3 = b.tolist()
+        return np.array([a2 * b3 - a3 * b2, a3 * b1 - a1 * b3, a1 * b2 - a2 * b1])
     x = a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1]
     y = a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2]
     z = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]

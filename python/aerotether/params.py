@@ -251,6 +251,25 @@ def plain_value(value):
     return value
 
 
+_IMMUTABLE = (float, int, str, bool, type(None))
+
+
+def plain_copy(value):
+    """A deep copy of plain data (dicts, lists, tuples of numbers and
+    strings), ~3x faster than ``copy.deepcopy`` on a parameter dict: sweeps
+    copy one per member. Anything else is handed to ``copy.deepcopy``."""
+    t = type(value)
+    if t is dict:
+        return {k: plain_copy(v) for k, v in value.items()}
+    if t is list:
+        return [plain_copy(v) for v in value]
+    if t in _IMMUTABLE:
+        return value
+    if t is tuple:
+        return tuple(plain_copy(v) for v in value)
+    return copy.deepcopy(value)
+
+
 def _as_float(value: Any, path: str, fix: str) -> float:
     """A real number (int, float, numpy scalar; not bool, not str) as a float,
     inf and nan included; else a ModelError naming ``path``."""

@@ -44,6 +44,7 @@ from aerotether.params import (
     _number,
     check_sections,
     load_toml,
+    plain_copy,
     plain_value,
     split_scenario,
     to_toml,
@@ -277,6 +278,7 @@ class Scenario:
 
     def __post_init__(self):
         self.params = validate(self.params)
+        self._valid = plain_copy(self.params)  # to tell, later, whether params were edited
         self.orbit = _orbit_section(self.orbit, self.params)
         self.initial = _initial_section(self.initial, self.orbit, self.params)
         self.simulation = _simulation_section(self.simulation, self.params)
@@ -292,7 +294,10 @@ class Scenario:
         if self._system is None:
             from aerotether.system import System
 
-            self._system = System.from_dict(self.params)
+            if self.params == self._valid:  # as validated: no second validation
+                self._system = System._from_valid(self._valid)  # which owns it now
+            else:  # edited since: validate again
+                self._system = System.from_dict(self.params)
         return self._system
 
     @property

@@ -49,7 +49,7 @@ from aerotether import _core
 from aerotether._progress import MemberProgress
 from aerotether.errors import IntegrationError, ModelError
 from aerotether.kinematics import n_coords, n_rods, params_of
-from aerotether.params import _as_float, check_cores
+from aerotether.params import _as_float, check_cores, plain_copy
 from aerotether.trajectory import Trajectory, state_labels
 
 __all__ = ["simulate", "simulate_batch", "simulate_scenarios", "default_atol",
@@ -567,7 +567,7 @@ def simulate(
                         njev=getattr(solver, "njev", 0), nlu=getattr(solver, "nlu", 0))
         Y = np.array(ys).T if ys else np.zeros((2 * n, 0))
         return Trajectory(
-            t=np.array(ts), y=Y, params=dict(params), settings=settings, status=status,
+            t=np.array(ts), y=Y, params=plain_copy(params), settings=settings, status=status,
             message=message, events={e.name: np.array(e.times) for e in evs},
             event_states={e.name: np.array(e.states).T.reshape(2 * n, -1) for e in evs},
             system=system)
@@ -748,7 +748,7 @@ def _rust_trajectory(res, system, params, y0, t0, grid, settings):
     settings = dict(settings)
     settings.update(nfev=int(res["nfev"]), n_steps=int(res["n_accepted"]), njev=0, nlu=0)
     traj = Trajectory(
-        t=t, y=y, params=dict(params), settings=settings, status=status, message=message,
+        t=t, y=y, params=plain_copy(params), settings=settings, status=status, message=message,
         events=dict(zip(names, t_events)),
         event_states={nm: ye.T.reshape(n2, -1) for nm, ye in zip(names, y_events)},
         system=system)

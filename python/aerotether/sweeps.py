@@ -108,7 +108,7 @@ import numpy as np
 
 from aerotether._progress import MemberProgress
 from aerotether.errors import ModelError
-from aerotether.params import check_cores, plain_value
+from aerotether.params import check_cores, plain_copy, plain_value
 
 __all__ = [
     "METRICS",
@@ -163,10 +163,10 @@ _TOKEN = re.compile(r"^([A-Za-z_]\w*)(?:\[(\*|\d+)\])?$")
 def scenario_spec(scenario) -> dict:
     """The plain-data form of a Scenario shipped to workers (no Rust objects)."""
     return {
-        "params": copy.deepcopy(scenario.params),
-        "orbit": copy.deepcopy(scenario.orbit),
-        "initial": copy.deepcopy(scenario.initial),
-        "simulation": copy.deepcopy(scenario.simulation),
+        "params": plain_copy(scenario.params),
+        "orbit": plain_copy(scenario.orbit),
+        "initial": plain_copy(scenario.initial),
+        "simulation": plain_copy(scenario.simulation),
         "name": scenario.name,
     }
 
@@ -176,7 +176,7 @@ def _spec_scenario(spec: Mapping, copy_spec: bool = True):
     copy of the caller's own (it then becomes the Scenario's data)."""
     from aerotether.scenarios import Scenario
 
-    dup = copy.deepcopy if copy_spec else (lambda v: v)
+    dup = plain_copy if copy_spec else (lambda v: v)
     return Scenario(params=dup(spec["params"]), orbit=dup(spec["orbit"]),
                     initial=dup(spec["initial"]), simulation=dup(spec["simulation"]),
                     name=spec.get("name", "member"))
@@ -334,7 +334,7 @@ def _rebuild_n_rods(tether: dict, n_new) -> dict:
 
 def apply_overrides(spec: Mapping, overrides: Mapping[str, Any]) -> dict:
     """A new scenario spec with each ``path: value`` applied (``tether.n_rods`` first)."""
-    out = copy.deepcopy(dict(spec))
+    out = plain_copy(dict(spec))
     parsed = [(parse_path(p, spec), plain_value(v)) for p, v in overrides.items()]
     parsed.sort(key=lambda pv: not pv[0].n_rods)  # stable: n_rods first
     for path, value in parsed:

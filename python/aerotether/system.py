@@ -13,7 +13,6 @@ and y = [q, qdot] of length 2n, SI units (m, rad, m/s, rad/s).
 
 from __future__ import annotations
 
-import copy
 import difflib
 from collections.abc import Mapping
 from pathlib import Path
@@ -22,7 +21,7 @@ import numpy as np
 
 from aerotether import _core
 from aerotether.errors import ModelError
-from aerotether.params import check_sections, load_toml, split_scenario, validate
+from aerotether.params import check_sections, load_toml, plain_copy, split_scenario, validate
 
 __all__ = ["System"]
 
@@ -53,7 +52,20 @@ class System:
     """
 
     def __init__(self, params: Mapping):
-        self._params = validate(params)
+        self._build(validate(params))
+
+    @classmethod
+    def _from_valid(cls, params: dict) -> System:
+        """The model of a dict that :func:`validate` returned (its output is
+        a fixed point of it), skipping a second validation; ``params`` becomes
+        the System's own (pass a copy). For the Scenario's hot path: a sweep
+        builds one System per member."""
+        obj = cls.__new__(cls)
+        obj._build(params)
+        return obj
+
+    def _build(self, params: dict) -> None:
+        self._params = params
         self._core = _core.System(self._params)
         core = self._core
         self.rhs = core.rhs
@@ -86,7 +98,13 @@ class System:
 
     def to_dict(self) -> dict:
         """The canonical parameter dictionary (a deep copy)."""
-        return copy.deepcopy(self._params)
+        return plain_copy(self._params)
+
+    def _params_view(self) -> dict:
+        """The System's own canonical dict, not a copy: for aerotether's
+        functions that only read it (:func:`aerotether.kinematics.params_of`);
+        never mutate it, and copy it before handing it to a user."""
+        return self._params
 
     def __reduce__(self):
         # Pickle by parameters (the Rust object itself is not picklable).
@@ -97,7 +115,7 @@ class System:
     @property
     def params(self) -> dict:
         """The canonical parameter dictionary (a deep copy; edit and rebuild)."""
-        return copy.deepcopy(self._params)
+        return plain_copy(self._params)
 
     @property
     def n_rods(self) -> int:
