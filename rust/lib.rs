@@ -12,6 +12,7 @@ pub mod chain_solve;
 pub mod dcm;
 pub mod error;
 pub mod forces;
+pub mod initial;
 pub mod integrate;
 pub mod kinematics;
 pub mod mass_matrix;

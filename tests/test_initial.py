@@ -21,20 +21,27 @@ R_CM = 3654.0e3
 ALPHA0, ALPHA_DOT0 = np.radians(280.7), -0.01703  # paper Table 2
 
 
+def _system(params):
+    at = pytest.importorskip("aerotether")
+    return at.System.from_dict(params)
+
+
 def _reference_system(params):
     ref = pytest.importorskip("aerotether.reference")
     return ref.System.from_dict(params)
 
 
+@pytest.mark.parametrize("path", ["python", "rust"])  # a dict / a System (crate::initial)
 @pytest.mark.parametrize("stretch", ["spin", "none"])
 @pytest.mark.parametrize("orbit", [
     ORBIT,
     {"kind": "elliptic", "r_apoapsis": 2.0e7, "r_periapsis": 3.48e6, "inclination": 1.2,
      "raan": 2.0, "arg_periapsis": 0.5},
 ])
-def test_cm_on_orbit_to_rounding(stretch, orbit):
+def test_cm_on_orbit_to_rounding(stretch, orbit, path):
     params = make_params(N=3)
-    y = initial_state(params, orbit, R_CM, ALPHA0, ALPHA_DOT0, stretch=stretch)
+    src = params if path == "python" else _system(params)
+    y = initial_state(src, orbit, R_CM, ALPHA0, ALPHA_DOT0, stretch=stretch)
     assert y.shape == (2 * n_coords(params),)
     k = cartesian(params, y)
     r, v = state_at_radius(orbit, params["planet"]["mu"], R_CM, inbound=True)
@@ -212,5 +219,75 @@ def test_initial_state_accepts_a_system():
         pytest.skip(f"aerotether.System unavailable: {exc}")
     y_sys = initial_state(system, ORBIT, R_CM, ALPHA0, ALPHA_DOT0)
     y_dict = initial_state(system.to_dict(), ORBIT, R_CM, ALPHA0, ALPHA_DOT0)
-    assert np.array_equal(y_sys, y_dict) and y_sys.size == system.state_size
+    assert y_sys.size == system.state_size
+    _assert_same_state(system.to_dict(), y_sys, y_dict)
     assert np.all(np.isfinite(system.rhs(0.0, y_sys)))
+
+
+def _assert_same_state(params, y, y_ref, rel=1e-12):
+    """Entry by entry to rounding of each entry's own scale: R_p and its
+    rate relative; angles to rel rad; stretches to rel of the rod length;
+    rates to rel of the largest rate of their kind (an entry that is zero
+    in one path may be 1e-19 in the other)."""
+    n = n_coords(params)
+    q, qd, q0, qd0 = y[:n], y[n:], y_ref[:n], y_ref[n:]
+    N = (n - 9) // 3
+    L = max(float(s["length"]) for s in params["tether"]["segments"])
+    stretch = np.zeros(n, bool)
+    stretch[8: 6 + 3 * N: 3] = True
+    angle = ~stretch
+    angle[0] = False
+    assert abs(q[0] - q0[0]) <= rel * q0[0]
+    assert np.max(np.abs(q[angle] - q0[angle])) <= rel
+    if N:
+        assert np.max(np.abs(q[stretch] - q0[stretch])) <= rel * L
+    assert abs(qd[0] - qd0[0]) <= rel * max(1.0, abs(qd0[0]))
+    w = max(1e-12, np.max(np.abs(qd0[angle])))
+    assert np.max(np.abs(qd[angle] - qd0[angle])) <= rel * w
+    if N:
+        assert np.max(np.abs(qd[stretch] - qd0[stretch])) <= rel * max(1.0, w * L)
+
+
+_ORBITS = [ORBIT,
+           {"kind": "elliptic", "r_apoapsis": 2.0e7, "r_periapsis": 3.48e6,
+            "inclination": 1.2, "raan": 2.0, "arg_periapsis": 0.5},
+           {"kind": "hyperbolic", "v_inf": 5000.0, "r_periapsis": 3.6e6,
+            "inclination": 3.0, "raan": -1.0, "arg_periapsis": 2.5}]
+
+
+def test_rust_fast_path_equals_the_python_path():
+    """initial_state(System, ...) with default attitudes runs crate::initial;
+    given the System's dict it runs the Python steps (the reference, which
+    the physics tests in this file check). Random systems, orbits, angles,
+    rates, moving attachments, both stretch modes, both rate readings, in-
+    and outbound: the two agree to rounding."""
+    rng = np.random.default_rng(20261213)
+    for case in range(60):
+        N = int(rng.integers(1, 13))
+        params = make_params(N=N, attach=bool(rng.integers(2)),
+                             attach_rate=bool(rng.integers(2)),
+                             probe_mass=float(10 ** rng.uniform(1, 4)),
+                             orbiter_mass=float(10 ** rng.uniform(1, 4)),
+                             length=float(10 ** rng.uniform(3, 5)))
+        system = _system(params)
+        kw = dict(rate=["relative", "inertial"][case % 2], inbound=bool(rng.integers(2)),
+                  stretch=["spin", "none"][(case // 2) % 2],
+                  gravity_gradient=bool(rng.integers(2)), t0=float(rng.uniform(0, 100)))
+        orbit = _ORBITS[case % 3]
+        args = (orbit, float(rng.uniform(3.6e6, 4.0e6)), float(rng.uniform(-7, 7)),
+                float(rng.uniform(-0.02, 0.02)))
+        y = initial_state(system, *args, **kw)
+        y_ref = initial_state(system.to_dict(), *args, **kw)
+        try:
+            _assert_same_state(system.to_dict(), y, y_ref)
+        except AssertionError:
+            raise AssertionError(f"case {case}: N={N} {kw}: max |dy| "
+                                 f"{np.max(np.abs(y - y_ref)):.3g}") from None
+
+
+def test_rust_fast_path_leaves_refusals_to_python():
+    """Where no spin equilibrium exists (a rate in deg/s), the System path
+    raises the Python path's ModelError, not a state."""
+    system = _system(make_params(N=2))
+    with pytest.raises(ModelError, match=r"^initial\.alpha_dot0: the tether cannot hold"):
+        initial_state(system, ORBIT, R_CM, ALPHA0, 57.3 * ALPHA_DOT0 * 10)

@@ -33,6 +33,11 @@ class System:
     def sample_summary(self, t: ArrayLike, y: ArrayLike) -> dict[str, _F64]:
         """Per sample (t (K,), y (2n, K)): probe_radius, orbiter_radius (m),
         probe_q (Pa), cm_r (3, K) m and cm_v (3, K) m/s inertial."""
+    def straight_state(self, r_c: Sequence[float], v_c: Sequence[float], alpha0: float,
+                       w: float, load_factor: float | None, t0: float) -> _F64 | None:
+        """Initial state (2n,) of a straight tether, end bodies in the default
+        attitude (the fast path of aerotether.initial.initial_state), or
+        None where the Python path must decide."""
     @property
     def n_rods(self) -> int: ...
     @property

@@ -353,6 +353,19 @@ def initial_state(
     extra = set(attitudes) - {"probe", "orbiter"}
     if extra:
         raise ModelError(f"attitudes: unknown keys {sorted(extra)}; use 'probe', 'orbiter'")
+    core = getattr(system_or_params, "_core", None)
+    if not attitudes and stretch in ("spin", "none") and hasattr(core, "straight_state"):
+        # a System, default attitudes: the same steps in Rust (crate::initial),
+        # ~50x cheaper; None back where this path must decide (and explain)
+        lf = None
+        if stretch == "spin":
+            lf = w**2
+            if gravity_gradient:
+                lf += mu / float(r_cm) ** 3 * (3 * np.cos(alpha0) ** 2 - 1)
+        y = core.straight_state(r_c.tolist(), v_c.tolist(), float(alpha0), float(w),
+                                None if lf is None else float(lf), float(t0))
+        if y is not None:
+            return y
     default = np.column_stack([u, cross3(hhat, u), hhat])
     probe, orbiter = params["probe"], params["orbiter"]
     segs = params["tether"]["segments"]

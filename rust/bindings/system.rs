@@ -382,6 +382,36 @@ impl PySystem {
         Ok(d)
     }
 
+    /// The initial state of a straight, rigidly turning tether with both end
+    /// bodies in the default attitude (`crate::initial`, the fast path of
+    /// `aerotether.initial.initial_state`): c.m. at `r_c` (m), `v_c` (m/s),
+    /// inertial components; tether at `alpha0` (rad) from the local
+    /// vertical; spin `w` (rad/s) about the orbit normal; springs
+    /// pre-stretched for `load_factor` (1/s²) or unstretched (None); time
+    /// `t0` (s). Returns y (2n,), or None where the Python path must decide
+    /// (no spin equilibrium, a singular coordinate, a degenerate vector).
+    #[pyo3(signature = (r_c, v_c, alpha0, w, load_factor, t0))]
+    fn straight_state<'py>(
+        &self,
+        py: Python<'py>,
+        r_c: [f64; 3],
+        v_c: [f64; 3],
+        alpha0: f64,
+        w: f64,
+        load_factor: Option<f64>,
+        t0: f64,
+    ) -> Option<Bound<'py, PyArray1<f64>>> {
+        let start = crate::initial::StraightStart {
+            r_c: Vector3::from(r_c),
+            v_c: Vector3::from(v_c),
+            alpha0,
+            w,
+            load_factor,
+            t0,
+        };
+        crate::initial::straight_state(&self.params, &start).ok().map(|y| PyArray1::from_vec(py, y))
+    }
+
     /// N, the number of rods.
     #[getter]
     fn n_rods(&self) -> usize {
