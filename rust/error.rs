@@ -25,6 +25,14 @@ pub enum ModelError {
     MassMatrix { label: String },
     /// The computed derivative has a non-finite entry.
     NonFiniteResult { label: String },
+    /// The model failed (`cause`) at a state with an absurdly large entry:
+    /// `entry` ("y[18] (R_p_dot)") is about 10^`log10_ratio` times its
+    /// natural `scale` (`what` says the unit and the scale).
+    StateOutOfRange { entry: String, value: f64, log10_ratio: f64, scale: f64, what: &'static str, cause: Box<ModelError> },
+    /// The model failed (`cause`) at a state that puts `body` ("probe",
+    /// "orbiter", "tether": its lowest point) `depth` m below the surface,
+    /// where the exponential density overflows the drag.
+    Underground { body: &'static str, depth: f64, cause: Box<ModelError> },
     /// The run was cancelled ([`crate::integrate::tether::cancel_running`]).
     Cancelled,
 }
@@ -68,6 +76,19 @@ impl fmt::Display for ModelError {
             ModelError::NonFiniteResult { label } => write!(
                 f,
                 "the derivative is not finite at {label}; the state is outside the model's range"
+            ),
+            ModelError::StateOutOfRange { entry, value, log10_ratio, scale, what, cause } => write!(
+                f,
+                "{entry} = {value:e} is far outside the model's range (about 1e{log10_ratio} times its scale, \
+                 {scale:.4e} {what}), so the model fails there ({cause}); check the state's entries \
+                 and units (m, rad, m/s, rad/s; R_p from the planet centre)"
+            ),
+            ModelError::Underground { body, depth, cause } => write!(
+                f,
+                "y: the state puts the {body} {depth:.4e} m below the surface, where the \
+                 exponential atmosphere's density (e^(depth / scale_height)) overflows, so the \
+                 model fails there ({cause}); check R_p (m from the planet centre, not an \
+                 altitude), the angles, planet.radius and the attachments"
             ),
             ModelError::Cancelled => write!(f, "cancelled (interrupted)"),
         }

@@ -18,6 +18,7 @@
 //! Units SI; vectors p components.
 
 use crate::atmosphere::density_of;
+use crate::kinematics::body_radii;
 use crate::chain_solve::{self, ChainWork};
 use crate::dcm::{ry, rz};
 use crate::error::ModelError;
@@ -122,6 +123,97 @@ fn check_values(p: &Params, t: f64, y: &[f64]) -> Result<(), ModelError> {
         return Err(ModelError::RadiusNotPositive { value: y[0] });
     }
     Ok(())
+}
+
+/// How many times its natural scale a state entry may be before a failure
+/// of the model at that state is blamed on it ([`blame_state`]): 1e8 planet
+/// radii, rod lengths, turns, circular speeds or orbital rates is no state
+/// of a tether (a 100 rad/s spin is 1e5 Mars orbital rates).
+const ABSURD_RATIO: f64 = 1e8;
+
+/// The natural scale of state entry `j` and what it is: R_p the planet
+/// radius, x_i rod i's length + unstretched length (m), angles one turn
+/// (rad), R_p_dot and x_i_dot the circular speed at the surface √(μ/R)
+/// (m/s), angle rates the orbital rate there √(μ/R³) (rad/s).
+fn entry_scale(p: &Params, j: usize) -> (f64, &'static str) {
+    let n = p.n_coords();
+    let (r, mu) = (p.planet.radius, p.planet.mu);
+    let (k, rate) = if j < n { (j, false) } else { (j - n, true) };
+    let rod_i = (state::IDX_RODS..state::orbiter(p.n_rods())).contains(&k).then(|| (k - state::IDX_RODS) / 3);
+    let is_x = rod_i.is_some_and(|i| k == state::rod_x(i));
+    match (k == state::IDX_R || is_x, rate) {
+        (true, true) => ((mu / r).sqrt(), "m/s, the circular speed at the surface"),
+        (false, true) => ((mu / (r * r * r)).sqrt(), "rad/s, the orbital rate at the surface"),
+        (true, false) if k == state::IDX_R => (r, "m, the planet radius"),
+        (true, false) => {
+            let s = &p.tether.segments[rod_i.unwrap_or(0)];
+            (s.length + s.unstretched, "m, the rod's length")
+        }
+        (false, false) => (std::f64::consts::TAU, "rad, one turn"),
+    }
+}
+
+/// `cause` (a failure of the model at a finite state: the mass matrix or
+/// the derivative) restated as the state's fault, in this order:
+///
+/// * an entry of `y` absurdly large, [`ABSURD_RATIO`] times its scale or
+///   more, or R_p absurdly small (1e-8 planet radii: gravity overflows); or
+///   `t` when moving attachments (`attach_rate`) have moved that many metres
+///   by then (the offsets are metres: one of 1e9 m at t = 1e11 s fails M's
+///   factorization); the one furthest out is named;
+/// * else, with an atmosphere, a body (probe, orbiter, lowest rod point)
+///   below the surface: the exponential density grows as e^(depth / H) and
+///   overflows the drag (a run stops at the impact event long before).
+///
+/// The usual reason is a unit or index mix-up in the caller's state. Runs
+/// only after a failure, never on the success path.
+#[cold]
+fn blame_state(p: &Params, t: f64, y: &[f64], cause: ModelError) -> ModelError {
+    let limit = ABSURD_RATIO.log10();
+    // log10(|y_j| / scale_j): no overflow for |y_j| up to f64::MAX
+    let excess = |j: usize| {
+        let lr = y[j].abs().log10() - entry_scale(p, j).0.log10();
+        if j == state::IDX_R { lr.abs() } else { lr }
+    };
+    let worst = (0..y.len()).map(|j| (j, excess(j))).filter(|(_, e)| e.is_finite()).max_by(|a, b| a.1.total_cmp(&b.1));
+    // t's scale: the time in which the fastest attachment moves 1 m
+    let rate = p.probe.attach_rate.norm().max(p.orbiter.attach_rate.norm());
+    let t_scale = 1.0 / rate;
+    let t_excess = t.abs().log10() - t_scale.log10();
+    if t_excess.is_finite() && t_excess >= limit && worst.is_none_or(|(_, e)| t_excess > e) {
+        return ModelError::StateOutOfRange {
+            entry: "t".into(),
+            value: t,
+            log10_ratio: t_excess.round(),
+            scale: t_scale,
+            what: "s, the time in which the attachments (attach_rate) move 1 m",
+            cause: Box::new(cause),
+        };
+    }
+    if let Some((j, e)) = worst {
+        if e >= limit {
+            let (scale, what) = entry_scale(p, j);
+            return ModelError::StateOutOfRange {
+                entry: format!("y[{j}] ({})", state_label(p.n_rods(), j)),
+                value: y[j],
+                log10_ratio: (y[j].abs().log10() - scale.log10()).round(),
+                scale,
+                what,
+                cause: Box::new(cause),
+            };
+        }
+    }
+    if p.atmosphere.is_some() {
+        let r = body_radii(p, t, y);
+        let bodies = [("probe", y[state::IDX_R]), ("orbiter", r.orbiter), ("tether", r.tether_min)];
+        let deepest = bodies.iter().filter(|b| b.1.is_finite()).min_by(|a, b| a.1.total_cmp(&b.1));
+        if let Some(&(body, radius)) = deepest {
+            if radius < p.planet.radius {
+                return ModelError::Underground { body, depth: p.planet.radius - radius, cause: Box::new(cause) };
+            }
+        }
+    }
+    cause
 }
 
 #[inline]
@@ -369,12 +461,13 @@ pub fn rhs_into(p: &Params, ws: &mut Workspace, t: f64, y: &[f64], dydt: &mut [f
         ldlt_factor_solve(&mut ws.mass, n, &mut ws.diag, &mut ws.gen)
     };
     if let Err(k) = solved {
-        return Err(ModelError::MassMatrix { label: state::coord_label(p.n_rods(), k) });
+        return Err(blame_state(p, t, y, ModelError::MassMatrix { label: state::coord_label(p.n_rods(), k) }));
     }
     dydt[..n].copy_from_slice(&y[n..]);
     dydt[n..].copy_from_slice(&ws.gen);
     if let Some(j) = ws.gen.iter().position(|v| !v.is_finite()) {
-        return Err(ModelError::NonFiniteResult { label: format!("{}_ddot", state::coord_label(p.n_rods(), j)) });
+        let label = format!("{}_ddot", state::coord_label(p.n_rods(), j));
+        return Err(blame_state(p, t, y, ModelError::NonFiniteResult { label }));
     }
     Ok(())
 }
@@ -951,6 +1044,30 @@ mod tests {
         rhs_into(&p, &mut ws, 0.0, &y, &mut f).unwrap();
         assert!(f.iter().all(|v| v.is_finite()));
         assert_eq!(&f[..n], &y[n..]);
+    }
+
+    #[test]
+    fn a_failure_at_an_absurd_entry_names_the_entry() {
+        // R_p = 1e300 m: M's R_p rows hold m R_p² (overflow); R_p_dot = 1e300
+        // m/s: the centripetal terms hold Ṙ_p² (overflow). Either way the
+        // model fails, and the message must blame the entry, not M or q̈.
+        let p = all_features(2);
+        let n = p.n_coords();
+        let mut ws = Workspace::new(&p);
+        let mut f = vec![0.0; 2 * n];
+        let y = random_state(&p, &mut Rng(5));
+        let cases = [(0, "R_p", 1e300), (n, "R_p_dot", 1e300), (state::rod_x(1), "x_2", 1e300), (n + 1, "phi1_dot", f64::MAX), (0, "R_p", 1e-300)];
+        // t = 1e300 s: the moving attachments (attach_rate ~0.02 m/s) are
+        // 1e298 m out, M overflows; the time is named
+        let e = rhs_into(&p, &mut ws, 1e300, &y, &mut f).unwrap_err();
+        assert!(e.to_string().starts_with("t = 1e300 is far outside"), "{e}");
+        for (j, label, v) in cases {
+            let mut b = y.clone();
+            b[j] = v;
+            let e = rhs_into(&p, &mut ws, 0.0, &b, &mut f).unwrap_err();
+            assert!(matches!(e, ModelError::StateOutOfRange { .. }), "{e}");
+            assert!(e.to_string().starts_with(&format!("y[{j}] ({label}) = {v:e} is far outside")), "{e}");
+        }
     }
 }
 
