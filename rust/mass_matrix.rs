@@ -436,9 +436,52 @@ pub fn mass_matrix_into(p: &Params, ws: &mut Workspace, t: f64, y: &[f64], out: 
     Ok(())
 }
 
+/// The 2-norm condition number of M (row-major n×n, symmetric) after
+/// scaling its diagonal to 1, `S = D^-1/2 M D^-1/2`: `λmax(S) / λmin(S)`, or
+/// infinity when S is not positive definite to working precision.
+///
+/// The diagonal scaling takes out the units: M mixes kg (R_p, x_i) with
+/// kg m² (the angles, lever arms up to the planet radius), so the raw cond(M)
+/// of the Mars preset is 4e15 at N = 3 and 2e16 at N = 10 (near or past
+/// 1/eps) although its L D Lᵀ solve is accurate; the L D Lᵀ solve is
+/// invariant under such a scaling, and S is within a factor n of the best
+/// diagonal scaling (van der Sluis 1969), so cond(S) is what bounds the
+/// relative error of q̈ (about cond(S) eps). Values: the Mars preset 1.3e3
+/// (N = 3) to 2e6 (N = 100); a 430 t orbiter on the Mars tether 8e7 (N = 30).
+/// Cost: one symmetric eigenvalue decomposition (O(n³); ~10 µs at N = 3).
+pub fn scaled_condition(m: &[f64], n: usize) -> f64 {
+    let d: Vec<f64> = (0..n).map(|k| m[k * n + k]).collect();
+    if d.iter().any(|&v| !(v > 0.0 && v.is_finite())) {
+        return f64::INFINITY;
+    }
+    let r: Vec<f64> = d.iter().map(|v| 1.0 / v.sqrt()).collect();
+    let s = nalgebra::DMatrix::from_fn(n, n, |i, j| m[i * n + j] * r[i] * r[j]);
+    let ev = s.symmetric_eigenvalues();
+    let (lo, hi) = ev.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+    if lo > 0.0 && hi.is_finite() {
+        hi / lo
+    } else {
+        f64::INFINITY
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn scaled_condition_is_that_of_the_unit_diagonal_matrix() {
+        // diag(1e10, 1) [[1, c], [c, 1]] diag(1e10, 1) scaled back to
+        // [[1, c], [c, 1]]: eigenvalues 1 ± c, so cond = (1 + c) / (1 - c)
+        let (c, a) = (0.6, 1e10);
+        let m = [a * a, a * c, a * c, 1.0];
+        let k = scaled_condition(&m, 2);
+        assert!((k - 1.6 / 0.4).abs() < 1e-12, "{k}");
+        // singular (c = 1) and indefinite (c > 1) matrices: infinite
+        assert!(scaled_condition(&[1.0, 1.0, 1.0, 1.0], 2) >= 1.0 / f64::EPSILON);
+        assert_eq!(scaled_condition(&[1.0, 2.0, 2.0, 1.0], 2), f64::INFINITY);
+        assert_eq!(scaled_condition(&[0.0, 0.0, 0.0, 1.0], 2), f64::INFINITY);
+    }
 
     #[test]
     fn add_cross_chain_is_the_cross_term_of_the_gram_matrix() {

@@ -243,28 +243,33 @@ def _check_param_error(exc: BaseException, mutated: list | None, action: str | N
 
 
 _SINGULAR_RE = re.compile(r"^(probe over a pole|(probe|orbiter|rod \d+): body 1-axis)")
-# rhs/mass-matrix messages that do not name the state entry (findings)
-_UNNAMED_STATE = {
-    "rhs-unnamed-nonfinite": re.compile(r"^the derivative is not finite at "),
-    "rhs-unnamed-mass-matrix": re.compile(r"^mass matrix is not positive definite"),
+# rhs messages that name neither the state entry nor a parameter. For a
+# state of the state fuzzers none is tolerated (rhs-unnamed-nonfinite and
+# rhs-unnamed-mass-matrix are fixed: a failure at an absurd entry names it);
+# at the plausible state of a System built from mutated parameters, a failure
+# caused by an absurd parameter (planet.rotation_rate = 7e295 rad/s) still
+# blames M or q̈: finding param-caused-unnamed (test_finding_param_caused_*)
+_UNNAMED_PARAM = {
+    "param-caused-unnamed": re.compile(r"^(the derivative is not finite at |mass matrix is not "
+                                       r"positive definite)"),
 }
 
 
-def _check_state_error(exc: BaseException, what: str) -> None:
+def _check_state_error(exc: BaseException, what: str, mutated_params: bool = False) -> None:
     if not isinstance(exc, ModelError):
         _fail_exc(f"{what} raised a non-ModelError", exc)
     msg = str(exc)
     assert msg, f"{what}: empty ModelError message"
     if re.match(r"^(y|t)\b", msg) or _SINGULAR_RE.match(msg):
         return
-    for name, rx in _UNNAMED_STATE.items():
+    for name, rx in (_UNNAMED_PARAM.items() if mutated_params else ()):
         if rx.match(msg):
             _known(name, f"{msg}")
             return
     raise AssertionError(f"{what}: ModelError does not name the state entry: {msg!r}")
 
 
-def _eval_methods(system: at.System, y) -> None:
+def _eval_methods(system: at.System, y, mutated_params: bool = False) -> None:
     """The state property for all four methods at (t = 0, y)."""
     n2, n, nr = system.state_size, system.n_coords, system.n_rods
     cases = [
@@ -276,7 +281,7 @@ def _eval_methods(system: at.System, y) -> None:
     for name, fn, shape in cases:
         res, exc = _call(fn)
         if exc is not None:
-            _check_state_error(exc, name)
+            _check_state_error(exc, name, mutated_params)
             continue
         arr = np.asarray(res)
         assert arr.shape == shape, f"{name}: shape {arr.shape}, expected {shape}"
@@ -401,7 +406,7 @@ def _check_built(system: at.System) -> None:
     assert _all_finite(p), f"a System built with non-finite canonical parameters: {p}"
     assert validate(p) == p, "canonical parameters are not a fixed point of validate"
     # a plausible state for this parameter set: the preset's attitude
-    _eval_methods(system, _state_for(system.n_rods))
+    _eval_methods(system, _state_for(system.n_rods), mutated_params=True)
 
 
 @_fuzz(800, deadline_ms=None)
@@ -631,9 +636,10 @@ def _fuzzed_model(draw, mild=False):
 # A span that needs more than this many stiff time constants is legitimately
 # slow for an explicit solver (not a bug); such examples are skipped.
 _MAX_STIFF_CYCLES = 2e4
-# Wall-clock budget of one fuzzed run (s). A run still going after it is the
-# finding step-collapse (see test_finding_step_size_collapse).
+# Wall-clock budget of one fuzzed run (s), and a step limit that keeps every
+# run well inside it (~40 000 steps/s with the watchdog called back).
 _RUN_BUDGET = 5.0
+_FUZZ_MAX_STEPS = 50_000
 
 
 class _Watchdog:
@@ -666,11 +672,11 @@ def test_rust_simulate_short_span(model, t1, rtol, stretch):
     start = time.monotonic()
     dog = _Watchdog(_RUN_BUDGET)
     traj, exc = _call(lambda: at.simulate(system, y0, (0.0, t1), engine="rust", rtol=rtol,
-                                          events=[dog]))
+                                          events=[dog], max_steps=_FUZZ_MAX_STEPS))
     note(f"{time.monotonic() - start:.2f} s")
-    if dog.fired:
-        _known("step-collapse", f"{exc}")
-        return
+    # max_steps bounds every run (the step-collapse finding is fixed): the
+    # watchdog is a safety net only
+    assert not dog.fired, f"a run still going after {_RUN_BUDGET} s: {exc}"
     if exc is not None:
         if not isinstance(exc, (ModelError, IntegrationError)):
             _fail_exc("simulate(engine='rust') raised", exc)
@@ -820,32 +826,86 @@ def test_fixed_spring_tensions_nonfinite():
     _expect_model_error(lambda: system.spring_tensions(y), "y")
 
 
-@pytest.mark.xfail(strict=True, reason="finding: rhs ModelError for a huge finite entry does not "
-                                       "name it ('the derivative is not finite at R_p_ddot')")
-def test_finding_rhs_nonfinite_message_unnamed():
+def test_fixed_rhs_nonfinite_message_unnamed():
+    # R_p_dot = 1e300 m/s: the centripetal terms overflow (q̈ not finite);
+    # the message blames the entry (was: "the derivative is not finite at R_p_ddot")
     system = _systems()["preset"]
     y = _preset_y0()
     y[18] = 1e300  # R_p_dot
-    _expect_model_error(lambda: system.rhs(0.0, y), "y")
+    _expect_model_error(lambda: system.rhs(0.0, y), "y[18] (R_p_dot) = 1e300 is far outside")
 
 
-@pytest.mark.xfail(strict=True, reason="finding: rhs blames the mass matrix at phi1 for a huge "
-                                       "R_p (y[0] = 1e300)")
-def test_finding_rhs_mass_matrix_message_unnamed():
+def test_fixed_rhs_mass_matrix_message_unnamed():
+    # R_p = 1e300 m: M's m R_p² entries overflow (was: "mass matrix is not
+    # positive definite (its factorization failed at phi1)")
     system = _systems()["preset"]
     y = _preset_y0()
     y[0] = 1e300
-    _expect_model_error(lambda: system.rhs(0.0, y), "y")
+    _expect_model_error(lambda: system.rhs(0.0, y), "y[0] (R_p) = 1e300 is far outside")
 
 
-@pytest.mark.xfail(strict=True, reason="finding: a complex state is silently truncated to its "
-                                       "real part (ComplexWarning only)")
-def test_finding_complex_state():
+def test_fixed_absurd_time_is_named():
+    # attach_rate 0.01 m/s at t = 1e300 s: the attachment is 1e298 m out
+    system = _systems()["uniform1"]
+    _expect_model_error(lambda: system.rhs(1e300, _state_for(1, stretch=10.0)),
+                        "t = 1e300 is far outside")
+
+
+def test_fixed_probe_underground_is_named():
+    # found by test_from_dict_mutations: a planet of radius 11 192 km puts the
+    # preset's probe (R_p = 3 652 km) 7 540 km deep, where the exponential
+    # density exp(7.5e6 m / 11.1 km) overflows (was: "the derivative is not
+    # finite at R_p_ddot")
+    system = at.System.from_dict(_with(("planet", "radius"), 11191659.0))
+    _expect_model_error(lambda: system.rhs(0.0, _preset_y0()), "y: the state puts the probe "
+                        f"{11191659.0 - _preset_y0()[0]:.4e}".replace("e+0", "e") + " m below")
+
+
+def test_fixed_plausible_failure_keeps_its_cause():
+    # an entry 1e7 times its scale (below the 1e8 that blames it) is not
+    # named; a sensible state still evaluates
     system = _systems()["preset"]
-    y = _preset_y0().astype(complex) + 1j
+    y = _preset_y0()
+    assert np.all(np.isfinite(system.rhs(0.0, y)))
+    y[18] = 1e7 * math.sqrt(4.2828e13 / 3397.0e3)  # 1e7 circular speeds: finite
+    assert np.all(np.isfinite(system.rhs(0.0, y)))
+
+
+_COMPLEX_STATE_MSG = "y: complex values; the state is real"
+
+
+@pytest.mark.parametrize("method", ["rhs", "energy", "mass_matrix", "spring_tensions"])
+@pytest.mark.parametrize("form", ["array", "list", "numpy scalars", "zero imaginary"])
+def test_fixed_complex_state(method, form):
+    # numpy's cast to float64 keeps the real parts with only a ComplexWarning:
+    # every method refuses a complex state instead, warning-free
+    system = _systems()["preset"]
+    y = _preset_y0().astype(complex) + (0j if form == "zero imaginary" else 1j)
+    arg = {"list": list(y), "numpy scalars": [np.complex128(v) for v in y]}.get(form, y)
+    call = {"rhs": lambda: system.rhs(0.0, arg), "energy": lambda: system.energy(arg),
+            "mass_matrix": lambda: system.mass_matrix(arg),
+            "spring_tensions": lambda: system.spring_tensions(arg)}[method]
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # numpy's ComplexWarning is all the user gets today
-        _expect_model_error(lambda: system.rhs(0.0, y), "y")
+        warnings.simplefilter("error")  # a ComplexWarning would fail the test
+        _expect_model_error(call, _COMPLEX_STATE_MSG)
+
+
+@pytest.mark.parametrize("engine", ["scipy", "rust"])
+def test_fixed_complex_y0(engine):
+    system = _systems()["preset"]
+    y0 = _preset_y0().astype(complex) + 1j
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        _expect_model_error(lambda: at.simulate(system, y0, (0.0, 1.0), engine=engine), "y0: complex")
+        _expect_model_error(lambda: simulate_batch([system], [y0], (0.0, 1.0)), "y0s[0]: complex")
+
+
+@pytest.mark.xfail(strict=True, reason="finding: an absurd parameter that makes the model fail "
+                                       "at a plausible state is not named (the message blames "
+                                       "q̈ at R_p_ddot)")
+def test_finding_param_caused_failure_unnamed():
+    system = at.System.from_dict(_with(("planet", "rotation_rate"), 7.0882e295))
+    _expect_model_error(lambda: system.rhs(0.0, _preset_y0()), "planet.rotation_rate")
 
 
 def test_fixed_simulate_y0_strings():
@@ -918,16 +978,51 @@ def _collapse_params() -> dict:
     return p
 
 
-@pytest.mark.xfail(strict=True, reason="finding: step size collapses to ~1e-14 s on an "
-                                       "ill-conditioned mass matrix; a 1 us span never ends")
-def test_finding_step_size_collapse():
+@pytest.mark.parametrize("engine", ["rust", "scipy"])
+def test_fixed_step_size_collapse(engine):
+    """Was: steps of ~1e-14 s, a 1 us span never ending. Not the mass matrix
+    alone (cond 6.5e8 with its diagonal scaled to 1, no worse than systems
+    that integrate well; the same M with a soft third spring takes 2 steps):
+    the stiff spring turns the rounding noise of the solve into accelerations
+    that fill the error tolerance at ~1e-15 s steps. The start check measures
+    that noise and refuses the run at once, naming max_steps."""
     system = at.System.from_dict(_collapse_params())
     y0 = _state_for(3, stretch=1.0)
     dog = _Watchdog(3.0)
-    try:
-        traj = at.simulate(system, y0, (0.0, 1e-6), engine="rust", events=[dog])
-    except IntegrationError as exc:
-        # a prompt, explicit failure would be fine; the watchdog firing is not
-        assert not dog.fired, str(exc)
-        return
-    assert np.all(np.isfinite(traj.y))
+    start = time.monotonic()
+    with pytest.raises(IntegrationError) as info:
+        at.simulate(system, y0, (0.0, 1e-6), engine=engine, events=[dog])
+    assert not dog.fired and time.monotonic() - start < 1.0
+    msg = str(info.value)
+    assert msg.startswith("integration could not start at t = 0.0 s: max_steps = 1000000 "
+                          "cannot be enough: 0 steps taken"), msg
+    assert "rounding noise" in msg and "condition number of the diagonally scaled mass " \
+        "matrix 6.5" in msg and "raise max_steps" in msg, msg
+    part = info.value.trajectory
+    assert part.status == -1 and part.t.tolist() == [0.0]
+    np.testing.assert_array_equal(part.y[:, 0], y0)
+    # a member of a batch fails alike, the others unaffected
+    good = _systems()["preset"]
+    res = simulate_batch([system, good], [y0, _preset_y0()], (0.0, 1e-3))
+    assert isinstance(res[0], IntegrationError) and "max_steps = 1000000 cannot" in str(res[0])
+    assert isinstance(res[1], at.Trajectory) and res[1].status == 0
+
+
+def test_fixed_singular_mass_matrix_is_refused():
+    """A mass matrix that cannot be solved to working precision (its
+    diagonally scaled condition number past 1/eps) is a ModelError at the
+    start, naming the masses: a 1e18 kg orbiter (inertia alike) on the
+    1000 kg probe and 21 kg rods of the preset."""
+    p = _preset_params()
+    p["orbiter"]["mass"] *= 1e15
+    p["orbiter"]["inertia"] = (np.array(p["orbiter"]["inertia"]) * 1e15).tolist()
+    system = at.System.from_dict(p)
+    y0 = _preset_y0()
+    assert system._core.mass_matrix_condition(y0) > 1 / np.finfo(float).eps
+    for engine in ("rust", "scipy"):
+        with pytest.raises(ModelError, match=r"^mass matrix: its condition number at the "
+                                             r"initial state .* span too many orders of "
+                                             r"magnitude .* heaviest orbiter = 1\.0000e18 kg"):
+            at.simulate(system, y0, (0.0, 1.0), engine=engine)
+    res = simulate_batch([system], [y0], (0.0, 1.0))
+    assert isinstance(res[0], IntegrationError) and "span too many orders" in str(res[0])

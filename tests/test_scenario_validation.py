@@ -108,6 +108,12 @@ BAD = [
     ("simulation", {"max_step": 0.0}, None, "simulation.max_step"),
     ("simulation", {"max_step": -1.0}, None, "simulation.max_step"),
     ("simulation", {"max_step": NAN}, None, "simulation.max_step"),
+    ("simulation", {"max_steps": 0}, None, "simulation.max_steps"),
+    ("simulation", {"max_steps": -3}, None, "simulation.max_steps"),
+    ("simulation", {"max_steps": 10.5}, None, "simulation.max_steps"),
+    ("simulation", {"max_steps": True}, None, "simulation.max_steps"),
+    ("simulation", {"max_steps": "1000"}, None, "simulation.max_steps"),
+    ("simulation", {"max_steps": math.inf}, None, "simulation.max_steps"),
     # C4
     ("initial", {"stretch": "spn"}, None, "initial.stretch"),
     ("initial", {"rate": "absolute"}, None, "initial.rate"),
@@ -214,6 +220,7 @@ def test_run_honours_t_end_and_t_start_overrides(mars):
     ({"atol": -1.0}, "simulation.atol"),
     ({"n_output": 0}, "simulation.n_output"),
     ({"max_step": 0.0}, "simulation.max_step"),
+    ({"max_steps": 0}, "simulation.max_steps"),
     ({"engine": "rsut"}, "simulation.engine"),
     ({"method": "DOP835"}, "simulation.method"),
     ({"stop_on_exit": "no"}, "simulation.stop_on_exit"),
@@ -242,6 +249,10 @@ def test_run_overrides_are_checked_like_the_section(mars, overrides, field):
     ({"atol": np.full(N2 - 1, 1e-9)}, "atol"),
     ({"max_step": 0.0}, "max_step"),
     ({"max_step": NAN}, "max_step"),
+    ({"max_steps": 0}, "max_steps"),
+    ({"max_steps": 2.5}, "max_steps"),
+    ({"max_steps": NAN}, "max_steps"),
+    ({"max_steps": np.bool_(True)}, "max_steps"),
     ({"method": "DOP835"}, "method"),
     ({"engine": "rsut"}, "engine"),
     ({"engine": "rust", "method": "RK45"}, "method"),
@@ -257,6 +268,7 @@ def test_simulate_names_the_bad_argument(mars, kwargs, name):
     ({"rtol": 0.0}, "rtol"),
     ({"atol": -1.0}, "atol"),
     ({"max_step": 0.0}, "max_step"),
+    ({"max_steps": -1}, "max_steps"),
     ({"method": "RK45"}, "method"),
     ({"n_output": 0}, "n_output"),
 ])
@@ -281,13 +293,15 @@ def test_numpy_scalars_and_ints_are_numbers(mars):
     simulation = {"t_start": 0, "t_end": np.int64(1200), "rtol": np.float64(1e-9),
                   "stop_on_exit": np.bool_(True), "tension_limit": np.float64(5956.0),
                   "n_output": np.int64(50), "atol": np.full(N2, 1e-9),
-                  "max_step": math.inf, "engine": "rust", "method": "DOP853"}
+                  "max_step": math.inf, "engine": "rust", "method": "DOP853",
+                  "max_steps": np.int64(5000)}
     sc = Scenario(params=mars.params, orbit=orbit, initial=initial, simulation=simulation)
     assert sc.orbit["inclination"] == math.radians(24.0)
     assert sc.initial["alpha0"] == math.radians(280.7)
     assert sc.initial["inbound"] is True and sc.simulation["stop_on_exit"] is True
     assert sc.simulation["n_output"] == 50 and type(sc.simulation["n_output"]) is int
     assert sc.simulation["atol"] == [1e-9] * N2
+    assert sc.simulation["max_steps"] == 5000 and type(sc.simulation["max_steps"]) is int
     np.testing.assert_array_equal(sc.y0, mars.y0)  # the same start as the preset
     back = Scenario.from_dict(_toml_dict(sc.to_toml()))  # writable and read back
     assert (back.orbit, back.initial, back.simulation) == (sc.orbit, sc.initial, sc.simulation)

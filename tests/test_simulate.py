@@ -447,3 +447,74 @@ def test_model_error_mid_flight_gives_partial_trajectory():
     assert np.all(np.isfinite(tr.y))
     assert tr.analysis.altitudes["probe"].shape == tr.t.shape
     assert tr.analysis.attitude("orbiter")["euler_321_orbit"].shape == (3, tr.t.size)
+
+
+# ---------------------------------------------------------------------------
+# max_steps: the step limit of both engines
+# ---------------------------------------------------------------------------
+
+
+def _mars3():
+    import aerotether as at
+
+    return at.mars_aerocapture(3)
+
+
+@pytest.mark.parametrize("engine", ["scipy", "rust"])
+def test_max_steps_stops_the_run_keeping_its_steps(engine):
+    """max_step = 1 us clips every step (the Mars pass's own steps are
+    ~0.5 s), so 300 steps reach t = 300 us exactly; the 300th ends the run
+    with an IntegrationError that says so, the steps kept."""
+    sc = _mars3()
+    with pytest.raises(IntegrationError) as info:
+        simulate(sc.system, sc.y0, (0.0, 1.0), engine=engine, max_step=1e-6, max_steps=300,
+                 builtin_events=False)
+    msg = str(info.value)
+    assert msg.startswith("integration failed at t = 0.0003 s: max_steps = 300 reached: "
+                          "300 steps taken, the last 1.000e-06 s long, at t = 3.000000000e-04 s"
+                          .replace("e-06", "e-06" if engine == "scipy" else "e-6")
+                          .replace("e-04", "e-04" if engine == "scipy" else "e-4")), msg
+    assert "raise max_steps" in msg and "check max_step" in msg and "ill-conditioned" in msg
+    tr = info.value.trajectory
+    assert tr.status == -1 and tr.t.size == 301 and tr.settings["max_steps"] == 300
+    np.testing.assert_allclose(np.diff(tr.t), 1e-6, rtol=1e-9)
+    assert abs(tr.t[-1] - 3e-4) < 1e-15
+    assert np.all(np.isfinite(tr.y))
+
+
+def test_max_steps_same_cut_in_both_engines_and_a_batch():
+    from aerotether.simulation import DEFAULT_MAX_STEPS, simulate_batch
+
+    sc = _mars3()
+    kw = dict(max_step=1e-6, max_steps=50, builtin_events=False)
+    cuts = []
+    for engine in ("scipy", "rust"):
+        with pytest.raises(IntegrationError) as info:
+            simulate(sc.system, sc.y0, (0.0, 1.0), engine=engine, **kw)
+        cuts.append(info.value.trajectory)
+    np.testing.assert_allclose(cuts[0].t, cuts[1].t, rtol=1e-12)
+    res = simulate_batch([sc.system, sc.system], [sc.y0, sc.y0], (0.0, 1.0), max_step=1e-6,
+                         max_steps=50)
+    for r in res:
+        assert isinstance(r, IntegrationError) and "max_steps = 50 reached" in str(r)
+        assert r.trajectory.t.size == 51
+    # the default: a Mars pass (1 077 steps) is far from it
+    tr = sc.run(engine="rust")
+    assert tr.status == 1 and tr.settings["max_steps"] == DEFAULT_MAX_STEPS == 1_000_000
+    assert tr.settings["n_steps"] < DEFAULT_MAX_STEPS / 100
+
+
+def test_max_steps_from_a_scenario_and_in_simulate_scenarios():
+    from aerotether.simulation import simulate_scenarios
+
+    sc = _mars3()
+    few = sc.replace(simulation={**sc.simulation, "max_step": 1e-6, "max_steps": 40})
+    more = sc.replace(simulation={**sc.simulation, "max_step": 1e-6, "max_steps": 60})
+    for run in (lambda: few.run(), lambda: few.run(engine="rust")):
+        with pytest.raises(IntegrationError, match="max_steps = 40 reached: 40 steps taken"):
+            run()
+    with pytest.raises(IntegrationError, match="max_steps = 60 reached"):
+        sc.run(max_step=1e-6, max_steps=60)
+    out = simulate_scenarios([few, more, few])  # two groups: the limits differ
+    for r, k in zip(out, (40, 60, 40)):
+        assert isinstance(r, IntegrationError) and f"max_steps = {k} reached" in str(r), r

@@ -30,6 +30,14 @@ class System:
         """T + V, J."""
     def spring_tensions(self, y: ArrayLike) -> _F64:
         """k_i x_i + c_i xdot_i, (N,), N."""
+    def mass_matrix_condition(self, y: ArrayLike, t: float = 0.0) -> float:
+        """Condition number of M(q, t) with its diagonal scaled to 1 (inf if
+        not positive definite to working precision)."""
+    def _start_check(self, y0: Sequence[float], t0: float, t1: float, rtol: float,
+                     atol: Sequence[float], max_steps: int) -> str | None:
+        """The Rust integrator's checks before its first step: ModelError for a
+        mass matrix beyond working precision; the reason (str) when rounding
+        noise would need over 100 x max_steps steps; else None."""
     def sample_summary(self, t: ArrayLike, y: ArrayLike) -> dict[str, _F64]:
         """Per sample (t (K,), y (2n, K)): probe_radius, orbiter_radius (m),
         probe_q (Pa), cm_r (3, K) m and cm_v (3, K) m/s inertial."""
@@ -89,6 +97,7 @@ def dop853_toy(
     t_eval: Sequence[float] | None = None,
     events: Sequence[_ToyEvent] | None = None,
     mu: float | None = None,
+    max_steps: int | None = None,
 ) -> SolveResult:
     """A toy problem in the Rust DOP853; events are (kind, value, direction,
     terminal) with kind "radius" or "y<k>"."""
@@ -109,13 +118,18 @@ def integrate_system(
     tension_limit: float | None = None,
     atmosphere_top: float | None = None,
     user_events: Sequence[tuple[Callable[[float, _F64], float], float, int | None]] | None = None,
+    max_steps: int | None = None,
 ) -> RunResult:
     """The tether model in the Rust DOP853 with simulate's built-in events
     (events=None: impacts, then atmosphere_exit if atmosphere_top (m) is
     given, then tension_limit (N) if given).  ``"user:k"`` in ``events``
     stands for ``user_events[k] = (g, direction, terminal count or None)``,
     ``g(t, y) -> float`` called back with the GIL held (the run then does not
-    release it); an exception in ``g`` ends the run (status -1, its text)."""
+    release it); an exception in ``g`` ends the run (status -1, its text),
+    and so does reaching ``max_steps`` accepted steps (None: no limit).
+    Raises ModelError for a mass matrix at y0 beyond working precision and
+    ValueError (naming max_steps) when rounding noise at y0 would need over
+    100 x max_steps steps."""
 
 def integrate_batch(
     systems: Sequence[System],
@@ -132,6 +146,7 @@ def integrate_batch(
     atmosphere_top: float | None | Sequence[float | None] = None,
     n_threads: int | None = None,
     t_eval: Sequence[float] | None = None,
+    max_steps: int | None = None,
 ) -> list[RunResult]:
     """Members (systems[k], y0s[k]) in parallel (rayon; n_threads=None: all
     cores); one result per member, a failing member has status -1."""

@@ -119,6 +119,7 @@ _UNITS = {
                    "n_output": "output samples (default: every step)",
                    "tension_limit": "N, breaking load (recorded, drawn in Fig. 5)",
                    "method": "scipy solver", "max_step": "s",
+                   "max_steps": "most accepted steps (default 1e6)",
                    "engine": '"scipy" (default) or "rust"'},
 }
 

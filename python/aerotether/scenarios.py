@@ -13,7 +13,7 @@ integration settings.  It reads and writes one TOML file::
                   inbound = true, stretch = "spin" | "none"
     [simulation]  t_start = 0, t_end (s), rtol, atol, stop_on_exit = true,
                   n_output, tension_limit (N), method = "DOP853", max_step (s),
-                  engine = "scipy" | "rust"
+                  max_steps (most accepted steps, default 1e6), engine = "scipy" | "rust"
 
 Every field is checked when the scenario is built (``Scenario(...)``,
 :meth:`Scenario.from_dict`, :meth:`Scenario.from_toml`, :meth:`Scenario.replace`,
@@ -68,7 +68,7 @@ _ORBIT_DEG_LIMITS = {"inclination": (0.0, 180.0), "raan": (-360.0, 360.0),
                      "arg_periapsis": (-360.0, 360.0)}
 _INITIAL_KEYS = {"r_cm", "alpha0", "alpha_dot0", "rate", "inbound", "stretch"}
 _SIM_KEYS = {"t_end", "t_start", "rtol", "atol", "stop_on_exit", "n_output", "tension_limit",
-             "method", "max_step", "engine"}
+             "method", "max_step", "max_steps", "engine"}
 _SIM_DEFAULTS = {"t_start": 0.0, "t_end": 1000.0, "rtol": 1e-9, "stop_on_exit": True,
                  "method": "DOP853"}
 
@@ -205,6 +205,7 @@ def _simulation_section(simulation: Any, params: dict) -> dict:
     from aerotether.simulation import (
         _check_atol,
         _check_max_step,
+        _check_max_steps,
         _check_method_engine,
         _check_n_output,
         _check_rtol,
@@ -240,6 +241,8 @@ def _simulation_section(simulation: Any, params: dict) -> dict:
     if sim.get("max_step") is not None:
         _check_max_step(sim["max_step"], "simulation.")
         sim["max_step"] = plain_value(sim["max_step"])
+    if sim.get("max_steps") is not None:
+        sim["max_steps"] = _check_max_steps(sim["max_steps"], "simulation.")
     _check_method_engine(sim["method"], "scipy" if sim.get("engine") is None else sim["engine"],
                          "simulation.")
     return sim

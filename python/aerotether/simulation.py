@@ -53,7 +53,7 @@ from aerotether.params import _as_float, check_cores
 from aerotether.trajectory import Trajectory, state_labels
 
 __all__ = ["simulate", "simulate_batch", "simulate_scenarios", "default_atol",
-           "atmosphere_top", "METHODS"]
+           "atmosphere_top", "METHODS", "DEFAULT_MAX_STEPS"]
 
 METHODS = {
     "RK23": integrate.RK23, "RK45": integrate.RK45, "DOP853": integrate.DOP853,
@@ -63,6 +63,13 @@ _EPS = np.finfo(float).eps
 #: density (kg/m³) below which the atmosphere is taken as negligible for the
 #: default ``atmosphere_top``.
 RHO_NEGLIGIBLE = 1e-12
+#: The default step limit of a trajectory (``max_steps``; both engines).
+#: Measured (DOP853, rtol 1e-9): the Mars preset's pass takes 1 077 accepted
+#: steps at N = 3, 47 781 at N = 30 and about 5.3e5 at N = 100 (28 054 in its
+#: first 30 s), 2 502 at rtol 1e-12; so no such run comes near it, while a
+#: run whose steps collapse (or a max_step typo) stops within minutes with
+#: at most 1e6 states of output: 0.3 GB at N = 3 (2n + 1 floats a step).
+DEFAULT_MAX_STEPS = 1_000_000
 
 
 # ---------------------------------------------------------------------------
@@ -133,6 +140,43 @@ def _check_max_step(max_step, prefix: str = ""):
     return x
 
 
+def _check_max_steps(max_steps, prefix: str = "") -> int:
+    """max_steps: None (:data:`DEFAULT_MAX_STEPS`) or a whole number >= 1."""
+    if max_steps is None:
+        return DEFAULT_MAX_STEPS
+    fix = (f"the most accepted steps a run may take, a whole number >= 1 (default "
+           f"{DEFAULT_MAX_STEPS})")
+    if isinstance(max_steps, (bool, np.bool_)) or not (
+            isinstance(max_steps, (int, np.integer)) or (
+                isinstance(max_steps, (float, np.floating)) and math.isfinite(max_steps)
+                and float(max_steps).is_integer())):
+        raise _opt_fail(prefix, "max_steps", max_steps, "is not a whole number", fix)
+    if max_steps < 1:
+        raise _opt_fail(prefix, "max_steps", max_steps, "is < 1", fix)
+    if max_steps > 2**63 - 1:
+        raise _opt_fail(prefix, "max_steps", max_steps, "is too large (2**63 - 1 at most)", fix)
+    return int(max_steps)
+
+
+def _max_steps_message(max_steps: int, taken: int, h_last: float, t: float,
+                       t_span: tuple[float, float]) -> str:
+    """Why a run stopped at its step limit, worded as the Rust driver words
+    it (``integrate::max_steps_message``)."""
+    return (f"max_steps = {max_steps} reached: {taken} steps taken, the last {abs(h_last):.3e} s "
+            f"long, at t = {t:.9e} s of t_span = ({t_span[0]}, {t_span[1]}) s; raise max_steps "
+            "if the run really needs more steps, check max_step (a limit far below the model's "
+            "time scales makes every run long), or look for the cause of the tiny steps: a stiff "
+            "or ill-conditioned model (masses, inertias or stiffnesses spanning many orders of "
+            "magnitude)")
+
+
+def _state_is_complex(y0) -> bool:
+    try:
+        return bool(np.iscomplexobj(y0))
+    except (TypeError, ValueError):  # ragged: _state_vector says what is wrong
+        return False
+
+
 def _check_n_output(n_output, prefix: str = ""):
     """n_output: None (every accepted step) or a whole number >= 2."""
     if n_output is None:
@@ -163,6 +207,10 @@ def _check_method_engine(method, engine, prefix: str = "") -> None:
 
 def _state_vector(y0, what: str = "y0") -> np.ndarray:
     """A 1-D float state (a copy), or a ModelError naming ``what``."""
+    if _state_is_complex(y0):  # numpy would keep the real parts (a ComplexWarning only)
+        raise ModelError(f"{what}: complex values; the state is real (m, rad, m/s, rad/s), "
+                         "give a float array (y0.real if the imaginary parts are meant to be "
+                         "zero)")
     try:
         y = np.array(y0, dtype=float)
     except (TypeError, ValueError) as exc:
@@ -433,6 +481,7 @@ def simulate(
     atmosphere_top_altitude: float | None = None,
     builtin_events: bool = True,
     first_step: float | None = None,
+    max_steps: int | None = None,
 ) -> Trajectory:
     """Integrate ``system.rhs`` from ``y0`` over ``t_span = (t0, t1)`` (s).
 
@@ -463,6 +512,14 @@ def simulate(
     atmosphere_top_altitude : m; the ``atmosphere_exit`` threshold on the
         c.m. altitude; None → :func:`atmosphere_top` (density 1e-12 kg/m³).
     builtin_events : False switches all built-in events off.
+    max_steps : the most accepted steps the run may take (None:
+        :data:`DEFAULT_MAX_STEPS`, 1e6, which no Mars pass comes near); reaching
+        it raises IntegrationError naming it, with the steps so far.  Before
+        the first step the run is also refused (IntegrationError naming
+        max_steps) when the rounding noise of ``rhs`` at y0 alone would need
+        over 100 × max_steps steps over t_span (a step-size collapse,
+        typically from masses and a stiffness spanning many orders of
+        magnitude).  Both start checks need a Rust-backed system.
 
     Returns
     -------
@@ -471,8 +528,9 @@ def simulate(
 
     Raises
     ------
-    IntegrationError : the solver failed, ``rhs`` raised, or an event
-        function raised (the message names it); ``.trajectory`` is the
+    IntegrationError : the solver failed, ``rhs`` raised, an event
+        function raised (the message names it), or the run reached (or at
+        its start was found to need far more than) ``max_steps`` steps; ``.trajectory`` is the
         partial result (status −1) up to the last accepted step (the steps
         before the one whose events could not be evaluated).
     NotImplementedError : engine="rust" with a system that is not Rust-backed.
@@ -480,13 +538,18 @@ def simulate(
         message naming it: an unknown method or engine, engine="rust" with
         another method, rtol outside [100 eps, 1), atol not > 0 (or not 2n
         long), max_step not > 0, n_output not a whole number >= 2, t_span
-        not finite, y0 of the wrong length.
+        not finite, y0 of the wrong length or complex, max_steps not a
+        whole number >= 1; or a mass matrix at y0 that cannot be solved to
+        working precision (condition number of its diagonally scaled form
+        past 1/eps: masses and inertias spanning too many orders of
+        magnitude).
     """
     _check_method_engine(method, engine)
     rtol = _check_rtol(rtol)
     max_step = _check_max_step(max_step)
     max_step = np.inf if max_step is None else max_step
     n_output = _check_n_output(n_output)
+    max_steps = _check_max_steps(max_steps)
     params = params_of(system)
     n = n_coords(params)
     atol = _check_atol(atol, 2 * n)
@@ -533,7 +596,8 @@ def simulate(
                     max_step=max_step if np.isfinite(max_step) else "inf", engine=engine,
                     t_span=[t0, t1], n_output=n_output, stop_on_exit=stop_on_exit,
                     tension_limit=tension_limit, atmosphere_top=top,
-                    events=[e.name for e in evs], state_labels=state_labels(n_rods(params)))
+                    events=[e.name for e in evs], state_labels=state_labels(n_rods(params)),
+                    max_steps=max_steps)
 
     if engine == "rust":
         core = _rust_system(system, params)
@@ -550,10 +614,13 @@ def simulate(
                     max_step=max_step, first_step=first_step,
                     t_eval=_rust_t_eval(grid, t0), events=names,
                     stop_on_exit=stop_on_exit, tension_limit=tension_limit, atmosphere_top=top,
-                    user_events=[(e, e.direction, e.max_count or None) for e in user] or None)
+                    user_events=[(e, e.direction, e.max_count or None) for e in user] or None,
+                    max_steps=max_steps)
                 res["event_names"] = [e.name for e in evs]  # Rust calls user events "user"
                 if res.get("terminal_index") is not None:
                     res["terminal_event"] = evs[int(res["terminal_index"])].name
+            except ModelError:  # the start check: a mass matrix beyond working precision
+                raise
             except ValueError as exc:  # scipy's ValueErrors: non-finite y0, bad options
                 res = _failed_start(y0, t0, grid, [e.name for e in evs], str(exc))
             traj = _rust_trajectory(res, system, params, y0, t0, grid, settings)
@@ -583,8 +650,15 @@ def simulate(
                                 result(-1, message))
 
     n_steps = 0
-    bar = _Progress(progress, t0, t1)
     solver = None
+    core = getattr(system, "_core", system)
+    if isinstance(core, _core.System):  # the Rust engine's start checks (ModelError raised)
+        why = core._start_check(y0.tolist(), t0, t1, rtol,
+                                np.broadcast_to(atol, (2 * n,)).tolist(), max_steps)
+        if why is not None:
+            raise IntegrationError(f"integration could not start at t = {t0} s: {why}",
+                                   result(-1, why))
+    bar = _Progress(progress, t0, t1)
     try:
         try:
             solver = METHODS[method](fun, t0, y0, t1, rtol=rtol, atol=atol, max_step=max_step,
@@ -659,6 +733,9 @@ def simulate(
                 if solver.status == "finished":
                     status, message = 0, "reached the end of t_span"
             bar.update(ts[-1] if t_stop is not None else t_new)
+            if status is None and n_steps >= max_steps:
+                why = _max_steps_message(max_steps, n_steps, t_new - t_old, t_new, (t0, t1))
+                raise failed(why, why)
     finally:
         bar.close()
     return result(status, message)
@@ -779,6 +856,7 @@ def simulate_batch(
     first_step: float | None = None,
     n_threads: int | None = None,
     progress: bool = False,
+    max_steps: int | None = None,
 ) -> list[Trajectory | IntegrationError]:
     """Integrate many systems at once in the Rust DOP853, in parallel.
 
@@ -797,7 +875,10 @@ def simulate_batch(
     :class:`~aerotether.errors.IntegrationError` ``simulate`` would have
     raised (``.trajectory`` the partial result), so a failing member never
     stops the others.  A member whose y0 has the wrong length fails the
-    same way (message names y0).
+    same way (message names y0), and so does one that reaches ``max_steps``
+    or is refused by the start checks (a mass matrix beyond working
+    precision, rounding noise needing far more than max_steps steps: see
+    :func:`simulate`).
     """
     if method != "DOP853":
         raise ModelError(f"method: simulate_batch integrates with DOP853 only, got "
@@ -807,6 +888,7 @@ def simulate_batch(
     max_step = _check_max_step(max_step)
     max_step = np.inf if max_step is None else max_step
     n_output = _check_n_output(n_output)
+    max_steps = _check_max_steps(max_steps)
     check_cores(n_threads, "n_threads")
     systems = list(systems)
     y0s = [_state_vector(v, f"y0s[{k}]") for k, v in enumerate(y0s)]
@@ -850,7 +932,8 @@ def simulate_batch(
             results += _core.integrate_batch(
                 cores[sl], y0_lists[sl], t0, t1, rtol=rtol, atol=atols[sl], max_step=max_step,
                 first_step=first_step, stop_on_exit=stop_on_exit, tension_limit=limits[sl],
-                atmosphere_top=tops[sl], n_threads=n_threads, t_eval=_rust_t_eval(grid, t0))
+                atmosphere_top=tops[sl], n_threads=n_threads, t_eval=_rust_t_eval(grid, t0),
+                max_steps=max_steps)
             bar.update(len(cores[sl]))
     finally:
         bar.close()
@@ -861,7 +944,8 @@ def simulate_batch(
                     "max_step": max_step if np.isfinite(max_step) else "inf", "engine": "rust",
                     "t_span": [t0, t1], "n_output": n_output, "stop_on_exit": stop_on_exit,
                     "tension_limit": lim, "atmosphere_top": top,
-                    "events": list(res["event_names"]), "state_labels": state_labels(N)}
+                    "events": list(res["event_names"]), "state_labels": state_labels(N),
+                    "max_steps": max_steps}
         if y0.size != 2 * n_coords(p):
             res = dict(res, start_failed=True)
         try:
@@ -891,7 +975,8 @@ def simulate_scenarios(scenarios, *, n_threads: int | None = None
                 out[k] = exc
             continue
         key = repr([sim.get(name) for name in (
-            "t_start", "t_end", "rtol", "atol", "stop_on_exit", "n_output", "max_step")])
+            "t_start", "t_end", "rtol", "atol", "stop_on_exit", "n_output", "max_step",
+            "max_steps")])
         groups.setdefault(key, []).append(k)
     for ks in groups.values():
         sim = scenarios[ks[0]].simulation
@@ -905,7 +990,7 @@ def simulate_scenarios(scenarios, *, n_threads: int | None = None
         if not ok:
             continue
         kw = {name: sim[name] for name in ("rtol", "atol", "stop_on_exit", "n_output",
-                                           "max_step") if sim.get(name) is not None}
+                                           "max_step", "max_steps") if sim.get(name) is not None}
         try:
             res = simulate_batch(
                 [s for s, _ in members], [y for _, y in members], scenarios[ok[0]].t_span,

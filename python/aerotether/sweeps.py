@@ -148,7 +148,7 @@ _ORBIT_KEYS = ("kind", "r_periapsis", "inclination", "raan", "arg_periapsis", "v
                "r_apoapsis")
 _INITIAL_KEYS = ("r_cm", "alpha0", "alpha_dot0", "rate", "inbound", "stretch")
 _SIM_KEYS = ("t_end", "t_start", "rtol", "atol", "stop_on_exit", "n_output", "tension_limit",
-             "method", "max_step", "engine")
+             "method", "max_step", "max_steps", "engine")
 #: Angle paths that also take a ``_deg`` form (degrees; alpha_dot0_deg in deg/s).
 _ANGLE_PATHS = ("orbit.inclination", "orbit.raan", "orbit.arg_periapsis", "initial.alpha0",
                 "initial.alpha_dot0")

@@ -17,7 +17,7 @@
 //!
 //! `_core.integrate_system(system, y0, t0, t1, *, rtol, atol, max_step,
 //! first_step, t_eval, events=None, stop_on_exit=False, tension_limit=None,
-//! atmosphere_top=None)` runs the tether model (`integrate::tether`, one
+//! atmosphere_top=None, user_events=None, max_steps=None)` runs the tether model (`integrate::tether`, one
 //! workspace per call) in the same integrator with the GIL released; same
 //! dict, plus `"event_names"`, `"terminal_event"` (name or None), `"t_last"`
 //! and `"y_last"` (the last accepted step), `"model_error"` (the model's
@@ -29,11 +29,16 @@
 //! rising through `tension_limit`, N; recorded). `events=None`: the impacts,
 //! then `atmosphere_exit` if `atmosphere_top` is given, then `tension_limit`
 //! if given, as `simulate` orders them. A model error mid-way ends the run
-//! with status -1 and the trajectory so far.
+//! with status -1 and the trajectory so far; so does reaching `max_steps`
+//! accepted steps (None: no limit), the message naming it. Before the first
+//! step (`tether::start_check`): a mass matrix at y0 that cannot be solved
+//! to working precision raises `aerotether.errors.ModelError`; rounding
+//! noise that would need far more than `max_steps` steps a ValueError whose
+//! message names max_steps.
 //!
 //! `_core.integrate_batch(systems, y0s, t0, t1, *, rtol, atol, max_step,
 //! first_step, stop_on_exit, tension_limit, atmosphere_top, n_threads=None,
-//! t_eval=None)` integrates member k = (systems[k], y0s[k]) for all k in
+//! t_eval=None, max_steps=None)` integrates member k = (systems[k], y0s[k]) for all k in
 //! parallel (rayon; `n_threads=None`: all cores) with the GIL released and
 //! `events=None`'s events; returns a list of the same dicts. `atol`: a float,
 //! one vector for all, or a list of per-member vectors; `tension_limit`,
@@ -46,6 +51,8 @@ use numpy::{IntoPyArray, PyArray1};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
+
+pyo3::import_exception!(aerotether.errors, ModelError);
 
 use super::system::PySystem;
 use crate::integrate::tether::{self, Member, Run, RunError, TetherEvent};
@@ -200,7 +207,7 @@ fn solution_dict<'py>(py: Python<'py>, sol: Solution) -> PyResult<Bound<'py, PyD
 /// Integrate a built-in toy problem with the Rust DOP853 (GIL released).
 #[pyfunction]
 #[pyo3(signature = (problem, t_span, y0=None, *, rtol=1e-3, atol=AtolArg::Scalar(1e-6),
-                    max_step=f64::INFINITY, first_step=None, t_eval=None, events=None, mu=None))]
+                    max_step=f64::INFINITY, first_step=None, t_eval=None, events=None, mu=None, max_steps=None))]
 fn dop853_toy<'py>(
     py: Python<'py>,
     problem: &str,
@@ -213,12 +220,14 @@ fn dop853_toy<'py>(
     t_eval: Option<Vec<f64>>,
     events: Option<Vec<(String, f64, f64, u32)>>,
     mu: Option<f64>,
+    max_steps: Option<usize>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let opts = Options {
         rtol,
         atol: atol.into(),
         max_step,
         first_step,
+        max_steps,
     };
     let mut ev = parse_events(events.unwrap_or_default())?;
     let need = |default: Option<Vec<f64>>| {
@@ -343,7 +352,7 @@ fn failed_dict<'py>(py: Python<'py>, err: &RunError, events: &[TetherEvent], y0:
 #[pyfunction]
 #[pyo3(signature = (system, y0, t0, t1, *, rtol=1e-3, atol=AtolArg::Scalar(1e-6), max_step=f64::INFINITY,
                     first_step=None, t_eval=None, events=None, stop_on_exit=false, tension_limit=None,
-                    atmosphere_top=None, user_events=None))]
+                    atmosphere_top=None, user_events=None, max_steps=None))]
 fn integrate_system<'py>(
     py: Python<'py>,
     system: &Bound<'py, PySystem>,
@@ -360,6 +369,7 @@ fn integrate_system<'py>(
     tension_limit: Option<f64>,
     atmosphere_top: Option<f64>,
     user_events: Option<Vec<(Py<PyAny>, f64, Option<u32>)>>,
+    max_steps: Option<usize>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let sys: &PySystem = system.get();
     let user = user_events.unwrap_or_default();
@@ -398,6 +408,7 @@ fn integrate_system<'py>(
         atol: atol.into(),
         max_step,
         first_step,
+        max_steps,
     };
     let t_eval = t_eval.as_deref();
     let run = if user.is_empty() {
@@ -410,7 +421,11 @@ fn integrate_system<'py>(
         };
         tether::integrate_with(p, &y0, (t0, t1), &opts, &list, t_eval, Some(&mut call))
     }
-    .map_err(|e| PyValueError::new_err(e.to_string()))?;
+    .map_err(|e| match e {
+        // a property of the model, not of the run: aerotether.errors.ModelError
+        RunError::IllConditioned { .. } => ModelError::new_err(e.to_string()),
+        _ => PyValueError::new_err(e.to_string()),
+    })?;
     run_dict(py, run)
 }
 
@@ -456,7 +471,7 @@ impl PerMember {
 #[pyfunction]
 #[pyo3(signature = (systems, y0s, t0, t1, *, rtol=1e-3, atol=BatchAtol::Scalar(1e-6), max_step=f64::INFINITY,
                     first_step=None, stop_on_exit=false, tension_limit=PerMember::One(None),
-                    atmosphere_top=PerMember::One(None), n_threads=None, t_eval=None))]
+                    atmosphere_top=PerMember::One(None), n_threads=None, t_eval=None, max_steps=None))]
 fn integrate_batch<'py>(
     py: Python<'py>,
     systems: Vec<Bound<'py, PySystem>>,
@@ -472,6 +487,7 @@ fn integrate_batch<'py>(
     atmosphere_top: PerMember,
     n_threads: Option<usize>,
     t_eval: Option<Vec<f64>>,
+    max_steps: Option<usize>,
 ) -> PyResult<Bound<'py, PyList>> {
     let m = systems.len();
     if y0s.len() != m {
@@ -504,6 +520,7 @@ fn integrate_batch<'py>(
         atol: Atol::Scalar(0.0),
         max_step,
         first_step,
+        max_steps,
     };
     let t_eval = t_eval.as_deref();
     let results = run_interruptible(py, || tether::integrate_batch(&members, (t0, t1), &base, t_eval, n_threads))?;

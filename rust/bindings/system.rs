@@ -27,11 +27,12 @@ use std::sync::Mutex;
 
 use nalgebra::{Matrix3, Vector3};
 use numpy::ndarray::Array2;
-use numpy::{AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArrayLikeDyn, PyArrayMethods, PyUntypedArrayMethods};
+use numpy::{AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArrayDescrMethods, PyArrayLikeDyn, PyArrayMethods, PyUntypedArray, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyList, PyString};
 
 use crate::error::ModelError as CoreError;
+use crate::integrate::{tether, Atol, Options};
 use crate::params::{Atmosphere, EndBody, Params, Planet, Plate, Segment, Sphere, Tether};
 use crate::rhs::{self, Workspace};
 use crate::{mass_matrix, state};
@@ -237,12 +238,34 @@ fn with_state<R>(y: &Bound<'_, PyAny>, f: impl FnOnce(&[f64]) -> R) -> PyResult<
         }
     }
     let bad = || ModelError::new_err("y: expected a 1-D array of floats");
+    refuse_complex(y)?;
     let a: PyArrayLikeDyn<'_, f64, AllowTypeChange> = y.extract().map_err(|_| bad())?;
     if a.ndim() != 1 {
         return Err(ModelError::new_err(format!("y: expected a 1-D array, got {} dimensions", a.ndim())));
     }
     let v: Vec<f64> = a.as_array().iter().copied().collect();
     Ok(f(&v))
+}
+
+/// A complex state (an array of complex dtype, or values numpy reads as
+/// complex) is a ModelError: numpy's cast to float64 would keep the real
+/// parts with only a ComplexWarning. Called on the slow path of
+/// [`with_state`] only (a float64 array never gets here).
+fn refuse_complex(y: &Bound<'_, PyAny>) -> PyResult<()> {
+    let kind = |a: &Bound<'_, PyAny>| a.cast::<PyUntypedArray>().ok().map(|u| u.dtype().kind());
+    let k = match kind(y) {
+        Some(k) => Some(k),
+        // not an array: what numpy would make of it (fails for ragged input,
+        // which the extraction then reports)
+        None => y.py().import("numpy")?.call_method1("asarray", (y,)).ok().and_then(|a| kind(&a)),
+    };
+    if k == Some(b'c') {
+        return Err(ModelError::new_err(
+            "y: complex values; the state is real (m, rad, m/s, rad/s), give a float array \
+             (y.real if the imaginary parts are meant to be zero)",
+        ));
+    }
+    Ok(())
 }
 
 // ---- the class -----------------------------------------------------------------
@@ -380,6 +403,35 @@ impl PySystem {
         d.set_item("cm_r", cr.into_pyarray(py))?;
         d.set_item("cm_v", cv.into_pyarray(py))?;
         Ok(d)
+    }
+
+    /// The condition number of the mass matrix at (t, y) with its diagonal
+    /// scaled to 1 (`mass_matrix::scaled_condition`; infinite if not positive
+    /// definite to working precision).
+    #[pyo3(signature = (y, t = 0.0))]
+    fn mass_matrix_condition(&self, y: &Bound<'_, PyAny>, t: f64) -> PyResult<f64> {
+        let n = self.params.n_coords();
+        let m = with_state(y, |y| {
+            let mut ws = self.ws.lock().unwrap_or_else(|e| e.into_inner());
+            let mut out = vec![0.0; n * n];
+            mass_matrix::mass_matrix_into(&self.params, &mut ws, t, y, &mut out).map(|_| out)
+        })?
+        .map_err(to_py)?;
+        Ok(mass_matrix::scaled_condition(&m, n))
+    }
+
+    /// The checks the Rust integrator makes before its first step
+    /// (`integrate::tether::start_check`), for the scipy engine: raises
+    /// ModelError for a mass matrix that cannot be solved to working
+    /// precision; returns the reason (a str) when the rhs's rounding noise
+    /// at y0 would need far more than `max_steps` steps, else None.
+    fn _start_check(&self, y0: Vec<f64>, t0: f64, t1: f64, rtol: f64, atol: Vec<f64>, max_steps: usize) -> PyResult<Option<String>> {
+        let opts = Options { rtol, atol: Atol::Vector(atol), max_steps: Some(max_steps), ..Options::default() };
+        match tether::start_check(&self.params, (t0, t1), &y0, &opts) {
+            Ok(()) => Ok(None),
+            Err(e @ tether::RunError::IllConditioned { .. }) => Err(ModelError::new_err(e.to_string())),
+            Err(e) => Ok(Some(e.to_string())),
+        }
     }
 
     /// N, the number of rods.

@@ -29,7 +29,7 @@ pub mod toy;
 
 pub use brent::{brentq, BrentError};
 pub use dop853::{Dop853, Dop853Dense, StepError, StepStatus};
-pub use solve::{solve_ivp, Solution, Status};
+pub use solve::{max_steps_message, solve_ivp, Solution, Status};
 /// The BLAS summation orders, for the bindings' probe (`_core._numpy_order_*`).
 #[cfg(feature = "python")]
 pub(crate) use numpy_order::{dot_self, gemm_row, GemvPlan};
@@ -136,6 +136,12 @@ pub struct Options {
     /// |first step|; `None` lets the solver choose (scipy's
     /// `select_initial_step`).
     pub first_step: Option<f64>,
+    /// Most accepted steps a trajectory may take; `None` for no limit
+    /// (solve_ivp has none). Reaching it ends the run with
+    /// [`Status::Failed`] and a message naming it ([`max_steps_message`]),
+    /// the steps so far kept: it bounds the run time and the output (one
+    /// state per step without `t_eval`) of a run whose steps collapse.
+    pub max_steps: Option<usize>,
 }
 
 impl Default for Options {
@@ -145,6 +151,7 @@ impl Default for Options {
             atol: Atol::Scalar(1e-6),
             max_step: f64::INFINITY,
             first_step: None,
+            max_steps: None,
         }
     }
 }
@@ -162,6 +169,8 @@ pub enum SetupError {
     },
     NegativeAtol,
     MaxStepNotPositive(f64),
+    /// `max_steps = Some(0)`.
+    MaxStepsZero,
     FirstStepNotPositive(f64),
     FirstStepExceedsBounds {
         first_step: f64,
@@ -185,6 +194,7 @@ impl fmt::Display for SetupError {
             SetupError::MaxStepNotPositive(v) => {
                 write!(f, "`max_step` must be positive (got {v}).")
             }
+            SetupError::MaxStepsZero => write!(f, "`max_steps` must be >= 1 (got 0)."),
             SetupError::FirstStepNotPositive(v) => {
                 write!(f, "`first_step` must be positive (got {v}).")
             }

@@ -128,6 +128,10 @@ pub fn solve_ivp<R: OdeRhs, E: Events>(
     if let Some(te) = t_eval {
         validate_t_eval(te, t0, tf)?;
     }
+    if opts.max_steps == Some(0) {
+        return Err(SetupError::MaxStepsZero);
+    }
+    let max_steps = opts.max_steps.unwrap_or(usize::MAX);
     let init = solver.reset(rhs, t0, y0, tf, opts)?;
     let n = y0.len();
     let ne = events.len();
@@ -261,6 +265,10 @@ pub fn solve_ivp<R: OdeRhs, E: Events>(
         if let Some(s) = status {
             break s;
         }
+        if solver.n_accepted() >= max_steps {
+            sol.message = max_steps_message(max_steps, solver.n_accepted(), solver.t() - t_old, solver.t(), t_span);
+            break Status::Failed;
+        }
     };
 
     sol.status = status;
@@ -273,6 +281,22 @@ pub fn solve_ivp<R: OdeRhs, E: Events>(
     sol.n_accepted = solver.n_accepted();
     sol.n_rejected = solver.n_rejected();
     Ok(sol)
+}
+
+/// Why a run stopped at its step limit (`Options::max_steps`): the limit,
+/// the steps taken, the last step's size (s) and where it ended, and what to
+/// do about it. `aerotether.simulation` words the scipy engine's the same.
+pub fn max_steps_message(max_steps: usize, taken: usize, h_last: f64, t: f64, t_span: (f64, f64)) -> String {
+    format!(
+        "max_steps = {max_steps} reached: {taken} steps taken, the last {:.3e} s long, at t = {t:.9e} s \
+         of t_span = ({}, {}) s; raise max_steps if the run really needs more steps, check max_step \
+         (a limit far below the model's time scales makes every run long), or look for the cause of \
+         the tiny steps: a stiff or ill-conditioned model (masses, inertias or stiffnesses spanning \
+         many orders of magnitude)",
+        h_last.abs(),
+        t_span.0,
+        t_span.1
+    )
 }
 
 /// scipy's `find_active_events` for one event.
@@ -432,6 +456,34 @@ mod tests {
             Some(&[1.5]),
         );
         assert_eq!(r.err(), Some(SetupError::TEvalOutsideSpan));
+    }
+
+    /// `max_steps` stops a run after that many accepted steps, keeping them,
+    /// and a limit the run does not reach changes nothing.
+    #[test]
+    fn max_steps_stops_the_run_and_keeps_its_steps() {
+        let mut s = Dop853::new(2);
+        let free = solve_ivp(&mut s, &mut VanDerPol { mu: 5.0 }, &mut NoEvents, (0.0, 20.0), &[2.0, 0.0], &opts(1e-8, 1e-10), None)
+            .unwrap();
+        assert_eq!(free.status, Status::Finished);
+        assert!(free.n_accepted > 20, "{}", free.n_accepted);
+        let limited = |k: usize, s: &mut Dop853| {
+            let o = Options { max_steps: Some(k), ..opts(1e-8, 1e-10) };
+            solve_ivp(s, &mut VanDerPol { mu: 5.0 }, &mut NoEvents, (0.0, 20.0), &[2.0, 0.0], &o, None).unwrap()
+        };
+        let cut = limited(10, &mut s);
+        assert_eq!(cut.status, Status::Failed);
+        assert_eq!(cut.n_accepted, 10);
+        assert_eq!(cut.t.len(), 11, "t0 and the 10 steps");
+        assert_eq!(cut.t[..], free.t[..11], "the same steps as the free run");
+        let h = cut.t[10] - cut.t[9];
+        assert!(cut.message.starts_with("max_steps = 10 reached: 10 steps taken"), "{}", cut.message);
+        assert!(cut.message.contains(&format!("the last {h:.3e} s long, at t = {:.9e} s", cut.t[10])), "{}", cut.message);
+        let same = limited(free.n_accepted, &mut s);
+        assert_eq!(same, free, "a limit equal to the steps needed is not reached");
+        let o = Options { max_steps: Some(0), ..opts(1e-8, 1e-10) };
+        let r = solve_ivp(&mut s, &mut VanDerPol { mu: 5.0 }, &mut NoEvents, (0.0, 1.0), &[2.0, 0.0], &o, None);
+        assert_eq!(r.err(), Some(SetupError::MaxStepsZero));
     }
 
     /// A failing rhs keeps the steps taken so far.
