@@ -19,7 +19,8 @@ silently wrong answer. Three boundaries are fuzzed here:
    names the entry (``y...``, ``t...``, or a named coordinate singularity).
 3. The Rust DOP853 (``simulate(engine="rust")``, ``simulate_batch``) on short
    spans with fuzzed but valid-looking parameters. Property: a Trajectory
-   with finite samples, or ModelError/IntegrationError with a message.
+   with finite samples, or ModelError/IntegrationError with a message,
+   within the wall-clock budget (a step limit, ``max_steps``, bounds every run).
 
 Known findings (inputs that break the rule today) are pinned by the
 ``test_finding_*`` cases at the bottom, each ``xfail(strict=True)``: they
@@ -932,7 +933,8 @@ signal.signal(signal.SIGINT, signal.default_int_handler)
 sc = at.mars_aerocapture(3)
 print("ready", flush=True)
 try:
-    # 1e12 steps: a typo in max_step (1e-12 for 1e-2); no step limit stops it
+    # 1e12 steps: a typo in max_step (1e-12 for 1e-2); the default max_steps
+    # (1e6) stops it after ~20 s, Ctrl-C at once
     at.simulate(at.System.from_dict(sc.params), sc.y0, (0.0, 1.0), engine="rust",
                 max_step=1e-12, builtin_events=False)
 except KeyboardInterrupt:
