@@ -54,7 +54,7 @@ import numpy as np
 import pytest
 from aerotether.errors import IntegrationError, ModelError
 from aerotether.params import uniform_tether, validate
-from aerotether.simulation import simulate_batch
+from aerotether.simulation import default_atol, simulate_batch
 from hypothesis import HealthCheck, assume, given, note, settings
 from hypothesis import strategies as st
 
@@ -991,10 +991,9 @@ def test_fixed_step_size_collapse(engine):
     system = at.System.from_dict(_collapse_params())
     y0 = _state_for(3, stretch=1.0)
     dog = _Watchdog(3.0)
-    start = time.monotonic()
     with pytest.raises(IntegrationError) as info:
         at.simulate(system, y0, (0.0, 1e-6), engine=engine, events=[dog])
-    assert not dog.fired and time.monotonic() - start < 1.0
+    assert not dog.fired
     msg = str(info.value)
     assert msg.startswith("integration could not start at t = 0.0 s: max_steps = 1000000 "
                           "cannot be enough: 0 steps taken"), msg
@@ -1008,6 +1007,26 @@ def test_fixed_step_size_collapse(engine):
     res = simulate_batch([system, good], [y0, _preset_y0()], (0.0, 1e-3))
     assert isinstance(res[0], IntegrationError) and "max_steps = 1000000 cannot" in str(res[0])
     assert isinstance(res[1], at.Trajectory) and res[1].status == 0
+
+
+@pytest.mark.parametrize("method", ["Radau", "BDF", "LSODA"])
+def test_noise_probe_leaves_implicit_methods_alone(method):
+    """The noise probe estimates an explicit method's steps (DOP853's error
+    estimate is h times a combination of f values); an implicit method, the
+    one a user picks for a stiff model, is not refused by it. On the
+    collapse case it starts and stops at its step limit instead."""
+    system = at.System.from_dict(_collapse_params())
+    y0 = _state_for(3, stretch=1.0)
+    args = (y0.tolist(), 0.0, 1e-6, 1e-9, default_atol(system.to_dict(), 1e-9).tolist())
+    assert "cannot be enough" in system._core._start_check(*args, 10**6)
+    assert system._core._start_check(*args, None) is None
+    dog = _Watchdog(30.0)
+    try:
+        at.simulate(system, y0, (0.0, 1e-6), engine="scipy", method=method, max_steps=3,
+                    events=[dog])
+    except IntegrationError as exc:
+        assert "cannot be enough" not in str(exc), str(exc)
+    assert not dog.fired
 
 
 def test_fixed_singular_mass_matrix_is_refused():

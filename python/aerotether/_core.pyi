@@ -34,10 +34,10 @@ class System:
         """Condition number of M(q, t) with its diagonal scaled to 1 (inf if
         not positive definite to working precision)."""
     def _start_check(self, y0: Sequence[float], t0: float, t1: float, rtol: float,
-                     atol: Sequence[float], max_steps: int) -> str | None:
+                     atol: Sequence[float], max_steps: int | None) -> str | None:
         """The Rust integrator's checks before its first step: ModelError for a
         mass matrix beyond working precision; the reason (str) when rounding
-        noise would need over 100 x max_steps steps; else None."""
+        noise would need over 100 x max_steps steps (None: not probed); else None."""
     def sample_summary(self, t: ArrayLike, y: ArrayLike) -> dict[str, _F64]:
         """Per sample (t (K,), y (2n, K)): probe_radius, orbiter_radius (m),
         probe_q (Pa), cm_r (3, K) m and cm_v (3, K) m/s inertial."""

@@ -60,6 +60,7 @@ METHODS = {
     "Radau": integrate.Radau, "BDF": integrate.BDF, "LSODA": integrate.LSODA,
 }
 _EPS = np.finfo(float).eps
+_EXPLICIT = ("RK23", "RK45", "DOP853")
 #: density (kg/m³) below which the atmosphere is taken as negligible for the
 #: default ``atmosphere_top``.
 RHO_NEGLIGIBLE = 1e-12
@@ -519,7 +520,8 @@ def simulate(
         max_steps) when the rounding noise of ``rhs`` at y0 alone would need
         over 100 × max_steps steps over t_span (a step-size collapse,
         typically from masses and a stiffness spanning many orders of
-        magnitude).  Both start checks need a Rust-backed system.
+        magnitude; explicit methods only: RK23, RK45, DOP853).  Both start
+        checks need a Rust-backed system.
 
     Returns
     -------
@@ -653,8 +655,12 @@ def simulate(
     solver = None
     core = getattr(system, "_core", system)
     if isinstance(core, _core.System):  # the Rust engine's start checks (ModelError raised)
+        # the noise probe estimates an explicit method's steps; an implicit
+        # one (Radau, BDF, LSODA), chosen for a stiff model, gets the
+        # conditioning check only
         why = core._start_check(y0.tolist(), t0, t1, rtol,
-                                np.broadcast_to(atol, (2 * n,)).tolist(), max_steps)
+                                np.broadcast_to(atol, (2 * n,)).tolist(),
+                                max_steps if method in _EXPLICIT else None)
         if why is not None:
             raise IntegrationError(f"integration could not start at t = {t0} s: {why}",
                                    result(-1, why))

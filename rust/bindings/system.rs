@@ -455,8 +455,10 @@ impl PySystem {
     /// ModelError for a mass matrix that cannot be solved to working
     /// precision; returns the reason (a str) when the rhs's rounding noise
     /// at y0 would need far more than `max_steps` steps, else None.
-    fn _start_check(&self, y0: Vec<f64>, t0: f64, t1: f64, rtol: f64, atol: Vec<f64>, max_steps: usize) -> PyResult<Option<String>> {
-        let opts = Options { rtol, atol: Atol::Vector(atol), max_steps: Some(max_steps), ..Options::default() };
+    /// `max_steps` None skips the noise probe (the scipy engine's implicit
+    /// methods, whose error estimates are not DOP853's).
+    fn _start_check(&self, y0: Vec<f64>, t0: f64, t1: f64, rtol: f64, atol: Vec<f64>, max_steps: Option<usize>) -> PyResult<Option<String>> {
+        let opts = Options { rtol, atol: Atol::Vector(atol), max_steps, ..Options::default() };
         match tether::start_check(&self.params, (t0, t1), &y0, &opts) {
             Ok(()) => Ok(None),
             Err(e @ tether::RunError::IllConditioned { .. }) => Err(ModelError::new_err(e.to_string())),
