@@ -33,6 +33,10 @@ pub enum ModelError {
     /// "orbiter", "tether": its lowest point) `depth` m below the surface,
     /// where the exponential density overflows the drag.
     Underground { body: &'static str, depth: f64, cause: Box<ModelError> },
+    /// The mass matrix could not be factored (`cause`) at a plausible state
+    /// of a chain whose body masses span `ratio` (≥ 1e8): `lo`, `hi` are the
+    /// lightest and heaviest (field, kg).
+    MassesDisparate { ratio: f64, lo: (String, f64), hi: (String, f64), cause: Box<ModelError> },
     /// The run was cancelled ([`crate::integrate::tether::cancel_running`]).
     Cancelled,
 }
@@ -89,6 +93,13 @@ impl fmt::Display for ModelError {
                  exponential atmosphere's density (e^(depth / scale_height)) overflows, so the \
                  model fails there ({cause}); check R_p (m from the planet centre, not an \
                  altitude), the angles, planet.radius and the attachments"
+            ),
+            ModelError::MassesDisparate { ratio, lo, hi, cause } => write!(
+                f,
+                "{}.mass = {:e} kg is {ratio:.1e} times {}.mass = {:e} kg: masses this disparate \
+                 leave the mass matrix without precision, so the model fails ({cause}); check \
+                 the masses' units (kg) and make them less disparate",
+                hi.0, hi.1, lo.0, lo.1
             ),
             ModelError::Cancelled => write!(f, "cancelled (interrupted)"),
         }

@@ -172,6 +172,19 @@ impl EndBody {
 pub const MAX_RODS: usize = 1000;
 
 impl Params {
+    /// The lightest and the heaviest body of the chain: (field, mass in kg)
+    /// each, fields as the parameter dict names them ("probe", "orbiter",
+    /// "tether.segments[i]").
+    pub fn mass_range(&self) -> [(String, f64); 2] {
+        let mut all = vec![("probe".to_string(), self.probe.mass), ("orbiter".to_string(), self.orbiter.mass)];
+        for (i, s) in self.tether.segments.iter().enumerate() {
+            all.push((format!("tether.segments[{i}]"), s.mass));
+        }
+        let lo = all.iter().min_by(|a, b| a.1.total_cmp(&b.1)).cloned().unwrap_or_default();
+        let hi = all.iter().max_by(|a, b| a.1.total_cmp(&b.1)).cloned().unwrap_or_default();
+        [lo, hi]
+    }
+
     /// Check the invariants (finite, masses > 0, >= 1 segment, plate normals
     /// non-zero, inertias symmetric positive definite) and normalize plate
     /// normals. Error messages name the field.
@@ -179,6 +192,18 @@ impl Params {
         positive("planet.mu", self.planet.mu)?;
         positive("planet.radius", self.planet.radius)?;
         finite("planet.rotation_rate", self.planet.rotation_rate)?;
+        // no planet spins at or past breakup, where its equator would orbit
+        let breakup = (self.planet.mu / self.planet.radius).sqrt() / self.planet.radius;
+        if !(self.planet.rotation_rate.abs() < breakup) {
+            return Err(ModelError::param(
+                "planet",
+                format!(
+                    "rotation_rate = {} rad/s is not below the breakup rate sqrt(mu / radius^3) = {breakup:.4e} rad/s \
+                     (mu = {} m^3/s^2, radius = {} m), at which the equator would orbit; check the three and their units",
+                    self.planet.rotation_rate, self.planet.mu, self.planet.radius
+                ),
+            ));
+        }
         if let Some(a) = &self.atmosphere {
             nonneg("atmosphere.rho_ref", a.rho_ref)?;
             finite("atmosphere.h_ref", a.h_ref)?;

@@ -246,14 +246,20 @@ def _check_param_error(exc: BaseException, mutated: list | None, action: str | N
 _SINGULAR_RE = re.compile(r"^(probe over a pole|(probe|orbiter|rod \d+): body 1-axis)")
 # rhs messages that name neither the state entry nor a parameter. For a
 # state of the state fuzzers none is tolerated (rhs-unnamed-nonfinite and
-# rhs-unnamed-mass-matrix are fixed: a failure at an absurd entry names it);
-# at the plausible state of a System built from mutated parameters, a failure
-# caused by an absurd parameter (planet.rotation_rate = 7e295 rad/s) still
-# blames M or q̈: finding param-caused-unnamed (test_finding_param_caused_*)
+# rhs-unnamed-mass-matrix are fixed: a failure at an absurd entry names it).
+# At the plausible state of a System built from mutated parameters, the
+# absurd parameters are named now (a rotation past breakup, masses or
+# moments of inertia spanning 1e8 / 1e16, lengths of 1e8 planet radii or
+# 1e-8 of one, attachments at 1e8 circular speeds, an overflowing density);
+# what is left blames M or q̈: parameters that are each plausible but
+# together leave M without precision (an attach vector of 8e6 m on a body
+# of 8000 kg m^2), or mu = 1.8e308: finding param-caused-unnamed
+# (test_finding_param_caused_*)
 _UNNAMED_PARAM = {
     "param-caused-unnamed": re.compile(r"^(the derivative is not finite at |mass matrix is not "
                                        r"positive definite)"),
 }
+_PARAM_NAMED = re.compile(r"^(planet|atmosphere|probe|orbiter|tether)([.\[]|: )")
 
 
 def _check_state_error(exc: BaseException, what: str, mutated_params: bool = False) -> None:
@@ -262,6 +268,8 @@ def _check_state_error(exc: BaseException, what: str, mutated_params: bool = Fal
     msg = str(exc)
     assert msg, f"{what}: empty ModelError message"
     if re.match(r"^(y|t)\b", msg) or _SINGULAR_RE.match(msg):
+        return
+    if mutated_params and _PARAM_NAMED.match(msg):
         return
     for name, rx in (_UNNAMED_PARAM.items() if mutated_params else ()):
         if rx.match(msg):
@@ -901,12 +909,55 @@ def test_fixed_complex_y0(engine):
         _expect_model_error(lambda: simulate_batch([system], [y0], (0.0, 1.0)), "y0s[0]: complex")
 
 
-@pytest.mark.xfail(strict=True, reason="finding: an absurd parameter that makes the model fail "
-                                       "at a plausible state is not named (the message blames "
-                                       "q̈ at R_p_ddot)")
+@pytest.mark.parametrize("path, value, named", [
+    (("planet", "rotation_rate"), 7.0882e295, "planet: rotation_rate"),  # refused when built
+    (("orbiter", "mass"), 1e100, "orbiter.mass"),
+    (("probe", "mass"), 1e300, "probe.mass"),
+    (("probe", "attach"), [1e300, 0.0, 0.0], "probe.attach"),
+    (("orbiter", "attach"), [1e150, 0.0, 0.0], "orbiter.attach"),
+    (("atmosphere", "h_ref"), 6.2e24, "atmosphere: its density"),  # found by the fuzzer
+    (("atmosphere", "rho_ref"), 1e305, "atmosphere: its density"),
+    (("probe", "attach_rate"), [1e300, 0.0, 0.0], "probe.attach_rate"),
+    (("atmosphere", "scale_height"), 1.11e-296, "atmosphere.scale_height"),  # the fuzzer's
+    (("orbiter", "inertia"), [[667.0, 0.0, 0.0], [0.0, 667.0, 0.0], [0.0, 0.0, 6.67e22]],
+     "orbiter.inertia"),  # the fuzzer's: I33 scaled by 1e20
+])
+def test_fixed_param_caused_failure_names_the_parameter(path, value, named):
+    """Was: an absurd parameter that makes the model fail at a plausible
+    state blamed q̈ or M ('the derivative is not finite at R_p_ddot'). A
+    rotation past breakup is refused when the System is built; body masses
+    spanning 1e8 or more and lengths of 1e8 planet radii are named when the
+    model fails."""
+    def go():
+        system = at.System.from_dict(_with(path, value))
+        system.rhs(0.0, _preset_y0())
+    _expect_model_error(go, named)
+
+
+@pytest.mark.xfail(strict=True, reason="finding: parameters each plausible but together leaving "
+                                       "M without precision are not named (the message blames M)")
 def test_finding_param_caused_failure_unnamed():
-    system = at.System.from_dict(_with(("planet", "rotation_rate"), 7.0882e295))
-    _expect_model_error(lambda: system.rhs(0.0, _preset_y0()), "planet.rotation_rate")
+    system = at.System.from_dict(_with(("orbiter", "attach"), [1.0, 0.0, 8235334.0]))
+    _expect_model_error(lambda: system.rhs(0.0, _preset_y0()), "orbiter.attach")
+
+
+def test_rotation_up_to_breakup_only():
+    """A planet spinning at its breakup rate sqrt(mu/R^3) (its equator in
+    orbit) is refused, and just below it accepted: the bound is physics."""
+    p = _preset_params()
+    breakup = math.sqrt(p["planet"]["mu"] / p["planet"]["radius"] ** 3)
+    for sign in (1.0, -1.0):
+        at.System.from_dict(_with(("planet", "rotation_rate"), sign * 0.999 * breakup))
+        for k in (1.0001, 1.001):
+            with pytest.raises(ModelError, match=r"^planet: rotation_rate = .*breakup"):
+                at.System.from_dict(_with(("planet", "rotation_rate"), sign * k * breakup))
+            with pytest.raises(ModelError, match=r"^planet: rotation_rate = .*breakup"):
+                validate(_with(("planet", "rotation_rate"), sign * k * breakup))
+    # and the Rust core on its own (the canonical dict is not re-validated there)
+    from aerotether import _core
+    p["planet"]["rotation_rate"] = 1.001 * breakup
+    with pytest.raises(ModelError, match=r"^planet: rotation_rate = .*breakup"):
+        _core.System(p)
 
 
 def test_fixed_simulate_y0_strings():

@@ -405,7 +405,7 @@ def test_to_toml_round_trip_is_exact(tmp_path):
     assert validate(load_toml(path)) == v
     # Awkward floats survive: shortest repr round-trips.
     raw = base()
-    raw["planet"]["rotation_rate"] = 0.1 + 0.2
+    raw["planet"]["rotation_rate"] = (0.1 + 0.2) * 1e-4  # below breakup (1.0e-3 rad/s here)
     raw["atmosphere"]["rho_ref"] = 1.2345678901234567e-300
     raw["probe"]["attach"] = [-0.0, 1e22, -3.3e-7]
     v = validate(raw)

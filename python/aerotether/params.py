@@ -17,7 +17,8 @@ what to give instead.
 
 Schema (SPEC §4)::
 
-    planet      mu > 0 [m^3/s^2], radius > 0 [m], rotation_rate [rad/s about e3]
+    planet      mu > 0 [m^3/s^2], radius > 0 [m], rotation_rate [rad/s about e3],
+                |rotation_rate| < sqrt(mu / radius^3) (below breakup)
     atmosphere  kind = "exponential", rho_ref >= 0 [kg/m^3], h_ref [m],
                 scale_height > 0 [m]
                 rho(r) = rho_ref exp(-(r - radius - h_ref) / scale_height)
@@ -358,13 +359,24 @@ def _inertia(value: Any, path: str) -> list[list[float]]:
 def _planet(sec: Any) -> dict:
     sec = _section(sec, "planet", "a table {mu, radius, rotation_rate}")
     _check_keys(sec, "planet", _PLANET, {})
-    return {
+    out = {
         "mu": _number(sec["mu"], "planet.mu", _PLANET["mu"], "pos"),
         "radius": _number(sec["radius"], "planet.radius", _PLANET["radius"], "pos"),
         "rotation_rate": _number(
             sec["rotation_rate"], "planet.rotation_rate", _PLANET["rotation_rate"]
         ),
     }
+    # a planet cannot spin at or past breakup, where its equator would orbit
+    # (and the rotating-frame terms of an absurd rate overflow the model)
+    breakup = math.sqrt(out["mu"] / out["radius"]) / out["radius"]
+    if not abs(out["rotation_rate"]) < breakup:
+        raise ModelError(  # three fields in one condition: the section is named
+            f"planet: rotation_rate = {out['rotation_rate']:.6g} rad/s is not below the breakup "
+            f"rate sqrt(mu / radius^3) = {breakup:.4g} rad/s (mu = {out['mu']:.6g} m^3/s^2, "
+            f"radius = {out['radius']:.6g} m), at which the equator would orbit; check the "
+            "three and their units (Mars: mu 4.2828e13 m^3/s^2, radius 3397.0e3 m, "
+            "rotation_rate 7.0882e-5 rad/s)")
+    return out
 
 
 def _atmosphere(sec: Any) -> dict:

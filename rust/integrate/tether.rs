@@ -390,7 +390,7 @@ pub fn start_check(p: &Params, t_span: (f64, f64), y0: &[f64], opts: &Options) -
     }
     let cond = mass_matrix::scaled_condition(&m, n);
     if cond > COND_MAX {
-        return Err(RunError::IllConditioned { cond, t0, masses: mass_range(p) });
+        return Err(RunError::IllConditioned { cond, t0, masses: p.mass_range() });
     }
     let Some(max_steps) = opts.max_steps else { return Ok(()) };
     let atol = match &opts.atol {
@@ -409,16 +409,6 @@ pub fn start_check(p: &Params, t_span: (f64, f64), y0: &[f64], opts: &Options) -
     Ok(())
 }
 
-/// The lightest and the heaviest body of the chain: (name, mass in kg) each.
-fn mass_range(p: &Params) -> [(String, f64); 2] {
-    let mut all = vec![("probe".to_string(), p.probe.mass), ("orbiter".to_string(), p.orbiter.mass)];
-    for (i, s) in p.tether.segments.iter().enumerate() {
-        all.push((format!("tether.segments[{i}]"), s.mass));
-    }
-    let lo = all.iter().min_by(|a, b| a.1.total_cmp(&b.1)).cloned().unwrap_or_default();
-    let hi = all.iter().max_by(|a, b| a.1.total_cmp(&b.1)).cloned().unwrap_or_default();
-    [lo, hi]
-}
 
 /// Integrate the model from `y0` over `t_span` with `events`, as
 /// `simulate(..., engine="rust")` needs it (a fresh solver and workspace).
