@@ -281,6 +281,18 @@ pub(crate) struct PySystem {
 #[allow(dead_code)]
 impl PySystem {
     /// The validated parameters.
+    /// M(q, t) at a Python state, row-major (n × n), with the System's own
+    /// workspace.
+    fn mass_matrix_vec(&self, y: &Bound<'_, PyAny>, t: f64) -> PyResult<Vec<f64>> {
+        let n = self.params.n_coords();
+        with_state(y, |y| {
+            let mut ws = self.ws.lock().unwrap_or_else(|e| e.into_inner());
+            let mut out = vec![0.0; n * n];
+            mass_matrix::mass_matrix_into(&self.params, &mut ws, t, y, &mut out).map(|_| out)
+        })?
+        .map_err(to_py)
+    }
+
     pub(crate) fn params(&self) -> &Params {
         &self.params
     }
@@ -322,12 +334,7 @@ impl PySystem {
     #[pyo3(signature = (y, t = 0.0))]
     fn mass_matrix<'py>(&self, py: Python<'py>, y: &Bound<'py, PyAny>, t: f64) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let n = self.params.n_coords();
-        let m = with_state(y, |y| {
-            let mut ws = self.ws.lock().unwrap_or_else(|e| e.into_inner());
-            let mut out = vec![0.0; n * n];
-            mass_matrix::mass_matrix_into(&self.params, &mut ws, t, y, &mut out).map(|_| out)
-        })?
-        .map_err(to_py)?;
+        let m = self.mass_matrix_vec(y, t)?;
         finite_out("mass matrix", &m)?;
         let a = Array2::from_shape_vec((n, n), m).map_err(|e| ModelError::new_err(e.to_string()))?;
         Ok(a.into_pyarray(py))
@@ -441,12 +448,7 @@ impl PySystem {
     #[pyo3(signature = (y, t = 0.0))]
     fn mass_matrix_condition(&self, y: &Bound<'_, PyAny>, t: f64) -> PyResult<f64> {
         let n = self.params.n_coords();
-        let m = with_state(y, |y| {
-            let mut ws = self.ws.lock().unwrap_or_else(|e| e.into_inner());
-            let mut out = vec![0.0; n * n];
-            mass_matrix::mass_matrix_into(&self.params, &mut ws, t, y, &mut out).map(|_| out)
-        })?
-        .map_err(to_py)?;
+        let m = self.mass_matrix_vec(y, t)?;
         Ok(mass_matrix::scaled_condition(&m, n))
     }
 
