@@ -518,3 +518,23 @@ def test_max_steps_from_a_scenario_and_in_simulate_scenarios():
     out = simulate_scenarios([few, more, few])  # two groups: the limits differ
     for r, k in zip(out, (40, 60, 40)):
         assert isinstance(r, IntegrationError) and f"max_steps = {k} reached" in str(r), r
+
+
+def test_default_max_steps_grows_with_the_rods_as_a_pass_does():
+    """The default limit is 1e6 up to 50 rods and (N / 50)² times that past
+    them, since a pass's steps grow about as N² (measured: 47 781 at N = 30,
+    ~5.3e5 at N = 100, docs/formulation.md §5); a batch takes the limit of
+    its member with the most rods. Checked against the rule, not the code's
+    own output: a 100-rod system gets 4e6, a 3-rod one 1e6."""
+    import aerotether as at
+    from aerotether.simulation import default_max_steps, simulate_batch
+
+    assert [default_max_steps(n) for n in (1, 3, 50, 51, 100, 1000)] == [
+        10**6, 10**6, 10**6, 2 * 10**6, 4 * 10**6, 400 * 10**6]
+    big_sc = at.mars_aerocapture(100)
+    big, y_big = big_sc.system, big_sc.y0
+    small = _mars3()
+    tr = simulate(big, y_big, (0.0, 1e-3), engine="rust", builtin_events=False)
+    assert tr.settings["max_steps"] == 4 * 10**6
+    res = simulate_batch([small.system, big], [small.y0, y_big], (0.0, 1e-3))
+    assert [r.settings["max_steps"] for r in res] == [4 * 10**6] * 2

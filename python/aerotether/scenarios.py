@@ -13,7 +13,7 @@ integration settings.  It reads and writes one TOML file::
                   inbound = true, stretch = "spin" | "none"
     [simulation]  t_start = 0, t_end (s), rtol, atol, stop_on_exit = true,
                   n_output, tension_limit (N), method = "DOP853", max_step (s),
-                  max_steps (most accepted steps, default 1e6), engine = "scipy" | "rust"
+                  max_steps (most accepted steps, default 1e6, x (N/50)^2 past 50 rods), engine = "scipy" | "rust"
 
 Every field is checked when the scenario is built (``Scenario(...)``,
 :meth:`Scenario.from_dict`, :meth:`Scenario.from_toml`, :meth:`Scenario.replace`,

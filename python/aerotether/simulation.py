@@ -53,7 +53,7 @@ from aerotether.params import _as_float, check_cores, plain_copy
 from aerotether.trajectory import Trajectory, state_labels
 
 __all__ = ["simulate", "simulate_batch", "simulate_scenarios", "default_atol",
-           "atmosphere_top", "METHODS", "DEFAULT_MAX_STEPS"]
+           "atmosphere_top", "METHODS", "DEFAULT_MAX_STEPS", "default_max_steps"]
 
 METHODS = {
     "RK23": integrate.RK23, "RK45": integrate.RK45, "DOP853": integrate.DOP853,
@@ -64,13 +64,23 @@ _EXPLICIT = ("RK23", "RK45", "DOP853")
 #: density (kg/m³) below which the atmosphere is taken as negligible for the
 #: default ``atmosphere_top``.
 RHO_NEGLIGIBLE = 1e-12
-#: The default step limit of a trajectory (``max_steps``; both engines).
-#: Measured (DOP853, rtol 1e-9): the Mars preset's pass takes 1 077 accepted
-#: steps at N = 3, 47 781 at N = 30 and about 5.3e5 at N = 100 (28 054 in its
-#: first 30 s), 2 502 at rtol 1e-12; so no such run comes near it, while a
-#: run whose steps collapse (or a max_step typo) stops within minutes with
-#: at most 1e6 states of output: 0.3 GB at N = 3 (2n + 1 floats a step).
+#: The default step limit of a trajectory (``max_steps``; both engines) for
+#: up to 50 rods; from there on it grows as (N / 50)² (:func:`default_max_steps`),
+#: as the steps of a pass do. Measured (DOP853, rtol 1e-9): the Mars preset's
+#: pass takes 1 077 accepted steps at N = 3, 47 781 at N = 30 and about 5.3e5
+#: at N = 100 (28 054 in its first 30 s; the limit there: 4e6), 2 502 at
+#: rtol 1e-12, two days of N = 3 orbit 312 876; so no such run comes near it,
+#: while a run whose steps collapse (or a max_step typo) stops within minutes
+#: with at most 1e6 states of output at N <= 50: 0.3 GB at N = 3 (2n + 1
+#: floats a step).
 DEFAULT_MAX_STEPS = 1_000_000
+
+
+def default_max_steps(n_rods: int) -> int:
+    """The step limit when ``max_steps`` is not given: :data:`DEFAULT_MAX_STEPS`
+    up to 50 rods, times (N / 50)² beyond (the Mars pass's steps grow about as
+    N²: 47 781 at N = 30, ~5.3e5 at N = 100)."""
+    return DEFAULT_MAX_STEPS * max(1, math.ceil((n_rods / 50) ** 2))
 
 
 # ---------------------------------------------------------------------------
@@ -141,12 +151,13 @@ def _check_max_step(max_step, prefix: str = ""):
     return x
 
 
-def _check_max_steps(max_steps, prefix: str = "") -> int:
-    """max_steps: None (:data:`DEFAULT_MAX_STEPS`) or a whole number >= 1."""
+def _check_max_steps(max_steps, prefix: str = "") -> int | None:
+    """max_steps: None (the default, :func:`default_max_steps` of the run's
+    rod count) or a whole number >= 1."""
     if max_steps is None:
-        return DEFAULT_MAX_STEPS
+        return None
     fix = (f"the most accepted steps a run may take, a whole number >= 1 (default "
-           f"{DEFAULT_MAX_STEPS})")
+           f"{DEFAULT_MAX_STEPS} up to 50 rods)")
     if isinstance(max_steps, (bool, np.bool_)) or not (
             isinstance(max_steps, (int, np.integer)) or (
                 isinstance(max_steps, (float, np.floating)) and math.isfinite(max_steps)
@@ -514,7 +525,8 @@ def simulate(
         c.m. altitude; None → :func:`atmosphere_top` (density 1e-12 kg/m³).
     builtin_events : False switches all built-in events off.
     max_steps : the most accepted steps the run may take (None:
-        :data:`DEFAULT_MAX_STEPS`, 1e6, which no Mars pass comes near); reaching
+        :func:`default_max_steps`, 1e6 up to 50 rods and (N / 50)² times that
+        beyond, which no Mars pass comes near); reaching
         it raises IntegrationError naming it, with the steps so far.  Before
         the first step the run is also refused (IntegrationError naming
         max_steps) when the rounding noise of ``rhs`` at y0 alone would need
@@ -554,6 +566,8 @@ def simulate(
     max_steps = _check_max_steps(max_steps)
     params = params_of(system)
     n = n_coords(params)
+    if max_steps is None:
+        max_steps = default_max_steps(n_rods(params))
     atol = _check_atol(atol, 2 * n)
     y0 = _state_vector(y0)
     if y0.size != 2 * n:
@@ -915,6 +929,8 @@ def simulate_batch(
     limits = [None if v is None else float(v) for v in per_member(tension_limit, "tension_limit")]
     tops_in = per_member(atmosphere_top_altitude, "atmosphere_top_altitude")
     params = [params_of(s) for s in systems]
+    if max_steps is None:  # one limit for the batch: that of its most rods
+        max_steps = default_max_steps(max((n_rods(p) for p in params), default=0))
     cores = [_rust_system(s, p) for s, p in zip(systems, params)]
     tops = [float(tp) if tp is not None else atmosphere_top(p) for tp, p in zip(tops_in, params)]
     if atol is None:
