@@ -370,3 +370,18 @@ def test_a_bad_field_message_in_the_cli_is_one_line(tmp_path, capsys):
     assert rc == 2 and len(err.splitlines()) == 1 and "simulation.rtol" in err, err
     assert not list(tmp_path.glob("*.nc"))
 
+
+
+def test_a_sweep_file_given_as_a_scenario_says_how_to_fly_it():
+    """`aerotether run examples/sweep_corridor.toml` (or Scenario.from_toml /
+    System.from_toml on it) used to say "base: unknown section"; it is a
+    sweep definition, and the error says to use `aerotether sweep`."""
+    from pathlib import Path
+
+    import aerotether as at
+
+    path = Path(__file__).resolve().parent.parent / "examples" / "sweep_corridor.toml"
+    for load in (Scenario.from_toml, at.System.from_toml):
+        with pytest.raises(ModelError, match=r"base: this file is a sweep definition.*"
+                                             r"aerotether sweep FILE"):
+            load(path)

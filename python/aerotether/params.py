@@ -85,6 +85,12 @@ def check_sections(raw: Mapping, path: str = "") -> None:
     import difflib
 
     known = (*MODEL_SECTIONS, *SCENARIO_SECTIONS)
+    if any(k in raw for k in ("base", "grid", "samples")) and not any(
+            k in raw for k in (*MODEL_SECTIONS, "orbit", "initial")):
+        where = f"{path}: " if path else ""
+        raise ModelError(f"{where}base: this file is a sweep definition (base, [grid], "
+                         "[samples]), not a scenario; fly it with `aerotether sweep FILE --out "
+                         "sweep.parquet`, or give a scenario file such as examples/mars.toml")
     for key in raw:
         if key not in known:
             close = difflib.get_close_matches(str(key), known, n=1)
