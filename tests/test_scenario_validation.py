@@ -385,3 +385,17 @@ def test_a_sweep_file_given_as_a_scenario_says_how_to_fly_it():
         with pytest.raises(ModelError, match=r"base: this file is a sweep definition.*"
                                              r"aerotether sweep FILE"):
             load(path)
+
+
+def test_a_scenario_file_given_as_a_sweep_says_how_to_sweep_it():
+    """The reverse: `aerotether sweep examples/mars.toml` used to say
+    "planet: unknown key"; the error says it is a scenario, how to run it,
+    and how a sweep file points at it."""
+    from pathlib import Path
+
+    from aerotether.cli_sweep import load_sweep_file
+
+    path = Path(__file__).resolve().parent.parent / "examples" / "mars.toml"
+    with pytest.raises(ModelError, match=r"base: missing; this file is a scenario.*"
+                                         r"aerotether run FILE.*base = \"mars.toml\""):
+        load_sweep_file(path)

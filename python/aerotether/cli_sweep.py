@@ -81,6 +81,11 @@ def load_sweep_file(path) -> dict:
     path = Path(path)
     raw = load_toml(path)
     allowed = {"base", "n_rods", "seed", "n_samples", "set", "grid", "samples", "name"}
+    if "base" not in raw and any(k in raw for k in ("planet", "probe", "tether", "orbit")):
+        raise ModelError(f"{path}: base: missing; this file is a scenario, not a sweep "
+                         "definition: fly it with `aerotether run FILE`, or sweep it from a "
+                         f"sweep file with base = \"{path.name}\" and a [grid] or [samples] "
+                         "(see examples/sweep_corridor.toml)")
     for key in raw:
         if key not in allowed:
             import difflib
