@@ -10,17 +10,11 @@
 //!
 //! Inertial (e) components, SI.
 
-use nalgebra::{Matrix3, Vector3};
-
-use crate::kinematics::ROD_POINTS;
+use crate::dcm::{ry, rz};
+use crate::kinematics::{M3, ROD_POINTS, V3};
 use crate::params::Params;
+use crate::rhs::COS_MIN;
 use crate::state;
-
-type V3 = Vector3<f64>;
-type M3 = Matrix3<f64>;
-
-/// |cos| below which a coordinate is singular (formulation.md §5; as in Python).
-const SINGULAR: f64 = 1e-6;
 
 /// Why the fast path gave up; the Python path then runs and says why in
 /// full (the same checks, with the messages users see).
@@ -127,13 +121,6 @@ pub fn spin_stretch(p: &Params, load_factor: f64, attach_p: f64, attach_o: f64) 
     }
 }
 
-/// `Rz(a1) Ry(a2)`: the p frame of spherical angles (φ1, φ2).
-fn rz_ry(a1: f64, a2: f64) -> M3 {
-    let (s1, c1) = a1.sin_cos();
-    let (s2, c2) = a2.sin_cos();
-    M3::new(c1 * c2, -s1, c1 * s2, s1 * c2, c1, s1 * s2, -s2, 0.0, c2)
-}
-
 /// 3-2-1 angles of `t` (body → p) and their rates from the relative angular
 /// velocity `w` (p components): ω_rel = α̇1 e3 + α̇2 u2 + α̇3 u3.
 fn body_angles(t: &M3, w: &V3) -> Result<([f64; 3], [f64; 3]), Refused> {
@@ -142,7 +129,7 @@ fn body_angles(t: &M3, w: &V3) -> Result<([f64; 3], [f64; 3]), Refused> {
     let a3 = t[(2, 1)].atan2(t[(2, 2)]);
     let (s1, c1) = a1.sin_cos();
     let (s2, c2) = a2.sin_cos();
-    if c2.abs() < SINGULAR {
+    if c2.abs() < COS_MIN {
         return Err(Refused::Singular);
     }
     let d3 = (c1 * w.x + s1 * w.y) / c2;
@@ -158,7 +145,7 @@ fn rod_angles(b: &V3, bdot: &V3) -> Result<([f64; 2], [f64; 2]), Refused> {
     let a2 = (-b.z).atan2(b.x.hypot(b.y));
     let (s1, c1) = a1.sin_cos();
     let (s2, c2) = a2.sin_cos();
-    if c2.abs() < SINGULAR {
+    if c2.abs() < COS_MIN {
         return Err(Refused::Singular);
     }
     let d1 = (-s1 * bdot.x + c1 * bdot.y) / c2;
@@ -195,19 +182,18 @@ pub fn straight_state(p: &Params, start: &StraightStart) -> Result<Vec<f64>, Ref
     }
     let o_rel = nodes[nr] + ao;
     let m_tot = p.probe.mass + p.orbiter.mass + segs.iter().map(|s| s.mass).sum::<f64>();
-    let mut cm = o_rel * p.orbiter.mass;
-    for (i, s) in segs.iter().enumerate() {
-        cm += (nodes[i] + u * (0.5 * s.length)) * s.mass;
-    }
-    let probe = r_c - cm / m_tot;
-
-    // velocities: rigid rotation about the c.m. plus moving attachments
+    // c.m. and its velocity relative to the probe: rigid rotation about the
+    // c.m. plus moving attachments
     let arm_p = a * p.probe.attach_rate;
     let arm_o = a * p.orbiter.attach_rate;
+    let mut cm = o_rel * p.orbiter.mass;
     let mut v_rel_cm = (wv.cross(&o_rel) + arm_p + arm_o) * p.orbiter.mass;
     for (i, s) in segs.iter().enumerate() {
-        v_rel_cm += (wv.cross(&(nodes[i] + u * (0.5 * s.length))) + arm_p) * s.mass;
+        let rod_cm = nodes[i] + u * (0.5 * s.length);
+        cm += rod_cm * s.mass;
+        v_rel_cm += (wv.cross(&rod_cm) + arm_p) * s.mass;
     }
+    let probe = r_c - cm / m_tot;
     let v_probe = v_c - v_rel_cm / m_tot;
 
     // generalized coordinates (Python state_from_cartesian, stretches given)
@@ -220,10 +206,10 @@ pub fn straight_state(p: &Params, start: &StraightStart) -> Result<Vec<f64>, Ref
     let ph1 = probe.y.atan2(probe.x);
     let ph2 = (-probe.z).atan2(probe.x.hypot(probe.y));
     let (s2, c2) = ph2.sin_cos();
-    if c2.abs() < SINGULAR {
+    if c2.abs() < COS_MIN {
         return Err(Refused::Singular);
     }
-    let te_t = rz_ry(ph1, ph2).transpose();
+    let te_t = (rz(ph1) * ry(ph2)).transpose(); // T_e = Rz(φ1) Ry(φ2)
     let vp = te_t * v_probe;
     let (ph1d, ph2d) = (vp.y / (r_p * c2), -vp.z / r_p);
     let omega = V3::new(-s2, 0.0, c2) * ph1d + V3::new(0.0, ph2d, 0.0);

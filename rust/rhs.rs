@@ -72,7 +72,7 @@ impl Workspace {
 pub const CHAIN_SOLVE_MIN_RODS: usize = 8;
 
 /// `|cos| < 1e-6` guard threshold (formulation.md §5).
-const COS_MIN: f64 = 1e-6;
+pub(crate) const COS_MIN: f64 = 1e-6;
 
 /// Guards on (t, y) (formulation.md §5): length, finiteness, R_p > 0, the
 /// coordinate singularities.
@@ -154,24 +154,22 @@ fn entry_scale(p: &Params, j: usize) -> (f64, &'static str) {
 }
 
 /// `cause` (a failure of the model at a finite state: the mass matrix or
-/// the derivative) restated as the state's fault, in this order:
+/// the derivative) restated as the state's or the parameters' fault, in
+/// this order:
 ///
 /// * an entry of `y` absurdly large, [`ABSURD_RATIO`] times its scale or
 ///   more, or R_p absurdly small (1e-8 planet radii: gravity overflows); or
 ///   `t` when moving attachments (`attach_rate`) have moved that many metres
 ///   by then (the offsets are metres: one of 1e9 m at t = 1e11 s fails M's
 ///   factorization); the one furthest out is named;
-/// * else a parameter no tether has (the state is plausible, the System is
-///   not): a length (attach vector, rod or unstretched length) of
-///   [`ABSURD_RATIO`] planet radii or more; or, for a failed factorization,
-///   body masses spanning that ratio (the heaviest and lightest are named);
+/// * else a parameter no tether has ([`absurd_parameter`]);
 /// * else, with an atmosphere, a body (probe, orbiter, lowest rod point)
 ///   below the surface: the exponential density grows as e^(depth / H) and
-///   overflows the drag (a run stops at the impact event long before).
+///   overflows the drag (a run stops at the impact event long before); or,
+///   above ground, a density that overflows the drag by itself.
 ///
 /// The usual reason is a unit or index mix-up in the caller's state or
-/// parameters. Runs
-/// only after a failure, never on the success path.
+/// parameters. Runs only after a failure, never on the success path.
 #[cold]
 fn blame_state(p: &Params, t: f64, y: &[f64], cause: ModelError) -> ModelError {
     let limit = ABSURD_RATIO.log10();
@@ -208,84 +206,8 @@ fn blame_state(p: &Params, t: f64, y: &[f64], cause: ModelError) -> ModelError {
             };
         }
     }
-    // a length parameter no tether has (ABSURD_RATIO planet radii)
-    let mut lengths = vec![("probe.attach".to_string(), p.probe.attach.amax()), ("orbiter.attach".to_string(), p.orbiter.attach.amax())];
-    for (i, s) in p.tether.segments.iter().enumerate() {
-        lengths.push((format!("tether.segments[{i}].length"), s.length));
-        lengths.push((format!("tether.segments[{i}].unstretched"), s.unstretched));
-    }
-    // (and a rod 1e8 times shorter than the planet radius: its inertia
-    // vanishes from M)
-    for (i, s) in p.tether.segments.iter().enumerate() {
-        if s.length <= p.planet.radius / ABSURD_RATIO {
-            return ModelError::param(
-                format!("tether.segments[{i}].length"),
-                format!("{:e} m is 1/{:.1e} of the planet radius, too short to model, so the model fails ({cause}); give it in m", s.length, p.planet.radius / s.length),
-            );
-        }
-    }
-    if let Some(a) = &p.atmosphere {
-        if a.scale_height <= p.planet.radius / ABSURD_RATIO {
-            return ModelError::param(
-                "atmosphere.scale_height",
-                format!("{:e} m is 1/{:.1e} of the planet radius, so the drag overflows and the model fails ({cause}); give it in m (Mars: 11.1e3)", a.scale_height, p.planet.radius / a.scale_height),
-            );
-        }
-    }
-    if let Some((field, v)) = lengths.into_iter().max_by(|a, b| a.1.total_cmp(&b.1)) {
-        if v >= ABSURD_RATIO * p.planet.radius {
-            let radii = v / p.planet.radius;
-            return ModelError::param(
-                field,
-                format!("{v:e} m is {radii:.1e} planet radii, no tether's size, so the model fails ({cause}); give it in m"),
-            );
-        }
-    }
-    // an attachment moving at ABSURD_RATIO circular speeds
-    let v_circ = (p.planet.mu / p.planet.radius).sqrt();
-    for (field, rate) in [("probe.attach_rate", p.probe.attach_rate.amax()), ("orbiter.attach_rate", p.orbiter.attach_rate.amax())] {
-        if rate >= ABSURD_RATIO * v_circ {
-            return ModelError::param(
-                field,
-                format!(
-                    "{rate:e} m/s is {:.1e} times the circular speed at the surface ({v_circ:.4e} m/s), so the model \
-                     fails ({cause}); give it in m/s (the attach point's velocity in the body frame)",
-                    rate / v_circ
-                ),
-            );
-        }
-    }
-    if matches!(cause, ModelError::MassMatrix { .. }) {
-        let [lo, hi] = p.mass_range();
-        let ratio = hi.1 / lo.1;
-        if ratio >= ABSURD_RATIO {
-            return ModelError::MassesDisparate { ratio, lo, hi, cause: Box::new(cause) };
-        }
-        // moments of inertia (kg m², ~ m L²) spanning ABSURD_RATIO²: the end
-        // bodies' principal diagonal and the rods' m y² / 12
-        let mut moments = Vec::new();
-        for (name, b) in [("probe", &p.probe), ("orbiter", &p.orbiter)] {
-            for k in 0..3 {
-                moments.push((format!("{name}.inertia[{k}][{k}]"), b.inertia[(k, k)]));
-            }
-        }
-        for (i, s) in p.tether.segments.iter().enumerate() {
-            moments.push((format!("tether.segments[{i}] (m y^2 / 12)"), s.mass * s.length * s.length / 12.0));
-        }
-        let lo = moments.iter().filter(|m| m.1 > 0.0).min_by(|a, b| a.1.total_cmp(&b.1)).cloned();
-        let hi = moments.iter().max_by(|a, b| a.1.total_cmp(&b.1)).cloned();
-        if let (Some(lo), Some(hi)) = (lo, hi) {
-            if hi.1 / lo.1 >= ABSURD_RATIO * ABSURD_RATIO {
-                let field = hi.0.split(' ').next().unwrap_or("").split('[').next().unwrap_or("").to_string();
-                let field = if field.starts_with("tether") { format!("{field}.segments") } else { field };
-                return ModelError::param(
-                    field,
-                    format!("a moment of inertia {} = {:e} kg m^2 is {:.1e} times {} = {:e} kg m^2: so disparate \
-                             that the mass matrix has no precision left, so the model fails ({cause}); check the units (kg m^2, kg, m)",
-                            hi.0, hi.1, hi.1 / lo.1, lo.0, lo.1),
-                );
-            }
-        }
+    if let Some(blamed) = absurd_parameter(p, &cause) {
+        return blamed;
     }
     if let Some(a) = &p.atmosphere {
         let r = body_radii(p, t, y);
@@ -316,6 +238,94 @@ fn blame_state(p: &Params, t: f64, y: &[f64], cause: ModelError) -> ModelError {
         }
     }
     cause
+}
+
+/// A parameter no tether has, named, when the model failed (`cause`) at a
+/// plausible state: a rod or a scale height 1/[`ABSURD_RATIO`] of the
+/// planet radius; an attach vector or a rod or unstretched length of
+/// [`ABSURD_RATIO`] planet radii; an attach rate of [`ABSURD_RATIO`]
+/// circular speeds; for a failed factorization, body masses spanning
+/// [`ABSURD_RATIO`] or moments of inertia its square.
+#[cold]
+fn absurd_parameter(p: &Params, cause: &ModelError) -> Option<ModelError> {
+    // a rod 1e8 times shorter than the planet radius: its inertia vanishes from M
+    for (i, s) in p.tether.segments.iter().enumerate() {
+        if s.length <= p.planet.radius / ABSURD_RATIO {
+            return Some(ModelError::param(
+                format!("tether.segments[{i}].length"),
+                format!("{:e} m is 1/{:.1e} of the planet radius, too short to model, so the model fails ({cause}); give it in m", s.length, p.planet.radius / s.length),
+            ));
+        }
+    }
+    if let Some(a) = &p.atmosphere {
+        if a.scale_height <= p.planet.radius / ABSURD_RATIO {
+            return Some(ModelError::param(
+                "atmosphere.scale_height",
+                format!("{:e} m is 1/{:.1e} of the planet radius, so the drag overflows and the model fails ({cause}); give it in m (Mars: 11.1e3)", a.scale_height, p.planet.radius / a.scale_height),
+            ));
+        }
+    }
+    // a length parameter no tether has (ABSURD_RATIO planet radii)
+    let mut lengths = vec![("probe.attach".to_string(), p.probe.attach.amax()), ("orbiter.attach".to_string(), p.orbiter.attach.amax())];
+    for (i, s) in p.tether.segments.iter().enumerate() {
+        lengths.push((format!("tether.segments[{i}].length"), s.length));
+        lengths.push((format!("tether.segments[{i}].unstretched"), s.unstretched));
+    }
+    if let Some((field, v)) = lengths.into_iter().max_by(|a, b| a.1.total_cmp(&b.1)) {
+        if v >= ABSURD_RATIO * p.planet.radius {
+            let radii = v / p.planet.radius;
+            return Some(ModelError::param(
+                field,
+                format!("{v:e} m is {radii:.1e} planet radii, no tether's size, so the model fails ({cause}); give it in m"),
+            ));
+        }
+    }
+    // an attachment moving at ABSURD_RATIO circular speeds
+    let v_circ = (p.planet.mu / p.planet.radius).sqrt();
+    for (field, rate) in [("probe.attach_rate", p.probe.attach_rate.amax()), ("orbiter.attach_rate", p.orbiter.attach_rate.amax())] {
+        if rate >= ABSURD_RATIO * v_circ {
+            return Some(ModelError::param(
+                field,
+                format!(
+                    "{rate:e} m/s is {:.1e} times the circular speed at the surface ({v_circ:.4e} m/s), so the model \
+                     fails ({cause}); give it in m/s (the attach point's velocity in the body frame)",
+                    rate / v_circ
+                ),
+            ));
+        }
+    }
+    if matches!(cause, ModelError::MassMatrix { .. }) {
+        let [lo, hi] = p.mass_range();
+        let ratio = hi.1 / lo.1;
+        if ratio >= ABSURD_RATIO {
+            return Some(ModelError::MassesDisparate { ratio, lo, hi, cause: Box::new(cause.clone()) });
+        }
+        // moments of inertia (kg m², ~ m L²) spanning ABSURD_RATIO²: the end
+        // bodies' principal diagonal and the rods' m y² / 12
+        let mut moments = Vec::new(); // (field, which moment, kg m²)
+        for (name, b) in [("probe", &p.probe), ("orbiter", &p.orbiter)] {
+            for k in 0..3 {
+                moments.push((format!("{name}.inertia"), format!("{name}.inertia[{k}][{k}]"), b.inertia[(k, k)]));
+            }
+        }
+        for (i, s) in p.tether.segments.iter().enumerate() {
+            let field = format!("tether.segments[{i}]");
+            moments.push((field.clone(), format!("{field} (m y^2 / 12)"), s.mass * s.length * s.length / 12.0));
+        }
+        let lo = moments.iter().filter(|m| m.2 > 0.0).min_by(|a, b| a.2.total_cmp(&b.2));
+        let hi = moments.iter().max_by(|a, b| a.2.total_cmp(&b.2));
+        if let (Some(lo), Some(hi)) = (lo, hi) {
+            if hi.2 / lo.2 >= ABSURD_RATIO * ABSURD_RATIO {
+                return Some(ModelError::param(
+                    hi.0.clone(),
+                    format!("a moment of inertia {} = {:e} kg m^2 is {:.1e} times {} = {:e} kg m^2: so disparate \
+                             that the mass matrix has no precision left, so the model fails ({cause}); check the units (kg m^2, kg, m)",
+                            hi.1, hi.2, hi.2 / lo.2, lo.1, lo.2),
+                ));
+            }
+    }
+    }
+    None
 }
 
 #[inline]
