@@ -470,10 +470,9 @@ def test_max_steps_stops_the_run_keeping_its_steps(engine):
         simulate(sc.system, sc.y0, (0.0, 1.0), engine=engine, max_step=1e-6, max_steps=300,
                  builtin_events=False)
     msg = str(info.value)
+    # one wording for both engines (the scipy one calls the Rust driver's)
     assert msg.startswith("integration failed at t = 0.0003 s: max_steps = 300 reached: "
-                          "300 steps taken, the last 1.000e-06 s long, at t = 3.000000000e-04 s"
-                          .replace("e-06", "e-06" if engine == "scipy" else "e-6")
-                          .replace("e-04", "e-04" if engine == "scipy" else "e-4")), msg
+                          "300 steps taken, the last 1.000e-6 s long, at t = 3.000000000e-4 s"), msg
     assert "raise max_steps" in msg and "check max_step" in msg and "ill-conditioned" in msg
     tr = info.value.trajectory
     assert tr.status == -1 and tr.t.size == 301 and tr.settings["max_steps"] == 300

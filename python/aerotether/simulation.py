@@ -158,28 +158,22 @@ def _check_max_steps(max_steps, prefix: str = "") -> int | None:
         return None
     fix = (f"the most accepted steps a run may take, a whole number >= 1 (default "
            f"{DEFAULT_MAX_STEPS} up to 50 rods)")
-    if isinstance(max_steps, (bool, np.bool_)) or not (
-            isinstance(max_steps, (int, np.integer)) or (
-                isinstance(max_steps, (float, np.floating)) and math.isfinite(max_steps)
-                and float(max_steps).is_integer())):
-        raise _opt_fail(prefix, "max_steps", max_steps, "is not a whole number", fix)
-    if max_steps < 1:
-        raise _opt_fail(prefix, "max_steps", max_steps, "is < 1", fix)
-    if max_steps > 2**63 - 1:
+    n = _whole_number(max_steps, 1, prefix, "max_steps", fix)
+    if n > 2**63 - 1:
         raise _opt_fail(prefix, "max_steps", max_steps, "is too large (2**63 - 1 at most)", fix)
-    return int(max_steps)
+    return n
 
 
-def _max_steps_message(max_steps: int, taken: int, h_last: float, t: float,
-                       t_span: tuple[float, float]) -> str:
-    """Why a run stopped at its step limit, worded as the Rust driver words
-    it (``integrate::max_steps_message``)."""
-    return (f"max_steps = {max_steps} reached: {taken} steps taken, the last {abs(h_last):.3e} s "
-            f"long, at t = {t:.9e} s of t_span = ({t_span[0]}, {t_span[1]}) s; raise max_steps "
-            "if the run really needs more steps, check max_step (a limit far below the model's "
-            "time scales makes every run long), or look for the cause of the tiny steps: a stiff "
-            "or ill-conditioned model (masses, inertias or stiffnesses spanning many orders of "
-            "magnitude)")
+def _whole_number(value, least: int, prefix: str, name: str, fix: str) -> int:
+    """An int, or a float holding a whole number (not a bool), >= ``least``;
+    else a ModelError naming ``prefix + name``."""
+    if isinstance(value, (bool, np.bool_)) or not (
+            isinstance(value, (int, np.integer)) or (
+                isinstance(value, (float, np.floating)) and float(value).is_integer())):
+        raise _opt_fail(prefix, name, value, "is not a whole number", fix)
+    if value < least:
+        raise _opt_fail(prefix, name, value, f"is < {least}", fix)
+    return int(value)
 
 
 def _state_is_complex(y0) -> bool:
@@ -195,13 +189,7 @@ def _check_n_output(n_output, prefix: str = ""):
         return None
     fix = ("the number of equally spaced output samples, a whole number >= 2 "
            "(or leave it out: every step)")
-    if isinstance(n_output, (bool, np.bool_)) or not (
-            isinstance(n_output, (int, np.integer)) or (
-                isinstance(n_output, (float, np.floating)) and float(n_output).is_integer())):
-        raise _opt_fail(prefix, "n_output", n_output, "is not a whole number", fix)
-    if n_output < 2:
-        raise _opt_fail(prefix, "n_output", n_output, "is < 2", fix)
-    return int(n_output)
+    return _whole_number(n_output, 2, prefix, "n_output", fix)
 
 
 def _check_method_engine(method, engine, prefix: str = "") -> None:
@@ -754,7 +742,7 @@ def simulate(
                     status, message = 0, "reached the end of t_span"
             bar.update(ts[-1] if t_stop is not None else t_new)
             if status is None and n_steps >= max_steps:
-                why = _max_steps_message(max_steps, n_steps, t_new - t_old, t_new, (t0, t1))
+                why = _core._max_steps_message(max_steps, n_steps, t_new - t_old, t_new, (t0, t1))
                 raise failed(why, why)
     finally:
         bar.close()

@@ -586,6 +586,14 @@ fn numpy_order_dot_self(x: Vec<f64>) -> f64 {
     dot_self(&x)
 }
 
+/// Why a run stopped at its step limit, in the Rust driver's words
+/// (`integrate::max_steps_message`), for the scipy engine's message.
+#[pyfunction]
+#[pyo3(name = "_max_steps_message")]
+fn max_steps_message(max_steps: usize, taken: usize, h_last: f64, t: f64, t_span: (f64, f64)) -> String {
+    crate::integrate::max_steps_message(max_steps, taken, h_last, t, t_span)
+}
+
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(dop853_toy, m)?)?;
     m.add_function(wrap_pyfunction!(integrate_system, m)?)?;
@@ -594,5 +602,6 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(numpy_order_gemv, m)?)?;
     m.add_function(wrap_pyfunction!(numpy_order_gemm_row, m)?)?;
     m.add_function(wrap_pyfunction!(numpy_order_dot_self, m)?)?;
+    m.add_function(wrap_pyfunction!(max_steps_message, m)?)?;
     Ok(())
 }
