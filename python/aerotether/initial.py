@@ -353,15 +353,15 @@ def initial_state(
     extra = set(attitudes) - {"probe", "orbiter"}
     if extra:
         raise ModelError(f"attitudes: unknown keys {sorted(extra)}; use 'probe', 'orbiter'")
+    lf = None  # load factor of the spin pre-stretch (1/s^2)
+    if stretch == "spin":
+        lf = w**2
+        if gravity_gradient:
+            lf += mu / float(r_cm) ** 3 * (3 * np.cos(alpha0) ** 2 - 1)
     core = getattr(system_or_params, "_core", None)
     if not attitudes and stretch in ("spin", "none") and hasattr(core, "straight_state"):
         # a System, default attitudes: the same steps in Rust (crate::initial),
         # ~50x cheaper; None back where this path must decide (and explain)
-        lf = None
-        if stretch == "spin":
-            lf = w**2
-            if gravity_gradient:
-                lf += mu / float(r_cm) ** 3 * (3 * np.cos(alpha0) ** 2 - 1)
         y = core.straight_state(r_c.tolist(), v_c.tolist(), float(alpha0), float(w),
                                 None if lf is None else float(lf), float(t0))
         if y is not None:
@@ -390,9 +390,6 @@ def initial_state(
         A_o = _attitude_dcm(attitudes.get("orbiter"), T_e, default, "orbiter")
 
         if stretch == "spin":
-            lf = w**2
-            if gravity_gradient:
-                lf += mu / float(r_cm) ** 3 * (3 * np.cos(alpha0) ** 2 - 1)
             x = spin_stretch(params, lf, attach_p=float((A_p @ rp) @ u),
                              attach_o=float((A_o @ ro) @ u))
         elif stretch == "none":
