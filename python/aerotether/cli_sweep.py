@@ -75,7 +75,7 @@ def _linspace(path: str, spec) -> list[float]:
 def load_sweep_file(path) -> dict:
     """Read a sweep TOML: ``{"base": Scenario, "grid", "samples", "n_samples", "seed"}``."""
     from aerotether.params import load_toml
-    from aerotether.scenarios import Scenario, mars_aerocapture
+    from aerotether.scenarios import Scenario, _check_section, mars_aerocapture
     from aerotether.sweeps import member_scenario, scenario_spec
 
     path = Path(path)
@@ -86,13 +86,7 @@ def load_sweep_file(path) -> dict:
                          "definition: fly it with `aerotether run FILE`, or sweep it from a "
                          f"sweep file with base = \"{path.name}\" and a [grid] or [samples] "
                          "(see examples/sweep_corridor.toml)")
-    for key in raw:
-        if key not in allowed:
-            import difflib
-
-            close = difflib.get_close_matches(key, sorted(allowed), n=1)
-            hint = f"; did you mean {close[0]!r}?" if close else f"; allowed: {sorted(allowed)}"
-            raise ModelError(f"{path}: {key}: unknown key{hint}")
+    _check_section(raw, allowed, str(path), sep=": ")
     base = raw.get("base")
     if not isinstance(base, str):
         raise ModelError(f"{path}: base: give \"mars\" or the path of a scenario TOML")

@@ -125,16 +125,19 @@ def _degrees_to_radians(section: dict, names, path: str, limits: dict) -> dict:
     return out
 
 
-def _check_section(section: dict, allowed: set, path: str) -> None:
+def _check_section(section: dict, allowed: set, path: str, sep: str = ".") -> None:
+    """Every key of ``section`` in ``allowed``; else a ModelError naming
+    ``path + sep + key`` with a did-you-mean (``sep=": "`` after a file name)."""
     import difflib
 
     for key in section:
         if not isinstance(key, str):
-            raise ModelError(f"{path}.{key!r}: keys must be strings; allowed: {sorted(allowed)}")
+            raise ModelError(f"{path}{sep}{key!r}: keys must be strings; allowed: "
+                             f"{sorted(allowed)}")
         if key not in allowed:
             close = difflib.get_close_matches(key, sorted(allowed), n=1)
             hint = f"; did you mean {close[0]!r}?" if close else f"; allowed: {sorted(allowed)}"
-            raise ModelError(f"{path}.{key}: unknown key{hint}")
+            raise ModelError(f"{path}{sep}{key}: unknown key{hint}")
 
 
 def _mapping(value: Any, path: str, fix: str) -> dict:
@@ -144,9 +147,10 @@ def _mapping(value: Any, path: str, fix: str) -> dict:
     return dict(value)
 
 
-def _orbit_section(orbit: Any, params: dict) -> dict:
-    """The checked [orbit] table (angles in rad); Orbit.from_dict checks the
-    conic, this adds the *_deg forms and the planet: r_periapsis > radius."""
+def _orbit_section(orbit: Any, params: dict):
+    """The checked [orbit] table (angles in rad) and its Orbit; Orbit.from_dict
+    checks the conic, this adds the *_deg forms and the planet: r_periapsis >
+    radius."""
     from aerotether.orbits import Orbit
 
     sec = _mapping(orbit, "orbit", "a table {kind, r_periapsis, v_inf | a | r_apoapsis, ...}")
@@ -159,13 +163,12 @@ def _orbit_section(orbit: Any, params: dict) -> dict:
             f"orbit.r_periapsis: {o.r_periapsis!r} m is not above the planet's surface "
             f"(planet.radius = {radius!r} m); give the periapsis radius in m from the planet "
             f"centre, not km or an altitude (e.g. radius + 75e3 = {radius + 75e3!r} m)")
-    return {k: plain_value(v) for k, v in sec.items()}
+    return {k: plain_value(v) for k, v in sec.items()}, o
 
 
-def _initial_section(initial: Any, orbit: dict, params: dict) -> dict:
-    """The checked [initial] table (alpha0 in rad, defaults filled in)."""
-    from aerotether.orbits import Orbit
-
+def _initial_section(initial: Any, orbit, params: dict) -> dict:
+    """The checked [initial] table (alpha0 in rad, defaults filled in), on
+    ``orbit`` (the scenario's :class:`~aerotether.orbits.Orbit`)."""
     sec = _mapping(initial, "initial", "a table {r_cm, alpha0 | alpha0_deg, alpha_dot0, ...}")
     _check_section(sec, _INITIAL_KEYS | {"alpha0_deg"}, "initial")
     init = _degrees_to_radians(sec, ("alpha0",), "initial", {"alpha0": (-360.0, 360.0)})
@@ -190,7 +193,7 @@ def _initial_section(initial: Any, orbit: dict, params: dict) -> dict:
     # r_cm on the conic: the check initial_state makes, named here
     from aerotether.orbits import true_anomaly_at_radius
 
-    p, e = Orbit.from_dict(orbit).conic(float(params["planet"]["mu"]))
+    p, e = orbit.conic(float(params["planet"]["mu"]))
     try:
         true_anomaly_at_radius(p, e, float(init["r_cm"]))
     except ModelError as exc:
@@ -282,8 +285,8 @@ class Scenario:
     def __post_init__(self):
         self.params = validate(self.params)
         self._valid = plain_copy(self.params)  # to tell, later, whether params were edited
-        self.orbit = _orbit_section(self.orbit, self.params)
-        self.initial = _initial_section(self.initial, self.orbit, self.params)
+        self.orbit, orbit = _orbit_section(self.orbit, self.params)
+        self.initial = _initial_section(self.initial, orbit, self.params)
         self.simulation = _simulation_section(self.simulation, self.params)
         if not isinstance(self.name, str):
             raise ModelError(f"name: {self.name!r}; give the scenario's name as a string")
