@@ -323,9 +323,51 @@ fn absurd_parameter(p: &Params, cause: &ModelError) -> Option<ModelError> {
                             hi.1, hi.2, hi.2 / lo.2, lo.1, lo.2),
                 ));
             }
+        }
+        // an attach point far out on a body of no size: its arm m|a|^2
+        // swamps the body's own inertia in M
+        for (name, b) in [("probe", &p.probe), ("orbiter", &p.orbiter)] {
+            let arm = b.attach.norm();
+            let gyration = (inertia_across(&b.inertia, &b.attach) / b.mass).sqrt();
+            if arm > 0.0 && gyration > 0.0 && arm / gyration >= ABSURD_RATIO.sqrt() {
+                return Some(ModelError::param(
+                    format!("{name}.attach"),
+                    format!("the attach point is {arm:.4e} m from the {name}'s c.m., {:.1e} times the {name}'s radius of \
+                             gyration across that arm (sqrt(I / m) = {gyration:.4e} m), though an attach point is on \
+                             the body; the mass matrix has no precision left, so the model fails ({cause}); check \
+                             the units (m, kg, kg m^2)",
+                            arm / gyration),
+                ));
+            }
+        }
     }
+    // gravity overflowing at the surface (mu near f64::MAX)
+    let heaviest = p.mass_range()[1].1;
+    let (mu, r) = (p.planet.mu, p.planet.radius);
+    if !(mu * heaviest).is_finite() || !(mu / (r * r) * heaviest).is_finite() {
+        return Some(ModelError::param(
+            "planet.mu",
+            format!("{mu:e} m^3/s^2 overflows the gravity force mu m / r^2 (N) on the heaviest body ({heaviest:e} \
+                     kg), so the model fails ({cause}); give it in m^3/s^2 (Mars: 4.2828e13)"),
+        ));
     }
     None
+}
+
+/// The smallest moment of inertia `inertia` (kg m²) has about an axis
+/// across `arm` (perpendicular to it): what resists the body turning the
+/// arm. The whole smallest moment for a zero arm.
+fn inertia_across(inertia: &M3, arm: &V3) -> f64 {
+    let Some(u) = arm.try_normalize(0.0) else {
+        return inertia.symmetric_eigenvalues().min();
+    };
+    // an orthonormal pair across u
+    let helper = if u.x.abs() < 0.9 { V3::x() } else { V3::y() };
+    let e1 = u.cross(&helper).normalize();
+    let e2 = u.cross(&e1);
+    let (a, b, c) = (e1.dot(&(inertia * e1)), e1.dot(&(inertia * e2)), e2.dot(&(inertia * e2)));
+    // the smaller eigenvalue of [[a, b], [b, c]]
+    0.5 * (a + c) - (0.25 * (a - c) * (a - c) + b * b).sqrt()
 }
 
 #[inline]
@@ -894,6 +936,31 @@ mod tests {
                 assert!(rate.abs() < 1e-7 * scale, "N={nr}: dE/dt = {rate:e}, scale {scale:e}");
             }
         }
+    }
+
+    /// `inertia_across` against a brute-force minimum of uᵀ I u over unit
+    /// vectors u across the arm, for a rotated non-diagonal inertia.
+    #[test]
+    fn inertia_across_is_the_smallest_moment_across_the_arm() {
+        let diag = M3::from_diagonal(&V3::new(1.0, 2.0, 3.0));
+        assert!((inertia_across(&diag, &V3::z()) - 1.0).abs() < 1e-15);
+        assert!((inertia_across(&diag, &V3::x()) - 2.0).abs() < 1e-15);
+        assert!((inertia_across(&diag, &V3::zeros()) - 1.0).abs() < 1e-12);
+        let rot = crate::dcm::Rot321::new([0.3, -0.7, 1.1]).t;
+        let inertia = rot * M3::from_diagonal(&V3::new(500.0, 800.0, 1300.0)) * rot.transpose();
+        let arm = V3::new(0.4, -1.0, 2.5);
+        let u = arm.normalize();
+        let e1 = u.cross(&V3::z()).normalize();
+        let e2 = u.cross(&e1);
+        let brute = (0..200_000)
+            .map(|k| {
+                let th = std::f64::consts::PI * k as f64 / 200_000.0;
+                let w = e1 * th.cos() + e2 * th.sin();
+                w.dot(&(inertia * w))
+            })
+            .fold(f64::INFINITY, f64::min);
+        let got = inertia_across(&inertia, &arm);
+        assert!(got <= brute + 1e-9 && brute - got < 1e-6, "{got} vs {brute}");
     }
 
     #[test]

@@ -247,18 +247,12 @@ _SINGULAR_RE = re.compile(r"^(probe over a pole|(probe|orbiter|rod \d+): body 1-
 # rhs messages that name neither the state entry nor a parameter. For a
 # state of the state fuzzers none is tolerated (rhs-unnamed-nonfinite and
 # rhs-unnamed-mass-matrix are fixed: a failure at an absurd entry names it).
-# At the plausible state of a System built from mutated parameters, the
-# absurd parameters are named now (a rotation past breakup, masses or
-# moments of inertia spanning 1e8 / 1e16, lengths of 1e8 planet radii or
-# 1e-8 of one, attachments at 1e8 circular speeds, an overflowing density);
-# what is left blames M or q̈: parameters that are each plausible but
-# together leave M without precision (an attach vector of 8e6 m on a body
-# of 8000 kg m^2), or mu = 1.8e308: finding param-caused-unnamed
-# (test_finding_param_caused_*)
-_UNNAMED_PARAM = {
-    "param-caused-unnamed": re.compile(r"^(the derivative is not finite at |mass matrix is not "
-                                       r"positive definite)"),
-}
+# At the plausible state of a System built from mutated parameters, an
+# absurd parameter is named (a rotation past breakup, masses or moments of
+# inertia spanning 1e8 / 1e16, lengths of 1e8 planet radii or 1e-8 of one,
+# attachments at 1e8 circular speeds, an attach point 1e4 radii of gyration
+# out, an overflowing density or gravity): a message that blames M or q̈
+# instead fails (test_fixed_param_caused_failure_names_the_parameter)
 _PARAM_NAMED = re.compile(r"^(planet|atmosphere|probe|orbiter|tether)([.\[]|: )")
 
 
@@ -271,10 +265,6 @@ def _check_state_error(exc: BaseException, what: str, mutated_params: bool = Fal
         return
     if mutated_params and _PARAM_NAMED.match(msg):
         return
-    for name, rx in (_UNNAMED_PARAM.items() if mutated_params else ()):
-        if rx.match(msg):
-            _known(name, f"{msg}")
-            return
     raise AssertionError(f"{what}: ModelError does not name the state entry: {msg!r}")
 
 
@@ -921,6 +911,10 @@ def test_fixed_complex_y0(engine):
     (("atmosphere", "scale_height"), 1.11e-296, "atmosphere.scale_height"),  # the fuzzer's
     (("orbiter", "inertia"), [[667.0, 0.0, 0.0], [0.0, 667.0, 0.0], [0.0, 0.0, 6.67e22]],
      "orbiter.inertia"),  # the fuzzer's: I33 scaled by 1e20
+    # the fuzzer's: each plausible, together no body: an attach point 8.2e6 m
+    # out on an orbiter whose radius of gyration is 0.82 m
+    (("orbiter", "attach"), [1.0, 0.0, 8235334.0], "orbiter.attach: the attach point is"),
+    (("planet", "mu"), 1.7e308, "planet.mu: 1.7e308 m^3/s^2 overflows"),  # gravity overflows
 ])
 def test_fixed_param_caused_failure_names_the_parameter(path, value, named):
     """Was: an absurd parameter that makes the model fail at a plausible
@@ -934,11 +928,16 @@ def test_fixed_param_caused_failure_names_the_parameter(path, value, named):
     _expect_model_error(go, named)
 
 
-@pytest.mark.xfail(strict=True, reason="finding: parameters each plausible but together leaving "
-                                       "M without precision are not named (the message blames M)")
-def test_finding_param_caused_failure_unnamed():
-    system = at.System.from_dict(_with(("orbiter", "attach"), [1.0, 0.0, 8235334.0]))
-    _expect_model_error(lambda: system.rhs(0.0, _preset_y0()), "orbiter.attach")
+def test_attach_blame_only_on_failure():
+    """The attach-arm rule (|attach| over 1e4 radii of gyration across it)
+    only words a failure: the same orbiter with its attach point 4e6 m out,
+    5e6 radii of gyration (m |a|^2 / I = 2.4e13, as measured short of
+    where M's factorization fails), still evaluates, and the probe's arm of
+    2e7 m (I = 8000 kg m^2) too; with no arm the rule cannot fire."""
+    for path, value in ((("orbiter", "attach"), [1.0, 0.0, 4e6]),
+                        (("probe", "attach"), [1.0, 0.0, -2e7])):
+        system = at.System.from_dict(_with(path, value))
+        assert np.all(np.isfinite(system.rhs(0.0, _preset_y0())))
 
 
 def test_rotation_up_to_breakup_only():
