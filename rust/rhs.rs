@@ -235,9 +235,62 @@ fn blame_state(p: &Params, t: f64, y: &[f64], cause: ModelError) -> ModelError {
                     ),
                 );
             }
+            // a drag no atmosphere pass has: ABSURD_RATIO times the weight of
+            // the body it acts on, at the circular speed, in the density at
+            // the deepest body (was 'the derivative is not finite')
+            let (mu, r) = (p.planet.mu, p.planet.radius);
+            let (v2, g) = (mu / r, mu / (r * r));
+            let drag_ratio = |e: &DragArea| 0.5 * rho * e.1 * v2 / (e.2 * g);
+            // the first of the worst (rods of one tether.cd tie)
+            let worst = drag_areas(p).into_iter().fold(None::<DragArea>, |w, e| match w {
+                Some(w) if drag_ratio(&w).total_cmp(&drag_ratio(&e)).is_ge() => Some(w),
+                _ => Some(e),
+            });
+            if let Some(e) = worst {
+                let ratio = drag_ratio(&e);
+                if ratio >= ABSURD_RATIO || ratio.is_nan() {
+                    return ModelError::param(
+                        e.0,
+                        format!(
+                            "its drag area cd A = {:.4e} m^2 in the density {rho:.4e} kg/m^3 at the {body}'s altitude \
+                             h = {:.4e} m makes a drag 0.5 rho cd A v^2 at the circular speed ({:.4e} m/s) of {:.1e} \
+                             times the weight it acts on ({:.4e} kg), so the model fails ({cause}); check {} and the \
+                             atmosphere's rho_ref (kg/m^3)",
+                            e.1,
+                            radius - r,
+                            v2.sqrt(),
+                            ratio,
+                            e.2,
+                            e.3
+                        ),
+                    );
+                }
+            }
         }
     }
     cause
+}
+
+/// A drag element: its field, cd × area (m²), the mass it acts on (kg) and
+/// what to check.
+type DragArea = (String, f64, f64, &'static str);
+
+/// Each drag element: the end bodies' spheres (cd A) and plates (2 A,
+/// Newtonian), and each rod (tether.cd × diameter × length).
+fn drag_areas(p: &Params) -> Vec<DragArea> {
+    let mut out = Vec::new();
+    for (name, b) in [("probe", &p.probe), ("orbiter", &p.orbiter)] {
+        if let Some(s) = &b.sphere {
+            out.push((format!("{name}.sphere"), s.cd * s.area, b.mass, "its cd (about 1) and area (m^2)"));
+        }
+        if let Some(pl) = &b.plate {
+            out.push((format!("{name}.plate"), 2.0 * pl.area, b.mass, "its area (m^2)"));
+        }
+    }
+    for (i, s) in p.tether.segments.iter().enumerate() {
+        out.push((format!("tether.segments[{i}]"), p.tether.cd * s.diameter * s.length, s.mass, "tether.cd (about 2.2), the rod's diameter and length (m)"));
+    }
+    out
 }
 
 /// A parameter no tether has, named, when the model failed (`cause`) at a

@@ -915,6 +915,7 @@ def test_fixed_complex_y0(engine):
     # out on an orbiter whose radius of gyration is 0.82 m
     (("orbiter", "attach"), [1.0, 0.0, 8235334.0], "orbiter.attach: the attach point is"),
     (("planet", "mu"), 1.7e308, "planet.mu: 1.7e308 m^3/s^2 overflows"),  # gravity overflows
+    (("tether", "cd"), 1e308, "tether.segments[0]: its drag area"),  # cd A overflows
 ])
 def test_fixed_param_caused_failure_names_the_parameter(path, value, named):
     """Was: an absurd parameter that makes the model fail at a plausible
@@ -926,6 +927,21 @@ def test_fixed_param_caused_failure_names_the_parameter(path, value, named):
         system = at.System.from_dict(_with(path, value))
         system.rhs(0.0, _preset_y0())
     _expect_model_error(go, named)
+
+
+def test_fixed_drag_overflow_names_the_drag_area():
+    """The fuzzer's: a probe sphere's cd of 1.5e149 in an atmosphere whose
+    rho_ref is 8.7e150 kg/m^3, each finite, their drag force not: the drag
+    area is named (was 'the derivative is not finite at R_p_ddot')."""
+    p = _with(("probe", "sphere"), {"cd": 1.4995005174847914e149, "area": 100.0})
+    p["atmosphere"]["rho_ref"] = 8.65081904531025e150
+    p["planet"]["rotation_rate"] = 0.0
+    _expect_model_error(lambda: at.System.from_dict(p).rhs(0.0, _preset_y0()),
+                        "probe.sphere: its drag area cd A = 1.4995e151 m^2")
+    # and no blame where the drag is plausible: the preset at its lowest point
+    sc = at.mars_aerocapture(3)
+    traj = sc.run(engine="rust")
+    assert np.isfinite(traj.analysis.elements.e[-1])
 
 
 def test_attach_blame_only_on_failure():
