@@ -764,6 +764,7 @@ pub struct Sample {
     pub probe_radius: f64,
     pub orbiter_radius: f64,
     pub probe_q: f64,
+    pub orbiter_q: f64,
     pub cm_r: V3,
     pub cm_v: V3,
 }
@@ -788,17 +789,14 @@ pub fn sample(p: &Params, t: f64, y: &[f64]) -> Result<Sample, ModelError> {
         mr += r * m;
         mv += v * m;
     });
-    let [(r_probe, v_probe), (r_orbiter, _)] = ends;
-    let probe_q = if p.atmosphere.is_some() {
-        0.5 * density_of(p, r_probe.norm()) * fr.wind(&r_probe, &v_probe).norm_squared()
-    } else {
-        0.0
-    };
+    let [(r_probe, v_probe), (r_orbiter, v_orbiter)] = ends;
+    let q_at = |r: &V3, v: &V3| if p.atmosphere.is_some() { 0.5 * density_of(p, r.norm()) * fr.wind(r, v).norm_squared() } else { 0.0 };
     let t_e = rz(y[1]) * ry(y[2]); // T_e = Rz(φ1) Ry(φ2)
     Ok(Sample {
         probe_radius: r_probe.norm(),
         orbiter_radius: r_orbiter.norm(),
-        probe_q,
+        probe_q: q_at(&r_probe, &v_probe),
+        orbiter_q: q_at(&r_orbiter, &v_orbiter),
         cm_r: t_e * (mr / m_tot),
         cm_v: t_e * (mv / m_tot),
     })

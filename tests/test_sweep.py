@@ -266,6 +266,7 @@ def test_rust_summary_equals_the_python_kinematics(mars):
     np.testing.assert_allclose(s["probe_radius"] - R, alts["probe"], rtol=0, atol=1e-8)
     np.testing.assert_allclose(s["orbiter_radius"] - R, alts["orbiter"], rtol=0, atol=1e-8)
     np.testing.assert_allclose(s["probe_q"], aero["probe_q"], rtol=1e-12, atol=0)
+    np.testing.assert_allclose(s["orbiter_q"], aero["orbiter_q"], rtol=1e-12, atol=0)
     np.testing.assert_allclose(s["cm_r"], kin.cm_r, rtol=0, atol=1e-8)
     np.testing.assert_allclose(s["cm_v"], kin.cm_v, rtol=0, atol=1e-10)
 

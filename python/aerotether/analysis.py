@@ -36,6 +36,9 @@ __all__ = [
     "energy",
     "energy_from_kinematics",
     "summary",
+    "EXTREMES",
+    "sample_extremes",
+    "extremes",
 ]
 
 
@@ -271,3 +274,78 @@ def summary(system_or_params: Any, y, t=0.0, *, unwrap=True) -> dict:
         "aero": aero_loads(params, y, t, kin=k),
         "energy": energy(system_or_params, y, t, kin=k),
     }
+
+
+# ---------------------------------------------------------------------------
+# Extremes: over the samples, and over every accepted step
+# ---------------------------------------------------------------------------
+
+#: The extremes a run reports, each (value, t): radii from the planet centre
+#: (m), dynamic pressures (Pa), spring tensions k x + c ẋ (N; the largest
+#: over all springs, and spring N's at the orbiter).
+EXTREMES = ("min_probe_radius", "min_orbiter_radius", "min_cm_radius", "max_probe_q",
+            "max_orbiter_q", "max_tension", "max_tension_orbiter")
+
+
+def sample_extremes(system_or_params: Any, y, t, *, core=None) -> dict:
+    """{name: (value, t)} of :data:`EXTREMES` over the samples ``t`` (K,),
+    ``y`` (2n, K); NaN pairs for no samples. ``core``: a Rust
+    ``_core.System`` of the same params, whose chain walk
+    (``sample_summary``) replaces the Python kinematics (the two agree to
+    rounding, ``tests/test_sweep.py``)."""
+    params = params_of(system_or_params)
+    t = np.atleast_1d(np.asarray(t, dtype=float))
+    y = np.asarray(y, dtype=float).reshape(2 * n_coords(params), -1)
+    if t.size == 0:
+        return {k: (np.nan, np.nan) for k in EXTREMES}
+    if core is not None and hasattr(core, "sample_summary"):
+        s = core.sample_summary(t, y)
+        r_p, r_o, q_p, q_o = s["probe_radius"], s["orbiter_radius"], s["probe_q"], s["orbiter_q"]
+        r_c = np.linalg.norm(s["cm_r"], axis=0)
+    else:
+        kin = kinematics(params, y, t)
+        R = float(params["planet"]["radius"])
+        alts = altitudes(params, y, t, kin=kin)
+        r_p, r_o, r_c = alts["probe"] + R, alts["orbiter"] + R, alts["cm"] + R
+        if params.get("atmosphere"):
+            aero = aero_loads(params, y, t, kin=kin)
+            q_p, q_o = aero["probe_q"], aero["orbiter_q"]
+        else:
+            q_p = q_o = np.zeros(t.size)
+    tens = np.atleast_2d(spring_tensions(params, y))
+
+    def pick(values, lowest):
+        values = np.asarray(values, dtype=float).reshape(-1)
+        if np.all(np.isnan(values)):
+            return (np.nan, np.nan)
+        j = int(np.nanargmin(values) if lowest else np.nanargmax(values))
+        return (float(values[j]), float(t[j]))
+
+    return {"min_probe_radius": pick(r_p, True), "min_orbiter_radius": pick(r_o, True),
+            "min_cm_radius": pick(r_c, True), "max_probe_q": pick(q_p, False),
+            "max_orbiter_q": pick(q_o, False), "max_tension": pick(np.max(tens, axis=0), False),
+            "max_tension_orbiter": pick(tens[-1], False)}
+
+
+def fold_extremes(a: Mapping, b: Mapping | None) -> dict:
+    """The more extreme of each pair of :data:`EXTREMES` (NaN pairs lose)."""
+    if not b:
+        return dict(a)
+    out = {}
+    for k in EXTREMES:
+        (va, ta), (vb, tb) = a.get(k, (np.nan, np.nan)), b.get(k, (np.nan, np.nan))
+        va, vb = float(va), float(vb)
+        better = vb < va if k.startswith("min_") else vb > va
+        out[k] = (vb, float(tb)) if np.isnan(va) or (not np.isnan(vb) and better) else (va, float(ta))
+    return out
+
+
+def extremes(traj, *, core=None) -> dict:
+    """{name: (value, t)} of :data:`EXTREMES` over a trajectory: its samples
+    and, for a run with an output grid (``n_output``, ``t_eval``), whose
+    samples can miss a peak between them, every accepted step
+    (``traj.settings["step_extrema"]``, recorded by both engines)."""
+    if core is None:
+        core = getattr(getattr(traj, "system", None), "_core", None)
+    got = sample_extremes(traj.params, traj.y, traj.t, core=core)
+    return fold_extremes(got, (getattr(traj, "settings", None) or {}).get("step_extrema"))

@@ -218,18 +218,15 @@ def summarize(scenario, traj, out_path=None, run_time=None) -> str:
     from aerotether.plots import breaking_load_of  # matplotlib-free helpers
     from aerotether.sweeps import NOT_THROUGH, measure
 
+    from aerotether.analysis import extremes
+
     row = measure(scenario, traj)
     an = traj.analysis
     t = traj.t
-    alts = an.altitudes
-    jp, jo = int(np.argmin(alts["probe"])), int(np.argmin(alts["orbiter"]))
+    ex = extremes(traj)  # over every accepted step too when the output is a grid
     inc = np.atleast_1d(an.elements.i)
-    tens = np.atleast_2d(an.tensions)
-    t_orb = tens[-1]
-    jt = int(np.argmax(t_orb))
-    aero = an.aero
-    jq = int(np.argmax(aero["probe_q"]))
     atm = traj.params.get("atmosphere")
+    R = float(traj.params["planet"]["radius"])
     outcome = _outcome(traj, row)
     e0 = float(np.atleast_1d(an.elements.e)[0])
 
@@ -253,8 +250,10 @@ def summarize(scenario, traj, out_path=None, run_time=None) -> str:
     di = math.degrees(row["delta_i"])
     add(_delta_i_label(), f"{'+' if di >= 0 else '-'}{_num(abs(di), 4)} deg   "
                           f"({math.degrees(inc[0]):.4f} -> {math.degrees(inc[-1]):.4f} deg)")
-    add("lowest probe", f"{row['min_alt_probe'] / 1e3:.2f} km altitude at t = {t[jp]:.1f} s")
-    add("lowest orbiter", f"{row['min_alt_orbiter'] / 1e3:.2f} km altitude at t = {t[jo]:.1f} s")
+    add("lowest probe", f"{row['min_alt_probe'] / 1e3:.2f} km altitude at "
+                        f"t = {ex['min_probe_radius'][1]:.1f} s")
+    add("lowest orbiter", f"{row['min_alt_orbiter'] / 1e3:.2f} km altitude at "
+                          f"t = {ex['min_orbiter_radius'][1]:.1f} s")
     if atm:
         H = float(atm["scale_height"])
         gap = row["min_alt_orbiter"] - row["min_alt_probe"]
@@ -263,26 +262,30 @@ def summarize(scenario, traj, out_path=None, run_time=None) -> str:
     limit = breaking_load_of(traj)
     if limit is None:
         limit = scenario.simulation.get("tension_limit")
-    add("peak tension, orbiter", f"{_force(t_orb[jt])} at t = {t[jt]:.1f} s "
+    peak_orb, t_peak = ex["max_tension_orbiter"]
+    add("peak tension, orbiter", f"{_force(peak_orb)} at t = {t_peak:.1f} s "
                                  f"(spring {traj.n_rods})")
     if limit:
-        ratio = t_orb[jt] / float(limit)
+        ratio = peak_orb / float(limit)
         verdict = "EXCEEDED" if ratio > 1 else "not reached"
         add("breaking load", f"{_force(float(limit))}: {verdict} (the peak is {ratio:.1%} of it)")
-    if tens.shape[0] > 1 and row["peak_tension"] > 1.001 * t_orb[jt]:
+    if traj.n_rods > 1 and row["peak_tension"] > 1.001 * peak_orb:
         add("peak tension, any", f"{_force(row['peak_tension'])} (largest over all springs)")
     if atm:
         add("peak dynamic pressure", f"{row['peak_q_probe']:.2f} Pa at the probe, "
-            f"t = {t[jq]:.1f} s (orbiter {float(np.max(aero['orbiter_q'])):.2f} Pa)")
+            f"t = {ex['max_probe_q'][1]:.1f} s (orbiter {ex['max_orbiter_q'][0]:.2f} Pa)")
     else:
         add("peak dynamic pressure", "0 Pa (vacuum)")
-    jc = int(np.argmin(alts["cm"]))
+    r_c, t_c = ex["min_cm_radius"]
     if e0 < 1e-3:
         add("periapsis", "- (circular orbit)")
-    elif 0 < jc < t.size - 1:
-        add("periapsis", f"t = {t[jc]:.1f} s (c.m. altitude {alts['cm'][jc] / 1e3:.2f} km)")
+    elif t.size > 2 and t[0] < t_c < t[-1]:
+        add("periapsis", f"t = {t_c:.1f} s (c.m. altitude {(r_c - R) / 1e3:.2f} km)")
     else:
         add("periapsis", "not reached in this run")
+    if traj.settings.get("n_output") is not None or "step_extrema" in traj.settings:
+        add("note", f"lowest points and peaks are over all {traj.settings.get('n_steps', '?')} "
+                    f"steps; the {t.size} samples are the output grid")
     if run_time is not None:
         add("run time", f"{run_time:.2f} s wall clock")
     if out_path is not None:

@@ -497,7 +497,12 @@ def simulate(
     n_output : if given, output on ``n_output`` equally spaced times over
         t_span (dense output), else at every accepted step.  ``t_eval``
         gives explicit output times instead.  A terminal event's time and
-        state is always the last sample.
+        state is always the last sample.  With a grid, both engines also
+        record the lowest radii, peak dynamic pressures and peak spring
+        tensions over every accepted step (``settings["step_extrema"]``,
+        {name: [value, t]}, :data:`aerotether.analysis.EXTREMES`), which the
+        samples can miss; :func:`aerotether.analysis.extremes` combines the
+        two, and the run summary and sweep rows use it.
     max_step : s.  first_step : s or None (solver's choice).
     engine : "scipy" (default): scipy's solver stepped here, the rhs in
         Rust; "rust": the whole trajectory in the Rust DOP853 (same steps,
@@ -633,9 +638,15 @@ def simulate(
             bar.close()
         return traj
 
+    watch = _StepWatch(system, params) if grid is not None else None
+    if watch is not None:
+        watch.add(t0, y0)
+
     def result(status, message):
         settings.update(nfev=counts["nfev"], n_steps=n_steps,
                         njev=getattr(solver, "njev", 0), nlu=getattr(solver, "nlu", 0))
+        if watch is not None:
+            settings["step_extrema"] = watch.result()
         Y = np.array(ys).T if ys else np.zeros((2 * n, 0))
         return Trajectory(
             t=np.array(ts), y=Y, params=plain_copy(params), settings=settings, status=status,
@@ -728,8 +739,12 @@ def simulate(
                     emit_grid(sol, t_stop, inclusive=False)
                 ts.append(t_stop)
                 ys.append(np.asarray(sol(t_stop), dtype=float))
+                if watch is not None:
+                    watch.add(t_stop, ys[-1])
                 status = 1
             else:
+                if watch is not None:
+                    watch.add(t_new, y_new)
                 if grid is not None:
                     if sol is None and gi < grid.size and sgn * (grid[gi] - t_new) <= 0:
                         sol = solver.dense_output()
@@ -747,6 +762,45 @@ def simulate(
     finally:
         bar.close()
     return result(status, message)
+
+class _StepWatch:
+    """The scipy engine's record of :data:`aerotether.analysis.EXTREMES`
+    over the start and every accepted step of a run with an output grid (the
+    Rust engine's ``StepExtrema``): steps are kept in blocks of ``BLOCK``
+    and reduced (``analysis.sample_extremes``), so memory stays bounded."""
+
+    BLOCK = 2048
+
+    def __init__(self, system, params):
+        self.params = params
+        core = getattr(system, "_core", system)
+        self.core = core if isinstance(core, _core.System) else None
+        self.ts, self.ys, self.best = [], [], None
+
+    def add(self, t, y):
+        self.ts.append(float(t))
+        self.ys.append(np.array(y, dtype=float))
+        if len(self.ts) >= self.BLOCK:
+            self._reduce()
+
+    def _reduce(self):
+        from aerotether.analysis import fold_extremes, sample_extremes
+
+        if not self.ts:
+            return
+        try:
+            got = sample_extremes(self.params, np.array(self.ys).T, np.array(self.ts),
+                                  core=self.core)
+        except (ValueError, FloatingPointError):  # a state the model cannot evaluate
+            got = None  # (the Rust engine skips such steps too)
+        self.best = got if self.best is None else fold_extremes(self.best, got)
+        self.ts, self.ys = [], []
+
+    def result(self) -> dict:
+        self._reduce()
+        best = self.best or {}
+        return {k: [float(v), float(tv)] for k, (v, tv) in best.items()}
+
 
 # ---------------------------------------------------------------------------
 # The Rust engine (rust/integrate/tether.rs via _core.integrate_system/_batch)
@@ -832,6 +886,9 @@ def _rust_trajectory(res, system, params, y0, t0, grid, settings):
         message = str(res["model_error"] or res["message"])
     settings = dict(settings)
     settings.update(nfev=int(res["nfev"]), n_steps=int(res["n_accepted"]), njev=0, nlu=0)
+    if res.get("step_extrema") is not None:  # a grid: extremes over every accepted step
+        settings["step_extrema"] = {k: [float(v), float(tv)]
+                                    for k, (v, tv) in res["step_extrema"].items()}
     traj = Trajectory(
         t=t, y=y, params=plain_copy(params), settings=settings, status=status, message=message,
         events=dict(zip(names, t_events)),

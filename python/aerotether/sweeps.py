@@ -50,9 +50,10 @@ Rows (units SI)
     ``message`` (the error text of a failed member, else ""), ``e_final``
     (c.m. osculating eccentricity at the end), ``delta_i`` (rad, final minus
     initial c.m. inclination), ``min_alt_probe``, ``min_alt_orbiter`` (m,
-    above ``planet.radius``), ``peak_tension`` (N, largest spring tension
-    over the output samples), ``peak_q_probe`` (Pa, ½ρ|v − Ω×r|² at the
-    probe), ``t_final`` (s), ``run_time`` (s, wall clock of the member);
+    above ``planet.radius``), ``peak_tension`` (N, largest spring tension),
+    ``peak_q_probe`` (Pa, ½ρ|v − Ω×r|² at the probe) — lowest points and
+    peaks over every accepted step, also when ``simulation.n_output`` makes
+    the output coarser (:func:`aerotether.analysis.extremes`), ``t_final`` (s), ``run_time`` (s, wall clock of the member);
     ``df.attrs["units"]`` gives these units by column.
     Outcome: impact if a body reached the surface; else undecided if the
     run ended before the pass was over (the c.m. still in the atmosphere,
@@ -508,53 +509,49 @@ def _canonical_json(obj) -> str:
 def measure(scenario, traj) -> dict:
     """Reduce a trajectory (``.t`` (K,), ``.y`` (2n, K)) to the row metrics (module doc).
 
-    ``outcome`` is ``impact`` when the trajectory reports a surface event or
-    a body's sampled altitude reaches zero; otherwise left to the e rule.
+    Lowest altitudes and peaks are :func:`aerotether.analysis.extremes`:
+    over the samples and, for a run with an output grid (``n_output``),
+    over every accepted step too. ``outcome`` is ``impact`` when the
+    trajectory reports a surface event or a body's altitude reaches zero;
+    otherwise left to the e rule.
     """
     from aerotether import analysis
     from aerotether.kinematics import kinematics
     from aerotether.orbits import eccentricity_inclination
 
     params = scenario.params
-    t = np.asarray(traj.t, dtype=float)
+    t = np.atleast_1d(np.asarray(traj.t, dtype=float))
     y = np.asarray(traj.y, dtype=float)
     n2 = 2 * (9 + 3 * len(params["tether"]["segments"]))  # 2n, SPEC §3
     if y.ndim == 2 and y.shape[0] != n2 and y.shape[1] == n2:
         y = y.T
-    tens = analysis.spring_tensions(params, y)
+    y = y.reshape(n2, -1)
     core = getattr(_scenario_system(scenario), "_core", None)
-    if hasattr(core, "sample_summary"):
-        # the same quantities from the Rust chain walk (rhs::sample), ~10x
-        # cheaper than the full Python kinematics; tests hold the two equal
-        s = core.sample_summary(np.atleast_1d(t), y.reshape(n2, -1))
-        e, inc = eccentricity_inclination(s["cm_r"][:, [0, -1]], s["cm_v"][:, [0, -1]],
-                                          float(params["planet"]["mu"]))
-        radius = float(params["planet"]["radius"])
-        alt_probe, alt_orbiter = s["probe_radius"] - radius, s["orbiter_radius"] - radius
-        q_probe = s["probe_q"]
-        r_end, v_end = s["cm_r"][:, -1], s["cm_v"][:, -1]
+    core = core if hasattr(core, "sample_summary") else None
+    ex = analysis.fold_extremes(analysis.sample_extremes(params, y, t, core=core),
+                                (getattr(traj, "settings", None) or {}).get("step_extrema"))
+    ends = [0, -1] if t.size else []
+    if core is not None:  # the c.m. at the two ends (the Rust chain walk)
+        s = core.sample_summary(t[ends], y[:, ends])
+        cm_r, cm_v = s["cm_r"], s["cm_v"]
     else:
-        kin = kinematics(params, y, t)
-        el = analysis.cm_elements(params, y, t, kin=kin)
-        e, inc = el.e, el.i
-        alts = analysis.altitudes(params, y, t, kin=kin)
-        alt_probe, alt_orbiter = alts["probe"], alts["orbiter"]
-        q_probe = analysis.aero_loads(params, y, t, kin=kin)["probe_q"]
-        r_end = np.asarray(kin.cm_r).reshape(3, -1)[:, -1]
-        v_end = np.asarray(kin.cm_v).reshape(3, -1)[:, -1]
+        kin = kinematics(params, y[:, ends], t[ends])
+        cm_r, cm_v = np.asarray(kin.cm_r).reshape(3, -1), np.asarray(kin.cm_v).reshape(3, -1)
+    e, inc = eccentricity_inclination(cm_r, cm_v, float(params["planet"]["mu"]))
     e, inc = np.atleast_1d(e), np.atleast_1d(inc)
+    radius = float(params["planet"]["radius"])
     row = {
         "e_final": float(e[-1]),
         "delta_i": float(inc[-1] - inc[0]),
-        "min_alt_probe": float(np.min(alt_probe)),
-        "min_alt_orbiter": float(np.min(alt_orbiter)),
-        "peak_tension": float(np.max(tens)),
-        "peak_q_probe": float(np.max(q_probe)),
+        "min_alt_probe": ex["min_probe_radius"][0] - radius,
+        "min_alt_orbiter": ex["min_orbiter_radius"][0] - radius,
+        "peak_tension": ex["max_tension"][0],
+        "peak_q_probe": ex["max_probe_q"][0],
         "t_final": float(t[-1]),
     }
     if _reports_surface(traj) or min(row["min_alt_probe"], row["min_alt_orbiter"]) <= 0.0:
         row["outcome"] = "impact"
-    elif pass_undecided(params, traj, r_end, v_end):
+    elif pass_undecided(params, traj, cm_r[:, -1], cm_v[:, -1]):
         row["outcome"] = "undecided"
     return row
 

@@ -21,7 +21,9 @@
 //! workspace per call) in the same integrator with the GIL released; same
 //! dict, plus `"event_names"`, `"terminal_event"` (name or None), `"t_last"`
 //! and `"y_last"` (the last accepted step), `"model_error"` (the model's
-//! error text when that ended the run, else None). Events (`aerotether.simulate`'s
+//! error text when that ended the run, else None), `"step_extrema"` (with
+//! `t_eval`: {name: (value, t)} over every accepted step,
+//! `integrate::tether::StepExtrema`; else None). Events (`aerotether.simulate`'s
 //! built-ins, same functions and directions): `impact_probe`,
 //! `impact_orbiter`, `impact_tether` (terminal, descending through the
 //! surface), `atmosphere_exit` (c.m. rising through `atmosphere_top`, m;
@@ -321,6 +323,16 @@ fn run_dict<'py>(py: Python<'py>, run: Run) -> PyResult<Bound<'py, PyDict>> {
     d.set_item("t_last", run.t_last)?;
     d.set_item("y_last", PyArray1::from_vec(py, run.y_last))?;
     d.set_item("model_error", run.model_error)?;
+    match run.extrema {
+        Some(x) => {
+            let e = PyDict::new(py);
+            for (name, pair) in x.named() {
+                e.set_item(name, pair)?;
+            }
+            d.set_item("step_extrema", e)?;
+        }
+        None => d.set_item("step_extrema", py.None())?,
+    }
     Ok(d)
 }
 
@@ -338,6 +350,7 @@ fn failed_dict<'py>(py: Python<'py>, err: &RunError, events: &[TetherEvent], y0:
             y_last: y0.to_vec(),
             terminal: None,
             model_error: None,
+            extrema: None,
         },
     )?;
     d.set_item("start_failed", true)?;

@@ -363,7 +363,7 @@ impl PySystem {
     /// Per-sample summary of a trajectory for sweeps (`rhs::sample`): `t`
     /// (K,) s, `y` (2n, K) with time along the last axis. Returns a dict of
     /// float64 arrays: `probe_radius`, `orbiter_radius` (m, from the planet
-    /// centre), `probe_q` (Pa), `cm_r` (3, K) m and `cm_v` (3, K) m/s in
+    /// centre), `probe_q`, `orbiter_q` (Pa), `cm_r` (3, K) m and `cm_v` (3, K) m/s in
     /// inertial components.
     fn sample_summary<'py>(&self, py: Python<'py>, t: &Bound<'py, PyAny>, y: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyDict>> {
         let tt: PyArrayLikeDyn<'_, f64, AllowTypeChange> =
@@ -381,10 +381,10 @@ impl PySystem {
         // owned copies, so the samples are evaluated with the GIL released
         let (tv, ya) = (tt.as_array().to_owned(), yy.as_array().to_owned());
         let params = &self.params;
-        let (rp, ro, qp, cr, cv) = py
+        let (rp, ro, qp, qo, cr, cv) = py
             .detach(|| {
                 let k = tv.len();
-                let (mut rp, mut ro, mut qp) = (vec![0.0; k], vec![0.0; k], vec![0.0; k]);
+                let (mut rp, mut ro, mut qp, mut qo) = (vec![0.0; k], vec![0.0; k], vec![0.0; k], vec![0.0; k]);
                 let (mut cr, mut cv) = (Array2::<f64>::zeros((3, k)), Array2::<f64>::zeros((3, k)));
                 let mut col = vec![0.0; n2];
                 for j in 0..k {
@@ -395,18 +395,20 @@ impl PySystem {
                     rp[j] = s.probe_radius;
                     ro[j] = s.orbiter_radius;
                     qp[j] = s.probe_q;
+                    qo[j] = s.orbiter_q;
                     for a in 0..3 {
                         cr[[a, j]] = s.cm_r[a];
                         cv[[a, j]] = s.cm_v[a];
                     }
                 }
-                Ok((rp, ro, qp, cr, cv))
+                Ok((rp, ro, qp, qo, cr, cv))
             })
             .map_err(to_py)?;
         let d = PyDict::new(py);
         d.set_item("probe_radius", PyArray1::from_vec(py, rp))?;
         d.set_item("orbiter_radius", PyArray1::from_vec(py, ro))?;
         d.set_item("probe_q", PyArray1::from_vec(py, qp))?;
+        d.set_item("orbiter_q", PyArray1::from_vec(py, qo))?;
         d.set_item("cm_r", cr.into_pyarray(py))?;
         d.set_item("cm_v", cv.into_pyarray(py))?;
         Ok(d)

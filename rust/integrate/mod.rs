@@ -88,6 +88,10 @@ pub trait Events {
     fn failure(&mut self) -> Option<String> {
         None
     }
+    /// Called with the start and then every accepted step's end state (the
+    /// event's state where a terminal event ends the step): a place to
+    /// watch the run between output times.
+    fn accepted(&mut self, _t: f64, _y: &[f64]) {}
 }
 
 /// No events.

@@ -155,6 +155,7 @@ pub fn solve_ivp<R: OdeRhs, E: Events>(
         sol.message = format!("event function failed at t = {t0}: {msg}");
         return Ok(sol);
     }
+    events.accepted(t0, y0);
     let mut g_new = vec![0.0; ne];
     let mut count = vec![0u32; ne];
     let mut active: Vec<usize> = Vec::with_capacity(ne);
@@ -262,6 +263,7 @@ pub fn solve_ivp<R: OdeRhs, E: Events>(
             }
         }
 
+        events.accepted(t, if y_is_tmp { &y_tmp } else { solver.y() });
         if let Some(s) = status {
             break s;
         }

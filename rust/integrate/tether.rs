@@ -150,6 +150,86 @@ pub struct TetherEvents<'a> {
     radii: Option<BodyRadii>,
     user: Option<&'a mut UserEvents<'a>>,
     failure: Option<String>,
+    /// Watched at every accepted step when `Some` (runs with an output grid).
+    pub extrema: Option<StepExtrema>,
+}
+
+/// A run's extremes over its start and every accepted step, each as
+/// (value, t): what an output grid's samples can miss between them. Radii
+/// from the planet centre (m), dynamic pressures (Pa), spring tensions
+/// `k x + c ẋ` (N). Steps where the model fails to evaluate are skipped.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StepExtrema {
+    pub min_probe_radius: (f64, f64),
+    pub min_orbiter_radius: (f64, f64),
+    pub min_cm_radius: (f64, f64),
+    pub max_probe_q: (f64, f64),
+    pub max_orbiter_q: (f64, f64),
+    /// The largest over all springs.
+    pub max_tension: (f64, f64),
+    /// Spring N's, the one at the orbiter.
+    pub max_tension_orbiter: (f64, f64),
+}
+
+impl StepExtrema {
+    pub fn new() -> Self {
+        let (lo, hi) = ((f64::INFINITY, f64::NAN), (f64::NEG_INFINITY, f64::NAN));
+        StepExtrema {
+            min_probe_radius: lo,
+            min_orbiter_radius: lo,
+            min_cm_radius: lo,
+            max_probe_q: hi,
+            max_orbiter_q: hi,
+            max_tension: hi,
+            max_tension_orbiter: hi,
+        }
+    }
+
+    /// (name, (value, t)) of each, the names `aerotether` reads.
+    pub fn named(&self) -> [(&'static str, (f64, f64)); 7] {
+        [
+            ("min_probe_radius", self.min_probe_radius),
+            ("min_orbiter_radius", self.min_orbiter_radius),
+            ("min_cm_radius", self.min_cm_radius),
+            ("max_probe_q", self.max_probe_q),
+            ("max_orbiter_q", self.max_orbiter_q),
+            ("max_tension", self.max_tension),
+            ("max_tension_orbiter", self.max_tension_orbiter),
+        ]
+    }
+
+    fn watch(&mut self, p: &Params, t: f64, y: &[f64]) {
+        let Ok(s) = rhs::sample(p, t, y) else { return };
+        let low = |x: &mut (f64, f64), v: f64| if v < x.0 { *x = (v, t) };
+        let high = |x: &mut (f64, f64), v: f64| if v > x.0 { *x = (v, t) };
+        low(&mut self.min_probe_radius, s.probe_radius);
+        low(&mut self.min_orbiter_radius, s.orbiter_radius);
+        low(&mut self.min_cm_radius, s.cm_r.norm());
+        high(&mut self.max_probe_q, s.probe_q);
+        high(&mut self.max_orbiter_q, s.orbiter_q);
+        let nr = p.n_rods();
+        for i in 0..nr {
+            let tension = spring_tension(p, y, i);
+            high(&mut self.max_tension, tension);
+            if i + 1 == nr {
+                high(&mut self.max_tension_orbiter, tension);
+            }
+        }
+    }
+}
+
+impl Default for StepExtrema {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// Spring `i`'s tension `k x + c ẋ` (N) at state `y`.
+#[inline]
+fn spring_tension(p: &Params, y: &[f64], i: usize) -> f64 {
+    let s = &p.tether.segments[i];
+    let k = state::rod_x(i);
+    s.stiffness * y[k] + s.damping * y[p.n_coords() + k]
 }
 
 impl<'a> TetherEvents<'a> {
@@ -162,6 +242,7 @@ impl<'a> TetherEvents<'a> {
             radii: None,
             user: None,
             failure: None,
+            extrema: None,
         }
     }
 
@@ -208,24 +289,18 @@ impl Events for TetherEvents<'_> {
                 })
             }
             TetherEvent::TensionLimit { limit } => {
-                let n = self.p.n_coords();
-                let peak = self
-                    .p
-                    .tether
-                    .segments
-                    .iter()
-                    .enumerate()
-                    .map(|(i, s)| {
-                        let k = state::rod_x(i);
-                        s.stiffness * y[k] + s.damping * y[n + k]
-                    })
-                    .fold(f64::NEG_INFINITY, f64::max);
+                let peak = (0..self.p.n_rods()).map(|i| spring_tension(self.p, y, i)).fold(f64::NEG_INFINITY, f64::max);
                 peak - limit
             }
         }
     }
     fn failure(&mut self) -> Option<String> {
         self.failure.clone()
+    }
+    fn accepted(&mut self, t: f64, y: &[f64]) {
+        if let Some(x) = self.extrema.as_mut() {
+            x.watch(self.p, t, y);
+        }
     }
 }
 
@@ -243,6 +318,8 @@ pub struct Run {
     pub terminal: Option<usize>,
     /// Status -1 from a model error: its text (`sol.message` wraps it).
     pub model_error: Option<String>,
+    /// With `t_eval`: the extremes over every accepted step.
+    pub extrema: Option<StepExtrema>,
 }
 
 /// Why a trajectory could not start.
@@ -445,6 +522,7 @@ pub fn integrate_with<'a>(
     let mut model = ModelRhs::new(p);
     let mut ev = TetherEvents::new(p, events.to_vec());
     ev.user = user;
+    ev.extrema = t_eval.map(|_| StepExtrema::new());
     let sol = solve_ivp(&mut solver, &mut model, &mut ev, t_span, y0, opts, t_eval)?;
     let terminal = (sol.status == Status::TerminalEvent).then(|| terminal_event(&sol, t_span)).flatten();
     let model_error = if sol.status == Status::Failed {
@@ -459,6 +537,7 @@ pub fn integrate_with<'a>(
         events: events.to_vec(),
         terminal,
         sol,
+        extrema: ev.extrema.take(),
     })
 }
 
