@@ -13,6 +13,7 @@ import importlib
 import json
 import math
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -738,3 +739,29 @@ def test_mars_corridor_2x2_is_physical():
         assert hi > lo
     assert (df["min_alt_probe"] > 0).all() and (df["peak_tension"] > 0).all()
     assert (df["peak_q_probe"] > 0).all()
+
+
+@pytest.mark.parametrize("a, b", [
+    ("initial.alpha0", "initial.alpha0_deg"),
+    ("orbit.a", "orbit.r_apoapsis"),
+    ("tether.segments[*].mass", "tether.segments[0].mass"),
+])
+def test_two_paths_for_one_value_are_refused(mars, a, b):
+    """A user audit swept initial.alpha0 and initial.alpha0_deg together: the
+    degrees silently won in every member, though alpha0 was a column."""
+    with pytest.raises(ModelError, match=rf"^{re.escape(a)} and {re.escape(b)}: both set"):
+        S.plan_sweep(mars, grid={a: [1.0, 2.0], b: [3.0, 4.0]})
+    with pytest.raises(ModelError, match="both set"):
+        S.plan_sweep(mars, grid={a: [1.0, 2.0]}, samples={b: [3.0, 4.0]})
+
+
+def test_an_angle_in_rad_overrides_the_base_in_degrees(mars):
+    """A base that gives alpha0 in degrees: a member's alpha0 (rad) replaces
+    it (was: both kept, and the scenario refused the member)."""
+    base = S.scenario_spec(mars)  # a spec dict (a Scenario keeps angles in rad)
+    del base["initial"]["alpha0"]
+    base["initial"]["alpha0_deg"] = 280.0
+    m = S.member_scenario(base, {"initial.alpha0": 4.8})
+    assert m.initial["alpha0"] == 4.8 and "alpha0_deg" not in m.initial
+    y_deg = S.member_scenario(mars, {"initial.alpha0_deg": math.degrees(4.8)}).y0
+    np.testing.assert_allclose(m.y0, y_deg, rtol=1e-12, atol=1e-9)

@@ -333,6 +333,33 @@ def _rebuild_n_rods(tether: dict, n_new) -> dict:
     return out
 
 
+#: Scenario keys that give the same quantity as another (the orbit's size)
+_SAME_QUANTITY = {("orbit", "r_apoapsis"): ("orbit", "a")}
+
+
+def _check_distinct_targets(paths: Mapping[str, _Path]) -> None:
+    """Refuse two swept paths that set the same value (``initial.alpha0``
+    and ``initial.alpha0_deg``; ``orbit.a`` and ``orbit.r_apoapsis``;
+    ``tether.segments[*].mass`` and ``tether.segments[0].mass``): one would
+    silently win over the other in every member."""
+    items = list(paths.items())
+    for i, (p1, a) in enumerate(items):
+        for p2, b in items[i + 1:]:
+            if a.section != b.section:
+                continue
+            if a.section == "params":
+                same = a.n_rods == b.n_rods and (a.n_rods or (
+                    len(a.tokens) == len(b.tokens) and all(
+                        n1 == n2 and (i1 == i2 or "*" in (i1, i2))
+                        for (n1, i1), (n2, i2) in zip(a.tokens, b.tokens))))
+            else:
+                ka, kb = ((x.section, x.tokens[0][0]) for x in (a, b))
+                same = _SAME_QUANTITY.get(ka, ka) == _SAME_QUANTITY.get(kb, kb)
+            if same:
+                raise ModelError(f"{p1} and {p2}: both set the same value, so one would be "
+                                 "ignored in every member; sweep one of them")
+
+
 def apply_overrides(spec: Mapping, overrides: Mapping[str, Any]) -> dict:
     """A new scenario spec with each ``path: value`` applied (``tether.n_rods`` first)."""
     out = plain_copy(dict(spec))
@@ -350,6 +377,8 @@ def apply_overrides(spec: Mapping, overrides: Mapping[str, Any]) -> dict:
             if path.degrees:  # the scenario converts (and range-checks) <key>_deg itself
                 sec.pop(key, None)
                 key += "_deg"
+            else:  # a value in rad replaces the base's in degrees
+                sec.pop(key + "_deg", None)
             sec[key] = value
             if path.section == "orbit" and key in ("a", "r_apoapsis"):
                 sec.pop("r_apoapsis" if key == "a" else "a", None)
@@ -439,8 +468,7 @@ def plan_sweep(base, grid=None, samples=None, *, n_samples=None, seed=None) -> S
     both = set(grid) & set(samples)
     if both:
         raise ModelError(f"{min(both)}: in both grid and samples; give it once")
-    for p in list(grid) + list(samples):
-        parse_path(p, spec)
+    _check_distinct_targets({p: parse_path(p, spec) for p in list(grid) + list(samples)})
     axes = {}
     for p, values in grid.items():
         vals = plain_value(list(np.asarray(values).ravel()) if isinstance(values, np.ndarray)
