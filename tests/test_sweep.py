@@ -702,6 +702,52 @@ def test_cli_sweep_file_errors(tmp_path):
         load_sweep_file(f)
 
 
+def test_cli_sweep_bad_runner_and_workers_are_one_line_errors(tmp_path, capsys):
+    """A user audit: --runner of a missing module or attribute dumped a
+    traceback, a non-callable ran every member as an error, and a refused
+    --workers 0 left a checkpoint behind that blocked the next run."""
+    f = tmp_path / "s.toml"
+    f.write_text('base = "mars"\n[grid]\n"initial.alpha0_deg" = [270.0, 280.0]\n')
+    out = tmp_path / "o.parquet"
+    base = ["sweep", str(f), "--out", str(out), "--no-progress"]
+    for runner, said in (("nosuch_module_x:thing", "cannot import module 'nosuch_module_x'"),
+                         ("os:nosuch", "module 'os' has no attribute 'nosuch'"),
+                         ("math:pi", "math:pi is a float, not a callable")):
+        assert cli_main(base + ["--runner", runner]) == 2
+        assert said in capsys.readouterr().err
+    assert cli_main(base + ["--workers", "0"]) == 2
+    assert "workers: 0" in capsys.readouterr().err
+    assert not out.exists() and not out.with_name(out.name + ".parts").exists()
+
+
+def test_cli_sweep_where_every_member_fails_exits_1(tmp_path, capsys):
+    """Periapsis radii in km: every member is an error row, and the command
+    says so and exits 1 (was 0)."""
+    f = tmp_path / "km.toml"
+    f.write_text('base = "mars"\n[grid]\n"orbit.r_periapsis" = [3470.0, 3475.0]\n')
+    assert cli_main(["sweep", str(f), "--out", str(tmp_path / "km.parquet"),
+                     "--no-progress"]) == 1
+    err = capsys.readouterr().err
+    assert "every member failed" in err and "not km" in err
+
+
+def test_a_checkpoint_in_use_is_refused(mars, tmp_path):
+    """Two sweeps on one checkpoint: the second is refused while the first
+    holds it (the audit's second run crashed when the first removed the
+    parts), and accepted once the first is done."""
+    pytest.importorskip("pyarrow")
+    plan = S.plan_sweep(mars, GRID)
+    path = tmp_path / "c.parquet"
+    first = S._Checkpoint(path, plan, overwrite=False)
+    with pytest.raises(ModelError, match="another sweep is running on it"):
+        S._Checkpoint(path, plan, overwrite=True)
+    assert path.with_name("c.parquet.parts").exists()  # not cleared by the refused one
+    first.close()
+    second = S._Checkpoint(path, plan, overwrite=False)
+    second.close()
+    assert not path.with_name("c.parquet.lock").exists()
+
+
 def test_shipped_example_expands(tmp_path):
     spec = load_sweep_file(HERE.parent / "examples" / "sweep_corridor.toml")
     plan = S.plan_sweep(spec["base"], spec["grid"], spec["samples"])

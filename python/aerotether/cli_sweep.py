@@ -29,6 +29,11 @@ Paths are those of :mod:`aerotether.sweeps`; quote them (dotted bare keys
 would be read as nested tables, which are also accepted and joined back).
 
 Units: SI throughout (m, s, rad), except the ``*_deg`` paths (degrees).
+
+Exit status: 0 when the sweep is done (failed members are ``error`` rows,
+the first five printed), 1 when every member failed (a wrong unit in a
+swept value, usually), 2 for a bad command or file, 130 on Ctrl-C (the
+finished members are kept: ``--resume`` finishes the rest).
 """
 
 from __future__ import annotations
@@ -121,8 +126,18 @@ def _load_runner(spec: str):
     mod, _, attr = spec.partition(":")
     if not mod or not attr:
         raise ModelError(f"--runner: {spec!r}; give module:attribute")
-    obj = getattr(importlib.import_module(mod), attr)
-    return obj() if isinstance(obj, type) else obj
+    try:
+        obj = getattr(importlib.import_module(mod), attr)
+    except ImportError as exc:
+        raise ModelError(f"--runner: cannot import module {mod!r} ({exc}); give module:attribute "
+                         "of a module on the Python path") from None
+    except AttributeError:
+        raise ModelError(f"--runner: module {mod!r} has no attribute {attr!r}") from None
+    runner = obj() if isinstance(obj, type) else obj
+    if not callable(runner):
+        raise ModelError(f"--runner: {spec} is a {type(runner).__name__}, not a callable "
+                         "runner(scenario) -> metrics")
+    return runner
 
 
 # ---------------------------------------------------------------------------
@@ -131,6 +146,7 @@ def _load_runner(spec: str):
 
 
 def _cmd_sweep(args) -> int:
+    from aerotether.cli import PROG
     from aerotether.sweeps import NOT_THROUGH, OUTCOMES, sweep
 
     spec = load_sweep_file(args.file)
@@ -140,10 +156,18 @@ def _cmd_sweep(args) -> int:
         raise ModelError(f"{out}: exists; --resume to continue (or reuse) it, "
                          "--overwrite to start again")
     runner = _load_runner(args.runner) if args.runner else None
-    df = sweep(spec["base"], spec["grid"], spec["samples"], n_samples=spec["n_samples"],
-               seed=spec["seed"], checkpoint=out, overwrite=args.overwrite,
-               workers=args.workers, chunk_size=args.chunk_size,
-               progress=not args.no_progress, runner=runner, engine=args.engine)
+    try:
+        df = sweep(spec["base"], spec["grid"], spec["samples"], n_samples=spec["n_samples"],
+                   seed=spec["seed"], checkpoint=out, overwrite=args.overwrite,
+                   workers=args.workers, chunk_size=args.chunk_size,
+                   progress=not args.no_progress, runner=runner, engine=args.engine)
+    except KeyboardInterrupt:
+        if parts.exists():
+            done = len(list(parts.glob("part-*.parquet")))
+            print(f"{PROG}: {out}: stopped; {done} finished chunks of members are saved in "
+                  f"{parts}: run the same command with --resume to finish the rest",
+                  file=sys.stderr)
+        raise
     counts = df["outcome"].value_counts()
     summary = ", ".join(f"{k} {counts.get(k, 0)}" for k in OUTCOMES
                         if k != "undecided" or counts.get(k, 0))
@@ -154,6 +178,10 @@ def _cmd_sweep(args) -> int:
     errors = df[df["outcome"] == "error"]
     for _, r in errors.head(5).iterrows():
         print(f"  member {r['member']}: {r['message']}", file=sys.stderr)
+    if len(df) and len(errors) == len(df):
+        print(f"{PROG}: every member failed (the first error above); check the swept values "
+              "and their units", file=sys.stderr)
+        return 1
     return 0
 
 

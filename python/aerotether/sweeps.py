@@ -870,9 +870,41 @@ class _Checkpoint:
         self.parts = self.path.with_name(self.path.name + ".parts")
         self.plan = plan
         self.rows: list[dict] = []
-        if overwrite:
-            self._clear()
-        self._open()
+        self._lock = self._take_lock()  # before anything is cleared or read
+        try:
+            if overwrite:
+                self._clear()
+            self._open()
+        except BaseException:
+            self.close()
+            raise
+
+    def _take_lock(self):
+        """An exclusive lock on ``<path>.lock`` for this sweep's life, so a
+        second sweep on the same checkpoint is refused instead of racing the
+        first (which removes the parts it is writing). POSIX only."""
+        try:
+            import fcntl
+        except ImportError:  # pragma: no cover - Windows: no lock
+            return None
+        lock = self.path.with_name(self.path.name + ".lock")
+        lock.parent.mkdir(parents=True, exist_ok=True)
+        fh = open(lock, "a+")
+        try:
+            fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            fh.close()
+            raise ModelError(f"checkpoint {self.path}: another sweep is running on it (it holds "
+                             f"{lock.name}); wait for it to finish, or give another checkpoint "
+                             "path (--out)") from None
+        return fh
+
+    def close(self) -> None:
+        """Release the lock (and remove its file)."""
+        fh, self._lock = getattr(self, "_lock", None), None
+        if fh is not None:
+            Path(fh.name).unlink(missing_ok=True)
+            fh.close()
 
     def _clear(self):
         if self.parts.exists():
@@ -1203,7 +1235,9 @@ def sweep(base, grid=None, samples=None, *, n_samples=None, seed=None, checkpoin
         Monte Carlo sweep; drawn at random and recorded otherwise).
     checkpoint : path, optional
         Parquet file; finished chunks go to ``<checkpoint>.parts/`` as they
-        complete and a rerun of the same call resumes (module doc).
+        complete and a rerun of the same call resumes (module doc). A sweep
+        holds ``<checkpoint>.lock`` while it runs: a second one on the same
+        checkpoint is refused.
     overwrite : bool
         Discard a checkpoint of a different (or the same) sweep.
     client : dask.distributed.Client, optional
@@ -1247,12 +1281,25 @@ def sweep(base, grid=None, samples=None, *, n_samples=None, seed=None, checkpoin
                          "could not draw the same members")
     if client is not None and executor is not None:
         raise ModelError("sweep: give client= or executor=, not both")
+    check_cores(workers, "workers")  # before a checkpoint is made
+    if chunk_size is not None and (isinstance(chunk_size, bool) or int(chunk_size) != chunk_size
+                                   or chunk_size < 1):
+        raise ModelError(f"chunk_size: {chunk_size}; give a whole number >= 1")
     ckpt = _Checkpoint(checkpoint, plan, overwrite) if checkpoint is not None else None
+    try:
+        return _sweep_run(plan, ckpt, workers, client, executor, runner, engine, chunk_size,
+                          progress)
+    finally:
+        if ckpt is not None:
+            ckpt.close()
+
+
+def _sweep_run(plan, ckpt, workers, client, executor, runner, engine, chunk_size, progress):
+    """:func:`sweep` once its arguments are checked and its checkpoint opened."""
     rows: list[dict] = list(ckpt.rows) if ckpt else []
     done = ckpt.done_ids() if ckpt else set()
     todo = [m for m in range(len(plan)) if m not in done]
 
-    check_cores(workers, "workers")
     n_workers = int(workers) if workers else (os.cpu_count() or 1)
     if client is not None:
         try:
@@ -1267,8 +1314,6 @@ def sweep(base, grid=None, samples=None, *, n_samples=None, seed=None, checkpoin
         else:
             chunk_size = max(1, min(16, len(todo) // (4 * max(1, n_workers)) or 1))
     chunk_size = int(chunk_size)
-    if chunk_size < 1:
-        raise ModelError(f"chunk_size: {chunk_size}; give a whole number >= 1")
     # workers=k on this machine also bounds the Rust batch's threads
     threads = int(workers) if workers and client is None and executor is None else None
     chunks = _chunks(plan, todo, chunk_size, runner, engine, threads)
