@@ -23,6 +23,7 @@ from aerotether.trajectory import Trajectory
 
 REPO = Path(__file__).resolve().parents[1]
 SPIN = REPO / "examples" / "vacuum_spin.toml"
+MARS_TOML = REPO / "examples" / "mars.toml"
 SUMMARY_FIELDS = ("outcome", "e_final", "Δi", "lowest probe", "lowest orbiter",
                   "peak tension, orbiter", "peak dynamic pressure", "periapsis", "run time",
                   "trajectory")
@@ -75,13 +76,20 @@ def test_run_vacuum_spin_in_process(tmp_path, monkeypatch, capsys):
     assert km == pytest.approx(traj.analysis.altitude_probe.min() / 1e3, abs=0.006)
 
 
-def test_run_rods_and_rate_on_a_file(tmp_path, capsys):
+def test_run_rods_and_rate_on_a_file(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
     out_nc = tmp_path / "three.nc"
     rc, out, _ = run_main(capsys, "run", str(SPIN), "--rods", "3", "--rate", "inertial",
                           "--t-end", "20", "--out", str(out_nc), "--no-progress")
     assert rc == 0
     assert "3 rods" in out
     assert Trajectory.load(out_nc).n_rods == 3
+    # without --out, the file is named for what was flown (the audit's
+    # "--rods 10" overwrote mars_aerocapture_3rods.nc)
+    rc, out, _ = run_main(capsys, "run", str(MARS_TOML), "--rods", "4", "--rate", "inertial",
+                          "--t-end", "5", "--no-progress")
+    assert rc == 0 and "mars_aerocapture_4rods_inertial: 4 rods" in out
+    assert (Path.cwd() / "mars_aerocapture_4rods_inertial.nc").exists()
 
 
 def test_run_as_a_subprocess_with_plots(tmp_path):

@@ -16,6 +16,7 @@ from aerotether.analysis import elements_of
 from aerotether.errors import ModelError
 from aerotether.scenarios import (
     MARS_RHO_REF,
+    MARS_RHO_REF_INERTIAL,
     Scenario,
     calibrate_density,
     mars_aerocapture,
@@ -66,6 +67,19 @@ def test_mars_captures_with_the_calibrated_density(mars3):
     assert el.e[-1] == pytest.approx(0.9992, abs=2e-6)
     assert traj.events["atmosphere_exit"].size == 1
     assert traj.events["impact_probe"].size == 0
+
+
+def test_mars_inertial_reading_has_its_own_calibrated_density():
+    """A user audit: ``--rate inertial`` kept the relative reading's density
+    and ended at e = 0.963, not the paper's 0.9992. Each reading now has its
+    own calibrated density (calibrate_density, to the paper's e_final)."""
+    sc = mars_aerocapture(3, rate="inertial")
+    assert sc.name == "mars_aerocapture_3rods_inertial"
+    assert sc.params["atmosphere"]["rho_ref"] == MARS_RHO_REF_INERTIAL != MARS_RHO_REF
+    e = elements_of(sc.run(engine="rust")).e[-1]
+    assert e == pytest.approx(0.9992, abs=2e-6)
+    with pytest.raises(ModelError, match="rate"):
+        mars_aerocapture(3, rate="Inertial")
 
 
 def test_mars_periapsis_time_and_orbiter_altitude(mars3):

@@ -91,13 +91,19 @@ def load_scenario(name: str, rods: int | None = None, rate: str | None = None):
     from aerotether.scenarios import Scenario
 
     scenario = Scenario.from_toml(path)
+    name = scenario.name
     if rods is not None:
         from aerotether.sweeps import member_scenario
 
+        old = len(scenario.params["tether"]["segments"])
         scenario = member_scenario(scenario, {"tether.n_rods": int(rods)})
-    if rate is not None:
+        if int(rods) != old:  # the name (and the default output file) says so
+            name = (name[: -len(f"_{old}rods")] if name.endswith(f"_{old}rods") else name)
+            name += f"_{int(rods)}rods"
+    if rate is not None and rate != scenario.initial.get("rate", "relative"):
         scenario = scenario.replace(initial={"rate": rate})
-    return scenario
+        name += f"_{rate}"
+    return scenario.replace(name=name) if name != scenario.name else scenario
 
 
 _UNITS = {
@@ -416,7 +422,9 @@ def _parser() -> argparse.ArgumentParser:
                        help="number of rods (default: the scenario's; mars: 3)")
         q.add_argument("--rate", choices=("relative", "inertial"),
                        help="reading of initial.alpha_dot0: relative to the rotating local "
-                            "vertical, or inertial (default: the scenario's)")
+                            "vertical, or inertial (default: the scenario's). mars: each "
+                            "reading with its own calibrated density (both end at e 0.9992); "
+                            "a file keeps its density. The name gets _inertial/_relative")
 
     r = sub.add_parser("run", help="fly a scenario, save the trajectory, print a summary",
                        description="Fly a preset or a scenario TOML, write the trajectory "

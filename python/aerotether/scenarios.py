@@ -58,6 +58,7 @@ __all__ = [
     "mars_aerocapture",
     "MARS_ASSUMPTIONS",
     "MARS_RHO_REF",
+    "MARS_RHO_REF_INERTIAL",
     "calibrate_density",
 ]
 
@@ -434,6 +435,10 @@ class Scenario:
 #: reproduce it; ``docs/paper-reproduction.md`` records the run.
 MARS_RHO_REF = 1.4642445750104826e-05
 
+#: The same for the inertial reading of the paper's α̇0 (``rate="inertial"``):
+#: ``calibrate_density(mars_aerocapture(rate="inertial"))``, 15 flights.
+MARS_RHO_REF_INERTIAL = 1.3193573378546124e-05
+
 MARS_ASSUMPTIONS = {
     "planet.mu": ("4.2828e13 m^3/s^2", "NSSDC Mars fact sheet (SPEC §8)"),
     "planet.radius": ("3397.0e3 m", "1990s equatorial radius (SPEC §8)"),
@@ -476,11 +481,19 @@ def mars_aerocapture(n_rods: int = 3, rho_ref: float | None = None,
                      rate: str = "relative") -> Scenario:
     """The paper's Mars aerocapture (Tables 1 and 2; SPEC §8), SI units.
 
-    ``rho_ref`` defaults to the calibrated :data:`MARS_RHO_REF`; ``rate``
-    picks the reading of the paper's α̇0 ("relative" or "inertial").
+    ``rate`` picks the reading of the paper's α̇0 ("relative" or
+    "inertial"); ``rho_ref`` defaults to the density calibrated for that
+    reading (:data:`MARS_RHO_REF`, :data:`MARS_RHO_REF_INERTIAL`), so either
+    run ends at the paper's e_final = 0.9992 (the relative one's density
+    under the inertial reading ends at e = 0.963). The name is
+    ``mars_aerocapture_<N>rods``, plus ``_inertial`` for that reading.
     """
     if not isinstance(n_rods, int) or n_rods < 1:
         raise ModelError(f"n_rods: {n_rods!r}; give a whole number of rods >= 1")
+    if rate not in ("relative", "inertial"):
+        raise ModelError(f"rate: {rate!r}; give 'relative' or 'inertial'")
+    if rho_ref is None:
+        rho_ref = MARS_RHO_REF_INERTIAL if rate == "inertial" else MARS_RHO_REF
     tether = uniform_tether(
         mass=MARS_TETHER["mass"], length=MARS_TETHER["length"],
         diameter=MARS_TETHER["diameter"], youngs_modulus=MARS_TETHER["youngs_modulus"],
@@ -489,7 +502,7 @@ def mars_aerocapture(n_rods: int = 3, rho_ref: float | None = None,
     params = {
         "planet": {"mu": 4.2828e13, "radius": 3397.0e3, "rotation_rate": 7.0882e-5},
         "atmosphere": {"kind": "exponential",
-                       "rho_ref": MARS_RHO_REF if rho_ref is None else float(rho_ref),
+                       "rho_ref": float(rho_ref),
                        "h_ref": 62.0e3, "scale_height": 11.1e3},
         "probe": {"mass": 1000.0, "inertia": [[8000.0, 0, 0], [0, 8000.0, 0], [0, 0, 16000.0]],
                   "attach": [1.0, 0.0, 0.0], "sphere": {"cd": 1.0, "area": 100.0}},
@@ -504,7 +517,8 @@ def mars_aerocapture(n_rods: int = 3, rho_ref: float | None = None,
     simulation = {"t_start": 0.0, "t_end": 1200.0, "rtol": 1e-9, "stop_on_exit": True,
                   "tension_limit": mars_breaking_load()}
     return Scenario(params=params, orbit=orbit, initial=initial, simulation=simulation,
-                    name=f"mars_aerocapture_{n_rods}rods", assumptions=dict(MARS_ASSUMPTIONS))
+                    name=f"mars_aerocapture_{n_rods}rods" + ("_inertial" if rate == "inertial" else ""),
+                    assumptions=dict(MARS_ASSUMPTIONS))
 
 
 def calibrate_density(scenario: Scenario, target_e: float = 0.9992, bracket=(0.5, 2.0),
