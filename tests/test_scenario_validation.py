@@ -192,6 +192,11 @@ def test_a_misspelled_table_or_a_model_only_file(mars, tmp_path):
 def test_replace_checks_too(mars):
     with pytest.raises(ModelError, match=r"^simulation\.rtol:"):
         mars.replace(simulation={"rtol": 0.0})
+    # the audit's rtol = 0.5 flew 9 s and failed at R_p = -1.9e12 m
+    for loose in (0.5, 0.0101):
+        with pytest.raises(ModelError, match=r"^simulation\.rtol: .* is above 0\.01, too loose"):
+            mars.replace(simulation={"rtol": loose})
+    assert mars.replace(simulation={"rtol": 0.01}).simulation["rtol"] == 0.01
     with pytest.raises(ModelError, match=r"^initial\.alpha0:"):
         mars.replace(initial={"alpha0": 280.7})
     # a new angle in degrees replaces the old one in rad (it was "not both")

@@ -90,6 +90,10 @@ def default_max_steps(n_rods: int) -> int:
 #: The engines :func:`simulate` knows: scipy's solver stepped in Python with
 #: the rhs in Rust, or the whole trajectory in the Rust DOP853.
 _ENGINES = ("scipy", "rust")
+#: The loosest rtol accepted: at 0.5 the Mars pass ran 9 s and failed with
+#: R_p = -1.9e12 m (a user audit), nothing saying the tolerance was why
+_RTOL_MAX = 1e-2
+
 #: The smallest rtol the solvers honour: scipy raises a smaller one to this
 #: (with a warning), the Rust DOP853 silently.
 _RTOL_MIN = 100 * _EPS
@@ -100,13 +104,18 @@ def _opt_fail(prefix: str, name: str, value, problem: str, fix: str) -> ModelErr
 
 
 def _check_rtol(rtol, prefix: str = "") -> float:
-    """rtol: a real number in [100 eps, 1); ModelError naming ``prefix + "rtol"``."""
+    """rtol: a real number in [100 eps, 0.01]; ModelError naming ``prefix + "rtol"``."""
     fix = "the relative tolerance, a number in (0, 1), e.g. 1e-9"
     x = _as_float(rtol, prefix + "rtol", fix)
     if not math.isfinite(x):
         raise _opt_fail(prefix, "rtol", x, "is not finite", fix)
     if not 0.0 < x < 1.0:
         raise _opt_fail(prefix, "rtol", x, "is outside (0, 1)", fix)
+    if x > _RTOL_MAX:
+        raise _opt_fail(prefix, "rtol", x,
+                        f"is above {_RTOL_MAX:g}, too loose for this model (the Mars pass at "
+                        "0.5 fails within 10 s, the probe at a negative radius)",
+                        "rtol <= 0.01: 1e-9 (the default) for results, 1e-6 for a quick look")
     if x < _RTOL_MIN:
         raise _opt_fail(prefix, "rtol", x,
                         f"is below 100 x machine epsilon = {_RTOL_MIN:.3g}, the smallest "
