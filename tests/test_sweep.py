@@ -811,3 +811,32 @@ def test_an_angle_in_rad_overrides_the_base_in_degrees(mars):
     assert m.initial["alpha0"] == 4.8 and "alpha0_deg" not in m.initial
     y_deg = S.member_scenario(mars, {"initial.alpha0_deg": math.degrees(4.8)}).y0
     np.testing.assert_allclose(m.y0, y_deg, rtol=1e-12, atol=1e-9)
+
+
+def test_corridor_map_of_grid_and_samples_shows_each_cells_capture_fraction(mars, tmp_path):
+    """A user audit: a grid x Monte Carlo table was drawn from the first
+    member of each cell only. Each cell now shows the fraction of its
+    members captured; the expected fractions are counted here from the
+    table itself."""
+    pytest.importorskip("matplotlib")
+    pytest.importorskip("pandas")
+    from aerotether.plots import corridor_map
+
+    def runner(scn):  # captured when rho_ref is above the median draw
+        rho = float(scn.params["atmosphere"]["rho_ref"])
+        e = 0.99 if rho > 1.46e-5 else 1.01
+        return {"e_final": e, "delta_i": 0.0, "min_alt_probe": 6e4, "min_alt_orbiter": 8e4,
+                "peak_tension": 1.0, "peak_q_probe": 1.0, "t_final": 1.0}
+
+    grid = {"orbit.r_periapsis": [RP0 - 5e3, RP0 + 5e3], "initial.alpha0_deg": [270.0, 280.0]}
+    df = S.sweep(mars, grid=grid, samples={"atmosphere.rho_ref": [1.40e-5, 1.50e-5, 1.55e-5]},
+                 runner=runner, workers=1, progress=False)
+    assert len(df) == 12
+    fig = corridor_map(df, tmp_path / "c.png", x="orbit.r_periapsis", y="initial.alpha0_deg")
+    mesh = next(c for c in fig.axes[0].collections if hasattr(c, "get_array")
+                and c.get_array() is not None and np.size(c.get_array()) == 4)
+    want = df.groupby(["initial.alpha0_deg", "orbit.r_periapsis"])["outcome"].apply(
+        lambda o: (o == "captured").mean()).to_numpy()
+    np.testing.assert_allclose(np.asarray(mesh.get_array()).ravel(), want)
+    np.testing.assert_allclose(want, 2 / 3)  # two of each cell's three draws are dense
+    assert "3 per cell" in fig.axes[0].get_title()

@@ -510,8 +510,11 @@ _SCALE = {"orbit.r_periapsis": 1e-3}
 def corridor_map(df, out, x: str | None = None, y: str | None = None):
     """Capture-corridor map: outcome colour per member, e_final contours (PNG etc.).
 
-    Axes default to the first two swept columns with more than one value;
-    a Monte Carlo table is drawn as a scatter.  Returns the matplotlib Figure.
+    Axes default to the first two swept columns with more than one value.
+    A grid with one member per cell: each cell coloured by its outcome; a
+    grid with several (Monte Carlo samples or more swept axes): coloured by
+    the fraction of its members captured, written in the cell; anything
+    else: a scatter.  Returns the matplotlib Figure.
     """
     plt = _plt()
     from matplotlib.colors import ListedColormap
@@ -534,9 +537,31 @@ def corridor_map(df, out, x: str | None = None, y: str | None = None):
     names = list(_OUTCOME_COLOURS)
     xs = np.sort(df[x].unique())
     ys = np.sort(df[y].unique())
-    is_grid = x in grid and y in grid and len(xs) * len(ys) == len(
-        df.drop_duplicates([x, y]))
-    if is_grid:
+    cells = df.drop_duplicates([x, y])
+    is_grid = x in grid and y in grid and len(xs) * len(ys) == len(cells)
+    title = f"capture corridor: {len(df)} members"
+    fraction_map = is_grid and len(cells) < len(df)  # several members per cell
+    if fraction_map:  # (Monte Carlo samples, or more swept axes)
+        per_cell = df.groupby([y, x])["outcome"].agg(
+            captured=lambda o: float(np.mean(o == "captured")), n="size")
+        frac = np.full((len(ys), len(xs)), np.nan)
+        ix = {v: i for i, v in enumerate(xs)}
+        iy = {v: i for i, v in enumerate(ys)}
+        for (vy, vx), r in per_cell.iterrows():
+            frac[iy[vy], ix[vx]] = r["captured"]
+        mesh = ax.pcolormesh(_edges(xs * sx), _edges(ys * sy), frac, cmap="RdYlGn", vmin=0.0,
+                             vmax=1.0, shading="flat")
+        fig.colorbar(mesh, ax=ax, label="fraction of the cell's members captured")
+        for (vy, vx), r in per_cell.iterrows():
+            ax.annotate(f"{r['captured']:.0%}", (vx * sx, vy * sy), ha="center", va="center",
+                        fontsize=7)
+        n_cell = per_cell["n"]
+        many = f"{n_cell.min()}" if n_cell.min() == n_cell.max() else \
+            f"{n_cell.min()}-{n_cell.max()}"
+        counts = ", ".join(f"{n} {(df['outcome'] == n).sum()}" for n in names
+                           if (df["outcome"] == n).any())
+        title = f"capture corridor: {len(df)} members, {many} per cell\n({counts})"
+    elif is_grid:
         code = np.full((len(ys), len(xs)), np.nan)
         e = np.full((len(ys), len(xs)), np.nan)
         first = df.drop_duplicates([x, y])
@@ -565,11 +590,12 @@ def corridor_map(df, out, x: str | None = None, y: str | None = None):
             if len(sel):
                 ax.scatter(sel[x] * sx, sel[y] * sy, s=14, color=_OUTCOME_COLOURS[n], label=n)
     present = [n for n in names if (df["outcome"] == n).any()]
-    ax.legend(handles=[Patch(color=_OUTCOME_COLOURS[n], label=f"{n} ({(df['outcome'] == n).sum()})")
-                       for n in present], loc="best", fontsize=8, framealpha=0.8)
+    if not fraction_map:  # outcome colours (a fraction map has its colour bar)
+        ax.legend(handles=[Patch(color=_OUTCOME_COLOURS[n], label=f"{n} ({(df['outcome'] == n).sum()})")
+                           for n in present], loc="best", fontsize=8, framealpha=0.8)
     ax.set_xlabel(_LABELS.get(x, x))
     ax.set_ylabel(_LABELS.get(y, y))
-    ax.set_title(f"capture corridor: {len(df)} members")
+    ax.set_title(title)
     fig.savefig(out, dpi=120)
     plt.close(fig)
     return fig
