@@ -70,7 +70,9 @@ impl fmt::Display for ModelError {
             ModelError::AxisVertical { body, alpha2 } => write!(
                 f,
                 "{body}: body 1-axis along the p frame's 3-axis, |cos(alpha2)| < 1e-6 \
-                 (alpha2 = {alpha2}); the 3-2-1 angles are singular there"
+                 (alpha2 = {alpha2}); the 3-2-1 angles are singular there. That axis is the local \
+                 north-south line: a tether swinging in the plane of a polar orbit lies along it \
+                 whenever it is horizontal; tilt the orbit plane a little (e.g. inclination 89 deg)"
             ),
             ModelError::MassMatrix { label } => write!(
                 f,

@@ -537,3 +537,19 @@ def test_default_max_steps_grows_with_the_rods_as_a_pass_does():
     assert tr.settings["max_steps"] == 4 * 10**6
     res = simulate_batch([small.system, big], [small.y0, y_big], (0.0, 1e-3))
     assert [r.settings["max_steps"] for r in res] == [4 * 10**6] * 2
+
+
+def test_polar_orbit_singularity_says_to_tilt_the_plane():
+    """A user audit: a polar Mars pass stopped at t = 10.8 s, far from any
+    pole, when the spinning tether lay horizontal along the north-south line
+    (the 3-2-1 angles' singular axis); the message now says so and what to
+    do, and the plane tilted to 89 deg flies past that point."""
+    import aerotether as at
+    from aerotether.errors import IntegrationError
+
+    sc = at.mars_aerocapture(3)
+    polar = sc.replace(orbit={"inclination_deg": 90.0})
+    with pytest.raises(IntegrationError, match=r"north-south line.*tilt the orbit plane"):
+        polar.run(engine="rust", t_end=20.0)
+    tilted = sc.replace(orbit={"inclination_deg": 89.0}).run(engine="rust", t_end=20.0)
+    assert tilted.t[-1] == 20.0
