@@ -245,6 +245,10 @@ def test_bad_scenario_file(tmp_path, capsys, old, new, field):
     (["run", "mars", "--rods", "0"], "--rods"),
     (["run", "mars", "--rate", "sideways"], "--rate"),
     (["frobnicate"], "frobnicate"),
+    # a user audit: these were accepted (a CSV name got NetCDF, a negative
+    # breaking load was drawn)
+    (["run", "mars", "--out", "run.csv"], "--out: run.csv: a trajectory is written as NetCDF"),
+    (["plot", "x.nc", "--breaking-load", "-5"], "give a force > 0 in N"),
 ])
 def test_bad_arguments(tmp_path, monkeypatch, capsys, argv, needle):
     monkeypatch.chdir(tmp_path)
@@ -258,3 +262,22 @@ def test_bad_arguments(tmp_path, monkeypatch, capsys, argv, needle):
 def test_plot_of_a_file_that_is_not_a_trajectory(tmp_path, capsys):
     rc, _, err = run_main(capsys, "plot", str(SPIN))
     assert_one_line_error(rc, err, "not an aerotether trajectory file")
+
+
+def test_missing_file_is_a_model_error_and_a_file_not_found(tmp_path):
+    """System.from_toml of a missing file raised a bare FileNotFoundError
+    (audit); it is now a ModelError (a ValueError) that still is one."""
+    from aerotether.errors import ModelError
+    from aerotether.system import System
+
+    with pytest.raises(ModelError, match="nosuch.toml: no such file") as info:
+        System.from_toml(tmp_path / "nosuch.toml")
+    assert isinstance(info.value, FileNotFoundError) and isinstance(info.value, ValueError)
+    with pytest.raises(FileNotFoundError):
+        Scenario.from_toml(tmp_path / "nosuch.toml")
+
+
+def test_trajectory_repr_is_one_line():
+    traj = mars_aerocapture(3).run(engine="rust", t_end=5.0)
+    text = repr(traj)
+    assert "\n" not in text and len(text) < 200 and "3 rods" in text and "samples" in text

@@ -309,6 +309,10 @@ def _cmd_run(args) -> int:
     out = Path(args.out) if args.out else Path.cwd() / f"{scenario.name}.nc"
     if out.is_dir():
         raise UsageError(f"--out: {out} is a directory; give a file name such as run.nc")
+    if out.suffix.lower() not in (".nc", ".nc4", ".cdf", ".netcdf"):
+        raise UsageError(f"--out: {out.name}: a trajectory is written as NetCDF; give a .nc "
+                         "file name (read it with aerotether.Trajectory.load, xarray or "
+                         "netCDF4 to export other formats)")
     if not out.parent.exists():
         raise UsageError(f"--out: directory {out.parent} does not exist")
     if args.plots:
@@ -400,6 +404,16 @@ def _positive_int(text: str) -> int:
     return v
 
 
+def _positive_float(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not (v > 0 and v < float("inf")):
+        raise argparse.ArgumentTypeError(f"{v}; give a force > 0 in N")
+    return v
+
+
 def _parser() -> argparse.ArgumentParser:
     from aerotether import __version__
 
@@ -442,7 +456,7 @@ def _parser() -> argparse.ArgumentParser:
     q.add_argument("file", help="trajectory file written by `aerotether run`")
     q.add_argument("--out", metavar="DIR", help="output directory (default: <file>_plots/ "
                                                 "next to the file)")
-    q.add_argument("--breaking-load", type=float, metavar="N",
+    q.add_argument("--breaking-load", type=_positive_float, metavar="N",
                    help="breaking load line in Fig. 5, N (default: the run's tension_limit)")
     q.set_defaults(func=_cmd_plot)
 

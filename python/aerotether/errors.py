@@ -8,11 +8,16 @@ The Rust core raises this same class (it imports it from here).
 
 from __future__ import annotations
 
-__all__ = ["ModelError", "IntegrationError", "TargetingError"]
+__all__ = ["ModelError", "ModelFileNotFound", "IntegrationError", "TargetingError"]
 
 
 class ModelError(ValueError):
     """Bad parameters or a bad state: the message names the field."""
+
+
+class ModelFileNotFound(ModelError, FileNotFoundError):
+    """A scenario or parameter file that does not exist (both a ModelError
+    and a FileNotFoundError, so either ``except`` catches it)."""
 
 
 class IntegrationError(RuntimeError):

@@ -712,6 +712,12 @@ def load_toml(path: str | Path) -> dict:
     ModelError naming the file, the line number and showing the line.
     """
     path = Path(path)
+    if not path.is_file():
+        from aerotether.errors import ModelFileNotFound
+
+        what = "is a directory" if path.is_dir() else "no such file"
+        raise ModelFileNotFound(f"{path}: {what}; give the path of a scenario .toml file "
+                                f"(from {Path.cwd()})")
     data = path.read_bytes()
     try:
         text = data.decode("utf-8")

@@ -170,6 +170,12 @@ class Trajectory:
         self.event_states = {k: np.asarray(v, dtype=float).reshape(2 * n, -1)
                              for k, v in self.event_states.items()}
 
+    def __repr__(self) -> str:  # the arrays and parameters are attributes; not dumped
+        t = f"t = {self.t[0]:.6g} to {self.t[-1]:.6g} s" if self.t.size else "no samples"
+        ev = {k: int(np.size(v)) for k, v in self.events.items() if np.size(v)}
+        return (f"Trajectory({self.n_rods} rods, {self.t.size} samples, {t}, status "
+                f"{self.status}: {self.message!r}, events {ev})")
+
     # ------------------------------------------------------------------
     @property
     def n_rods(self) -> int:
