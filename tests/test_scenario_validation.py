@@ -13,6 +13,7 @@ give exactly the scenario they gave before.
 
 from __future__ import annotations
 
+import copy
 import math
 
 import numpy as np
@@ -404,3 +405,52 @@ def test_a_scenario_file_given_as_a_sweep_says_how_to_sweep_it():
     with pytest.raises(ModelError, match=r"base: missing; this file is a scenario.*"
                                          r"aerotether run FILE.*base = \"mars.toml\""):
         load_sweep_file(path)
+
+
+# ---------------------------------------------------------------------------
+# Plausibility: valid, but no real system (a user audit's unit mix-ups ran
+# without a word: a radius in km, a scale height in km, impossible inertia)
+# ---------------------------------------------------------------------------
+
+
+def _implausible_with(mars, section, key, value):
+    from aerotether.params import implausible
+
+    p = copy.deepcopy(mars.params)
+    p[section][key] = value
+    return implausible(p)
+
+
+def test_the_preset_is_plausible(mars):
+    from aerotether.params import implausible
+
+    assert implausible(mars.params) == []
+    # a flat disc, I1 + I2 = I3 exactly (the preset's probe), is a real body
+    assert mars.params["probe"]["inertia"][2][2] == 16000.0
+
+
+@pytest.mark.parametrize("section, key, value, field", [
+    ("planet", "radius", 3397.0, "planet: mu = "),  # km: mean density 3.9e12 kg/m^3
+    ("planet", "mu", 42828.0, "planet: mu = "),  # km^3/s^2
+    ("atmosphere", "scale_height", 11.1, "atmosphere.scale_height: 11.1 m"),  # km
+    ("probe", "inertia", [[1.0, 0, 0], [0, 1.0, 0], [0, 0, 16000.0]], "probe.inertia: "),
+])
+def test_implausible_parameters_are_named(mars, section, key, value, field):
+    msgs = _implausible_with(mars, section, key, value)
+    assert len(msgs) >= 1 and msgs[0].startswith(field), msgs
+
+
+def test_a_scenario_warns_and_the_cli_says_it_on_one_line(mars, tmp_path, capsys):
+    from aerotether.cli import main
+    from aerotether.errors import PlausibilityWarning
+
+    p = copy.deepcopy(mars.params)
+    p["atmosphere"]["scale_height"] = 11.1
+    with pytest.warns(PlausibilityWarning, match="scale_height"):
+        sc = mars.replace(params=p)
+    path = tmp_path / "h.toml"
+    path.write_text(sc.to_toml())
+    assert main(["run", str(path), "--t-end", "1", "--no-progress",
+                 "--out", str(tmp_path / "h.nc")]) == 0
+    err = capsys.readouterr().err
+    assert err.count("aerotether: warning: atmosphere.scale_height: 11.1 m") == 1

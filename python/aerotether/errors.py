@@ -8,7 +8,8 @@ The Rust core raises this same class (it imports it from here).
 
 from __future__ import annotations
 
-__all__ = ["ModelError", "ModelFileNotFound", "IntegrationError", "TargetingError"]
+__all__ = ["ModelError", "ModelFileNotFound", "IntegrationError", "TargetingError",
+           "PlausibilityWarning"]
 
 
 class ModelError(ValueError):
@@ -30,3 +31,8 @@ class IntegrationError(RuntimeError):
 
 class TargetingError(ValueError):
     """A targeting problem has no solution in the bracket that was given."""
+
+
+class PlausibilityWarning(UserWarning):
+    """Valid parameters no real planet, atmosphere or body has (a unit
+    mix-up, usually): the run goes ahead, the message names the field."""

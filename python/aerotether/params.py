@@ -801,3 +801,42 @@ def to_toml(params: Mapping) -> str:
             out.append(f"{key} = {toml_value(value)}")
         out.append("")
     return "\n".join(out)
+
+
+# ---------------------------------------------------------------------------
+# Plausibility (warnings, not errors: toy models stay allowed)
+# ---------------------------------------------------------------------------
+
+#: Newton's constant (m^3 kg^-1 s^-2), CODATA 2018
+_G = 6.67430e-11
+
+
+def implausible(params: Mapping[str, Any]) -> list[str]:
+    """Messages for valid canonical ``params`` that no real system has,
+    each naming its field: a planet whose mean density 3 mu / (4 pi G R^3)
+    is outside 100..30,000 kg/m^3 (Saturn 687, Earth 5,514: a radius in km
+    gives 1e12); a scale height outside 1e-4..0.1 planet radii (Mars 3.3e-3,
+    Titan 1.6e-2: one in km gives 1e-6); principal moments of inertia that
+    break I1 + I2 >= I3, which every rigid body satisfies."""
+    out = []
+    planet = params["planet"]
+    mu, radius = float(planet["mu"]), float(planet["radius"])
+    mean_density = 3.0 * mu / (4.0 * math.pi * _G * radius**3)
+    if not 100.0 <= mean_density <= 3e4:
+        out.append(f"planet: mu = {mu:.6g} m^3/s^2 and radius = {radius:.6g} m give a mean "
+                   f"density of {mean_density:.3g} kg/m^3, no planet's (700 to 5,500); radius "
+                   "is in m (Mars: 3.397e6) and mu in m^3/s^2 (Mars: 4.2828e13)")
+    atm = params.get("atmosphere")
+    if atm:
+        h = float(atm["scale_height"])
+        if not 1e-4 <= h / radius <= 0.1:
+            out.append(f"atmosphere.scale_height: {h:.6g} m is {h / radius:.2g} of the planet "
+                       "radius, no atmosphere's (1e-3 to 2e-2); give it in m (Mars: 11.1e3)")
+    for body in ("probe", "orbiter"):
+        moments = np.linalg.eigvalsh(np.asarray(params[body]["inertia"], dtype=float))
+        lo2, hi = moments[0] + moments[1], moments[2]
+        if lo2 < hi * (1.0 - 1e-9):
+            out.append(f"{body}.inertia: principal moments {', '.join(f'{m:.6g}' for m in moments)}"
+                       f" kg m^2 break I1 + I2 >= I3 ({lo2:.6g} < {hi:.6g}), which every rigid "
+                       "body satisfies; check the entries and their units (kg m^2)")
+    return out

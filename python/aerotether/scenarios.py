@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import copy
 import math
+import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -39,10 +40,11 @@ from typing import Any
 
 import numpy as np
 
-from aerotether.errors import ModelError
+from aerotether.errors import ModelError, PlausibilityWarning
 from aerotether.params import (
     _number,
     check_sections,
+    implausible,
     load_toml,
     plain_copy,
     plain_value,
@@ -285,6 +287,8 @@ class Scenario:
 
     def __post_init__(self):
         self.params = validate(self.params)
+        for msg in implausible(self.params):  # valid, but no real system: say so, fly anyway
+            warnings.warn(msg, PlausibilityWarning, stacklevel=3)
         self._valid = plain_copy(self.params)  # to tell, later, whether params were edited
         self.orbit, orbit = _orbit_section(self.orbit, self.params)
         self.initial = _initial_section(self.initial, orbit, self.params)
