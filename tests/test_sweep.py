@@ -840,3 +840,19 @@ def test_corridor_map_of_grid_and_samples_shows_each_cells_capture_fraction(mars
     np.testing.assert_allclose(np.asarray(mesh.get_array()).ravel(), want)
     np.testing.assert_allclose(want, 2 / 3)  # two of each cell's three draws are dense
     assert "3 per cell" in fig.axes[0].get_title()
+
+
+def test_lognormal_mean_on_a_linear_scale_warns(mars):
+    """A user audit gave ('lognormal', 1.46e-5, 0.1) for rho_ref: densities
+    of 1 kg/m^3 and every member undecided. A mean close to the base value
+    itself (not its log) warns; the log-scale mean does not."""
+    from aerotether.errors import PlausibilityWarning
+
+    with pytest.warns(PlausibilityWarning, match=r"log\(value\).*\('lognormal', -11\.13"):
+        S.plan_sweep(mars, samples={"atmosphere.rho_ref": ("lognormal", 1.46e-5, 0.1)},
+                     n_samples=4, seed=1)
+    import warnings as _w
+    with _w.catch_warnings():
+        _w.simplefilter("error", PlausibilityWarning)
+        S.plan_sweep(mars, samples={"atmosphere.rho_ref": ("lognormal", -11.13, 0.1)},
+                     n_samples=4, seed=1)

@@ -99,6 +99,7 @@ import shutil
 import sys
 import time
 import uuid
+import warnings
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from concurrent.futures import Executor, ThreadPoolExecutor, as_completed
 from dataclasses import dataclass, field
@@ -108,7 +109,7 @@ from typing import Any
 import numpy as np
 
 from aerotether._progress import MemberProgress
-from aerotether.errors import ModelError
+from aerotether.errors import ModelError, PlausibilityWarning
 from aerotether.params import check_cores, plain_copy, plain_value
 
 __all__ = [
@@ -428,6 +429,32 @@ def _draw(rng, path: str, how, n: int) -> list:
     return values
 
 
+def _warn_linear_lognormal(path: str, how, spec: Mapping) -> None:
+    """A PlausibilityWarning for ('lognormal', mean, sigma) whose mean is
+    about the base value itself, not its log (the audit's ('lognormal',
+    1.46e-5, 0.1) drew densities of 1 kg/m^3 for a base of 1.46e-5)."""
+    if not (isinstance(how, (list, tuple)) and len(how) == 3 and how[0] == "lognormal"):
+        return
+    parsed = parse_path(path, spec)
+    if parsed.section != "params" or parsed.n_rods:
+        return
+    node: Any = spec["params"]
+    for name, idx in parsed.tokens:
+        node = node[name]
+        if idx is not None:
+            node = node[0 if idx == "*" else idx]
+    mean, sigma = float(how[1]), float(how[2])
+    if not isinstance(node, (int, float)) or isinstance(node, bool) or not node > 0:
+        return
+    base, median = float(node), math.exp(min(mean, 700.0))
+    if abs(mean / base - 1.0) < 0.5 and not 1e-2 <= median / base <= 1e2:
+        warnings.warn(
+            f"samples[{path!r}]: ('lognormal', {mean:g}, {sigma:g}) draws around "
+            f"e^{mean:g} = {median:.4g} (the mean is that of log(value)), {median / base:.2g} "
+            f"times the base's {base:g}; for a median of {base:g} give ('lognormal', "
+            f"{math.log(base):.4f}, {sigma:g})", PlausibilityWarning, stacklevel=4)
+
+
 def _n_from_arrays(samples: Mapping) -> int | None:
     for how in samples.values():
         if not (isinstance(how, (list, tuple)) and how and isinstance(how[0], str)):
@@ -493,6 +520,7 @@ def plan_sweep(base, grid=None, samples=None, *, n_samples=None, seed=None) -> S
         rng = np.random.Generator(np.random.PCG64(int(seed)))
         for p, how in samples.items():
             drawn[p] = _draw(rng, p, how, n_samples)
+            _warn_linear_lognormal(p, how, spec)
     elif n_samples is not None:
         raise ModelError("n_samples: only with samples= (a Monte Carlo sweep)")
     grid_points = list(itertools.product(*axes.values())) if axes else [()]
