@@ -134,6 +134,11 @@ def test_a_run_ending_in_the_atmosphere_is_undecided(tmp_path, capsys):
     assert rc == 0
     line = summary_value(out, "outcome")
     assert line.startswith("undecided, escaped so far") and "before the pass was over" in line
+    # and when the periapsis is due: the c.m.'s Kepler conic from the end
+    # state, within 5 s of the flown pass's periapsis (262.0 s; drag and the
+    # tidal term move the c.m. off its conic only slightly)
+    m = re.search(r"Kepler orbit reaches periapsis at t = ([0-9.]+) s", line)
+    assert m and abs(float(m.group(1)) - 262.0) < 5.0, line
 
 
 def test_integration_failure_saves_the_partial_trajectory(tmp_path, monkeypatch, capsys):

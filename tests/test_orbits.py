@@ -3,6 +3,8 @@ and identities that hold for any Kepler orbit (vis-viva, h² = mu p)."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 from aerotether.errors import ModelError
@@ -153,3 +155,29 @@ def test_errors():
         Orbit.from_dict({"kind": "hyperbolic", "v_inf": 1.0, "r_periapsis": 1.0, "inc": 0.0})
     with pytest.raises(ModelError, match="radial"):
         elements(np.array([4e6, 0, 0]), np.array([100.0, 0, 0]), MU)
+
+
+@pytest.mark.parametrize("e, nu_deg", [(0.3, -120.0), (0.3, 50.0), (0.0001, -30.0),
+                                        (1.569, -100.0), (1.569, 20.0), (1.0000001, -60.0)])
+def test_time_since_periapsis_matches_two_body_integration(e, nu_deg):
+    """Kepler's equation against a numerical two-body flight (scipy DOP853,
+    an independent route): flying the conic from (r, v) for the time it
+    gives lands at periapsis (r.v = 0, |r| = p / (1 + e))."""
+    from scipy.integrate import solve_ivp
+
+    from aerotether.orbits import state_from_elements, time_since_periapsis
+
+    mu, p = 4.2828e13, 3.4728e6 * (1 + e)
+    r, v = state_from_elements(p, e, 0.4, 0.3, 0.2, math.radians(nu_deg), mu)
+    dt = -time_since_periapsis(r, v, mu)
+
+    def f(t, y):
+        rr = y[:3]
+        return np.concatenate([y[3:], -mu * rr / np.linalg.norm(rr) ** 3])
+
+    sol = solve_ivp(f, (0.0, dt), np.concatenate([r, v]), method="DOP853", rtol=1e-12,
+                    atol=1e-6)
+    rf, vf = sol.y[:3, -1], sol.y[3:, -1]
+    assert np.linalg.norm(rf) == pytest.approx(p / (1 + e), rel=1e-8)
+    assert abs(rf @ vf) / (np.linalg.norm(rf) * np.linalg.norm(vf)) < 1e-7
+    assert (dt > 0) == (nu_deg < 0)

@@ -253,6 +253,7 @@ def summarize(scenario, traj, out_path=None, run_time=None) -> str:
         if row.get("outcome") == "undecided":  # the pass is not over: drag may still decide
             note += (f"; the run ended before the pass was over ({NOT_THROUGH}): a later "
                      "simulation.t_end (or --t-end) flies it to atmosphere exit")
+            note += _periapsis_ahead(traj)
     add("outcome", outcome + note)
     add("e_final", f"{_num(row['e_final'], 6)}   (from {_num(e0, 6)})")
     di = math.degrees(row["delta_i"])
@@ -404,6 +405,26 @@ def _positive_int(text: str) -> int:
     if v < 1:
         raise argparse.ArgumentTypeError(f"{v}; give a whole number >= 1")
     return v
+
+
+def _periapsis_ahead(traj) -> str:
+    """'; its Kepler orbit reaches periapsis at t = ... s' for a c.m. still
+    on its way in at the run's end, else ''."""
+    import numpy as np
+
+    from aerotether.orbits import time_since_periapsis
+
+    kin = traj.analysis.kinematics
+    r = np.asarray(kin.cm_r).reshape(3, -1)[:, -1]
+    v = np.asarray(kin.cm_v).reshape(3, -1)[:, -1]
+    if not float(r @ v) < 0.0:
+        return ""
+    try:
+        ahead = -time_since_periapsis(r, v, float(traj.params["planet"]["mu"]))
+    except (ValueError, ArithmeticError):
+        return ""
+    return (f" (the c.m.'s Kepler orbit reaches periapsis at t = {traj.t[-1] + ahead:.4g} s, "
+            f"{ahead:.3g} s after the end)")
 
 
 def _positive_float(text: str) -> float:

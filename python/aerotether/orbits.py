@@ -32,6 +32,8 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, fields, replace
 from typing import Any, Mapping
 
+import math
+
 import numpy as np
 
 from aerotether.errors import ModelError
@@ -47,6 +49,7 @@ __all__ = [
     "state_at_radius",
     "true_anomaly_at_radius",
     "perifocal_matrix",
+    "time_since_periapsis",
 ]
 
 _TOL = 1e-11
@@ -116,6 +119,37 @@ def eccentricity_inclination(r, v, mu: float, tol: float = _TOL):
     elements: floats for (3,) input, (K,) arrays for (3, K)."""
     *_, single, _rn, _vn2, _hv, _hn, _evec, e, i = _shape_and_plane(r, v, mu, tol)
     return (float(e[0]), float(i[0])) if single else (e, i)
+
+
+def time_since_periapsis(r, v, mu: float) -> float:
+    """Time (s) since the osculating conic of (r, v) passed periapsis:
+    negative on the way in (minus the time still to go), from Kepler's
+    equation (ellipse: M = E - e sin E; hyperbola: M = e sinh F - F;
+    near-parabola: Barker's equation), mean motion sqrt(mu / |a|^3).
+    ``r`` (m), ``v`` (m/s) of shape (3,)."""
+    r, v = np.asarray(r, dtype=float), np.asarray(v, dtype=float)
+    rn = float(np.linalg.norm(r))
+    h = np.cross(r, v)
+    hn = float(np.linalg.norm(h))
+    if not hn > 0.0:
+        raise ModelError("time_since_periapsis: zero angular momentum (radial trajectory)")
+    evec = np.cross(v, h) / mu - r / rn
+    e = float(np.linalg.norm(evec))
+    p = hn * hn / mu
+    rv = float(r @ v)
+    # true anomaly, signed by r.v (negative on the way in)
+    cos_nu = float(np.clip((p / rn - 1.0) / e, -1.0, 1.0)) if e > 1e-12 else 1.0
+    nu = math.copysign(math.acos(cos_nu), rv) if e > 1e-12 else 0.0
+    if abs(e - 1.0) < 1e-6:  # Barker: t = sqrt(p^3/mu)/2 (D + D^3/3), D = tan(nu/2)
+        d = math.tan(nu / 2.0)
+        return math.sqrt(p**3 / mu) / 2.0 * (d + d**3 / 3.0)
+    a = p / (1.0 - e * e)
+    n = math.sqrt(mu / abs(a) ** 3)
+    if e < 1.0:
+        big_e = 2.0 * math.atan(math.sqrt((1.0 - e) / (1.0 + e)) * math.tan(nu / 2.0))
+        return (big_e - e * math.sin(big_e)) / n
+    big_f = 2.0 * math.atanh(math.sqrt((e - 1.0) / (e + 1.0)) * math.tan(nu / 2.0))
+    return (e * math.sinh(big_f) - big_f) / n
 
 
 def elements(r, v, mu: float, tol: float = _TOL) -> Elements:
