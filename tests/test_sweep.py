@@ -856,3 +856,16 @@ def test_lognormal_mean_on_a_linear_scale_warns(mars):
         _w.simplefilter("error", PlausibilityWarning)
         S.plan_sweep(mars, samples={"atmosphere.rho_ref": ("lognormal", -11.13, 0.1)},
                      n_samples=4, seed=1)
+
+
+def test_cli_sweep_default_output_is_in_the_current_directory(tmp_path, monkeypatch, capsys):
+    """Like `run` (the audit found the table written next to the sweep file,
+    e.g. inside the repository's examples/)."""
+    (tmp_path / "defs").mkdir()
+    f = tmp_path / "defs" / "s.toml"
+    f.write_text('base = "mars"\n[grid]\n"initial.alpha0_deg" = [270.0, 280.0]\n')
+    work = tmp_path / "work"
+    work.mkdir()
+    monkeypatch.chdir(work)
+    assert cli_main(["sweep", str(f), "--no-progress", "--runner", "test_sweep:FakeRunner"]) == 0
+    assert (work / "s.parquet").exists() and not (tmp_path / "defs" / "s.parquet").exists()

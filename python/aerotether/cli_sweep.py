@@ -150,7 +150,8 @@ def _cmd_sweep(args) -> int:
     from aerotether.sweeps import NOT_THROUGH, OUTCOMES, sweep
 
     spec = load_sweep_file(args.file)
-    out = Path(args.out) if args.out else Path(args.file).with_suffix(".parquet")
+    # like `run`: the default output goes to the current directory
+    out = Path(args.out) if args.out else Path.cwd() / (Path(args.file).stem + ".parquet")
     parts = out.with_name(out.name + ".parts")
     if (out.exists() or parts.exists()) and not (args.resume or args.overwrite):
         raise ModelError(f"{out}: exists; --resume to continue (or reuse) it, "
@@ -207,7 +208,8 @@ def add_commands(subparsers) -> None:
                     "finished members are checkpointed next to --out, so a killed run "
                     "continues with --resume.")
     p.add_argument("file", help="sweep TOML (base, [grid], [grid.linspace], [samples], ...)")
-    p.add_argument("--out", help="parquet table to write (default: FILE with .parquet)")
+    p.add_argument("--out", help="parquet table to write (default: <FILE's name>.parquet in the "
+                                 "current directory)")
     p.add_argument("--workers", type=int, default=None, help="cores to use (default: all): "
                    "threads of the Rust batch integrator, or local processes for the scipy "
                    "engine (1 runs in this process)")
