@@ -103,7 +103,7 @@ impl fmt::Display for ModelError {
                  the masses' units (kg) and make them less disparate",
                 hi.0, hi.1, lo.0, lo.1
             ),
-            ModelError::Cancelled => write!(f, "cancelled (interrupted)"),
+            ModelError::Cancelled => write!(f, "interrupted (Ctrl-C)"),
         }
     }
 }

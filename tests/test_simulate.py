@@ -553,3 +553,56 @@ def test_polar_orbit_singularity_says_to_tilt_the_plane():
         polar.run(engine="rust", t_end=20.0)
     tilted = sc.replace(orbit={"inclination_deg": 89.0}).run(engine="rust", t_end=20.0)
     assert tilted.t[-1] == 20.0
+
+
+@pytest.mark.parametrize("engine", ["scipy", "rust"])
+def test_ctrl_c_keeps_the_trajectory_so_far(engine):
+    """Long work loses nothing: Ctrl-C (a KeyboardInterrupt in the main
+    thread, here from _thread.interrupt_main) raises RunInterrupted, still a
+    KeyboardInterrupt, holding every step taken. Its samples are those of an
+    uninterrupted run over the same time (the same steps, so to rounding)."""
+    import _thread
+    import threading
+
+    import aerotether as at
+    from aerotether.errors import RunInterrupted
+
+    sc = at.mars_aerocapture(30)  # ~20 s a pass: still flying when the signal comes
+    timer = threading.Timer(1.0, _thread.interrupt_main)
+    timer.start()
+    try:
+        with pytest.raises(RunInterrupted) as info:
+            sc.run(engine=engine)
+    finally:
+        timer.cancel()
+    assert isinstance(info.value, KeyboardInterrupt)
+    part = info.value.trajectory
+    assert part.status == -1 and part.message == "interrupted (Ctrl-C)"
+    assert part.t.size > 100 and part.t[-1] > 1.0
+    t_stop = float(part.t[-1])
+    ref = sc.run(engine=engine, t_end=t_stop)
+    k = part.t.size - 1  # the last step of ref is cut to t_stop
+    np.testing.assert_array_equal(part.t[:k], ref.t[:k])
+    np.testing.assert_allclose(part.y[:, :k], ref.y[:, :k], rtol=1e-12, atol=1e-9)
+
+
+def test_cli_run_saves_the_trajectory_on_ctrl_c(tmp_path):
+    import signal
+    import subprocess
+
+    from aerotether.trajectory import Trajectory
+
+    out = tmp_path / "cut.nc"
+    p = subprocess.Popen(["aerotether", "run", "mars", "--rods", "30", "--out", str(out),
+                          "--no-progress"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                         text=True, preexec_fn=lambda: signal.signal(signal.SIGINT,
+                                                                     signal.SIG_DFL))
+    import time
+
+    time.sleep(4.0)
+    p.send_signal(signal.SIGINT)
+    _, err = p.communicate(timeout=60)
+    assert p.returncode == 130, err
+    assert f"the trajectory so far is in {out}" in err
+    traj = Trajectory.load(out)
+    assert traj.n_rods == 30 and traj.t.size > 10 and traj.message == "interrupted (Ctrl-C)"

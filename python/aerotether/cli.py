@@ -306,7 +306,7 @@ def summarize(scenario, traj, out_path=None, run_time=None) -> str:
 # commands
 # ---------------------------------------------------------------------------
 def _cmd_run(args) -> int:
-    from aerotether.errors import IntegrationError
+    from aerotether.errors import IntegrationError, RunInterrupted
 
     scenario = load_scenario(args.scenario, rods=args.rods, rate=args.rate)
     out = Path(args.out) if args.out else Path.cwd() / f"{scenario.name}.nc"
@@ -331,6 +331,11 @@ def _cmd_run(args) -> int:
     t0 = time.perf_counter()
     try:
         traj = scenario.run(progress=not args.no_progress)
+    except RunInterrupted as exc:  # Ctrl-C: save what was flown, then stop
+        if exc.trajectory is not None and exc.trajectory.t.size:
+            exc.trajectory.save(out)
+            print(f"{PROG}: {exc}; the trajectory so far is in {out}", file=sys.stderr)
+        raise
     except IntegrationError as exc:
         traj = exc.trajectory
         print(f"{PROG}: {exc}", file=sys.stderr)

@@ -8,8 +8,8 @@ The Rust core raises this same class (it imports it from here).
 
 from __future__ import annotations
 
-__all__ = ["ModelError", "ModelFileNotFound", "IntegrationError", "TargetingError",
-           "PlausibilityWarning"]
+__all__ = ["ModelError", "ModelFileNotFound", "IntegrationError", "RunInterrupted",
+           "TargetingError", "PlausibilityWarning"]
 
 
 class ModelError(ValueError):
@@ -23,6 +23,15 @@ class ModelFileNotFound(ModelError, FileNotFoundError):
 
 class IntegrationError(RuntimeError):
     """An integration stopped early. ``.trajectory`` holds what was computed."""
+
+    def __init__(self, message: str, trajectory=None):
+        super().__init__(message)
+        self.trajectory = trajectory
+
+
+class RunInterrupted(KeyboardInterrupt):
+    """Ctrl-C stopped a run. ``.trajectory`` holds what was computed up to
+    there; a KeyboardInterrupt, so whatever stops on one still does."""
 
     def __init__(self, message: str, trajectory=None):
         super().__init__(message)

@@ -13,7 +13,9 @@ event location as ``scipy.integrate.solve_ivp`` (``DOP853``, ``RK45``,
 * Ctrl-C stops a run with either engine (KeyboardInterrupt): the Rust one
   (``engine="rust"``, :func:`simulate_batch`, sweeps) runs on a helper
   thread while the calling thread watches for the signal, and every Rust
-  run in progress stops at its next rhs call;
+  run in progress stops at its next rhs call. :func:`simulate` raises
+  :class:`~aerotether.errors.RunInterrupted` (a KeyboardInterrupt) whose
+  ``.trajectory`` holds every step taken; ``aerotether run`` saves it;
 * built-in events are available (times in s, altitudes in m):
 
   ``impact_probe``, ``impact_orbiter``, ``impact_tether``
@@ -47,7 +49,7 @@ from scipy.optimize import brentq
 
 from aerotether import _core
 from aerotether._progress import MemberProgress
-from aerotether.errors import IntegrationError, ModelError
+from aerotether.errors import IntegrationError, ModelError, RunInterrupted
 from aerotether.kinematics import n_coords, n_rods, params_of
 from aerotether.params import _as_float, check_cores, plain_copy
 from aerotether.trajectory import Trajectory, state_labels
@@ -641,6 +643,16 @@ def simulate(
                 raise
             except ValueError as exc:  # scipy's ValueErrors: non-finite y0, bad options
                 res = _failed_start(y0, t0, grid, [e.name for e in evs], str(exc))
+            except KeyboardInterrupt as exc:  # Ctrl-C: keep the run up to where it stopped
+                part = getattr(exc, "result", None)
+                if part is None:
+                    raise
+                part["event_names"] = [e.name for e in evs]
+                try:
+                    traj = _rust_trajectory(part, system, params, y0, t0, grid, settings)
+                except IntegrationError as stopped:  # (a cancelled run reads as failed)
+                    traj = stopped.trajectory
+                raise _interrupted(traj) from None
             traj = _rust_trajectory(res, system, params, y0, t0, grid, settings)
             bar.update(traj.t[-1] if traj.t.size else t0)
         finally:
@@ -768,9 +780,20 @@ def simulate(
             if status is None and n_steps >= max_steps:
                 why = _core._max_steps_message(max_steps, n_steps, t_new - t_old, t_new, (t0, t1))
                 raise failed(why, why)
+    except KeyboardInterrupt:  # Ctrl-C: keep every step taken so far
+        if solver is None:
+            raise
+        raise _interrupted(failed("interrupted (Ctrl-C)", "interrupted (Ctrl-C)").trajectory
+                           ) from None
     finally:
         bar.close()
     return result(status, message)
+
+
+def _interrupted(traj) -> RunInterrupted:
+    """The RunInterrupted of a run stopped by Ctrl-C, holding ``traj``."""
+    where = f" at t = {traj.t[-1]:.9g} s" if traj is not None and traj.t.size else ""
+    return RunInterrupted(f"interrupted{where}", traj)
 
 class _StepWatch:
     """The scipy engine's record of :data:`aerotether.analysis.EXTREMES`

@@ -23,7 +23,8 @@
 //! and `"y_last"` (the last accepted step), `"model_error"` (the model's
 //! error text when that ended the run, else None), `"step_extrema"` (with
 //! `t_eval`: {name: (value, t)} over every accepted step,
-//! `integrate::tether::StepExtrema`; else None). Events (`aerotether.simulate`'s
+//! `integrate::tether::StepExtrema`; else None). Ctrl-C raises
+//! KeyboardInterrupt with `.result`, this dict up to where the run stopped. Events (`aerotether.simulate`'s
 //! built-ins, same functions and directions): `impact_probe`,
 //! `impact_orbiter`, `impact_tether` (terminal, descending through the
 //! surface), `atmosphere_exit` (c.m. rising through `atmosphere_top`, m;
@@ -70,13 +71,23 @@ use crate::params::Params;
 /// interrupted like Python code instead of running on to its end.
 /// (Signals reach only the main thread; elsewhere the check is a no-op.)
 fn run_interruptible<T: Send>(py: Python<'_>, f: impl FnOnce() -> T + Send) -> PyResult<T> {
+    match run_watched(py, f)? {
+        (_, Some(interrupt)) => Err(interrupt),
+        (out, None) => Ok(out),
+    }
+}
+
+/// [`run_interruptible`] that keeps what the run computed when a signal
+/// stopped it: `(result, Some(the KeyboardInterrupt))`, the run having
+/// ended at its next rhs call ([`tether::cancel_running`]).
+fn run_watched<T: Send>(py: Python<'_>, f: impl FnOnce() -> T + Send) -> PyResult<(T, Option<PyErr>)> {
     use std::sync::mpsc::{channel, RecvTimeoutError};
     use std::time::Duration;
 
     if !on_main_thread(py) {
         // no signal ever reaches this thread: no watcher, no helper thread
         // (a sweep's flier threads; their driver cancels them on Ctrl-C)
-        return Ok(py.detach(f));
+        return Ok((py.detach(f), None));
     }
     let mut interrupt: Option<PyErr> = None;
     let joined = py.detach(|| {
@@ -98,10 +109,8 @@ fn run_interruptible<T: Send>(py: Python<'_>, f: impl FnOnce() -> T + Send) -> P
             helper.join()
         })
     });
-    if let Some(e) = interrupt {
-        return Err(e);
-    }
-    joined.map_err(|_| PyValueError::new_err("the Rust integrator panicked (a bug: please report it)"))
+    let out = joined.map_err(|_| PyValueError::new_err("the Rust integrator panicked (a bug: please report it)"))?;
+    Ok((out, interrupt))
 }
 
 /// Whether this is Python's main thread (the one its signal handlers run in).
@@ -424,8 +433,11 @@ fn integrate_system<'py>(
         max_steps,
     };
     let t_eval = t_eval.as_deref();
+    let mut interrupt = None;
     let run = if user.is_empty() {
-        run_interruptible(py, || tether::integrate(p, &y0, (t0, t1), &opts, &list, t_eval))?
+        let (run, stop) = run_watched(py, || tether::integrate(p, &y0, (t0, t1), &opts, &list, t_eval))?;
+        interrupt = stop;
+        run
     } else {
         // the user's functions need the GIL: run in this thread, holding it
         let mut call = |k: usize, t: f64, y: &[f64]| -> Result<f64, String> {
@@ -439,7 +451,13 @@ fn integrate_system<'py>(
         RunError::IllConditioned { .. } => ModelError::new_err(e.to_string()),
         _ => PyValueError::new_err(e.to_string()),
     })?;
-    run_dict(py, run)
+    let d = run_dict(py, run)?;
+    if let Some(stop) = interrupt {
+        // Ctrl-C: the KeyboardInterrupt carries the run up to where it stopped
+        stop.value(py).setattr("result", &d)?;
+        return Err(stop);
+    }
+    Ok(d)
 }
 
 /// `atol` of a batch: one value, one vector for all members, or one vector
