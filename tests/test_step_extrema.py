@@ -102,3 +102,21 @@ def test_fold_extremes_keeps_the_more_extreme():
     assert out["max_tension"] == (2.0, 20.0)  # max: b's
     assert out["min_cm_radius"] == (1.0, 10.0)  # NaN loses
     assert analysis.fold_extremes(a, None) == a
+
+
+def test_figures_mark_the_peak_of_every_step(mars, every_step):
+    """Fig. 5's peak and Fig. 7's lowest points of a 50-sample run are those
+    of the every-step run (the samples alone put the peak near 5,561 N)."""
+    pytest.importorskip("matplotlib")
+    from aerotether.plots import fig_radius, fig_tension
+
+    coarse = mars.run(engine="rust", n_output=50)
+    ref = analysis.extremes(every_step["rust"])
+    fig = fig_tension(coarse)
+    texts = [t.get_text() for t in fig.axes[0].texts]
+    peak = ref["max_tension_orbiter"]
+    assert f"peak {peak[0]:,.0f} N at {peak[1]:.0f} s" in texts, texts
+    fig = fig_radius(coarse)
+    texts = " ".join(t.get_text() for t in fig.axes[0].texts)
+    low = ref["min_probe_radius"][0] / 1e3
+    assert f"lowest {low:.1f} km" in texts, texts

@@ -167,12 +167,11 @@ def _periapsis_time(traj) -> float | None:
     of a non-circular orbit; else None."""
     if traj.t.size < 3:
         return None
-    alt = traj.analysis.altitudes["cm"]
     e0 = float(np.atleast_1d(traj.analysis.elements.e)[0])
-    j = int(np.argmin(alt))
-    if e0 < 1e-3 or j in (0, traj.t.size - 1):
+    t_c = float(traj.analysis.extremes["min_cm_radius"][1])  # every step when gridded
+    if e0 < 1e-3 or not traj.t[0] < t_c < traj.t[-1]:
         return None
-    return float(traj.t[j])
+    return t_c
 
 
 def _mark_periapsis(ax, traj, label=True):
@@ -258,12 +257,13 @@ def _draw_tension(ax, traj, breaking_load, annotate=True):
         ax.axhline(breaking_load, color=LIMIT_COLOUR, linestyle="-.", linewidth=1.2,
                    label=f"breaking load {_force(breaking_load)}")
     if tens.size:
-        j = int(np.argmax(tens))
-        ax.plot(traj.t[j], tens[j], "o", color=ORBITER_COLOUR, markersize=4, label="_peak")
-        ax.annotate(f"peak {_force(tens[j])} at {traj.t[j]:.0f} s", xy=(traj.t[j], tens[j]),
+        # the peak over every step (a gridded run's samples can miss it)
+        peak, t_peak = traj.analysis.extremes["max_tension_orbiter"]
+        ax.plot(t_peak, peak, "o", color=ORBITER_COLOUR, markersize=4, label="_peak")
+        ax.annotate(f"peak {_force(peak)} at {t_peak:.0f} s", xy=(t_peak, peak),
                     xytext=(8, 0), textcoords="offset points", va="center", fontsize=8,
                     color=ORBITER_COLOUR)
-        top = max(float(tens.max()), breaking_load or 0.0)
+        top = max(float(tens.max()), peak, breaking_load or 0.0)
         ax.set_ylim(min(0.0, float(tens.min())) - 0.03 * top, 1.12 * top if top > 0 else 1.0)
     _mark_periapsis(ax, traj, label=annotate)
 
@@ -322,11 +322,12 @@ def _draw_radius(ax, traj, annotate=True):
         r = alts[key] / 1e3 + R_km
         ax.plot(traj.t, r, color=colour, label=key)
         if annotate and r.size:
-            j = int(np.argmin(r))
-            if 0 < j < r.size - 1:
-                ax.plot(traj.t[j], r[j], "o", color=colour, markersize=4, label="_min")
-                ax.annotate(f"lowest {r[j]:.1f} km ({r[j] - R_km:.1f} km alt.) at {traj.t[j]:.0f} s",
-                            xy=(traj.t[j], r[j]), xytext=(0, 16 if key == "orbiter" else -9),
+            low, t_low = traj.analysis.extremes[f"min_{key}_radius"]  # over every step
+            low /= 1e3
+            if traj.t[0] < t_low < traj.t[-1]:
+                ax.plot(t_low, low, "o", color=colour, markersize=4, label="_min")
+                ax.annotate(f"lowest {low:.1f} km ({low - R_km:.1f} km alt.) at {t_low:.0f} s",
+                            xy=(t_low, low), xytext=(0, 16 if key == "orbiter" else -9),
                             textcoords="offset points", ha="center",
                             va="bottom" if key == "orbiter" else "top", fontsize=7.5,
                             color=colour, bbox={"boxstyle": "round,pad=0.2", "fc": "white",

@@ -132,6 +132,13 @@ class _Analysis:
         return _an.aero_loads(*self._args(), kin=self.kinematics)
 
     @cached_property
+    def extremes(self) -> dict:
+        """{name: (value, t)} of :data:`aerotether.analysis.EXTREMES` (m, Pa,
+        N; t in s): over the samples and, for a run with an output grid, over
+        every accepted step (:func:`aerotether.analysis.extremes`)."""
+        return _an.extremes(self._t)
+
+    @cached_property
     def energy(self):
         """T + V (J) per sample (``system.energy`` when the System is known)."""
         src = self._system if self._system is not None else self._t.params
