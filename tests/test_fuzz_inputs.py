@@ -1075,6 +1075,17 @@ def test_fixed_step_size_collapse(engine):
     assert isinstance(res[1], at.Trajectory) and res[1].status == 0
 
 
+def test_reference_system_gets_the_start_checks_too():
+    """The numpy reference System (scipy engine) skipped the start checks
+    and would crawl at ~1e-15 s steps on the collapse case; it now gets
+    those of a Rust System of the same params."""
+    from aerotether.reference import System as ReferenceSystem
+
+    ref = ReferenceSystem.from_dict(_collapse_params())
+    with pytest.raises(IntegrationError, match="max_steps = 1000000 cannot be enough"):
+        at.simulate(ref, _state_for(3, stretch=1.0), (0.0, 1e-6), engine="scipy")
+
+
 @pytest.mark.parametrize("method", ["Radau", "BDF", "LSODA"])
 def test_noise_probe_leaves_implicit_methods_alone(method):
     """The noise probe estimates an explicit method's steps (DOP853's error

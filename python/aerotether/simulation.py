@@ -687,8 +687,8 @@ def simulate(
 
     n_steps = 0
     solver = None
-    core = getattr(system, "_core", system)
-    if isinstance(core, _core.System):  # the Rust engine's start checks (ModelError raised)
+    core = _start_checker(system)
+    if core is not None:  # the Rust engine's start checks (ModelError raised)
         # the noise probe estimates an explicit method's steps; an implicit
         # one (Radau, BDF, LSODA), chosen for a stiff model, gets the
         # conditioning check only
@@ -788,6 +788,23 @@ def simulate(
     finally:
         bar.close()
     return result(status, message)
+
+
+def _start_checker(system):
+    """The ``_core.System`` whose start checks (conditioning, rounding
+    noise) a scipy run gets: the system's own, or for the numpy reference
+    one built from its params (the same model); None for any other rhs."""
+    core = getattr(system, "_core", system)
+    if isinstance(core, _core.System):
+        return core
+    from aerotether.reference import System as ReferenceSystem
+
+    if isinstance(system, ReferenceSystem):
+        try:
+            return _core.System(system.params)
+        except Exception:  # noqa: BLE001 - params the Rust core refuses: no checks, as before
+            return None
+    return None
 
 
 def _interrupted(traj) -> RunInterrupted:
