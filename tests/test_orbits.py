@@ -151,7 +151,7 @@ def test_errors():
         Orbit.elliptic(3.5e6, r_apoapsis=4e6).state_at_radius(MU, 5e6)
     with pytest.raises(ModelError, match="exactly one"):
         Orbit.elliptic(3.5e6).conic(MU)
-    with pytest.raises(ModelError, match="unknown keys"):
+    with pytest.raises(ModelError, match=r"^orbit\.inc: unknown key; allowed: kind, r_periapsis, inclination"):
         Orbit.from_dict({"kind": "hyperbolic", "v_inf": 1.0, "r_periapsis": 1.0, "inc": 0.0})
     with pytest.raises(ModelError, match="radial"):
         elements(np.array([4e6, 0, 0]), np.array([100.0, 0, 0]), MU)

@@ -350,9 +350,11 @@ def initial_state(
     Wv = w * hhat  # inertial angular velocity of every body
 
     attitudes = dict(attitudes or {})
-    extra = set(attitudes) - {"probe", "orbiter"}
+    extra = sorted(set(map(str, attitudes)) - {"probe", "orbiter"})
     if extra:
-        raise ModelError(f"attitudes: unknown keys {sorted(extra)}; use 'probe', 'orbiter'")
+        from aerotether.params import unknown_key
+
+        raise unknown_key(f"attitudes.{extra[0]}", extra[0], ("probe", "orbiter"))
     lf = None  # load factor of the spin pre-stretch (1/s^2)
     if stretch == "spin":
         lf = w**2

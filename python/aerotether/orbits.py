@@ -310,12 +310,9 @@ class Orbit:
         known = [f.name for f in fields(cls)]
         extra = [k for k in d if k not in known]
         if extra:
-            import difflib
+            from aerotether.params import unknown_key
 
-            close = difflib.get_close_matches(str(extra[0]), known, n=1)
-            hint = f"did you mean {close[0]!r}? " if close else ""
-            raise ModelError(f"orbit.{extra[0]}: unknown keys {sorted(map(str, extra))}; "
-                             f"{hint}allowed {sorted(known)}")
+            raise unknown_key(f"orbit.{extra[0]}", extra[0], known)
         for key in ("kind", "r_periapsis"):
             if d.get(key) is None:
                 raise ModelError(f"orbit.{key}: missing; 'kind' and 'r_periapsis' are required "

@@ -203,24 +203,32 @@ def _type_name(value: Any) -> str:
     return type(value).__name__
 
 
+def unknown_key(field: str, key: Any, allowed, what: str = "key") -> ModelError:
+    """The one wording of an unknown key (or section, argument), for every
+    table aerotether reads: ``<field>: unknown key; did you mean 'x'?``
+    (closest allowed name, case-insensitive), else ``...; allowed: a, b``.
+    ``field`` already ends with the key as the user wrote it."""
+    allowed = [str(a) for a in allowed]
+    listing = ", ".join(allowed)
+    if not isinstance(key, str):
+        return ModelError(f"{field}: keys must be strings; allowed: {listing}")
+    if key == "":
+        return ModelError(f"{field}: an empty {what}; allowed: {listing}")
+    lower = {a.lower(): a for a in allowed}
+    close = difflib.get_close_matches(key.lower(), list(lower), n=1, cutoff=0.6)
+    if close:
+        return ModelError(f"{field}: unknown {what}; did you mean {lower[close[0]]!r}?")
+    return ModelError(f"{field}: unknown {what}; allowed: {listing}")
+
+
 def _check_keys(
     section: Mapping, path: str, required: Mapping[str, str], optional: Mapping[str, str]
 ) -> None:
     """Unknown keys first (a typo also shows up as a missing key), then missing."""
     allowed = list(required) + list(optional)
     for key in section:
-        if key in allowed:
-            continue
-        where = _join(path, str(key) if key != "" else "''")
-        if key == "":
-            raise ModelError(f"{where}: an empty key; allowed keys: {', '.join(allowed)}")
-        if not isinstance(key, str):
-            raise ModelError(f"{where}: keys must be strings; allowed keys: {', '.join(allowed)}")
-        lower = {a.lower(): a for a in allowed}
-        close = difflib.get_close_matches(key.lower(), list(lower), n=1, cutoff=0.6)
-        if close:
-            raise ModelError(f"{where}: unknown key; did you mean {lower[close[0]]!r}?")
-        raise ModelError(f"{where}: unknown key; allowed keys: {', '.join(allowed)}")
+        if key not in allowed:
+            raise unknown_key(_join(path, str(key) if key != "" else "''"), key, allowed)
     for key, fix in required.items():
         if key not in section:
             raise _fail(_join(path, key), "missing", fix)

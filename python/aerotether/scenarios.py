@@ -131,16 +131,12 @@ def _degrees_to_radians(section: dict, names, path: str, limits: dict) -> dict:
 def _check_section(section: dict, allowed: set, path: str, sep: str = ".") -> None:
     """Every key of ``section`` in ``allowed``; else a ModelError naming
     ``path + sep + key`` with a did-you-mean (``sep=": "`` after a file name)."""
-    import difflib
+    from aerotether.params import unknown_key
 
     for key in section:
-        if not isinstance(key, str):
-            raise ModelError(f"{path}{sep}{key!r}: keys must be strings; allowed: "
-                             f"{sorted(allowed)}")
         if key not in allowed:
-            close = difflib.get_close_matches(key, sorted(allowed), n=1)
-            hint = f"; did you mean {close[0]!r}?" if close else f"; allowed: {sorted(allowed)}"
-            raise ModelError(f"{path}{sep}{key}: unknown key{hint}")
+            raise unknown_key(f"{path}{sep}{key if isinstance(key, str) else repr(key)}", key,
+                              sorted(allowed))
 
 
 def _mapping(value: Any, path: str, fix: str) -> dict:
