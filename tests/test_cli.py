@@ -117,6 +117,7 @@ def test_run_mars_end_to_end(tmp_path, capsys):
     # the paper: the tension at the orbiter slightly exceeds the breaking strength
     assert "EXCEEDED" in summary_value(out, "breaking load")
     assert "scale heights" in summary_value(out, "clearance")
+    assert "not the pass" not in summary_value(out, "clearance")
     # the paper: periapsis near 250 s
     tp = float(re.search(r"t = ([\d.]+) s", summary_value(out, "periapsis")).group(1))
     assert 200.0 < tp < 300.0
@@ -139,6 +140,8 @@ def test_a_run_ending_in_the_atmosphere_is_undecided(tmp_path, capsys):
     # tidal term move the c.m. off its conic only slightly)
     m = re.search(r"Kepler orbit reaches periapsis at t = ([0-9.]+) s", line)
     assert m and abs(float(m.group(1)) - 262.0) < 5.0, line
+    # the clearance of a run cut short says its lowest points are not the pass's
+    assert "not the pass's" in summary_value(out, "clearance")
 
 
 def test_integration_failure_saves_the_partial_trajectory(tmp_path, monkeypatch, capsys):

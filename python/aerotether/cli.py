@@ -266,8 +266,12 @@ def summarize(scenario, traj, out_path=None, run_time=None) -> str:
     if atm:
         H = float(atm["scale_height"])
         gap = row["min_alt_orbiter"] - row["min_alt_probe"]
+        t_c = ex["min_cm_radius"][1]
+        partial = "" if t.size > 2 and t[0] < t_c < t[-1] else (
+            "; the run ended before the c.m.'s periapsis, so these lowest points are not "
+            "the pass's")
         add("clearance", f"{gap / H:.2f} scale heights ({gap / 1e3:.2f} km; "
-                         f"H = {H / 1e3:.2f} km)")
+                         f"H = {H / 1e3:.2f} km{partial})")
     limit = breaking_load_of(traj)
     if limit is None:
         limit = scenario.simulation.get("tension_limit")
