@@ -62,9 +62,12 @@ def test_trajectory_params_do_not_alias_the_system(scenario, how):
 def test_scenario_system_from_unedited_params_is_the_validated_model(scenario):
     sc = at.mars_aerocapture(3)
     assert sc.system.to_dict() == validate(sc.params)
-    # and the System does not share the Scenario's dict
+    # and the System does not share the Scenario's dict: an edit leaves the
+    # built System as it was, and the Scenario builds a new one from it
+    old = sc.system
     sc.params["probe"]["mass"] = 2.0
-    assert sc.system.to_dict()["probe"]["mass"] == scenario.params["probe"]["mass"]
+    assert old.to_dict()["probe"]["mass"] == scenario.params["probe"]["mass"]
+    assert sc.system is not old and sc.system.to_dict()["probe"]["mass"] == 2.0
 
 
 def test_scenario_params_edited_before_system_are_validated_again():

@@ -454,3 +454,27 @@ def test_a_scenario_warns_and_the_cli_says_it_on_one_line(mars, tmp_path, capsys
                  "--out", str(tmp_path / "h.nc")]) == 0
     err = capsys.readouterr().err
     assert err.count("aerotether: warning: atmosphere.scale_height: 11.1 m") == 1
+
+
+def test_edits_after_first_use_are_flown_and_checked():
+    """An API audit: a Scenario's System and y0 were cached at first use, so
+    an edited section was silently ignored (r_periapsis 3475 km flew the old
+    orbit: e 0.9992 instead of escaping), and edits went unvalidated. Now an
+    edit is validated again and flown; the expected e comes from a scenario
+    built with the same value."""
+    sc = mars_aerocapture(3)
+    sc.run(engine="rust")
+    sc.orbit["r_periapsis"] = 3475e3
+    want = mars_aerocapture(3).replace(orbit={"r_periapsis": 3475e3}).run(engine="rust")
+    got = sc.run(engine="rust")
+    assert got.analysis.elements.e[-1] == want.analysis.elements.e[-1] > 1.0
+    sc.params["atmosphere"]["rho_ref"] *= 1.5
+    tr = sc.run(engine="rust", t_end=5.0)
+    assert tr.params["atmosphere"]["rho_ref"] == sc.params["atmosphere"]["rho_ref"]
+    sc.initial["alpha0"] = "abc"
+    with pytest.raises(ModelError, match=r"^initial\.alpha0: expected a number"):
+        sc.y0
+    sc = mars_aerocapture(3)
+    sc.simulation["stop_on_exit"] = "no"
+    with pytest.raises(ModelError, match=r"^simulation\.stop_on_exit: 'no' is not a boolean"):
+        sc.run()

@@ -293,11 +293,21 @@ class Scenario:
             raise ModelError(f"name: {self.name!r}; give the scenario's name as a string")
         self._system = None
         self._y0 = None
+        self._seen = plain_copy((self.params, self.orbit, self.initial, self.simulation))
+
+    def _checked(self) -> None:
+        """The sections are plain, editable dicts: if one was edited since it
+        was validated, validate all again and drop the cached System and y0
+        (they were silently kept: an edited r_periapsis flew the old orbit)."""
+        if (self.params, self.orbit, self.initial, self.simulation) != self._seen:
+            self.__post_init__()
 
     # -- derived ----------------------------------------------------------
     @property
     def system(self):
-        """The Rust-backed :class:`aerotether.System` (built once)."""
+        """The Rust-backed :class:`aerotether.System` (built once, and again
+        after an edit of ``params``)."""
+        self._checked()
         if self._system is None:
             from aerotether.system import System
 
@@ -310,6 +320,7 @@ class Scenario:
     @property
     def y0(self):
         """Initial state (SPEC §3) from the orbit and the initial tether state."""
+        self._checked()
         if self._y0 is None:
             from aerotether.initial import initial_state
 
@@ -322,6 +333,8 @@ class Scenario:
 
     @property
     def t_span(self) -> tuple[float, float]:
+        """(t_start, t_end) of ``simulation`` (s)."""
+        self._checked()
         return (float(self.simulation["t_start"]), float(self.simulation["t_end"]))
 
     def replace(self, *, params=None, orbit=None, initial=None, simulation=None, name=None):
@@ -365,6 +378,7 @@ class Scenario:
 
         from aerotether.simulation import simulate
 
+        self._checked()
         sig = inspect.signature(simulate).parameters
         allowed = set(sig) - {"system", "y0", "t_span"}
         open_ = any(a.kind is inspect.Parameter.VAR_KEYWORD for a in sig.values())
