@@ -606,3 +606,47 @@ def test_cli_run_saves_the_trajectory_on_ctrl_c(tmp_path):
     assert f"the trajectory so far is in {out}" in err
     traj = Trajectory.load(out)
     assert traj.n_rods == 30 and traj.t.size > 10 and traj.message == "interrupted (Ctrl-C)"
+
+
+@pytest.mark.parametrize("engine", ["scipy", "rust"])
+@pytest.mark.parametrize("kwargs, said", [
+    ({"t_eval": [0.0, 5000.0]}, r"^t_eval: times from 0 to 5000 s are not all within t_span"),
+    ({"t_eval": [0.0, float("nan")]}, r"^t_eval: not all finite"),
+    ({"t_eval": [10.0, 0.0, 5.0]}, r"^t_eval: not in the order of integration"),
+    ({"t_eval": [[0.0, 1.0], [2.0, 3.0]]}, r"^t_eval: expected a 1-D array"),
+    ({"t_eval": [0.0, 5.0], "n_output": 10}, r"^t_eval: give t_eval or n_output, not both"),
+    ({"stop_on_exit": "no"}, r"^stop_on_exit: 'no' is not a boolean"),
+    ({"builtin_events": 0}, r"^builtin_events: 0 is not a boolean"),
+    ({"tension_limit": "5"}, r"^tension_limit: '5' is not a number"),
+    ({"tension_limit": -1.0}, r"^tension_limit: -1\.0 N; give a finite value > 0"),
+    ({"atmosphere_top_altitude": float("nan")}, r"^atmosphere_top_altitude: nan m"),
+    ({"first_step": -1.0}, r"^first_step: -1\.0 s"),
+])
+def test_simulate_options_are_checked_alike_on_both_engines(engine, kwargs, said):
+    """An API audit: the scipy engine took stop_on_exit='no' as true,
+    returned one sample for a t_eval outside t_span, kept an unsorted one
+    unsorted, and flew a negative tension_limit; the Rust engine raised a
+    TypeError or IntegrationError for some. Now a ModelError naming the
+    option, before integrating, on both."""
+    import aerotether as at
+
+    sc = at.mars_aerocapture(3)
+    with pytest.raises(ModelError, match=said):
+        at.simulate(sc.system, sc.y0, (0.0, 20.0), engine=engine, **kwargs)
+
+
+def test_simulate_names_a_non_finite_y0_entry_and_refuses_a_params_dict():
+    import aerotether as at
+    from aerotether.simulation import simulate_batch
+
+    sc = at.mars_aerocapture(3)
+    y0 = sc.y0
+    y0[21] = np.inf
+    with pytest.raises(ModelError, match=r"^y0\[21\] \(alpha_p1_dot\) is not finite"):
+        at.simulate(sc.system, y0, (0.0, 1.0))
+    with pytest.raises(ModelError, match=r"^system: a parameter dict, not a System"):
+        at.simulate(sc.params, sc.y0, (0.0, 1.0))
+    with pytest.raises(ModelError, match=r"^stop_on_exit"):
+        simulate_batch([sc.system], [sc.y0], (0.0, 1.0), stop_on_exit="no")
+    with pytest.raises(ModelError, match=r"^tension_limit\[1\]"):
+        simulate_batch([sc.system] * 2, [sc.y0] * 2, (0.0, 1.0), tension_limit=[1e4, -2.0])

@@ -41,6 +41,7 @@ from __future__ import annotations
 import math
 import os
 import sys
+from collections.abc import Mapping
 from typing import Any, Callable, Sequence
 
 import numpy as np
@@ -231,6 +232,15 @@ def _state_vector(y0, what: str = "y0") -> np.ndarray:
         raise ModelError(f"{what}: expected a 1-D array of 2n numbers (SPEC §3 layout), "
                          f"got shape {y.shape}")
     return y
+
+
+def _check_finite_state(y, nr: int, what: str = "y0") -> None:
+    """ModelError naming the first non-finite entry of a state, by label."""
+    bad = np.flatnonzero(~np.isfinite(y))
+    if bad.size:
+        j = int(bad[0])
+        raise ModelError(f"{what}[{j}] ({state_labels(nr)[j]}) is not finite ({y[j]}); "
+                         "every entry of the state must be a finite number (SPEC §3 layout)")
 
 
 def _check_t_span(t_span) -> tuple[float, float]:
@@ -465,12 +475,64 @@ class _Progress:
 
 def _output_grid(t_eval, n_output, t0: float, t1: float):
     """Output times: ``t_eval`` as given, ``n_output`` equally spaced, or None
-    (every accepted step)."""
+    (every accepted step). A ``t_eval`` must be 1-D, finite, inside t_span
+    and ordered in the direction of integration, and not given with
+    ``n_output`` (ModelError naming it; scipy itself accepted some and
+    returned one sample)."""
     if t_eval is not None:
-        return np.asarray(t_eval, dtype=float)
+        if n_output is not None:
+            raise ModelError("t_eval: give t_eval or n_output, not both")
+        try:
+            grid = np.array(t_eval, dtype=float)
+        except (TypeError, ValueError):
+            raise ModelError(f"t_eval: expected a 1-D array of times (s), got "
+                             f"{type(t_eval).__name__}") from None
+        if grid.ndim != 1:
+            raise ModelError(f"t_eval: expected a 1-D array of times (s), got shape {grid.shape}")
+        if not np.all(np.isfinite(grid)):
+            raise ModelError("t_eval: not all finite; give times in s")
+        lo, hi = min(t0, t1), max(t0, t1)
+        if grid.size and (grid.min() < lo or grid.max() > hi):
+            raise ModelError(f"t_eval: times from {grid.min():.6g} to {grid.max():.6g} s are not "
+                             f"all within t_span = ({t0:.6g}, {t1:.6g}) s")
+        steps = np.diff(grid) * (1.0 if t1 >= t0 else -1.0)
+        if np.any(steps < 0):
+            raise ModelError("t_eval: not in the order of integration; sort it "
+                             f"({'increasing' if t1 >= t0 else 'decreasing'})")
+        return grid
     if n_output is not None:
         return np.linspace(t0, t1, int(n_output))
     return None
+
+
+def _check_flag(value, name: str) -> bool:
+    """A boolean option (numpy bools too); ModelError naming it."""
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    raise ModelError(f"{name}: {value!r} is not a boolean; give True or False")
+
+
+def _check_threshold(value, name: str, unit: str, positive: bool = True):
+    """None or a finite float (> 0 with ``positive``); ModelError naming it."""
+    if value is None:
+        return None
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.number)):
+        raise ModelError(f"{name}: {value!r} is not a number; give it in {unit} (or None)")
+    x = float(value)
+    if not math.isfinite(x) or (positive and not x > 0):
+        raise ModelError(f"{name}: {x!r} {unit}; give a finite value{' > 0' if positive else ''} "
+                         f"in {unit} (or None)")
+    return x
+
+
+def _check_system(system) -> None:
+    """A System (anything with rhs), not its parameter dict."""
+    if isinstance(system, Mapping):
+        raise ModelError("system: a parameter dict, not a System; build one with "
+                         "aerotether.System.from_dict(params)")
+    if not callable(getattr(system, "rhs", None)):
+        raise ModelError(f"system: {type(system).__name__} has no rhs(t, y); give an "
+                         "aerotether.System (or the numpy reference System)")
 
 
 def simulate(
@@ -556,14 +618,25 @@ def simulate(
         message naming it: an unknown method or engine, engine="rust" with
         another method, rtol outside [100 eps, 1), atol not > 0 (or not 2n
         long), max_step not > 0, n_output not a whole number >= 2, t_span
-        not finite, y0 of the wrong length or complex, max_steps not a
-        whole number >= 1; or a mass matrix at y0 that cannot be solved to
+        not finite, y0 of the wrong length, complex or not finite (the
+        entry named), max_steps not a whole number >= 1, t_eval not 1-D,
+        finite, inside t_span and in order (or given with n_output),
+        stop_on_exit / builtin_events not booleans, tension_limit or
+        first_step not finite and > 0, atmosphere_top_altitude not finite,
+        a parameter dict given for the system; or a mass matrix at y0 that cannot be solved to
         working precision (condition number of its diagonally scaled form
         past 1/eps: masses and inertias spanning too many orders of
         magnitude).
     """
     _check_method_engine(method, engine)
+    _check_system(system)
     rtol = _check_rtol(rtol)
+    stop_on_exit = _check_flag(stop_on_exit, "stop_on_exit")
+    builtin_events = _check_flag(builtin_events, "builtin_events")
+    tension_limit = _check_threshold(tension_limit, "tension_limit", "N")
+    atmosphere_top_altitude = _check_threshold(atmosphere_top_altitude,
+                                               "atmosphere_top_altitude", "m", positive=False)
+    first_step = _check_threshold(first_step, "first_step", "s")
     max_step = _check_max_step(max_step)
     max_step = np.inf if max_step is None else max_step
     n_output = _check_n_output(n_output)
@@ -577,6 +650,7 @@ def simulate(
     if y0.size != 2 * n:
         raise ModelError(f"y0: expected {2 * n} entries for N = {n_rods(params)} rods, "
                          f"got {y0.size}")
+    _check_finite_state(y0, n_rods(params))
     t0, t1 = _check_t_span(t_span)
     if atol is None:
         atol = default_atol(params, rtol)
@@ -998,6 +1072,8 @@ def simulate_batch(
         raise ModelError(f"method: simulate_batch integrates with DOP853 only, got "
                          f"method={method!r}; use 'DOP853' (or simulate(..., engine='scipy'))")
     rtol = _check_rtol(rtol)
+    stop_on_exit = _check_flag(stop_on_exit, "stop_on_exit")
+    first_step = _check_threshold(first_step, "first_step", "s")
     atol = _check_atol(atol, None)  # the length is checked per member, by the Rust core
     max_step = _check_max_step(max_step)
     max_step = np.inf if max_step is None else max_step
@@ -1020,8 +1096,13 @@ def simulate_batch(
                              "one value for all)")
         return v
 
-    limits = [None if v is None else float(v) for v in per_member(tension_limit, "tension_limit")]
-    tops_in = per_member(atmosphere_top_altitude, "atmosphere_top_altitude")
+    limits = [_check_threshold(v, f"tension_limit[{k}]", "N")
+              for k, v in enumerate(per_member(tension_limit, "tension_limit"))]
+    tops_in = [_check_threshold(v, f"atmosphere_top_altitude[{k}]", "m", positive=False)
+               for k, v in enumerate(per_member(atmosphere_top_altitude,
+                                                "atmosphere_top_altitude"))]
+    for member in systems:
+        _check_system(member)
     params = [params_of(s) for s in systems]
     if max_steps is None:  # one limit for the batch: that of its most rods
         max_steps = default_max_steps(max((n_rods(p) for p in params), default=0))
