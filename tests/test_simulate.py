@@ -650,3 +650,37 @@ def test_simulate_names_a_non_finite_y0_entry_and_refuses_a_params_dict():
         simulate_batch([sc.system], [sc.y0], (0.0, 1.0), stop_on_exit="no")
     with pytest.raises(ModelError, match=r"^tension_limit\[1\]"):
         simulate_batch([sc.system] * 2, [sc.y0] * 2, (0.0, 1.0), tension_limit=[1e4, -2.0])
+
+
+@pytest.mark.parametrize("engine", ["scipy", "rust"])
+def test_user_event_mistakes_are_named(engine):
+    """An API audit: a non-callable event was a TypeError, a user function
+    named like a built-in event was silently renamed, terminal='yes' an
+    unnamed ValueError, and an event returning NaN never fired, silently."""
+    import aerotether as at
+    from aerotether.errors import IntegrationError
+
+    sc = at.mars_aerocapture(3)
+    run = lambda ev: at.simulate(sc.system, sc.y0, (0.0, 5.0), engine=engine,  # noqa: E731
+                                 events=ev)
+    with pytest.raises(ModelError, match=r"^events\[0\]: int is not callable"):
+        run([1])
+
+    def atmosphere_exit(t, y):
+        return t - 1.0
+
+    with pytest.raises(ModelError, match=r"^events\[0\]: its name 'atmosphere_exit' is a built-in"):
+        run([atmosphere_exit])
+
+    def crossing(t, y):
+        return t - 1.0
+
+    crossing.terminal = "yes"
+    with pytest.raises(ModelError, match=r"^events\[0\] \(crossing\)\.terminal: 'yes'"):
+        run([crossing])
+
+    def undefined(t, y):
+        return float("nan")
+
+    with pytest.raises(IntegrationError, match="event function 'undefined' returned NaN"):
+        run([undefined])

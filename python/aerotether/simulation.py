@@ -297,10 +297,15 @@ class _Event:
 
     def __call__(self, t, y):
         try:
-            return float(self.fn(t, y))
+            g = float(self.fn(t, y))
         except Exception as exc:  # name the function; the engines stop with IntegrationError
             raise _EventError(f"event function '{self.name}' raised "
                               f"{type(exc).__name__}: {exc}") from exc
+        if math.isnan(g):  # it could never cross zero: say so instead of never firing
+            raise _EventError(f"event function '{self.name}' returned NaN at t = {t:.9g} s; "
+                              "an event function must return a number whose sign changes "
+                              "when the event happens")
+        return g
 
 
 class _EventError(Exception):
@@ -404,15 +409,30 @@ def _user_events(events, taken):
     if callable(events):
         events = [events]
     out = []
+    builtin = set(taken)
     for j, fn in enumerate(events):
         if not callable(fn):
-            raise TypeError(f"events[{j}] is not callable")
+            raise ModelError(f"events[{j}]: {type(fn).__name__} is not callable; give "
+                             "functions g(t, y) -> float (scipy's event protocol)")
         name = getattr(fn, "__name__", None) or f"event_{j}"
+        if name in builtin:
+            raise ModelError(f"events[{j}]: its name {name!r} is a built-in event's; rename the "
+                             "function (its results are keyed by name) or pass "
+                             "builtin_events=False")
         if name == "<lambda>" or name in taken:
             name = f"event_{j}"
         taken.add(name)
-        out.append(_Event(fn, name, getattr(fn, "terminal", False),
-                          getattr(fn, "direction", 0.0)))
+        terminal = getattr(fn, "terminal", False)
+        if not (terminal is None or isinstance(terminal, (bool, np.bool_)) or (
+                isinstance(terminal, (int, np.integer)) and terminal >= 0)):
+            raise ModelError(f"events[{j}] ({name}).terminal: {terminal!r}; give True/False or "
+                             "a whole number >= 0 (stop at that occurrence)")
+        direction = getattr(fn, "direction", 0.0)
+        if isinstance(direction, (bool, np.bool_)) or not isinstance(
+                direction, (int, float, np.number)) or not math.isfinite(float(direction)):
+            raise ModelError(f"events[{j}] ({name}).direction: {direction!r}; give -1, 0 or 1 "
+                             "(descending, either, ascending)")
+        out.append(_Event(fn, name, terminal, direction))
     return out
 
 
