@@ -20,7 +20,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from aerotether.kinematics import Kinematics, kinematics, n_coords, n_rods, params_of
+from aerotether.kinematics import Kinematics, _as_states, kinematics, n_coords, n_rods, params_of
 from aerotether.orbits import Elements, elements
 
 __all__ = [
@@ -83,6 +83,7 @@ def spring_tensions(system_or_params: Any, y) -> np.ndarray:
     ways (negative = compression), as the model."""
     params = params_of(system_or_params)
     n, N = n_coords(params), n_rods(params)
+    _as_states(params, y)  # the shape, checked (ModelError naming it)
     y = np.asarray(y, dtype=float)
     segs = params["tether"]["segments"]
     k = np.array([float(s["stiffness"]) for s in segs])

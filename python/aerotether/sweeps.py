@@ -162,8 +162,26 @@ _TOKEN = re.compile(r"^([A-Za-z_]\w*)(?:\[(\*|\d+)\])?$")
 # ---------------------------------------------------------------------------
 
 
+def _base_spec(base) -> Mapping:
+    """A sweep's base as a scenario spec: a Scenario's, or a spec dict as given."""
+    if not isinstance(base, Mapping):
+        return scenario_spec(base)
+    missing = [k for k in ("params", "orbit", "initial", "simulation") if k not in base]
+    if missing:
+        hint = (" (this looks like a model's parameter dict: a sweep needs a whole scenario)"
+                if "planet" in base else "")
+        raise ModelError(f"base: a dict without {', '.join(missing)}{hint}; give a Scenario "
+                         "(aerotether.mars_aerocapture(), Scenario.from_toml(...)) or "
+                         "sweeps.scenario_spec(scenario)")
+    return base
+
+
 def scenario_spec(scenario) -> dict:
     """The plain-data form of a Scenario shipped to workers (no Rust objects)."""
+    if not all(hasattr(scenario, k) for k in ("params", "orbit", "initial", "simulation")):
+        raise ModelError(f"base: {type(scenario).__name__} is not a Scenario; sweep a Scenario "
+                         "(aerotether.mars_aerocapture(), Scenario.from_toml(...)) or a scenario "
+                         "spec dict with params, orbit, initial and simulation")
     return {
         "params": plain_copy(scenario.params),
         "orbit": plain_copy(scenario.orbit),
@@ -388,7 +406,7 @@ def apply_overrides(spec: Mapping, overrides: Mapping[str, Any]) -> dict:
 
 def member_scenario(base, overrides: Mapping[str, Any]):
     """The base Scenario (or spec dict) with ``overrides`` applied, as a new Scenario."""
-    spec = base if isinstance(base, Mapping) else scenario_spec(base)
+    spec = _base_spec(base)
     return _spec_scenario(apply_overrides(spec, overrides), copy_spec=False)  # a fresh copy
 
 
@@ -487,7 +505,7 @@ class SweepPlan:
 
 def plan_sweep(base, grid=None, samples=None, *, n_samples=None, seed=None) -> SweepPlan:
     """Expand a sweep (see :func:`sweep`) without running it; bad paths raise here."""
-    spec = base if isinstance(base, Mapping) else scenario_spec(base)
+    spec = _base_spec(base)
     grid = dict(grid or {})
     samples = dict(samples or {})
     if not grid and not samples:
@@ -1085,7 +1103,10 @@ def load_sweep(path):
 
     path = Path(path)
     if not path.is_file():
-        raise FileNotFoundError(2, "no such file", str(path))
+        from aerotether.errors import ModelFileNotFound
+
+        raise ModelFileNotFound(f"{path}: no such file; give the .parquet table written by "
+                                "aerotether.sweep (checkpoint=) or `aerotether sweep --out`")
     try:
         df = pd.read_parquet(path)
     except (pa.ArrowException, OSError) as exc:

@@ -16,6 +16,7 @@ Units: SI throughout (m, rad, kg/m³); ``*_deg`` paths take degrees.
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -78,6 +79,16 @@ def final_orbit(scenario, **run_kw) -> tuple[float, float, object]:
     return e, ra, traj
 
 
+def _real(value, name: str):
+    """None or a finite real number; TargetingError naming ``name``."""
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not math.isfinite(
+            float(value)):
+        raise TargetingError(f"{name} = {value!r}: give a finite number")
+    return float(value)
+
+
 def target(scenario, path: str, bracket, *, e_final: float | None = None,
            r_apoapsis: float | None = None, xtol: float | None = None,
            margin: bool = True, progress: bool = False, **run_kw) -> TargetResult:
@@ -112,15 +123,24 @@ def target(scenario, path: str, bracket, *, e_final: float | None = None,
 
     if (e_final is None) == (r_apoapsis is None):
         raise TargetingError("give exactly one of e_final= or r_apoapsis= as the target")
+    e_final = _real(e_final, "e_final")
+    r_apoapsis = _real(r_apoapsis, "r_apoapsis")
     if e_final is not None and not (0.0 <= e_final < 1.0):
         raise TargetingError(f"e_final = {e_final}: a captured orbit has 0 <= e < 1")
     if r_apoapsis is not None and not r_apoapsis > 0:
         raise TargetingError(f"r_apoapsis = {r_apoapsis}: give a radius in m (> 0)")
-    lo, hi = (float(v) for v in bracket)
-    if not lo < hi:
-        raise TargetingError(f"bracket = {bracket}: give (lo, hi) with lo < hi")
+    try:
+        lo, hi = (float(v) for v in bracket)
+    except (TypeError, ValueError):
+        raise TargetingError(f"bracket = {bracket!r}: give two numbers (lo, hi), the values "
+                             f"of {path} between which to search") from None
+    if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+        raise TargetingError(f"bracket = {bracket}: give (lo, hi) with lo < hi, both finite")
     if xtol is None:
         xtol = 1e-10 * (hi - lo)
+    xtol = _real(xtol, "xtol")
+    if not xtol > 0:
+        raise TargetingError(f"xtol = {xtol}: give a tolerance > 0 in the units of {path}")
     runs: list = []
 
     def fly(x):

@@ -201,7 +201,12 @@ class Trajectory:
 
     def __getitem__(self, label: str) -> np.ndarray:
         """The time series of one state entry, by label (e.g. ``"x_2"``)."""
-        return self.y[self.state_labels.index(label)]
+        labels = self.state_labels
+        if label not in labels:
+            from aerotether.params import unknown_key
+
+            raise unknown_key(f"trajectory[{label!r}]", label, labels, what="state label")
+        return self.y[labels.index(label)]
 
     @cached_property
     def analysis(self) -> _Analysis:

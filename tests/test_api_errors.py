@@ -1,0 +1,60 @@
+"""Bad input to the Python API, as an API audit met it: each is a
+ValueError subclass (ModelError, TargetingError) naming what was wrong,
+where it was a bare TypeError, KeyError, IndexError, FileNotFoundError or a
+silent wrong answer."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import aerotether as at
+from aerotether.errors import ModelError, TargetingError
+
+
+@pytest.fixture(scope="module")
+def mars():
+    return at.mars_aerocapture(3)
+
+
+def test_spring_tensions_checks_the_state_shape(mars):
+    y0 = mars.y0
+    for bad in (y0[:-1], y0[:30], np.stack([y0, y0])):  # (K, 2n) by mistake too
+        with pytest.raises(ModelError, match=r"^state: expected shape \(2n,\) or \(2n, K\)"):
+            at.analysis.spring_tensions(mars.system, bad)
+
+
+def test_trajectory_label_lookup_suggests(mars):
+    traj = mars.run(engine="rust", t_end=1.0)
+    with pytest.raises(ModelError, match=r"^trajectory\['x_9'\]: unknown state label; "
+                                         r"did you mean 'x_3'\?"):
+        traj["x_9"]
+    assert np.array_equal(traj["x_3"], traj.y[traj.state_labels.index("x_3")])
+
+
+def test_sweep_of_a_params_dict_says_it_needs_a_scenario(mars):
+    with pytest.raises(ModelError, match=r"^base: a dict without params.*parameter dict"):
+        at.sweep(mars.params, grid={"orbit.r_periapsis": [3470e3]}, progress=False)
+    with pytest.raises(ModelError, match=r"^base: list is not a Scenario"):
+        at.sweep([1, 2], grid={"orbit.r_periapsis": [3470e3]}, progress=False)
+
+
+def test_load_sweep_of_a_missing_file(tmp_path):
+    pytest.importorskip("pyarrow")
+    with pytest.raises(ModelError, match="nope.parquet: no such file") as info:
+        at.load_sweep(tmp_path / "nope.parquet")
+    assert isinstance(info.value, FileNotFoundError)
+
+
+@pytest.mark.parametrize("kwargs, said", [
+    ({"bracket": 5}, r"^bracket = 5: give two numbers"),
+    ({"bracket": (1, 2, 3)}, r"^bracket = \(1, 2, 3\): give two numbers"),
+    ({"bracket": (270.0, float("inf"))}, r"both finite"),
+    ({"e_final": "0.99"}, r"^e_final = '0\.99': give a finite number"),
+    ({"xtol": -1.0}, r"^xtol = -1\.0: give a tolerance > 0"),
+])
+def test_target_arguments_are_checked(mars, kwargs, said):
+    args = {"bracket": (270.0, 290.0), "e_final": 0.995, **kwargs}
+    bracket = args.pop("bracket")
+    with pytest.raises(TargetingError, match=said):
+        at.target(mars, "initial.alpha0_deg", bracket, **args)
