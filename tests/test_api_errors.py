@@ -58,3 +58,16 @@ def test_target_arguments_are_checked(mars, kwargs, said):
     bracket = args.pop("bracket")
     with pytest.raises(TargetingError, match=said):
         at.target(mars, "initial.alpha0_deg", bracket, **args)
+
+
+def test_system_methods_name_a_bad_time(mars):
+    """System.rhs('0', y) was pyo3's TypeError ('must be real number')."""
+    s, y0 = mars.system, mars.y0
+    for call in (lambda: s.rhs("0", y0), lambda: s.rhs(None, y0),
+                 lambda: s.energy(y0, "x"), lambda: s.mass_matrix(y0, [1.0])):
+        with pytest.raises(ModelError, match=r"^t: expected a real number \(s\)"):
+            call()
+    # ints and numpy floats are times too, and give the float's result exactly
+    assert np.array_equal(s.rhs(0, y0), s.rhs(0.0, y0))
+    assert np.array_equal(s.rhs(np.float64(1.5), y0), s.rhs(1.5, y0))
+    assert s.energy(y0) == s.energy(y0, 0.0)

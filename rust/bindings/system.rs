@@ -29,7 +29,7 @@ use nalgebra::{Matrix3, Vector3};
 use numpy::ndarray::Array2;
 use numpy::{AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArrayDescrMethods, PyArrayLikeDyn, PyArrayMethods, PyUntypedArray, PyUntypedArrayMethods};
 use pyo3::prelude::*;
-use pyo3::types::{PyBool, PyDict, PyList, PyString};
+use pyo3::types::{PyBool, PyDict, PyFloat, PyList, PyString};
 
 use crate::error::ModelError as CoreError;
 use crate::integrate::{tether, Atol, Options};
@@ -309,6 +309,19 @@ impl PySystem {
     }
 }
 
+/// The time argument `t` (s) of a method: a real number, else a ModelError
+/// naming it (pyo3's own conversion raised TypeError); None is t = 0.
+fn time_arg(t: Option<&Bound<'_, PyAny>>) -> PyResult<f64> {
+    match t {
+        None => Ok(0.0),
+        Some(t) if t.is_exact_instance_of::<PyFloat>() => Ok(t.cast_exact::<PyFloat>().map_or(f64::NAN, |f| f.value())),
+        Some(t) => t.extract::<f64>().map_err(|_| {
+            let what = t.get_type().name().map_or("?".to_string(), |n| n.to_string());
+            ModelError::new_err(format!("t: expected a real number (s), got {what}"))
+        }),
+    }
+}
+
 #[pymethods]
 impl PySystem {
     #[new]
@@ -319,7 +332,8 @@ impl PySystem {
     }
 
     /// `dy/dt = [q̇, q̈]` at (t, y); a new float64 array of length 2n.
-    fn rhs<'py>(&self, py: Python<'py>, t: f64, y: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    fn rhs<'py>(&self, py: Python<'py>, t: &Bound<'py, PyAny>, y: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let t = time_arg(Some(t))?;
         with_state(y, |y| {
             let mut ws = self.ws.lock().unwrap_or_else(|e| e.into_inner());
             let mut out = std::mem::take(&mut ws.buf);
@@ -331,8 +345,9 @@ impl PySystem {
     }
 
     /// The symmetric mass matrix M(q, t), shape (n, n).
-    #[pyo3(signature = (y, t = 0.0))]
-    fn mass_matrix<'py>(&self, py: Python<'py>, y: &Bound<'py, PyAny>, t: f64) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    #[pyo3(signature = (y, t = None))]
+    fn mass_matrix<'py>(&self, py: Python<'py>, y: &Bound<'py, PyAny>, t: Option<&Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let t = time_arg(t)?;
         let n = self.params.n_coords();
         let m = self.mass_matrix_vec(y, t)?;
         finite_out("mass matrix", &m)?;
@@ -341,8 +356,9 @@ impl PySystem {
     }
 
     /// Total energy T + V (J) at (t, y).
-    #[pyo3(signature = (y, t = 0.0))]
-    fn energy(&self, y: &Bound<'_, PyAny>, t: f64) -> PyResult<f64> {
+    #[pyo3(signature = (y, t = None))]
+    fn energy(&self, y: &Bound<'_, PyAny>, t: Option<&Bound<'_, PyAny>>) -> PyResult<f64> {
+        let t = time_arg(t)?;
         let e = with_state(y, |y| rhs::energy(&self.params, t, y))?.map_err(to_py)?;
         finite_out("energy", &[e])?;
         Ok(e)
