@@ -478,3 +478,25 @@ def test_edits_after_first_use_are_flown_and_checked():
     sc.simulation["stop_on_exit"] = "no"
     with pytest.raises(ModelError, match=r"^simulation\.stop_on_exit: 'no' is not a boolean"):
         sc.run()
+
+
+def test_plausibility_warning_from_system_too_and_at_the_users_line(mars):
+    """An API audit: System.from_dict was silent on a scale height in km, and
+    the Scenario's warning pointed at aerotether's own lines."""
+    from aerotether.errors import PlausibilityWarning
+    from aerotether.system import System
+
+    p = copy.deepcopy(mars.params)
+    p["atmosphere"]["scale_height"] = 11.1
+    for build in (lambda: System.from_dict(p), lambda: mars.replace(params=p)):
+        with pytest.warns(PlausibilityWarning, match="scale_height") as rec:
+            build()
+        assert rec[0].filename == __file__, rec[0].filename
+
+
+@pytest.mark.parametrize("radius", [1e-110, 1e200])
+def test_implausible_survives_extreme_radii(mars, radius):
+    """radius**3 under- or overflows: still a message, not ZeroDivisionError
+    (found when System.from_dict began to check plausibility)."""
+    msgs = _implausible_with(mars, "planet", "radius", radius)
+    assert msgs and msgs[0].startswith("planet: mu = ")

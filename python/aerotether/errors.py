@@ -45,3 +45,22 @@ class TargetingError(ValueError):
 class PlausibilityWarning(UserWarning):
     """Valid parameters no real planet, atmosphere or body has (a unit
     mix-up, usually): the run goes ahead, the message names the field."""
+
+
+def warn_plausibility(message: str) -> None:
+    """Issue a PlausibilityWarning attributed to the first caller outside
+    the aerotether package (the user's line, not the library's)."""
+    import os
+    import sys
+    import warnings
+
+    here = os.path.dirname(os.path.abspath(__file__))
+    level, frame = 2, sys._getframe(1)  # stacklevel 2: the caller of this function
+
+    def inside(code) -> bool:  # aerotether's own code, or a dataclass's generated __init__
+        return os.path.abspath(code.co_filename).startswith(here) or (
+            code.co_filename == "<string>" and code.co_name == "__init__")
+
+    while frame is not None and inside(frame.f_code):
+        frame, level = frame.f_back, level + 1
+    warnings.warn(message, PlausibilityWarning, stacklevel=level)

@@ -829,7 +829,10 @@ def implausible(params: Mapping[str, Any]) -> list[str]:
     out = []
     planet = params["planet"]
     mu, radius = float(planet["mu"]), float(planet["radius"])
-    mean_density = 3.0 * mu / (4.0 * math.pi * _G * radius**3)
+    try:  # (a radius of 1e-110 m or 1e200 m over- or underflows its cube)
+        mean_density = 3.0 * mu / (4.0 * math.pi * _G * radius**3)
+    except (ZeroDivisionError, OverflowError):
+        mean_density = math.inf if radius < 1.0 else 0.0
     if not 100.0 <= mean_density <= 3e4:
         out.append(f"planet: mu = {mu:.6g} m^3/s^2 and radius = {radius:.6g} m give a mean "
                    f"density of {mean_density:.3g} kg/m^3, no planet's (700 to 5,500); radius "

@@ -32,7 +32,6 @@ from __future__ import annotations
 
 import copy
 import math
-import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -40,7 +39,7 @@ from typing import Any
 
 import numpy as np
 
-from aerotether.errors import ModelError, PlausibilityWarning
+from aerotether.errors import ModelError, warn_plausibility
 from aerotether.params import (
     _number,
     check_sections,
@@ -284,7 +283,7 @@ class Scenario:
     def __post_init__(self):
         self.params = validate(self.params)
         for msg in implausible(self.params):  # valid, but no real system: say so, fly anyway
-            warnings.warn(msg, PlausibilityWarning, stacklevel=3)
+            warn_plausibility(msg)
         self._valid = plain_copy(self.params)  # to tell, later, whether params were edited
         self.orbit, orbit = _orbit_section(self.orbit, self.params)
         self.initial = _initial_section(self.initial, orbit, self.params)

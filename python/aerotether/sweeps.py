@@ -99,7 +99,6 @@ import shutil
 import sys
 import time
 import uuid
-import warnings
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from concurrent.futures import Executor, ThreadPoolExecutor, as_completed
 from dataclasses import dataclass, field
@@ -109,7 +108,7 @@ from typing import Any
 import numpy as np
 
 from aerotether._progress import MemberProgress
-from aerotether.errors import ModelError, PlausibilityWarning
+from aerotether.errors import ModelError, warn_plausibility
 from aerotether.params import check_cores, plain_copy, plain_value
 
 __all__ = [
@@ -466,11 +465,11 @@ def _warn_linear_lognormal(path: str, how, spec: Mapping) -> None:
         return
     base, median = float(node), math.exp(min(mean, 700.0))
     if abs(mean / base - 1.0) < 0.5 and not 1e-2 <= median / base <= 1e2:
-        warnings.warn(
+        warn_plausibility(
             f"samples[{path!r}]: ('lognormal', {mean:g}, {sigma:g}) draws around "
             f"e^{mean:g} = {median:.4g} (the mean is that of log(value)), {median / base:.2g} "
             f"times the base's {base:g}; for a median of {base:g} give ('lognormal', "
-            f"{math.log(base):.4f}, {sigma:g})", PlausibilityWarning, stacklevel=4)
+            f"{math.log(base):.4f}, {sigma:g})")
 
 
 def _n_from_arrays(samples: Mapping) -> int | None:

@@ -52,7 +52,13 @@ class System:
     """
 
     def __init__(self, params: Mapping):
-        self._build(validate(params))
+        from aerotether.errors import warn_plausibility
+        from aerotether.params import implausible
+
+        valid = validate(params)
+        for msg in implausible(valid):  # valid, but no real system: say so, build anyway
+            warn_plausibility(msg)
+        self._build(valid)
 
     @classmethod
     def _from_valid(cls, params: dict) -> System:
