@@ -653,6 +653,9 @@ def test_sweep_dataset_over_the_grid_axes(mars):
         == pytest.approx(fake_metrics(RP0, math.radians(270.0), RHO0)["e_final"], rel=1e-12)
     assert str(ds["outcome"].sel({"orbit.r_periapsis": RP0 + 5e3,
                                   "initial.alpha0_deg": 280.7}).values) == "error"
+    # units as the table's (API audit: the Dataset had none)
+    assert ds["peak_tension"].attrs["units"] == "N" and ds["delta_i"].attrs["units"] == "rad"
+    assert ds["initial.alpha0_deg"].attrs["units"] == "deg"
     mc = S.sweep(mars, samples=SAMPLES, n_samples=3, seed=1, runner=FakeRunner(), workers=1,
                  progress=False)
     with pytest.raises(ModelError, match="no grid axes"):

@@ -1148,6 +1148,11 @@ def sweep_dataset(df, grid: Mapping[str, Sequence] | None = None):
     for p, vals in axes.items():
         if len(ds[p]) != len(vals):
             ds = ds.reindex({p: vals})
+    units = dict(df.attrs.get("units") or {})  # as the table's columns have them
+    units.update({p: "deg" for p in axes if p.endswith("_deg")})
+    for name, unit in units.items():
+        if name in ds.variables:
+            ds[name].attrs["units"] = unit
     return ds.transpose(*dims)
 
 
