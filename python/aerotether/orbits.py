@@ -79,6 +79,7 @@ class Elements:
     r_apoapsis: Any
 
     def as_dict(self) -> dict:
+        """The elements by name (m, rad, J/kg), as a plain dict."""
         return {f.name: getattr(self, f.name) for f in fields(self)}
 
 
@@ -279,12 +280,14 @@ class Orbit:
 
     @classmethod
     def hyperbolic(cls, v_inf, r_periapsis, inclination=0.0, raan=0.0, arg_periapsis=0.0):
+        """A hyperbolic arrival: v_inf (m/s, excess speed), r_periapsis (m from the planet centre), angles in rad."""
         return cls("hyperbolic", float(r_periapsis), float(inclination), float(raan),
                    float(arg_periapsis), v_inf=float(v_inf))
 
     @classmethod
     def elliptic(cls, r_periapsis, a=None, r_apoapsis=None, inclination=0.0, raan=0.0,
                  arg_periapsis=0.0):
+        """An elliptic orbit: r_periapsis (m) and one of a (m, semi-major axis) or r_apoapsis (m), angles in rad."""
         return cls("elliptic", float(r_periapsis), float(inclination), float(raan),
                    float(arg_periapsis), a=None if a is None else float(a),
                    r_apoapsis=None if r_apoapsis is None else float(r_apoapsis))
@@ -363,6 +366,7 @@ class Orbit:
         return o
 
     def as_dict(self) -> dict:
+        """The orbit's fields that are set (m, m/s, rad), as a plain dict."""
         return {k: v for k, v in asdict(self).items() if v is not None}
 
     def conic(self, mu: float):
@@ -390,6 +394,7 @@ class Orbit:
         return state_at_radius(self, mu, radius, inbound)
 
     def with_(self, **changes) -> "Orbit":
+        """A copy with some fields changed (``Orbit.with_(r_periapsis=3.47e6)``)."""
         return replace(self, **changes)
 
 

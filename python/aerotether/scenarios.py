@@ -358,6 +358,7 @@ class Scenario:
         )
 
     def with_rho_ref(self, rho_ref: float) -> "Scenario":
+        """A copy with ``atmosphere.rho_ref`` (kg/m^3) replaced; ModelError in vacuum."""
         params = copy.deepcopy(self.params)
         if "atmosphere" not in params:
             raise ModelError("atmosphere: this scenario is in vacuum; there is no rho_ref to set")
@@ -402,6 +403,7 @@ class Scenario:
     # -- files --------------------------------------------------------------
     @classmethod
     def from_dict(cls, raw: dict, name: str = "scenario") -> "Scenario":
+        """A Scenario from a raw scenario dict (the TOML tables: model sections plus [orbit], [initial], [simulation]), every field validated; ``name`` for the run's files."""
         if isinstance(raw, Mapping):
             check_sections(raw)  # a misspelled table is an error, with a did-you-mean
         model, extras = split_scenario(raw)
@@ -420,6 +422,7 @@ class Scenario:
 
     @classmethod
     def from_toml(cls, path) -> "Scenario":
+        """A Scenario from a scenario TOML file (``aerotether show-scenario mars`` writes one), named after the file."""
         raw = load_toml(path)
         return cls.from_dict(raw, name=Path(path).stem)
 
@@ -494,7 +497,8 @@ def mars_aerocapture(n_rods: int = 3, rho_ref: float | None = None,
                      rate: str = "relative") -> Scenario:
     """The paper's Mars aerocapture (Tables 1 and 2; SPEC §8), SI units.
 
-    ``rate`` picks the reading of the paper's α̇0 ("relative" or
+    ``n_rods`` cuts Table 1's tether into that many equal rods (the paper
+    flies 3). ``rate`` picks the reading of the paper's α̇0 ("relative" or
     "inertial"); ``rho_ref`` defaults to the density calibrated for that
     reading (:data:`MARS_RHO_REF`, :data:`MARS_RHO_REF_INERTIAL`), so either
     run ends at the paper's e_final = 0.9992 (the relative one's density
@@ -543,6 +547,8 @@ def calibrate_density(scenario: Scenario, target_e: float = 0.9992, bracket=(0.5
     current value; each evaluation is a whole flight.  Returns the
     :class:`~aerotether.targeting.TargetResult` (``.value`` is rho_ref; its
     margin is the density deficit that would let the system escape).
+    ``xtol`` is relative to the current rho_ref (unlike ``target``'s absolute
+    one); ``run_kw`` go to each flight (``engine="rust"``, ...).
     Raises TargetingError when the bracket does not contain the target.
     """
     from aerotether.targeting import target

@@ -1070,7 +1070,9 @@ def simulate_batch(
 
     Member k is ``(systems[k], y0s[k])``; every member gets
     ``simulate(systems[k], y0s[k], t_span, engine="rust", ...)``'s result
-    with the same options (the built-in events; ``atol=None`` → each
+    with the same options — ``rtol``, ``atol``, ``n_output`` / ``t_eval``,
+    ``max_step`` / ``first_step`` (s), ``stop_on_exit``, ``max_steps`` as
+    there (the built-in events; ``atol=None`` → each
     member's :func:`default_atol`; ``tension_limit`` and
     ``atmosphere_top_altitude`` may also be one value per member; None →
     each member's :func:`atmosphere_top`).  The members run on

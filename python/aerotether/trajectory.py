@@ -106,10 +106,12 @@ class _Analysis:
 
     @property
     def altitude_probe(self):
+        """Probe c.m. altitude above ``planet.radius`` (m), (K,)."""
         return self.altitudes["probe"]
 
     @property
     def altitude_orbiter(self):
+        """Orbiter c.m. altitude above ``planet.radius`` (m), (K,)."""
         return self.altitudes["orbiter"]
 
     @cached_property
@@ -153,6 +155,7 @@ class Trajectory:
     settings : integrator settings (JSON-able).  status : 0 finished,
     1 stopped by a terminal event, -1 failed.  message : solver text.
     events : name -> array of times (s).  event_states : name -> (2n, m).
+    system : the System it was flown with (None once loaded from a file).
     """
 
     t: np.ndarray
@@ -186,10 +189,12 @@ class Trajectory:
     # ------------------------------------------------------------------
     @property
     def n_rods(self) -> int:
+        """Number of rods N."""
         return n_rods(self.params)
 
     @property
     def state_labels(self) -> list[str]:
+        """Names of the 2n state entries, SPEC §3 order (``traj[label]`` reads one)."""
         return state_labels(self.n_rods)
 
     def __len__(self) -> int:
@@ -197,6 +202,7 @@ class Trajectory:
 
     @property
     def y_final(self) -> np.ndarray:
+        """The last sample's state (2n,), a copy."""
         return self.y[:, -1].copy()
 
     def __getitem__(self, label: str) -> np.ndarray:

@@ -24,6 +24,8 @@ class System:
     """Pure-numpy reference of the model, the executable form of the paper."""
 
     def __init__(self, params: dict):
+        """From a canonical parameter dict as :func:`aerotether.params.validate`
+        returns it (not checked here: use :meth:`from_dict` for raw input)."""
         self.params = params
         self.model = Model(params)
         self.n_rods = self.model.n_rods
@@ -38,6 +40,7 @@ class System:
         return cls(validate(params))
 
     def state_labels(self) -> list[str]:
+        """Names of the 2n state entries, SPEC §3 order."""
         return state.labels(self.n_rods)
 
     # -- checks -----------------------------------------------------------
@@ -73,10 +76,12 @@ class System:
 
     # -- model ------------------------------------------------------------
     def kinematics(self, t: float, y) -> Kinematics:
+        """Positions, velocities and their partials at (t s, y (2n,)), SPEC §2-§3."""
         q, qd = self._split(y)
         return Kinematics(self.model, t, q, qd)
 
     def generalized_forces(self, t: float, y) -> np.ndarray:
+        """Q (n,): gravity, springs and drag as generalized forces (N, N m)."""
         kin = self.kinematics(t, y)
         return self._forces(kin)
 
@@ -104,6 +109,7 @@ class System:
         return out
 
     def mass_matrix(self, y, t: float = 0.0) -> np.ndarray:
+        """The symmetric mass matrix M(q, t), (n, n), SI."""
         return mass_matrix(self.model, self.kinematics(t, y))
 
     def energy(self, y, t: float = 0.0) -> float:
@@ -116,5 +122,6 @@ class System:
         )
 
     def spring_tensions(self, y) -> np.ndarray:
+        """Tension k_i x_i + c_i ẋ_i (N) of each spring, (N,)."""
         q, qd = self._split(y)
         return springs.tensions(self.model, q, qd)
