@@ -71,3 +71,36 @@ def test_system_methods_name_a_bad_time(mars):
     assert np.array_equal(s.rhs(0, y0), s.rhs(0.0, y0))
     assert np.array_equal(s.rhs(np.float64(1.5), y0), s.rhs(1.5, y0))
     assert s.energy(y0) == s.energy(y0, 0.0)
+
+
+def test_orbit_constructors_check_like_from_dict():
+    """Orbit.hyperbolic(v_inf=-1, r_periapsis=-5) and Orbit.elliptic(3.5e6)
+    built without error (API audit); an Orbit whose fields were set by hand
+    is checked again by from_dict."""
+    import dataclasses
+
+    from aerotether.orbits import Orbit
+
+    with pytest.raises(ModelError, match=r"^orbit\.r_periapsis: -5\.0 m must be > 0"):
+        Orbit.hyperbolic(v_inf=-1.0, r_periapsis=-5.0)
+    with pytest.raises(ModelError, match=r"^orbit\.v_inf: -1\.0 m/s must be > 0"):
+        Orbit.hyperbolic(v_inf=-1.0, r_periapsis=3.47e6)
+    with pytest.raises(ModelError, match=r"^orbit\.a: an elliptic orbit needs exactly one"):
+        Orbit.elliptic(3.5e6)
+    good = Orbit.hyperbolic(2649.0, 3.4728e6)
+    assert Orbit.from_dict(good) == good
+    with pytest.raises(ModelError, match=r"^orbit\.inclination"):
+        Orbit.from_dict(dataclasses.replace(good, inclination=7.0))
+
+
+def test_tension_limit_already_exceeded_at_the_start_warns(mars):
+    """The event records upward crossings only: a limit below the start's
+    tension (2,596 N on the preset) made its first time read as the first
+    exceedance (API audit)."""
+    with pytest.warns(UserWarning, match=r"tension_limit: a spring is at 2,595\.7 N at the start"):
+        mars.run(engine="rust", t_end=1.0, tension_limit=2000.0)
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        mars.run(engine="rust", t_end=1.0)  # the breaking load, 5,956 N: above the start's

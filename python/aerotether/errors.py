@@ -50,6 +50,12 @@ class PlausibilityWarning(UserWarning):
 def warn_plausibility(message: str) -> None:
     """Issue a PlausibilityWarning attributed to the first caller outside
     the aerotether package (the user's line, not the library's)."""
+    warn_user(message, PlausibilityWarning)
+
+
+def warn_user(message: str, category: type[Warning] = UserWarning) -> None:
+    """``warnings.warn`` attributed to the first caller outside the
+    aerotether package (the user's line, not the library's)."""
     import os
     import sys
     import warnings
@@ -63,4 +69,4 @@ def warn_plausibility(message: str) -> None:
 
     while frame is not None and inside(frame.f_code):
         frame, level = frame.f_back, level + 1
-    warnings.warn(message, PlausibilityWarning, stacklevel=level)
+    warnings.warn(message, category, stacklevel=level)

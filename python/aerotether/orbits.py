@@ -280,17 +280,20 @@ class Orbit:
 
     @classmethod
     def hyperbolic(cls, v_inf, r_periapsis, inclination=0.0, raan=0.0, arg_periapsis=0.0):
-        """A hyperbolic arrival: v_inf (m/s, excess speed), r_periapsis (m from the planet centre), angles in rad."""
-        return cls("hyperbolic", float(r_periapsis), float(inclination), float(raan),
-                   float(arg_periapsis), v_inf=float(v_inf))
+        """A hyperbolic arrival: v_inf (m/s, excess speed), r_periapsis (m from
+        the planet centre), angles in rad; checked as :meth:`from_dict`."""
+        return cls.from_dict({"kind": "hyperbolic", "v_inf": v_inf, "r_periapsis": r_periapsis,
+                              "inclination": inclination, "raan": raan,
+                              "arg_periapsis": arg_periapsis})
 
     @classmethod
     def elliptic(cls, r_periapsis, a=None, r_apoapsis=None, inclination=0.0, raan=0.0,
                  arg_periapsis=0.0):
-        """An elliptic orbit: r_periapsis (m) and one of a (m, semi-major axis) or r_apoapsis (m), angles in rad."""
-        return cls("elliptic", float(r_periapsis), float(inclination), float(raan),
-                   float(arg_periapsis), a=None if a is None else float(a),
-                   r_apoapsis=None if r_apoapsis is None else float(r_apoapsis))
+        """An elliptic orbit: r_periapsis (m) and one of a (m, semi-major axis)
+        or r_apoapsis (m), angles in rad; checked as :meth:`from_dict`."""
+        return cls.from_dict({"kind": "elliptic", "r_periapsis": r_periapsis, "a": a,
+                              "r_apoapsis": r_apoapsis, "inclination": inclination,
+                              "raan": raan, "arg_periapsis": arg_periapsis})
 
     @classmethod
     def from_dict(cls, d: "Orbit | Mapping[str, Any]") -> "Orbit":
@@ -304,8 +307,8 @@ class Orbit:
         int, float or numpy scalars (not bool or str); None is the same as
         leaving an optional key out.
         """
-        if isinstance(d, Orbit):
-            return d
+        if isinstance(d, Orbit):  # (its fields may have been set by hand: check them too)
+            d = {k: v for k, v in asdict(d).items() if v is not None}
         if not isinstance(d, Mapping):
             raise ModelError(f"orbit: expected a table (mapping), got {type(d).__name__}; give "
                              "{kind, r_periapsis, v_inf | a | r_apoapsis, inclination, ...}")

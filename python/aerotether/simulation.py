@@ -677,6 +677,8 @@ def simulate(
     top = atmosphere_top_altitude if atmosphere_top_altitude is not None else (
         atmosphere_top(params))
     evs = _builtin_events(params, stop_on_exit, tension_limit, top) if builtin_events else []
+    if builtin_events and tension_limit is not None:
+        _warn_tension_at_start(params, y0, tension_limit)
     evs += _user_events(events, {e.name for e in evs})
 
     counts = {"nfev": 0}
@@ -882,6 +884,21 @@ def simulate(
     finally:
         bar.close()
     return result(status, message)
+
+
+def _warn_tension_at_start(params, y0, limit: float) -> None:
+    """A warning when a spring is already past ``tension_limit`` at the start:
+    the event records upward crossings only, so its first time would read as
+    the first exceedance when it is not (an API audit's 2,000 N limit on the
+    Mars preset, at 2,596 N from t = 0, reported 356.6 s)."""
+    from aerotether.analysis import spring_tensions
+    from aerotether.errors import warn_user
+
+    peak = float(np.max(spring_tensions(params, y0)))
+    if peak > limit:
+        warn_user(f"tension_limit: a spring is at {peak:,.1f} N at the start, already above "
+                  f"the limit of {limit:,.1f} N; the tension_limit event records upward "
+                  "crossings only, so its first time is not when the limit was first exceeded")
 
 
 def _start_checker(system):
