@@ -217,8 +217,8 @@ def test_save_load_round_trip(tmp_path):
     assert set(back.events) == set(tr.events)
     for name in tr.events:
         assert np.array_equal(back.events[name], tr.events[name])
-        assert np.array_equal(back.event_states.get(name, np.zeros((30, 0))),
-                              tr.event_states[name])
+        assert np.array_equal(back.event_states[name], tr.event_states[name])  # (2n, 0) too
+        assert back.event_states[name].shape == tr.event_states[name].shape
     assert back.settings["rtol"] == 1e-10
     # self-describing: units and long names on the variables
     from scipy.io import netcdf_file

@@ -280,8 +280,9 @@ class Trajectory:
                 var = f.variables.get(f"event_{k}")
                 events[name] = np.array(var[:], dtype=float) if var is not None else np.zeros(0)
                 sv = f.variables.get(f"event_{k}_state")
-                if sv is not None:
-                    states[name] = np.array(sv[:], dtype=float)
+                # an event that never fired has no variables: (2n, 0), as when flown
+                states[name] = (np.array(sv[:], dtype=float) if sv is not None
+                                else np.zeros((len(labels), 0)))
             msg = text("message")
             return cls(t=t, y=y, params=json.loads(text("params")),
                        settings=json.loads(text("settings")), status=int(a["status"]),
