@@ -104,3 +104,13 @@ def test_tension_limit_already_exceeded_at_the_start_warns(mars):
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         mars.run(engine="rust", t_end=1.0)  # the breaking load, 5,956 N: above the start's
+
+
+def test_analysis_of_a_non_finite_state_names_the_entry(mars):
+    """altitudes / cm_elements of an all-NaN state returned NaN silently."""
+    y = mars.y0
+    y[4] = np.nan
+    for fn in (at.analysis.altitudes, at.analysis.cm_elements, at.analysis.aero_loads):
+        with pytest.raises(ModelError, match=r"^state: y\[4\] \(alpha_p2\) of sample 0 is not "
+                                             r"finite"):
+            fn(mars.system, y)

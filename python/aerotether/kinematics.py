@@ -248,6 +248,13 @@ def _as_states(params, y):
             f"state: expected shape (2n,) or (2n, K) with 2n = {2 * n} for N = {n_rods(params)} "
             f"rods, got {np.shape(y)}"
         )
+    bad = np.argwhere(~np.isfinite(y))
+    if bad.size:  # a NaN state gave NaN results, silently
+        from aerotether.trajectory import state_labels
+
+        j, k = (int(v) for v in bad[0])
+        raise ModelError(f"state: y[{j}] ({state_labels(n_rods(params))[j]}) of sample {k} is "
+                         f"not finite ({y[j, k]}); the state must be finite (SPEC §3 layout)")
     return y, single, n
 
 

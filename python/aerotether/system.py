@@ -32,8 +32,10 @@ class System:
     Build with :meth:`from_dict` or :meth:`from_toml`. All methods take the
     state ``y = [q, qdot]`` (length :attr:`state_size`, layout SPEC §3) and
     raise :class:`~aerotether.errors.ModelError` naming ``y`` for a state of
-    the wrong length, a non-finite entry or a configuration at a coordinate
-    singularity.
+    the wrong length or a non-finite entry; ``rhs``, ``energy`` and
+    ``mass_matrix`` also for a configuration at a coordinate singularity
+    (its own message) or R_p <= 0. ``spring_tensions`` reads only the
+    stretches and their rates, so any finite configuration has them.
 
     ``rhs(t, y) -> ndarray``
         dy/dt = [qdot, qddot] at time t [s], a new array each call. This is
