@@ -97,7 +97,9 @@ def test_tension_limit_already_exceeded_at_the_start_warns(mars):
     """The event records upward crossings only: a limit below the start's
     tension (2,596 N on the preset) made its first time read as the first
     exceedance (API audit)."""
-    with pytest.warns(UserWarning, match=r"tension_limit: a spring is at 2,595\.7 N at the start"):
+    from aerotether.errors import RunWarning
+
+    with pytest.warns(RunWarning, match=r"tension_limit: a spring is at 2,595\.7 N at the start"):
         mars.run(engine="rust", t_end=1.0, tension_limit=2000.0)
     import warnings
 

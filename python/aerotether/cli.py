@@ -549,15 +549,16 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 @contextlib.contextmanager
 def _warnings_as_lines():
-    """aerotether's warnings (PlausibilityWarning: a unit mix-up, usually)
-    as ``aerotether: warning: ...`` lines on stderr, once each."""
-    from aerotether.errors import PlausibilityWarning
+    """aerotether's warnings (PlausibilityWarning: a unit mix-up, usually;
+    RunWarning: a setting that will not do what it seems to) as
+    ``aerotether: warning: ...`` lines on stderr, once each."""
+    from aerotether.errors import PlausibilityWarning, RunWarning
 
     seen = set()
     previous = warnings.showwarning
 
     def show(message, category, filename, lineno, file=None, line=None):
-        if issubclass(category, PlausibilityWarning):
+        if issubclass(category, (PlausibilityWarning, RunWarning)):
             text = str(message)
             if text not in seen:
                 seen.add(text)
@@ -567,6 +568,7 @@ def _warnings_as_lines():
 
     with warnings.catch_warnings():
         warnings.simplefilter("always", PlausibilityWarning)
+        warnings.simplefilter("always", RunWarning)
         warnings.showwarning = show
         yield
 

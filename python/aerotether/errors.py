@@ -9,7 +9,7 @@ The Rust core raises this same class (it imports it from here).
 from __future__ import annotations
 
 __all__ = ["ModelError", "ModelFileNotFound", "IntegrationError", "RunInterrupted",
-           "TargetingError", "PlausibilityWarning"]
+           "TargetingError", "PlausibilityWarning", "RunWarning"]
 
 
 class ModelError(ValueError):
@@ -45,6 +45,11 @@ class TargetingError(ValueError):
 class PlausibilityWarning(UserWarning):
     """Valid parameters no real planet, atmosphere or body has (a unit
     mix-up, usually): the run goes ahead, the message names the field."""
+
+
+class RunWarning(UserWarning):
+    """A run's setting that will not do what it seems to (e.g. a
+    tension_limit already exceeded at the start): the run goes ahead."""
 
 
 def warn_plausibility(message: str) -> None:

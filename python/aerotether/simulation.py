@@ -892,13 +892,14 @@ def _warn_tension_at_start(params, y0, limit: float) -> None:
     the first exceedance when it is not (an API audit's 2,000 N limit on the
     Mars preset, at 2,596 N from t = 0, reported 356.6 s)."""
     from aerotether.analysis import spring_tensions
-    from aerotether.errors import warn_user
+    from aerotether.errors import RunWarning, warn_user
 
     peak = float(np.max(spring_tensions(params, y0)))
     if peak > limit:
         warn_user(f"tension_limit: a spring is at {peak:,.1f} N at the start, already above "
                   f"the limit of {limit:,.1f} N; the tension_limit event records upward "
-                  "crossings only, so its first time is not when the limit was first exceeded")
+                  "crossings only, so its first time is not when the limit was first exceeded",
+                  RunWarning)
 
 
 def _start_checker(system):
