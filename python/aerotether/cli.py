@@ -470,11 +470,13 @@ def _parser() -> argparse.ArgumentParser:
                        help="reading of initial.alpha_dot0: relative to the rotating local "
                             "vertical, or inertial (default: the scenario's). mars: each "
                             "reading with its own calibrated density (both end at e 0.9992); "
-                            "a file keeps its density. The name gets _inertial/_relative")
+                            "a file keeps its density. A changed reading is added to the run's "
+                            "name (e.g. mars_aerocapture_3rods_inertial)")
 
     r = sub.add_parser("run", help="fly a scenario, save the trajectory, print a summary",
                        description="Fly a preset or a scenario TOML, write the trajectory "
-                                   "(NetCDF) and print a summary.")
+                                   "(NetCDF) and print a summary. Ctrl-C stops the run and "
+                                   "saves the trajectory so far.")
     scenario_args(r)
     r.add_argument("--out", metavar="FILE.nc",
                    help="trajectory file (default: <scenario name>.nc in the current directory)")
