@@ -30,6 +30,7 @@ use super::{solve_ivp, Atol, Dop853, EventSpec, Events, OdeRhs, Options, SetupEr
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use crate::error::ModelError;
+use crate::forces::springs;
 use crate::kinematics::{body_radii, BodyRadii};
 use crate::params::Params;
 use crate::mass_matrix;
@@ -224,12 +225,11 @@ impl Default for StepExtrema {
     }
 }
 
-/// Spring `i`'s tension `k x + c ẋ` (N) at state `y`.
+/// Spring `i`'s tension `k x + c ẋ` (N) at state `y` (`springs::tension`).
 #[inline]
 fn spring_tension(p: &Params, y: &[f64], i: usize) -> f64 {
-    let s = &p.tether.segments[i];
     let k = state::rod_x(i);
-    s.stiffness * y[k] + s.damping * y[p.n_coords() + k]
+    springs::tension(&p.tether.segments[i], y[k], y[p.n_coords() + k])
 }
 
 impl<'a> TetherEvents<'a> {
