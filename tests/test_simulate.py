@@ -617,10 +617,10 @@ def test_cli_run_saves_the_trajectory_on_ctrl_c(tmp_path):
     ({"t_eval": [0.0, 5.0], "n_output": 10}, r"^t_eval: give t_eval or n_output, not both"),
     ({"stop_on_exit": "no"}, r"^stop_on_exit: 'no' is not a boolean"),
     ({"builtin_events": 0}, r"^builtin_events: 0 is not a boolean"),
-    ({"tension_limit": "5"}, r"^tension_limit: '5' is not a number"),
-    ({"tension_limit": -1.0}, r"^tension_limit: -1\.0 N; give a finite value > 0"),
-    ({"atmosphere_top_altitude": float("nan")}, r"^atmosphere_top_altitude: nan m"),
-    ({"first_step": -1.0}, r"^first_step: -1\.0 s"),
+    ({"tension_limit": "5"}, r"^tension_limit: expected a number, got str"),
+    ({"tension_limit": -1.0}, r"^tension_limit: must be > 0 \(got -1\.0\); give the tension in N"),
+    ({"atmosphere_top_altitude": float("nan")}, r"^atmosphere_top_altitude: not finite \(nan\)"),
+    ({"first_step": -1.0}, r"^first_step: must be > 0 \(got -1\.0\); give the first step in s"),
 ])
 def test_simulate_options_are_checked_alike_on_both_engines(engine, kwargs, said):
     """An API audit: the scipy engine took stop_on_exit='no' as true,

@@ -310,6 +310,13 @@ def _number(value: Any, path: str, fix: str, constraint: str | None = None) -> f
     return x
 
 
+def _bool(value: Any, path: str, what: str) -> bool:
+    """A boolean (numpy bools too); else a ModelError naming ``path``."""
+    if not isinstance(value, (bool, np.bool_)):
+        raise ModelError(f"{path}: {value!r} is not a boolean; give true or false ({what})")
+    return bool(value)
+
+
 def _vector(value: Any, path: str, fix: str, n: int = 3) -> list[float]:
     if isinstance(value, np.ndarray):
         if value.shape != (n,):

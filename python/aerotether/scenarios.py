@@ -41,6 +41,7 @@ import numpy as np
 
 from aerotether.errors import ModelError, warn_plausibility
 from aerotether.params import (
+    _bool,
     _number,
     check_sections,
     implausible,
@@ -91,12 +92,6 @@ _SIM_FIX = {
     "tension_limit": "the tension in N above which tension_limit events are recorded "
                      "(> 0; leave it out for none)",
 }
-
-
-def _bool(value: Any, path: str, what: str) -> bool:
-    if not isinstance(value, (bool, np.bool_)):
-        raise ModelError(f"{path}: {value!r} is not a boolean; give true or false ({what})")
-    return bool(value)
 
 
 def _choice(value: Any, path: str, allowed: tuple) -> str:

@@ -52,7 +52,7 @@ from aerotether import _core
 from aerotether._progress import MemberProgress
 from aerotether.errors import IntegrationError, ModelError, RunInterrupted
 from aerotether.kinematics import n_coords, n_rods, params_of
-from aerotether.params import _as_float, check_cores, plain_copy
+from aerotether.params import _as_float, _bool, _number, check_cores, plain_copy
 from aerotether.trajectory import Trajectory, state_labels
 
 __all__ = ["simulate", "simulate_batch", "simulate_scenarios", "default_atol",
@@ -525,24 +525,15 @@ def _output_grid(t_eval, n_output, t0: float, t1: float):
     return None
 
 
-def _check_flag(value, name: str) -> bool:
-    """A boolean option (numpy bools too); ModelError naming it."""
-    if isinstance(value, (bool, np.bool_)):
-        return bool(value)
-    raise ModelError(f"{name}: {value!r} is not a boolean; give True or False")
+def _check_threshold(value, name: str, fix: str, positive: bool = True):
+    """None, or :func:`aerotether.params._number` (finite; > 0 with ``positive``)."""
+    return None if value is None else _number(value, name, fix, "pos" if positive else None)
 
 
-def _check_threshold(value, name: str, unit: str, positive: bool = True):
-    """None or a finite float (> 0 with ``positive``); ModelError naming it."""
-    if value is None:
-        return None
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.number)):
-        raise ModelError(f"{name}: {value!r} is not a number; give it in {unit} (or None)")
-    x = float(value)
-    if not math.isfinite(x) or (positive and not x > 0):
-        raise ModelError(f"{name}: {x!r} {unit}; give a finite value{' > 0' if positive else ''} "
-                         f"in {unit} (or None)")
-    return x
+#: What the thresholds of simulate / simulate_batch are, for their messages
+_TENSION_FIX = "the tension in N above which tension_limit events are recorded (or None)"
+_TOP_FIX = "the c.m. altitude in m of the atmosphere_exit event (or None: density 1e-12 kg/m^3)"
+_FIRST_STEP_FIX = "the first step in s (or None: the solver's choice)"
 
 
 def _check_system(system) -> None:
@@ -651,12 +642,12 @@ def simulate(
     _check_method_engine(method, engine)
     _check_system(system)
     rtol = _check_rtol(rtol)
-    stop_on_exit = _check_flag(stop_on_exit, "stop_on_exit")
-    builtin_events = _check_flag(builtin_events, "builtin_events")
-    tension_limit = _check_threshold(tension_limit, "tension_limit", "N")
+    stop_on_exit = _bool(stop_on_exit, "stop_on_exit", "True: stop at atmosphere exit")
+    builtin_events = _bool(builtin_events, "builtin_events", "False: no built-in events")
+    tension_limit = _check_threshold(tension_limit, "tension_limit", _TENSION_FIX)
     atmosphere_top_altitude = _check_threshold(atmosphere_top_altitude,
-                                               "atmosphere_top_altitude", "m", positive=False)
-    first_step = _check_threshold(first_step, "first_step", "s")
+                                               "atmosphere_top_altitude", _TOP_FIX, positive=False)
+    first_step = _check_threshold(first_step, "first_step", _FIRST_STEP_FIX)
     max_step = _check_max_step(max_step)
     max_step = np.inf if max_step is None else max_step
     n_output = _check_n_output(n_output)
@@ -1112,8 +1103,8 @@ def simulate_batch(
         raise ModelError(f"method: simulate_batch integrates with DOP853 only, got "
                          f"method={method!r}; use 'DOP853' (or simulate(..., engine='scipy'))")
     rtol = _check_rtol(rtol)
-    stop_on_exit = _check_flag(stop_on_exit, "stop_on_exit")
-    first_step = _check_threshold(first_step, "first_step", "s")
+    stop_on_exit = _bool(stop_on_exit, "stop_on_exit", "True: stop at atmosphere exit")
+    first_step = _check_threshold(first_step, "first_step", _FIRST_STEP_FIX)
     atol = _check_atol(atol, None)  # the length is checked per member, by the Rust core
     max_step = _check_max_step(max_step)
     max_step = np.inf if max_step is None else max_step
@@ -1136,9 +1127,9 @@ def simulate_batch(
                              "one value for all)")
         return v
 
-    limits = [_check_threshold(v, f"tension_limit[{k}]", "N")
+    limits = [_check_threshold(v, f"tension_limit[{k}]", _TENSION_FIX)
               for k, v in enumerate(per_member(tension_limit, "tension_limit"))]
-    tops_in = [_check_threshold(v, f"atmosphere_top_altitude[{k}]", "m", positive=False)
+    tops_in = [_check_threshold(v, f"atmosphere_top_altitude[{k}]", _TOP_FIX, positive=False)
                for k, v in enumerate(per_member(atmosphere_top_altitude,
                                                 "atmosphere_top_altitude"))]
     for member in systems:
