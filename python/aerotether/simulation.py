@@ -897,8 +897,8 @@ def _start_checker(system):
     """The ``_core.System`` whose start checks (conditioning, rounding
     noise) a scipy run gets: the system's own, or for the numpy reference
     one built from its params (the same model); None for any other rhs."""
-    core = getattr(system, "_core", system)
-    if isinstance(core, _core.System):
+    core = _core_of(system)
+    if core is not None:
         return core
     from aerotether.reference import System as ReferenceSystem
 
@@ -915,6 +915,12 @@ def _interrupted(traj) -> RunInterrupted:
     where = f" at t = {traj.t[-1]:.9g} s" if traj is not None and traj.t.size else ""
     return RunInterrupted(f"interrupted{where}", traj)
 
+
+def _extremes_as_lists(extremes) -> dict:
+    """{name: (value, t)} as ``settings["step_extrema"]`` keeps it (JSON: lists of floats)."""
+    return {k: [float(v), float(tv)] for k, (v, tv) in extremes.items()}
+
+
 class _StepWatch:
     """The scipy engine's record of :data:`aerotether.analysis.EXTREMES`
     over the start and every accepted step of a run with an output grid (the
@@ -925,8 +931,7 @@ class _StepWatch:
 
     def __init__(self, system, params):
         self.params = params
-        core = getattr(system, "_core", system)
-        self.core = core if isinstance(core, _core.System) else None
+        self.core = _core_of(system)
         self.ts, self.ys, self.best = [], [], None
 
     def add(self, t, y):
@@ -950,8 +955,7 @@ class _StepWatch:
 
     def result(self) -> dict:
         self._reduce()
-        best = self.best or {}
-        return {k: [float(v), float(tv)] for k, (v, tv) in best.items()}
+        return _extremes_as_lists(self.best or {})
 
 
 # ---------------------------------------------------------------------------
@@ -959,13 +963,18 @@ class _StepWatch:
 # ---------------------------------------------------------------------------
 
 
+def _core_of(system):
+    """The ``_core.System`` behind ``system`` (itself, or an aerotether.System's
+    ``_core``), or None for a Python rhs."""
+    core = getattr(system, "_core", system)
+    return core if isinstance(core, _core.System) else None
+
+
 def _rust_system(system, params):
     """The ``_core.System`` behind ``system``; NotImplementedError if it has none
     (a Python rhs cannot run inside the Rust integrator)."""
-    if isinstance(system, _core.System):
-        return system
-    core = getattr(system, "_core", None)
-    if isinstance(core, _core.System):
+    core = _core_of(system)
+    if core is not None:
         return core
     raise NotImplementedError(
         f"engine='rust' integrates the Rust model itself; {type(system).__name__} is not "
@@ -1039,8 +1048,7 @@ def _rust_trajectory(res, system, params, y0, t0, grid, settings):
     settings = dict(settings)
     settings.update(nfev=int(res["nfev"]), n_steps=int(res["n_accepted"]), njev=0, nlu=0)
     if res.get("step_extrema") is not None:  # a grid: extremes over every accepted step
-        settings["step_extrema"] = {k: [float(v), float(tv)]
-                                    for k, (v, tv) in res["step_extrema"].items()}
+        settings["step_extrema"] = _extremes_as_lists(res["step_extrema"])
     traj = Trajectory(
         t=t, y=y, params=plain_copy(params), settings=settings, status=status, message=message,
         events=dict(zip(names, t_events)),
