@@ -226,12 +226,10 @@ def summarize(scenario, traj, out_path=None, run_time=None) -> str:
     from aerotether.plots import breaking_load_of  # matplotlib-free helpers
     from aerotether.sweeps import NOT_THROUGH, measure
 
-    from aerotether.analysis import extremes
-
-    row = measure(scenario, traj)
     an = traj.analysis
+    ex = an.extremes  # over every accepted step too when the output is a grid
+    row = measure(scenario, traj, extremes=ex)
     t = traj.t
-    ex = extremes(traj)  # over every accepted step too when the output is a grid
     inc = np.atleast_1d(an.elements.i)
     atm = traj.params.get("atmosphere")
     R = float(traj.params["planet"]["radius"])

@@ -579,14 +579,15 @@ def _canonical_json(obj) -> str:
 # ---------------------------------------------------------------------------
 
 
-def measure(scenario, traj) -> dict:
+def measure(scenario, traj, *, extremes: Mapping | None = None) -> dict:
     """Reduce a trajectory (``.t`` (K,), ``.y`` (2n, K)) to the row metrics (module doc).
 
     Lowest altitudes and peaks are :func:`aerotether.analysis.extremes`:
     over the samples and, for a run with an output grid (``n_output``),
     over every accepted step too. ``outcome`` is ``impact`` when the
     trajectory reports a surface event or a body's altitude reaches zero;
-    otherwise left to the e rule.
+    otherwise left to the e rule. ``extremes``: the trajectory's, if the
+    caller has them already (``traj.analysis.extremes``).
     """
     from aerotether import analysis
     from aerotether.kinematics import kinematics
@@ -601,8 +602,9 @@ def measure(scenario, traj) -> dict:
     y = y.reshape(n2, -1)
     core = getattr(_scenario_system(scenario), "_core", None)
     core = core if hasattr(core, "sample_summary") else None
-    ex = analysis.fold_extremes(analysis.sample_extremes(params, y, t, core=core),
-                                (getattr(traj, "settings", None) or {}).get("step_extrema"))
+    ex = extremes if extremes is not None else analysis.fold_extremes(
+        analysis.sample_extremes(params, y, t, core=core),
+        (getattr(traj, "settings", None) or {}).get("step_extrema"))
     ends = [0, -1] if t.size else []
     if core is not None:  # the c.m. at the two ends (the Rust chain walk)
         s = core.sample_summary(t[ends], y[:, ends])
