@@ -826,6 +826,14 @@ def to_toml(params: Mapping) -> str:
 _G = 6.67430e-11
 
 
+def warn_implausible(params: Mapping[str, Any]) -> None:
+    """A PlausibilityWarning (at the user's line) for each of :func:`implausible`."""
+    from aerotether.errors import warn_plausibility
+
+    for msg in implausible(params):
+        warn_plausibility(msg)
+
+
 def implausible(params: Mapping[str, Any]) -> list[str]:
     """Messages for valid canonical ``params`` that no real system has,
     each naming its field: a planet whose mean density 3 mu / (4 pi G R^3)

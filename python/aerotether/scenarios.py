@@ -39,12 +39,11 @@ from typing import Any
 
 import numpy as np
 
-from aerotether.errors import ModelError, warn_plausibility
+from aerotether.errors import ModelError
 from aerotether.params import (
     _bool,
     _number,
     check_sections,
-    implausible,
     load_toml,
     plain_copy,
     plain_value,
@@ -53,6 +52,7 @@ from aerotether.params import (
     toml_value,
     uniform_tether,
     validate,
+    warn_implausible,
 )
 
 __all__ = [
@@ -277,8 +277,7 @@ class Scenario:
 
     def __post_init__(self):
         self.params = validate(self.params)
-        for msg in implausible(self.params):  # valid, but no real system: say so, fly anyway
-            warn_plausibility(msg)
+        warn_implausible(self.params)  # valid, but no real system: say so, fly anyway
         self._valid = plain_copy(self.params)  # to tell, later, whether params were edited
         self.orbit, orbit = _orbit_section(self.orbit, self.params)
         self.initial = _initial_section(self.initial, orbit, self.params)

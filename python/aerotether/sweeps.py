@@ -446,13 +446,13 @@ def _draw(rng, path: str, how, n: int) -> list:
     return values
 
 
-def _warn_linear_lognormal(path: str, how, spec: Mapping) -> None:
+def _warn_linear_lognormal(parsed: _Path, how, spec: Mapping) -> None:
     """A PlausibilityWarning for ('lognormal', mean, sigma) whose mean is
     about the base value itself, not its log (the audit's ('lognormal',
     1.46e-5, 0.1) drew densities of 1 kg/m^3 for a base of 1.46e-5)."""
     if not (isinstance(how, (list, tuple)) and len(how) == 3 and how[0] == "lognormal"):
         return
-    parsed = parse_path(path, spec)
+    path = parsed.text
     if parsed.section != "params" or parsed.n_rods:
         return
     node: Any = spec["params"]
@@ -512,7 +512,8 @@ def plan_sweep(base, grid=None, samples=None, *, n_samples=None, seed=None) -> S
     both = set(grid) & set(samples)
     if both:
         raise ModelError(f"{min(both)}: in both grid and samples; give it once")
-    _check_distinct_targets({p: parse_path(p, spec) for p in list(grid) + list(samples)})
+    parsed = {p: parse_path(p, spec) for p in list(grid) + list(samples)}
+    _check_distinct_targets(parsed)
     axes = {}
     for p, values in grid.items():
         vals = plain_value(list(np.asarray(values).ravel()) if isinstance(values, np.ndarray)
@@ -537,7 +538,7 @@ def plan_sweep(base, grid=None, samples=None, *, n_samples=None, seed=None) -> S
         rng = np.random.Generator(np.random.PCG64(int(seed)))
         for p, how in samples.items():
             drawn[p] = _draw(rng, p, how, n_samples)
-            _warn_linear_lognormal(p, how, spec)
+            _warn_linear_lognormal(parsed[p], how, spec)
     elif n_samples is not None:
         raise ModelError("n_samples: only with samples= (a Monte Carlo sweep)")
     grid_points = list(itertools.product(*axes.values())) if axes else [()]

@@ -54,12 +54,10 @@ class System:
     """
 
     def __init__(self, params: Mapping):
-        from aerotether.errors import warn_plausibility
-        from aerotether.params import implausible
+        from aerotether.params import warn_implausible
 
         valid = validate(params)
-        for msg in implausible(valid):  # valid, but no real system: say so, build anyway
-            warn_plausibility(msg)
+        warn_implausible(valid)  # valid, but no real system: say so, build anyway
         self._build(valid)
 
     @classmethod
