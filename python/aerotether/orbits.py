@@ -128,19 +128,10 @@ def time_since_periapsis(r, v, mu: float) -> float:
     equation (ellipse: M = E - e sin E; hyperbola: M = e sinh F - F;
     near-parabola: Barker's equation), mean motion sqrt(mu / |a|^3).
     ``r`` (m), ``v`` (m/s) of shape (3,)."""
-    r, v = np.asarray(r, dtype=float), np.asarray(v, dtype=float)
-    rn = float(np.linalg.norm(r))
-    h = np.cross(r, v)
-    hn = float(np.linalg.norm(h))
-    if not hn > 0.0:
-        raise ModelError("time_since_periapsis: zero angular momentum (radial trajectory)")
-    evec = np.cross(v, h) / mu - r / rn
-    e = float(np.linalg.norm(evec))
-    p = hn * hn / mu
-    rv = float(r @ v)
-    # true anomaly, signed by r.v (negative on the way in)
-    cos_nu = float(np.clip((p / rn - 1.0) / e, -1.0, 1.0)) if e > 1e-12 else 1.0
-    nu = math.copysign(math.acos(cos_nu), rv) if e > 1e-12 else 0.0
+    el = elements(np.asarray(r, dtype=float), np.asarray(v, dtype=float), mu)
+    e, p = float(el.e), float(el.p)
+    # the true anomaly in (-pi, pi]: negative on the way in (none on a circle)
+    nu = float(el.nu) if e > 1e-12 else 0.0
     if abs(e - 1.0) < 1e-6:  # Barker: t = sqrt(p^3/mu)/2 (D + D^3/3), D = tan(nu/2)
         d = math.tan(nu / 2.0)
         return math.sqrt(p**3 / mu) / 2.0 * (d + d**3 / 3.0)
