@@ -542,20 +542,19 @@ def corridor_map(df, out, x: str | None = None, y: str | None = None):
     is_grid = x in grid and y in grid and len(xs) * len(ys) == len(cells)
     title = f"capture corridor: {len(df)} members"
     fraction_map = is_grid and len(cells) < len(df)  # several members per cell
+    ix = {v: i for i, v in enumerate(xs)}
+    iy = {v: i for i, v in enumerate(ys)}
     if fraction_map:  # (Monte Carlo samples, or more swept axes)
         per_cell = df.groupby([y, x])["outcome"].agg(
             captured=lambda o: float(np.mean(o == "captured")), n="size")
         frac = np.full((len(ys), len(xs)), np.nan)
-        ix = {v: i for i, v in enumerate(xs)}
-        iy = {v: i for i, v in enumerate(ys)}
         for (vy, vx), r in per_cell.iterrows():
             frac[iy[vy], ix[vx]] = r["captured"]
+            ax.annotate(f"{r['captured']:.0%}", (vx * sx, vy * sy), ha="center", va="center",
+                        fontsize=7)
         mesh = ax.pcolormesh(_edges(xs * sx), _edges(ys * sy), frac, cmap="RdYlGn", vmin=0.0,
                              vmax=1.0, shading="flat")
         fig.colorbar(mesh, ax=ax, label="fraction of the cell's members captured")
-        for (vy, vx), r in per_cell.iterrows():
-            ax.annotate(f"{r['captured']:.0%}", (vx * sx, vy * sy), ha="center", va="center",
-                        fontsize=7)
         n_cell = per_cell["n"]
         many = f"{n_cell.min()}" if n_cell.min() == n_cell.max() else \
             f"{n_cell.min()}-{n_cell.max()}"
@@ -565,10 +564,7 @@ def corridor_map(df, out, x: str | None = None, y: str | None = None):
     elif is_grid:
         code = np.full((len(ys), len(xs)), np.nan)
         e = np.full((len(ys), len(xs)), np.nan)
-        first = df.drop_duplicates([x, y])
-        ix = {v: i for i, v in enumerate(xs)}
-        iy = {v: i for i, v in enumerate(ys)}
-        for _, r in first.iterrows():
+        for _, r in cells.iterrows():
             code[iy[r[y]], ix[r[x]]] = names.index(r["outcome"])
             e[iy[r[y]], ix[r[x]]] = r["e_final"]
         ax.pcolormesh(_edges(xs * sx), _edges(ys * sy), code,
