@@ -312,14 +312,14 @@ impl PySystem {
 /// The time argument `t` (s) of a method: a real number, else a ModelError
 /// naming it (pyo3's own conversion raised TypeError); None is t = 0.
 fn time_arg(t: Option<&Bound<'_, PyAny>>) -> PyResult<f64> {
-    match t {
-        None => Ok(0.0),
-        Some(t) if t.is_exact_instance_of::<PyFloat>() => Ok(t.cast_exact::<PyFloat>().map_or(f64::NAN, |f| f.value())),
-        Some(t) => t.extract::<f64>().map_err(|_| {
-            let what = t.get_type().name().map_or("?".to_string(), |n| n.to_string());
-            ModelError::new_err(format!("t: expected a real number (s), got {what}"))
-        }),
+    let Some(t) = t else { return Ok(0.0) };
+    if let Ok(f) = t.cast_exact::<PyFloat>() {
+        return Ok(f.value()); // the common case, without a conversion
     }
+    t.extract::<f64>().map_err(|_| {
+        let what = t.get_type().name().map_or("?".to_string(), |n| n.to_string());
+        ModelError::new_err(format!("t: expected a real number (s), got {what}"))
+    })
 }
 
 #[pymethods]
