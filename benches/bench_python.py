@@ -32,6 +32,8 @@ measured figures) and ``benches/results.json`` (every raw number), unless
    control: the same number of Mars flights in one process against shared
    out over one process per core (``MachineScaling``), the machine's own
    scaling on this workload at that moment (on free cores, the core count).
+   The paths are timed in rounds, 1 core and all cores back to back; a
+   speed-up is the median of the rounds' own ratios (``paired_speedup``).
 5. Optionally, the criterion results of ``cargo bench --no-default-features
    --bench rhs`` found under ``target/criterion`` (read, not run).
 
@@ -332,8 +334,24 @@ def _state_dev(sc, y, y_ref) -> dict:
 # 4. sweep throughput
 # ---------------------------------------------------------------------------
 
-#: Repetitions (best of) of each whole-sweep timing in --full mode.
-THROUGHPUT_REPS = 10  # the machine slows by 5-10 % for seconds at a time: more tries, a truer best
+#: The speed-up method (chosen 2026-12-14, before any run of it; benches/README.md
+#: "Speed-ups" says why): ROUNDS rounds, each timing every path on 1 core and on
+#: all cores back to back (the order alternating from round to round), and the
+#: speed-up is the median over rounds of each round's own ratio.
+THROUGHPUT_ROUNDS = 30
+#: Members of the throughput sweep (--full; --quick flies 8 in 3 rounds).
+THROUGHPUT_MEMBERS = 32
+
+
+def paired_speedup(t1: list[float], tn: list[float]) -> dict:
+    """The speed-up of paired timings ``t1[r]`` (1 core) and ``tn[r]`` (all
+    cores) of rounds r: the median of the per-round ratios, their quartiles,
+    and, beside them, the ratio of the two bests (the method before 2026-12-14)."""
+    ratios = np.asarray(t1) / np.asarray(tn)
+    q25, q50, q75 = np.percentile(ratios, [25, 50, 75])
+    return {"speedup": float(q50), "speedup_q25": float(q25), "speedup_q75": float(q75),
+            "speedup_of_bests": min(t1) / min(tn), "rounds": len(t1),
+            "times_1_s": list(map(float, t1)), "times_all_s": list(map(float, tn))}
 
 
 def _members(n_members: int) -> list[float]:
@@ -399,10 +417,12 @@ def bench_sweep(quick: bool) -> dict:
     from aerotether import _core
 
     base = at.mars_aerocapture(3)
-    n_members = 8 if quick else 16
+    n_members = 8 if quick else THROUGHPUT_MEMBERS
+    rounds = 3 if quick else THROUGHPUT_ROUNDS
     grid = {"initial.alpha0_deg": _members(n_members)}
     cores = os.cpu_count() or 1
-    out = {"members": n_members, "cores": cores, "grid": "initial.alpha0_deg 275.7..285.7"}
+    out = {"members": n_members, "cores": cores, "rounds": rounds,
+           "grid": "initial.alpha0_deg 275.7..285.7"}
 
     def timed_sweep(workers, engine):
         t0 = time.perf_counter()
@@ -415,7 +435,7 @@ def bench_sweep(quick: bool) -> dict:
     has_batch = hasattr(_core, "integrate_batch")
     has_sim_batch = hasattr(_sim, "simulate_batch")
     out["native_batch_in_extension"] = has_batch
-    # the process-pool path: scipy + Rust rhs in each worker
+    # the process-pool path, once each: scipy + Rust rhs in each worker
     dt1, df = timed_sweep(1, "scipy")
     dtn, _ = timed_sweep(None, "scipy")
     outcomes = df["outcome"].value_counts().to_dict()
@@ -425,45 +445,8 @@ def bench_sweep(quick: bool) -> dict:
     print(f"  sweep, scipy + Rust rhs ({n_members} Mars members): workers=1 {dt1:.2f} s "
           f"({n_members / dt1:.2f}/s), all {cores} cores {dtn:.2f} s "
           f"({n_members / dtn:.2f}/s), speed-up {dt1 / dtn:.2f}", flush=True)
-    if has_batch or has_sim_batch:  # the default path: sweep(engine="auto") -> the Rust batch
-        try:
-            # workers=1: the batch on one thread; None: every core. The two are
-            # interleaved, best of REPS each, so a busy spell hits both alike.
-            best = {1: math.inf, None: math.inf}
-            ctl = MachineScaling(cores, n_members) if cores >= 2 else None
-            ctl_best = {1: math.inf, cores: math.inf}
-            try:
-                for _ in range(2 if quick else THROUGHPUT_REPS):
-                    for w in (1, None):
-                        dt, dfa = timed_sweep(w, "auto")
-                        best[w] = min(best[w], dt)
-                    for k in (ctl_best if ctl else ()):
-                        ctl_best[k] = min(ctl_best[k], ctl.round(k))
-            finally:
-                if ctl:
-                    ctl.close()
-            if ctl:
-                out["machine_scaling"] = {
-                    "how": f"{n_members} Mars flights (the preset, Rust batch, 1 thread) in 1 "
-                           f"process vs shared out over {cores} processes; interleaved with "
-                           "the aerotether.sweep timings, best of each",
-                    "processes_1_s": ctl_best[1], "processes_all_s": ctl_best[cores],
-                    "speedup": ctl_best[1] / ctl_best[cores]}
-                print(f"  machine scaling ({cores} processes vs 1, same flights): "
-                      f"{ctl_best[1]:.3f} s vs {ctl_best[cores]:.3f} s, "
-                      f"{ctl_best[1] / ctl_best[cores]:.2f}x", flush=True)
-            dta1, dtan = best[1], best[None]
-            out["sweep_auto"] = {"engine": "auto (Rust batch)", "workers_1_s": dta1,
-                                 "workers_all_s": dtan, "traj_per_s_1": n_members / dta1,
-                                 "traj_per_s_all": n_members / dtan, "speedup": dta1 / dtan,
-                                 "outcomes": dfa["outcome"].value_counts().to_dict()}
-            print(f"  sweep, engine=auto (Rust batch): workers=1 {dta1:.3f} s "
-                  f"({n_members / dta1:.1f}/s), all {cores} cores {dtan:.3f} s "
-                  f"({n_members / dtan:.1f}/s), speed-up {dta1 / dtan:.2f}", flush=True)
-        except Exception as exc:  # noqa: BLE001 - a colleague's work in progress: record it
-            out["sweep_auto"] = {"error": f"{type(exc).__name__}: {exc}"}
 
-    # Rust-native throughput, same members, each flown to its own exit time
+    # Rust-native integration alone, same members, each flown to atmosphere exit
     from aerotether.simulation import default_atol
     from aerotether.sweeps import member_scenario
 
@@ -508,37 +491,91 @@ def bench_sweep(quick: bool) -> dict:
 
     candidates = []
     if has_sim_batch:
-        how = "aerotether.simulation.simulate_batch, n_threads 1 vs all (stops at atmosphere exit)"
-        candidates.append((how, run_simulate_batch))
+        candidates.append(("aerotether.simulation.simulate_batch, n_threads 1 vs all (stops "
+                           "at atmosphere exit)", run_simulate_batch))
     if has_batch:
-        how = "_core.integrate_batch, n_threads 1 vs all (stops at atmosphere exit)"
-        candidates.append((how, run_core_batch))
-    how = (f"_core.integrate_system per member to its exit time, ThreadPoolExecutor({cores}) "
-           "for all cores (GIL released)")
-    candidates.append((how, run_threads))
-    errors = []
+        candidates.append(("_core.integrate_batch, n_threads 1 vs all (stops at atmosphere "
+                           "exit)", run_core_batch))
+    candidates.append((f"_core.integrate_system per member to its exit time, "
+                       f"ThreadPoolExecutor({cores}) for all cores (GIL released)", run_threads))
+    errors, native = [], None
     for how, fn in candidates:
         try:
             fn(1)  # warm-up and a check that this path works
-            times = {1: math.inf, cores: math.inf}
-            for _ in range(2 if quick else THROUGHPUT_REPS):  # interleaved, best of each
-                for k in (1, cores):
-                    t0 = time.perf_counter()
-                    fn(k)
-                    times[k] = min(times[k], time.perf_counter() - t0)
         except Exception as exc:  # noqa: BLE001 - try the next path, record why
             errors.append(f"{how}: {type(exc).__name__}: {exc}")
             continue
-        nt1, ntn = times[1], times[cores]
-        out["native"] = {"how": how, "threads_1_s": nt1, "threads_all_s": ntn,
-                         "traj_per_s_1": n_members / nt1, "traj_per_s_all": n_members / ntn,
-                         "speedup": nt1 / ntn, "paths_failed": errors}
-        print(f"  native ({how}): 1 thread {nt1:.3f} s ({n_members / nt1:.1f}/s), "
-              f"{cores} threads {ntn:.3f} s ({n_members / ntn:.1f}/s), speed-up "
-              f"{nt1 / ntn:.2f}", flush=True)
+        native = (how, fn)
         break
-    else:
+    if native is None:
         raise RuntimeError("no Rust-native path worked: " + "; ".join(errors))
+
+    # The timed rounds: in each, every path on 1 core and on all cores back to
+    # back, so a busy spell of the machine lands on both halves of a pair.
+    def timed(fn):
+        t0 = time.perf_counter()
+        fn()
+        return time.perf_counter() - t0
+
+    paths = {}  # name -> (1-core callable, all-core callable)
+    sweep_auto_ok = has_batch or has_sim_batch
+    if sweep_auto_ok:
+        paths["sweep_auto"] = (lambda: timed_sweep(1, "auto"), lambda: timed_sweep(None, "auto"))
+    ctl = MachineScaling(cores, n_members) if cores >= 2 else None
+    if ctl:
+        paths["machine_scaling"] = (lambda: ctl.round(1), lambda: ctl.round(cores))
+    paths["native"] = (lambda: native[1](1), lambda: native[1](cores))
+    times = {k: ([], []) for k in paths}
+    try:
+        if sweep_auto_ok:
+            try:
+                _, dfa = timed_sweep(None, "auto")  # warm-up, and the outcomes
+            except Exception as exc:  # noqa: BLE001 - record it, time the rest
+                out["sweep_auto"] = {"error": f"{type(exc).__name__}: {exc}"}
+                del paths["sweep_auto"], times["sweep_auto"]
+        for r in range(rounds):
+            for name, (one, all_) in paths.items():
+                order = (0, 1) if r % 2 == 0 else (1, 0)
+                for which in order:
+                    if name == "machine_scaling":  # the processes time themselves
+                        dt = (one, all_)[which]()
+                    else:
+                        dt = timed((one, all_)[which])
+                    times[name][which].append(dt)
+    finally:
+        if ctl:
+            ctl.close()
+
+    def summary(name):
+        t1, tn = times[name]
+        rec = paired_speedup(t1, tn)
+        rec.update({"workers_1_s": min(t1), "workers_all_s": min(tn),
+                    "traj_per_s_1": n_members / min(t1), "traj_per_s_all": n_members / min(tn)})
+        return rec
+
+    def line(label, rec):
+        print(f"  {label}: 1 core best {rec['workers_1_s']:.3f} s "
+              f"({rec['traj_per_s_1']:.1f}/s), {cores} best {rec['workers_all_s']:.3f} s; "
+              f"speed-up median {rec['speedup']:.3f} (IQR {rec['speedup_q25']:.3f}.."
+              f"{rec['speedup_q75']:.3f}), of bests {rec['speedup_of_bests']:.3f}", flush=True)
+
+    if "sweep_auto" in times:
+        out["sweep_auto"] = {"engine": "auto (Rust batch)", **summary("sweep_auto"),
+                             "outcomes": dfa["outcome"].value_counts().to_dict()}
+        line("sweep, engine=auto (Rust batch)", out["sweep_auto"])
+    if ctl:
+        rec = summary("machine_scaling")
+        out["machine_scaling"] = {
+            "how": f"{n_members} Mars flights (the preset, Rust batch, 1 thread) in 1 "
+                   f"process vs shared out over {cores} processes; in the same rounds as "
+                   "the aerotether.sweep timings",
+            "processes_1_s": rec["workers_1_s"], "processes_all_s": rec["workers_all_s"],
+            **rec}
+        line("machine scaling (processes)", rec)
+    rec = summary("native")
+    out["native"] = {"how": native[0], "threads_1_s": rec["workers_1_s"],
+                     "threads_all_s": rec["workers_all_s"], **rec, "paths_failed": errors}
+    line(f"native ({native[0]})", rec)
     return out
 
 
@@ -590,6 +627,16 @@ def _ok(ok: bool | None) -> str:
     return "n/a" if ok is None else ("**met**" if ok else "**MISSED**")
 
 
+def _speedup_text(rec: dict) -> str:
+    """A speed-up as the report states it: the median of the per-round ratios
+    with their quartiles and the ratio of bests; a run before the paired method
+    (no quartiles in its JSON) gives its one ratio of bests."""
+    if "speedup_q25" not in rec:
+        return f"{rec['speedup']:.3f}× (ratio of bests)"
+    return (f"{rec['speedup']:.3f}× (quartiles {rec['speedup_q25']:.3f}–"
+            f"{rec['speedup_q75']:.3f}; ratio of bests {rec['speedup_of_bests']:.3f})")
+
+
 def targets(res: dict) -> list[tuple[str, str, str, bool | None]]:
     rhs, mars, sw = res["rhs"], res["mars"], res["sweep"]
     T = TARGETS
@@ -627,7 +674,7 @@ def targets(res: dict) -> list[tuple[str, str, str, bool | None]]:
 
     def throughput(res, speedup_what, rate_what):  # the speed-up and per-core rows of a path
         rows.append((f"Sweep speed-up, {cores} {speedup_what}",
-                     f"≥ {T['sweep_speedup_2']}×", f"{res['speedup']:.3f}×",
+                     f"≥ {T['sweep_speedup_2']}×", _speedup_text(res),
                      res["speedup"] >= T["sweep_speedup_2"] if cores >= 2 else None))
         rows.append((f"Mars trajectories / s / core ({rate_what})",
                      f"≥ {T['traj_per_s_core']:.0f}", f"{res['traj_per_s_1']:.2f}",
@@ -643,7 +690,7 @@ def targets(res: dict) -> list[tuple[str, str, str, bool | None]]:
     ms = sw.get("machine_scaling")
     if ms:  # not a target: the ceiling the speed-ups above are measured against
         rows.append((f"(context) the machine's own scaling, {cores} processes vs 1, same "
-                     "flights", "—", f"{ms['speedup']:.3f}×", None))
+                     "flights", "—", _speedup_text(ms), None))
     return rows
 
 
@@ -685,8 +732,15 @@ def markdown(res: dict) -> str:
     a("Micro-benchmarks are the **best (minimum) of several repetitions** of a timed loop "
       "(the machine is shared and noisy; the minimum is the least disturbed figure); the "
       "median is in the JSON. Whole trajectories are the best of a few runs, except "
-      "scipy + reference (one run); the sweep timings are the best of "
-      f"{THROUGHPUT_REPS} (`--full`), 1 core and all cores interleaved.")
+      "scipy + reference (one run). " + (
+          f"Sweep timings come in rounds ({res['sweep']['rounds']} in this run), each "
+          "timing every path on 1 core and on all cores back to back: a **speed-up is the "
+          "median of the rounds' own ratios** (quartiles beside it), and a **throughput "
+          "uses the best 1-core time** (benches/README.md, \"Speed-ups\")."
+          if "rounds" in res["sweep"] else
+          "The sweep timings are the best of 10 (`--full`), 1 core and all cores "
+          "interleaved, and a speed-up is the ratio of the two bests (the method before "
+          "2026-12-14)."))
     a("")
     a("## Targets")
     a("")
@@ -774,13 +828,16 @@ def markdown(res: dict) -> str:
       f"{mars['rtol']:g}. Outcomes: {sw['sweep']['outcomes']}. Rust batch integrator "
       f"(`_core.integrate_batch`) in the extension: {sw['native_batch_in_extension']}.")
     a("")
+    a("Times are each path's best; the speed-up is the median over rounds of each round's "
+      "1-core / all-core ratio, with its quartiles.")
+    a("")
     a("| path | 1 core (s) | all cores (s) | traj/s, 1 core | traj/s, all | speed-up |")
     a("|---|---|---|---|---|---|")
     sa = sw.get("sweep_auto")
     if sa and "error" not in sa:
         a(f"| `aerotether.sweep`, default engine = {sa['engine']}, workers=1 vs default | "
           f"{sa['workers_1_s']:.3f} | {sa['workers_all_s']:.3f} | {sa['traj_per_s_1']:.1f} | "
-          f"{sa['traj_per_s_all']:.1f} | {sa['speedup']:.2f}× |")
+          f"{sa['traj_per_s_all']:.1f} | {_speedup_text(sa)} |")
     elif sa:
         a(f"| `aerotether.sweep`, engine=auto (Rust batch) | failed: {sa['error']} | | | | |")
     s = sw["sweep"]
@@ -789,13 +846,13 @@ def markdown(res: dict) -> str:
       f"{s['traj_per_s_1']:.2f} | {s['traj_per_s_all']:.2f} | {s['speedup']:.2f}× |")
     nv = sw["native"]
     a(f"| Rust-native, {nv['how']} | {nv['threads_1_s']:.3f} | {nv['threads_all_s']:.3f} | "
-      f"{nv['traj_per_s_1']:.1f} | {nv['traj_per_s_all']:.1f} | {nv['speedup']:.2f}× |")
+      f"{nv['traj_per_s_1']:.1f} | {nv['traj_per_s_all']:.1f} | {_speedup_text(nv)} |")
     a("")
     ms = sw.get("machine_scaling")
     if ms:
         a(f"**The machine's own scaling**, measured in the same run: {ms['how']}: "
-          f"{ms['processes_1_s']:.3f} s vs {ms['processes_all_s']:.3f} s, "
-          f"**{ms['speedup']:.2f}×**. Independent processes share nothing but the machine, "
+          f"best {ms['processes_1_s']:.3f} s vs {ms['processes_all_s']:.3f} s, speed-up "
+          f"**{_speedup_text(ms)}**. Independent processes share nothing but the machine, "
           "so this is the most any sweep driver could reach here at that moment; on free "
           f"cores it is {sw['cores']}×. A speed-up target below it is missed by the code, "
           "above it by the machine.")
