@@ -349,6 +349,17 @@ def test_too_many_rods_is_refused_before_any_allocation():
         _core.System(p)  # the extension's own check, without Python's validate
 
 
+def test_uniform_tether_keyword_mistakes_are_model_errors_naming_the_keyword():
+    """A typo, a missing argument or a positional one gets the same named
+    ModelError as the [tether.uniform] table's keys do, not a TypeError."""
+    with pytest.raises(ModelError, match=r"^lenght: unknown key; did you mean 'length'\?"):
+        uniform_tether(**{**PAPER, "lenght": PAPER["length"]}, n_rods=3, mass=64.0)
+    with pytest.raises(ModelError, match=r"^n_rods: missing; give the number of rods"):
+        uniform_tether(**PAPER, mass=64.0)
+    with pytest.raises(ModelError, match=r"^uniform_tether: takes keyword arguments only"):
+        uniform_tether(64.0)
+
+
 def test_uniform_bad_diameter():
     with pytest.raises(ModelError, match=r"^diameter: must be > 0"):
         uniform_tether(mass=1.0, length=1.0, diameter=0.0, youngs_modulus=1.0,

@@ -51,6 +51,7 @@ from __future__ import annotations
 
 import copy
 import difflib
+import functools
 import math
 import numbers
 import re
@@ -540,6 +541,26 @@ def validate(params: Mapping) -> dict:
 # ---------------------------------------------------------------------------
 
 
+def _keywords_as_table(fn):
+    """``fn(**kwargs)`` with its keywords checked as the ``[tether.uniform]``
+    table's keys are: an unknown or missing one is a :class:`ModelError`
+    naming it (``lenght: unknown key; did you mean 'length'?``, the wording
+    of ``fn``'s value errors), not Python's TypeError. The signature shown by
+    ``help`` stays ``fn``'s."""
+
+    @functools.wraps(fn)
+    def wrapper(*args, **kwargs):
+        if args:
+            raise ModelError(f"{fn.__name__}: takes keyword arguments only, got {len(args)} "
+                             f"positional; write e.g. {fn.__name__}(length=..., "
+                             "diameter=..., ...)")
+        _check_keys(kwargs, "", _UNIFORM_REQUIRED, _UNIFORM_OPTIONAL)
+        return fn(**kwargs)
+
+    return wrapper
+
+
+@_keywords_as_table
 def uniform_tether(
     *,
     mass: float | None = None,
