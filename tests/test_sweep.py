@@ -291,6 +291,15 @@ def test_bad_workers_is_a_clear_error(mars, workers):
         S.sweep(mars, GRID, runner=never_called, workers=workers, progress=False)
 
 
+@pytest.mark.parametrize("chunk_size", [0, -1, 2.5, "4", "abc", [2], True, math.nan, math.inf])
+def test_bad_chunk_size_is_a_clear_error(mars, chunk_size):
+    """Each is refused naming chunk_size, before any member runs ("abc" and
+    [2] used to escape as int()'s own unnamed ValueError and TypeError)."""
+    with pytest.raises(ModelError, match=r"^chunk_size: .*give a whole number >= 1"):
+        S.sweep(mars, GRID, runner=never_called, workers=1, chunk_size=chunk_size,
+                progress=False)
+
+
 def test_outcome_rules(mars):
     base = fake_metrics(RP0, 0.0, 9e-6)
     cases = [({"e_final": 0.5}, "captured"), ({"e_final": 1.0}, "escaped"),

@@ -93,6 +93,7 @@ import hashlib
 import itertools
 import json
 import math
+import numbers
 import os
 import re
 import shutil
@@ -1338,9 +1339,10 @@ def sweep(base, grid=None, samples=None, *, n_samples=None, seed=None, checkpoin
     if client is not None and executor is not None:
         raise ModelError("sweep: give client= or executor=, not both")
     check_cores(workers, "workers")  # before a checkpoint is made
-    if chunk_size is not None and (isinstance(chunk_size, bool) or int(chunk_size) != chunk_size
-                                   or chunk_size < 1):
-        raise ModelError(f"chunk_size: {chunk_size}; give a whole number >= 1")
+    if chunk_size is not None and not (
+            isinstance(chunk_size, numbers.Real) and not isinstance(chunk_size, bool)
+            and float(chunk_size).is_integer() and chunk_size >= 1):
+        raise ModelError(f"chunk_size: {chunk_size!r}; give a whole number >= 1")
     ckpt = _Checkpoint(checkpoint, plan, overwrite) if checkpoint is not None else None
     try:
         return _sweep_run(plan, ckpt, workers, client, executor, runner, engine, chunk_size,
