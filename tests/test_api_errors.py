@@ -12,11 +12,6 @@ import aerotether as at
 from aerotether.errors import ModelError, TargetingError
 
 
-@pytest.fixture(scope="module")
-def mars():
-    return at.mars_aerocapture(3)
-
-
 def test_spring_tensions_checks_the_state_shape(mars):
     y0 = mars.y0
     for bad in (y0[:-1], y0[:30], np.stack([y0, y0])):  # (K, 2n) by mistake too

@@ -27,11 +27,6 @@ N2 = 36  # state length of the 3-rod preset: 2 (6 + 3 N + 3)
 NAN = float("nan")
 
 
-@pytest.fixture(scope="module")
-def mars():
-    return mars_aerocapture(3)
-
-
 def _without(section: dict, key: str) -> dict:
     return {k: v for k, v in section.items() if k != key}
 

@@ -22,11 +22,6 @@ from aerotether.sweeps import measure
 
 
 @pytest.fixture(scope="module")
-def mars():
-    return at.mars_aerocapture(3)
-
-
-@pytest.fixture(scope="module")
 def every_step(mars):
     """The pass with a sample at every accepted step, per engine."""
     return {eng: mars.run(engine=eng) for eng in ("rust", "scipy")}

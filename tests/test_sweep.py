@@ -106,11 +106,6 @@ def never_called(scn):
     raise AssertionError("the runner must not be called")
 
 
-@pytest.fixture(scope="module")
-def mars():
-    return mars_aerocapture(3)
-
-
 GRID = {"orbit.r_periapsis": [RP0 - 5e3, RP0, RP0 + 5e3],
         "initial.alpha0_deg": [270.0, 280.7]}
 

@@ -264,7 +264,7 @@ def default_atol(params, rtol: float) -> np.ndarray:
     (rad/s); ẋ_i → x scale × √(k_i/m_i) (m/s, the axial mode).
     """
     params = params_of(params)
-    n, N = n_coords(params), n_rods(params)
+    n = n_coords(params)
     mu, R = float(params["planet"]["mu"]), float(params["planet"]["radius"])
     n0 = np.sqrt(mu / R**3)
     q = np.ones(n)
