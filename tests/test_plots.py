@@ -174,3 +174,24 @@ def test_only_plots_imports_matplotlib():
     code = ("import sys, aerotether, aerotether.cli, aerotether.plots, aerotether.scenarios; "
             "sys.exit(int('matplotlib' in sys.modules))")
     assert subprocess.run([sys.executable, "-c", code], check=False).returncode == 0
+
+
+@pytest.mark.parametrize("name", sorted(plots.PAPER_FIGURES))
+def test_no_legend_covers_a_plot_area_or_a_secondary_axis(mars, spin, name):
+    """Every legend sits outside every plot area (so no curve of any run lies
+    under it) and clear of secondary axes and insets with their labels. The
+    vacuum spin's curves fill its panels, where legends inside used to cover
+    them."""
+    fn = plots.PAPER_FIGURES[name]
+    for traj in (mars, spin):
+        fig = fn(traj)
+        fig.canvas.draw()
+        renderer = fig.canvas.get_renderer()
+        legends = [ax.get_legend() for ax in fig.axes if ax.get_legend()] + list(fig.legends)
+        assert legends, f"{name}: no legend at all"
+        areas = [ax.get_window_extent(renderer) for ax in fig.axes]
+        areas += [c.get_tightbbox(renderer) for ax in fig.axes for c in ax.child_axes]
+        for leg in legends:
+            box = leg.get_window_extent(renderer)
+            for area in areas:
+                assert not box.overlaps(area), (name, [t.get_text() for t in leg.get_texts()])

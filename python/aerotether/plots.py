@@ -69,7 +69,7 @@ __all__ = [
 PROBE_COLOUR = "#c0392b"
 ORBITER_COLOUR = "#1f5fa8"
 LIMIT_COLOUR = "#333333"
-_FIGSIZE = (7.0, 4.2)
+_FIGSIZE = (8.5, 4.2)
 
 
 # ---------------------------------------------------------------------------
@@ -132,12 +132,23 @@ def _finish(ax, title=None, xlabel="time (s)", ylabel=None):
         ax.set_ylabel(ylabel, fontsize=_RC["axes.labelsize"])
 
 
-def _legend(ax, **kw):
-    kw.setdefault("frameon", True)  # a borderless white box: readable over grid and lines
-    kw.setdefault("framealpha", 0.85)
-    kw.setdefault("edgecolor", "none")
-    kw.setdefault("fontsize", _RC["legend.fontsize"])
-    ax.legend(**kw)
+def _legend(ax, figure_level: bool = False):
+    """The panel's legend to the right of its plot area, outside the axes,
+    so it never covers a curve whatever the run's curves do (a legend inside,
+    at a fixed or "best" place, sat on the curves of some runs). One column,
+    more when there are many entries (rods) so it stays as tall as the panel.
+    ``figure_level``: right of everything in the figure instead (a panel with
+    a secondary axis on the right, whose labels an axes legend would cover)."""
+    handles, labels = ax.get_legend_handles_labels()
+    if not handles:
+        return
+    kw = dict(ncol=math.ceil(len(handles) / 12), frameon=False,
+              fontsize=_RC["legend.fontsize"], handlelength=1.6, columnspacing=1.0)
+    if figure_level:
+        ax.figure.legend(handles, labels, loc="outside right upper", **kw)
+    else:
+        ax.legend(handles, labels, loc="upper left", bbox_to_anchor=(1.01, 1.0),
+                  borderaxespad=0.0, **kw)
 
 
 def _rod_colours(N):
@@ -226,7 +237,7 @@ def fig_in_plane(traj):
     _draw_in_plane(ax, traj)
     _finish(ax, "Fig. 3  In-plane orientation of the rods",
             ylabel="angle from local vertical, + along motion (deg)")
-    _legend(ax, ncol=min(traj.n_rods, 5), loc="best")
+    _legend(ax)
     return fig
 
 
@@ -246,7 +257,7 @@ def fig_out_of_plane(traj):
         _pad_ylim(ax, float(deg.min()), float(deg.max()), min_span=0.01)
     _finish(ax, "Fig. 4  Out-of-plane orientation of the rods",
             ylabel="angle out of the orbit plane (deg)")
-    _legend(ax, ncol=min(traj.n_rods, 5), loc="best")
+    _legend(ax)
     return fig
 
 
@@ -279,7 +290,7 @@ def fig_tension(traj, breaking_load: float | None = None):
     ax = axes[0, 0]
     _draw_tension(ax, traj, breaking_load)
     _finish(ax, "Fig. 5  Tether force at the orbiter", ylabel="tension k x + c ẋ (N)")
-    _legend(ax, loc="lower right")
+    _legend(ax)
     return fig
 
 
@@ -289,7 +300,7 @@ def fig_probe_attitude(traj):
     Top: in-plane angle of the probe's 1-axis (the axis the tether leaves
     along) from the local vertical, with rod 1 for comparison.  Bottom: the
     probe 1-axis relative to rod 1, in plane and out of plane."""
-    fig, axes = _figure(2, 1, figsize=(7.0, 5.6), sharex=True)
+    fig, axes = _figure(2, 1, figsize=(8.5, 5.6), sharex=True)
     ax1, ax2 = axes[:, 0]
     att = traj.analysis.attitude("probe")
     rod_deg, _ = _in_plane_deg(traj)
@@ -302,7 +313,7 @@ def fig_probe_attitude(traj):
     _mark_periapsis(ax1, traj)
     _finish(ax1, "Fig. 6  Rigid-body probe orientation", xlabel=None,
             ylabel="in-plane angle (deg)")
-    _legend(ax1, loc="best")
+    _legend(ax1)
     _, rod_op = traj.analysis.rod_angles
     rel_ip = ip - rod_deg[0]
     rel_op = np.degrees(att["out_of_plane"] - np.atleast_2d(rod_op)[0])
@@ -311,7 +322,7 @@ def fig_probe_attitude(traj):
     ax2.axhline(0.0, color="0.3", linewidth=0.6, zorder=0, label="_zero")
     _mark_periapsis(ax2, traj, label=False)
     _finish(ax2, None, ylabel="probe 1-axis − rod 1 (deg)")
-    _legend(ax2, loc="best", ncol=2)
+    _legend(ax2)
     return fig
 
 
@@ -351,7 +362,7 @@ def fig_radius(traj):
     sec.set_ylabel("altitude (km)", fontsize=_RC["axes.labelsize"])
     sec.tick_params(labelsize=_RC["ytick.labelsize"])
     _finish(ax, "Fig. 7  Radius of probe and orbiter", ylabel="radius (km)")
-    _legend(ax, loc="center", bbox_to_anchor=(0.5, 0.62), ncol=3)
+    _legend(ax, figure_level=True)
     return fig
 
 
@@ -368,7 +379,7 @@ def fig_inclination(traj):
     ax.ticklabel_format(axis="y", useOffset=False)
     _mark_periapsis(ax, traj)
     _finish(ax, "Fig. 8  Orbital inclination", ylabel="inclination (deg)")
-    _legend(ax, loc="lower left")
+    _legend(ax)
     return fig
 
 
@@ -405,7 +416,7 @@ def fig_eccentricity(traj):
         lo, hi = min(float(e[j0:].min()), 1.0), max(float(e[j0:].max()), 1.0)
         _pad_ylim(ins, lo, hi, frac=0.15)
     _finish(ax, "Fig. 9  Orbital eccentricity", ylabel="eccentricity")
-    _legend(ax, loc="upper right")
+    _legend(ax)
     return fig
 
 
@@ -414,17 +425,17 @@ def fig_overview(traj, breaking_load: float | None = None):
     dynamic pressure at probe and orbiter, eccentricity, inclination."""
     if breaking_load is None:
         breaking_load = breaking_load_of(traj)
-    fig, axes = _figure(3, 2, figsize=(11.0, 9.0), sharex=True)
+    fig, axes = _figure(3, 2, figsize=(13.0, 9.0), sharex=True)
     (a_r, a_ang), (a_t, a_q), (a_e, a_i) = axes
     _draw_radius(a_r, traj, annotate=False)
     _finish(a_r, "Radius", xlabel=None, ylabel="radius (km)")
-    _legend(a_r, loc="best", ncol=2)
+    _legend(a_r)
     _draw_in_plane(a_ang, traj, annotate=False)
     _finish(a_ang, "Rod in-plane angles", xlabel=None, ylabel="from local vertical (deg)")
-    _legend(a_ang, ncol=min(traj.n_rods, 5), loc="best")
+    _legend(a_ang)
     _draw_tension(a_t, traj, breaking_load, annotate=False)
     _finish(a_t, "Tension at the orbiter", xlabel=None, ylabel="tension (N)")
-    _legend(a_t, loc="lower right")
+    _legend(a_t)
     aero = traj.analysis.aero
     for key, colour in (("orbiter", ORBITER_COLOUR), ("probe", PROBE_COLOUR)):
         a_q.plot(traj.t, aero[f"{key}_q"], color=colour, label=key)
@@ -433,10 +444,10 @@ def fig_overview(traj, breaking_load: float | None = None):
                  va="center", fontsize=10, color="0.45")
     _mark_periapsis(a_q, traj, label=False)
     _finish(a_q, "Dynamic pressure ½ρ|v − Ω×r|²", xlabel=None, ylabel="q (Pa)")
-    _legend(a_q, loc="upper right")
+    _legend(a_q)
     _draw_eccentricity(a_e, traj, annotate=False)
     _finish(a_e, "Eccentricity", ylabel="e")
-    _legend(a_e, loc="upper right")
+    _legend(a_e)
     inc = np.degrees(np.atleast_1d(traj.analysis.elements.i))
     a_i.plot(traj.t, inc, color="#2c3e50", label="c.m. inclination")
     if inc.size:
