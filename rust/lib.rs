@@ -22,3 +22,6 @@ pub mod state;
 
 #[cfg(feature = "python")]
 mod bindings;
+
+#[cfg(test)]
+pub(crate) mod alloc_count;

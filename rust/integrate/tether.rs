@@ -639,6 +639,65 @@ mod tests {
         }
     }
 
+    /// The Speed issue's "the step loop allocates nothing", counted (a
+    /// counting allocator, `crate::alloc_count`): steps, dense output, every
+    /// built-in event function and the step extrema, at 3 rods (dense L D Lᵀ)
+    /// and 10 (the chain solve), make no allocation once the first step has
+    /// sized the event cache.
+    #[test]
+    fn the_step_loop_allocates_nothing() {
+        use crate::alloc_count::count;
+        use crate::integrate::dop853::StepStatus;
+        for n_rods in [3, 10] {
+            let p = all_features(n_rods);
+            let y0 = state(&p);
+            let mut solver = Dop853::new(y0.len());
+            let mut model = ModelRhs::new(&p);
+            let mut ev = TetherEvents::new(&p, TetherEvent::builtin(true, Some(1e9), Some(1e6)));
+            ev.extrema = Some(StepExtrema::new());
+            solver.reset(&mut model, 0.0, &y0, 1e4, &opts()).unwrap().unwrap();
+            solver.step(&mut model).unwrap();
+            for i in 0..ev.len() {
+                ev.g(i, solver.t(), solver.y());
+            }
+            let mut mid = vec![0.0; y0.len()];
+            let (steps, allocs) = count(|| {
+                let mut steps = 0;
+                while steps < 300 && solver.step(&mut model).unwrap() == StepStatus::Running {
+                    let (t, t_old) = (solver.t(), solver.t_old());
+                    let y = solver.y();
+                    for i in 0..ev.len() {
+                        assert!(ev.g(i, t, y).is_finite());
+                    }
+                    ev.accepted(t, y);
+                    solver.dense(&mut model).unwrap().unwrap().eval(0.5 * (t + t_old), &mut mid);
+                    steps += 1;
+                }
+                steps
+            });
+            assert_eq!(steps, 300, "{n_rods} rods: the run ended early");
+            assert_eq!(allocs, 0, "{n_rods} rods: {allocs} allocations in {steps} steps");
+        }
+    }
+
+    /// A whole trajectory allocates only its setup and the growth of its
+    /// output (amortized doubling): flying twice as many steps costs a few
+    /// more allocations, not one per step.
+    #[test]
+    fn a_trajectory_allocates_for_its_output_only() {
+        use crate::alloc_count::count;
+        let p = all_features(3);
+        let y0 = state(&p);
+        let ev = TetherEvent::builtin(false, Some(1e9), None);
+        let fly = |t1: f64| count(|| integrate(&p, &y0, (0.0, t1), &opts(), &ev, None).unwrap());
+        let (short, a_short) = fly(20.0);
+        let (long, a_long) = fly(40.0);
+        let (k_short, k_long) = (short.sol.t.len(), long.sol.t.len());
+        assert!(k_long > k_short + 100, "{k_short} vs {k_long} steps ({:?}, t = {})", long.sol.status, long.t_last);
+        // t and y each double about log2(k_long / k_short) ≈ 1 more time
+        assert!(a_long <= a_short + 4, "{a_short} allocations for {k_short} steps, {a_long} for {k_long}");
+    }
+
     #[test]
     fn dive_ends_on_an_impact_at_the_surface() {
         let p = all_features(2);
