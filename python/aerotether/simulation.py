@@ -67,6 +67,10 @@ _EXPLICIT = ("RK23", "RK45", "DOP853")
 #: density (kg/m³) below which the atmosphere is taken as negligible for the
 #: default ``atmosphere_top``.
 RHO_NEGLIGIBLE = 1e-12
+
+#: The built-in surface events, each terminal: the probe's c.m., the
+#: orbiter's c.m., or the tether's lowest point reaching the surface.
+IMPACT_EVENTS = ("impact_probe", "impact_orbiter", "impact_tether")
 #: The default step limit of a trajectory (``max_steps``; both engines) for
 #: up to 50 rods; from there on it grows as (N / 50)² (:func:`default_max_steps`),
 #: as the steps of a pass do. Measured (DOP853, rtol 1e-9): the Mars preset's
@@ -389,9 +393,9 @@ def _builtin_events(params, stop_on_exit, tension_limit, top):
     k = np.array([float(s["stiffness"]) for s in segs])
     c = np.array([float(s["damping"]) for s in segs])
     evs = [
-        _Event(lambda t, y: y[0] - R, "impact_probe", True, -1, True),
-        _Event(lambda t, y: radii(t, y)[0] - R, "impact_orbiter", True, -1, True),
-        _Event(lambda t, y: radii(t, y)[1] - R, "impact_tether", True, -1, True),
+        _Event(lambda t, y: y[0] - R, IMPACT_EVENTS[0], True, -1, True),
+        _Event(lambda t, y: radii(t, y)[0] - R, IMPACT_EVENTS[1], True, -1, True),
+        _Event(lambda t, y: radii(t, y)[1] - R, IMPACT_EVENTS[2], True, -1, True),
     ]
     if top is not None:
         evs.append(_Event(lambda t, y: radii(t, y)[2] - R - top,

@@ -60,11 +60,11 @@ def final_orbit(scenario, **run_kw) -> tuple[float, float, object]:
     from aerotether.analysis import elements_of
 
     from aerotether.kinematics import kinematics
+    from aerotether.simulation import IMPACT_EVENTS
     from aerotether.sweeps import NOT_THROUGH, pass_undecided
 
     traj = scenario.run(**run_kw)
-    if any(traj.events.get(k, np.empty(0)).size
-           for k in ("impact_probe", "impact_orbiter", "impact_tether")):
+    if any(traj.events.get(k, np.empty(0)).size for k in IMPACT_EVENTS):
         raise TargetingError(
             f"the flight hit the surface at t = {traj.t[-1]:.1f} s; no final orbit to target"
         )
