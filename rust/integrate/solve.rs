@@ -189,13 +189,12 @@ pub fn solve_ivp<R: OdeRhs, E: Events>(
             active.clear();
             active.extend((0..ne).filter(|&i| is_active(g[i], g_new[i], specs[i].direction)));
             if !active.is_empty() {
-                let dense = match solver.dense(rhs) {
-                    Some(Ok(d)) => d,
-                    Some(Err(e)) => {
-                        sol.message = format!("right-hand side failed in dense output after t = {t_old}: {e}");
+                let dense = match dense_after_step(solver, rhs, t_old) {
+                    Ok(d) => d,
+                    Err(msg) => {
+                        sol.message = msg;
                         break Status::Failed;
                     }
-                    None => unreachable!("a step was taken"),
                 };
                 for &i in &active {
                     count[i] += 1;
@@ -246,13 +245,12 @@ pub fn solve_ivp<R: OdeRhs, E: Events>(
                     t_eval_i += 1;
                 }
                 if t_eval_i > start {
-                    let dense = match solver.dense(rhs) {
-                        Some(Ok(d)) => d,
-                        Some(Err(e)) => {
-                            sol.message = format!("right-hand side failed in dense output after t = {t_old}: {e}");
+                    let dense = match dense_after_step(solver, rhs, t_old) {
+                        Ok(d) => d,
+                        Err(msg) => {
+                            sol.message = msg;
                             break Status::Failed;
                         }
-                        None => unreachable!("a step was taken"),
                     };
                     for &ti in &te[start..t_eval_i] {
                         dense.eval(ti, &mut y_tmp);
@@ -287,6 +285,16 @@ pub fn solve_ivp<R: OdeRhs, E: Events>(
 
 /// Why a run stopped at its step limit (`Options::max_steps`): the limit,
 /// the steps taken, the last step's size (s) and where it ended, and what to
+/// The interpolant of the step just taken, or the message of a run whose
+/// right-hand side failed while computing it.
+fn dense_after_step<'s, R: OdeRhs>(solver: &'s mut Dop853, rhs: &mut R, t_old: f64) -> Result<Dop853Dense<'s>, String> {
+    match solver.dense(rhs) {
+        Some(Ok(d)) => Ok(d),
+        Some(Err(e)) => Err(format!("right-hand side failed in dense output after t = {t_old}: {e}")),
+        None => unreachable!("a step was taken"),
+    }
+}
+
 /// do about it. `aerotether.simulation` words the scipy engine's the same.
 pub fn max_steps_message(max_steps: usize, taken: usize, h_last: f64, t: f64, t_span: (f64, f64)) -> String {
     format!(
