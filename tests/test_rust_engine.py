@@ -28,7 +28,7 @@ import time
 import numpy as np
 import pytest
 from aerotether import _core, scenarios, sweeps
-from aerotether.errors import IntegrationError
+from aerotether.errors import IntegrationError, RunWarning
 from aerotether.params import uniform_tether
 from aerotether.scenarios import Scenario
 from aerotether.simulation import simulate, simulate_batch, simulate_scenarios
@@ -162,7 +162,11 @@ def test_mars_on_an_output_grid():
 
 def test_vacuum_spinning_tether_matches_scipy_engine():
     sc = vacuum_spin()
-    r, s = run(sc, "rust"), run(sc, "scipy")
+    # the spin starts at 17.0 N, above the 16.4 N limit: both engines say so
+    with pytest.warns(RunWarning, match="tension_limit: a spring is at 17.0 N at the start"):
+        r = run(sc, "rust")
+    with pytest.warns(RunWarning, match="tension_limit: a spring is at 17.0 N at the start"):
+        s = run(sc, "scipy")
     assert s.status == 0 and "atmosphere_exit" not in s.events
     # the spin tension oscillates between 15.9 and 17.0 N: 16.4 N is crossed
     # steeply (a limit near an extremum would make the event time ill-conditioned)
