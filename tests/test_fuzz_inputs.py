@@ -58,6 +58,9 @@ from aerotether.simulation import default_atol, simulate_batch
 from hypothesis import HealthCheck, assume, given, note, settings
 from hypothesis import strategies as st
 
+# fuzzed inputs are implausible on purpose: their warnings are expected noise
+pytestmark = pytest.mark.filterwarnings("ignore::aerotether.errors.PlausibilityWarning")
+
 # ---------------------------------------------------------------------------
 # Settings
 # ---------------------------------------------------------------------------

@@ -244,6 +244,7 @@ def _rod_branch_scenario(z_target, scale_height):
 @pytest.mark.parametrize("impl", IMPLS)
 @pytest.mark.parametrize("z,H", [(0.0, 8e3), (1e-9, 8e3), (0.999, 1e3), (1.001, 1e3),
                                  (-0.7, 1e3), (5.0, 300.0), (-5.0, 300.0)])
+@pytest.mark.filterwarnings("ignore::aerotether.errors.PlausibilityWarning")  # a 300 m scale height, on purpose
 def test_rod_drag_series_and_closed_form_branches(impl, z, H):
     """a·y across the series / closed-form switch, horizontal rods (a = 0), steep decay."""
     p, y = _rod_branch_scenario(z, H)

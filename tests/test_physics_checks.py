@@ -102,6 +102,7 @@ def _crossings(t, s, direction):
 # ---------------------------------------------------------------------------
 # 1. spinning spring dumbbell in free space
 # ---------------------------------------------------------------------------
+@pytest.mark.filterwarnings("ignore::aerotether.errors.PlausibilityWarning")  # gravity switched off (mu = 1e-10), on purpose
 def test_spinning_dumbbell_radial_frequency_and_stretch():
     """A probe, one heavy rod (50 kg, 1 km) and an orbiter, spinning at
     0.02 rad/s in free space, spring k = 10 N/m (u = 0).  With l = y + x the
@@ -196,6 +197,7 @@ def _chain_system():
     return S, y0, ix
 
 
+@pytest.mark.filterwarnings("ignore::aerotether.errors.PlausibilityWarning")  # gravity switched off (mu = 1e-10), on purpose
 def test_chain_axial_modes_instantaneous():
     """At rest with x = D φ_k (straight chain, uneven masses, springs,
     lengths, non-zero u), the model's stretch accelerations are ẍ = −ω_k² x
@@ -213,6 +215,7 @@ def test_chain_axial_modes_instantaneous():
         assert err < 1e-10
 
 
+@pytest.mark.filterwarnings("ignore::aerotether.errors.PlausibilityWarning")  # gravity switched off (mu = 1e-10), on purpose
 @pytest.mark.parametrize("mode", [0, 1, 2])
 def test_chain_axial_mode_rings_alone(mode):
     """Each mode started alone (x = D φ, ẋ = 0) rings at its ω and keeps its

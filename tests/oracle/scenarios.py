@@ -24,10 +24,13 @@ def _rot(rng):
 
 
 def _inertia(rng, scale, offdiag=True):
-    """A physical (triangle-inequality) inertia tensor, non-diagonal if asked."""
-    a, b = rng.uniform(0.3, 1.0, size=2)
-    principal = scale * np.array([a, b, 0.5 * (a + b) * rng.uniform(0.8, 1.2)])
-    principal[2] = min(principal[2], principal[0] + principal[1] - 1e-3 * scale)
+    """A physical inertia tensor, non-diagonal if asked: principal moments
+    I1 = s2 + s3, I2 = s1 + s3, I3 = s1 + s2 from second moments s_k =
+    ∫x_k² dm > 0, so all three triangle inequalities hold strictly. (The
+    earlier draw enforced only I1 + I2 > I3; PlausibilityWarning caught sets
+    like 285, 507, 873 kg m² that no rigid body has.)"""
+    s1, s2, s3 = 0.5 * scale * rng.uniform(0.15, 1.0, size=3)
+    principal = np.array([s2 + s3, s1 + s3, s1 + s2])
     if not offdiag:
         return np.diag(principal)
     Rm = _rot(rng)
