@@ -556,6 +556,25 @@ def test_a_loaded_sweep_keeps_the_grid_order(mars, tmp_path):
     assert list(S.sweep_dataset(back).dims) == list(S.sweep_dataset(df).dims) == list(grid)
 
 
+def test_a_monte_carlo_run_again_from_its_file_draws_the_same_samples(mars, tmp_path):
+    """The draws follow the order of samples=, so the stored definition must
+    keep it: sorted keys (alphabetical: rho_ref, alpha0_deg, r_periapsis)
+    redrew r_periapsis from another stream than the sweep did."""
+    samples = {"atmosphere.rho_ref": ("lognormal", -11.13, 0.2),
+               "orbit.r_periapsis": ("normal", RP0, 1e3),
+               "initial.alpha0_deg": ("uniform", 270.0, 290.0)}
+    path = tmp_path / "mc.parquet"
+    df = S.sweep(mars, samples=samples, n_samples=6, seed=7, runner=FakeRunner(),
+                 checkpoint=path, workers=1, progress=False)
+    meta = S.load_sweep(path).attrs["sweep"]
+    assert list(meta["samples"]) == list(samples)
+    again = S.plan_sweep(mars, samples={k: tuple(v) for k, v in meta["samples"].items()},
+                         n_samples=meta["n_samples"], seed=meta["seed"])
+    assert again.digest == df.attrs["sweep"]["digest"]
+    for p in samples:
+        assert [m[p] for m in again.members] == list(df[p]), p
+
+
 def test_checkpoint_of_another_sweep_is_refused(mars, tmp_path):
     ck = tmp_path / "c.parquet"
     S.sweep(mars, GRID, runner=FakeRunner(), workers=1, checkpoint=ck, progress=False)

@@ -576,6 +576,13 @@ def _canonical_json(obj) -> str:
                       allow_nan=True)
 
 
+def _stored_json(obj) -> str:
+    """JSON for the files a sweep writes: keys in their own order, because the
+    order of ``samples`` is the order of the draws (sorted keys gave a
+    definition that, run again, drew different values)."""
+    return json.dumps(obj, separators=(",", ":"), default=plain_value, allow_nan=True)
+
+
 # ---------------------------------------------------------------------------
 # Running members
 # ---------------------------------------------------------------------------
@@ -985,7 +992,7 @@ class _Checkpoint:
             if stored.get("digest") != self.plan.digest:
                 raise self._mismatch(self.parts, stored)
         else:
-            _atomic_write_text(dfile, _canonical_json(
+            _atomic_write_text(dfile, _stored_json(
                 {"digest": self.plan.digest, "definition": self.plan.definition}))
         for f in sorted(self.parts.glob(".tmp-*")):
             f.unlink(missing_ok=True)  # a write that was cut short
@@ -1039,9 +1046,8 @@ def _write_table(df, path: Path, plan: SweepPlan) -> None:
 
     table = pa.Table.from_pandas(df, preserve_index=False)
     meta = dict(table.schema.metadata or {})
-    meta[_META_KEY] = _canonical_json({"digest": plan.digest, "definition": plan.definition,
-                                       "grid": plan.grid, "columns": list(plan.columns)}
-                                      ).encode()
+    meta[_META_KEY] = _stored_json({"digest": plan.digest, "definition": plan.definition,
+                                    "grid": plan.grid, "columns": list(plan.columns)}).encode()
     pq.write_table(table.replace_schema_metadata(meta), path)
 
 
@@ -1120,11 +1126,16 @@ def load_sweep(path):
     if stored:
         d = stored.get("definition", {})
         cols = stored.get("columns", [])
-        grid = stored.get("grid", {})  # stored with sorted keys: back in the sweep's order
-        grid = {**{c: grid[c] for c in cols if c in grid}, **grid}
-        df.attrs["sweep"] = {"digest": stored.get("digest"), "grid": grid,
+        # files before 2026-12-14 stored the keys sorted: back in the sweep's order
+        # (for samples, the order of the draws), which "columns" keeps
+        def in_order(table):
+            return {**{c: table[c] for c in cols if c in table}, **table}
+
+        df.attrs["sweep"] = {"digest": stored.get("digest"),
+                             "grid": in_order(stored.get("grid", {})),
                              "columns": cols, "seed": d.get("seed"),
-                             "n_samples": d.get("n_samples"), "samples": d.get("samples", {})}
+                             "n_samples": d.get("n_samples"),
+                             "samples": in_order(d.get("samples", {}))}
     return df
 
 
