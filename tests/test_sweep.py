@@ -17,6 +17,7 @@ import re
 import signal
 import subprocess
 import sys
+import warnings
 import textwrap
 import time
 from concurrent.futures import ThreadPoolExecutor
@@ -573,6 +574,21 @@ def test_a_monte_carlo_run_again_from_its_file_draws_the_same_samples(mars, tmp_
     assert again.digest == df.attrs["sweep"]["digest"]
     for p in samples:
         assert [m[p] for m in again.members] == list(df[p]), p
+
+
+@pytest.mark.parametrize("engine", ["auto", "rust", "scipy"])
+def test_a_zero_density_member_flies_as_a_vacuum_pass(mars, engine):
+    """rho_ref = 0 is valid (>= 0): a sweep's no-drag baseline. It failed on the
+    Rust engines ("atmosphere_top must be finite (got -inf)", from ln 0). With
+    no drag the c.m. keeps its arrival hyperbola, e = 1 + r_p v_inf^2 / mu
+    (two-body), up to the tidal coupling of the 21 km tether."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no divide-by-zero RuntimeWarning either
+        df = S.sweep(mars, {"atmosphere.rho_ref": [0.0]}, engine=engine, progress=False)
+    row = df.iloc[0]
+    o, mu = mars.orbit, mars.params["planet"]["mu"]
+    assert row["outcome"] == "escaped", row["message"]
+    assert row["e_final"] == pytest.approx(1 + o["r_periapsis"] * o["v_inf"] ** 2 / mu, rel=1e-5)
 
 
 def test_checkpoint_of_another_sweep_is_refused(mars, tmp_path):

@@ -283,9 +283,11 @@ def default_atol(params, rtol: float) -> np.ndarray:
 
 def atmosphere_top(params, rho_negligible: float = RHO_NEGLIGIBLE) -> float | None:
     """Altitude (m) where the exponential density falls to ``rho_negligible``
-    (kg/m³): ``h_ref + H ln(rho_ref / rho_negligible)``; None in vacuum."""
+    (kg/m³): ``h_ref + H ln(rho_ref / rho_negligible)``; None in vacuum,
+    and for ``rho_ref = 0`` (an atmosphere of zero density: a vacuum run
+    with the atmosphere section kept, e.g. a sweep's baseline member)."""
     atm = params_of(params).get("atmosphere")
-    if not atm:
+    if not atm or not float(atm["rho_ref"]) > 0.0:
         return None
     return float(atm["h_ref"]) + float(atm["scale_height"]) * np.log(
         float(atm["rho_ref"]) / rho_negligible)
