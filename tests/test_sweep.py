@@ -17,9 +17,9 @@ import re
 import signal
 import subprocess
 import sys
-import warnings
 import textwrap
 import time
+import warnings
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
