@@ -206,6 +206,21 @@ def test_n_rods_recuts_the_uniform_tether(mars):
         S.apply_overrides(S.scenario_spec(mars), {"tether.n_rods": 2.5})
 
 
+def test_a_segment_index_past_a_swept_rod_count_is_refused_before_flying(mars):
+    """segments[2] with n_rods = 2 used to fail in every such member with a
+    bare IndexError; the plan refuses it naming the path and the rod count,
+    and a member built directly says the same."""
+    grid = {"tether.segments[2].diameter": [1e-3], "tether.n_rods": [2, 3]}
+    with pytest.raises(ModelError, match=r"^tether\.segments\[2\]\.diameter: a member "
+                                         r"with tether\.n_rods = 2 has no segment \[2\]"):
+        S.sweep(mars, grid, runner=never_called, workers=1, progress=False)
+    with pytest.raises(ModelError, match=r"^tether\.segments\[2\]\.diameter: this member's "
+                                         r"segments has 2 entries"):
+        S.member_scenario(mars, {"tether.n_rods": 2, "tether.segments[2].diameter": 1e-3})
+    ok = S.plan_sweep(mars, {"tether.segments[1].diameter": [1e-3], "tether.n_rods": [2, 3]})
+    assert len(ok) == 2
+
+
 def test_n_rods_needs_a_uniform_base(mars):
     params = copy.deepcopy(mars.params)
     params["tether"]["segments"][2]["mass"] *= 2.0

@@ -299,18 +299,22 @@ def parse_path(path: str, spec: Mapping) -> _Path:
     return _Path(path, "params", tuple(tokens))
 
 
-def _set_in(node, tokens, value):
+def _set_in(node, tokens, value, path: str = ""):
     (name, idx), rest = tokens[0], tokens[1:]
     if idx is None:
         if rest:
-            _set_in(node[name], rest, value)
+            _set_in(node[name], rest, value, path)
         else:
             node[name] = copy.deepcopy(value)
         return
     seq = node[name]
+    if idx != "*" and not idx < len(seq):  # the base had it; a re-cut tether may not
+        raise ModelError(f"{path}: this member's {name} has {len(seq)} entries (0-based "
+                         f"index), fewer than the base's; with tether.n_rods swept, set "
+                         f"every rod with {name}[*]")
     for j in (range(len(seq)) if idx == "*" else [idx]):
         if rest:
-            _set_in(seq[j], rest, value)
+            _set_in(seq[j], rest, value, path)
         else:
             seq[j] = copy.deepcopy(value)
 
@@ -379,6 +383,26 @@ def _check_distinct_targets(paths: Mapping[str, _Path]) -> None:
                                  "ignored in every member; sweep one of them")
 
 
+def _check_rod_indices(parsed: Mapping[str, _Path], members) -> None:
+    """With ``tether.n_rods`` swept, refuse before flying a ``segments[i]``
+    path that some member's re-cut tether does not reach (each such member
+    would fail alike)."""
+    n_path = next((p for p, x in parsed.items() if x.n_rods), None)
+    if n_path is None:
+        return
+    for p, x in parsed.items():
+        idx = [i for name, i in x.tokens if name == "segments" and isinstance(i, int)]
+        if not idx:
+            continue
+        few = [m[n_path] for m in members
+               if isinstance(m[n_path], numbers.Real) and not isinstance(m[n_path], bool)
+               and m[n_path] <= idx[0]]
+        if few:
+            raise ModelError(f"{p}: a member with {n_path} = {min(few)!r} has no segment "
+                             f"[{idx[0]}] (0-based); set every rod with segments[*], or "
+                             f"sweep {n_path} over values above {idx[0]}")
+
+
 def apply_overrides(spec: Mapping, overrides: Mapping[str, Any]) -> dict:
     """A new scenario spec with each ``path: value`` applied (``tether.n_rods`` first)."""
     out = plain_copy(dict(spec))
@@ -389,7 +413,7 @@ def apply_overrides(spec: Mapping, overrides: Mapping[str, Any]) -> dict:
             out["params"]["tether"] = _rebuild_n_rods(out["params"]["tether"], value)
             continue
         if path.section == "params":
-            _set_in(out["params"], path.tokens, value)
+            _set_in(out["params"], path.tokens, value, path.text)
         else:
             key = path.tokens[0][0]
             sec = out[path.section]
@@ -552,6 +576,7 @@ def plan_sweep(base, grid=None, samples=None, *, n_samples=None, seed=None) -> S
                 m[p] = drawn[p][s]
             members.append(m)
     columns = tuple(axes) + tuple(drawn)
+    _check_rod_indices(parsed, members)
     definition = {
         "format": _FORMAT,
         "base": {k: spec[k] for k in ("params", "orbit", "initial", "simulation")},
