@@ -206,6 +206,24 @@ def test_n_rods_recuts_the_uniform_tether(mars):
         S.apply_overrides(S.scenario_spec(mars), {"tether.n_rods": 2.5})
 
 
+@pytest.mark.parametrize("seed", [-1, 1.5, "7", True, math.nan])
+def test_a_bad_seed_is_refused(mars, seed):
+    """1.5 drew seed 1's samples and was recorded as 1; -1 and "7" reached
+    numpy's unnamed errors."""
+    with pytest.raises(ModelError, match=r"^seed: .*give a whole number >= 0"):
+        S.plan_sweep(mars, samples={"initial.alpha0_deg": ("uniform", 270.0, 290.0)},
+                     n_samples=3, seed=seed)
+
+
+def test_a_repeated_grid_value_is_refused(mars):
+    """It flew twice and left a grid sweep_dataset could not index (xarray:
+    'non-unique MultiIndex') and a corridor map of 1-2 members per cell."""
+    grid = {"orbit.r_periapsis": [RP0, RP0 + 1e3, RP0 + 1e3], "initial.alpha0_deg": [270.0]}
+    with pytest.raises(ModelError, match=r"^grid\['orbit\.r_periapsis'\]: 3473800\.0 appears "
+                                         r"twice"):
+        S.sweep(mars, grid, runner=never_called, workers=1, progress=False)
+
+
 def test_a_segment_index_past_a_swept_rod_count_is_refused_before_flying(mars):
     """segments[2] with n_rods = 2 used to fail in every such member with a
     bare IndexError; the plan refuses it naming the path and the rod count,

@@ -548,6 +548,12 @@ def plan_sweep(base, grid=None, samples=None, *, n_samples=None, seed=None) -> S
         vals = [plain_value(v) for v in vals]
         if not vals:
             raise ModelError(f"grid[{p!r}]: no values")
+        seen: dict[str, Any] = {}
+        for v in vals:  # a repeated value flies twice and makes the grid ragged
+            key = _canonical_json(v)
+            if key in seen:
+                raise ModelError(f"grid[{p!r}]: {v!r} appears twice; give each value once")
+            seen[key] = v
         axes[p] = vals
     drawn: dict[str, list] = {}
     if samples:
@@ -560,6 +566,9 @@ def plan_sweep(base, grid=None, samples=None, *, n_samples=None, seed=None) -> S
         n_samples = int(n_samples)
         if seed is None:
             seed = int(np.random.SeedSequence().entropy % (2**63))
+        elif not (isinstance(seed, numbers.Integral) and not isinstance(seed, bool)
+                  and seed >= 0):  # 1.5 was truncated to 1, -1 reached numpy's own error
+            raise ModelError(f"seed: {seed!r}; give a whole number >= 0")
         rng = np.random.Generator(np.random.PCG64(int(seed)))
         for p, how in samples.items():
             drawn[p] = _draw(rng, p, how, n_samples)
