@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import copy
 import math
+import warnings
 
 import numpy as np
 import pytest
@@ -433,6 +434,51 @@ def test_the_preset_is_plausible(mars):
 def test_implausible_parameters_are_named(mars, section, key, value, field):
     msgs = _implausible_with(mars, section, key, value)
     assert len(msgs) >= 1 and msgs[0].startswith(field), msgs
+
+
+@pytest.mark.parametrize("where, value, field", [
+    # the Mars tether's 1.472 mm written as 1.472 (m): 0.0018 kg/m^3
+    ("diameter", 1.472, "tether.segments[0]: 21.49 kg over 7016.67 m of diameter 1.472 m"),
+    # ... and as 1.472e-6 (µm read as mm): 1.8e9 kg/m^3
+    ("diameter", 1.472e-6, "tether.segments[0]: "),
+])
+def test_an_implausible_tether_material_density_is_named(mars, where, value, field):
+    """mass / (π d²/4 · length): the preset's 1,800 kg/m^3 (carbon fibre) is
+    quiet; a diameter off by 1e3 either way is not."""
+    p = copy.deepcopy(mars.params)
+    for seg in p["tether"]["segments"]:
+        seg[where] = value
+    from aerotether.params import implausible
+
+    msgs = implausible(p)
+    assert len(msgs) == 1 and msgs[0].startswith(field), msgs
+
+
+@pytest.mark.parametrize("area, flagged", [(1e6, True), (1e-5, True), (100.0, False),
+                                            (1000.0, False)])
+def test_an_implausible_ballistic_coefficient_is_named(mars, area, flagged):
+    """m / (c_D A) of the 1000 kg probe (c_D = 1): 10 kg/m^2 for the preset's
+    100 m^2; an area in mm^2 or km^2 lands far outside 0.01..1e6."""
+    p = copy.deepcopy(mars.params)
+    p["probe"]["sphere"]["area"] = area
+    from aerotether.params import implausible
+
+    msgs = [m for m in implausible(p) if m.startswith("probe: mass 1000 kg over c_D A")]
+    assert bool(msgs) == flagged, msgs
+
+
+def test_a_v_inf_in_km_per_s_warns(mars):
+    """2.649 (km/s) read as m/s is 5e-4 of the 4,966 m/s escape speed at the
+    3472.8 km periapsis, sqrt(2 mu / r_p): valid (a near-parabola) but
+    almost certainly a unit slip. The preset's 2649 m/s is quiet."""
+    from aerotether.errors import PlausibilityWarning
+
+    with pytest.warns(PlausibilityWarning, match=r"^orbit\.v_inf: 2\.649 m/s is 0\.00053 of "
+                                                  r"the escape speed at periapsis \(4966\.37"):
+        mars.replace(orbit={"v_inf": 2.649})
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        mars.replace(orbit={"v_inf": 2649.0})
 
 
 def test_a_scenario_warns_and_the_cli_says_it_on_one_line(mars, tmp_path, capsys):

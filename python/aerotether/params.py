@@ -861,7 +861,12 @@ def implausible(params: Mapping[str, Any]) -> list[str]:
     is outside 100..30,000 kg/m^3 (Saturn 687, Earth 5,514: a radius in km
     gives 1e12); a scale height outside 1e-4..0.1 planet radii (Mars 3.3e-3,
     Titan 1.6e-2: one in km gives 1e-6); principal moments of inertia that
-    break I1 + I2 >= I3, which every rigid body satisfies."""
+    break I1 + I2 >= I3, which every rigid body satisfies; a tether whose
+    mass, length and diameter give a material density outside 10..1e5
+    kg/m^3 (Dyneema 970, carbon fibre 1,800, steel 7,850: a diameter in mm
+    gives 1e-3); a body whose ballistic coefficient m / (sum c_D A) is
+    outside 0.01..1e6 kg/m^2 (the Mars probe's is 10, a ballute's ~1: an area
+    in mm^2 gives 1e-3)."""
     out = []
     planet = params["planet"]
     mu, radius = float(planet["mu"]), float(planet["radius"])
@@ -886,4 +891,23 @@ def implausible(params: Mapping[str, Any]) -> list[str]:
             out.append(f"{body}.inertia: principal moments {', '.join(f'{m:.6g}' for m in moments)}"
                        f" kg m^2 break I1 + I2 >= I3 ({lo2:.6g} < {hi:.6g}), which every rigid "
                        "body satisfies; check the entries and their units (kg m^2)")
+    for i, seg in enumerate(params["tether"]["segments"]):
+        d, span = float(seg["diameter"]), float(seg["length"]) + float(seg["unstretched"])
+        if d > 0.0:
+            rho = float(seg["mass"]) / (math.pi * d * d / 4.0 * span)
+            if not 10.0 <= rho <= 1e5:
+                out.append(f"tether.segments[{i}]: {float(seg['mass']):.6g} kg over {span:.6g} m "
+                           f"of diameter {d:.6g} m is a material density of {rho:.3g} kg/m^3, "
+                           "no tether material's (Dyneema 970, carbon fibre 1,800, steel "
+                           "7,850); the diameter is in m (Mars: 1.472e-3)")
+                break  # one line for the tether (uniform tethers repeat it per rod)
+    for body in ("probe", "orbiter"):
+        b = params[body]
+        drag = sum(float(b[k]["cd"]) * float(b[k]["area"]) for k in ("sphere", "plate")
+                   if b.get(k) and "cd" in b[k])
+        if drag > 0.0 and not 0.01 <= float(b["mass"]) / drag <= 1e6:
+            beta = float(b["mass"]) / drag
+            out.append(f"{body}: mass {float(b['mass']):.6g} kg over c_D A = {drag:.6g} m^2 is a "
+                       f"ballistic coefficient of {beta:.3g} kg/m^2, no vehicle's (a ballute "
+                       "~1, the Mars probe 10, a capsule ~100); areas are in m^2")
     return out

@@ -156,6 +156,15 @@ def _orbit_section(orbit: Any, params: dict):
             f"orbit.r_periapsis: {o.r_periapsis!r} m is not above the planet's surface "
             f"(planet.radius = {radius!r} m); give the periapsis radius in m from the planet "
             f"centre, not km or an altitude (e.g. radius + 75e3 = {radius + 75e3!r} m)")
+    if o.v_inf is not None:  # valid, but a km/s figure read as m/s: say so, fly anyway
+        v_esc = math.sqrt(2.0 * float(params["planet"]["mu"]) / o.r_periapsis)
+        if o.v_inf < 1e-3 * v_esc:
+            from aerotether.errors import warn_plausibility
+
+            warn_plausibility(
+                f"orbit.v_inf: {o.v_inf:.6g} m/s is {o.v_inf / v_esc:.2g} of the escape speed "
+                f"at periapsis ({v_esc:.6g} m/s), a parabola in all but name; it is in m/s "
+                "(Mars example: 2649)")
     return {k: plain_value(v) for k, v in sec.items()}, o
 
 
