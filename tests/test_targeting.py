@@ -1,12 +1,23 @@
 """Targeting by bracketing root solves (aerotether.targeting)."""
 
 import math
+import re
 
 import pytest
 
+from aerotether import targeting
 from aerotether.errors import TargetingError
 from aerotether.scenarios import Scenario, mars_aerocapture
 from aerotether.targeting import target
+
+MARS_RADIUS = 3397e3  # m, the preset's planet.radius
+
+
+def _no_flights(monkeypatch):
+    """Make any flight an error: the check under test must come before one."""
+    def run(self, **kw):
+        raise AssertionError("a flight was started")
+    monkeypatch.setattr(Scenario, "run", run)
 
 
 def _vacuum_elliptic(a):
@@ -67,3 +78,86 @@ def test_periapsis_targeting_with_capture_margin():
     assert res.escape_value is not None and res.escape_value > res.value
     assert 0 < res.margin < 3.5e3
     assert math.isfinite(res.r_apoapsis)
+    # a radius from the planet centre: the margin reads as km of periapsis
+    # altitude (the same distance), never as a % of the radius
+    assert res.units == "m" and res.margin_relative_to is None
+    km = float(re.search(r"capture margin: ([\d.e+-]+) km of periapsis altitude", str(res))[1])
+    assert km == pytest.approx(res.margin / 1e3, rel=1e-3)
+    assert "%" not in str(res)
+
+
+@pytest.mark.parametrize("r_a, problem", [
+    (100000.0, "inside the planet"),  # 100000 km meant: 1e8 m
+    (3000e3, "inside the planet"),  # below radius 3397 km
+    (3450e3, "below the periapsis radius"),  # above the surface, below r_p = 3466 km
+])
+def test_an_impossible_apoapsis_target_is_refused_before_flying(monkeypatch, r_a, problem):
+    _no_flights(monkeypatch)
+    with pytest.raises(TargetingError, match=rf"r_apoapsis = {r_a:.8g} m is {problem}") as err:
+        target(mars_aerocapture(), "orbit.r_periapsis", (3466e3, 3478e3), r_apoapsis=r_a)
+    if problem == "inside the planet":  # suggests the radius in m of r_a km and of r_a altitude
+        assert f"{r_a * 1e3:.8g}" in str(err.value)
+        assert f"{r_a + MARS_RADIUS:.8g}" in str(err.value)
+
+
+def test_no_bracket_for_an_apoapsis_target_speaks_in_apoapsis_radii():
+    # vacuum Kepler: r_a = 2a - r_p = 5400 km and 6400 km, both below 8000 km
+    with pytest.raises(TargetingError, match="orbit.a: no bracket") as err:
+        target(_vacuum_elliptic(5000e3), "orbit.a", (4500e3, 5000e3), r_apoapsis=8000e3)
+    msg = str(err.value)
+    m = re.search(r"r_apoapsis = (\S+) m at 4500000 and (\S+) m at 5000000, .*both below", msg)
+    assert m, msg
+    assert float(m[1]) == pytest.approx(2 * 4500e3 - 3600e3, rel=1e-4)
+    assert float(m[2]) == pytest.approx(2 * 5000e3 - 3600e3, rel=1e-4)
+    assert "e_final" not in msg
+
+
+def test_a_flight_into_the_surface_names_the_value_flown():
+    # r_p = 3400 km is 3 km above Mars's surface: the tether hits the ground
+    with pytest.raises(TargetingError, match=r"^orbit\.r_periapsis = 3400000 \(the bracket's "
+                       r"lower end\): the flight hit the surface at t = [\d.]+ s; narrow"):
+        target(mars_aerocapture(), "orbit.r_periapsis", (3400e3, 3478e3), e_final=0.95,
+               engine="rust")
+
+
+@pytest.mark.parametrize("path", ["tether.n_rods", "simulation.engine"])
+def test_a_whole_number_or_a_choice_is_refused_before_flying(monkeypatch, path):
+    _no_flights(monkeypatch)
+    with pytest.raises(TargetingError, match=rf"^{re.escape(path)}: .*aerotether\.sweep"):
+        target(mars_aerocapture(), path, (2, 6), e_final=0.9991)
+
+
+def _linear_flights(monkeypatch, e_of):
+    """Flights whose final e is ``e_of(scenario)`` (roots known exactly)."""
+    def fly(scenario, **kw):
+        e = e_of(scenario)
+        ra = math.inf if e >= 1 else 1e9
+        return e, ra, None, None
+    monkeypatch.setattr(targeting, "_fly_to_final_orbit", fly, raising=False)
+
+
+@pytest.mark.parametrize("bracket", [(270.0, 290.0), (-90.0, -70.0)])
+def test_an_angle_margin_is_in_degrees_whatever_the_bracket(monkeypatch, bracket):
+    # e = 0.995 at alpha0 = 275 deg (= -85 deg) and 1 at 280 deg (= -80 deg):
+    # the same physical problem in both brackets, a margin of 5 deg in both
+    def e_of(sc):
+        deg = math.degrees(sc.initial["alpha0"]) % 360.0
+        return 0.995 + (deg - 275.0) / 1000.0
+    _linear_flights(monkeypatch, e_of)
+    res = target(mars_aerocapture(), "initial.alpha0_deg", bracket, e_final=0.995)
+    assert res.margin == pytest.approx(5.0, abs=1e-6)
+    assert res.units == "deg" and res.margin_relative_to is None
+    assert "capture margin: 5 deg" in str(res)
+    assert "%" not in str(res)
+
+
+def test_a_density_margin_is_a_fraction_of_the_density(monkeypatch):
+    # e = 0.999 at the preset's rho_ref and 1 at 0.9 of it: a 10 % margin
+    rho0 = mars_aerocapture().params["atmosphere"]["rho_ref"]
+    _linear_flights(monkeypatch,
+                    lambda sc: 1.0 + 0.01 * (0.9 - sc.params["atmosphere"]["rho_ref"] / rho0))
+    res = target(mars_aerocapture(), "atmosphere.rho_ref", (0.8 * rho0, 1.2 * rho0),
+                 e_final=0.999, xtol=1e-12 * rho0)
+    assert res.units == "kg/m^3" and res.margin_relative_to == "the density"
+    assert res.relative_margin == pytest.approx(0.1, rel=1e-6)
+    assert "10 % of the density" in str(res)
