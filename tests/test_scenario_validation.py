@@ -467,6 +467,23 @@ def test_an_implausible_ballistic_coefficient_is_named(mars, area, flagged):
     assert bool(msgs) == flagged, msgs
 
 
+def test_alpha_dot0_deg_is_the_rate_in_degrees_per_second(mars):
+    """The sweep module documented initial.alpha_dot0_deg (deg/s) but a
+    Scenario refused the key: every such member was an error row."""
+    rate = mars.initial["alpha_dot0"]  # rad/s
+    sc = Scenario(mars.params, mars.orbit, {**{k: v for k, v in mars.initial.items()
+                                               if k != "alpha_dot0"},
+                                            "alpha_dot0_deg": math.degrees(rate)})
+    assert sc.initial["alpha_dot0"] == pytest.approx(rate, rel=1e-15)
+    assert np.array_equal(sc.y0, mars.y0)
+    with pytest.raises(ModelError, match=r"^initial\.alpha_dot0_deg: give alpha_dot0 \(rad/s\) "
+                                         r"or alpha_dot0_deg"):
+        Scenario(mars.params, mars.orbit, {**mars.initial, "alpha_dot0_deg": -1.0})
+    row = sweeps.sweep(mars, {"initial.alpha_dot0_deg": [math.degrees(rate)]},
+                       progress=False).iloc[0]
+    assert row["outcome"] == "captured", row["message"]
+
+
 def test_a_v_inf_in_km_per_s_warns(mars):
     """2.649 (km/s) read as m/s is 5e-4 of the 4,966 m/s escape speed at the
     3472.8 km periapsis, sqrt(2 mu / r_p): valid (a near-parabola) but

@@ -172,12 +172,20 @@ def _initial_section(initial: Any, orbit, params: dict) -> dict:
     """The checked [initial] table (alpha0 in rad, defaults filled in), on
     ``orbit`` (the scenario's :class:`~aerotether.orbits.Orbit`)."""
     sec = _mapping(initial, "initial", "a table {r_cm, alpha0 | alpha0_deg, alpha_dot0, ...}")
-    _check_section(sec, _INITIAL_KEYS | {"alpha0_deg"}, "initial")
+    _check_section(sec, _INITIAL_KEYS | {"alpha0_deg", "alpha_dot0_deg"}, "initial")
     init = _degrees_to_radians(sec, ("alpha0",), "initial", {"alpha0": (-360.0, 360.0)})
+    if "alpha_dot0_deg" in init:  # a rate: deg/s, no range
+        if "alpha_dot0" in init:
+            raise ModelError("initial.alpha_dot0_deg: give alpha_dot0 (rad/s) or "
+                             "alpha_dot0_deg (deg/s), not both")
+        init["alpha_dot0"] = math.radians(_number(
+            init.pop("alpha_dot0_deg"), "initial.alpha_dot0_deg",
+            "the tether's initial in-plane rate in deg/s (Mars: -0.9757)"))
     for key in ("r_cm", "alpha0", "alpha_dot0"):
         if key not in init:
             raise ModelError(f"initial.{key}: missing (r_cm in m, alpha0 in rad or "
-                             "alpha0_deg in degrees, alpha_dot0 in rad/s)")
+                             "alpha0_deg in degrees, alpha_dot0 in rad/s or alpha_dot0_deg "
+                             "in deg/s)")
     for key in ("r_cm", "alpha0", "alpha_dot0"):
         _number(init[key], f"initial.{key}", _INITIAL_FIX[key])
         init[key] = plain_value(init[key])
