@@ -289,3 +289,97 @@ def test_trajectory_repr_is_one_line():
     traj = mars_aerocapture(3).run(engine="rust", t_end=5.0)
     text = repr(traj)
     assert "\n" not in text and len(text) < 200 and "3 rods" in text and "samples" in text
+
+
+# ---------------------------------------------------------------------------
+# sweep and plot-sweep: user errors (a user audit)
+# ---------------------------------------------------------------------------
+MC_NO_SEED = ('base = "mars"\nn_samples = 3\n[samples]\n'
+              '"orbit.r_periapsis" = ["normal", 3472.8e3, 1e3]\n')
+
+
+def sweep_file(tmp_path, text, name="s.toml"):
+    path = tmp_path / name
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+def test_sweep_monte_carlo_without_a_seed_says_the_command_needs_one(tmp_path, capsys):
+    """The command always checkpoints, so a Monte Carlo needs a seed; the
+    message said 'a checkpointed Monte Carlo sweep needs a seed', though the
+    user never asked for a checkpoint."""
+    f = sweep_file(tmp_path, MC_NO_SEED)
+    out = tmp_path / "mc.parquet"
+    rc, _, err = run_main(capsys, "sweep", str(f), "--out", str(out), "--no-progress")
+    assert_one_line_error(rc, err, "seed: missing", "`aerotether sweep` needs "
+                          "`seed = <integer>` in the sweep file", "--resume", "seed = 1")
+    assert "checkpointed" not in err
+    assert not out.exists() and not out.with_name(out.name + ".parts").exists()
+
+
+@pytest.mark.parametrize("seed", ["-1", '"abc"', "1.5", "true"])
+def test_sweep_seed_must_be_a_whole_number(tmp_path, capsys, seed):
+    """-1 and "abc" were tracebacks from numpy; 1.5 was silently seed 1."""
+    f = sweep_file(tmp_path, f"seed = {seed}\n" + MC_NO_SEED)
+    out = tmp_path / "mc.parquet"
+    rc, _, err = run_main(capsys, "sweep", str(f), "--out", str(out), "--no-progress")
+    assert_one_line_error(rc, err, "seed: give a whole number >= 0")
+    assert not out.exists()
+
+
+def test_sweep_linspace_of_a_string_names_the_path(tmp_path, capsys):
+    f = sweep_file(tmp_path, 'base = "mars"\n[grid.linspace]\n'
+                             '"initial.alpha0_deg" = ["a", 290.0, 3]\n')
+    rc, _, err = run_main(capsys, "sweep", str(f), "--out", str(tmp_path / "o.parquet"))
+    assert_one_line_error(rc, err, "grid.linspace.initial.alpha0_deg: start = 'a'")
+
+
+def test_sweep_of_a_missing_file_asks_for_a_sweep_file(tmp_path, monkeypatch, capsys):
+    """It asked for 'the path of a scenario .toml file'."""
+    monkeypatch.chdir(tmp_path)
+    rc, _, err = run_main(capsys, "sweep", "nosuch.toml")
+    assert_one_line_error(rc, err, "nosuch.toml: no such file; give the path of a sweep .toml")
+    assert "scenario" not in err
+
+
+def test_sweep_workers_0_says_to_omit_it_for_all_cores(tmp_path, monkeypatch, capsys):
+    """It said '(or None: all cores)', the API's wording."""
+    monkeypatch.chdir(tmp_path)
+    f = sweep_file(tmp_path, 'base = "mars"\n[grid]\n"initial.alpha0_deg" = [270.0, 280.0]\n')
+    rc, _, err = run_main(capsys, "sweep", str(f), "--workers", "0", "--no-progress")
+    assert_one_line_error(rc, err, "--workers: 0", "omit --workers to use all cores")
+    assert "None" not in err
+    assert not (tmp_path / "s.parquet").exists()
+
+
+@pytest.fixture
+def swept_table(tmp_path):
+    """A 2 x 2 grid table as `aerotether sweep` writes it (closed-form members)."""
+    pytest.importorskip("pyarrow")
+    from aerotether.sweeps import sweep
+
+    def runner(scn):  # captured below r_p 3472.8 km (the preset's), escaped above
+        e = 0.99 if scn.orbit["r_periapsis"] < 3472.8e3 else 1.01
+        return {"e_final": e, "delta_i": 0.0, "min_alt_probe": 6e4, "min_alt_orbiter": 8e4,
+                "peak_tension": 1.0, "peak_q_probe": 1.0, "t_final": 1.0}
+
+    path = tmp_path / "t.parquet"
+    sweep(mars_aerocapture(), {"orbit.r_periapsis": [3467.8e3, 3477.8e3],
+                               "initial.alpha0_deg": [270.0, 290.0]},
+          runner=runner, workers=1, progress=False, checkpoint=path)
+    return path
+
+
+@pytest.mark.parametrize("extra,needles", [
+    (["--out", "x.pdff"], ["--out: x.pdff: unsupported extension .pdff", ".png", ".pdf"]),
+    (["--out", "nodir/x.png"], ["--out: directory nodir does not exist"]),
+    (["--x", "orbit.r_periapsis", "--y", "orbit.r_periapsis", "--out", "x.png"],
+     ["x and y are both 'orbit.r_periapsis'", "must differ"]),
+])
+def test_plot_sweep_bad_output_or_axes(swept_table, monkeypatch, capsys, extra, needles):
+    """A user audit: .pdff was a matplotlib traceback, a missing directory
+    was 'nodir/x.png: no such file', and x = y drew a diagonal."""
+    monkeypatch.chdir(swept_table.parent)
+    rc, _, err = run_main(capsys, "plot-sweep", str(swept_table), *extra)
+    assert_one_line_error(rc, err, *needles)
+    assert not list(swept_table.parent.glob("x.*"))

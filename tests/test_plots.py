@@ -8,6 +8,7 @@ preset, ~1 s) and one short vacuum spin are shared by the module.
 
 from __future__ import annotations
 
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -195,3 +196,107 @@ def test_no_legend_covers_a_plot_area_or_a_secondary_axis(mars, spin, name):
             box = leg.get_window_extent(renderer)
             for area in areas:
                 assert not box.overlaps(area), (name, [t.get_text() for t in leg.get_texts()])
+
+
+# ---------------------------------------------------------------------------
+# the capture-corridor map (plot-sweep)
+# ---------------------------------------------------------------------------
+RP, A0 = "orbit.r_periapsis", "initial.alpha0_deg"
+
+
+def corridor_table():
+    """A 4 x 3 grid (r_p 3460-3490 km x alpha0 260-300 deg), one member per
+    cell, built by hand: at 3460 km impacts, at 3470 km undecided members
+    (both with mid-pass osculating e of 0.2-0.4, which would make contour
+    levels of their own), at 3480 km captured (e < 1), at 3490 km escaped
+    (e > 1)."""
+    pd = pytest.importorskip("pandas")
+    rps, a0s = [3460e3, 3470e3, 3480e3, 3490e3], [260.0, 280.0, 300.0]
+    kind = {3460e3: ("impact", 0.20), 3470e3: ("undecided", 0.30),
+            3480e3: ("captured", 0.95), 3490e3: ("escaped", 1.05)}
+    rows = []
+    for rp in rps:
+        outcome, e0 = kind[rp]
+        for j, a0 in enumerate(a0s):
+            rows.append({"member": len(rows), RP: rp, A0: a0, "outcome": outcome,
+                         "e_final": e0 + 0.05 * j})
+    df = pd.DataFrame(rows)
+    df.attrs["sweep"] = {"grid": {RP: rps, A0: a0s}, "columns": [RP, A0]}
+    return df
+
+
+def test_corridor_map_contours_only_the_final_orbits(tmp_path):
+    """A user audit: e_final contours ran through undecided and impact
+    members, whose e_final is an osculating value in mid-pass, not the orbit
+    after it. The contours are drawn from the captured and escaped members
+    only (e 0.95-1.15 here); the other cells keep their outcome colour."""
+    from matplotlib.contour import ContourSet
+
+    df = corridor_table()
+    fig = plots.corridor_map(df, tmp_path / "c.png")
+    ax = fig.axes[0]
+    final = df[df["outcome"].isin(["captured", "escaped"])]["e_final"]
+    lo, hi = final.min(), final.max()
+    sets = [c for c in ax.collections if isinstance(c, ContourSet)]
+    assert sets, "no contours drawn"
+    for cs in sets:
+        # the data behind the contours: masked (NaN) outside the final orbits
+        assert lo <= cs.zmin and cs.zmax <= hi, (cs.zmin, cs.zmax)
+        assert all(lo <= v <= hi for v in cs.levels), cs.levels
+        # and no line enters the undecided or impact columns (x < 3480 km)
+        xy = np.concatenate([p.vertices for p in cs.get_paths() if len(p.vertices)])
+        assert xy[:, 0].min() >= 3480.0 - 1e-9
+    assert any(1.0 in cs.levels for cs in sets)  # the capture boundary, 3480-3490 km
+    # the outcome colours: every cell, undecided and impact included
+    names = list(plots._OUTCOME_COLOURS)
+    mesh = next(c for c in ax.collections if not isinstance(c, ContourSet)
+                and c.get_array() is not None and np.size(c.get_array()) == len(df))
+    want = [names.index(o) for o in df.sort_values([A0, RP])["outcome"]]
+    np.testing.assert_array_equal(np.asarray(mesh.get_array()).ravel(), want)
+
+
+def test_corridor_map_legend_is_outside_the_plot_area(tmp_path):
+    """A user audit: in the 9 x 9 map the legend covered grid points; it now
+    sits right of the axes, as the other figures' legends (_legend)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    fig = plots.corridor_map(corridor_table(), tmp_path / "c.png")
+    canvas = FigureCanvasAgg(fig)  # corridor_map closed the figure (saved it)
+    canvas.draw()
+    renderer = canvas.get_renderer()
+    ax = fig.axes[0]
+    leg = ax.get_legend()
+    assert leg is not None
+    assert {t.get_text().split(" (")[0] for t in leg.get_texts()} >= {
+        "captured", "escaped", "impact", "undecided"}
+    assert not leg.get_window_extent(renderer).overlaps(ax.get_window_extent(renderer))
+
+
+@pytest.mark.parametrize("out,x,y,needle", [
+    ("c.pdff", None, None, "out: c.pdff: unsupported extension .pdff; give one of"),
+    ("c", None, None, "out: c: no file extension; give one of"),
+    ("nodir/c.png", None, None, "does not exist"),
+    ("c.png", RP, RP, "x and y must differ"),
+])
+def test_corridor_map_refuses_what_it_cannot_draw(tmp_path, out, x, y, needle):
+    """A user audit: an unknown extension was a matplotlib traceback, a
+    missing directory was called a missing file, and x = y drew a diagonal."""
+    from aerotether.errors import ModelError
+
+    with pytest.raises(ModelError, match=re.escape(needle)) as info:
+        plots.corridor_map(corridor_table(), tmp_path / out, x=x, y=y)
+    text = str(info.value)
+    assert "\n" not in text
+    if "extension" in needle:
+        assert ".png" in text and ".pdf" in text and ".svg" in text
+    if "does not exist" in needle:
+        assert f"directory {tmp_path / 'nodir'} does not exist" in text
+    assert not list(tmp_path.iterdir())
+
+
+def test_corridor_map_default_x_is_not_the_given_y(tmp_path):
+    """Only y given, and it is the first swept column: x is the other one
+    (it was that same first column, a diagonal)."""
+    fig = plots.corridor_map(corridor_table(), tmp_path / "c.png", y=RP)
+    ax = fig.axes[0]
+    assert (ax.get_xlabel(), ax.get_ylabel()) == (plots._LABELS[A0], plots._LABELS[RP])

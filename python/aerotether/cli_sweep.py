@@ -9,7 +9,8 @@ A sweep file (TOML)::
     base = "mars"                 # the embedded Mars preset (mars_aerocapture), or
     # base = "scenario.toml"      # a scenario file, relative to this file
     # n_rods = 3                  # with base = "mars": rods of the preset
-    seed = 1                      # Monte Carlo seed (needed to resume)
+    seed = 1                      # Monte Carlo seed, a whole number >= 0 (required with
+                                  # [samples]: --resume redraws the same samples)
     n_samples = 100               # Monte Carlo members (with [samples])
 
     [set]                         # fixed changes to the base, path = value
@@ -40,6 +41,8 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import math
+import numbers
 import sys
 from collections.abc import Mapping
 from pathlib import Path
@@ -66,13 +69,33 @@ def _flatten(table: Mapping, prefix: str = "") -> dict:
     return out
 
 
+def _is_number(v) -> bool:
+    """A TOML integer or float (a bool is neither)."""
+    return isinstance(v, numbers.Real) and not isinstance(v, bool)
+
+
+def _seed(value):
+    """The file's ``seed``: None (not given) or a whole number >= 0, the
+    PCG64 seed (1.5 is refused, not truncated; 2.0 is 2)."""
+    if value is None:
+        return None
+    if not _is_number(value) or not math.isfinite(value) or not float(value).is_integer() \
+            or value < 0:
+        raise ModelError(f"seed: give a whole number >= 0 (got {value!r})")
+    return int(value)
+
+
 def _linspace(path: str, spec) -> list[float]:
     import numpy as np
 
     if not (isinstance(spec, list) and len(spec) == 3):
         raise ModelError(f"grid.linspace.{path}: give [start, stop, num], got {spec!r}")
     start, stop, num = spec
-    if isinstance(num, bool) or not float(num).is_integer() or int(num) < 1:
+    for name, v in (("start", start), ("stop", stop)):
+        if not _is_number(v) or not math.isfinite(v):
+            raise ModelError(f"grid.linspace.{path}: {name} = {v!r}; give numbers "
+                             "[start, stop, num], e.g. [270.0, 290.0, 3]")
+    if not _is_number(num) or not float(num).is_integer() or int(num) < 1:
         raise ModelError(f"grid.linspace.{path}: num = {num!r}; give a whole number >= 1")
     return [float(v) for v in np.linspace(float(start), float(stop), int(num))]
 
@@ -84,6 +107,12 @@ def load_sweep_file(path) -> dict:
     from aerotether.sweeps import member_scenario, scenario_spec
 
     path = Path(path)
+    if not path.is_file():  # (load_toml's message asks for a scenario file)
+        from aerotether.errors import ModelFileNotFound
+
+        what = "is a directory" if path.is_dir() else "no such file"
+        raise ModelFileNotFound(f"{path}: {what}; give the path of a sweep .toml file "
+                                f"(base, [grid], [samples]; from {Path.cwd()})")
     raw = load_toml(path)
     allowed = {"base", "n_rods", "seed", "n_samples", "set", "grid", "samples", "name"}
     if "base" not in raw and any(k in raw for k in ("planet", "probe", "tether", "orbit")):
@@ -117,7 +146,7 @@ def load_sweep_file(path) -> dict:
         grid[p] = _linspace(p, v)
     samples = _flatten(raw.get("samples", {}))
     return {"base": scn, "grid": grid or None, "samples": samples or None,
-            "n_samples": raw.get("n_samples"), "seed": raw.get("seed"),
+            "n_samples": raw.get("n_samples"), "seed": _seed(raw.get("seed")),
             "name": raw.get("name", path.stem)}
 
 
@@ -150,6 +179,14 @@ def _cmd_sweep(args) -> int:
     from aerotether.sweeps import NOT_THROUGH, OUTCOMES, sweep
 
     spec = load_sweep_file(args.file)
+    if spec["samples"] and spec["seed"] is None:  # the command always checkpoints
+        raise ModelError(f"seed: missing in {args.file}; `{PROG} sweep` needs "
+                         "`seed = <integer>` in the sweep file for a Monte Carlo ([samples]), "
+                         "so that --resume redraws the same samples: add a line such as "
+                         "`seed = 1` above [samples]")
+    if args.workers is not None and args.workers < 1:
+        raise ModelError(f"--workers: {args.workers}; give a whole number >= 1, or omit "
+                         "--workers to use all cores")
     # like `run`: the default output goes to the current directory
     out = Path(args.out) if args.out else Path.cwd() / (Path(args.file).stem + ".parquet")
     parts = out.with_name(out.name + ".parts")
@@ -187,12 +224,14 @@ def _cmd_sweep(args) -> int:
 
 
 def _cmd_plot(args) -> int:
+    from aerotether.plots import _image_file_problem, corridor_map
     from aerotether.sweeps import load_sweep
 
+    problem = _image_file_problem(args.out, "--out") if args.out else None
+    if problem:  # before reading the table
+        raise ModelError(problem)
     df = load_sweep(args.file)
     out = Path(args.out) if args.out else Path(args.file).with_suffix(".png")
-    from aerotether.plots import corridor_map
-
     corridor_map(df, out, x=args.x, y=args.y)
     print(out)
     return 0
@@ -227,9 +266,12 @@ def add_commands(subparsers) -> None:
 
     q = subparsers.add_parser(
         "plot-sweep", help="capture-corridor map of a swept table",
-        description="Outcome colours and e_final contours over two swept axes.")
+        description="Outcome colours and e_final contours over two swept axes (the "
+                    "contours through captured and escaped members only: the others' "
+                    "e_final is not the orbit after the pass).")
     q.add_argument("file", help="parquet table written by `aerotether sweep`")
-    q.add_argument("--out", help="image to write (default: FILE with .png)")
+    q.add_argument("--out", help="image to write, its format from the extension (.png, .pdf, "
+                                 ".svg, ...; default: FILE with .png)")
     q.add_argument("--x", help="column on the x axis (default: first grid axis)")
     q.add_argument("--y", help="column on the y axis (default: second grid axis)")
     q.set_defaults(func=_cmd_plot)

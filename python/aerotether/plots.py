@@ -132,14 +132,19 @@ def _finish(ax, title=None, xlabel="time (s)", ylabel=None):
         ax.set_ylabel(ylabel, fontsize=_RC["axes.labelsize"])
 
 
-def _legend(ax, figure_level: bool = False):
+def _legend(ax, figure_level: bool = False, handles=None):
     """The panel's legend to the right of its plot area, outside the axes,
     so it never covers a curve whatever the run's curves do (a legend inside,
     at a fixed or "best" place, sat on the curves of some runs). One column,
     more when there are many entries (rods) so it stays as tall as the panel.
     ``figure_level``: right of everything in the figure instead (a panel with
-    a secondary axis on the right, whose labels an axes legend would cover)."""
-    handles, labels = ax.get_legend_handles_labels()
+    a secondary axis on the right, whose labels an axes legend would cover).
+    ``handles``: these labelled artists (e.g. colour patches) instead of the
+    panel's own."""
+    if handles is None:
+        handles, labels = ax.get_legend_handles_labels()
+    else:
+        labels = [h.get_label() for h in handles]
     if not handles:
         return
     kw = dict(ncol=math.ceil(len(handles) / 12), frameon=False,
@@ -517,35 +522,77 @@ _LABELS = {
     "atmosphere.rho_ref": "reference density ρ_ref (kg/m³)",
 }
 _SCALE = {"orbit.r_periapsis": 1e-3}
+#: Outcomes whose e_final is the orbit after the pass (the others' is an
+#: osculating value in mid-pass: undecided, impact; or none: error).
+_FINAL_E = ("captured", "escaped")
+
+
+def _image_file_problem(out, field: str = "out") -> str | None:
+    """Why matplotlib cannot write a figure to the file name ``out``, as a
+    ``"<field>: ..."`` message, or None when it can: an extension it has no
+    format for (or none at all), a directory, a directory that does not
+    exist.  A file object (not a str or path) is left to matplotlib."""
+    if not isinstance(out, (str, os.PathLike)):
+        return None
+    from matplotlib.backend_bases import FigureCanvasBase
+
+    path = Path(out)
+    if path.is_dir():
+        return f"{field}: {path} is a directory; give an image file name such as corridor.png"
+    formats = sorted(FigureCanvasBase.get_supported_filetypes())
+    ext = path.suffix.lower().lstrip(".")
+    if ext not in formats:
+        what = f"unsupported extension .{ext}" if ext else "no file extension"
+        return (f"{field}: {path.name}: {what}; give one of "
+                + ", ".join(f".{f}" for f in formats))
+    parent = path.parent
+    if not parent.exists():
+        return f"{field}: directory {parent} does not exist"
+    if not parent.is_dir():
+        return f"{field}: {parent} is not a directory"
+    return None
 
 
 def corridor_map(df, out, x: str | None = None, y: str | None = None):
     """Capture-corridor map: outcome colour per member, e_final contours (PNG etc.).
 
     Axes default to the first two swept columns with more than one value.
-    A grid with one member per cell: each cell coloured by its outcome; a
-    grid with several (Monte Carlo samples or more swept axes): coloured by
-    the fraction of its members captured, written in the cell; anything
-    else: a scatter.  Returns the matplotlib Figure.
+    A grid with one member per cell: each cell coloured by its outcome, and
+    contours of e_final through the captured and escaped cells only (an
+    undecided or impact member's e_final is a mid-pass osculating value, not
+    the orbit after the pass); a grid with several (Monte Carlo samples or
+    more swept axes): coloured by the fraction of its members captured,
+    written in the cell; anything else: a scatter.  ``out``: the image file
+    (its extension gives the format) in an existing directory.  Returns the
+    matplotlib Figure.
     """
     plt = _plt()
     from matplotlib.colors import ListedColormap
+    from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
+
+    problem = _image_file_problem(out)
+    if problem:
+        raise ModelError(problem)
 
     info = df.attrs.get("sweep", {})
     grid: Mapping[str, Any] = info.get("grid") or {}
     cols = [c for c in info.get("columns", []) if df[c].nunique() > 1] or [
         c for c in grid if df[c].nunique() > 1]
-    x = x or (cols[0] if cols else None)
+    x = x or next((c for c in cols if c != y), None)
     y = y or next((c for c in cols if c != x), None)
     if x is None or y is None:
         raise ModelError("plot-sweep: need two swept columns with more than one value; "
                          "give --x and --y")
+    if x == y:
+        raise ModelError(f"plot-sweep: x and y are both {x!r} (x and y must differ); give "
+                         "two different columns with --x and --y")
     for c in (x, y):
         if c not in df.columns:
             raise ModelError(f"plot-sweep: {c!r} is not a column; columns: {list(df.columns)}")
     sx, sy = _SCALE.get(x, 1.0), _SCALE.get(y, 1.0)
-    fig, ax = plt.subplots(figsize=(7.0, 5.5), constrained_layout=True)
+    fig, ax = plt.subplots(figsize=(8.0, 5.5), constrained_layout=True)
+    contours = None  # the legend's line for the e_final contours, if any are drawn
     names = list(_OUTCOME_COLOURS)
     xs = np.sort(df[x].unique())
     ys = np.sort(df[y].unique())
@@ -577,7 +624,8 @@ def corridor_map(df, out, x: str | None = None, y: str | None = None):
         e = np.full((len(ys), len(xs)), np.nan)
         for _, r in cells.iterrows():
             code[iy[r[y]], ix[r[x]]] = names.index(r["outcome"])
-            e[iy[r[y]], ix[r[x]]] = r["e_final"]
+            if r["outcome"] in _FINAL_E:  # others keep their outcome colour only
+                e[iy[r[y]], ix[r[x]]] = r["e_final"]
         ax.pcolormesh(_edges(xs * sx), _edges(ys * sy), code,
                       cmap=ListedColormap([_OUTCOME_COLOURS[n] for n in names]),
                       vmin=-0.5, vmax=len(names) - 0.5, shading="flat", alpha=0.55)
@@ -590,6 +638,9 @@ def corridor_map(df, out, x: str | None = None, y: str | None = None):
             if one:  # the capture boundary
                 cs = ax.contour(X, Y, E, levels=[1.0], colors="k", linewidths=2.0)
                 ax.clabel(cs, fmt="e=1", fontsize=9)
+            if levels or one:
+                contours = Line2D([], [], color="k", linewidth=0.8,
+                                  label="e_final (captured,\nescaped members only)")
         gx, gy = np.meshgrid(xs * sx, ys * sy)
         ax.plot(gx.ravel(), gy.ravel(), "k.", ms=3, alpha=0.5)
     else:
@@ -599,8 +650,9 @@ def corridor_map(df, out, x: str | None = None, y: str | None = None):
                 ax.scatter(sel[x] * sx, sel[y] * sy, s=14, color=_OUTCOME_COLOURS[n], label=n)
     present = [n for n in names if (df["outcome"] == n).any()]
     if not fraction_map:  # outcome colours (a fraction map has its colour bar)
-        ax.legend(handles=[Patch(color=_OUTCOME_COLOURS[n], label=f"{n} ({(df['outcome'] == n).sum()})")
-                           for n in present], loc="best", fontsize=8, framealpha=0.8)
+        handles = [Patch(color=_OUTCOME_COLOURS[n], label=f"{n} ({(df['outcome'] == n).sum()})")
+                   for n in present]
+        _legend(ax, handles=handles + ([contours] if contours else []))
     ax.set_xlabel(_LABELS.get(x, x))
     ax.set_ylabel(_LABELS.get(y, y))
     ax.set_title(title)
