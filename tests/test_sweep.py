@@ -624,6 +624,82 @@ def test_a_zero_density_member_flies_as_a_vacuum_pass(mars, engine):
     assert row["e_final"] == pytest.approx(1 + o["r_periapsis"] * o["v_inf"] ** 2 / mu, rel=1e-5)
 
 
+def test_an_unguarded_script_runs_a_scipy_sweep_on_forked_workers(tmp_path):
+    """A script with no `if __name__ == "__main__":` guard, which has flown a
+    Rust batch on all cores first, runs a workers=2 scipy sweep: the batch's
+    threads end with it (the process has as many OS threads after it as
+    before), so the workers are forked and the script body runs once. It used
+    to start them with forkserver, re-running the script in each worker, and
+    every member came back an error (BrokenProcessPool)."""
+    script = tmp_path / "study.py"
+    script.write_text(textwrap.dedent("""
+        import os
+        import aerotether as at
+        from aerotether.simulation import simulate_batch
+        from aerotether.sweeps import _start_method
+        print("body ran")
+        sc = at.mars_aerocapture(3)
+        before = len(os.listdir("/proc/self/task"))
+        simulate_batch([sc.system] * 2, [sc.y0] * 2, (0.0, 5.0), n_threads=None)
+        print("threads", before, len(os.listdir("/proc/self/task")), _start_method())
+        df = at.sweep(sc, grid={"initial.alpha0_deg": [279.0, 281.0]}, engine="scipy",
+                      workers=2, progress=False)
+        print("outcomes", sorted(df["outcome"]))
+    """))
+    out = subprocess.run([sys.executable, str(script)], capture_output=True, text=True,
+                         timeout=300, cwd=tmp_path)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.count("body ran") == 1, out.stdout
+    threads = next(ln for ln in out.stdout.splitlines() if ln.startswith("threads")).split()
+    assert threads[1] == threads[2] and threads[3] == "fork", out.stdout
+    outcomes = next(ln for ln in out.stdout.splitlines() if ln.startswith("outcomes"))
+    assert "error" not in outcomes and outcomes.count("'") == 4, out.stdout
+
+
+@pytest.mark.skipif(not Path("/proc/self/task").is_dir(), reason="Linux /proc")
+def test_a_killed_sweep_leaves_no_worker_processes(tmp_path):
+    """SIGKILL of a scipy sweep's process: its forked workers get SIGTERM
+    (PR_SET_PDEATHSIG) instead of flying on, orphaned, for minutes."""
+    script = textwrap.dedent("""
+        import aerotether as at
+        sc = at.mars_aerocapture(3)
+        at.sweep(sc, grid={"initial.alpha0_deg": [270.0 + i for i in range(40)]},
+                 engine="scipy", workers=2, chunk_size=1, progress=False)
+    """)
+    proc = subprocess.Popen([sys.executable, "-c", script], start_new_session=True,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    children_file = Path(f"/proc/{proc.pid}/task/{proc.pid}/children")
+
+    def children():
+        try:
+            return [int(c) for c in children_file.read_text().split()]
+        except OSError:
+            return []
+
+    deadline = time.monotonic() + 60
+    while len(children()) < 2 and time.monotonic() < deadline:
+        time.sleep(0.1)
+    workers = children()
+    assert len(workers) >= 2, "the sweep's workers never started"
+    time.sleep(0.5)  # both in flight
+    proc.kill()
+    proc.wait(timeout=10)
+    def running(pid):  # neither gone nor a zombie
+        try:
+            return Path(f"/proc/{pid}/stat").read_text().rsplit(") ", 1)[1][0] != "Z"
+        except OSError:
+            return False
+
+    deadline = time.monotonic() + 20
+    alive = workers
+    while alive and time.monotonic() < deadline:
+        time.sleep(0.1)
+        alive = [w for w in workers if running(w)]
+    for w in alive:  # clean up before failing
+        os.kill(w, signal.SIGKILL)
+    assert not alive, f"workers {alive} outlived the killed sweep"
+
+
 def test_checkpoint_of_another_sweep_is_refused(mars, tmp_path):
     ck = tmp_path / "c.parquet"
     S.sweep(mars, GRID, runner=FakeRunner(), workers=1, checkpoint=ck, progress=False)

@@ -97,6 +97,7 @@ import numbers
 import os
 import re
 import shutil
+import signal
 import sys
 import time
 import uuid
@@ -1227,8 +1228,12 @@ def _singletons(chunk: Chunk) -> list[Chunk]:
 
 def _broken_rows(chunk: Chunk, exc: BaseException) -> list[dict]:
     t0 = time.perf_counter()
+    hint = ""
+    if type(exc).__name__ == "BrokenProcessPool" and _start_method() != "fork":
+        hint = ("; the workers start by re-importing __main__, so a script must run its "
+                "sweep under `if __name__ == \"__main__\":`")
     return [_error_row(mid, ov, RuntimeError(f"worker failed running this member: "
-                                             f"{type(exc).__name__}: {exc}"), t0)
+                                             f"{type(exc).__name__}: {exc}{hint}"), t0)
             for mid, ov in chunk.members]
 
 
@@ -1294,28 +1299,50 @@ def _drive_dask(client, chunks, on_rows):
 
 
 def _start_method() -> str:
-    """``fork`` while this process runs a single Python thread (workers start at
-    once, and runners defined in ``__main__`` or a notebook work); otherwise
-    ``forkserver``/``spawn``, since forking a threaded process can deadlock
-    (then a script must guard its sweep with ``if __name__ == "__main__":``)."""
+    """``fork`` while this process runs a single Python thread (workers start
+    at once, and runners defined in ``__main__`` or a notebook work);
+    otherwise ``forkserver``/``spawn``, since forking a threaded process can
+    deadlock (then a script must guard its sweep with ``if __name__ ==
+    "__main__":``).
+
+    The Rust batch runs on a thread pool of each call's own, which ends with
+    the call, so no Rust threads outlive it to make a fork unsafe (forking
+    was refused whenever the extension had a batch integrator, so every
+    unguarded script's scipy sweep with workers >= 2 broke its workers)."""
     import multiprocessing as mp
     import threading
 
     methods = mp.get_all_start_methods()
-    # a rayon pool (the batch integrator) runs threads Python cannot count
-    rayon = native_batch() is not None
-    if ("fork" in methods and threading.active_count() == 1 and not rayon
-            and sys.platform != "darwin"):
+    if "fork" in methods and threading.active_count() == 1 and sys.platform != "darwin":
         return "fork"
     return "forkserver" if "forkserver" in methods else "spawn"
+
+
+def _die_with(parent: int) -> None:
+    """A forked pool worker's initializer (Linux): be sent SIGTERM when the
+    sweep's process dies, so a sweep killed with SIGKILL leaves no workers
+    behind (they kept flying, holding its stdout, for minutes); and exit at
+    once if it died before this ran."""
+    try:
+        import ctypes
+
+        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):  # not Linux: workers end when their queue closes
+        return
+    if os.getppid() != parent:
+        os._exit(1)
 
 
 def _pool_factory(workers: int):
     import multiprocessing as mp
     from concurrent.futures import ProcessPoolExecutor
 
-    ctx = mp.get_context(_start_method())
-    return lambda: ProcessPoolExecutor(max_workers=workers, mp_context=ctx)
+    method = _start_method()
+    ctx = mp.get_context(method)
+    if method != "fork":  # forkserver's workers are the server's children, not ours
+        return lambda: ProcessPoolExecutor(max_workers=workers, mp_context=ctx)
+    return lambda: ProcessPoolExecutor(max_workers=workers, mp_context=ctx,
+                                       initializer=_die_with, initargs=(os.getpid(),))
 
 
 def sweep(base, grid=None, samples=None, *, n_samples=None, seed=None, checkpoint=None,

@@ -567,10 +567,15 @@ pub struct Member<'a> {
 
 /// Integrate every member over the same `t_span` (and `t_eval`) with the
 /// same `rtol`, `max_step`, `first_step` (`base.atol` is ignored: each
-/// member has its own), in parallel on `n_threads` threads (`None`: rayon's
-/// global pool, one thread per core unless `RAYON_NUM_THREADS` says
-/// otherwise). Results are in member order; a member's failure never
-/// affects another's result.
+/// member has its own), in parallel on `n_threads` threads (`None`: one per
+/// core unless `RAYON_NUM_THREADS` says otherwise; `Some(1)`: on the calling
+/// thread). Results are in member order; a member's failure never affects
+/// another's result.
+///
+/// The threads are a pool of this call's own, which ends with it (never
+/// rayon's global pool, whose threads would outlive the call): a process
+/// that flew a batch holds no idle Rust threads afterwards, so it can still
+/// fork worker processes safely (`aerotether.sweeps._start_method`).
 pub fn integrate_batch(
     members: &[Member<'_>],
     t_span: (f64, f64),
@@ -592,16 +597,16 @@ pub fn integrate_batch(
     // sat idle while the other flew the rest of its share: 16 Mars members of
     // slightly different lengths ran at 88 % of the 2-thread ideal.
     let fly_all = || members.par_iter().with_max_len(1).map(one).collect();
-    match n_threads {
-        None => fly_all(),
-        Some(1) => members.iter().map(one).collect(), // on the calling thread
-        Some(k) => match rayon::ThreadPoolBuilder::new().num_threads(k.max(1)).build() {
-            Ok(pool) => pool.install(fly_all),
-            Err(e) => {
-                let msg = format!("could not start {k} threads: {e}");
-                members.iter().map(|_| Err(RunError::Panic(msg.clone()))).collect()
-            }
-        },
+    if n_threads == Some(1) {
+        return members.iter().map(one).collect(); // on the calling thread
+    }
+    // num_threads(0): rayon's default count (RAYON_NUM_THREADS, else one per core)
+    match rayon::ThreadPoolBuilder::new().num_threads(n_threads.unwrap_or(0)).build() {
+        Ok(pool) => pool.install(fly_all),
+        Err(e) => {
+            let msg = format!("could not start {} threads: {e}", n_threads.map_or("the".into(), |k| k.to_string()));
+            members.iter().map(|_| Err(RunError::Panic(msg.clone()))).collect()
+        }
     }
 }
 
