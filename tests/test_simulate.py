@@ -586,7 +586,10 @@ def test_ctrl_c_keeps_the_trajectory_so_far(engine):
     np.testing.assert_allclose(part.y[:, :k], ref.y[:, :k], rtol=1e-12, atol=1e-9)
 
 
-def test_cli_run_saves_the_trajectory_on_ctrl_c(tmp_path):
+@pytest.mark.parametrize("signame, code", [("SIGINT", 130), ("SIGTERM", 143)])
+def test_cli_run_saves_the_trajectory_on_ctrl_c(tmp_path, signame, code):
+    """Ctrl-C, and SIGTERM (a batch scheduler's stop; it killed the run
+    outright, losing it), save the trajectory flown so far."""
     import signal
     import subprocess
 
@@ -600,9 +603,9 @@ def test_cli_run_saves_the_trajectory_on_ctrl_c(tmp_path):
     import time
 
     time.sleep(4.0)
-    p.send_signal(signal.SIGINT)
+    p.send_signal(getattr(signal, signame))
     _, err = p.communicate(timeout=60)
-    assert p.returncode == 130, err
+    assert p.returncode == code, err
     assert f"the trajectory so far is in {out}" in err
     traj = Trajectory.load(out)
     assert traj.n_rods == 30 and traj.t.size > 10 and traj.message == "interrupted (Ctrl-C)"

@@ -700,6 +700,38 @@ def test_a_killed_sweep_leaves_no_worker_processes(tmp_path):
     assert not alive, f"workers {alive} outlived the killed sweep"
 
 
+@pytest.mark.skipif(not Path("/proc/self/task").is_dir(), reason="Linux /proc")
+def test_cli_sweep_stops_on_sigterm_as_on_ctrl_c(tmp_path):
+    """SIGTERM (a batch scheduler's stop) killed the CLI at once, rc -15 and
+    no word, its workers flying on; now it stops as on Ctrl-C: the finished
+    chunks are kept and named, the workers end, exit 143, and --resume
+    completes every member once."""
+    sweep_file = tmp_path / "s.toml"
+    alphas = ", ".join(f"{270.0 + 0.5 * i}" for i in range(40))
+    sweep_file.write_text(f'base = "mars"\n[grid]\n"initial.alpha0_deg" = [{alphas}]\n')
+    out = tmp_path / "s.parquet"
+    cmd = ["aerotether", "sweep", str(sweep_file), "--out", str(out), "--engine", "scipy",
+           "--workers", "2", "--chunk-size", "2", "--no-progress"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)
+    parts = Path(f"{out}.parts")
+    deadline = time.monotonic() + 60
+    while len(list(parts.glob("part-*.parquet"))) < 2 and time.monotonic() < deadline:
+        time.sleep(0.05)
+    workers = [int(c) for c in Path(f"/proc/{proc.pid}/task/{proc.pid}/children")
+               .read_text().split()]
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 143, err
+    assert "stopped;" in err and "--resume" in err and "terminated (SIGTERM)" in err, err
+    time.sleep(1.0)
+    assert not [w for w in workers if Path(f"/proc/{w}").exists()], "workers outlived it"
+    done = subprocess.run(cmd + ["--resume"], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    df = S.load_sweep(out)
+    assert sorted(df["member"]) == list(range(40)) and (df["outcome"] != "error").all()
+
+
 def test_checkpoint_of_another_sweep_is_refused(mars, tmp_path):
     ck = tmp_path / "c.parquet"
     S.sweep(mars, GRID, runner=FakeRunner(), workers=1, checkpoint=ck, progress=False)

@@ -26,7 +26,10 @@ Exit codes
     partial trajectory saved); 2 a usage error — a missing or unreadable
     file, bad TOML, a bad parameter (the message names the field, e.g.
     ``aerotether: error: probe.mass: ...``), an unknown preset.  User errors
-    are one line on stderr, never a traceback.
+    are one line on stderr, never a traceback.  130 on Ctrl-C and 143 on
+    SIGTERM (a batch scheduler's stop): both stop the same way, keeping
+    what was done (``run`` saves the trajectory so far, ``sweep`` its
+    finished members for ``--resume``) and stopping any worker processes.
 
 Units
     The summary prints km, s, deg, N and Pa; files are SI (m, s, rad).
@@ -520,7 +523,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = _parser()
     args = parser.parse_args(argv)
     try:
-        with _warnings_as_lines():
+        with _warnings_as_lines(), _sigterm_as_interrupt():
             return int(args.func(args) or 0)
     except (UsageError, ModelError, TargetingError) as exc:
         print(f"{PROG}: error: {_one_line(exc)}", file=sys.stderr)
@@ -536,7 +539,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(f"{PROG}: error: {_one_line(exc)}", file=sys.stderr)
             return 2
         raise
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as exc:
+        if _by_sigterm(exc):
+            print(f"{PROG}: terminated (SIGTERM)", file=sys.stderr)
+            return 143
         print(f"{PROG}: interrupted", file=sys.stderr)
         return 130
     except BrokenPipeError:  # e.g. `aerotether show-scenario mars | head`
@@ -545,6 +551,45 @@ def main(argv: Sequence[str] | None = None) -> int:
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())
         return 0
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised where Ctrl-C's KeyboardInterrupt would be, so that a
+    stopped command cleans up as after Ctrl-C (it used to die at once: a
+    sweep's worker processes flew on, orphaned, holding its output)."""
+
+
+def _by_sigterm(exc: BaseException) -> bool:
+    """Whether a KeyboardInterrupt came from SIGTERM: a :class:`Terminated`,
+    or one raised while handling it (a run's RunInterrupted)."""
+    seen = set()
+    while exc is not None and id(exc) not in seen:
+        if isinstance(exc, Terminated):
+            return True
+        seen.add(id(exc))
+        exc = exc.__cause__ or exc.__context__
+    return False
+
+
+@contextlib.contextmanager
+def _sigterm_as_interrupt():
+    """SIGTERM raises :class:`Terminated` while the command runs (main
+    thread only: elsewhere the handler cannot be set)."""
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def stop(signum, frame):
+        raise Terminated()
+
+    previous = signal.signal(signal.SIGTERM, stop)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 @contextlib.contextmanager
