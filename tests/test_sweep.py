@@ -37,6 +37,12 @@ from aerotether.cli_sweep import main as cli_main
 from aerotether.errors import ModelError
 from aerotether.scenarios import mars_aerocapture
 
+# many tests fail members on purpose (FakeRunner(fail_above=...)): the sweep's
+# warning about them is expected there; test_failed_members_are_warned_about
+# checks it
+pytestmark = pytest.mark.filterwarnings(
+    "ignore:sweep. .* failed:aerotether.errors.RunWarning")
+
 HERE = Path(__file__).resolve().parent
 RP0 = 3472.8e3  # Mars preset periapsis radius, m
 RHO0 = mars_aerocapture(3).params["atmosphere"]["rho_ref"]  # its density, kg/m^3
@@ -213,6 +219,22 @@ def test_a_bad_seed_is_refused(mars, seed):
     with pytest.raises(ModelError, match=r"^seed: .*give a whole number >= 0"):
         S.plan_sweep(mars, samples={"initial.alpha0_deg": ("uniform", 270.0, 290.0)},
                      n_samples=3, seed=seed)
+
+
+def test_failed_members_are_warned_about(mars):
+    """A table of error rows came back without a word (r_periapsis in km:
+    every member fails); now a RunWarning counts them and quotes the first."""
+    from aerotether.errors import RunWarning
+
+    with pytest.warns(RunWarning, match=r"^sweep: every member failed .* member 0: "
+                                        r"ModelError: orbit\.r_periapsis: 3472\.0 m"):
+        df = S.sweep(mars, {"orbit.r_periapsis": [3472.0, 3473.0]}, progress=False)
+    assert (df["outcome"] == "error").all()
+    with pytest.warns(RunWarning, match=r"^sweep: 1 of 2 members failed"):
+        S.sweep(mars, {"orbit.r_periapsis": [3472.0, RP0]}, progress=False)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        S.sweep(mars, {"orbit.r_periapsis": [RP0]}, progress=False)
 
 
 def test_a_repeated_grid_value_is_refused(mars):

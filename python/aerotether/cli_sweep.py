@@ -44,6 +44,7 @@ import importlib
 import math
 import numbers
 import sys
+import warnings
 from collections.abc import Mapping
 from pathlib import Path
 
@@ -176,7 +177,7 @@ def _load_runner(spec: str):
 
 def _cmd_sweep(args) -> int:
     from aerotether.cli import PROG
-    from aerotether.sweeps import NOT_THROUGH, OUTCOMES, sweep
+    from aerotether.sweeps import NOT_THROUGH, OUTCOMES
 
     spec = load_sweep_file(args.file)
     if spec["samples"] and spec["seed"] is None:  # the command always checkpoints
@@ -195,10 +196,11 @@ def _cmd_sweep(args) -> int:
                          "--overwrite to start again")
     runner = _load_runner(args.runner) if args.runner else None
     try:
-        df = sweep(spec["base"], spec["grid"], spec["samples"], n_samples=spec["n_samples"],
-                   seed=spec["seed"], checkpoint=out, overwrite=args.overwrite,
-                   workers=args.workers, chunk_size=args.chunk_size,
-                   progress=not args.no_progress, runner=runner, engine=args.engine)
+        df = _sweep_quiet_on_failures(
+            spec["base"], spec["grid"], spec["samples"], n_samples=spec["n_samples"],
+            seed=spec["seed"], checkpoint=out, overwrite=args.overwrite, workers=args.workers,
+            chunk_size=args.chunk_size, progress=not args.no_progress, runner=runner,
+            engine=args.engine)
     except KeyboardInterrupt:
         if parts.exists():
             done = len(list(parts.glob("part-*.parquet")))
@@ -221,6 +223,17 @@ def _cmd_sweep(args) -> int:
               "and their units", file=sys.stderr)
         return 1
     return 0
+
+
+def _sweep_quiet_on_failures(*args, **kwargs):
+    """:func:`aerotether.sweep` without its warning about failed members:
+    the command lists them itself (the first five, and exit 1 if all failed)."""
+    from aerotether.errors import RunWarning
+    from aerotether.sweeps import sweep
+
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message="sweep: .* failed", category=RunWarning)
+        return sweep(*args, **kwargs)
 
 
 def _cmd_plot(args) -> int:

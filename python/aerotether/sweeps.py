@@ -1478,4 +1478,19 @@ def _sweep_run(plan, ckpt, workers, client, executor, runner, engine, chunk_size
         raise RuntimeError(f"sweep: {len(plan) - len(df)} members missing from the table")
     if ckpt is not None:
         ckpt.consolidate(df)
+    _warn_failed(df)
     return df
+
+
+def _warn_failed(df) -> None:
+    """A RunWarning when members failed (``error`` rows): a table of NaNs
+    came back without a word, even when every member failed (a swept value
+    in km, say). The message counts them and quotes the first."""
+    failed = df[df["outcome"] == "error"]
+    if len(failed):
+        from aerotether.errors import RunWarning, warn_user
+
+        first = failed.iloc[0]
+        every = "every member" if len(failed) == len(df) else f"{len(failed)} of {len(df)} members"
+        warn_user(f"sweep: {every} failed (outcome 'error', message column); member "
+                  f"{int(first['member'])}: {first['message']}", RunWarning)
