@@ -210,6 +210,8 @@ def test_n_rods_recuts_the_uniform_tether(mars):
         "length"] == pytest.approx(21.05e3, rel=1e-12)
     with pytest.raises(ModelError, match="whole number"):
         S.apply_overrides(S.scenario_spec(mars), {"tether.n_rods": 2.5})
+    with pytest.raises(ModelError, match=r"^tether\.n_rods: 2000 rods; at most 1000"):
+        S.apply_overrides(S.scenario_spec(mars), {"tether.n_rods": 2000})
 
 
 @pytest.mark.parametrize("seed", [-1, 1.5, "7", True, math.nan])
@@ -858,6 +860,7 @@ def test_sweep_dataset_over_the_grid_axes(mars):
     # units as the table's (API audit: the Dataset had none)
     assert ds["peak_tension"].attrs["units"] == "N" and ds["delta_i"].attrs["units"] == "rad"
     assert ds["initial.alpha0_deg"].attrs["units"] == "deg"
+    assert ds["orbit.r_periapsis"].attrs["units"] == "m"  # a grid axis too (sweep audit)
     mc = S.sweep(mars, samples=SAMPLES, n_samples=3, seed=1, runner=FakeRunner(), workers=1,
                  progress=False)
     with pytest.raises(ModelError, match="no grid axes"):

@@ -341,6 +341,10 @@ def _rebuild_n_rods(tether: dict, n_new) -> dict:
     if isinstance(n_new, bool) or not float(n_new).is_integer() or int(n_new) < 1:
         raise ModelError(f"tether.n_rods: {n_new!r}; give a whole number of rods >= 1")
     n_new = int(n_new)
+    from aerotether.params import MAX_RODS
+
+    if n_new > MAX_RODS:  # (the segments check said it of tether.segments, not swept)
+        raise ModelError(f"tether.n_rods: {n_new} rods; at most {MAX_RODS}")
     seg = _uniform_segments(tether)
     n_old = len(tether["segments"])
     r = n_old / n_new
@@ -1174,6 +1178,24 @@ def load_sweep(path):
     return df
 
 
+def axis_units(path: str) -> str:
+    """The SI units of a swept path's values ("m", "deg", "kg/m^3", ...; ""
+    if unknown), from its last key: ``*_deg`` paths are in degrees
+    (``alpha_dot0_deg`` in deg/s), everything else as the parameter schema
+    has it."""
+    from aerotether.targeting import _PARAM_UNITS, _SECTION_UNITS
+
+    if path == "tether.n_rods":
+        return "1"
+    head = path.split(".", 1)[0]
+    key = re.sub(r"\[.*?\]", "", path.rsplit(".", 1)[-1])
+    if key.endswith("_deg"):
+        return "deg/s" if key == "alpha_dot0_deg" else "deg"
+    if head in _SECTION_UNITS:
+        return _SECTION_UNITS[head].get(key, "")
+    return _PARAM_UNITS.get(key, "")
+
+
 def sweep_dataset(df, grid: Mapping[str, Sequence] | None = None):
     """A grid sweep's table as an ``xarray.Dataset`` over the grid axes.
 
@@ -1199,7 +1221,7 @@ def sweep_dataset(df, grid: Mapping[str, Sequence] | None = None):
         if len(ds[p]) != len(vals):
             ds = ds.reindex({p: vals})
     units = dict(df.attrs.get("units") or {})  # as the table's columns have them
-    units.update({p: "deg" for p in axes if p.endswith("_deg")})
+    units.update({p: u for p in axes if (u := axis_units(p))})
     for name, unit in units.items():
         if name in ds.variables:
             ds[name].attrs["units"] = unit
