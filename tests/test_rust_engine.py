@@ -545,7 +545,7 @@ def test_all_core_driver_hands_on_whole_chunks_in_order():
     whole chunks, in chunk order, with the serial loop's rows."""
     base = mars()
     # flights of very different lengths so members land out of order
-    grid = {"simulation.t_end": [60.0, 2.0, 40.0, 2.5, 3.0, 30.0, 3.5]}  # distinct: a grid
+    grid = {"simulation.t_end": [60.0, 2.0, 40.0, 2.5, 3.0, 30.0, 3.5]}  # no repeats
     plan = sweeps.plan_sweep(base, grid=grid)
     chunks = sweeps._chunks(plan, list(range(len(plan))), 2, None, "auto")
     handed = []
