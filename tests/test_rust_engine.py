@@ -499,6 +499,8 @@ def test_sweep_rows_equal_whichever_engine(monkeypatch):
             np.testing.assert_allclose(df["peak_tension"], scipy_["peak_tension"], rtol=1e-6)
 
 
+# members fail on purpose: the sweep warns about them
+@pytest.mark.filterwarnings("ignore:sweep. .* failed:aerotether.errors.RunWarning")
 def test_sweep_member_failure_in_the_batch_is_an_error_row(monkeypatch):
     """A member that is built but fails in flight (an IntegrationError from
     the batch) is an error row carrying the message, on the one-thread and

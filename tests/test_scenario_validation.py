@@ -338,6 +338,8 @@ def test_presets_examples_and_round_trip_still_work(mars):
         sweeps.member_scenario(spec["base"], ov)  # every member builds
 
 
+# members fail on purpose: the sweep warns about them
+@pytest.mark.filterwarnings("ignore:sweep. .* failed:aerotether.errors.RunWarning")
 def test_sweep_members_with_numpy_values_build_and_bad_ones_are_error_rows(mars):
     sc = sweeps.member_scenario(mars, {"initial.alpha0_deg": np.float64(270.0),
                                        "orbit.r_periapsis": np.float64(3470e3),

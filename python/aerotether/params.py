@@ -862,9 +862,10 @@ def implausible(params: Mapping[str, Any]) -> list[str]:
     gives 1e12); a scale height outside 1e-4..0.1 planet radii (Mars 3.3e-3,
     Titan 1.6e-2: one in km gives 1e-6); principal moments of inertia that
     break I1 + I2 >= I3, which every rigid body satisfies; a tether whose
-    mass, length and diameter give a material density outside 10..1e5
-    kg/m^3 (Dyneema 970, carbon fibre 1,800, steel 7,850: a diameter in mm
-    gives 1e-3); a body whose ballistic coefficient m / (sum c_D A) is
+    mass, length and diameter give a material density outside 1..1e7
+    kg/m^3 (Dyneema 970, carbon fibre 1,800, steel 7,850; a diameter in mm
+    read as m divides it by 1e6, one in µm read as mm multiplies it by 1e6);
+    a body whose ballistic coefficient m / (sum c_D A) is
     outside 0.01..1e6 kg/m^2 (the Mars probe's is 10, a ballute's ~1: an area
     in mm^2 gives 1e-3)."""
     out = []
@@ -895,7 +896,7 @@ def implausible(params: Mapping[str, Any]) -> list[str]:
         d, span = float(seg["diameter"]), float(seg["length"]) + float(seg["unstretched"])
         if d > 0.0:
             rho = float(seg["mass"]) / (math.pi * d * d / 4.0 * span)
-            if not 10.0 <= rho <= 1e5:
+            if not 1.0 <= rho <= 1e7:  # unit slips, not toy tethers (1e5 in tests)
                 out.append(f"tether.segments[{i}]: {float(seg['mass']):.6g} kg over {span:.6g} m "
                            f"of diameter {d:.6g} m is a material density of {rho:.3g} kg/m^3, "
                            "no tether material's (Dyneema 970, carbon fibre 1,800, steel "
