@@ -255,6 +255,37 @@ def test_corridor_map_contours_only_the_final_orbits(tmp_path):
     np.testing.assert_array_equal(np.asarray(mesh.get_array()).ravel(), want)
 
 
+@pytest.mark.parametrize("grid", [True, False])
+def test_corridor_map_marks_the_members_whose_tether_would_break(tmp_path, grid):
+    """tension_ratio > 1 (peak tension above simulation.tension_limit): a
+    captured member whose tether broke is no capture. Its cell is hatched
+    (grid) or its point crossed (scatter), and the legend counts them."""
+    from matplotlib.patches import Rectangle
+
+    df = corridor_table()
+    df["tension_ratio"] = [1.2 if m % 5 == 0 else 0.9 for m in df["member"]]  # 0, 5, 10
+    if not grid:
+        df.attrs["sweep"] = {"columns": [RP, A0]}  # no grid: a scatter
+        df[RP] = df[RP] + df["member"]  # every member its own r_p
+    fig = plots.corridor_map(df, tmp_path / "c.png")
+    ax = fig.axes[0]
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert "peak tension above\ntension_limit (3)" in labels, labels
+    if grid:
+        hatched = [p for p in ax.patches if isinstance(p, Rectangle) and p.get_hatch()]
+        cells = sorted((p.get_x() + p.get_width() / 2, p.get_y() + p.get_height() / 2)
+                       for p in hatched)
+        over = df[df["tension_ratio"] > 1]
+        want = sorted(zip(over[RP] / 1e3, over[A0]))  # cell centres, km and deg
+        np.testing.assert_allclose(np.array(cells), np.array(want), rtol=1e-12)
+    else:
+        crosses = [c for c in ax.collections if c.get_offsets().shape[0] == 3]
+        assert crosses, "no marks for the 3 members over the limit"
+    df = df.drop(columns="tension_ratio")  # a table from before the column: no marks
+    fig = plots.corridor_map(df, tmp_path / "d.png")
+    assert not any("tension_limit" in t.get_text() for t in fig.axes[0].get_legend().get_texts())
+
+
 def test_corridor_map_legend_is_outside_the_plot_area(tmp_path):
     """A user audit: in the 9 x 9 map the legend covered grid points; it now
     sits right of the axes, as the other figures' legends (_legend)."""

@@ -223,6 +223,34 @@ def test_a_bad_seed_is_refused(mars, seed):
                      n_samples=3, seed=seed)
 
 
+def test_tension_ratio_is_the_peak_over_the_tension_limit(mars):
+    """The preset's tension_limit is the breaking load (mars_breaking_load,
+    5,956 N): a captured row with tension_ratio > 1 is a tether that broke.
+    Without a limit the column is NaN."""
+    from aerotether.scenarios import mars_breaking_load
+
+    row = S.sweep(mars, {"initial.alpha0_deg": [280.7]}, progress=False).iloc[0]
+    assert mars.simulation["tension_limit"] == mars_breaking_load()
+    assert row["tension_ratio"] == pytest.approx(row["peak_tension"] / mars_breaking_load(),
+                                                 rel=1e-15)
+    assert row["outcome"] == "captured" and row["tension_ratio"] > 1.0  # the paper: "slightly"
+    free = mars.replace(simulation={"tension_limit": None})
+    assert math.isnan(S.sweep(free, {"initial.alpha0_deg": [280.7]},
+                              progress=False).iloc[0]["tension_ratio"])
+
+
+def test_cli_sweep_says_how_many_members_exceeded_the_tension_limit(tmp_path, capsys):
+    """The preset's nominal member peaks at 6,320 N against the 5,956 N
+    breaking load (tension_ratio 1.061): captured, but the tether broke."""
+    f = tmp_path / "s.toml"
+    f.write_text('base = "mars"\n[grid]\n"initial.alpha0_deg" = [280.7]\n')
+    assert cli_main(["sweep", str(f), "--out", str(tmp_path / "s.parquet"),
+                     "--no-progress"]) == 0
+    out = capsys.readouterr().out
+    assert "1 member (1 captured) exceeded simulation.tension_limit: peak tension up to " \
+           "1.06 times it" in out, out
+
+
 def test_failed_members_are_warned_about(mars):
     """A table of error rows came back without a word (r_periapsis in km:
     every member fails); now a RunWarning counts them and quotes the first."""
@@ -328,7 +356,7 @@ def test_rust_summary_equals_the_python_kinematics(mars):
         pass
 
     ref = NoSystem()
-    ref.params = params
+    ref.params, ref.simulation = params, sc.simulation
     fast, slow = S.measure(sc, traj), S.measure(ref, traj)
     assert fast.keys() == slow.keys()
     assert fast["outcome"] == slow["outcome"] == "undecided"  # 300 s: still in the pass

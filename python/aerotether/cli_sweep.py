@@ -215,6 +215,12 @@ def _cmd_sweep(args) -> int:
     if counts.get("undecided", 0):
         print(f"  {counts['undecided']} members ended before their pass was over "
               f"({NOT_THROUGH}): give a later simulation.t_end")
+    over = df[df["tension_ratio"] > 1.0] if "tension_ratio" in df.columns else df.iloc[:0]
+    if len(over):
+        captured = int((over["outcome"] == "captured").sum())
+        print(f"  {len(over)} member{'s' if len(over) != 1 else ''} ({captured} captured) "
+              f"exceeded simulation.tension_limit: peak tension up to "
+              f"{over['tension_ratio'].max():.3g} times it (column tension_ratio)")
     errors = df[df["outcome"] == "error"]
     for _, r in errors.head(5).iterrows():
         print(f"  member {r['member']}: {r['message']}", file=sys.stderr)

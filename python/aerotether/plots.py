@@ -593,6 +593,7 @@ def corridor_map(df, out, x: str | None = None, y: str | None = None):
     sx, sy = _SCALE.get(x, 1.0), _SCALE.get(y, 1.0)
     fig, ax = plt.subplots(figsize=(8.0, 5.5), constrained_layout=True)
     contours = None  # the legend's line for the e_final contours, if any are drawn
+    broken = None  # ... and the mark of members above simulation.tension_limit
     names = list(_OUTCOME_COLOURS)
     xs = np.sort(df[x].unique())
     ys = np.sort(df[y].unique())
@@ -643,22 +644,48 @@ def corridor_map(df, out, x: str | None = None, y: str | None = None):
                                   label="e_final (captured,\nescaped members only)")
         gx, gy = np.meshgrid(xs * sx, ys * sy)
         ax.plot(gx.ravel(), gy.ravel(), "k.", ms=3, alpha=0.5)
+        over = _over_limit(cells)
+        if len(over):  # hatch the cells whose tether would have broken
+            from matplotlib.patches import Rectangle
+
+            ex, ey = _edges(xs * sx), _edges(ys * sy)
+            for _, r in over.iterrows():
+                i, j = ix[r[x]], iy[r[y]]
+                ax.add_patch(Rectangle((ex[i], ey[j]), ex[i + 1] - ex[i], ey[j + 1] - ey[j],
+                                       fill=False, hatch="///", edgecolor="0.15",
+                                       linewidth=0.0))
+            broken = Patch(facecolor="none", edgecolor="0.15", hatch="///",
+                           label=f"peak tension above\ntension_limit ({len(over)})")
     else:
         for n in names:
             sel = df[df["outcome"] == n]
             if len(sel):
                 ax.scatter(sel[x] * sx, sel[y] * sy, s=14, color=_OUTCOME_COLOURS[n], label=n)
+        over = _over_limit(df)
+        if len(over):
+            ax.scatter(over[x] * sx, over[y] * sy, s=30, marker="x", color="0.15",
+                       linewidths=0.8)
+            broken = Line2D([], [], marker="x", color="0.15", linestyle="none",
+                            label=f"peak tension above\ntension_limit ({len(over)})")
     present = [n for n in names if (df["outcome"] == n).any()]
     if not fraction_map:  # outcome colours (a fraction map has its colour bar)
         handles = [Patch(color=_OUTCOME_COLOURS[n], label=f"{n} ({(df['outcome'] == n).sum()})")
                    for n in present]
-        _legend(ax, handles=handles + ([contours] if contours else []))
+        _legend(ax, handles=handles + [h for h in (contours, broken) if h])
     ax.set_xlabel(_LABELS.get(x, x))
     ax.set_ylabel(_LABELS.get(y, y))
     ax.set_title(title)
     fig.savefig(out, dpi=120)
     plt.close(fig)
     return fig
+
+
+def _over_limit(df):
+    """The members whose peak tension exceeded ``simulation.tension_limit``
+    (``tension_ratio`` > 1; none in a table from before that column)."""
+    if "tension_ratio" not in df.columns:
+        return df.iloc[:0]
+    return df[df["tension_ratio"].astype(float) > 1.0]
 
 
 def _edges(v):

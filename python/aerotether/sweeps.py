@@ -53,8 +53,11 @@ Rows (units SI)
     above ``planet.radius``), ``peak_tension`` (N, largest spring tension),
     ``peak_q_probe`` (Pa, ½ρ|v − Ω×r|² at the probe) — lowest points and
     peaks over every accepted step, also when ``simulation.n_output`` makes
-    the output coarser (:func:`aerotether.analysis.extremes`), ``t_final`` (s), ``run_time`` (s, wall clock of the member);
-    ``df.attrs["units"]`` gives these units by column.
+    the output coarser (:func:`aerotether.analysis.extremes`), ``t_final`` (s),
+    ``tension_ratio`` (``peak_tension`` / ``simulation.tension_limit``, the
+    breaking load in the Mars preset: above 1 the tether would have broken,
+    whatever the outcome; NaN without a limit), ``run_time`` (s, wall clock
+    of the member); ``df.attrs["units"]`` gives these units by column.
     Outcome: impact if a body reached the surface; else undecided if the
     run ended before the pass was over (the c.m. still in the atmosphere,
     or above it but still coming in: give a later ``simulation.t_end``);
@@ -139,10 +142,11 @@ OUTCOMES = ("captured", "escaped", "impact", "undecided", "error")
 SWEEP_ENGINES = ("auto", "native", "scipy", "rust")
 #: Numeric result columns, in table order (``run_time`` comes last).
 METRICS = ("e_final", "delta_i", "min_alt_probe", "min_alt_orbiter", "peak_tension",
-           "peak_q_probe", "t_final")
+           "peak_q_probe", "t_final", "tension_ratio")
 #: Units of the result columns (also in ``df.attrs["units"]``).
 UNITS = {"e_final": "1", "delta_i": "rad", "min_alt_probe": "m", "min_alt_orbiter": "m",
-         "peak_tension": "N", "peak_q_probe": "Pa", "t_final": "s", "run_time": "s"}
+         "peak_tension": "N", "peak_q_probe": "Pa", "t_final": "s", "tension_ratio": "1",
+         "run_time": "s"}
 
 _FORMAT = 1  # checkpoint / definition format
 _META_KEY = b"aerotether.sweep"
@@ -671,12 +675,20 @@ def measure(scenario, traj, *, extremes: Mapping | None = None) -> dict:
         "peak_tension": ex["max_tension"][0],
         "peak_q_probe": ex["max_probe_q"][0],
         "t_final": float(t[-1]),
+        "tension_ratio": _tension_ratio(ex["max_tension"][0], scenario),
     }
     if _reports_surface(traj) or min(row["min_alt_probe"], row["min_alt_orbiter"]) <= 0.0:
         row["outcome"] = "impact"
     elif pass_undecided(params, traj, cm_r[:, -1], cm_v[:, -1]):
         row["outcome"] = "undecided"
     return row
+
+
+def _tension_ratio(peak: float, scenario) -> float:
+    """``peak`` (N) over the scenario's ``simulation.tension_limit``; NaN
+    when it sets none (or is not a Scenario)."""
+    limit = (getattr(scenario, "simulation", None) or {}).get("tension_limit")
+    return float(peak) / float(limit) if limit else math.nan
 
 
 #: Why a pass is undecided, as the messages say it (:func:`pass_undecided`).
