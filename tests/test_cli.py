@@ -383,3 +383,19 @@ def test_plot_sweep_bad_output_or_axes(swept_table, monkeypatch, capsys, extra, 
     rc, _, err = run_main(capsys, "plot-sweep", str(swept_table), *extra)
     assert_one_line_error(rc, err, *needles)
     assert not list(swept_table.parent.glob("x.*"))
+
+
+def test_target_command_aims_the_tether_and_names_bad_paths(capsys):
+    """`aerotether target` is aerotether.target on the command line: the alpha0
+    that ends the Mars pass at e = 0.995 (the README's quick start asks the
+    same of the API), with the margin in degrees; a whole-number path is one
+    line, exit 2, before any flight."""
+    from aerotether.cli import main
+
+    assert main(["target", "mars", "initial.alpha0_deg", "270", "290", "--e-final", "0.995",
+                 "--quiet"]) == 0
+    out = capsys.readouterr().out
+    assert "->  e_final = 0.995000" in out and "capture margin: " in out and " deg" in out, out
+    assert main(["target", "mars", "tether.n_rods", "2", "6", "--e-final", "0.99"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("aerotether: error: tether.n_rods: a whole number of rods"), err

@@ -59,7 +59,7 @@ def test_every_command_in_the_cli_table_exists():
 
     table = _section("Command line")
     named = set(re.findall(r"^\| `aerotether ([a-z-]+)", table, re.M))
-    assert named >= {"run", "plot", "sweep", "plot-sweep", "show-scenario"}, named
+    assert named >= {"run", "plot", "sweep", "plot-sweep", "show-scenario", "target"}, named
     parser = _parser()
     sub = next(a for a in parser._actions if a.__class__.__name__ == "_SubParsersAction")
     missing = named - set(sub.choices)

@@ -17,6 +17,9 @@ Commands
     ``aerotether show-scenario mars > mars.toml``
         A scenario as an editable TOML file (with the preset's assumptions
         as comments).
+    ``aerotether target SCENARIO PATH LO HI --e-final E | --r-apoapsis M``
+        Root-solve one parameter in [LO, HI] for a final orbit
+        (:func:`aerotether.target`), with the capture margin.
     ``aerotether sweep`` / ``plot-sweep``
         Parameter sweeps (:mod:`aerotether.cli_sweep`), when available.
     ``aerotether --version``
@@ -392,6 +395,17 @@ def _cmd_plot(args) -> int:
     return 0
 
 
+def _cmd_target(args) -> int:
+    from aerotether.targeting import target
+
+    scenario = load_scenario(args.scenario, rods=args.rods, rate=args.rate)
+    res = target(scenario, args.path, (args.lo, args.hi), e_final=args.e_final,
+                 r_apoapsis=args.r_apoapsis, margin=not args.no_margin,
+                 progress=not args.quiet)
+    print(res)
+    return 0
+
+
 def _cmd_show(args) -> int:
     scenario = load_scenario(args.scenario, rods=args.rods, rate=args.rate)
     preset = args.scenario.lower() in PRESETS and not Path(args.scenario).is_file()
@@ -459,7 +473,9 @@ def _parser() -> argparse.ArgumentParser:
                "  aerotether run mars --plots figs        fly the paper's Mars aerocapture\n"
                "  aerotether show-scenario mars > my.toml write the preset to edit\n"
                "  aerotether run my.toml --out my.nc      fly a scenario file\n"
-               "  aerotether plot my.nc --out figs        the paper's Figs. 3-9 of a run")
+               "  aerotether plot my.nc --out figs        the paper's Figs. 3-9 of a run\n"
+               "  aerotether target mars initial.alpha0_deg 270 290 --e-final 0.995\n"
+               "                                          aim the tether for a final orbit")
     p.add_argument("--version", action="version", version=f"{PROG} {__version__}")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", required=True)
 
@@ -494,6 +510,31 @@ def _parser() -> argparse.ArgumentParser:
     q.add_argument("--breaking-load", type=_positive_float, metavar="N",
                    help="breaking load line in Fig. 5, N (default: the run's tension_limit)")
     q.set_defaults(func=_cmd_plot)
+
+    t = sub.add_parser("target", help="root-solve one parameter for a final orbit",
+                       description="Find the value of one scenario parameter (a dotted path, "
+                                   "as in a sweep) in a bracket that ends the pass on a given "
+                                   "final eccentricity or apoapsis radius, with the capture "
+                                   "margin to the escape boundary. Each evaluation is a whole "
+                                   "flight (about 17 for the Mars preset).",
+                       epilog="example:\n  aerotether target mars initial.alpha0_deg 270 290 "
+                              "--e-final 0.995",
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
+    scenario_args(t)
+    t.add_argument("path", help="the parameter, e.g. initial.alpha0_deg (deg), "
+                                "orbit.r_periapsis (m), atmosphere.rho_ref (kg/m^3)")
+    t.add_argument("lo", type=float, help="one end of the bracket, in the path's units")
+    t.add_argument("hi", type=float, help="the other end")
+    goal = t.add_mutually_exclusive_group(required=True)
+    goal.add_argument("--e-final", type=float, metavar="E",
+                      help="target eccentricity of the c.m. after the pass (< 1: captured)")
+    goal.add_argument("--r-apoapsis", type=float, metavar="M",
+                      help="target apoapsis radius of the captured orbit, m from the planet "
+                           "centre")
+    t.add_argument("--no-margin", action="store_true",
+                   help="skip the second root solve for the escape boundary")
+    t.add_argument("--quiet", action="store_true", help="do not print each flight")
+    t.set_defaults(func=_cmd_target)
 
     s = sub.add_parser("show-scenario", help="print a scenario as an editable TOML file",
                        description="Print a preset (or a scenario file, normalised) as TOML.")
