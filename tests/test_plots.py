@@ -286,6 +286,30 @@ def test_corridor_map_marks_the_members_whose_tether_would_break(tmp_path, grid)
     assert not any("tension_limit" in t.get_text() for t in fig.axes[0].get_legend().get_texts())
 
 
+@pytest.mark.parametrize("axis", ["x", "y"])
+def test_corridor_map_reads_a_periapsis_radius_as_altitude_too(tmp_path, axis):
+    """A periapsis-radius axis gets a second scale, periapsis altitude = r_p
+    minus the base planet's radius (a designer's number), on the top (x) or
+    the right (y; the legend then moves right of the figure)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    df = corridor_table()
+    df.attrs["sweep"]["planet_radius"] = 3397e3  # Mars, m
+    kw = {} if axis == "x" else {"x": A0, "y": RP}
+    fig = plots.corridor_map(df, tmp_path / "c.png", **kw)
+    FigureCanvasAgg(fig).draw()
+    ax = fig.axes[0]
+    (sec,) = ax.child_axes
+    label = (sec.get_xlabel() if axis == "x" else sec.get_ylabel())
+    assert label == "periapsis altitude (km)"
+    lim = ax.get_xlim() if axis == "x" else ax.get_ylim()
+    got = sec.get_xlim() if axis == "x" else sec.get_ylim()
+    np.testing.assert_allclose(got, np.array(lim) - 3397.0, rtol=1e-12)
+    assert (ax.get_legend() is None) == (axis == "y") and bool(fig.legends) == (axis == "y")
+    df.attrs["sweep"].pop("planet_radius")  # unknown radius: no altitude scale
+    assert not plots.corridor_map(df, tmp_path / "d.png").axes[0].child_axes
+
+
 def test_corridor_map_legend_is_outside_the_plot_area(tmp_path):
     """A user audit: in the 9 x 9 map the legend covered grid points; it now
     sits right of the axes, as the other figures' legends (_legend)."""

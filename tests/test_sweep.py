@@ -639,6 +639,9 @@ def test_a_loaded_sweep_keeps_the_grid_order(mars, tmp_path):
     df = S.sweep(mars, grid, runner=FakeRunner(), checkpoint=path, workers=1, progress=False)
     back = S.load_sweep(path)
     assert list(back.attrs["sweep"]["grid"]) == list(grid)
+    # the base planet's radius, for the corridor map's altitude scale
+    assert back.attrs["sweep"]["planet_radius"] == df.attrs["sweep"]["planet_radius"] \
+        == mars.params["planet"]["radius"]
     assert list(S.sweep_dataset(back).dims) == list(S.sweep_dataset(df).dims) == list(grid)
 
 

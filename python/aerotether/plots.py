@@ -522,6 +522,7 @@ _LABELS = {
     "atmosphere.rho_ref": "reference density ρ_ref (kg/m³)",
 }
 _SCALE = {"orbit.r_periapsis": 1e-3}
+RP_PATH = "orbit.r_periapsis"
 #: Outcomes whose e_final is the orbit after the pass (the others' is an
 #: osculating value in mid-pass: undecided, impact; or none: error).
 _FINAL_E = ("captured", "escaped")
@@ -667,13 +668,25 @@ def corridor_map(df, out, x: str | None = None, y: str | None = None):
                        linewidths=0.8)
             broken = Line2D([], [], marker="x", color="0.15", linestyle="none",
                             label=f"peak tension above\ntension_limit ({len(over)})")
-    present = [n for n in names if (df["outcome"] == n).any()]
-    if not fraction_map:  # outcome colours (a fraction map has its colour bar)
-        handles = [Patch(color=_OUTCOME_COLOURS[n], label=f"{n} ({(df['outcome'] == n).sum()})")
-                   for n in present]
-        _legend(ax, handles=handles + [h for h in (contours, broken) if h])
     ax.set_xlabel(_LABELS.get(x, x))
     ax.set_ylabel(_LABELS.get(y, y))
+    # a periapsis radius axis also reads as altitude (what a designer thinks in)
+    radius = info.get("planet_radius")
+    right = False
+    if radius and RP_PATH in (x, y):
+        r_km = float(radius) * 1e-3
+        to_alt = (lambda r: r - r_km, lambda h: h + r_km)
+        if x == RP_PATH:
+            sec = ax.secondary_xaxis("top", functions=to_alt)
+            sec.set_xlabel("periapsis altitude (km)")
+        else:
+            sec = ax.secondary_yaxis("right", functions=to_alt)
+            sec.set_ylabel("periapsis altitude (km)")
+            right = True
+    if not fraction_map:  # outcome colours (a fraction map has its colour bar)
+        handles = [Patch(color=_OUTCOME_COLOURS[n], label=f"{n} ({(df['outcome'] == n).sum()})")
+                   for n in names if (df["outcome"] == n).any()]
+        _legend(ax, figure_level=right, handles=handles + [h for h in (contours, broken) if h])
     ax.set_title(title)
     fig.savefig(out, dpi=120)
     plt.close(fig)

@@ -1138,8 +1138,17 @@ def _table(rows: Iterable[dict], plan: SweepPlan):
     df.attrs["units"] = dict(UNITS)
     df.attrs["sweep"] = {"digest": plan.digest, "grid": plan.grid,
                          "columns": list(plan.columns), "seed": plan.seed,
-                         "n_samples": plan.n_samples, "samples": plan.definition["samples"]}
+                         "n_samples": plan.n_samples, "samples": plan.definition["samples"],
+                         "planet_radius": _planet_radius(plan.definition)}
     return df
+
+
+def _planet_radius(definition: Mapping) -> float | None:
+    """The base scenario's planet radius (m), for altitudes on a corridor map."""
+    try:
+        return float(definition["base"]["params"]["planet"]["radius"])
+    except (KeyError, TypeError, ValueError):
+        return None
 
 
 def _need_data_extra(what: str, parquet: bool) -> None:
@@ -1186,7 +1195,8 @@ def load_sweep(path):
                              "grid": in_order(stored.get("grid", {})),
                              "columns": cols, "seed": d.get("seed"),
                              "n_samples": d.get("n_samples"),
-                             "samples": in_order(d.get("samples", {}))}
+                             "samples": in_order(d.get("samples", {})),
+                             "planet_radius": _planet_radius(d)}
     return df
 
 
