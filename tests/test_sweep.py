@@ -787,6 +787,29 @@ def test_cli_sweep_stops_on_sigterm_as_on_ctrl_c(tmp_path):
     assert sorted(df["member"]) == list(range(40)) and (df["outcome"] != "error").all()
 
 
+def test_resuming_with_another_engine_says_so(mars, tmp_path):
+    """The engine is not part of a sweep's identity (members agree to the
+    integration tolerance), so a resume with another one mixed the two in one
+    table without a word (an audit measured 1.1e-3 N in peak_tension);
+    now a RunWarning names both. The same engine resumes quietly."""
+    from aerotether.errors import RunWarning
+
+    ck = tmp_path / "c.parquet"
+    with pytest.raises(KeyboardInterrupt):
+        S.sweep(mars, GRID, runner=InterruptAfter(2, []), workers=1, chunk_size=2,
+                checkpoint=ck, progress=False)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(KeyboardInterrupt):  # the same runner: quiet
+            S.sweep(mars, GRID, runner=InterruptAfter(2, []), workers=1, chunk_size=2,
+                    checkpoint=ck, progress=False)
+    with pytest.warns(RunWarning, match=r"resumed with runner FakeRunner; its 4 finished "
+                                        r"members were flown with runner InterruptAfter"):
+        df = S.sweep(mars, GRID, runner=FakeRunner(), workers=1, chunk_size=2,
+                     checkpoint=ck, progress=False)
+    assert sorted(df["member"]) == list(range(len(GRID["orbit.r_periapsis"]) * 2))
+
+
 def test_checkpoint_of_another_sweep_is_refused(mars, tmp_path):
     ck = tmp_path / "c.parquet"
     S.sweep(mars, GRID, runner=FakeRunner(), workers=1, checkpoint=ck, progress=False)

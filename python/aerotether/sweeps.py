@@ -972,10 +972,11 @@ def _drive_native_pipelined(chunks, on_rows, threads: int) -> None:
 class _Checkpoint:
     """``<path>`` (final) and ``<path>.parts/`` (definition + one file per chunk)."""
 
-    def __init__(self, path, plan: SweepPlan, overwrite: bool):
+    def __init__(self, path, plan: SweepPlan, overwrite: bool, flown_by: str = ""):
         self.path = Path(path)
         self.parts = self.path.with_name(self.path.name + ".parts")
         self.plan = plan
+        self.flown_by = flown_by  # the engine (or runner): not the sweep's identity
         self.rows: list[dict] = []
         self._lock = self._take_lock()  # before anything is cleared or read
         try:
@@ -1038,17 +1039,26 @@ class _Checkpoint:
             self.rows.extend(_read_rows(self.path))
         self.parts.mkdir(parents=True, exist_ok=True)
         dfile = self.parts / "definition.json"
+        before = None
         if dfile.exists():
             stored = json.loads(dfile.read_text())
             if stored.get("digest") != self.plan.digest:
                 raise self._mismatch(self.parts, stored)
+            before = stored.get("flown_by")
         else:
             _atomic_write_text(dfile, _stored_json(
-                {"digest": self.plan.digest, "definition": self.plan.definition}))
+                {"digest": self.plan.digest, "definition": self.plan.definition,
+                 "flown_by": self.flown_by}))
         for f in sorted(self.parts.glob(".tmp-*")):
             f.unlink(missing_ok=True)  # a write that was cut short
         for f in sorted(self.parts.glob("part-*.parquet")):
             self.rows.extend(_read_rows(f))
+        if self.rows and before and before != self.flown_by:
+            from aerotether.errors import RunWarning, warn_user
+
+            warn_user(f"checkpoint {self.parts}: resumed with {self.flown_by}; its "
+                      f"{len(self.rows)} finished members were flown with {before} (the two "
+                      "agree to the integration tolerance, not bit for bit)", RunWarning)
 
     def done_ids(self) -> set[int]:
         return {int(r["member"]) for r in self.rows}
@@ -1459,7 +1469,10 @@ def sweep(base, grid=None, samples=None, *, n_samples=None, seed=None, checkpoin
             isinstance(chunk_size, numbers.Real) and not isinstance(chunk_size, bool)
             and float(chunk_size).is_integer() and chunk_size >= 1):
         raise ModelError(f"chunk_size: {chunk_size!r}; give a whole number >= 1")
-    ckpt = _Checkpoint(checkpoint, plan, overwrite) if checkpoint is not None else None
+    flown_by = (f"runner {getattr(runner, '__qualname__', type(runner).__qualname__)}"
+                if runner is not None else f"engine={engine!r}")
+    ckpt = (_Checkpoint(checkpoint, plan, overwrite, flown_by) if checkpoint is not None
+            else None)
     try:
         return _sweep_run(plan, ckpt, workers, client, executor, runner, engine, chunk_size,
                           progress)
