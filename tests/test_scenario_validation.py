@@ -443,6 +443,9 @@ def test_implausible_parameters_are_named(mars, section, key, value, field):
     ("diameter", 1.472, "tether.segments[0]: 21.49 kg over 7016.67 m of diameter 1.472 m"),
     # ... and as 1.472e-6 (µm read as mm): 1.8e9 kg/m^3
     ("diameter", 1.472e-6, "tether.segments[0]: "),
+    # π d²/4 underflows to 0: inf, not ZeroDivisionError (found by the fuzzer)
+    ("diameter", 1e-170, "tether.segments[0]: 21.49 kg over 7016.67 m of diameter 1e-170 m "
+                         "is a material density of inf"),
 ])
 def test_an_implausible_tether_material_density_is_named(mars, where, value, field):
     """mass / (π d²/4 · length): the preset's 1,800 kg/m^3 (carbon fibre) is

@@ -895,7 +895,8 @@ def implausible(params: Mapping[str, Any]) -> list[str]:
     for i, seg in enumerate(params["tether"]["segments"]):
         d, span = float(seg["diameter"]), float(seg["length"]) + float(seg["unstretched"])
         if d > 0.0:
-            rho = float(seg["mass"]) / (math.pi * d * d / 4.0 * span)
+            volume = math.pi * d * d / 4.0 * span  # underflows to 0 for d ~ 1e-170 m
+            rho = float(seg["mass"]) / volume if volume > 0.0 else math.inf
             if not 1.0 <= rho <= 1e7:  # unit slips, not toy tethers (1e5 in tests)
                 out.append(f"tether.segments[{i}]: {float(seg['mass']):.6g} kg over {span:.6g} m "
                            f"of diameter {d:.6g} m is a material density of {rho:.3g} kg/m^3, "
@@ -906,8 +907,8 @@ def implausible(params: Mapping[str, Any]) -> list[str]:
         b = params[body]
         drag = sum(float(b[k]["cd"]) * float(b[k]["area"]) for k in ("sphere", "plate")
                    if b.get(k) and "cd" in b[k])
-        if drag > 0.0 and not 0.01 <= float(b["mass"]) / drag <= 1e6:
-            beta = float(b["mass"]) / drag
+        beta = float(b["mass"]) / drag if drag > 0.0 else math.nan
+        if drag > 0.0 and not 0.01 <= beta <= 1e6:
             out.append(f"{body}: mass {float(b['mass']):.6g} kg over c_D A = {drag:.6g} m^2 is a "
                        f"ballistic coefficient of {beta:.3g} kg/m^2, no vehicle's (a ballute "
                        "~1, the Mars probe 10, a capsule ~100); areas are in m^2")
