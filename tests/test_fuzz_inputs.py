@@ -639,8 +639,13 @@ def _fuzzed_model(draw, mild=False):
 # slow for an explicit solver (not a bug); such examples are skipped.
 _MAX_STIFF_CYCLES = 2e4
 # Wall-clock budget of one fuzzed run (s), and a step limit that keeps every
-# run well inside it (~40 000 steps/s with the watchdog called back).
-_RUN_BUDGET = 5.0
+# run well inside it. The step limit bounds the work; the budget only has to
+# exceed that bound on a slow spell of a shared machine: the watchdog is a
+# Python event function called back at every step, and a legitimate
+# 50 000-step run was measured at 4.74 s (about 10 000 steps/s) on one, so
+# the 5 s budget this had fired on it. A hang is unbounded, so 15 s still
+# tells one apart.
+_RUN_BUDGET = 15.0  # below the examples' 20 s hypothesis deadline (_fuzz)
 _FUZZ_MAX_STEPS = 50_000
 
 
