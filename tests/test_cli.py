@@ -350,6 +350,10 @@ def test_sweep_workers_0_says_to_omit_it_for_all_cores(tmp_path, monkeypatch, ca
     assert_one_line_error(rc, err, "--workers: 0", "omit --workers to use all cores")
     assert "None" not in err
     assert not (tmp_path / "s.parquet").exists()
+    # --chunk-size 0 named the API's chunk_size, not the option
+    rc, _, err = run_main(capsys, "sweep", str(f), "--chunk-size", "0", "--no-progress")
+    assert_one_line_error(rc, err, "--chunk-size: 0", "give a whole number >= 1")
+    assert not (tmp_path / "s.parquet").exists()
 
 
 @pytest.fixture

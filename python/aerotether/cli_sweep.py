@@ -188,6 +188,9 @@ def _cmd_sweep(args) -> int:
     if args.workers is not None and args.workers < 1:
         raise ModelError(f"--workers: {args.workers}; give a whole number >= 1, or omit "
                          "--workers to use all cores")
+    if args.chunk_size is not None and args.chunk_size < 1:
+        raise ModelError(f"--chunk-size: {args.chunk_size}; give a whole number >= 1, or omit "
+                         "it for the default")
     # like `run`: the default output goes to the current directory
     out = Path(args.out) if args.out else Path.cwd() / (Path(args.file).stem + ".parquet")
     parts = out.with_name(out.name + ".parts")
