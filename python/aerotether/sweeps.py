@@ -160,6 +160,19 @@ _SIM_KEYS = ("t_end", "t_start", "rtol", "atol", "stop_on_exit", "n_output", "te
 _ANGLE_PATHS = ("orbit.inclination", "orbit.raan", "orbit.arg_periapsis", "initial.alpha0",
                 "initial.alpha_dot0")
 _TOKEN = re.compile(r"^([A-Za-z_]\w*)(?:\[(\*|\d+)\])?$")
+#: Units of the scenario-section paths (angles: rad; their ``_deg`` forms: deg).
+_SECTION_UNITS = {
+    "orbit": {"r_periapsis": "m", "a": "m", "r_apoapsis": "m", "v_inf": "m/s",
+              "inclination": "rad", "raan": "rad", "arg_periapsis": "rad"},
+    "initial": {"r_cm": "m", "alpha0": "rad", "alpha_dot0": "rad/s"},
+    "simulation": {"t_end": "s", "t_start": "s", "max_step": "s", "tension_limit": "N"},
+}
+#: Units of the model's fields, by key (aerotether.params schema).
+_PARAM_UNITS = {"mu": "m^3/s^2", "radius": "m", "rotation_rate": "rad/s", "rho_ref": "kg/m^3",
+                "h_ref": "m", "scale_height": "m", "mass": "kg", "inertia": "kg m^2",
+                "attach": "m", "attach_rate": "m/s", "area": "m^2", "center": "m",
+                "length": "m", "diameter": "m", "unstretched": "m", "stiffness": "N/m",
+                "damping": "N s/m"}
 
 
 # ---------------------------------------------------------------------------
@@ -302,6 +315,17 @@ def parse_path(path: str, spec: Mapping) -> _Path:
     if isinstance(node, list) and node and isinstance(node[0], Mapping):
         raise _path_error(path, "names a list of tables; use [i] or [*] and a key", spec)
     return _Path(path, "params", tuple(tokens))
+
+
+def _base_value(parsed: _Path, spec: Mapping):
+    """The value a parsed model path (``section == "params"``) has in the base
+    ``spec`` (for ``[*]``, the first entry's)."""
+    node: Any = spec["params"]
+    for name, idx in parsed.tokens:
+        node = node[name]
+        if idx is not None:
+            node = node[0 if idx == "*" else idx]
+    return node
 
 
 def _set_in(node, tokens, value, path: str = ""):
@@ -489,11 +513,7 @@ def _warn_linear_lognormal(parsed: _Path, how, spec: Mapping) -> None:
     path = parsed.text
     if parsed.section != "params" or parsed.n_rods:
         return
-    node: Any = spec["params"]
-    for name, idx in parsed.tokens:
-        node = node[name]
-        if idx is not None:
-            node = node[0 if idx == "*" else idx]
+    node = _base_value(parsed, spec)
     mean, sigma = float(how[1]), float(how[2])
     if not isinstance(node, (int, float)) or isinstance(node, bool) or not node > 0:
         return
@@ -1215,8 +1235,6 @@ def axis_units(path: str) -> str:
     if unknown), from its last key: ``*_deg`` paths are in degrees
     (``alpha_dot0_deg`` in deg/s), everything else as the parameter schema
     has it."""
-    from aerotether.targeting import _PARAM_UNITS, _SECTION_UNITS
-
     if path == "tether.n_rods":
         return "1"
     head = path.split(".", 1)[0]

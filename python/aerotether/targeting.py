@@ -99,19 +99,6 @@ class TargetResult:
 #: Radius paths whose margin reads as a change of altitude (km).
 _ALTITUDE_NAMES = {"orbit.r_periapsis": "periapsis altitude",
                    "initial.r_cm": "starting altitude"}
-#: Units of the scenario-section paths (angles: rad; their ``_deg`` forms: deg).
-_SECTION_UNITS = {
-    "orbit": {"r_periapsis": "m", "a": "m", "r_apoapsis": "m", "v_inf": "m/s",
-              "inclination": "rad", "raan": "rad", "arg_periapsis": "rad"},
-    "initial": {"r_cm": "m", "alpha0": "rad", "alpha_dot0": "rad/s"},
-    "simulation": {"t_end": "s", "t_start": "s", "max_step": "s", "tension_limit": "N"},
-}
-#: Units of the model's fields, by key (aerotether.params schema).
-_PARAM_UNITS = {"mu": "m^3/s^2", "radius": "m", "rotation_rate": "rad/s", "rho_ref": "kg/m^3",
-                "h_ref": "m", "scale_height": "m", "mass": "kg", "inertia": "kg m^2",
-                "attach": "m", "attach_rate": "m/s", "area": "m^2", "center": "m",
-                "length": "m", "diameter": "m", "unstretched": "m", "stiffness": "N/m",
-                "damping": "N s/m"}
 #: Quantities measured from a true zero (a fraction of them means something),
 #: and what to call them: not angles, radii from the planet centre, offsets
 #: (h_ref, attach, center) or signed rates.
@@ -131,13 +118,11 @@ _CHOICE_PATHS = ("orbit.kind", "initial.rate", "initial.inbound", "initial.stret
 
 def _path_units(parsed) -> tuple[str, str | None]:
     """(units, what a fraction of the value is of, or None) of a parsed path."""
+    from aerotether.sweeps import axis_units
+
     key = parsed.tokens[-1][0]
-    if parsed.degrees:
-        return ("deg/s" if key == "alpha_dot0" else "deg"), None
-    if parsed.section != "params":
-        name = f"{parsed.section}.{key}"
-        return _SECTION_UNITS.get(parsed.section, {}).get(key, ""), _RATIO_QUANTITIES.get(name)
-    return _PARAM_UNITS.get(key, ""), _RATIO_QUANTITIES.get(key)
+    name = key if parsed.section == "params" else f"{parsed.section}.{key}"
+    return axis_units(parsed.text), None if parsed.degrees else _RATIO_QUANTITIES.get(name)
 
 
 def final_orbit(scenario, **run_kw) -> tuple[float, float, object]:
@@ -189,7 +174,7 @@ def _real(value, name: str):
 def _check_path(spec, path: str, bracket):
     """The parsed ``path`` if it is one continuous number of the scenario;
     TargetingError (before any flight) for a whole number or a choice."""
-    from aerotether.sweeps import parse_path
+    from aerotether.sweeps import _base_value, parse_path
 
     parsed = parse_path(path, spec)  # ModelError, with a did-you-mean, if unknown
     values = "[...]"
@@ -212,11 +197,7 @@ def _check_path(spec, path: str, bracket):
         raise TargetingError(f"{path}: a choice, not a number a root solve can target; "
                              f"{sweep_it('[...]')}")
     if parsed.section == "params":  # the base's value must be one number
-        node = spec["params"]
-        for name, idx in parsed.tokens:
-            node = node[name]
-            if idx is not None:
-                node = node[0 if idx == "*" else idx]
+        node = _base_value(parsed, spec)
         if isinstance(node, bool) or not isinstance(node, numbers.Real):
             if isinstance(node, (list, tuple)):
                 one = (f" (e.g. {path}[0])" if parsed.tokens[-1][1] is None and node
