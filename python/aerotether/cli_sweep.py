@@ -108,13 +108,7 @@ def load_sweep_file(path) -> dict:
     from aerotether.sweeps import member_scenario, scenario_spec
 
     path = Path(path)
-    if not path.is_file():  # (load_toml's message asks for a scenario file)
-        from aerotether.errors import ModelFileNotFound
-
-        what = "is a directory" if path.is_dir() else "no such file"
-        raise ModelFileNotFound(f"{path}: {what}; give the path of a sweep .toml file "
-                                f"(base, [grid], [samples]; from {Path.cwd()})")
-    raw = load_toml(path)
+    raw = load_toml(path, kind="a sweep .toml file (base, [grid], [samples])")
     allowed = {"base", "n_rods", "seed", "n_samples", "set", "grid", "samples", "name"}
     if "base" not in raw and any(k in raw for k in ("planet", "probe", "tether", "orbit")):
         raise ModelError(f"{path}: base: missing; this file is a scenario, not a sweep "

@@ -740,19 +740,20 @@ except ModuleNotFoundError:  # pragma: no cover - Python 3.10
     import tomli as _toml  # type: ignore[no-redef]
 
 
-def load_toml(path: str | Path) -> dict:
+def load_toml(path: str | Path, kind: str = "a scenario .toml file") -> dict:
     """Read a scenario TOML file and return its raw contents as a dict.
 
     Nothing is validated here: pass the model part to :func:`validate` (or
     ``System.from_dict``) after :func:`split_scenario`. Syntax errors raise
-    ModelError naming the file, the line number and showing the line.
+    ModelError naming the file, the line number and showing the line; a
+    missing file, ModelFileNotFound asking for ``kind``.
     """
     path = Path(path)
     if not path.is_file():
         from aerotether.errors import ModelFileNotFound
 
         what = "is a directory" if path.is_dir() else "no such file"
-        raise ModelFileNotFound(f"{path}: {what}; give the path of a scenario .toml file "
+        raise ModelFileNotFound(f"{path}: {what}; give the path of {kind} "
                                 f"(from {Path.cwd()})")
     data = path.read_bytes()
     try:
