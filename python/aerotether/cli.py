@@ -267,11 +267,12 @@ def summarize(scenario, traj, out_path=None, run_time=None) -> str:
                         f"t = {ex['min_probe_radius'][1]:.1f} s")
     add("lowest orbiter", f"{row['min_alt_orbiter'] / 1e3:.2f} km altitude at "
                           f"t = {ex['min_orbiter_radius'][1]:.1f} s")
+    r_c, t_c = ex["min_cm_radius"]
+    through_periapsis = t.size > 2 and t[0] < t_c < t[-1]  # the c.m.'s lowest point is inside
     if atm:
         H = float(atm["scale_height"])
         gap = row["min_alt_orbiter"] - row["min_alt_probe"]
-        t_c = ex["min_cm_radius"][1]
-        partial = "" if t.size > 2 and t[0] < t_c < t[-1] else (
+        partial = "" if through_periapsis else (
             "; the run ended before the c.m.'s periapsis, so these lowest points are not "
             "the pass's")
         add("clearance", f"{gap / H:.2f} scale heights ({gap / 1e3:.2f} km; "
@@ -293,10 +294,9 @@ def summarize(scenario, traj, out_path=None, run_time=None) -> str:
             f"t = {ex['max_probe_q'][1]:.1f} s (orbiter {ex['max_orbiter_q'][0]:.2f} Pa)")
     else:
         add("peak dynamic pressure", "0 Pa (vacuum)")
-    r_c, t_c = ex["min_cm_radius"]
     if e0 < 1e-3:
         add("periapsis", "- (circular orbit)")
-    elif t.size > 2 and t[0] < t_c < t[-1]:
+    elif through_periapsis:
         add("periapsis", f"t = {t_c:.1f} s (c.m. altitude {(r_c - R) / 1e3:.2f} km)")
     else:
         add("periapsis", "not reached in this run")
