@@ -51,6 +51,7 @@ import json
 import math
 import os
 import platform
+import resource
 import subprocess
 import sys
 import time
@@ -343,15 +344,35 @@ THROUGHPUT_ROUNDS = 30
 THROUGHPUT_MEMBERS = 32
 
 
-def paired_speedup(t1: list[float], tn: list[float]) -> dict:
+def paired_speedup(t1: list[float], tn: list[float], c1: list[float] | None = None,
+                   cn: list[float] | None = None) -> dict:
     """The speed-up of paired timings ``t1[r]`` (1 core) and ``tn[r]`` (all
     cores) of rounds r: the median of the per-round ratios, their quartiles,
-    and, beside them, the ratio of the two bests (the method before 2026-12-14)."""
+    and, beside them, the ratio of the two bests (the method before 2026-12-14).
+
+    With the CPU times ``c1``, ``cn`` of the same timings (all threads or
+    processes of the path), the speed-up splits into two factors, per round
+    ``t1/tn = (cn/tn)/(c1/t1) × (c1/cn)``:
+
+    * ``busy_cores`` = (cn/tn)/(c1/t1): how many cores the path kept busy on
+      all cores, relative to 1 -- the part the code decides (load balance,
+      serial work, waiting);
+    * ``cpu_time_ratio`` = cn/c1: the CPU time the same flights took on all
+      cores relative to 1 core -- above 1 when each core ran slower (a busy
+      host, a lower clock, shared caches), which no driver can change.
+
+    Both are reported as medians over rounds, as the speed-up is."""
     ratios = np.asarray(t1) / np.asarray(tn)
     q25, q50, q75 = np.percentile(ratios, [25, 50, 75])
-    return {"speedup": float(q50), "speedup_q25": float(q25), "speedup_q75": float(q75),
-            "speedup_of_bests": min(t1) / min(tn), "rounds": len(t1),
-            "times_1_s": list(map(float, t1)), "times_all_s": list(map(float, tn))}
+    out = {"speedup": float(q50), "speedup_q25": float(q25), "speedup_q75": float(q75),
+           "speedup_of_bests": min(t1) / min(tn), "rounds": len(t1),
+           "times_1_s": list(map(float, t1)), "times_all_s": list(map(float, tn))}
+    if c1 is not None and cn is not None:
+        t1a, tna, c1a, cna = map(np.asarray, (t1, tn, c1, cn))
+        out.update({"busy_cores": float(np.median((cna / tna) / (c1a / t1a))),
+                    "cpu_time_ratio": float(np.median(cna / c1a)),
+                    "cpu_1_s": list(map(float, c1)), "cpu_all_s": list(map(float, cn))})
+    return out
 
 
 def _members(n_members: int) -> list[float]:
@@ -373,10 +394,10 @@ fly()
 print("ready", flush=True)
 for line in sys.stdin:
     n = int(line)
-    t0 = time.monotonic()
+    t0, c0 = time.monotonic(), time.process_time()
     for _ in range(n):
         fly()
-    print(t0, time.monotonic(), flush=True)
+    print(t0, time.monotonic(), time.process_time() - c0, flush=True)
 """
 
 
@@ -397,14 +418,16 @@ class MachineScaling:
             if p.stdout.readline().strip() != "ready":
                 raise RuntimeError("machine-scaling control process did not start")
 
-    def round(self, k: int) -> float:
-        """Wall time (s) of n_flights shared out over k processes."""
+    def round(self, k: int) -> tuple[float, float]:
+        """Wall time (s) of n_flights shared out over k processes, and the CPU
+        time (s) the k processes spent on them between them."""
         share = [self.n // k + (j < self.n % k) for j in range(k)]
         for p, m in zip(self.procs, share):
             p.stdin.write(f"{m}\n")
             p.stdin.flush()
         spans = [tuple(map(float, p.stdout.readline().split())) for p in self.procs[:k]]
-        return max(e for _, e in spans) - min(b for b, _ in spans)
+        return (max(e for _, e, _ in spans) - min(b for b, _, _ in spans),
+                sum(c for _, _, c in spans))
 
     def close(self):
         for p in self.procs:
@@ -513,9 +536,11 @@ def bench_sweep(quick: bool) -> dict:
     # The timed rounds: in each, every path on 1 core and on all cores back to
     # back, so a busy spell of the machine lands on both halves of a pair.
     def timed(fn):
-        t0 = time.perf_counter()
+        """Wall time and the process's CPU time (every thread) of one call."""
+        r0, t0 = resource.getrusage(resource.RUSAGE_SELF), time.perf_counter()
         fn()
-        return time.perf_counter() - t0
+        t1, r1 = time.perf_counter(), resource.getrusage(resource.RUSAGE_SELF)
+        return t1 - t0, (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
 
     paths = {}  # name -> (1-core callable, all-core callable)
     sweep_auto_ok = has_batch or has_sim_batch
@@ -526,29 +551,31 @@ def bench_sweep(quick: bool) -> dict:
         paths["machine_scaling"] = (lambda: ctl.round(1), lambda: ctl.round(cores))
     paths["native"] = (lambda: native[1](1), lambda: native[1](cores))
     times = {k: ([], []) for k in paths}
+    cpu = {k: ([], []) for k in paths}
     try:
         if sweep_auto_ok:
             try:
                 _, dfa = timed_sweep(None, "auto")  # warm-up, and the outcomes
             except Exception as exc:  # noqa: BLE001 - record it, time the rest
                 out["sweep_auto"] = {"error": f"{type(exc).__name__}: {exc}"}
-                del paths["sweep_auto"], times["sweep_auto"]
+                del paths["sweep_auto"], times["sweep_auto"], cpu["sweep_auto"]
         for r in range(rounds):
             for name, (one, all_) in paths.items():
                 order = (0, 1) if r % 2 == 0 else (1, 0)
                 for which in order:
                     if name == "machine_scaling":  # the processes time themselves
-                        dt = (one, all_)[which]()
+                        dt, dc = (one, all_)[which]()
                     else:
-                        dt = timed((one, all_)[which])
+                        dt, dc = timed((one, all_)[which])
                     times[name][which].append(dt)
+                    cpu[name][which].append(dc)
     finally:
         if ctl:
             ctl.close()
 
     def summary(name):
         t1, tn = times[name]
-        rec = paired_speedup(t1, tn)
+        rec = paired_speedup(t1, tn, *cpu[name])
         rec.update({"workers_1_s": min(t1), "workers_all_s": min(tn),
                     "traj_per_s_1": n_members / min(t1), "traj_per_s_all": n_members / min(tn)})
         return rec
@@ -557,7 +584,8 @@ def bench_sweep(quick: bool) -> dict:
         print(f"  {label}: 1 core best {rec['workers_1_s']:.3f} s "
               f"({rec['traj_per_s_1']:.1f}/s), {cores} best {rec['workers_all_s']:.3f} s; "
               f"speed-up median {rec['speedup']:.3f} (IQR {rec['speedup_q25']:.3f}.."
-              f"{rec['speedup_q75']:.3f}), of bests {rec['speedup_of_bests']:.3f}", flush=True)
+              f"{rec['speedup_q75']:.3f}), of bests {rec['speedup_of_bests']:.3f}; busy cores "
+              f"{rec['busy_cores']:.3f}, CPU time all/1 {rec['cpu_time_ratio']:.3f}", flush=True)
 
     if "sweep_auto" in times:
         out["sweep_auto"] = {"engine": "auto (Rust batch)", **summary("sweep_auto"),
@@ -856,6 +884,26 @@ def markdown(res: dict) -> str:
           "so this is the most any sweep driver could reach here at that moment; on free "
           f"cores it is {sw['cores']}×. A speed-up target below it is missed by the code, "
           "above it by the machine.")
+        a("")
+    split = [(label, rec) for label, rec in (
+        ("`aerotether.sweep`, default engine", sw.get("sweep_auto") or {}),
+        ("machine-scaling control (processes)", ms or {}),
+        ("Rust-native batch", nv)) if "busy_cores" in rec]
+    if split:
+        a("**Where each speed-up goes.** From the CPU time of every timing (all of a "
+          "path's threads, or the control's processes), each round's speed-up splits "
+          "exactly into *busy cores* (CPU-seconds per wall-second on all cores, over the "
+          "same on 1 core: what the code decides, from load balance, serial work and "
+          "waiting) divided by the *CPU time ratio* (CPU time of the same flights on all "
+          "cores over 1 core: above 1 when each core ran slower, from a busy host, a lower "
+          "clock or shared caches, which no driver can change). Medians over the rounds, "
+          "so the columns multiply only roughly:")
+        a("")
+        a("| path | speed-up (median) | busy cores (median) | CPU time all / 1 (median) |")
+        a("|---|---|---|---|")
+        for label, rec in split:
+            a(f"| {label} | {rec['speedup']:.3f}× | {rec['busy_cores']:.3f} | "
+              f"{rec['cpu_time_ratio']:.3f} |")
         a("")
     a("The `aerotether.sweep` wall times include planning, measuring each trajectory "
       "(`aerotether.sweeps.measure`) and, for the scipy engine, starting the worker "
