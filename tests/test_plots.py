@@ -355,3 +355,15 @@ def test_corridor_map_default_x_is_not_the_given_y(tmp_path):
     fig = plots.corridor_map(corridor_table(), tmp_path / "c.png", y=RP)
     ax = fig.axes[0]
     assert (ax.get_xlabel(), ax.get_ylabel()) == (plots._LABELS[A0], plots._LABELS[RP])
+
+
+def test_corridor_map_title_names_the_base_scenario(tmp_path):
+    """A user audit: two corridor maps of different scenarios had the same
+    title; the sweep table carries the base scenario's name into it."""
+    df = corridor_table()
+    df.attrs["sweep"]["base_name"] = "mars_aerocapture_3rods"
+    title = plots.corridor_map(df, tmp_path / "c.png").axes[0].get_title()
+    assert title.startswith("capture corridor of mars_aerocapture_3rods: ")
+    df.attrs["sweep"].pop("base_name")  # an older file: no name, the plain title
+    assert plots.corridor_map(df, tmp_path / "d.png").axes[0].get_title().startswith(
+        "capture corridor: ")

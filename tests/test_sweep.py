@@ -642,6 +642,8 @@ def test_a_loaded_sweep_keeps_the_grid_order(mars, tmp_path):
     # the base planet's radius, for the corridor map's altitude scale
     assert back.attrs["sweep"]["planet_radius"] == df.attrs["sweep"]["planet_radius"] \
         == mars.params["planet"]["radius"]
+    # ... and the base scenario's name, for the map's title
+    assert back.attrs["sweep"]["base_name"] == df.attrs["sweep"]["base_name"] == mars.name
     assert list(S.sweep_dataset(back).dims) == list(S.sweep_dataset(df).dims) == list(grid)
 
 

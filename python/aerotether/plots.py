@@ -600,7 +600,9 @@ def corridor_map(df, out, x: str | None = None, y: str | None = None):
     ys = np.sort(df[y].unique())
     cells = df.drop_duplicates([x, y])
     is_grid = x in grid and y in grid and len(xs) * len(ys) == len(cells)
-    title = f"capture corridor: {len(df)} members"
+    base = info.get("base_name")
+    of = f" of {base}" if isinstance(base, str) and base else ""
+    title = f"capture corridor{of}: {len(df)} members"
     fraction_map = is_grid and len(cells) < len(df)  # several members per cell
     ix = {v: i for i, v in enumerate(xs)}
     iy = {v: i for i, v in enumerate(ys)}
@@ -620,7 +622,7 @@ def corridor_map(df, out, x: str | None = None, y: str | None = None):
             f"{n_cell.min()}-{n_cell.max()}"
         counts = ", ".join(f"{n} {(df['outcome'] == n).sum()}" for n in names
                            if (df["outcome"] == n).any())
-        title = f"capture corridor: {len(df)} members, {many} per cell\n({counts})"
+        title = f"capture corridor{of}: {len(df)} members, {many} per cell\n({counts})"
     elif is_grid:
         code = np.full((len(ys), len(xs)), np.nan)
         e = np.full((len(ys), len(xs)), np.nan)

@@ -1128,7 +1128,8 @@ def _write_table(df, path: Path, plan: SweepPlan) -> None:
     table = pa.Table.from_pandas(df, preserve_index=False)
     meta = dict(table.schema.metadata or {})
     meta[_META_KEY] = _stored_json({"digest": plan.digest, "definition": plan.definition,
-                                    "grid": plan.grid, "columns": list(plan.columns)}).encode()
+                                    "grid": plan.grid, "columns": list(plan.columns),
+                                    "base_name": _base_name(plan)}).encode()
     pq.write_table(table.replace_schema_metadata(meta), path)
 
 
@@ -1169,8 +1170,16 @@ def _table(rows: Iterable[dict], plan: SweepPlan):
     df.attrs["sweep"] = {"digest": plan.digest, "grid": plan.grid,
                          "columns": list(plan.columns), "seed": plan.seed,
                          "n_samples": plan.n_samples, "samples": plan.definition["samples"],
-                         "planet_radius": _planet_radius(plan.definition)}
+                         "planet_radius": _planet_radius(plan.definition),
+                         "base_name": _base_name(plan)}
     return df
+
+
+def _base_name(plan: SweepPlan) -> str | None:
+    """The base scenario's name, for titles (not part of the sweep's identity:
+    renaming a scenario file does not change what its members fly)."""
+    name = plan.base.get("name")
+    return name if isinstance(name, str) else None
 
 
 def _planet_radius(definition: Mapping) -> float | None:
@@ -1226,7 +1235,8 @@ def load_sweep(path):
                              "columns": cols, "seed": d.get("seed"),
                              "n_samples": d.get("n_samples"),
                              "samples": in_order(d.get("samples", {})),
-                             "planet_radius": _planet_radius(d)}
+                             "planet_radius": _planet_radius(d),
+                             "base_name": stored.get("base_name")}
     return df
 
 
@@ -1470,7 +1480,10 @@ def sweep(base, grid=None, samples=None, *, n_samples=None, seed=None, checkpoin
     -------
     pandas.DataFrame
         One row per member, sorted by ``member``; ``df.attrs["sweep"]``
-        describes the sweep (:func:`sweep_dataset` uses it).
+        describes the sweep (:func:`sweep_dataset` and the corridor map use
+        it): ``grid``, ``columns``, ``seed``, ``n_samples``, ``samples``,
+        ``digest`` (the checkpoint identity), ``planet_radius`` (m, the
+        base's) and ``base_name`` (the base scenario's name, or None).
     """
     if engine not in SWEEP_ENGINES:
         raise ModelError(f"engine: {engine!r}; use one of "
