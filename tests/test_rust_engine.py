@@ -558,3 +558,19 @@ def test_all_core_driver_hands_on_whole_chunks_in_order():
     cols = [k for k in serial[0][0] if k != "run_time"]
     for got, want in zip(handed, serial):
         assert [[r[k] for k in cols] for r in got] == [[r[k] for k in cols] for r in want]
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc/self/task"), reason="Linux /proc")
+def test_a_batch_leaves_no_thread_behind_when_it_returns(mars):
+    """The batch's pool threads are joined before the call returns, so the
+    very next line (a sweep forking its workers, say) sees the process's
+    threads as they were before. Dropping the rayon pool alone only told
+    them to end: with the other core busy, 83 of 300 batches returned with
+    a pool thread still listed in /proc/self/task (a helper's audit saw the
+    fork test fail so)."""
+    before = len(os.listdir("/proc/self/task"))
+    after = []
+    for _ in range(60):
+        simulate_batch([mars.system] * 2, [mars.y0] * 2, (0.0, 0.5), n_threads=2)
+        after.append(len(os.listdir("/proc/self/task")))
+    assert after == [before] * 60

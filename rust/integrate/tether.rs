@@ -600,14 +600,31 @@ pub fn integrate_batch(
     if n_threads == Some(1) {
         return members.iter().map(one).collect(); // on the calling thread
     }
-    // num_threads(0): rayon's default count (RAYON_NUM_THREADS, else one per core)
-    match rayon::ThreadPoolBuilder::new().num_threads(n_threads.unwrap_or(0)).build() {
-        Ok(pool) => pool.install(fly_all),
+    // num_threads(0): rayon's default count (RAYON_NUM_THREADS, else one per core).
+    // The pool's threads are joined before returning: dropping a rayon pool
+    // only signals its threads to end, and one still exiting when Python
+    // forks a sweep worker next was seen as a second OS thread. After the
+    // join no thread of this call runs any code (a fork is safe).
+    let handles = std::sync::Mutex::new(Vec::new());
+    let built = rayon::ThreadPoolBuilder::new()
+        .num_threads(n_threads.unwrap_or(0))
+        .spawn_handler(|thread| {
+            let h = std::thread::Builder::new().spawn(|| thread.run())?;
+            handles.lock().unwrap_or_else(|p| p.into_inner()).push(h);
+            Ok(())
+        })
+        .build();
+    let out = match built {
+        Ok(pool) => pool.install(fly_all), // the pool is dropped here: its threads end ...
         Err(e) => {
             let msg = format!("could not start {} threads: {e}", n_threads.map_or("the".into(), |k| k.to_string()));
             members.iter().map(|_| Err(RunError::Panic(msg.clone()))).collect()
         }
+    };
+    for h in handles.into_inner().unwrap_or_else(|p| p.into_inner()) {
+        let _ = h.join(); // ... and this waits until they have
     }
+    out
 }
 
 fn panic_message(e: &Box<dyn std::any::Any + Send>) -> String {
