@@ -443,6 +443,11 @@ def test_simulate_scenarios_honours_each_scenarios_settings():
     assert_identical(out[0], run(a, "rust"))
     assert_identical(out[1], run(b, "rust"))
     assert out[1].t[-1] == 300.0
+    # each trajectory names its own scenario, as Scenario.run's do
+    assert [o.scenario["simulation"].get("t_end") for o in out] == [
+        s.simulation.get("t_end") for s in (a, b, c)]
+    assert out[0].scenario == {"name": a.name, "orbit": a.orbit, "initial": a.initial,
+                               "simulation": a.simulation}
 
 
 # --- sweeps --------------------------------------------------------------------------

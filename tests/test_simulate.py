@@ -230,6 +230,44 @@ def test_save_load_round_trip(tmp_path):
     df = pytest.importorskip("pandas") and tr.to_dataframe()
     assert list(df.index) == list(tr.t) and "alt_probe" in df and "tension_2" in df
     assert np.allclose(df["alt_probe"], tr.y[0] - MARS_R)
+    # every column's units (SPEC §3 for the state), as the sweep table has them
+    u = df.attrs["units"]
+    assert set(df.columns) <= set(u) and u["t"] == "s" and u["R_p"] == "m"
+    assert u["phi1_dot"] == "rad/s" and u["x_2"] == "m" and u["tension_2"] == "N"
+    assert u["alt_orbiter"] == "m"
+    assert tr.scenario is None and back.scenario is None  # not flown from a Scenario
+
+
+def test_trajectory_equality_is_identity_not_an_error():
+    """An audit: ``a == b`` raised numpy's "truth value of an array is
+    ambiguous" (the dataclass compared arrays field by field)."""
+    params = make_params(N=1, atmosphere=False)
+    y0 = vertical_state(params, MARS_R + 1e5)
+    a, b = (simulate(FreeFall(params), y0, (0, 10.0)) for _ in range(2))
+    assert a == a and not (a == b) and a != b
+    assert np.array_equal(a.y, b.y)  # the way to compare contents (the docstring's)
+    assert len({a, b}) == 2  # hashable, by identity
+
+
+def test_a_scenario_run_file_names_the_scenario_and_flies_again(mars, tmp_path):
+    """An audit: a run's file had the model but not the orbit, initial state
+    or simulation settings, nor the scenario's name, so it could not say
+    what produced it. They are now in the file, enough to fly it again:
+    the same y0 and, flown, the same trajectory bit for bit."""
+    from aerotether import Scenario
+
+    tr = mars.run(t_end=40.0)
+    path = tmp_path / "m.nc"
+    tr.save(path)
+    back = Trajectory.load(path)
+    assert back.scenario["name"] == mars.name
+    assert back.scenario["simulation"]["t_end"] == 40.0  # the run's override, as flown
+    again = Scenario.from_dict({**back.params, **back.scenario})
+    assert again.name == mars.name and np.array_equal(again.y0, mars.y0)
+    assert np.array_equal(again.run().y, tr.y)
+    from scipy.io import netcdf_file
+    with netcdf_file(str(path), "r", mmap=False) as f:
+        assert mars.name.encode() in f.title and f.scenario_name == mars.name.encode()
 
 
 # --------------------------------------------------------------------------

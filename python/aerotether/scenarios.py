@@ -408,8 +408,24 @@ class Scenario:
         kwargs = {k: v for k, v in sim.items()
                   if k not in ("t_start", "t_end") and v is not None}
         kwargs.update(passed)
-        return simulate(self.system, self.y0, (float(sim["t_start"]), float(sim["t_end"])),
-                        **kwargs)
+        flown = self._flown(sim)
+        try:
+            traj = simulate(self.system, self.y0, (float(sim["t_start"]), float(sim["t_end"])),
+                            **kwargs)
+        except BaseException as exc:  # a partial trajectory (Ctrl-C, a failed step) names it too
+            if getattr(exc, "trajectory", None) is not None:
+                exc.trajectory.scenario = flown
+            raise
+        traj.scenario = flown
+        return traj
+
+    def _flown(self, sim=None) -> dict:
+        """What a run's Trajectory records of the scenario (``.scenario``):
+        the name and the orbit, initial and simulation sections, ``sim`` the
+        simulation section as flown (with a run's overrides)."""
+        return {"name": self.name, "orbit": plain_copy(self.orbit),
+                "initial": plain_copy(self.initial),
+                "simulation": plain_copy(self.simulation if sim is None else sim)}
 
     # -- files --------------------------------------------------------------
     @classmethod

@@ -1241,5 +1241,7 @@ def simulate_scenarios(scenarios, *, n_threads: int | None = None
         except Exception as exc:  # noqa: BLE001 - e.g. a bad atol: every member fails alike
             res = [exc] * len(ok)
         for k, r in zip(ok, res):
+            if isinstance(r, Trajectory):
+                r.scenario = scenarios[k]._flown()
             out[k] = r
     return out

@@ -16,9 +16,17 @@ ncdump, xarray, netCDF4).  Layout:
   over dimension ``n_event_<k>`` (times, s; ``long_name`` names the event)
   and ``event_<k>_state`` over (``state``, ``n_event_<k>``) (the states
   there); events that never fired have no variables;
-* global attributes: ``title``, ``Conventions``, ``state_labels`` (JSON
-  list), ``params`` / ``settings`` / ``events`` / ``event_names`` (JSON),
-  ``status``, ``message``, ``aerotether_version``.
+* global attributes: ``title`` (with the scenario's name when there is
+  one), ``Conventions``, ``state_labels`` (JSON list), ``params`` /
+  ``settings`` / ``event_names`` (JSON), ``status``, ``message``,
+  ``aerotether_version``; for a trajectory flown from a Scenario also
+  ``scenario_name`` and ``scenario`` (JSON: the ``name``, ``orbit``,
+  ``initial`` and ``simulation`` sections it was flown with).
+
+A file names everything needed to fly it again::
+
+    traj = Trajectory.load("run.nc")
+    again = Scenario.from_dict({**traj.params, **traj.scenario})
 """
 
 from __future__ import annotations
@@ -147,7 +155,7 @@ class _Analysis:
         return _an.energy(src, self._t.y, self._t.t, kin=self.kinematics)
 
 
-@dataclass
+@dataclass(eq=False)
 class Trajectory:
     """Result of :func:`aerotether.simulation.simulate` (or loaded from a file).
 
@@ -156,6 +164,11 @@ class Trajectory:
     1 stopped by a terminal event, -1 failed.  message : solver text.
     events : name -> array of times (s).  event_states : name -> (2n, m).
     system : the System it was flown with (None once loaded from a file).
+    scenario : for a run of a Scenario (``Scenario.run``, the CLI), its
+    ``name``, ``orbit``, ``initial`` and ``simulation`` sections; else None.
+
+    ``==`` is identity (a trajectory holds arrays); compare two with
+    ``np.array_equal(a.t, b.t) and np.array_equal(a.y, b.y)``.
     """
 
     t: np.ndarray
@@ -167,6 +180,7 @@ class Trajectory:
     events: dict = field(default_factory=dict)
     event_states: dict = field(default_factory=dict)
     system: Any = field(default=None, repr=False, compare=False)
+    scenario: dict | None = field(default=None, repr=False)
 
     def __post_init__(self):
         self.t = np.asarray(self.t, dtype=float).reshape(-1)
@@ -229,7 +243,12 @@ class Trajectory:
         labels = self.state_labels
         units = state_units(self.n_rods)
         with netcdf_file(str(path), "w", version=2) as f:
-            f.title = "aerotether trajectory (Biswell et al. 1998 hinged-rod tether model)"
+            name = (self.scenario or {}).get("name")
+            f.title = (f"aerotether trajectory{f' of {name}' if name else ''} (Biswell et al. "
+                       "1998 hinged-rod tether model)")
+            if self.scenario is not None:
+                f.scenario = json.dumps(self.scenario, default=_json_default)
+                f.scenario_name = str(name or " ")
             f.Conventions = "CF-1.8"
             f.aerotether_version = __version__
             f.state_labels = json.dumps(labels)
@@ -284,14 +303,17 @@ class Trajectory:
                 states[name] = (np.array(sv[:], dtype=float) if sv is not None
                                 else np.zeros((len(labels), 0)))
             msg = text("message")
+            scenario = json.loads(text("scenario")) if "scenario" in a else None  # files since 2026-12-14
             return cls(t=t, y=y, params=json.loads(text("params")),
                        settings=json.loads(text("settings")), status=int(a["status"]),
-                       message="" if msg == " " else msg, events=events, event_states=states)
+                       message="" if msg == " " else msg, events=events, event_states=states,
+                       scenario=scenario)
 
     def to_dataframe(self):
         """A pandas DataFrame indexed by time (s), one column per state label
-        (plus ``alt_probe``, ``alt_orbiter`` in m, ``tension_i`` in N).
-        Needs pandas (``pip install aerotether[data]``)."""
+        (plus ``alt_probe``, ``alt_orbiter`` in m, ``tension_i`` in N);
+        ``df.attrs["units"]`` gives every column's units (as the sweep
+        table's does).  Needs pandas (``pip install aerotether[data]``)."""
         try:
             import pandas as pd
         except ImportError as exc:  # pragma: no cover - depends on environment
@@ -303,7 +325,12 @@ class Trajectory:
         data["alt_orbiter"] = self.analysis.altitude_orbiter
         for i, tens in enumerate(np.atleast_2d(self.analysis.tensions), start=1):
             data[f"tension_{i}"] = tens
-        return pd.DataFrame(data, index=pd.Index(self.t, name="t"))
+        df = pd.DataFrame(data, index=pd.Index(self.t, name="t"))
+        units = dict(zip(self.state_labels, state_units(self.n_rods)))
+        units.update({"t": "s", "alt_probe": "m", "alt_orbiter": "m"})
+        units.update({c: "N" for c in data if c.startswith("tension_")})
+        df.attrs["units"] = units
+        return df
 
 
 def _json_default(o):
