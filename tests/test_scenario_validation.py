@@ -459,6 +459,31 @@ def test_an_implausible_tether_material_density_is_named(mars, where, value, fie
     assert len(msgs) == 1 and msgs[0].startswith(field), msgs
 
 
+def test_a_length_in_km_or_a_modulus_as_the_stiffness_is_named(mars):
+    """An audit's two slips that flew without a word: every segment length
+    in km (7.0167 for 7016.7 m: 1.8e6 kg/m^3, 80 times osmium) and the
+    carbon fibre's Young's modulus typed as the spring constant (230e9 N/m
+    for 55.8: E = k L / A = 9.5e20 Pa). The preset's own modulus, 230e9 Pa
+    (k L / A from its 55.78 N/m), is quiet (test_the_preset_is_plausible)."""
+    from aerotether.params import implausible
+
+    seg = mars.params["tether"]["segments"][0]
+    area = np.pi * seg["diameter"] ** 2 / 4.0
+    assert seg["stiffness"] * seg["length"] / area == pytest.approx(230e9, rel=1e-12)
+    p = copy.deepcopy(mars.params)
+    for s in p["tether"]["segments"]:
+        s["length"] = 7.0167
+    (msg,) = implausible(p)
+    assert msg.startswith("tether.segments[0]: 21.49 kg over 7.0167 m") and "1.8e+06" in msg
+    p = copy.deepcopy(mars.params)
+    for s in p["tether"]["segments"]:
+        s["stiffness"] = 230e9
+    (msg,) = implausible(p)
+    assert msg.startswith("tether.segments[0].stiffness: 2.3e+11 N/m") and "9.48e+20 Pa" in msg
+    p["tether"]["segments"][0]["stiffness"] = 55.78  # the first is right: the second is named
+    assert implausible(p)[0].startswith("tether.segments[1].stiffness")
+
+
 @pytest.mark.parametrize("area, flagged", [(1e6, True), (1e-5, True), (100.0, False),
                                             (1000.0, False)])
 def test_an_implausible_ballistic_coefficient_is_named(mars, area, flagged):

@@ -725,3 +725,35 @@ def test_user_event_mistakes_are_named(engine):
 
     with pytest.raises(IntegrationError, match="event function 'undefined' returned NaN"):
         run([undefined])
+
+
+@pytest.mark.parametrize("engine", ["rust", "scipy"])
+def test_a_first_step_that_fails_on_a_far_too_stiff_tether_names_the_spring(mars, engine):
+    """An audit: the carbon fibre's modulus typed as the stiffness (230e9
+    N/m for 55.8) ended at t = 0 in "R_p must be > 0, got -2.9e7": the
+    explicit method's trial stages overshoot a spring ringing at
+    2 pi sqrt(21.49 kg / 230e9 N/m) = 6.07e-5 s. The message now names the
+    spring and its period; the preset's springs (3.9 s) add nothing to a
+    failure, and method='Radau', which the message suggests, flies it."""
+    import copy
+    import warnings
+
+    from aerotether import Scenario
+    from aerotether.errors import IntegrationError, PlausibilityWarning
+
+    params = copy.deepcopy(mars.params)
+    for seg in params["tether"]["segments"]:
+        seg["stiffness"] = 230e9
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", PlausibilityWarning)  # named at build, tested elsewhere
+        sc = Scenario(params, mars.orbit, mars.initial, mars.simulation)
+        with pytest.raises(IntegrationError, match=r"tether\.segments\[0\] with stiffness "
+                           r"2\.3e\+11 N/m on 21\.49 kg, rings with a period of about "
+                           r"6\.07e-05 s") as exc:
+            sc.run(engine=engine, t_end=5.0)
+        assert "at t = 0 s" in str(exc.value)
+        assert sc.run(method="Radau", t_end=5.0, rtol=1e-6).status == 0
+    from aerotether.simulation import _first_step_hint
+
+    assert 2 * np.pi * np.sqrt(21.49 / 230e9) == pytest.approx(6.07e-5, rel=1e-3)
+    assert _first_step_hint(mars.params) == ""  # 3.9 s springs: no hint

@@ -856,6 +856,37 @@ def warn_implausible(params: Mapping[str, Any]) -> None:
         warn_plausibility(msg)
 
 
+def _tether_implausible(segments) -> str | None:
+    """The first segment whose material density is no material's, else the
+    first whose Young's modulus is stiffer than any (see :func:`implausible`);
+    one line for the tether (a uniform tether repeats a slip in every rod).
+    With a diameter or length in doubt the modulus is too, so it is not named
+    on top of a density."""
+    for i, seg in enumerate(segments):
+        d, span = float(seg["diameter"]), float(seg["length"]) + float(seg["unstretched"])
+        if d > 0.0:
+            volume = math.pi * d * d / 4.0 * span  # underflows to 0 for d ~ 1e-170 m
+            rho = float(seg["mass"]) / volume if volume > 0.0 else math.inf
+            if not 1.0 <= rho <= 3e5:  # unit slips, not toy tethers (1e5 in tests)
+                return (f"tether.segments[{i}]: {float(seg['mass']):.6g} kg over {span:.6g} m "
+                        f"of diameter {d:.6g} m is a material density of {rho:.3g} kg/m^3, "
+                        "no tether material's (Dyneema 970, carbon fibre 1,800, steel "
+                        "7,850, osmium 22,600); the length and diameter are in m (Mars: "
+                        "7016.7 and 1.472e-3)")
+    for i, seg in enumerate(segments):
+        d, k, length = float(seg["diameter"]), float(seg["stiffness"]), float(seg["length"])
+        if d > 0.0 and k > 0.0:
+            modulus = k * length / (math.pi * d * d / 4.0)  # E = k L / A
+            if modulus > 2e12:
+                return (f"tether.segments[{i}].stiffness: {k:.6g} N/m over {length:.6g} m of "
+                        f"diameter {d:.6g} m is a Young's modulus E = k L / A of "
+                        f"{modulus:.3g} Pa, stiffer than any material (carbon fibre 230e9, "
+                        "carbon nanotubes ~1e12); stiffness is the spring constant E A / L in "
+                        "N/m (Mars: 55.8), not the modulus ([tether.uniform] takes "
+                        "youngs_modulus)")
+    return None
+
+
 def implausible(params: Mapping[str, Any]) -> list[str]:
     """Messages for valid canonical ``params`` that no real system has,
     each naming its field: a planet whose mean density 3 mu / (4 pi G R^3)
@@ -863,9 +894,13 @@ def implausible(params: Mapping[str, Any]) -> list[str]:
     gives 1e12); a scale height outside 1e-4..0.1 planet radii (Mars 3.3e-3,
     Titan 1.6e-2: one in km gives 1e-6); principal moments of inertia that
     break I1 + I2 >= I3, which every rigid body satisfies; a tether whose
-    mass, length and diameter give a material density outside 1..1e7
-    kg/m^3 (Dyneema 970, carbon fibre 1,800, steel 7,850; a diameter in mm
-    read as m divides it by 1e6, one in µm read as mm multiplies it by 1e6);
+    mass, length and diameter give a material density outside 1..3e5
+    kg/m^3 (Dyneema 970, carbon fibre 1,800, steel 7,850, osmium 22,600; a
+    diameter in mm read as m divides it by 1e6, one in µm read as mm
+    multiplies it by 1e6, a length in km multiplies it by 1e3); a segment
+    whose stiffness, length and diameter give a Young's modulus k L / A
+    above 2e12 Pa (carbon nanotubes ~1e12: a modulus typed as the stiffness
+    gives ~1e21);
     a body whose ballistic coefficient m / (sum c_D A) is
     outside 0.01..1e6 kg/m^2 (the Mars probe's is 10, a ballute's ~1: an area
     in mm^2 gives 1e-3)."""
@@ -893,17 +928,9 @@ def implausible(params: Mapping[str, Any]) -> list[str]:
             out.append(f"{body}.inertia: principal moments {', '.join(f'{m:.6g}' for m in moments)}"
                        f" kg m^2 break I1 + I2 >= I3 ({lo2:.6g} < {hi:.6g}), which every rigid "
                        "body satisfies; check the entries and their units (kg m^2)")
-    for i, seg in enumerate(params["tether"]["segments"]):
-        d, span = float(seg["diameter"]), float(seg["length"]) + float(seg["unstretched"])
-        if d > 0.0:
-            volume = math.pi * d * d / 4.0 * span  # underflows to 0 for d ~ 1e-170 m
-            rho = float(seg["mass"]) / volume if volume > 0.0 else math.inf
-            if not 1.0 <= rho <= 1e7:  # unit slips, not toy tethers (1e5 in tests)
-                out.append(f"tether.segments[{i}]: {float(seg['mass']):.6g} kg over {span:.6g} m "
-                           f"of diameter {d:.6g} m is a material density of {rho:.3g} kg/m^3, "
-                           "no tether material's (Dyneema 970, carbon fibre 1,800, steel "
-                           "7,850); the diameter is in m (Mars: 1.472e-3)")
-                break  # one line for the tether (uniform tethers repeat it per rod)
+    tether = _tether_implausible(params["tether"]["segments"])
+    if tether:
+        out.append(tether)
     for body in ("probe", "orbiter"):
         b = params[body]
         drag = sum(float(b[k]["cd"]) * float(b[k]["area"]) for k in ("sphere", "plate")

@@ -775,6 +775,8 @@ def simulate(
         if grid is not None and (not ts or ts[-1] != solver.t):
             ts.append(solver.t)
             ys.append(solver.y.copy())
+        if n_steps == 0:
+            what += _first_step_hint(params)
         return IntegrationError(f"integration failed at t = {solver.t:.9g} s: {what}",
                                 result(-1, message))
 
@@ -1066,8 +1068,37 @@ def _rust_trajectory(res, system, params, y0, t0, grid, settings):
             raise IntegrationError(f"integration could not start at t = {t0} s: {message}", traj)
         what = (f"ModelError: {res['model_error']}" if res["model_error"] else
                 str(res["message"]))
+        if int(res["n_accepted"]) == 0:
+            what += _first_step_hint(params)
         raise IntegrationError(f"integration failed at t = {t_last:.9g} s: {what}", traj)
     return traj
+
+
+#: A tether spring ringing faster than this (s) is named when the first step fails.
+_FAST_SPRING_PERIOD = 1e-3
+
+
+def _first_step_hint(params) -> str:
+    """For a run that failed before its first step was accepted: the tether
+    spring with the shortest period 2 pi sqrt(m / k), named when it rings
+    faster than 1 kHz. The explicit integrator's trial stages overshoot such
+    a spring, out of the physical region (an audit: a Young's modulus typed
+    as the stiffness ended in "R_p must be > 0, got -2.9e7")."""
+    try:
+        periods = [(2.0 * math.pi * math.sqrt(float(seg["mass"]) / float(seg["stiffness"])), i,
+                    seg) for i, seg in enumerate(params["tether"]["segments"])
+                   if float(seg["stiffness"]) > 0.0]
+    except (KeyError, TypeError, ValueError, ZeroDivisionError):
+        return ""
+    if not periods:
+        return ""
+    period, i, seg = min(periods, key=lambda p: p[0])
+    if period >= _FAST_SPRING_PERIOD:
+        return ""
+    return (f" (before the first step was accepted; the stiffest spring, tether.segments[{i}]"
+            f" with stiffness {float(seg['stiffness']):.6g} N/m on {float(seg['mass']):.6g} kg, "
+            f"rings with a period of about {period:.3g} s: check that the stiffness is the "
+            "spring constant E A / L in N/m, or fly a model this stiff with method='Radau')")
 
 
 def simulate_batch(
