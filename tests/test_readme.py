@@ -64,3 +64,21 @@ def test_every_command_in_the_cli_table_exists():
     sub = next(a for a in parser._actions if a.__class__.__name__ == "_SubParsersAction")
     missing = named - set(sub.choices)
     assert not missing, f"README names commands the CLI lacks: {missing}"
+
+
+def test_the_modules_the_readme_names_are_attributes_after_import_aerotether():
+    """An audit: ``aerotether.reference.System`` (README, "Python") raised
+    AttributeError after ``import aerotether`` alone. A fresh interpreter,
+    since this one has imported the reference already."""
+    import subprocess
+    import sys
+
+    names = sorted(set(re.findall(r"`aerotether\.([a-z_]+)\.[A-Za-z_]+", README.read_text())))
+    assert "reference" in names
+    code = ("import aerotether as at\n"
+            f"for n in {names!r}:\n"
+            "    getattr(at, n)\n"
+            "print(at.reference.System.__name__)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=120)
+    assert out.returncode == 0 and out.stdout.strip() == "System", out.stderr[-2000:]

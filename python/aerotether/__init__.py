@@ -48,3 +48,16 @@ __all__ = [
 ]
 __version__ = "0.1.0"
 
+#: Modules read as attributes of the package on first use (``aerotether.reference.System``
+#: without its own import; the numpy reference is not loaded until then).
+_LAZY_MODULES = ("analysis", "kinematics", "orbits", "plots", "reference", "simulation",
+                 "sweeps", "targeting", "trajectory", "initial", "params", "errors", "system")
+
+
+def __getattr__(name):
+    if name in _LAZY_MODULES:
+        import importlib
+
+        return importlib.import_module(f"aerotether.{name}")
+    raise AttributeError(f"module 'aerotether' has no attribute {name!r}")
+
