@@ -422,7 +422,9 @@ def test_table_columns_dtypes_and_gaps(mars):
                                                        "run_time"]
     assert empty["member"].dtype == np.int64 and empty["e_final"].dtype == np.float64
     assert df.attrs["units"]["delta_i"] == "rad" and df.attrs["units"]["peak_tension"] == "N"
-    assert set(df.attrs["units"]) == {*S.METRICS, "run_time"}
+    # the swept columns too, from the path (an audit: the grid columns had none)
+    assert set(df.attrs["units"]) == {*S.METRICS, "run_time", "initial.alpha0_deg"}
+    assert df.attrs["units"]["initial.alpha0_deg"] == "deg"
 
 
 def test_a_member_whose_pass_is_not_over_is_undecided(mars):

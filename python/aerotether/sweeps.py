@@ -1166,7 +1166,7 @@ def _table(rows: Iterable[dict], plan: SweepPlan):
         else:
             cols[c] = vals
     df = pd.DataFrame(cols)
-    df.attrs["units"] = dict(UNITS)
+    df.attrs["units"] = {**dict(UNITS), **{c: axis_units(c) for c in plan.columns}}
     df.attrs["sweep"] = {"digest": plan.digest, "grid": plan.grid,
                          "columns": list(plan.columns), "seed": plan.seed,
                          "n_samples": plan.n_samples, "samples": plan.definition["samples"],
