@@ -209,6 +209,46 @@ def test_show_scenario_mars_round_trips(tmp_path, capsys):
     assert "inclination_deg = 24.0" in out and "alpha0_deg = 280.7" in out
 
 
+@pytest.mark.parametrize("n_rods", [3, 7])
+def test_show_scenario_tells_how_to_rebuild_the_tether_from_its_material(tmp_path, capsys,
+                                                                         n_rods):
+    """An audit: the written segments carry derived stiffness and damping,
+    so changing the tether's length meant recomputing them by hand. The
+    file now shows the [tether.uniform] table with this tether's values;
+    uncommented in place of [tether] and its segments, it rebuilds the
+    preset's tether (built by uniform_tether with damping ratio 0.05), and
+    a changed length there gives a changed stiffness E A / L."""
+    rc, out, _ = run_main(capsys, "show-scenario", "mars", "--rods", str(n_rods))
+    assert rc == 0
+    lines = out.splitlines()
+    start = lines.index("#   [tether.uniform]")
+    table = []
+    for line in lines[start:]:
+        if not line.startswith("#   "):
+            break
+        table.append(line[4:].split("  #")[0].rstrip())
+    kept, skip = [], False
+    for line in lines:
+        if line == "[tether]" or line.startswith("[[tether.segments]]"):
+            skip = True
+        elif line.startswith("[") and skip:
+            skip = False
+        if not skip:
+            kept.append(line)
+    path = tmp_path / "u.toml"
+    path.write_text("\n".join(kept + [""] + table) + "\n", encoding="utf-8")
+    got, want = Scenario.from_toml(path), mars_aerocapture(n_rods)
+    for a, b in zip(got.params["tether"]["segments"], want.params["tether"]["segments"],
+                    strict=True):
+        for key in ("mass", "length", "diameter", "unstretched", "stiffness", "damping"):
+            assert a[key] == pytest.approx(b[key], rel=1e-12, abs=0.0), key
+    assert got.params["tether"]["cd"] == want.params["tether"]["cd"]
+    longer = path.read_text().replace("length = 21050.0", "length = 42100.0")
+    path.write_text(longer, encoding="utf-8")
+    k2 = Scenario.from_toml(path).params["tether"]["segments"][0]["stiffness"]
+    assert k2 == pytest.approx(want.params["tether"]["segments"][0]["stiffness"] / 2, rel=1e-12)
+
+
 def test_examples_mars_toml_is_the_current_preset():
     """examples/mars.toml is `aerotether show-scenario mars`; regenerate it when the preset
     changes (e.g. a new rho_ref calibration)."""

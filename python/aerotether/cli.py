@@ -147,6 +147,41 @@ def _as_degrees(rad: float) -> float | None:
     return None
 
 
+def _uniform_tether_note(params) -> list[str]:
+    """Comment lines before the first ``[[tether.segments]]``: the segments'
+    stiffness and damping are derived, and the ``[tether.uniform]`` table
+    that rebuilds a tether from its length, diameter and material (an
+    audit: editing the length meant recomputing k and c by hand). The
+    values are this tether's own; the damping ratio is an example."""
+    from aerotether.params import toml_value
+
+    segs = params["tether"]["segments"]
+    s0 = segs[0]
+    d = float(s0["diameter"])
+    length = sum(float(s["length"]) + float(s["unstretched"]) for s in segs)
+    mass = sum(float(s["mass"]) for s in segs)
+    area = math.pi * d * d / 4.0
+    modulus = float(s0["stiffness"]) * float(s0["length"]) / area if area > 0 else 0.0
+    ends = [float(params["probe"]["mass"]), float(params["orbiter"]["mass"])]
+    unstretched = sum(float(s["unstretched"]) for s in segs) / length if length > 0 else 0.0
+    rows = [("n_rods", len(segs), "rods"), ("length", length, "m, the whole tether"),
+            ("diameter", d, "m"), ("mass", mass, "kg (or density = ..., kg/m^3)"),
+            ("youngs_modulus", float(f"{modulus:.6g}"), "Pa"),
+            ("damping_ratio", 0.05, "of the fundamental axial mode (an example)"),
+            ("cd", float(params["tether"]["cd"]), "drag coefficient"),
+            ("unstretched_fraction", float(f"{unstretched:.6g}"), ""),
+            ("end_mass", ends, "kg, [probe, orbiter], for the damping")]
+    out = ["# Each [[tether.segments]] below is one rod; its spring's stiffness (E A / L, N/m)",
+           "# and damping (N s/m) are derived values. To change the tether's length, diameter,",
+           "# material or number of rods, replace [tether] and every [[tether.segments]] with",
+           "# one table, which aerotether.uniform_tether() expands (this tether's values):",
+           "#   [tether.uniform]"]
+    for key, value, note in rows:
+        line = f"#   {key} = {toml_value(value)}"
+        out.append(f"{line:<40} # {note}" if note else line)
+    return out
+
+
 def scenario_toml(scenario, source: str | None = None) -> str:
     """A scenario as an editable, commented TOML file that
     :meth:`Scenario.from_toml` reads back to the same scenario (angles
@@ -172,6 +207,10 @@ def scenario_toml(scenario, source: str | None = None) -> str:
     model = to_toml(scenario.params).splitlines()
     while model and (model[0].startswith("# aerotether model parameters") or not model[0]):
         model = model[1:]
+    first = next((k for k, line in enumerate(model) if line.startswith("[[tether.segments]]")),
+                 None)
+    if first is not None:
+        model[first:first] = _uniform_tether_note(scenario.params)
     out += model
     if out[-1] != "":
         out.append("")
