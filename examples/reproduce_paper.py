@@ -33,7 +33,9 @@ def flight_numbers(sc, traj) -> dict:
     tension = traj.analysis.tensions[-1]  # spring N: the tether force at the orbiter (Fig. 5)
     ip, io = np.argmin(alt["probe"]), np.argmin(alt["orbiter"])
     return {
-        "t_periapsis": traj.t[np.argmin(rc)],
+        # over every accepted step, as `aerotether run` reports it (the output
+        # grid's nearest sample gave 262.2 s for 262.1 s at 10 rods)
+        "t_periapsis": float(traj.analysis.extremes["min_cm_radius"][1]),
         "probe_min_km": alt["probe"][ip] / 1e3,
         "orbiter_min_km": alt["orbiter"][io] / 1e3,
         "orbiter_min_radius_km": (alt["orbiter"][io] + sc.params["planet"]["radius"]) / 1e3,
