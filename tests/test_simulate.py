@@ -757,3 +757,27 @@ def test_a_first_step_that_fails_on_a_far_too_stiff_tether_names_the_spring(mars
 
     assert 2 * np.pi * np.sqrt(21.49 / 230e9) == pytest.approx(6.07e-5, rel=1e-3)
     assert _first_step_hint(mars.params) == ""  # 3.9 s springs: no hint
+
+
+@pytest.mark.parametrize("engine", ["rust", "scipy"])
+def test_a_reversed_t_span_flies_backward_to_the_start(mars, engine):
+    """t_span = (t1, t0) with t1 > t0 integrates backward (the docstring):
+    50 s of the Mars approach out and then back from the end state returns
+    to y0 to the integration tolerance (the same ODE solved both ways).
+    Without the dampers: backward in time they pump the axial modes up
+    instead of damping them (the stiffest mode by about e^(2.6 t/s)), and
+    the preset's springs, flown back, stretch until a rod point reaches the
+    ground within 21 s, an impact the events rightly report."""
+    import copy
+
+    from aerotether import System
+
+    params = copy.deepcopy(mars.params)
+    for seg in params["tether"]["segments"]:
+        seg["damping"] = 0.0
+    system = System.from_dict(params)
+    fwd = simulate(system, mars.y0, (0.0, 50.0), engine=engine, rtol=1e-11)
+    back = simulate(system, fwd.y_final, (50.0, 0.0), engine=engine, rtol=1e-11)
+    assert back.t[0] == 50.0 and back.t[-1] == 0.0 and np.all(np.diff(back.t) < 0)
+    scale = np.maximum(np.abs(mars.y0), 1e-3)
+    assert np.max(np.abs(back.y_final - mars.y0) / scale) < 1e-7

@@ -574,6 +574,8 @@ def simulate(
     max_steps: int | None = None,
 ) -> Trajectory:
     """Integrate ``system.rhs`` from ``y0`` over ``t_span = (t0, t1)`` (s).
+    ``t1 < t0`` integrates backward in time (as ``solve_ivp`` does), on
+    either engine.
 
     Parameters
     ----------
