@@ -765,7 +765,7 @@ def test_a_reversed_t_span_flies_backward_to_the_start(mars, engine):
     50 s of the Mars approach out and then back from the end state returns
     to y0 to the integration tolerance (the same ODE solved both ways).
     Without the dampers: backward in time they pump the axial modes up
-    instead of damping them (the stiffest mode by about e^(2.6 t/s)), and
+    instead of damping them (rounding grows to a 1e5 m stretch in 20 s), and
     the preset's springs, flown back, stretch until a rod point reaches the
     ground within 21 s, an impact the events rightly report."""
     import copy
