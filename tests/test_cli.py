@@ -249,6 +249,21 @@ def test_show_scenario_tells_how_to_rebuild_the_tether_from_its_material(tmp_pat
     assert k2 == pytest.approx(want.params["tether"]["segments"][0]["stiffness"] / 2, rel=1e-12)
 
 
+def test_show_scenario_says_so_when_the_tether_is_not_uniform():
+    """The [tether.uniform] note takes the first segment's diameter and
+    modulus; with segments that differ it says so, not "this tether's"."""
+    import copy
+
+    from aerotether.cli import scenario_toml
+
+    sc = mars_aerocapture(3)
+    assert "(this tether's values)" in scenario_toml(sc)
+    params = copy.deepcopy(sc.params)
+    params["tether"]["segments"][2]["diameter"] *= 2.0
+    text = scenario_toml(sc.replace(params=params))
+    assert "this tether's segments differ" in text and "(this tether's values)" not in text
+
+
 def test_examples_mars_toml_is_the_current_preset():
     """examples/mars.toml is `aerotether show-scenario mars`; regenerate it when the preset
     changes (e.g. a new rho_ref calibration)."""

@@ -171,10 +171,18 @@ def _uniform_tether_note(params) -> list[str]:
             ("cd", float(params["tether"]["cd"]), "drag coefficient"),
             ("unstretched_fraction", float(f"{unstretched:.6g}"), ""),
             ("end_mass", ends, "kg, [probe, orbiter], for the damping")]
+    def e_of(s):
+        a = math.pi * float(s["diameter"]) ** 2 / 4.0
+        return float(s["stiffness"]) * float(s["length"]) / a if a > 0 else 0.0
+
+    uniform = all(math.isclose(float(s["diameter"]), d, rel_tol=1e-9)
+                  and math.isclose(e_of(s), modulus, rel_tol=1e-9) for s in segs)
+    whose = "this tether's values" if uniform else (
+        "the first segment's diameter and modulus: this tether's segments differ")
     out = ["# Each [[tether.segments]] below is one rod; its spring's stiffness (E A / L, N/m)",
            "# and damping (N s/m) are derived values. To change the tether's length, diameter,",
            "# material or number of rods, replace [tether] and every [[tether.segments]] with",
-           "# one table, which aerotether.uniform_tether() expands (this tether's values):",
+           f"# one table, which aerotether.uniform_tether() expands ({whose}):",
            "#   [tether.uniform]"]
     for key, value, note in rows:
         line = f"#   {key} = {toml_value(value)}"
