@@ -357,6 +357,83 @@ def test_large_amplitude_libration_period_is_elliptic():
     assert abs(theta.min() / th0 + 1) < L / r_c  # swings to −θ0 (energy)
 
 
+def test_out_of_plane_libration_follows_the_rigid_dumbbell_in_hill_s_frame():
+    """A symmetric 3-rod chain (500 kg ends, 150/200/150 kg rods, 5 km) in a
+    circular orbit 400 km up, tilted 10° out of the orbit plane (about the
+    along-track axis) and at rest in the orbiting frame.  In Hill's
+    approximation a straight chain of any mass distribution moves as a rigid
+    dumbbell (the tidal and Coriolis forces per unit mass are linear in the
+    distance along it), with pitch θ (in plane, from the local vertical
+    toward the motion) and roll φ (out of plane) obeying, from
+    T = ½ I (φ̇² + (θ̇ + n)² cos² φ) and V = −(3/2) n² I cos² θ cos² φ:
+        θ̈ = 2 (θ̇ + n) φ̇ tan φ − 3 n² sin θ cos θ
+        φ̈ = −[(θ̇ + n)² + 3 n² cos² θ] sin φ cos φ
+    so φ librates at 2n (period 3552 s here) and, through the first term,
+    drives a 0.85° pitch.  That system is integrated here by scipy and
+    compared with the model's chord angles over 1.2 orbits.  Neglected:
+    terms (L/r)² = 1.7e-6 of the libration frequency (a symmetric chain has
+    no octupole, O(L/r)), accumulated over the ~15 rad of libration phase
+    flown, and a 2 mm stretch change (stiff springs).  Asserted: both angles
+    within 30 (L/r)² of the roll amplitude, twice that estimate (measured
+    2.7e-5 of it in roll, 1e-5 in pitch; halving L divides them by 4.7 and 3.6)."""
+    from aerotether.initial import state_from_cartesian
+    from scipy.integrate import solve_ivp
+
+    rods = [(150.0, 1500.0, 300.0, 0.0), (200.0, 2000.0, 300.0, 0.0),
+            (150.0, 1500.0, 300.0, 0.0)]
+    p = _params(500.0, 500.0, rods)
+    S = at.System.from_dict(p)
+    L = sum(r[1] for r in rods)
+    r_c = R_MARS + 400e3
+    n_orb = np.sqrt(MU_MARS / r_c**3)
+    k = kinematics(p, at.initial_state(p, _circular(r_c), r_c, 0.0, 0.0, rate="relative"))
+    rc, vc = k.cm_r.ravel(), k.cm_v.ravel()
+    h = np.cross(rc, vc) / np.linalg.norm(np.cross(rc, vc))
+    along = np.cross(h, rc / np.linalg.norm(rc))
+    phi0 = np.radians(10.0)
+    K = np.array([[0, -along[2], along[1]], [along[2], 0, -along[0]], [-along[1], along[0], 0]])
+    rot = np.eye(3) + np.sin(phi0) * K + (1 - np.cos(phi0)) * K @ K  # about `along`
+    w = n_orb * h  # at rest in the orbiting frame
+
+    def moved(r):
+        r = rc + (np.asarray(r) - rc) @ rot.T
+        return r, vc + np.cross(w, r - rc)
+
+    cart = {"probe_dcm": rot @ k.probe_dcm, "probe_omega": w, "rod_axis": k.rod_axis @ rot.T,
+            "rod_omega": np.tile(w, (3, 1)), "orbiter_dcm": rot @ k.orbiter_dcm,
+            "orbiter_omega": w, "stretch": k.stretch, "stretch_rate": np.zeros(3)}
+    cart["probe_r"], cart["probe_v"] = moved(k.probe_r)
+    cart["rod_base_r"], cart["rod_base_v"] = moved(k.rod_base_r)
+    cart["tether_top_r"], cart["tether_top_v"] = moved(k.tether_top_r)
+    y0 = state_from_cartesian(p, cart)
+    t_end = 1.2 * 2 * np.pi / n_orb
+    tr = at.simulate(S, y0, (0, t_end), rtol=1e-10, n_output=1500, engine="rust",
+                     builtin_events=False)
+    kk = kinematics(p, tr.y)
+    d = (kk.orbiter_r - kk.probe_r) / np.linalg.norm(kk.orbiter_r - kk.probe_r, axis=0)
+    rhat = kk.cm_r / np.linalg.norm(kk.cm_r, axis=0)
+    hv = np.cross(kk.cm_r, kk.cm_v, axis=0)
+    hv /= np.linalg.norm(hv, axis=0)
+    phi = np.arcsin(np.sum(d * hv, axis=0))
+    theta = np.arctan2(np.sum(d * np.cross(hv, rhat, axis=0), axis=0), np.sum(d * rhat, axis=0))
+    n2 = n_orb**2
+
+    def hill(t, s):
+        th, ph, thd, phd = s
+        return [thd, phd, 2 * (thd + n_orb) * phd * np.tan(ph) - 3 * n2 * np.sin(th) * np.cos(th),
+                -((thd + n_orb) ** 2 + 3 * n2 * np.cos(th) ** 2) * np.sin(ph) * np.cos(ph)]
+
+    ref = solve_ivp(hill, (0, tr.t[-1]), [theta[0], phi[0], 0.0, 0.0], t_eval=tr.t,
+                    method="DOP853", rtol=1e-12, atol=1e-14)
+    assert abs(abs(phi[0]) - phi0) < 1e-12
+    bound = 30 * (L / r_c) ** 2 * phi0
+    d_phi, d_theta = np.abs(phi - ref.y[1]).max(), np.abs(theta - ref.y[0]).max()
+    print(f"roll: max |Δφ| {d_phi:.2e} rad, pitch: max |Δθ| {d_theta:.2e} rad of a "
+          f"{np.degrees(np.abs(ref.y[0]).max()):.3f} deg coupled swing; bound {bound:.2e} rad")
+    assert d_phi < bound and d_theta < bound
+    assert np.abs(ref.y[0]).max() > 1e3 * bound  # the coupling is what is being measured
+
+
 # ---------------------------------------------------------------------------
 # 5. wind: co-rotation with the atmosphere
 # ---------------------------------------------------------------------------
