@@ -6,8 +6,10 @@ alpha_dot0, and 10 rods), calibrates the density of the inertial reading
 writes the paper's Figs. 3-9 to ``docs/figures/`` (relative to the current
 directory; ``--figures ''`` writes none) and prints the comparison table of
 ``docs/paper-reproduction.md`` (markdown) to stdout. About 10-20 s.
+``--conventions`` adds the table of the paper's alpha0 and alpha_dot0 read
+with either sign, each reading calibrated (about 30 s more).
 
-    python examples/reproduce_paper.py [--calibrate] [--figures docs/figures]
+    python examples/reproduce_paper.py [--calibrate] [--conventions] [--figures docs/figures]
 """
 
 from __future__ import annotations
@@ -56,6 +58,9 @@ def main(argv=None) -> int:
     ap.add_argument("--figures", default="docs/figures",
                     help="where to write the PNGs (relative to the current directory; '' for "
                          "none)")
+    ap.add_argument("--conventions", action="store_true",
+                    help="also fly the paper's alpha0 / alpha_dot0 with either sign, each in "
+                         "both readings and calibrated to e_final = 0.9992")
     args = ap.parse_args(argv)
 
     runs = {}
@@ -123,7 +128,35 @@ def main(argv=None) -> int:
         if res.relative_margin is not None:
             print(f"{label}: escape below rho_ref = {res.escape_value:.6e} kg/m³, "
                   f"{100 * res.relative_margin:.3f} % less than the calibrated density")
+    if args.conventions:
+        print()
+        print(conventions_table())
     return 0
+
+
+def conventions_table() -> str:
+    """The paper's alpha0 = 280.7 deg and alpha_dot0 = -0.01703 rad/s read
+    with either sign (alpha measured from the local vertical toward the
+    motion, SPEC section 7, or against it), in both readings of the rate,
+    each with its own density calibrated to e_final = 0.9992: does another
+    convention give the paper's 62 km probe and 82 km orbiter?"""
+    base = at.mars_aerocapture(3)
+    R = base.params["planet"]["radius"]
+    rows = ["| alpha0 | alpha_dot0 (rad/s) | reading | rho_ref (kg/m³) | lowest probe | "
+            "lowest orbiter | peak tension at the orbiter |", "|---|---|---|---|---|---|---|"]
+    for a0, rate0 in ((280.7, -0.01703), (79.3, 0.01703), (79.3, -0.01703), (280.7, 0.01703)):
+        for reading in ("relative", "inertial"):
+            sc = base.replace(initial={**base.initial, "alpha0": math.radians(a0),
+                                       "alpha_dot0": rate0, "rate": reading})
+            sc = sc.with_rho_ref(calibrate_density(sc, bracket=(0.3, 3.0)).value)
+            an = sc.run().analysis
+            ex, tension = an.extremes, an.tensions[-1].max()
+            rows.append(f"| {a0:.1f}° | {rate0:+.5f} | {reading} | "
+                        f"{sc.params['atmosphere']['rho_ref']:.4e} | "
+                        f"{(ex['min_probe_radius'][0] - R) / 1e3:.2f} km | "
+                        f"{(ex['min_orbiter_radius'][0] - R) / 1e3:.2f} km | "
+                        f"{tension:,.0f} N ({tension / mars_breaking_load():.2f}×) |")
+    return "\n".join(rows)
 
 
 if __name__ == "__main__":
