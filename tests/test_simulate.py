@@ -781,3 +781,28 @@ def test_a_reversed_t_span_flies_backward_to_the_start(mars, engine):
     assert back.t[0] == 50.0 and back.t[-1] == 0.0 and np.all(np.diff(back.t) < 0)
     scale = np.maximum(np.abs(mars.y0), 1e-3)
     assert np.max(np.abs(back.y_final - mars.y0) / scale) < 1e-7
+
+
+def test_a_span_the_springs_cannot_be_flown_through_in_max_steps_is_warned_before_flying(mars):
+    """An audit: t_end = 1e9 s with stop_on_exit = false ran 2.5 minutes
+    into a max_steps error. An explicit step cannot exceed |ω h| ≈ 6 on an
+    undamped spring, so the preset's (ω = sqrt(55.78 N/m / 21.49 kg) =
+    1.61 rad/s) need at least 1e9 × 1.61 / 6 = 2.7e8 steps > 1e6: warned at
+    once. The warning is a floor, not a forecast: the preset itself steps at
+    ω h ≈ 0.9 after its pass, 6.7 times finer."""
+    import warnings
+
+    from aerotether.errors import RunWarning
+
+    with pytest.warns(RunWarning, match=r"t_span: 1e\+09 s with tether springs ringing at up "
+                      r"to 1\.61 rad/s needs at least 2\.69e\+08 steps"):
+        with pytest.raises(IntegrationError, match="max_steps"):
+            mars.run(t_end=1e9, stop_on_exit=False, max_steps=5)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RunWarning)
+        mars.run(t_end=3e6, max_steps=5e5, stop_on_exit=True, n_output=2)  # stops at exit
+        simulate(mars.system, mars.y0, (0.0, 20.0), max_steps=100)  # 5.4 steps' floor
+    # the preset's own steps: h ≈ 0.8 / ω, the factor the warning leaves as margin
+    tr = mars.run()
+    h = np.median(np.diff(tr.t[tr.t > 400.0]))
+    assert 0.3 < h * np.sqrt(55.78308029047476 / 21.49) < 2.0

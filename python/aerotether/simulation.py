@@ -618,7 +618,10 @@ def simulate(
         over 100 × max_steps steps over t_span (a step-size collapse,
         typically from masses and a stiffness spanning many orders of
         magnitude; explicit methods only: RK23, RK45, DOP853).  Both start
-        checks need a Rust-backed system.
+        checks need a Rust-backed system.  A run that nothing stops early
+        (no ``stop_on_exit`` at an atmosphere's top) gets a RunWarning before
+        flying when its springs alone need more than max_steps explicit
+        steps over t_span: at least |t1 - t0| ω / 6, ω = max sqrt(k_i / m_i).
 
     Returns
     -------
@@ -678,6 +681,8 @@ def simulate(
     evs = _builtin_events(params, stop_on_exit, tension_limit, top) if builtin_events else []
     if builtin_events and tension_limit is not None:
         _warn_tension_at_start(params, y0, tension_limit)
+    if method in _EXPLICIT and not (stop_on_exit and top is not None and builtin_events):
+        _warn_steps_past_limit(params, t0, t1, max_steps)
     evs += _user_events(events, {e.name for e in evs})
 
     counts = {"nfev": 0}
@@ -901,6 +906,35 @@ def _warn_tension_at_start(params, y0, limit: float) -> None:
                   f"the limit of {limit:,.1f} N; the tension_limit event records upward "
                   "crossings only, so its first time is not when the limit was first exceeded",
                   RunWarning)
+
+
+#: |ω h| an explicit Runge-Kutta step cannot exceed on an undamped
+#: oscillation and stay stable (DOP853's stability interval is shorter);
+#: the Mars preset at rtol 1e-9 steps at ω h ≈ 0.9 after its pass.
+_STABLE_OMEGA_H = 6.0
+
+
+def _warn_steps_past_limit(params, t0: float, t1: float, max_steps: int) -> None:
+    """A RunWarning, before flying, when the tether's springs alone need
+    more than ``max_steps`` steps of an explicit method over the whole
+    t_span: at least |t1 - t0| ω / 6 of them, ω = max sqrt(k_i / m_i) of
+    the segments (the Mars preset's 1.6 rad/s). Only for a run that nothing
+    stops early (no atmosphere exit that ends it). An audit's t_end = 1e9 s
+    with stop_on_exit = false ran 2.5 minutes into a max_steps error."""
+    try:
+        omega = max(math.sqrt(float(s["stiffness"]) / float(s["mass"]))
+                    for s in params["tether"]["segments"] if float(s["stiffness"]) > 0.0)
+    except (ValueError, KeyError, TypeError, ZeroDivisionError):  # no springs: nothing to say
+        return
+    floor = abs(t1 - t0) * omega / _STABLE_OMEGA_H
+    if floor > max_steps:
+        from aerotether.errors import RunWarning, warn_user
+
+        warn_user(f"t_span: {abs(t1 - t0):.6g} s with tether springs ringing at up to "
+                  f"{omega:.3g} rad/s needs at least {floor:.3g} steps of an explicit method, "
+                  f"more than max_steps = {max_steps:,}: the run will stop with a max_steps "
+                  "error part way; shorten t_end, stop at atmosphere exit (stop_on_exit), or "
+                  "raise max_steps", RunWarning)
 
 
 def _start_checker(system):
