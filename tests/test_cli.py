@@ -458,3 +458,28 @@ def test_target_command_aims_the_tether_and_names_bad_paths(capsys):
     assert main(["target", "mars", "tether.n_rods", "2", "6", "--e-final", "0.99"]) == 2
     err = capsys.readouterr().err
     assert err.startswith("aerotether: error: tether.n_rods: a whole number of rods"), err
+
+
+def test_the_summary_names_a_compressed_spring(mars):
+    """A physics review: the springs are linear both ways, as in the paper
+    (no slack), so a tether that should go slack pushes instead, silently.
+    The summary now names the most compressed spring. Here one sample of a
+    real run is given x_2 = -2 m, x_2_dot = -0.5 m/s: tension k x + c ẋ =
+    55.783 * -2 + 28.927 * -0.5 = -126.03 N (the preset's k and c)."""
+    from aerotether.cli import summarize
+    from aerotether.trajectory import Trajectory
+
+    tr = mars.run(t_end=100.0, n_output=11)
+    assert "COMPRESSED" not in summarize(mars, tr)  # the preset stays taut (>= 1,372 N)
+    y = tr.y.copy()
+    n = y.shape[0] // 2
+    ix = 6 + 3 * 1 + 2  # x_2
+    y[ix, 4], y[n + ix, 4] = -2.0, -0.5
+    seg = mars.params["tether"]["segments"][1]
+    want = seg["stiffness"] * -2.0 + seg["damping"] * -0.5
+    assert want == pytest.approx(-126.03, abs=0.01)
+    bent = Trajectory(t=tr.t, y=y, params=tr.params, settings=tr.settings, status=tr.status,
+                      message=tr.message, events=tr.events, event_states=tr.event_states,
+                      system=tr.system, scenario=tr.scenario)
+    line = next(ln for ln in summarize(mars, bent).splitlines() if "COMPRESSED" in ln)
+    assert f"spring 2 at {want:.4g} N at t = {tr.t[4]:.1f} s" in line, line

@@ -336,6 +336,12 @@ def summarize(scenario, traj, out_path=None, run_time=None) -> str:
         add("breaking load", f"{_force(float(limit))}: {verdict} (the peak is {ratio:.1%} of it)")
     if traj.n_rods > 1 and row["peak_tension"] > 1.001 * peak_orb:
         add("peak tension, any", f"{_force(row['peak_tension'])} (largest over all springs)")
+    tens = np.atleast_2d(an.tensions)
+    if tens.size and np.nanmin(tens) < 0.0:  # (output samples)
+        i, k = np.unravel_index(int(np.nanargmin(tens)), tens.shape)
+        add("COMPRESSED", f"spring {i + 1} at {_force(float(tens[i, k]))} at t = {t[k]:.1f} s: "
+                          "the model's springs have no slack, so they push where a real tether "
+                          "would go slack (docs/formulation.md §3)")
     if atm:
         add("peak dynamic pressure", f"{row['peak_q_probe']:.2f} Pa at the probe, "
             f"t = {ex['max_probe_q'][1]:.1f} s (orbiter {ex['max_orbiter_q'][0]:.2f} Pa)")
