@@ -161,3 +161,27 @@ def test_a_density_margin_is_a_fraction_of_the_density(monkeypatch):
     assert res.units == "kg/m^3" and res.margin_relative_to == "the density"
     assert res.relative_margin == pytest.approx(0.1, rel=1e-6)
     assert "10 % of the density" in str(res)
+
+
+def test_no_value_is_flown_twice(monkeypatch, capsys):
+    """Brent's method asks again for the bracket ends it was given, the
+    result is flown once more, and the escape solve asks for the ends a
+    third time: the Mars alpha0 target took 17 flights, 5 of them repeats
+    (12 since). Counted here on flights with a known linear e (the root at
+    275 deg, escape at 280 deg); with progress each flight prints as it
+    starts and again, with its e_final, when it lands."""
+    calls = []
+
+    def e_of(sc):
+        deg = math.degrees(sc.initial["alpha0"])
+        calls.append(deg)
+        return 0.995 + (deg - 275.0) / 1000.0
+    _linear_flights(monkeypatch, e_of)
+    res = target(mars_aerocapture(), "initial.alpha0_deg", (270.0, 290.0), e_final=0.995,
+                 progress=True)
+    assert res.value == pytest.approx(275.0, abs=1e-6)
+    assert res.escape_value == pytest.approx(280.0, abs=1e-6)
+    assert len(calls) == len(set(calls)) == len(res.runs)
+    lines = capsys.readouterr().out.splitlines()
+    assert len(lines) == len(calls)
+    assert lines[0] == "  flight 1: initial.alpha0_deg = 270 ... e_final = 0.990000"

@@ -49,7 +49,7 @@ class TargetResult:
     # when ``margin_relative_to`` is not None (not for an angle, whose zero is
     # a choice of axis, nor for a radius from the planet centre)
     relative_margin: float | None
-    runs: list = field(default_factory=list)  # (value, e_final, r_apoapsis) of each flight
+    runs: list = field(default_factory=list)  # (value, e_final, r_apoapsis) of each flight, each value once
     scenario: object = None  # the targeted Scenario
     units: str = ""  # of value, escape_value and margin ("deg", "m", "kg/m^3", ...)
     # what relative_margin is a fraction of, where that is meaningful
@@ -263,7 +263,8 @@ def target(scenario, path: str, bracket, *, e_final: float | None = None,
         planet centre (above the planet's radius and the periapsis radius).
     xtol : absolute tolerance on the parameter (default 1e-10 of the bracket).
     margin : also locate the escape boundary (e_final = 1) for the margin.
-    progress : print each flight (once it is over).
+    progress : print each flight as it starts (the value flown) and its
+        e_final when it lands.
     run_kw : passed to ``Scenario.run`` (rtol, engine, ...).
 
     Raises
@@ -307,10 +308,23 @@ def target(scenario, path: str, bracket, *, e_final: float | None = None,
         raise TargetingError(f"xtol = {xtol}: give a tolerance > 0 in the units of {path}")
     units, relative_to = _path_units(parsed)
     runs: list = []
+    flown: dict = {}  # value -> (e_final, r_apoapsis): Brent's method asks for the bracket
+    # ends again, the root once more, and the escape solve the ends a third time
 
     def fly(x):
+        if x in flown:
+            return flown[x]
         sc = member_scenario(scenario, {path: x})
-        e, ra, _, problem = _fly_to_final_orbit(sc, **run_kw)
+        if progress:  # the value as the flight starts, its e_final when it lands
+            print(f"  flight {len(runs) + 1}: {path} = {x:.10g} ...", end="", flush=True)
+        try:
+            e, ra, _, problem = _fly_to_final_orbit(sc, **run_kw)
+        except BaseException:
+            if progress:
+                print(" failed", flush=True)
+            raise
+        if progress:
+            print(" failed" if problem is not None else f" e_final = {e:.6f}", flush=True)
         if problem is not None:
             kind, what, fix = problem
             where = {lo: " (the bracket's lower end)", hi: " (the bracket's upper end)"}.get(x, "")
@@ -318,8 +332,7 @@ def target(scenario, path: str, bracket, *, e_final: float | None = None,
                 fix = "narrow the bracket"
             raise TargetingError(f"{path} = {x:.10g}{where}: {what}; {fix}")
         runs.append((x, e, ra))
-        if progress:
-            print(f"  {path} = {x:.10g}: e_final = {e:.6f}", flush=True)
+        flown[x] = (e, ra)
         return e, ra
 
     def miss(x):  # monotone through capture: 1/r_a is 0 at escape
