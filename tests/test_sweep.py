@@ -223,6 +223,15 @@ def test_a_bad_seed_is_refused(mars, seed):
                      n_samples=3, seed=seed)
 
 
+def test_a_whole_float_seed_is_that_whole_number(mars):
+    """seed = 2.0 is 2 in the API as in a sweep file (the CLI's check took
+    2.0 while the API refused it): the same draws and the same identity."""
+    samples = {"initial.alpha0_deg": ("uniform", 270.0, 290.0)}
+    a = S.plan_sweep(mars, samples=samples, n_samples=3, seed=2.0)
+    b = S.plan_sweep(mars, samples=samples, n_samples=3, seed=2)
+    assert a.members == b.members and a.digest == b.digest and a.seed == 2
+
+
 def test_tension_ratio_is_the_peak_over_the_tension_limit(mars):
     """The preset's tension_limit is the breaking load (mars_breaking_load,
     5,956 N): a captured row with tension_ratio > 1 is a tether that broke.

@@ -595,6 +595,8 @@ def plan_sweep(base, grid=None, samples=None, *, n_samples=None, seed=None) -> S
         n_samples = int(n_samples)
         if seed is None:
             seed = int(np.random.SeedSequence().entropy % (2**63))
+        elif isinstance(seed, float) and seed.is_integer() and seed >= 0:
+            seed = int(seed)  # 2.0 is 2, as a TOML file's seed = 2.0 is for the CLI
         elif not (isinstance(seed, numbers.Integral) and not isinstance(seed, bool)
                   and seed >= 0):  # 1.5 was truncated to 1, -1 reached numpy's own error
             raise ModelError(f"seed: {seed!r}; give a whole number >= 0")
