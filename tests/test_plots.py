@@ -20,6 +20,7 @@ pytest.importorskip("matplotlib")
 
 from aerotether import plots
 from aerotether.scenarios import Scenario, mars_aerocapture, mars_breaking_load
+from aerotether.trajectory import Trajectory
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
@@ -151,6 +152,11 @@ def test_overview_six_panels(mars, spin):
         fig = plots.fig_overview(traj)
         assert len(fig.axes) == 6
         assert all(len(data_lines(ax)) >= 1 for ax in fig.axes)
+    # a Scenario's run names it in the title, a bare simulate() run does not
+    title = plots.fig_overview(mars).get_suptitle()
+    assert title.startswith("aerotether: mars_aerocapture_3rods, 3-rod tether, "), title
+    bare = Trajectory(t=mars.t, y=mars.y, params=mars.params, status=mars.status)
+    assert plots.fig_overview(bare).get_suptitle().startswith("aerotether: 3-rod tether, ")
 
 
 def test_save_paper_figures_writes_the_pngs(spin, tmp_path):

@@ -464,7 +464,9 @@ def fig_overview(traj, breaking_load: float | None = None):
         traj.status, "")
     tp = _periapsis_time(traj)
     peri = f"; dotted: periapsis at {tp:.0f} s" if tp is not None else ""
-    fig.suptitle(f"aerotether: {traj.n_rods}-rod tether, {traj.t[0]:.0f}–{traj.t[-1]:.0f} s "
+    name = (getattr(traj, "scenario", None) or {}).get("name")
+    who = f"{name}, " if isinstance(name, str) and name else ""
+    fig.suptitle(f"aerotether: {who}{traj.n_rods}-rod tether, {traj.t[0]:.0f}–{traj.t[-1]:.0f} s "
                  f"({status}{peri})" if traj.t.size else "aerotether: empty trajectory",
                  fontsize=12, fontweight="bold")
     return fig
