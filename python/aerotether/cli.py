@@ -153,15 +153,12 @@ def _uniform_tether_note(params) -> list[str]:
     that rebuilds a tether from its length, diameter and material (an
     audit: editing the length meant recomputing k and c by hand). The
     values are this tether's own; the damping ratio is an example."""
-    from aerotether.params import toml_value
+    from aerotether.params import segment_modulus, toml_value
 
     segs = params["tether"]["segments"]
-    s0 = segs[0]
-    d = float(s0["diameter"])
+    d, modulus = float(segs[0]["diameter"]), segment_modulus(segs[0])
     length = sum(float(s["length"]) + float(s["unstretched"]) for s in segs)
     mass = sum(float(s["mass"]) for s in segs)
-    area = math.pi * d * d / 4.0
-    modulus = float(s0["stiffness"]) * float(s0["length"]) / area if area > 0 else 0.0
     ends = [float(params["probe"]["mass"]), float(params["orbiter"]["mass"])]
     unstretched = sum(float(s["unstretched"]) for s in segs) / length if length > 0 else 0.0
     rows = [("n_rods", len(segs), "rods"), ("length", length, "m, the whole tether"),
@@ -171,12 +168,8 @@ def _uniform_tether_note(params) -> list[str]:
             ("cd", float(params["tether"]["cd"]), "drag coefficient"),
             ("unstretched_fraction", float(f"{unstretched:.6g}"), ""),
             ("end_mass", ends, "kg, [probe, orbiter], for the damping")]
-    def e_of(s):
-        a = math.pi * float(s["diameter"]) ** 2 / 4.0
-        return float(s["stiffness"]) * float(s["length"]) / a if a > 0 else 0.0
-
     uniform = all(math.isclose(float(s["diameter"]), d, rel_tol=1e-9)
-                  and math.isclose(e_of(s), modulus, rel_tol=1e-9) for s in segs)
+                  and math.isclose(segment_modulus(s), modulus, rel_tol=1e-9) for s in segs)
     whose = "this tether's values" if uniform else (
         "the first segment's diameter and modulus: this tether's segments differ")
     out = ["# Each [[tether.segments]] below is one rod; its spring's stiffness (E A / L, N/m)",

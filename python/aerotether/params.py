@@ -874,17 +874,25 @@ def _tether_implausible(segments) -> str | None:
                         "7,850, osmium 22,600); the length and diameter are in m (Mars: "
                         "7016.7 and 1.472e-3)")
     for i, seg in enumerate(segments):
-        d, k, length = float(seg["diameter"]), float(seg["stiffness"]), float(seg["length"])
-        if d > 0.0 and k > 0.0:
-            modulus = k * length / (math.pi * d * d / 4.0)  # E = k L / A
-            if modulus > 2e12:
-                return (f"tether.segments[{i}].stiffness: {k:.6g} N/m over {length:.6g} m of "
-                        f"diameter {d:.6g} m is a Young's modulus E = k L / A of "
-                        f"{modulus:.3g} Pa, stiffer than any material (carbon fibre 230e9, "
-                        "carbon nanotubes ~1e12); stiffness is the spring constant E A / L in "
-                        "N/m (Mars: 55.8), not the modulus ([tether.uniform] takes "
-                        "youngs_modulus)")
+        modulus = segment_modulus(seg)
+        if modulus > 2e12:
+            k, length, d = float(seg["stiffness"]), float(seg["length"]), float(seg["diameter"])
+            return (f"tether.segments[{i}].stiffness: {k:.6g} N/m over {length:.6g} m of "
+                    f"diameter {d:.6g} m is a Young's modulus E = k L / A of "
+                    f"{modulus:.3g} Pa, stiffer than any material (carbon fibre 230e9, "
+                    "carbon nanotubes ~1e12); stiffness is the spring constant E A / L in "
+                    "N/m (Mars: 55.8), not the modulus ([tether.uniform] takes "
+                    "youngs_modulus)")
     return None
+
+
+def segment_modulus(seg: Mapping[str, Any]) -> float:
+    """The Young's modulus E = k L / A (Pa) that a canonical segment's
+    stiffness, length and diameter imply (A = pi d^2 / 4; the inverse of
+    :func:`uniform_tether`'s k = E A / L); 0 without a cross-section."""
+    d = float(seg["diameter"])
+    area = math.pi * d * d / 4.0
+    return float(seg["stiffness"]) * float(seg["length"]) / area if area > 0.0 else 0.0
 
 
 def implausible(params: Mapping[str, Any]) -> list[str]:

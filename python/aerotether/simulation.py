@@ -274,11 +274,19 @@ def default_atol(params, rtol: float) -> np.ndarray:
     q = np.ones(n)
     qd = np.full(n, n0)
     q[0], qd[0] = R, np.sqrt(mu / R)
-    for i, s in enumerate(params["tether"]["segments"]):
+    for i, (s, rate) in enumerate(zip(params["tether"]["segments"], _spring_rates(params))):
         xs = 1e-4 * (float(s["length"]) + float(s["unstretched"]))
         q[8 + 3 * i] = xs
-        qd[8 + 3 * i] = xs * max(np.sqrt(float(s["stiffness"]) / float(s["mass"])), n0)
+        qd[8 + 3 * i] = xs * max(rate, n0)
     return rtol * np.concatenate([q, qd])
+
+
+def _spring_rates(params) -> np.ndarray:
+    """sqrt(k_i / m_i) (rad/s) of each tether segment, its spring on its own
+    mass (0 for a segment without a spring): the axial time scale that sets
+    the default atol, the step-count floor and the first-step hint."""
+    return np.array([math.sqrt(float(s["stiffness"]) / float(s["mass"]))
+                     for s in params_of(params)["tether"]["segments"]])
 
 
 def atmosphere_top(params, rho_negligible: float = RHO_NEGLIGIBLE) -> float | None:
@@ -921,11 +929,7 @@ def _warn_steps_past_limit(params, t0: float, t1: float, max_steps: int) -> None
     the segments (the Mars preset's 1.6 rad/s). Only for a run that nothing
     stops early (no atmosphere exit that ends it). An audit's t_end = 1e9 s
     with stop_on_exit = false ran 2.5 minutes into a max_steps error."""
-    try:
-        omega = max(math.sqrt(float(s["stiffness"]) / float(s["mass"]))
-                    for s in params["tether"]["segments"] if float(s["stiffness"]) > 0.0)
-    except (ValueError, KeyError, TypeError, ZeroDivisionError):  # no springs: nothing to say
-        return
+    omega = float(_spring_rates(params).max())  # 0 without springs: nothing to say
     floor = abs(t1 - t0) * omega / _STABLE_OMEGA_H
     if floor > max_steps:
         from aerotether.errors import RunWarning, warn_user
@@ -1120,17 +1124,14 @@ def _first_step_hint(params) -> str:
     faster than 1 kHz. The explicit integrator's trial stages overshoot such
     a spring, out of the physical region (an audit: a Young's modulus typed
     as the stiffness ended in "R_p must be > 0, got -2.9e7")."""
-    try:
-        periods = [(2.0 * math.pi * math.sqrt(float(seg["mass"]) / float(seg["stiffness"])), i,
-                    seg) for i, seg in enumerate(params["tether"]["segments"])
-                   if float(seg["stiffness"]) > 0.0]
-    except (KeyError, TypeError, ValueError, ZeroDivisionError):
+    rates = _spring_rates(params)
+    i = int(np.argmax(rates))
+    if not rates[i] > 0.0:  # no springs
         return ""
-    if not periods:
-        return ""
-    period, i, seg = min(periods, key=lambda p: p[0])
+    period = 2.0 * math.pi / rates[i]
     if period >= _FAST_SPRING_PERIOD:
         return ""
+    seg = params["tether"]["segments"][i]
     return (f" (before the first step was accepted; the stiffest spring, tether.segments[{i}]"
             f" with stiffness {float(seg['stiffness']):.6g} N/m on {float(seg['mass']):.6g} kg, "
             f"rings with a period of about {period:.3g} s: check that the stiffness is the "
