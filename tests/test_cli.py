@@ -249,6 +249,25 @@ def test_show_scenario_tells_how_to_rebuild_the_tether_from_its_material(tmp_pat
     assert k2 == pytest.approx(want.params["tether"]["segments"][0]["stiffness"] / 2, rel=1e-12)
 
 
+def test_the_uniform_note_reads_the_modulus_over_rod_and_spring_length():
+    """uniform_tether's k = E A / (rod + spring length): with springs of
+    2 % of the tether the note's modulus is still the 230e9 Pa it was
+    built with (k times the rod alone read 225.5e9 Pa), so the
+    [tether.uniform] table rebuilds the same tether."""
+    from aerotether.cli import _uniform_tether_note
+    from aerotether.params import segment_modulus, uniform_tether
+
+    sc = mars_aerocapture(3)
+    params = dict(sc.params, tether=uniform_tether(
+        mass=64.47, length=21050.0, diameter=1.472e-3, youngs_modulus=230e9,
+        damping_ratio=0.05, n_rods=3, unstretched_fraction=0.02, end_mass=(1000.0, 1000.0)))
+    seg = params["tether"]["segments"][0]
+    assert segment_modulus(seg) == pytest.approx(230e9, rel=1e-12)
+    note = "\n".join(_uniform_tether_note(params))
+    assert "youngs_modulus = 230000000000.0" in note
+    assert "unstretched_fraction = 0.02" in note and "(this tether's values)" in note
+
+
 def test_show_scenario_says_so_when_the_tether_is_not_uniform():
     """The [tether.uniform] note takes the first segment's diameter and
     modulus; with segments that differ it says so, not "this tether's"."""

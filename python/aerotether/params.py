@@ -876,8 +876,9 @@ def _tether_implausible(segments) -> str | None:
     for i, seg in enumerate(segments):
         modulus = segment_modulus(seg)
         if modulus > 2e12:
-            k, length, d = float(seg["stiffness"]), float(seg["length"]), float(seg["diameter"])
-            return (f"tether.segments[{i}].stiffness: {k:.6g} N/m over {length:.6g} m of "
+            k, d = float(seg["stiffness"]), float(seg["diameter"])
+            span = float(seg["length"]) + float(seg["unstretched"])
+            return (f"tether.segments[{i}].stiffness: {k:.6g} N/m over {span:.6g} m of "
                     f"diameter {d:.6g} m is a Young's modulus E = k L / A of "
                     f"{modulus:.3g} Pa, stiffer than any material (carbon fibre 230e9, "
                     "carbon nanotubes ~1e12); stiffness is the spring constant E A / L in "
@@ -888,11 +889,13 @@ def _tether_implausible(segments) -> str | None:
 
 def segment_modulus(seg: Mapping[str, Any]) -> float:
     """The Young's modulus E = k L / A (Pa) that a canonical segment's
-    stiffness, length and diameter imply (A = pi d^2 / 4; the inverse of
-    :func:`uniform_tether`'s k = E A / L); 0 without a cross-section."""
+    stiffness, rod + spring length L = length + unstretched and diameter
+    imply (A = pi d^2 / 4; the inverse of :func:`uniform_tether`'s
+    k = E A / L); 0 without a cross-section."""
     d = float(seg["diameter"])
     area = math.pi * d * d / 4.0
-    return float(seg["stiffness"]) * float(seg["length"]) / area if area > 0.0 else 0.0
+    span = float(seg["length"]) + float(seg["unstretched"])
+    return float(seg["stiffness"]) * span / area if area > 0.0 else 0.0
 
 
 def implausible(params: Mapping[str, Any]) -> list[str]:
