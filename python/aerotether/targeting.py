@@ -307,16 +307,17 @@ def target(scenario, path: str, bracket, *, e_final: float | None = None,
     if not xtol > 0:
         raise TargetingError(f"xtol = {xtol}: give a tolerance > 0 in the units of {path}")
     units, relative_to = _path_units(parsed)
-    runs: list = []
-    flown: dict = {}  # value -> (e_final, r_apoapsis): Brent's method asks for the bracket
-    # ends again, the root once more, and the escape solve the ends a third time
+    # value -> (e_final, r_apoapsis), in the order flown: Brent's method asks for
+    # the bracket ends again, the root once more, and the escape solve the ends
+    # a third time
+    flown: dict = {}
 
     def fly(x):
         if x in flown:
             return flown[x]
         sc = member_scenario(scenario, {path: x})
         if progress:  # the value as the flight starts, its e_final when it lands
-            print(f"  flight {len(runs) + 1}: {path} = {x:.10g} ...", end="", flush=True)
+            print(f"  flight {len(flown) + 1}: {path} = {x:.10g} ...", end="", flush=True)
         try:
             e, ra, _, problem = _fly_to_final_orbit(sc, **run_kw)
         except BaseException:
@@ -331,7 +332,6 @@ def target(scenario, path: str, bracket, *, e_final: float | None = None,
             if kind == "impact":
                 fix = "narrow the bracket"
             raise TargetingError(f"{path} = {x:.10g}{where}: {what}; {fix}")
-        runs.append((x, e, ra))
         flown[x] = (e, ra)
         return e, ra
 
@@ -347,7 +347,7 @@ def target(scenario, path: str, bracket, *, e_final: float | None = None,
     elif m_hi == 0.0:
         x = hi
     elif m_lo * m_hi > 0:
-        (x0, e0, ra0), (x1, e1, ra1) = runs[0], runs[1]
+        (x0, (e0, ra0)), (x1, (e1, ra1)) = (lo, flown[lo]), (hi, flown[hi])
         side = "above" if m_lo > 0 else "below"  # a larger e, or apoapsis (or an escape)
         if e_final is not None:
             found = f"e_final = {e0:.6f} at {x0:.8g} and {e1:.6f} at {x1:.8g}"
@@ -363,16 +363,13 @@ def target(scenario, path: str, bracket, *, e_final: float | None = None,
     else:
         x = brentq(miss, lo, hi, xtol=xtol, rtol=4 * np.finfo(float).eps)
     e_x, ra_x = fly(x)
-    result = TargetResult(path=path, value=x, e_final=e_x, r_apoapsis=ra_x,
-                          escape_value=None, margin=None, relative_margin=None, runs=runs,
-                          scenario=member_scenario(scenario, {path: x}), units=units,
-                          margin_relative_to=relative_to)
-    if margin:
-        e_lo, e_hi = runs[0][1], runs[1][1]  # the two bracket flights
-        if (e_lo - 1.0) * (e_hi - 1.0) < 0:
-            xe = brentq(lambda v: fly(v)[0] - 1.0, lo, hi, xtol=xtol,
-                        rtol=4 * np.finfo(float).eps)
-            result.escape_value = xe
-            result.margin = abs(x - xe)
-            result.relative_margin = result.margin / abs(x) if x != 0 else math.inf
-    return result
+    xe = gap = relative = None
+    if margin and (flown[lo][0] - 1.0) * (flown[hi][0] - 1.0) < 0:  # the bracket holds escape
+        xe = brentq(lambda v: fly(v)[0] - 1.0, lo, hi, xtol=xtol, rtol=4 * np.finfo(float).eps)
+        gap = abs(x - xe)
+        relative = gap / abs(x) if x != 0 else math.inf
+    return TargetResult(path=path, value=x, e_final=e_x, r_apoapsis=ra_x, escape_value=xe,
+                        margin=gap, relative_margin=relative,
+                        runs=[(v, e, ra) for v, (e, ra) in flown.items()],
+                        scenario=member_scenario(scenario, {path: x}), units=units,
+                        margin_relative_to=relative_to)
