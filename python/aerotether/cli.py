@@ -562,7 +562,7 @@ def _parser() -> argparse.ArgumentParser:
                                    "as in a sweep) in a bracket that ends the pass on a given "
                                    "final eccentricity or apoapsis radius, with the capture "
                                    "margin to the escape boundary. Each evaluation is a whole "
-                                   "flight (about 17 for the Mars preset).",
+                                   "flight (12 for the example below).",
                        epilog="example:\n  aerotether target mars initial.alpha0_deg 270 290 "
                               "--e-final 0.995",
                        formatter_class=argparse.RawDescriptionHelpFormatter)
