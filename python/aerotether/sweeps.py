@@ -1169,12 +1169,18 @@ def _table(rows: Iterable[dict], plan: SweepPlan):
             cols[c] = vals
     df = pd.DataFrame(cols)
     df.attrs["units"] = {**dict(UNITS), **{c: axis_units(c) for c in plan.columns}}
-    df.attrs["sweep"] = {"digest": plan.digest, "grid": plan.grid,
-                         "columns": list(plan.columns), "seed": plan.seed,
-                         "n_samples": plan.n_samples, "samples": plan.definition["samples"],
-                         "planet_radius": _planet_radius(plan.definition),
-                         "base_name": _base_name(plan)}
+    df.attrs["sweep"] = _sweep_attrs(plan.digest, plan.grid, plan.columns, plan.definition,
+                                     _base_name(plan))
     return df
+
+
+def _sweep_attrs(digest, grid, columns, definition: Mapping, base_name) -> dict:
+    """``df.attrs["sweep"]`` of a sweep table, from its definition: the same
+    keys for a table just computed and one read back by :func:`load_sweep`."""
+    return {"digest": digest, "grid": grid, "columns": list(columns),
+            "seed": definition.get("seed"), "n_samples": definition.get("n_samples"),
+            "samples": definition.get("samples", {}),
+            "planet_radius": _planet_radius(definition), "base_name": base_name}
 
 
 def _base_name(plan: SweepPlan) -> str | None:
@@ -1232,13 +1238,9 @@ def load_sweep(path):
         def in_order(table):
             return {**{c: table[c] for c in cols if c in table}, **table}
 
-        df.attrs["sweep"] = {"digest": stored.get("digest"),
-                             "grid": in_order(stored.get("grid", {})),
-                             "columns": cols, "seed": d.get("seed"),
-                             "n_samples": d.get("n_samples"),
-                             "samples": in_order(d.get("samples", {})),
-                             "planet_radius": _planet_radius(d),
-                             "base_name": stored.get("base_name")}
+        df.attrs["sweep"] = _sweep_attrs(
+            stored.get("digest"), in_order(stored.get("grid", {})), cols,
+            {**d, "samples": in_order(d.get("samples", {}))}, stored.get("base_name"))
     return df
 
 
