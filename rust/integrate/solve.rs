@@ -283,8 +283,6 @@ pub fn solve_ivp<R: OdeRhs, E: Events>(
     Ok(sol)
 }
 
-/// Why a run stopped at its step limit (`Options::max_steps`): the limit,
-/// the steps taken, the last step's size (s) and where it ended, and what to
 /// The interpolant of the step just taken, or the message of a run whose
 /// right-hand side failed while computing it.
 fn dense_after_step<'s, R: OdeRhs>(solver: &'s mut Dop853, rhs: &mut R, t_old: f64) -> Result<Dop853Dense<'s>, String> {
@@ -295,6 +293,8 @@ fn dense_after_step<'s, R: OdeRhs>(solver: &'s mut Dop853, rhs: &mut R, t_old: f
     }
 }
 
+/// Why a run stopped at its step limit (`Options::max_steps`): the limit,
+/// the steps taken, the last step's size (s) and where it ended, and what to
 /// do about it. `aerotether.simulation` words the scipy engine's the same.
 pub fn max_steps_message(max_steps: usize, taken: usize, h_last: f64, t: f64, t_span: (f64, f64)) -> String {
     format!(
