@@ -42,13 +42,13 @@ from __future__ import annotations
 import argparse
 import importlib
 import math
-import numbers
 import sys
 import warnings
 from collections.abc import Mapping
 from pathlib import Path
 
 from aerotether.errors import ModelError
+from aerotether.params import _is_number  # a TOML integer or float (a bool is neither)
 
 __all__ = ["add_commands", "load_sweep_file", "main"]
 
@@ -68,11 +68,6 @@ def _flatten(table: Mapping, prefix: str = "") -> dict:
         else:
             out[p] = v
     return out
-
-
-def _is_number(v) -> bool:
-    """A TOML integer or float (a bool is neither)."""
-    return isinstance(v, numbers.Real) and not isinstance(v, bool)
 
 
 def _seed(value):
