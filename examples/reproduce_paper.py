@@ -137,9 +137,10 @@ def main(argv=None) -> int:
 def conventions_table() -> str:
     """The paper's alpha0 = 280.7 deg and alpha_dot0 = -0.01703 rad/s read
     with either sign (alpha measured from the local vertical toward the
-    motion, SPEC section 7, or against it), in both readings of the rate,
-    each with its own density calibrated to e_final = 0.9992: does another
-    convention give the paper's 62 km probe and 82 km orbiter?"""
+    motion, as docs/conventions.md §7 defines it, or against it), in both
+    readings of the rate, each with its own density calibrated to
+    e_final = 0.9992: does another convention give the paper's 62 km probe
+    and 82 km orbiter?"""
     base = at.mars_aerocapture(3)
     R = base.params["planet"]["radius"]
     rows = ["| alpha0 | alpha_dot0 (rad/s) | reading | rho_ref (kg/m³) | lowest probe | "
