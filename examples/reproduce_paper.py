@@ -22,8 +22,8 @@ from pathlib import Path
 import numpy as np
 
 import aerotether as at
-from aerotether.kinematics import kinematics
-from aerotether.scenarios import calibrate_density, mars_breaking_load
+from aerotether.geometry.kinematics import kinematics
+from aerotether.scenarios.scenario import calibrate_density, mars_breaking_load
 
 
 def flight_numbers(sc, traj) -> dict:
@@ -88,7 +88,7 @@ def main(argv=None) -> int:
         wall = time.perf_counter() - t0
         runs[label] = (sc, traj, flight_numbers(sc, traj), note, wall)
         if label == "3 rods, relative" and args.figures:
-            from aerotether.plots import save_paper_figures
+            from aerotether.faces.plots import save_paper_figures
 
             paths = save_paper_figures(traj, args.figures, breaking_load=mars_breaking_load())
             print(f"<!-- figures: {', '.join(str(p) for p in paths)} -->")

@@ -9,9 +9,9 @@ import pytest
 from test_initial import ALPHA0, ALPHA_DOT0, ORBIT, R_CM
 from test_kinematics import MARS_R, make_params, random_state
 
-from aerotether import analysis
-from aerotether.initial import cartesian, initial_state, state_from_cartesian
-from aerotether.kinematics import n_coords
+from aerotether.analysis import derived as analysis
+from aerotether.geometry.initial import cartesian, initial_state, state_from_cartesian
+from aerotether.geometry.kinematics import n_coords
 
 
 def _rotation(axis, angle):

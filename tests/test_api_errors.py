@@ -74,7 +74,7 @@ def test_orbit_constructors_check_like_from_dict():
     is checked again by from_dict."""
     import dataclasses
 
-    from aerotether.orbits import Orbit
+    from aerotether.geometry.orbits import Orbit
 
     with pytest.raises(ModelError, match=r"^orbit\.r_periapsis: -5\.0 m must be > 0"):
         Orbit.hyperbolic(v_inf=-1.0, r_periapsis=-5.0)

@@ -17,9 +17,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 from aerotether import __version__
-from aerotether.cli import main
-from aerotether.scenarios import MARS_ASSUMPTIONS, Scenario, mars_aerocapture
-from aerotether.trajectory import Trajectory
+from aerotether.faces.cli.app import main
+from aerotether.scenarios.scenario import MARS_ASSUMPTIONS, Scenario, mars_aerocapture
+from aerotether.flight.trajectory import Trajectory
 
 REPO = Path(__file__).resolve().parents[1]
 SPIN = REPO / "examples" / "vacuum_spin.toml"
@@ -149,7 +149,7 @@ def test_integration_failure_saves_the_partial_trajectory(tmp_path, monkeypatch,
     ModelError): exit code 1, the message printed, the partial trajectory saved."""
     import importlib
 
-    sim_mod = importlib.import_module("aerotether.simulation")  # the module, not the function
+    sim_mod = importlib.import_module("aerotether.flight.simulation")  # the module, not the function
     real = sim_mod.simulate
 
     class Corrupt:
@@ -254,8 +254,8 @@ def test_the_uniform_note_reads_the_modulus_over_rod_and_spring_length():
     2 % of the tether the note's modulus is still the 230e9 Pa it was
     built with (k times the rod alone read 225.5e9 Pa), so the
     [tether.uniform] table rebuilds the same tether."""
-    from aerotether.cli import _uniform_tether_note
-    from aerotether.params import segment_modulus, uniform_tether
+    from aerotether.faces.cli.app import _uniform_tether_note
+    from aerotether.model.schema import segment_modulus, uniform_tether
 
     sc = mars_aerocapture(3)
     params = dict(sc.params, tether=uniform_tether(
@@ -273,7 +273,7 @@ def test_show_scenario_says_so_when_the_tether_is_not_uniform():
     modulus; with segments that differ it says so, not "this tether's"."""
     import copy
 
-    from aerotether.cli import scenario_toml
+    from aerotether.faces.cli.app import scenario_toml
 
     sc = mars_aerocapture(3)
     assert "(this tether's values)" in scenario_toml(sc)
@@ -350,7 +350,7 @@ def test_missing_file_is_a_model_error_and_a_file_not_found(tmp_path):
     """System.from_toml of a missing file raised a bare FileNotFoundError
     (audit); it is now a ModelError (a ValueError) that still is one."""
     from aerotether.errors import ModelError
-    from aerotether.system import System
+    from aerotether.model.system import System
 
     with pytest.raises(ModelError, match="nosuch.toml: no such file") as info:
         System.from_toml(tmp_path / "nosuch.toml")
@@ -434,7 +434,7 @@ def test_sweep_workers_0_says_to_omit_it_for_all_cores(tmp_path, monkeypatch, ca
 def swept_table(tmp_path):
     """A 2 x 2 grid table as `aerotether sweep` writes it (closed-form members)."""
     pytest.importorskip("pyarrow")
-    from aerotether.sweeps import sweep
+    from aerotether.studies.sweeps.core import sweep
 
     def runner(scn):  # captured below r_p 3472.8 km (the preset's), escaped above
         e = 0.99 if scn.orbit["r_periapsis"] < 3472.8e3 else 1.01
@@ -468,7 +468,7 @@ def test_target_command_aims_the_tether_and_names_bad_paths(capsys):
     that ends the Mars pass at e = 0.995 (the README's quick start asks the
     same of the API), with the margin in degrees; a whole-number path is one
     line, exit 2, before any flight."""
-    from aerotether.cli import main
+    from aerotether.faces.cli.app import main
 
     assert main(["target", "mars", "initial.alpha0_deg", "270", "290", "--e-final", "0.995",
                  "--quiet"]) == 0
@@ -485,8 +485,8 @@ def test_the_summary_names_a_compressed_spring(mars):
     The summary now names the most compressed spring. Here one sample of a
     real run is given x_2 = -2 m, x_2_dot = -0.5 m/s: tension k x + c ẋ =
     55.783 * -2 + 28.927 * -0.5 = -126.03 N (the preset's k and c)."""
-    from aerotether.cli import summarize
-    from aerotether.trajectory import Trajectory
+    from aerotether.faces.cli.app import summarize
+    from aerotether.flight.trajectory import Trajectory
 
     tr = mars.run(t_end=100.0, n_output=11)
     assert "COMPRESSED" not in summarize(mars, tr)  # the preset stays taut (>= 1,372 N)

@@ -614,7 +614,7 @@ def _model_case(dive: float):
     """The Mars aerocapture scenario (3 rods, 36 states) with its radial
     speed lowered by `dive` m/s, and scipy twins of the impact events."""
     from aerotether import scenarios
-    from aerotether.simulation import _builtin_events
+    from aerotether.flight.simulation import _builtin_events
 
     sc = scenarios.mars_aerocapture(3)
     params = sc.system.to_dict()

@@ -53,8 +53,8 @@ import aerotether as at
 import numpy as np
 import pytest
 from aerotether.errors import IntegrationError, ModelError
-from aerotether.params import uniform_tether, validate
-from aerotether.simulation import default_atol, simulate_batch
+from aerotether.model.schema import uniform_tether, validate
+from aerotether.flight.simulation import default_atol, simulate_batch
 from hypothesis import HealthCheck, assume, given, note, settings
 from hypothesis import strategies as st
 

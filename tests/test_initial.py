@@ -9,11 +9,11 @@ import pytest
 
 from test_kinematics import make_params, random_state
 
-from aerotether import analysis
+from aerotether.analysis import derived as analysis
 from aerotether.errors import ModelError
-from aerotether.initial import cartesian, initial_state, spin_stretch, state_from_cartesian
-from aerotether.kinematics import euler_321, n_coords
-from aerotether.orbits import Orbit, elements, state_at_radius
+from aerotether.geometry.initial import cartesian, initial_state, spin_stretch, state_from_cartesian
+from aerotether.geometry.kinematics import euler_321, n_coords
+from aerotether.geometry.orbits import Orbit, elements, state_at_radius
 
 ORBIT = {"kind": "hyperbolic", "v_inf": 2649.0, "r_periapsis": 3472.8e3,
          "inclination": np.radians(24.0), "raan": 0.0, "arg_periapsis": 0.0}

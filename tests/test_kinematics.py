@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from aerotether.errors import ModelError
-from aerotether.kinematics import (
+from aerotether.geometry.kinematics import (
     ROD_POINT_FRACTIONS,
     euler_321,
     euler_321_angles,
@@ -181,8 +181,8 @@ def test_velocities_along_a_simulated_trajectory():
     offsets): velocities vs 4th-order differences of positions sampled from
     the integrator's dense output at h = 0.01 s (truncation ≪ 1e-5 m/s)."""
     aerotether = pytest.importorskip("aerotether")
-    from aerotether.initial import initial_state
-    from aerotether.simulation import simulate
+    from aerotether.geometry.initial import initial_state
+    from aerotether.flight.simulation import simulate
 
     params = make_params(N=3, atmosphere=False, attach=True)
     try:

@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 from aerotether.errors import ModelError
-from aerotether.orbits import (
+from aerotether.geometry.orbits import (
     Orbit,
     eccentricity_inclination,
     elements,
@@ -165,7 +165,7 @@ def test_time_since_periapsis_matches_two_body_integration(e, nu_deg):
     gives lands at periapsis (r.v = 0, |r| = p / (1 + e))."""
     from scipy.integrate import solve_ivp
 
-    from aerotether.orbits import state_from_elements, time_since_periapsis
+    from aerotether.geometry.orbits import state_from_elements, time_since_periapsis
 
     mu, p = 4.2828e13, 3.4728e6 * (1 + e)
     r, v = state_from_elements(p, e, 0.4, 0.3, 0.2, math.radians(nu_deg), mu)

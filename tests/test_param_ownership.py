@@ -15,9 +15,9 @@ import pytest
 
 import aerotether as at
 from aerotether.errors import ModelError
-from aerotether.kinematics import cross3, params_of
-from aerotether.params import plain_copy, validate
-from aerotether.simulation import simulate_batch
+from aerotether.geometry.kinematics import cross3, params_of
+from aerotether.model.schema import plain_copy, validate
+from aerotether.flight.simulation import simulate_batch
 
 
 @pytest.fixture(scope="module")

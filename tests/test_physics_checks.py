@@ -28,7 +28,7 @@ from __future__ import annotations
 import aerotether as at
 import numpy as np
 import pytest
-from aerotether.kinematics import kinematics
+from aerotether.geometry.kinematics import kinematics
 from scipy.integrate import simpson
 from scipy.linalg import eigh
 from scipy.optimize import brentq, least_squares
@@ -376,7 +376,7 @@ def test_out_of_plane_libration_follows_the_rigid_dumbbell_in_hill_s_frame():
     flown, and a 2 mm stretch change (stiff springs).  Asserted: both angles
     within 30 (L/r)² of the roll amplitude, twice that estimate (measured
     2.7e-5 of it in roll, 1e-5 in pitch; halving L divides them by 4.7 and 3.6)."""
-    from aerotether.initial import state_from_cartesian
+    from aerotether.geometry.initial import state_from_cartesian
     from scipy.integrate import solve_ivp
 
     rods = [(150.0, 1500.0, 300.0, 0.0), (200.0, 2000.0, 300.0, 0.0),

@@ -87,8 +87,8 @@ import copy
 import aerotether as at
 import numpy as np
 import pytest
-from aerotether.analysis import cm_elements
-from aerotether.initial import cartesian, state_from_cartesian
+from aerotether.analysis.derived import cm_elements
+from aerotether.geometry.initial import cartesian, state_from_cartesian
 
 MU_MARS = 4.2828e13  # m^3/s^2
 R_MARS = 3397.0e3  # m

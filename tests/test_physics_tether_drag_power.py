@@ -47,7 +47,7 @@ from __future__ import annotations
 import aerotether as at
 import numpy as np
 import pytest
-from aerotether.kinematics import ROD_POINT_FRACTIONS, kinematics
+from aerotether.geometry.kinematics import ROD_POINT_FRACTIONS, kinematics
 from aerotether.reference import System as ReferenceSystem
 from aerotether.reference.forces import drag as reference_drag
 from scipy.integrate import simpson

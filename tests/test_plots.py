@@ -18,9 +18,9 @@ import pytest
 
 pytest.importorskip("matplotlib")
 
-from aerotether import plots
-from aerotether.scenarios import Scenario, mars_aerocapture, mars_breaking_load
-from aerotether.trajectory import Trajectory
+from aerotether.faces import plots
+from aerotether.scenarios.scenario import Scenario, mars_aerocapture, mars_breaking_load
+from aerotether.flight.trajectory import Trajectory
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
@@ -178,7 +178,7 @@ def test_missing_matplotlib_names_the_extra(monkeypatch):
 
 def test_only_plots_imports_matplotlib():
     """Importing the package, the CLI and plots (without drawing) loads no matplotlib."""
-    code = ("import sys, aerotether, aerotether.cli, aerotether.plots, aerotether.scenarios; "
+    code = ("import sys, aerotether, aerotether.faces.cli, aerotether.faces.plots, aerotether.scenarios; "
             "sys.exit(int('matplotlib' in sys.modules))")
     assert subprocess.run([sys.executable, "-c", code], check=False).returncode == 0
 

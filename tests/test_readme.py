@@ -55,7 +55,7 @@ def test_quick_start_runs_as_written_and_prints_what_its_comments_say(tmp_path, 
 
 
 def test_every_command_in_the_cli_table_exists():
-    from aerotether.cli import _parser
+    from aerotether.faces.cli.app import _parser
 
     table = _section("Command line")
     named = set(re.findall(r"^\| `aerotether ([a-z-]+)", table, re.M))

@@ -27,11 +27,12 @@ import time
 
 import numpy as np
 import pytest
-from aerotether import _core, scenarios, sweeps
+from aerotether import _core, scenarios
+from aerotether.studies.sweeps import core as sweeps
 from aerotether.errors import IntegrationError, RunWarning
-from aerotether.params import uniform_tether
-from aerotether.scenarios import Scenario
-from aerotether.simulation import simulate, simulate_batch, simulate_scenarios
+from aerotether.model.schema import uniform_tether
+from aerotether.scenarios.scenario import Scenario
+from aerotether.flight.simulation import simulate, simulate_batch, simulate_scenarios
 from test_dop853 import BLAS_EXACT
 
 EVENT_DT = 1e-6  # s
@@ -363,7 +364,7 @@ def test_batch_progress_runs_in_chunks_with_the_same_results(capsys, monkeypatch
     """progress=True runs the members in chunks of 4 per thread (one batch call
     each) and reports them; every member's trajectory is the one the single
     batch call gives, bit for bit."""
-    import aerotether.simulation as sim_mod
+    import aerotether.flight.simulation as sim_mod
 
     scs = members()
     systems, y0s, span, kw = batch_args(scs)

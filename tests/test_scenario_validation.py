@@ -19,10 +19,10 @@ import warnings
 
 import numpy as np
 import pytest
-from aerotether import sweeps
+from aerotether.studies.sweeps import core as sweeps
 from aerotether.errors import ModelError
-from aerotether.scenarios import Scenario, mars_aerocapture
-from aerotether.simulation import simulate, simulate_batch
+from aerotether.scenarios.scenario import Scenario, mars_aerocapture
+from aerotether.flight.simulation import simulate, simulate_batch
 
 N2 = 36  # state length of the 3-rod preset: 2 (6 + 3 N + 3)
 NAN = float("nan")
@@ -319,7 +319,7 @@ def _toml_dict(text: str) -> dict:
 def test_presets_examples_and_round_trip_still_work(mars):
     from pathlib import Path
 
-    from aerotether.cli_sweep import load_sweep_file
+    from aerotether.faces.cli.sweep import load_sweep_file
 
     root = Path(__file__).resolve().parents[1]
     for name in ("mars.toml", "vacuum_spin.toml"):
@@ -361,7 +361,7 @@ def test_sweep_members_with_numpy_values_build_and_bad_ones_are_error_rows(mars)
 
 
 def test_a_bad_field_message_in_the_cli_is_one_line(tmp_path, capsys):
-    from aerotether.cli import main
+    from aerotether.faces.cli.app import main
 
     text = mars_aerocapture(3).to_toml().replace("rtol = 1e-09", "rtol = 0.0", 1)
     bad = tmp_path / "bad.toml"
@@ -397,7 +397,7 @@ def test_a_scenario_file_given_as_a_sweep_says_how_to_sweep_it():
     and how a sweep file points at it."""
     from pathlib import Path
 
-    from aerotether.cli_sweep import load_sweep_file
+    from aerotether.faces.cli.sweep import load_sweep_file
 
     path = Path(__file__).resolve().parent.parent / "examples" / "mars.toml"
     with pytest.raises(ModelError, match=r"base: missing; this file is a scenario.*"
@@ -412,7 +412,7 @@ def test_a_scenario_file_given_as_a_sweep_says_how_to_sweep_it():
 
 
 def _implausible_with(mars, section, key, value):
-    from aerotether.params import implausible
+    from aerotether.model.schema import implausible
 
     p = copy.deepcopy(mars.params)
     p[section][key] = value
@@ -420,7 +420,7 @@ def _implausible_with(mars, section, key, value):
 
 
 def test_the_preset_is_plausible(mars):
-    from aerotether.params import implausible
+    from aerotether.model.schema import implausible
 
     assert implausible(mars.params) == []
     # a flat disc, I1 + I2 = I3 exactly (the preset's probe), is a real body
@@ -453,7 +453,7 @@ def test_an_implausible_tether_material_density_is_named(mars, where, value, fie
     p = copy.deepcopy(mars.params)
     for seg in p["tether"]["segments"]:
         seg[where] = value
-    from aerotether.params import implausible
+    from aerotether.model.schema import implausible
 
     msgs = implausible(p)
     assert len(msgs) == 1 and msgs[0].startswith(field), msgs
@@ -465,7 +465,7 @@ def test_a_length_in_km_or_a_modulus_as_the_stiffness_is_named(mars):
     carbon fibre's Young's modulus typed as the spring constant (230e9 N/m
     for 55.8: E = k L / A = 9.5e20 Pa). The preset's own modulus, 230e9 Pa
     (k L / A from its 55.78 N/m), is quiet (test_the_preset_is_plausible)."""
-    from aerotether.params import implausible
+    from aerotether.model.schema import implausible
 
     seg = mars.params["tether"]["segments"][0]
     area = np.pi * seg["diameter"] ** 2 / 4.0
@@ -491,7 +491,7 @@ def test_an_implausible_ballistic_coefficient_is_named(mars, area, flagged):
     100 m^2; an area in mm^2 or km^2 lands far outside 0.01..1e6."""
     p = copy.deepcopy(mars.params)
     p["probe"]["sphere"]["area"] = area
-    from aerotether.params import implausible
+    from aerotether.model.schema import implausible
 
     msgs = [m for m in implausible(p) if m.startswith("probe: mass 1000 kg over c_D A")]
     assert bool(msgs) == flagged, msgs
@@ -529,7 +529,7 @@ def test_a_v_inf_in_km_per_s_warns(mars):
 
 
 def test_a_scenario_warns_and_the_cli_says_it_on_one_line(mars, tmp_path, capsys):
-    from aerotether.cli import main
+    from aerotether.faces.cli.app import main
     from aerotether.errors import PlausibilityWarning
 
     p = copy.deepcopy(mars.params)
@@ -572,7 +572,7 @@ def test_plausibility_warning_from_system_too_and_at_the_users_line(mars):
     """An API audit: System.from_dict was silent on a scale height in km, and
     the Scenario's warning pointed at aerotether's own lines."""
     from aerotether.errors import PlausibilityWarning
-    from aerotether.system import System
+    from aerotether.model.system import System
 
     p = copy.deepcopy(mars.params)
     p["atmosphere"]["scale_height"] = 11.1

@@ -12,9 +12,9 @@ import math
 import numpy as np
 import pytest
 
-from aerotether.analysis import elements_of
+from aerotether.analysis.derived import elements_of
 from aerotether.errors import ModelError
-from aerotether.scenarios import (
+from aerotether.scenarios.scenario import (
     MARS_RHO_REF,
     MARS_RHO_REF_INERTIAL,
     Scenario,
@@ -31,7 +31,7 @@ def mars3():
 
 
 def _cm_radius(sc, traj):
-    from aerotether.kinematics import kinematics
+    from aerotether.geometry.kinematics import kinematics
 
     return np.linalg.norm(kinematics(sc.params, traj.y, traj.t).cm_r, axis=0)
 

@@ -14,9 +14,9 @@ import pytest
 from test_kinematics import MARS_MU, MARS_R, make_params
 
 from aerotether.errors import IntegrationError, ModelError
-from aerotether.kinematics import kinematics, n_coords
-from aerotether.simulation import atmosphere_top, default_atol, simulate
-from aerotether.trajectory import Trajectory
+from aerotether.geometry.kinematics import kinematics, n_coords
+from aerotether.flight.simulation import atmosphere_top, default_atol, simulate
+from aerotether.flight.trajectory import Trajectory
 
 
 class FreeFall:
@@ -297,7 +297,7 @@ CIRC = {"kind": "elliptic", "r_periapsis": R_CIRC, "r_apoapsis": R_CIRC,
 
 def _tilt(params, y, beta):
     """Rotate the whole configuration about the c.m. by β about u × ĥ (out of plane)."""
-    from aerotether.initial import cartesian, state_from_cartesian
+    from aerotether.geometry.initial import cartesian, state_from_cartesian
 
     c = cartesian(params, y).as_dict()
     u, h = c["rod_axis"][0], np.cross(c["cm_r"], c["cm_v"])
@@ -332,8 +332,8 @@ def test_dumbbell_libration_frequencies(plane):
     """Rigid dumbbell, circular orbit, vacuum: small librations about the
     local vertical at √3 n in the orbit plane and 2 n out of it
     (gravity-gradient pendulum; n = √(mu/a³))."""
-    from aerotether.analysis import cm_elements, rod_angles
-    from aerotether.initial import initial_state
+    from aerotether.analysis.derived import cm_elements, rod_angles
+    from aerotether.geometry.initial import initial_state
 
     params = dumbbell_params()
     system = _real_system(params)
@@ -358,7 +358,7 @@ def test_dumbbell_libration_frequencies(plane):
 def test_spring_axial_mode():
     """Stretch spring 1 by 0.1 m beyond equilibrium: x oscillates at
     √(k/m_red), m_red = (m_p + m_rod) m_o / M (the rod rides with the probe)."""
-    from aerotether.initial import initial_state
+    from aerotether.geometry.initial import initial_state
 
     params = dumbbell_params(k=45.0)
     system = _real_system(params)
@@ -378,8 +378,8 @@ def test_drag_free_flight_keeps_the_kepler_orbit():
     """Vacuum, dampers off: the c.m. of a spinning 10 km tether on an
     eccentric orbit keeps its osculating elements to O((L/r)²) ≈ 1e-5
     (the gravity-gradient coupling), and T + V is conserved."""
-    from aerotether.analysis import cm_elements
-    from aerotether.initial import initial_state
+    from aerotether.analysis.derived import cm_elements
+    from aerotether.geometry.initial import initial_state
 
     params = dumbbell_params(N=2, tether_mass=40.0)  # rods heavy enough not to be stiff
     system = _real_system(params)
@@ -406,9 +406,9 @@ def test_probe_impact_event_with_real_model():
     """A vertical dumbbell on an orbit whose periapsis is below the surface:
     the impact_probe event stops the run with the probe at altitude 0
     (to 1 mm), descending, the orbiter still ~10 km up."""
-    from aerotether.analysis import altitudes
-    from aerotether.initial import initial_state
-    from aerotether.orbits import Orbit
+    from aerotether.analysis.derived import altitudes
+    from aerotether.geometry.initial import initial_state
+    from aerotether.geometry.orbits import Orbit
 
     params = dumbbell_params()
     system = _real_system(params)
@@ -422,8 +422,8 @@ def test_probe_impact_event_with_real_model():
     assert tr.y[n_coords(params), -1] < 0  # Ṙ_p < 0
     assert alt["orbiter"] == pytest.approx(10e3, rel=0.05)
     # timing: the c.m. reaches the radius it has at the event at the Kepler time
-    from aerotether.orbits import elements as kepler
-    from aerotether.kinematics import kinematics as kin
+    from aerotether.geometry.orbits import elements as kepler
+    from aerotether.geometry.kinematics import kinematics as kin
 
     k0, k1 = kin(params, y0), kin(params, tr.y[:, -1], t_hit)
     mu = params["planet"]["mu"]
@@ -440,7 +440,7 @@ def test_probe_impact_event_with_real_model():
 def test_event_radii_match_kinematics():
     """The fast per-state radii used by the built-in events equal the
     vectorised kinematics (orbiter, lowest rod point, c.m.)."""
-    from aerotether.simulation import _Radii
+    from aerotether.flight.simulation import _Radii
     from test_kinematics import random_state
 
     params = make_params(N=4, attach_rate=True)
@@ -461,7 +461,7 @@ def test_model_error_mid_flight_gives_partial_trajectory():
     t = 100 s by a wrapper); simulate raises IntegrationError carrying
     everything up to the last accepted step, and that partial trajectory is
     usable by the analysis."""
-    from aerotether.initial import initial_state
+    from aerotether.geometry.initial import initial_state
 
     params = dumbbell_params()
     system = _real_system(params)
@@ -520,7 +520,7 @@ def test_max_steps_stops_the_run_keeping_its_steps(engine):
 
 
 def test_max_steps_same_cut_in_both_engines_and_a_batch():
-    from aerotether.simulation import DEFAULT_MAX_STEPS, simulate_batch
+    from aerotether.flight.simulation import DEFAULT_MAX_STEPS, simulate_batch
 
     sc = _mars3()
     kw = dict(max_step=1e-6, max_steps=50, builtin_events=False)
@@ -542,7 +542,7 @@ def test_max_steps_same_cut_in_both_engines_and_a_batch():
 
 
 def test_max_steps_from_a_scenario_and_in_simulate_scenarios():
-    from aerotether.simulation import simulate_scenarios
+    from aerotether.flight.simulation import simulate_scenarios
 
     sc = _mars3()
     few = sc.replace(simulation={**sc.simulation, "max_step": 1e-6, "max_steps": 40})
@@ -564,7 +564,7 @@ def test_default_max_steps_grows_with_the_rods_as_a_pass_does():
     its member with the most rods. Checked against the rule, not the code's
     own output: a 100-rod system gets 4e6, a 3-rod one 1e6."""
     import aerotether as at
-    from aerotether.simulation import default_max_steps, simulate_batch
+    from aerotether.flight.simulation import default_max_steps, simulate_batch
 
     assert [default_max_steps(n) for n in (1, 3, 50, 51, 100, 1000)] == [
         10**6, 10**6, 10**6, 2 * 10**6, 4 * 10**6, 400 * 10**6]
@@ -631,7 +631,7 @@ def test_cli_run_saves_the_trajectory_on_ctrl_c(tmp_path, signame, code):
     import signal
     import subprocess
 
-    from aerotether.trajectory import Trajectory
+    from aerotether.flight.trajectory import Trajectory
 
     out = tmp_path / "cut.nc"
     p = subprocess.Popen(["aerotether", "run", "mars", "--rods", "30", "--out", str(out),
@@ -678,7 +678,7 @@ def test_simulate_options_are_checked_alike_on_both_engines(engine, kwargs, said
 
 def test_simulate_names_a_non_finite_y0_entry_and_refuses_a_params_dict():
     import aerotether as at
-    from aerotether.simulation import simulate_batch
+    from aerotether.flight.simulation import simulate_batch
 
     sc = at.mars_aerocapture(3)
     y0 = sc.y0
@@ -753,7 +753,7 @@ def test_a_first_step_that_fails_on_a_far_too_stiff_tether_names_the_spring(mars
             sc.run(engine=engine, t_end=5.0)
         assert "at t = 0 s" in str(exc.value)
         assert sc.run(method="Radau", t_end=5.0, rtol=1e-6).status == 0
-    from aerotether.simulation import _first_step_hint
+    from aerotether.flight.simulation import _first_step_hint
 
     assert 2 * np.pi * np.sqrt(21.49 / 230e9) == pytest.approx(6.07e-5, rel=1e-3)
     assert _first_step_hint(mars.params) == ""  # 3.9 s springs: no hint

@@ -17,8 +17,8 @@ import numpy as np
 import pytest
 
 import aerotether as at
-from aerotether import analysis
-from aerotether.sweeps import measure
+from aerotether.analysis import derived as analysis
+from aerotether.studies.sweeps.core import measure
 
 
 @pytest.fixture(scope="module")
@@ -103,7 +103,7 @@ def test_figures_mark_the_peak_of_every_step(mars, every_step):
     """Fig. 5's peak and Fig. 7's lowest points of a 50-sample run are those
     of the every-step run (the samples alone put the peak near 5,561 N)."""
     pytest.importorskip("matplotlib")
-    from aerotether.plots import fig_radius, fig_tension
+    from aerotether.faces.plots import fig_radius, fig_tension
 
     coarse = mars.run(engine="rust", n_output=50)
     ref = analysis.extremes(every_step["rust"])

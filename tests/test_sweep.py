@@ -31,11 +31,11 @@ pd = pytest.importorskip("pandas")
 pytest.importorskip("pyarrow")
 
 # by module path: aerotether may export the function sweep under the same name
-S = importlib.import_module("aerotether.sweeps")
-from aerotether.cli_sweep import load_sweep_file
-from aerotether.cli_sweep import main as cli_main
+S = importlib.import_module("aerotether.studies.sweeps.core")
+from aerotether.faces.cli.sweep import load_sweep_file
+from aerotether.faces.cli.sweep import main as cli_main
 from aerotether.errors import ModelError
-from aerotether.scenarios import mars_aerocapture
+from aerotether.scenarios.scenario import mars_aerocapture
 
 # many tests fail members on purpose (FakeRunner(fail_above=...)): the sweep's
 # warning about them is expected there; test_failed_members_are_warned_about
@@ -236,7 +236,7 @@ def test_tension_ratio_is_the_peak_over_the_tension_limit(mars):
     """The preset's tension_limit is the breaking load (mars_breaking_load,
     5,956 N): a captured row with tension_ratio > 1 is a tether that broke.
     Without a limit the column is NaN."""
-    from aerotether.scenarios import mars_breaking_load
+    from aerotether.scenarios.scenario import mars_breaking_load
 
     row = S.sweep(mars, {"initial.alpha0_deg": [280.7]}, progress=False).iloc[0]
     assert mars.simulation["tension_limit"] == mars_breaking_load()
@@ -340,8 +340,8 @@ def test_rust_summary_equals_the_python_kinematics(mars):
     its own.  A real Mars trajectory (plus moving attachments and a rotating,
     tilted start, so every term of the walk is exercised) must agree to
     rounding, and so must the row measure() builds either way."""
-    from aerotether import analysis
-    from aerotether.kinematics import kinematics
+    from aerotether.analysis import derived as analysis
+    from aerotether.geometry.kinematics import kinematics
 
     params = copy.deepcopy(mars.params)
     params["probe"]["attach_rate"] = [0.01, -0.02, 0.005]
@@ -452,7 +452,7 @@ def test_pass_undecided_rules(mars):
     or with an atmosphere_exit recorded, or in vacuum: decided."""
     from types import SimpleNamespace
 
-    from aerotether.simulation import atmosphere_top
+    from aerotether.flight.simulation import atmosphere_top
 
     p = mars.params
     top = atmosphere_top(p)
@@ -703,8 +703,8 @@ def test_an_unguarded_script_runs_a_scipy_sweep_on_forked_workers(tmp_path):
     script.write_text(textwrap.dedent("""
         import os
         import aerotether as at
-        from aerotether.simulation import simulate_batch
-        from aerotether.sweeps import _start_method
+        from aerotether.flight.simulation import simulate_batch
+        from aerotether.studies.sweeps.core import _start_method
         print("body ran")
         sc = at.mars_aerocapture(3)
         before = len(os.listdir("/proc/self/task"))
@@ -851,9 +851,9 @@ KILL_SCRIPT = """
 import sys
 sys.path.insert(0, {here!r})
 from test_sweep import FakeRunner, GRID_BIG
-from aerotether.scenarios import mars_aerocapture
+from aerotether.scenarios.scenario import mars_aerocapture
 import importlib
-S = importlib.import_module("aerotether.sweeps")
+S = importlib.import_module("aerotether.studies.sweeps.core")
 S.sweep(mars_aerocapture(3), GRID_BIG, runner=FakeRunner(sleep={sleep}, log={log!r}),
         workers=2, chunk_size=1, checkpoint={ck!r}, progress=False)
 """
@@ -1037,7 +1037,7 @@ def test_shipped_example_expands(tmp_path):
 
 def _model_runs() -> bool:
     try:
-        import aerotether.simulation  # noqa: F401
+        import aerotether.flight.simulation  # noqa: F401
         from aerotether import _core
 
         return hasattr(_core, "System")
@@ -1095,7 +1095,7 @@ def test_corridor_map_of_grid_and_samples_shows_each_cells_capture_fraction(mars
     table itself."""
     pytest.importorskip("matplotlib")
     pytest.importorskip("pandas")
-    from aerotether.plots import corridor_map
+    from aerotether.faces.plots import corridor_map
 
     def runner(scn):  # captured when rho_ref is above the median draw
         rho = float(scn.params["atmosphere"]["rho_ref"])

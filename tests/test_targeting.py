@@ -5,10 +5,10 @@ import re
 
 import pytest
 
-from aerotether import targeting
+from aerotether.studies import targeting
 from aerotether.errors import TargetingError
-from aerotether.scenarios import Scenario, mars_aerocapture
-from aerotether.targeting import target
+from aerotether.scenarios.scenario import Scenario, mars_aerocapture
+from aerotether.studies.targeting import target
 
 MARS_RADIUS = 3397e3  # m, the preset's planet.radius
 

@@ -15,15 +15,15 @@ Quick start::
 
 from aerotether import scenarios
 from aerotether.errors import IntegrationError, ModelError, TargetingError
-from aerotether.initial import cartesian, initial_state
-from aerotether.orbits import Orbit
-from aerotether.params import load_toml, uniform_tether, validate
-from aerotether.scenarios import Scenario, mars_aerocapture
-from aerotether.simulation import simulate
-from aerotether.sweeps import load_sweep, sweep, sweep_dataset
-from aerotether.system import System
-from aerotether.targeting import target
-from aerotether.trajectory import Trajectory
+from aerotether.flight.simulation import simulate
+from aerotether.flight.trajectory import Trajectory
+from aerotether.geometry.initial import cartesian, initial_state
+from aerotether.geometry.orbits import Orbit
+from aerotether.model.schema import load_toml, uniform_tether, validate
+from aerotether.model.system import System
+from aerotether.scenarios.scenario import Scenario, mars_aerocapture
+from aerotether.studies.sweeps.core import load_sweep, sweep, sweep_dataset
+from aerotether.studies.targeting import target
 
 __all__ = [
     "ModelError",
@@ -48,16 +48,38 @@ __all__ = [
 ]
 __version__ = "0.1.0"
 
-#: Modules read as attributes of the package on first use (``aerotether.reference.System``
-#: without its own import; the numpy reference is not loaded until then).
-_LAZY_MODULES = ("analysis", "kinematics", "orbits", "plots", "reference", "simulation",
-                 "sweeps", "targeting", "trajectory", "initial", "params", "errors", "system")
+#: Modules read as attributes of the package on first use, so that
+#: ``aerotether.reference.System`` works after ``import aerotether`` alone (the
+#: numpy reference is not loaded until then).  The flat names on the right of
+#: the first block are the layers' own modules; the second block keeps the
+#: module names of aerotether 0.1 (``aerotether.simulation.simulate_batch``,
+#: ``aerotether.sweeps.measure``, ...) reading the same objects.
+_LAZY_MODULES = {
+    "analysis": "aerotether.analysis",
+    "errors": "aerotether.errors",
+    "flight": "aerotether.flight",
+    "geometry": "aerotether.geometry",
+    "model": "aerotether.model",
+    "reference": "aerotether.reference",
+    "studies": "aerotether.studies",
+    "faces": "aerotether.faces",
+    # aerotether 0.1 module names
+    "initial": "aerotether.geometry.initial",
+    "kinematics": "aerotether.geometry.kinematics",
+    "orbits": "aerotether.geometry.orbits",
+    "params": "aerotether.model.schema",
+    "plots": "aerotether.faces.plots",
+    "simulation": "aerotether.flight.simulation",
+    "sweeps": "aerotether.studies.sweeps",
+    "system": "aerotether.model.system",
+    "targeting": "aerotether.studies.targeting",
+    "trajectory": "aerotether.flight.trajectory",
+}
 
 
 def __getattr__(name):
     if name in _LAZY_MODULES:
         import importlib
 
-        return importlib.import_module(f"aerotether.{name}")
+        return importlib.import_module(_LAZY_MODULES[name])
     raise AttributeError(f"module 'aerotether' has no attribute {name!r}")
-

@@ -2,7 +2,7 @@
 
 import sys
 
-from aerotether.cli import main
+from aerotether.faces.cli.app import main
 
 if __name__ == "__main__":
     sys.exit(main())

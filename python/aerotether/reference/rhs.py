@@ -35,7 +35,7 @@ class System:
     @classmethod
     def from_dict(cls, params) -> "System":
         """Validate ``params`` (SPEC §4, SI units) and build the reference system."""
-        from aerotether.params import validate
+        from aerotether.model.schema import validate
 
         return cls(validate(params))
 

@@ -250,7 +250,7 @@ def _as_states(params, y):
         )
     bad = np.argwhere(~np.isfinite(y))
     if bad.size:  # a NaN state gave NaN results, silently
-        from aerotether.trajectory import state_labels
+        from aerotether.flight.trajectory import state_labels
 
         j, k = (int(v) for v in bad[0])
         raise ModelError(f"state: y[{j}] ({state_labels(n_rods(params))[j]}) of sample {k} is "

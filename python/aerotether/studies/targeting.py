@@ -118,7 +118,7 @@ _CHOICE_PATHS = ("orbit.kind", "initial.rate", "initial.inbound", "initial.stret
 
 def _path_units(parsed) -> tuple[str, str | None]:
     """(units, what a fraction of the value is of, or None) of a parsed path."""
-    from aerotether.sweeps import axis_units
+    from aerotether.studies.sweeps.core import axis_units
 
     key = parsed.tokens[-1][0]
     name = key if parsed.section == "params" else f"{parsed.section}.{key}"
@@ -138,11 +138,11 @@ def _fly_to_final_orbit(scenario, **run_kw):
     """(e_final, r_apoapsis, trajectory, problem): problem is None, or
     ("impact" | "undecided", what happened, how to fix it) when the flight
     has no final orbit."""
-    from aerotether.analysis import elements_of
+    from aerotether.analysis.derived import elements_of
 
-    from aerotether.kinematics import kinematics
-    from aerotether.simulation import IMPACT_EVENTS
-    from aerotether.sweeps import NOT_THROUGH, pass_undecided
+    from aerotether.geometry.kinematics import kinematics
+    from aerotether.flight.simulation import IMPACT_EVENTS
+    from aerotether.studies.sweeps.core import NOT_THROUGH, pass_undecided
 
     traj = scenario.run(**run_kw)
     if any(traj.events.get(k, np.empty(0)).size for k in IMPACT_EVENTS):
@@ -174,7 +174,7 @@ def _real(value, name: str):
 def _check_path(spec, path: str, bracket):
     """The parsed ``path`` if it is one continuous number of the scenario;
     TargetingError (before any flight) for a whole number or a choice."""
-    from aerotether.sweeps import _base_value, parse_path
+    from aerotether.studies.sweeps.core import _base_value, parse_path
 
     parsed = parse_path(path, spec)  # ModelError, with a did-you-mean, if unknown
     values = "[...]"
@@ -280,7 +280,7 @@ def target(scenario, path: str, bracket, *, e_final: float | None = None,
     """
     from scipy.optimize import brentq
 
-    from aerotether.sweeps import _base_spec, member_scenario
+    from aerotether.studies.sweeps.core import _base_spec, member_scenario
 
     if (e_final is None) == (r_apoapsis is None):
         raise TargetingError("give exactly one of e_final= or r_apoapsis= as the target")

@@ -80,7 +80,7 @@ def load_scenario(name: str, rods: int | None = None, rate: str | None = None):
     ``rods`` rebuilds the tether with that many rods (a preset directly, a
     file through the sweep's ``tether.n_rods``, which needs a uniform
     tether); ``rate`` sets ``initial.rate``."""
-    from aerotether.scenarios import mars_aerocapture
+    from aerotether.scenarios.scenario import mars_aerocapture
 
     if rods is not None and rods < 1:
         raise UsageError(f"--rods: {rods}; give a whole number of rods >= 1")
@@ -96,12 +96,12 @@ def load_scenario(name: str, rods: int | None = None, rate: str | None = None):
                          "or give the path of a scenario .toml file")
     if path.is_dir():
         raise UsageError(f"{name}: is a directory; give a scenario .toml file")
-    from aerotether.scenarios import Scenario
+    from aerotether.scenarios.scenario import Scenario
 
     scenario = Scenario.from_toml(path)
     name = scenario.name
     if rods is not None:
-        from aerotether.sweeps import member_scenario
+        from aerotether.studies.sweeps.core import member_scenario
 
         old = len(scenario.params["tether"]["segments"])
         scenario = member_scenario(scenario, {"tether.n_rods": int(rods)})
@@ -153,7 +153,7 @@ def _uniform_tether_note(params) -> list[str]:
     that rebuilds a tether from its length, diameter and material (an
     audit: editing the length meant recomputing k and c by hand). The
     values are this tether's own; the damping ratio is an example."""
-    from aerotether.params import segment_modulus, toml_value
+    from aerotether.model.schema import segment_modulus, toml_value
 
     segs = params["tether"]["segments"]
     d, modulus = float(segs[0]["diameter"]), segment_modulus(segs[0])
@@ -191,7 +191,7 @@ def scenario_toml(scenario, source: str | None = None) -> str:
     import textwrap
 
     from aerotether import __version__
-    from aerotether.params import to_toml, toml_value
+    from aerotether.model.schema import to_toml, toml_value
 
     out = [f"# aerotether scenario {scenario.name!r} (SI units: m, kg, s, rad; *_deg in degrees)",
            f"# written by `aerotether show-scenario` (aerotether {__version__}).",
@@ -269,8 +269,8 @@ def summarize(scenario, traj, out_path=None, run_time=None) -> str:
     """The one-screen run summary (text, units in each line)."""
     import numpy as np
 
-    from aerotether.plots import breaking_load_of  # matplotlib-free helpers
-    from aerotether.sweeps import NOT_THROUGH, measure
+    from aerotether.faces.plots import breaking_load_of  # matplotlib-free helpers
+    from aerotether.studies.sweeps.core import NOT_THROUGH, measure
 
     an = traj.analysis
     ex = an.extremes  # over every accepted step too when the output is a grid
@@ -373,7 +373,7 @@ def _cmd_run(args) -> int:
     if not out.parent.exists():
         raise UsageError(f"--out: directory {out.parent} does not exist")
     if args.plots:
-        from aerotether.plots import _plt
+        from aerotether.faces.plots import _plt
 
         _plt()  # fail before the flight if matplotlib is missing
     overrides = {}
@@ -414,7 +414,7 @@ def _cmd_run(args) -> int:
 
 
 def _write_plots(traj, outdir: Path, breaking_load) -> None:
-    from aerotether.plots import save_paper_figures
+    from aerotether.faces.plots import save_paper_figures
 
     if outdir.exists() and not outdir.is_dir():
         raise UsageError(f"{outdir}: exists and is not a directory")
@@ -423,7 +423,7 @@ def _write_plots(traj, outdir: Path, breaking_load) -> None:
 
 
 def _cmd_plot(args) -> int:
-    from aerotether.trajectory import Trajectory
+    from aerotether.flight.trajectory import Trajectory
 
     path = Path(args.file)
     if not path.is_file():
@@ -442,7 +442,7 @@ def _cmd_plot(args) -> int:
 
 
 def _cmd_target(args) -> int:
-    from aerotether.targeting import target
+    from aerotether.studies.targeting import target
 
     scenario = load_scenario(args.scenario, rods=args.rods, rate=args.rate)
     res = target(scenario, args.path, (args.lo, args.hi), e_final=args.e_final,
@@ -482,7 +482,7 @@ def _periapsis_ahead(traj) -> str:
     on its way in at the run's end, else ''."""
     import numpy as np
 
-    from aerotether.orbits import time_since_periapsis
+    from aerotether.geometry.orbits import time_since_periapsis
 
     kin = traj.analysis.kinematics
     r = np.asarray(kin.cm_r).reshape(3, -1)[:, -1]
@@ -589,7 +589,7 @@ def _parser() -> argparse.ArgumentParser:
     s.set_defaults(func=_cmd_show)
 
     try:
-        from aerotether.cli_sweep import add_commands
+        from aerotether.faces.cli.sweep import add_commands
     except Exception:  # noqa: BLE001, S110 - the sweep commands are optional
         pass
     else:

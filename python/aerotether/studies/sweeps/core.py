@@ -112,9 +112,9 @@ from typing import Any
 
 import numpy as np
 
-from aerotether._progress import MemberProgress
+from aerotether.flight.progress import MemberProgress
 from aerotether.errors import ModelError, warn_plausibility
-from aerotether.params import check_cores, plain_copy, plain_value
+from aerotether.model.schema import check_cores, plain_copy, plain_value
 
 __all__ = [
     "METRICS",
@@ -212,7 +212,7 @@ def scenario_spec(scenario) -> dict:
 def _spec_scenario(spec: Mapping, copy_spec: bool = True):
     """The Scenario of a spec; ``copy_spec=False`` when the spec is a fresh
     copy of the caller's own (it then becomes the Scenario's data)."""
-    from aerotether.scenarios import Scenario
+    from aerotether.scenarios.scenario import Scenario
 
     dup = plain_copy if copy_spec else (lambda v: v)
     return Scenario(params=dup(spec["params"]), orbit=dup(spec["orbit"]),
@@ -369,7 +369,7 @@ def _rebuild_n_rods(tether: dict, n_new) -> dict:
     if isinstance(n_new, bool) or not float(n_new).is_integer() or int(n_new) < 1:
         raise ModelError(f"tether.n_rods: {n_new!r}; give a whole number of rods >= 1")
     n_new = int(n_new)
-    from aerotether.params import MAX_RODS
+    from aerotether.model.schema import MAX_RODS
 
     if n_new > MAX_RODS:  # (the segments check said it of tether.segments, not swept)
         raise ModelError(f"tether.n_rods: {n_new} rods; at most {MAX_RODS}")
@@ -663,9 +663,9 @@ def measure(scenario, traj, *, extremes: Mapping | None = None) -> dict:
     otherwise left to the e rule. ``extremes``: the trajectory's, if the
     caller has them already (``traj.analysis.extremes``).
     """
-    from aerotether import analysis
-    from aerotether.kinematics import kinematics
-    from aerotether.orbits import eccentricity_inclination
+    from aerotether.analysis import derived as analysis
+    from aerotether.geometry.kinematics import kinematics
+    from aerotether.geometry.orbits import eccentricity_inclination
 
     params = scenario.params
     t = np.atleast_1d(np.asarray(traj.t, dtype=float))
@@ -723,7 +723,7 @@ def pass_undecided(params, traj, r_end, v_end) -> bool:
     atmosphere (below ``simulation.atmosphere_top``), or above it but still
     coming in (r · v < 0), and no ``atmosphere_exit`` was recorded. Never in
     vacuum."""
-    from aerotether.simulation import atmosphere_top
+    from aerotether.flight.simulation import atmosphere_top
 
     top = atmosphere_top(params)
     if top is None:
@@ -788,7 +788,7 @@ def native_batch():
     """
     try:
         from aerotether import _core
-        from aerotether.simulation import simulate_scenarios
+        from aerotether.flight.simulation import simulate_scenarios
     except ImportError:
         return None
     if not hasattr(_core, "integrate_batch"):

@@ -40,8 +40,8 @@ from typing import Any
 
 import numpy as np
 
-from aerotether import analysis as _an
-from aerotether.kinematics import kinematics, n_coords, n_rods
+from aerotether.analysis import derived as _an
+from aerotether.geometry.kinematics import kinematics, n_coords, n_rods
 
 __all__ = ["Trajectory", "state_labels", "state_units"]
 
@@ -223,7 +223,7 @@ class Trajectory:
         """The time series of one state entry, by label (e.g. ``"x_2"``)."""
         labels = self.state_labels
         if label not in labels:
-            from aerotether.params import unknown_key
+            from aerotether.model.schema import unknown_key
 
             raise unknown_key(f"trajectory[{label!r}]", label, labels, what="state label")
         return self.y[labels.index(label)]

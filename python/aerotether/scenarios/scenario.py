@@ -40,7 +40,7 @@ from typing import Any
 import numpy as np
 
 from aerotether.errors import ModelError
-from aerotether.params import (
+from aerotether.model.schema import (
     _bool,
     _number,
     check_sections,
@@ -125,7 +125,7 @@ def _degrees_to_radians(section: dict, names, path: str, limits: dict) -> dict:
 def _check_section(section: dict, allowed: set, path: str, sep: str = ".") -> None:
     """Every key of ``section`` in ``allowed``; else a ModelError naming
     ``path + sep + key`` with a did-you-mean (``sep=": "`` after a file name)."""
-    from aerotether.params import unknown_key
+    from aerotether.model.schema import unknown_key
 
     for key in section:
         if key not in allowed:
@@ -144,7 +144,7 @@ def _orbit_section(orbit: Any, params: dict):
     """The checked [orbit] table (angles in rad) and its Orbit; Orbit.from_dict
     checks the conic, this adds the *_deg forms and the planet: r_periapsis >
     radius."""
-    from aerotether.orbits import Orbit
+    from aerotether.geometry.orbits import Orbit
 
     sec = _mapping(orbit, "orbit", "a table {kind, r_periapsis, v_inf | a | r_apoapsis, ...}")
     _check_section(sec, _ORBIT_KEYS | {k + "_deg" for k in _ORBIT_ANGLES}, "orbit")
@@ -201,7 +201,7 @@ def _initial_section(initial: Any, orbit, params: dict) -> dict:
     init["inbound"] = _bool(init["inbound"], "initial.inbound",
                             "true: start before periapsis, false: after")
     # r_cm on the conic: the check initial_state makes, named here
-    from aerotether.orbits import true_anomaly_at_radius
+    from aerotether.geometry.orbits import true_anomaly_at_radius
 
     p, e = orbit.conic(float(params["planet"]["mu"]))
     try:
@@ -215,8 +215,8 @@ def _initial_section(initial: Any, orbit, params: dict) -> dict:
 def _simulation_section(simulation: Any, params: dict) -> dict:
     """The checked [simulation] table, defaults filled in (None: the default
     for atol, n_output, tension_limit, max_step and engine)."""
-    from aerotether.kinematics import n_coords
-    from aerotether.simulation import (
+    from aerotether.geometry.kinematics import n_coords
+    from aerotether.flight.simulation import (
         _check_atol,
         _check_max_step,
         _check_max_steps,
@@ -319,7 +319,7 @@ class Scenario:
         after an edit of ``params``)."""
         self._checked()
         if self._system is None:
-            from aerotether.system import System
+            from aerotether.model.system import System
 
             if self.params == self._valid:  # as validated: no second validation
                 self._system = System._from_valid(self._valid)  # which owns it now
@@ -332,7 +332,7 @@ class Scenario:
         """Initial state (SPEC §3) from the orbit and the initial tether state."""
         self._checked()
         if self._y0 is None:
-            from aerotether.initial import initial_state
+            from aerotether.geometry.initial import initial_state
 
             i = self.initial
             self._y0 = initial_state(
@@ -387,7 +387,7 @@ class Scenario:
         """
         import inspect
 
-        from aerotether.simulation import simulate
+        from aerotether.flight.simulation import simulate
 
         self._checked()
         sig = inspect.signature(simulate).parameters
@@ -578,7 +578,7 @@ def calibrate_density(scenario: Scenario, target_e: float = 0.9992, bracket=(0.5
     one); ``run_kw`` go to each flight (``engine="rust"``, ...).
     Raises TargetingError when the bracket does not contain the target.
     """
-    from aerotether.targeting import target
+    from aerotether.studies.targeting import target
 
     if "atmosphere" not in scenario.params:
         raise ModelError("atmosphere: this scenario is in vacuum; there is no density to calibrate")

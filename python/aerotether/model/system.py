@@ -21,7 +21,7 @@ import numpy as np
 
 from aerotether import _core
 from aerotether.errors import ModelError
-from aerotether.params import check_sections, load_toml, plain_copy, split_scenario, validate
+from aerotether.model.schema import check_sections, load_toml, plain_copy, split_scenario, validate
 
 __all__ = ["System"]
 
@@ -54,7 +54,7 @@ class System:
     """
 
     def __init__(self, params: Mapping):
-        from aerotether.params import warn_implausible
+        from aerotether.model.schema import warn_implausible
 
         valid = validate(params)
         warn_implausible(valid)  # valid, but no real system: say so, build anyway

@@ -26,7 +26,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from aerotether.errors import ModelError
-from aerotether.kinematics import (
+from aerotether.geometry.kinematics import (
     ROD_POINT_FRACTIONS,
     Kinematics,
     cross3,
@@ -37,7 +37,7 @@ from aerotether.kinematics import (
     n_rods,
     params_of,
 )
-from aerotether.orbits import Orbit
+from aerotether.geometry.orbits import Orbit
 
 __all__ = ["initial_state", "cartesian", "state_from_cartesian", "spin_stretch"]
 
@@ -352,7 +352,7 @@ def initial_state(
     attitudes = dict(attitudes or {})
     extra = sorted(set(map(str, attitudes)) - {"probe", "orbiter"})
     if extra:
-        from aerotether.params import unknown_key
+        from aerotether.model.schema import unknown_key
 
         raise unknown_key(f"attitudes.{extra[0]}", extra[0], ("probe", "orbiter"))
     lf = None  # load factor of the spin pre-stretch (1/s^2)

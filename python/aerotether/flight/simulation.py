@@ -49,11 +49,11 @@ from scipy import integrate
 from scipy.optimize import brentq
 
 from aerotether import _core
-from aerotether._progress import MemberProgress
+from aerotether.flight.progress import MemberProgress
 from aerotether.errors import IntegrationError, ModelError, RunInterrupted
-from aerotether.kinematics import n_coords, n_rods, params_of
-from aerotether.params import _as_float, _bool, _number, check_cores, plain_copy
-from aerotether.trajectory import Trajectory, state_labels
+from aerotether.geometry.kinematics import n_coords, n_rods, params_of
+from aerotether.model.schema import _as_float, _bool, _number, check_cores, plain_copy
+from aerotether.flight.trajectory import Trajectory, state_labels
 
 __all__ = ["simulate", "simulate_batch", "simulate_scenarios", "default_atol",
            "atmosphere_top", "METHODS", "DEFAULT_MAX_STEPS", "default_max_steps"]
@@ -905,7 +905,7 @@ def _warn_tension_at_start(params, y0, limit: float) -> None:
     the event records upward crossings only, so its first time would read as
     the first exceedance when it is not (an API audit's 2,000 N limit on the
     Mars preset, at 2,596 N from t = 0, reported 356.6 s)."""
-    from aerotether.analysis import spring_tensions
+    from aerotether.analysis.derived import spring_tensions
     from aerotether.errors import RunWarning, warn_user
 
     peak = float(np.max(spring_tensions(params, y0)))
@@ -989,7 +989,7 @@ class _StepWatch:
             self._reduce()
 
     def _reduce(self):
-        from aerotether.analysis import fold_extremes, sample_extremes
+        from aerotether.analysis.derived import fold_extremes, sample_extremes
 
         if not self.ts:
             return
