@@ -11,7 +11,7 @@ from test_kinematics import MARS_R, make_params, random_state
 
 from aerotether.analysis import derived as analysis
 from aerotether.geometry.initial import cartesian, initial_state, state_from_cartesian
-from aerotether.geometry.kinematics import n_coords
+from aerotether.model.layout import n_coords
 
 
 def _rotation(axis, angle):

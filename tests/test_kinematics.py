@@ -12,10 +12,10 @@ from aerotether.geometry.kinematics import (
     euler_321,
     euler_321_angles,
     kinematics,
-    n_coords,
     rot_y,
     rot_z,
 )
+from aerotether.model.layout import n_coords
 
 MARS_MU = 4.2828e13
 MARS_R = 3397.0e3

@@ -15,8 +15,10 @@ import pytest
 
 import aerotether as at
 from aerotether.errors import ModelError
-from aerotether.geometry.kinematics import cross3, params_of
-from aerotether.model.schema import plain_copy, validate
+from aerotether.geometry.kinematics import cross3
+from aerotether.model.layout import params_of
+from aerotether.model.checks import plain_copy
+from aerotether.model.schema import validate
 from aerotether.flight.simulation import simulate_batch
 
 

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from aerotether import ModelError, load_toml, uniform_tether, validate
-from aerotether.model.schema import split_scenario, to_toml
+from aerotether.model.tomlio import split_scenario, to_toml
 
 try:
     import tomllib
@@ -332,7 +332,7 @@ def test_too_many_rods_is_refused_before_any_allocation():
     (200 000 rods used to abort the process allocating a 2.9 TB mass matrix);
     MAX_RODS itself builds and evaluates."""
     from aerotether import _core, mars_aerocapture
-    from aerotether.model.schema import MAX_RODS
+    from aerotether.model.layout import MAX_RODS
 
     assert _core.MAX_RODS == MAX_RODS
     with pytest.raises(ModelError, match=r"^n_rods: 1001 rods; at most 1000"):
@@ -429,7 +429,7 @@ def test_toml_value_round_trips_every_kind_of_value():
     arrays included; anything else is refused."""
     import tomllib
 
-    from aerotether.model.schema import toml_value
+    from aerotether.model.tomlio import toml_value
 
     for v in [True, np.bool_(False), 'a"b\\c', 3, np.int64(-7), 0.1, np.float64(1e-300),
               -0.0, math.inf, -math.inf, 5e-324, [1.0, 2, "x"], np.array([1e-12, 2.5])]:

@@ -19,7 +19,9 @@ from aerotether.flight.simulation import simulate
 from aerotether.flight.trajectory import Trajectory
 from aerotether.geometry.initial import cartesian, initial_state
 from aerotether.geometry.orbits import Orbit
-from aerotether.model.schema import load_toml, uniform_tether, validate
+from aerotether.model.schema import validate
+from aerotether.model.tomlio import load_toml
+from aerotether.model.uniform import uniform_tether
 from aerotether.model.system import System
 from aerotether.scenarios.scenario import Scenario, mars_aerocapture
 from aerotether.studies.sweeps.core import load_sweep, sweep, sweep_dataset
@@ -67,7 +69,7 @@ _LAZY_MODULES = {
     "initial": "aerotether.geometry.initial",
     "kinematics": "aerotether.geometry.kinematics",
     "orbits": "aerotether.geometry.orbits",
-    "params": "aerotether.model.schema",
+    "params": "aerotether.model",
     "plots": "aerotether.faces.plots",
     "simulation": "aerotether.flight.simulation",
     "sweeps": "aerotether.studies.sweeps",

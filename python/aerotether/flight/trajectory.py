@@ -41,24 +41,10 @@ from typing import Any
 import numpy as np
 
 from aerotether.analysis import derived as _an
-from aerotether.geometry.kinematics import kinematics, n_coords, n_rods
+from aerotether.geometry.kinematics import kinematics
+from aerotether.model.layout import n_coords, n_rods, state_labels, state_units
 
 __all__ = ["Trajectory", "state_labels", "state_units"]
-
-
-def state_labels(N: int) -> list[str]:
-    """State labels (docs/dev-interfaces.md): q names, then the same + ``_dot``."""
-    q = ["R_p", "phi1", "phi2", "alpha_p1", "alpha_p2", "alpha_p3"]
-    for i in range(1, N + 1):
-        q += [f"alpha_{i}_1", f"alpha_{i}_2", f"x_{i}"]
-    q += ["alpha_o1", "alpha_o2", "alpha_o3"]
-    return q + [f"{s}_dot" for s in q]
-
-
-def state_units(N: int) -> list[str]:
-    """SI units of each state entry."""
-    q = ["m", "rad", "rad", "rad", "rad", "rad"] + ["rad", "rad", "m"] * N + ["rad"] * 3
-    return q + [{"m": "m/s", "rad": "rad/s"}[u] for u in q]
 
 
 _LONG = {
@@ -223,7 +209,7 @@ class Trajectory:
         """The time series of one state entry, by label (e.g. ``"x_2"``)."""
         labels = self.state_labels
         if label not in labels:
-            from aerotether.model.schema import unknown_key
+            from aerotether.model.checks import unknown_key
 
             raise unknown_key(f"trajectory[{label!r}]", label, labels, what="state label")
         return self.y[labels.index(label)]

@@ -33,10 +33,8 @@ from aerotether.geometry.kinematics import (
     euler_321,
     euler_321_angles,
     kinematics,
-    n_coords,
-    n_rods,
-    params_of,
 )
+from aerotether.model.layout import n_coords, n_rods, params_of
 from aerotether.geometry.orbits import Orbit
 
 __all__ = ["initial_state", "cartesian", "state_from_cartesian", "spin_stretch"]
@@ -352,7 +350,7 @@ def initial_state(
     attitudes = dict(attitudes or {})
     extra = sorted(set(map(str, attitudes)) - {"probe", "orbiter"})
     if extra:
-        from aerotether.model.schema import unknown_key
+        from aerotether.model.checks import unknown_key
 
         raise unknown_key(f"attitudes.{extra[0]}", extra[0], ("probe", "orbiter"))
     lf = None  # load factor of the spin pre-stretch (1/s^2)

@@ -37,6 +37,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from aerotether.errors import ModelError
+from aerotether.model.layout import n_coords, n_rods, params_of, state_labels
 
 __all__ = [
     "Kinematics",
@@ -55,46 +56,6 @@ __all__ = [
 #: Positions of a rod's two point masses as fractions of its length y_i
 #: (same inertia about the c.m. as a uniform rod, SPEC §1).
 ROD_POINT_FRACTIONS = ((3.0 - np.sqrt(3.0)) / 6.0, (3.0 + np.sqrt(3.0)) / 6.0)
-
-
-# --------------------------------------------------------------------------
-# parameters
-# --------------------------------------------------------------------------
-def params_of(system_or_params: Any) -> Mapping[str, Any]:
-    """The canonical parameter dict of a System (``.to_dict()`` / ``.params``)
-    or the dict itself, to read: an :class:`aerotether.System`'s own dict is
-    returned uncopied, so copy it (:func:`aerotether.params.plain_copy`)
-    before changing it or handing it on."""
-    obj = system_or_params
-    if isinstance(obj, Mapping):
-        return obj
-    view = getattr(obj, "_params_view", None)  # an aerotether.System: its own dict,
-    if view is not None:  # uncopied (callers here only read it; results copy it)
-        return view()
-    for name in ("to_dict", "params"):
-        attr = getattr(obj, name, None)
-        if attr is None:
-            continue
-        value = attr() if callable(attr) else attr
-        if isinstance(value, Mapping):
-            return value
-    raise ModelError(
-        f"expected a canonical parameter dict or a System with .to_dict()/.params, "
-        f"got {type(obj).__name__}"
-    )
-
-
-def n_rods(params: Mapping[str, Any]) -> int:
-    """Number of rods N (``tether.segments``)."""
-    try:
-        return len(params["tether"]["segments"])
-    except (KeyError, TypeError) as exc:  # pragma: no cover - defensive
-        raise ModelError("params: missing tether.segments") from exc
-
-
-def n_coords(params: Mapping[str, Any]) -> int:
-    """Number of generalized coordinates n = 9 + 3N (SPEC §3)."""
-    return 9 + 3 * n_rods(params)
 
 
 def _vec(d: Mapping[str, Any], key: str) -> np.ndarray:
@@ -250,8 +211,6 @@ def _as_states(params, y):
         )
     bad = np.argwhere(~np.isfinite(y))
     if bad.size:  # a NaN state gave NaN results, silently
-        from aerotether.flight.trajectory import state_labels
-
         j, k = (int(v) for v in bad[0])
         raise ModelError(f"state: y[{j}] ({state_labels(n_rods(params))[j]}) of sample {k} is "
                          f"not finite ({y[j, k]}); the state must be finite (SPEC §3 layout)")

@@ -38,7 +38,7 @@ import numpy as np
 
 from aerotether.errors import ModelError
 from aerotether.geometry.kinematics import cross3
-from aerotether.model.schema import _number
+from aerotether.model.checks import _number
 
 __all__ = [
     "Elements",
@@ -307,7 +307,7 @@ class Orbit:
         known = [f.name for f in fields(cls)]
         extra = [k for k in d if k not in known]
         if extra:
-            from aerotether.model.schema import unknown_key
+            from aerotether.model.checks import unknown_key
 
             raise unknown_key(f"orbit.{extra[0]}", extra[0], known)
         for key in ("kind", "r_periapsis"):

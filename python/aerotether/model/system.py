@@ -21,7 +21,9 @@ import numpy as np
 
 from aerotether import _core
 from aerotether.errors import ModelError
-from aerotether.model.schema import check_sections, load_toml, plain_copy, split_scenario, validate
+from aerotether.model.checks import plain_copy
+from aerotether.model.schema import check_sections, validate
+from aerotether.model.tomlio import load_toml, split_scenario
 
 __all__ = ["System"]
 
@@ -54,7 +56,7 @@ class System:
     """
 
     def __init__(self, params: Mapping):
-        from aerotether.model.schema import warn_implausible
+        from aerotether.model.plausibility import warn_implausible
 
         valid = validate(params)
         warn_implausible(valid)  # valid, but no real system: say so, build anyway

@@ -40,20 +40,11 @@ from typing import Any
 import numpy as np
 
 from aerotether.errors import ModelError
-from aerotether.model.schema import (
-    _bool,
-    _number,
-    check_sections,
-    load_toml,
-    plain_copy,
-    plain_value,
-    split_scenario,
-    to_toml,
-    toml_value,
-    uniform_tether,
-    validate,
-    warn_implausible,
-)
+from aerotether.model.checks import _bool, _number, plain_copy, plain_value
+from aerotether.model.plausibility import warn_implausible
+from aerotether.model.schema import check_sections, validate
+from aerotether.model.tomlio import load_toml, split_scenario, to_toml, toml_value
+from aerotether.model.uniform import uniform_tether
 
 __all__ = [
     "Scenario",
@@ -125,7 +116,7 @@ def _degrees_to_radians(section: dict, names, path: str, limits: dict) -> dict:
 def _check_section(section: dict, allowed: set, path: str, sep: str = ".") -> None:
     """Every key of ``section`` in ``allowed``; else a ModelError naming
     ``path + sep + key`` with a did-you-mean (``sep=": "`` after a file name)."""
-    from aerotether.model.schema import unknown_key
+    from aerotether.model.checks import unknown_key
 
     for key in section:
         if key not in allowed:
@@ -215,7 +206,7 @@ def _initial_section(initial: Any, orbit, params: dict) -> dict:
 def _simulation_section(simulation: Any, params: dict) -> dict:
     """The checked [simulation] table, defaults filled in (None: the default
     for atol, n_output, tension_limit, max_step and engine)."""
-    from aerotether.geometry.kinematics import n_coords
+    from aerotether.model.layout import n_coords
     from aerotether.flight.simulation import (
         _check_atol,
         _check_max_step,

@@ -153,7 +153,8 @@ def _uniform_tether_note(params) -> list[str]:
     that rebuilds a tether from its length, diameter and material (an
     audit: editing the length meant recomputing k and c by hand). The
     values are this tether's own; the damping ratio is an example."""
-    from aerotether.model.schema import segment_modulus, toml_value
+    from aerotether.model.plausibility import segment_modulus
+    from aerotether.model.tomlio import toml_value
 
     segs = params["tether"]["segments"]
     d, modulus = float(segs[0]["diameter"]), segment_modulus(segs[0])
@@ -191,7 +192,7 @@ def scenario_toml(scenario, source: str | None = None) -> str:
     import textwrap
 
     from aerotether import __version__
-    from aerotether.model.schema import to_toml, toml_value
+    from aerotether.model.tomlio import to_toml, toml_value
 
     out = [f"# aerotether scenario {scenario.name!r} (SI units: m, kg, s, rad; *_deg in degrees)",
            f"# written by `aerotether show-scenario` (aerotether {__version__}).",

@@ -1,0 +1,125 @@
+"""Scenario and model files in TOML: reading (with the line of a syntax
+error), splitting the model from the run settings, and writing values and
+whole models back so that they read in again exactly."""
+
+from __future__ import annotations
+
+import copy
+import numbers
+import re
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from aerotether.errors import ModelError
+from aerotether.model.checks import _section
+from aerotether.model.schema import MODEL_SECTIONS, validate
+
+__all__ = ["load_toml", "split_scenario", "toml_value", "to_toml"]
+
+try:  # Python >= 3.11
+    import tomllib as _toml
+except ModuleNotFoundError:  # pragma: no cover - Python 3.10
+    import tomli as _toml  # type: ignore[no-redef]
+
+
+def load_toml(path: str | Path, kind: str = "a scenario .toml file") -> dict:
+    """Read a scenario TOML file and return its raw contents as a dict.
+
+    Nothing is validated here: pass the model part to :func:`validate` (or
+    ``System.from_dict``) after :func:`split_scenario`. Syntax errors raise
+    ModelError naming the file, the line number and showing the line; a
+    missing file, ModelFileNotFound asking for ``kind``.
+    """
+    path = Path(path)
+    if not path.is_file():
+        from aerotether.errors import ModelFileNotFound
+
+        what = "is a directory" if path.is_dir() else "no such file"
+        raise ModelFileNotFound(f"{path}: {what}; give the path of {kind} "
+                                f"(from {Path.cwd()})")
+    data = path.read_bytes()
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ModelError(f"{path}: not UTF-8 text ({exc}); save the file as UTF-8") from None
+    try:
+        return _toml.loads(text)
+    except _toml.TOMLDecodeError as exc:
+        msg = str(exc)
+        m = re.search(r"line (\d+), column (\d+)", msg)
+        if m:
+            lineno = int(m.group(1))
+            lines = text.splitlines()
+            shown = lines[lineno - 1] if 0 < lineno <= len(lines) else ""
+            raise ModelError(
+                f"{path}:{lineno}: TOML syntax error: {msg}\n    {shown}\n"
+                f"    fix the TOML syntax on line {lineno}"
+            ) from None
+        raise ModelError(f"{path}: TOML syntax error: {msg}; fix the TOML syntax") from None
+
+
+def split_scenario(raw: Mapping) -> tuple[dict, dict]:
+    """Split a raw scenario into (model sections, everything else).
+
+    The model part holds the keys of :data:`MODEL_SECTIONS` that are present,
+    the rest (``orbit``, ``initial``, ``simulation``, ...) goes to the
+    simulation layer. Both are deep copies; neither is validated.
+    """
+    raw = _section(raw, "scenario", "a mapping of TOML tables")
+    model = {k: copy.deepcopy(v) for k, v in raw.items() if k in MODEL_SECTIONS}
+    extras = {k: copy.deepcopy(v) for k, v in raw.items() if k not in MODEL_SECTIONS}
+    return model, extras
+
+
+def toml_value(value: Any) -> str:
+    """One value as TOML: booleans, strings, whole numbers, floats (the
+    shortest round-trip repr; inf and nan as TOML writes them) and lists of
+    these; numpy scalars and arrays too. The one writer behind
+    :func:`to_toml`, ``Scenario.to_toml`` and ``aerotether show-scenario``."""
+    if isinstance(value, (bool, np.bool_)):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(value, (list, tuple, np.ndarray)):
+        return "[" + ", ".join(toml_value(v) for v in value) + "]"
+    if isinstance(value, numbers.Integral):
+        return str(int(value))
+    if isinstance(value, numbers.Real):
+        return repr(float(value))  # always has "." or "e" (or is inf / nan): a TOML float
+    raise TypeError(f"cannot write {value!r} to TOML")
+
+
+def to_toml(params: Mapping) -> str:
+    """Write a model parameter dict (validated first) as TOML text.
+
+    ``validate(tomllib.loads(to_toml(p))) == validate(p)`` exactly: floats are
+    written with their shortest round-trip representation.
+    """
+    p = validate(params)
+    out = ["# aerotether model parameters (SI units), written by aerotether.params.to_toml", ""]
+
+    def table(name: str, sec: Mapping) -> None:
+        out.append(f"[{name}]")
+        for key, value in sec.items():
+            if not isinstance(value, Mapping):
+                out.append(f"{key} = {toml_value(value)}")
+        out.append("")
+        for key, value in sec.items():
+            if isinstance(value, Mapping):
+                table(f"{name}.{key}", value)
+
+    for name in ("planet", "atmosphere", "probe", "orbiter"):
+        if name in p:
+            table(name, p[name])
+    out.append("[tether]")
+    out.append(f"cd = {toml_value(p['tether']['cd'])}")
+    out.append("")
+    for i, seg in enumerate(p["tether"]["segments"], start=1):
+        out.append(f"[[tether.segments]]  # {i}" + (" (at the probe)" if i == 1 else ""))
+        for key, value in seg.items():
+            out.append(f"{key} = {toml_value(value)}")
+        out.append("")
+    return "\n".join(out)
