@@ -12,7 +12,7 @@ from test_kinematics import make_params, random_state
 from aerotether.analysis import derived as analysis
 from aerotether.errors import ModelError
 from aerotether.geometry.initial import cartesian, initial_state, spin_stretch, state_from_cartesian
-from aerotether.geometry.kinematics import euler_321
+from aerotether.geometry.rotations import euler_321
 from aerotether.model.layout import n_coords
 from aerotether.geometry.orbits import Orbit, elements, state_at_radius
 

@@ -7,14 +7,8 @@ import numpy as np
 import pytest
 
 from aerotether.errors import ModelError
-from aerotether.geometry.kinematics import (
-    ROD_POINT_FRACTIONS,
-    euler_321,
-    euler_321_angles,
-    kinematics,
-    rot_y,
-    rot_z,
-)
+from aerotether.geometry.kinematics import ROD_POINT_FRACTIONS, kinematics
+from aerotether.geometry.rotations import euler_321, euler_321_angles, rot_y, rot_z
 from aerotether.model.layout import n_coords
 
 MARS_MU = 4.2828e13

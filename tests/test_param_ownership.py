@@ -1,6 +1,6 @@
 """Who owns a parameter dict, now that the hot paths avoid copying it.
 
-``aerotether.kinematics.params_of`` hands aerotether's own functions a
+``aerotether.model.layout.params_of`` hands aerotether's own functions a
 System's dict uncopied, and ``Scenario.system`` skips a second validation of
 params it validated itself. These tests pin what must still hold: nothing a
 user receives (``System.to_dict``/``.params``, ``Trajectory.params``) shares
@@ -15,7 +15,7 @@ import pytest
 
 import aerotether as at
 from aerotether.errors import ModelError
-from aerotether.geometry.kinematics import cross3
+from aerotether.geometry.rotations import cross3
 from aerotether.model.layout import params_of
 from aerotether.model.checks import plain_copy
 from aerotether.model.schema import validate

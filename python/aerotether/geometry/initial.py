@@ -26,14 +26,8 @@ from typing import Any, Mapping
 import numpy as np
 
 from aerotether.errors import ModelError
-from aerotether.geometry.kinematics import (
-    ROD_POINT_FRACTIONS,
-    Kinematics,
-    cross3,
-    euler_321,
-    euler_321_angles,
-    kinematics,
-)
+from aerotether.geometry.kinematics import ROD_POINT_FRACTIONS, Kinematics, kinematics
+from aerotether.geometry.rotations import cross3, euler_321, euler_321_angles
 from aerotether.model.layout import n_coords, n_rods, params_of
 from aerotether.geometry.orbits import Orbit
 

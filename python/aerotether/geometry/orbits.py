@@ -37,7 +37,7 @@ import math
 import numpy as np
 
 from aerotether.errors import ModelError
-from aerotether.geometry.kinematics import cross3
+from aerotether.geometry.rotations import cross3
 from aerotether.model.checks import _number
 
 __all__ = [

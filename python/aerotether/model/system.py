@@ -110,7 +110,7 @@ class System:
 
     def _params_view(self) -> dict:
         """The System's own canonical dict, not a copy: for aerotether's
-        functions that only read it (:func:`aerotether.kinematics.params_of`);
+        functions that only read it (:func:`aerotether.model.layout.params_of`);
         never mutate it, and copy it before handing it to a user."""
         return self._params
 
