@@ -13,7 +13,7 @@ Quick start::
     print(traj.analysis.elements.e[-1])        # final eccentricity
 """
 
-from aerotether import scenarios
+from aerotether import _core, scenarios
 from aerotether.errors import IntegrationError, ModelError, TargetingError
 from aerotether.flight.simulation import simulate
 from aerotether.flight.trajectory import Trajectory
@@ -24,7 +24,8 @@ from aerotether.model.tomlio import load_toml
 from aerotether.model.uniform import uniform_tether
 from aerotether.model.system import System
 from aerotether.scenarios.scenario import Scenario, mars_aerocapture
-from aerotether.studies.sweeps.core import load_sweep, sweep, sweep_dataset
+from aerotether.studies.calibration import calibrate_density
+from aerotether.studies.sweeps import load_sweep, sweep, sweep_dataset
 from aerotether.studies.targeting import target
 
 __all__ = [
@@ -44,11 +45,14 @@ __all__ = [
     "mars_aerocapture",
     "scenarios",
     "target",
+    "calibrate_density",
     "sweep",
     "sweep_dataset",
     "load_sweep",
 ]
-__version__ = "0.1.0"
+#: The version of the compiled core, written once, in Cargo.toml (pyproject.toml
+#: takes it from there: ``dynamic = ["version"]``).
+__version__ = _core.__version__
 
 #: Modules read as attributes of the package on first use, so that
 #: ``aerotether.reference.System`` works after ``import aerotether`` alone (the

@@ -224,7 +224,7 @@ class Trajectory:
         """Write a self-describing NetCDF-3 file (module doc)."""
         from scipy.io import netcdf_file
 
-        from aerotether import __version__
+        from aerotether._core import __version__
 
         labels = self.state_labels
         units = state_units(self.n_rods)
