@@ -8,14 +8,14 @@
 //! state 2n) one criterion group `rhs/N=<N>` with
 //!
 //! * `rhs_into`  — the whole right-hand side `dy/dt = [q̇, q̈]`
-//!   (`aerotether_core::rhs::rhs_into`): assembly + factorization + solve;
+//!   (`aerotether_core::equations::rhs::rhs_into`): assembly + factorization + solve;
 //! * `assemble`  — the mass matrix M(q) and the generalized forces g = Q − h
-//!   (`rhs::assemble`, the two are built in one pass up the chain);
+//!   (`equations::assembly::assemble`, the two are built in one pass up the chain);
 //! * `cholesky`  — the in-place L D Lᵀ factorization of that M
-//!   (`mass_matrix::ldlt_in_place`, on a fresh copy of M each iteration;
+//!   (`linalg::ldlt::ldlt_in_place`, on a fresh copy of M each iteration;
 //!   the copy, an n² memcpy, is timed with it and reported alone as `copy_m`);
 //! * `chol_solve` — the two triangular solves of `L D Lᵀ x = g`
-//!   (`mass_matrix::ldlt_solve`).
+//!   (`linalg::ldlt::ldlt_solve`).
 //!
 //! Parameter set: a uniform Mars-like tether (the paper's Table 1: 64.47 kg,
 //! 21.05 km, 1.472 mm, E = 230 GPa, ζ = 0.05 of the fundamental axial mode)
@@ -29,12 +29,13 @@
 use std::hint::black_box;
 use std::time::Duration;
 
-use aerotether_core::mass_matrix::{ldlt_in_place, ldlt_solve, mass_matrix_into};
-use aerotether_core::params::{
+use aerotether_core::equations::assembly::{assemble, mass_matrix_into, Workspace};
+use aerotether_core::equations::rhs::rhs_into;
+use aerotether_core::linalg::ldlt::{ldlt_in_place, ldlt_solve};
+use aerotether_core::model::params::{
     Atmosphere, EndBody, Params, Planet, Plate, Segment, Sphere, Tether,
 };
-use aerotether_core::rhs::{assemble, rhs_into, Workspace};
-use aerotether_core::state::{orbiter, rod};
+use aerotether_core::model::state::{orbiter, rod};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use nalgebra::{Matrix3, Vector3};
 

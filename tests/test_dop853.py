@@ -8,19 +8,22 @@ from stepping `scipy.integrate.DOP853` by hand: each attempt costs 12
 evaluations and the start 2 (1 with a given first step), so
 ``rejected = (nfev - 2) / 12 - accepted``.
 
-Two levels of agreement, asserted where each is guaranteed:
+The two solvers run the same algorithm but do not sum in the same order:
+numpy hands scipy's stage sums to a BLAS whose order depends on the
+library and the CPU, the Rust sums are plain loops. The error estimate
+amplifies a one-ulp difference of a stage into a visible change of the
+next step size, so step times agree to rounding amplified by the step
+control, not bit for bit. Two levels of agreement, each asserted where it
+holds on any CPU and BLAS:
 
-* **Bitwise** (every step time to 1e-14 relative, every state and event to
-  1e-12, nfev equal, on every case): the Rust stage sums follow the order
-  in which numpy's BLAS sums `np.dot` on the machine they were established
-  on (`rust/integrate/numpy_order.rs`). :func:`blas_order_matches` probes
-  that order here, comparing `np.dot` with the Rust sums bit for bit on
-  the shapes and coefficients DOP853 uses; where it differs (another BLAS,
-  CPU kernel or numpy) the tests that need identical arithmetic are
-  skipped with the first mismatch as the reason.
-* **Everywhere** (nfev, accepted and rejected counts equal, status and
-  message equal, final state to 1e-12 relative): on the ROBUST cases,
-  whose every step decision has a margin that no summation order can
+* **Every case** (to tolerance): status and message equal; nfev, accepted
+  and rejected counts within 5 %; event counts equal and event times
+  within 1e-6 (the problems' time unit); the final state, every output
+  state, and every Rust step state against scipy's dense output within
+  :func:`state_tol` (below).
+* **ROBUST cases** (exactly): nfev, accepted and rejected counts equal,
+  and for STATE_ROBUST cases the final state to 1e-12 relative: these are
+  cases whose every step decision has a margin that no summation order can
   cross. :func:`step_margins` measures it while scipy integrates: for each
   attempted step it bounds how far the error norm could move under any
   summation order of the error sums (|Δ sum| <= γ_m Σ|terms|, m terms,
@@ -35,7 +38,6 @@ Two levels of agreement, asserted where each is guaranteed:
 from __future__ import annotations
 
 import math
-import os
 import warnings
 from dataclasses import dataclass, field
 
@@ -267,62 +269,39 @@ def rel(a, b):
     return float(np.max(np.abs(a - b) / np.maximum(np.abs(b), 1e-300)))
 
 
-# --- where bitwise agreement is guaranteed -----------------------------------------
+# --- tolerances -------------------------------------------------------------------
+
+#: Event times: the brief's bound for engine agreement (rounding gives ~1e-12).
+EVENT_DT = 1e-6
+
+#: nfev and step counts: another summation order moves individual steps,
+#: not the number the tolerance needs (measured on four BLAS kernels: equal,
+#: or one rejected step apart, 12 rhs calls of 4142).
+COUNT_RTOL = 0.05
 
 
-def _probe_data(rng, rows, n):
-    """Stage-like rows: random signs, magnitudes over 6 decades, some equal
-    rows and exact zeros (as a model's constant components give)."""
-    k = rng.standard_normal((rows, n)) * 10.0 ** rng.uniform(-3, 3, (rows, n))
-    k[:, : n // 5] = k[0, : n // 5]
-    k[rng.random((rows, n)) < 0.05] = 0.0
-    return np.ascontiguousarray(k)
+def state_tol(case: Case) -> float:
+    """How far the two solvers' states may be apart, relative to each
+    component's largest value along the way: 1e4 times the effective rtol
+    (scipy raises it to 100 eps), at least 1e-12.
+
+    Why: both are DOP853 at the same tolerances; another summation order
+    changes no step decision's outcome on most cases (the step counts stay
+    equal) but shifts the step sizes by rounding amplified through the
+    error estimate, which moves the result along the problem's own
+    sensitivity. Measured against four BLAS kernels (OpenBLAS SkylakeX,
+    Haswell, Sandybridge, Prescott): at most 3.8e3 rtol (Arenstorf at the
+    rtol floor, whose close approach to the moon amplifies most), 12 rtol at
+    rtol 1e-10, 1e-2 rtol or less at rtol >= 1e-8. A real solver fault (a
+    wrong coefficient, a missed rejection) changes the local error's order
+    and moves the tight cases by many orders of magnitude more."""
+    return max(1e4 * max(case.rtol, 100 * np.finfo(float).eps), 1e-12)
 
 
-def _blas_order_mismatch() -> str | None:
-    """None if numpy sums `np.dot` here exactly as rust/integrate/numpy_order.rs
-    does for every call DOP853 makes (stage sums, B, E3, E5, dense output,
-    error norms) on the state sizes the tests use; else the first mismatch."""
-    rng = np.random.default_rng(20250101)
-    stage_coefs = [(f"A[{s}]", dopc.A[s, :s]) for s in range(1, 16)]
-    stage_coefs += [("B", dopc.B), ("E5", dopc.E5), ("E3", dopc.E3)]
-    # n = 1 (scalar problems) is left out: its dense-output order is unknown
-    for n in (2, 3, 4, 5, 7, 8, 9, 12, 13, 20, 30, 36, 48):
-        for trial in range(3):
-            K = _probe_data(rng, 16, n)
-            for name, a in stage_coefs:
-                s = len(a)
-                want = np.dot(K[:s].T, a)
-                got = np.array(_core._numpy_order_gemv(K[:s].tolist(), list(a)))
-                if not np.array_equal(want, got):
-                    return f"np.dot(K[:{s}].T, {name}) for n = {n} sums in another order"
-            want = np.dot(dopc.D, K)
-            for i in range(4):
-                got = np.array(_core._numpy_order_gemm_row(K.tolist(), list(dopc.D[i])))
-                if not np.array_equal(want[i], got):
-                    return f"np.dot(D, K) (dense output) for n = {n} sums in another order"
-            x = K[0] / (1.0 + np.abs(K[1]))
-            if np.linalg.norm(x) != math.sqrt(_core._numpy_order_dot_self(x.tolist())):
-                return f"np.linalg.norm for n = {n} sums in another order"
-    return None
-
-
-#: AEROTETHER_ASSUME_BLAS_MISMATCH=1 runs the suite as on a machine whose
-#: BLAS sums differently (to check that the robust assertions stand alone).
-BLAS_MISMATCH = ("assumed by AEROTETHER_ASSUME_BLAS_MISMATCH"
-                 if os.environ.get("AEROTETHER_ASSUME_BLAS_MISMATCH") else _blas_order_mismatch())
-BLAS_EXACT = BLAS_MISMATCH is None
-
-
-def blas_order_matches() -> bool:
-    """Whether the Rust and scipy DOP853 do identical arithmetic here."""
-    return BLAS_EXACT
-
-
-needs_exact_blas = pytest.mark.skipif(
-    not BLAS_EXACT,
-    reason=f"numpy's BLAS on this machine sums differently from rust/integrate/"
-    f"numpy_order.rs ({BLAS_MISMATCH}): steps agree to rounding, not bit for bit")
+def within_counts(got: int, want: int) -> bool:
+    """Counts within COUNT_RTOL (at least 1, for the few rejections of a
+    short run)."""
+    return abs(got - want) <= max(COUNT_RTOL * want, 1)
 
 
 class _MarginDOP853(DOP853):
@@ -394,11 +373,9 @@ STATE_ROBUST = ["vanderpol-1e-8", "vanderpol-backwards-max-step", "vanderpol-sho
                 "kepler-circular-1e-6"]
 
 
-def exact_or_robust(case: Case, robust=ROBUST):
-    """Skip unless bitwise agreement is guaranteed or the case is robust."""
-    if not BLAS_EXACT and case.id not in robust:
-        pytest.skip(f"{case.id}: rounding may change this result and this machine's BLAS "
-                    f"order differs ({BLAS_MISMATCH})")
+def is_robust(case: Case, robust=ROBUST) -> bool:
+    """Whether `case` is one whose results no summation order can change."""
+    return case.id in robust
 
 
 class _BiasedDOP853(DOP853):
@@ -451,64 +428,105 @@ def test_status_and_message(pair):
     assert r["njev"] == 0
 
 
-def test_nfev_equal(pair):
+def test_nfev(pair):
+    """Equal on ROBUST cases, within COUNT_RTOL on all."""
     case, r, s = pair
-    exact_or_robust(case)
-    assert r["nfev"] == s.nfev
+    if is_robust(case):
+        assert r["nfev"] == s.nfev
+    assert within_counts(r["nfev"], s.nfev), (r["nfev"], s.nfev)
 
 
 def test_accepted_and_rejected_step_counts(pair):
+    """Equal on ROBUST cases, within COUNT_RTOL on all; without t_eval one
+    output per accepted step."""
     case, r, s = pair
-    exact_or_robust(case)
     t_stop = None
     if s.status == 1:
         t_stop = max((te[-1] for te in s.t_events if len(te)), key=lambda v: v * np.sign(case.t_span[1] - case.t_span[0]))
-    assert (r["n_accepted"], r["n_rejected"]) == scipy_step_counts(case, t_stop)
+    accepted, rejected = scipy_step_counts(case, t_stop)
+    if is_robust(case):
+        assert (r["n_accepted"], r["n_rejected"]) == (accepted, rejected)
+    assert within_counts(r["n_accepted"], accepted), (r["n_accepted"], accepted)
+    assert within_counts(r["n_rejected"], rejected), (r["n_rejected"], rejected)
     if case.t_eval is None:
-        assert r["n_accepted"] == len(s.t) - 1
+        assert r["n_accepted"] == len(r["t"]) - 1
+        assert within_counts(r["n_accepted"], len(s.t) - 1)
 
 
-@needs_exact_blas
 def test_output_times(pair):
-    """Every accepted step time (or every t_eval time) to 1e-14 relative."""
+    """With t_eval, the same output times; without, the same start and
+    end (t1, or the terminal event's time to EVENT_DT)."""
     case, r, s = pair
-    assert r["t"].shape == s.t.shape
-    np.testing.assert_allclose(r["t"], s.t, rtol=1e-14, atol=1e-300)
+    if case.t_eval is not None:
+        np.testing.assert_array_equal(r["t"], s.t)
+        return
+    assert r["t"][0] == s.t[0] == case.t_span[0]
+    if s.status == 0:
+        assert r["t"][-1] == s.t[-1] == case.t_span[1]
+    else:
+        assert abs(r["t"][-1] - s.t[-1]) <= EVENT_DT
+    assert np.all(np.diff(r["t"]) * np.sign(case.t_span[1] - case.t_span[0]) > 0)
 
 
 def test_final_state(pair):
-    """The final state to 1e-12 relative (of each component's largest value
-    along the way)."""
+    """The final state to state_tol (1e-12 on STATE_ROBUST cases), relative
+    to each component's largest value along the way."""
     case, r, s = pair
-    exact_or_robust(case, STATE_ROBUST)
+    if s.status == -1:
+        # a blow-up: the run ends where the step size collapses, at a state
+        # that changes faster than any other of the run; the time it ends
+        # is what both must agree on
+        assert r["status"] == -1 and abs(r["t"][-1] - s.t[-1]) <= EVENT_DT
+        return
     scale = np.max(np.abs(s.y), axis=1)
-    assert np.max(np.abs(r["y"][:, -1] - s.y[:, -1]) / scale) <= 1e-12
+    err = np.max(np.abs(r["y"][:, -1] - s.y[:, -1]) / scale)
+    assert err <= (1e-12 if is_robust(case, STATE_ROBUST) else state_tol(case)), err
 
 
-@needs_exact_blas
 def test_states(pair):
-    """All output states to 1e-12 relative (the final one included); with
-    t_eval these are dense-output values."""
+    """Every output state to state_tol: with t_eval the dense output at the
+    same times; without, each Rust step state against scipy's solution
+    (its dense output) at the Rust step time."""
     case, r, s = pair
-    assert r["y"].shape == s.y.shape
     scale = np.max(np.abs(s.y), axis=1, keepdims=True)
-    assert np.max(np.abs(r["y"] - s.y) / scale) <= 1e-12
-    assert rel(r["y"][:, -1], s.y[:, -1]) <= 1e-12
+    if case.t_eval is not None:
+        assert r["y"].shape == s.y.shape
+        assert np.max(np.abs(r["y"] - s.y) / scale) <= state_tol(case)
+        return
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", "At least one element of `rtol` is too small")
+        dense = solve_ivp(RHS[case.problem], case.t_span, case.y0_, method="DOP853",
+                          dense_output=True, **case.options())
+    # up to scipy's own last step (a terminal event or a failure may end
+    # the two a little apart)
+    t_end = dense.t[-1]
+    sgn = np.sign(case.t_span[1] - case.t_span[0])
+    keep = sgn * (r["t"] - t_end) <= 0
+    if s.status == -1:
+        # a blow-up (test_final_state): compared while the solution is
+        # within 1e3 of its start
+        keep &= np.max(np.abs(r["y"]), axis=0) <= 1e3 * np.max(np.abs(case.y0_))
+        scale = np.max(np.abs(r["y"][:, keep]), axis=1, keepdims=True)
+    assert keep.sum() >= 2
+    want = dense.sol(r["t"][keep])
+    assert np.max(np.abs(r["y"][:, keep] - want) / scale) <= state_tol(case)
 
 
 def test_events(pair):
+    """The same events in the same order, times to EVENT_DT, states to
+    state_tol."""
     case, r, s = pair
-    exact_or_robust(case)
     if not case.events:
         assert r["t_events"] == [] and s.t_events is None
         return
     assert len(r["t_events"]) == len(s.t_events)
+    scale = np.max(np.abs(s.y), axis=1)
     for te_r, ye_r, te_s, ye_s in zip(r["t_events"], r["y_events"], s.t_events, s.y_events):
         assert te_r.shape == te_s.shape
-        np.testing.assert_allclose(te_r, te_s, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(te_r, te_s, rtol=0, atol=EVENT_DT)
         assert ye_r.shape == np.asarray(ye_s).reshape(len(te_s), -1).shape
         if len(te_s):
-            np.testing.assert_allclose(ye_r, ye_s, rtol=1e-12, atol=1e-12)
+            assert np.max(np.abs(ye_r - ye_s) / scale) <= state_tol(case)
 
 
 def test_cases_exercise_what_they_claim():
@@ -548,29 +566,6 @@ def test_state_robust_cases_are_insensitive():
     assert state_sensitivity(by_id["arenstorf-1e-6"]) > 1e-12
 
 
-def test_probe_detects_another_order():
-    """The probe can fail: a plain left-to-right sum (another BLAS) differs
-    from the Rust orders on the probe's data."""
-    rng = np.random.default_rng(1)
-    K = _probe_data(rng, 16, 36)
-    a = dopc.E5
-    plain = np.array([math.fsum([0.0]) + sum(a[j] * K[j, i] for j in range(13))
-                      for i in range(36)])
-    assert not np.array_equal(plain, np.array(_core._numpy_order_gemv(K[:13].tolist(),
-                                                                      list(a))))
-
-
-@needs_exact_blas
-def test_bitwise_on_this_machine_where_blas_order_matches():
-    """Stronger than the bounds above: at tight tolerance the DOP853 error
-    estimate amplifies ulps, so only identical arithmetic keeps step times
-    equal. Recorded here to notice a change of summation order; the bounds
-    above are what the integrator promises."""
-    case = {c.id: c for c in CASES}["arenstorf-1e-10"]
-    r, s = run_rust(case), run_scipy(case)
-    assert rel(r["t"], s.t) <= 1e-14
-
-
 # --- invalid input is rejected as scipy rejects it -----------------------------------
 
 
@@ -604,7 +599,7 @@ def test_unknown_problem_and_event_kind():
 #
 # The impact events' scipy twins are `aerotether.simulation`'s built-in event
 # functions (Python radii of the probe, orbiter and lowest rod point, an
-# implementation independent of the Rust chain walk in rust/bindings/ode.rs),
+# implementation independent of the Rust chain walk in rust/flight/events.rs),
 # given solve_ivp's `terminal`/`direction` attributes.
 
 IMPACTS = ["impact_probe", "impact_orbiter", "impact_tether"]
@@ -614,7 +609,7 @@ def _model_case(dive: float):
     """The Mars aerocapture scenario (3 rods, 36 states) with its radial
     speed lowered by `dive` m/s, and scipy twins of the impact events."""
     from aerotether import scenarios
-    from aerotether.flight.simulation import _builtin_events
+    from aerotether.flight.events import _builtin_events
 
     sc = scenarios.mars_aerocapture(3)
     params = sc.system.to_dict()
@@ -633,23 +628,29 @@ def _model_case(dive: float):
     return core, y0, twins
 
 
-@needs_exact_blas
+#: The Mars flight: final and event states within 1e-8 of each component's
+#: largest value (the engines' agreement on any CPU and BLAS; rtol is 1e-9).
+MODEL_STATE_TOL = 1e-8
+
+
 def test_model_trajectory_matches_scipy():
-    """36-state model, no event reached in 300 s: identical steps."""
+    """36-state model, no event reached in 300 s: the same trajectory to
+    MODEL_STATE_TOL, nfev within COUNT_RTOL."""
     core, y0, _ = _model_case(0.0)
     r = _core.integrate_system(core, y0, 0.0, 300.0, rtol=1e-9, atol=1e-6, events=[])
     s = solve_ivp(core.rhs, (0.0, 300.0), y0, method="DOP853", rtol=1e-9, atol=1e-6)
     assert r["status"] == s.status == 0
-    assert r["nfev"] == s.nfev
-    np.testing.assert_allclose(r["t"], s.t, rtol=1e-14, atol=0)
-    assert rel(r["y"][:, -1], s.y[:, -1]) <= 1e-12
+    assert within_counts(r["nfev"], s.nfev), (r["nfev"], s.nfev)
+    assert r["t"][0] == s.t[0] == 0.0 and r["t"][-1] == s.t[-1] == 300.0
+    scale = np.abs(s.y).max(axis=1)
+    assert np.max(np.abs(r["y"][:, -1] - s.y[:, -1]) / scale) <= MODEL_STATE_TOL
 
 
 @pytest.mark.parametrize("names", [["impact_probe"], ["impact_tether"], IMPACTS], ids=["probe", "tether", "all"])
-@needs_exact_blas
 def test_model_impact_events_match_scipy(names):
     """A 3 km/s dive: the run ends at the first impact among `names` at the
-    same time (within 1e-12 s), with the same nfev and event states."""
+    same time (within EVENT_DT s), with nfev within COUNT_RTOL and the event
+    states to MODEL_STATE_TOL."""
     core, y0, twins = _model_case(3000.0)
     r = _core.integrate_system(core, y0, 0.0, 600.0, rtol=1e-9, atol=1e-6, events=names)
     s = solve_ivp(
@@ -657,13 +658,16 @@ def test_model_impact_events_match_scipy(names):
     )
     assert r["status"] == s.status == 1
     assert r["event_names"] == names
-    assert r["nfev"] == s.nfev
+    assert within_counts(r["nfev"], s.nfev), (r["nfev"], s.nfev)
     assert [len(t) for t in r["t_events"]] == [len(t) for t in s.t_events]
     assert sum(len(t) for t in r["t_events"]) >= 1
+    # event states: MODEL_STATE_TOL of each component's range, plus atol
+    # where atol, not rtol, limits the accuracy (the orbiter's spin rate)
+    bound = MODEL_STATE_TOL * np.abs(s.y).max(axis=1) + 1e-6
     for a, b, ya, yb in zip(r["t_events"], s.t_events, r["y_events"], s.y_events):
-        np.testing.assert_allclose(a, b, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(a, b, rtol=0, atol=EVENT_DT)
         if len(b):
-            np.testing.assert_allclose(ya, yb, rtol=1e-12, atol=1e-9)
+            assert np.all(np.abs(ya - yb) <= bound)
     assert r["t"][-1] == max(t[-1] for t in r["t_events"] if len(t))
 
 

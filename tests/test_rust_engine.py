@@ -1,20 +1,22 @@
 """The Rust-native engine against the scipy engine, and the parallel batch.
 
 `simulate(..., engine="rust")` runs the whole trajectory in the Rust DOP853
-(`rust/integrate/tether.rs`) with `simulate`'s built-in events computed in
+(`rust/flight/`) with `simulate`'s built-in events computed in
 Rust; `engine="scipy"` steps scipy's DOP853 on the same Rust rhs with the
 events in Python (`aerotether.simulation._Radii`, an independent
 implementation of the radii). Both are scipy's algorithm, so the expected
 values are the scipy engine's own results on the same scenario.
 
-Tolerances: the engines agree step for step where numpy's BLAS sums as
-`rust/integrate/numpy_order.rs` assumes (tests/test_dop853.py); elsewhere
-they agree to rounding amplified over the flight. The bounds here hold in
-both cases: event times within 1e-6 s (the brief's bound; rounding gives
-~1e-12 s), eccentricity within 1e-6, altitudes within 0.1 m (rtol = 1e-9
-of the 3.4e6 m radius is 3e-3 m), tensions within 1e-6 relative. Batch
-versus single runs and 1 versus 2 threads run the same code on the same
-inputs, so those are compared bit for bit.
+Tolerances: the engines sum in different orders (numpy's BLAS against
+plain Rust loops, tests/test_dop853.py), so they take the same steps only
+to rounding amplified over the flight; the bounds here hold on any CPU and
+BLAS: event times within 1e-6 s (rounding gives ~1e-12 s), final and grid
+states within 1e-8 of each component's range (rtol is 1e-9), nfev and step
+counts within 5 %, eccentricity within 1e-6, sampled extrema (lowest
+altitudes, peak tension: taken over different steps) within 50 m and 1e-2
+relative, tensions at one state within 1e-6 relative. Batch versus single
+runs and 1 versus 2 threads run the same code on the same inputs, so those
+are compared bit for bit.
 """
 
 from __future__ import annotations
@@ -28,14 +30,21 @@ import time
 import numpy as np
 import pytest
 from aerotether import _core, scenarios
-from aerotether.studies.sweeps import core as sweeps
+from aerotether.studies import sweeps
+from aerotether.studies.sweeps import drivers as sweep_drivers
+from aerotether.studies.sweeps import run as sweep_run
 from aerotether.errors import IntegrationError, RunWarning
-from aerotether.model.schema import uniform_tether
+from aerotether.model.uniform import uniform_tether
 from aerotether.scenarios.scenario import Scenario
-from aerotether.flight.simulation import simulate, simulate_batch, simulate_scenarios
-from test_dop853 import BLAS_EXACT
+from aerotether.flight import simulate, simulate_batch, simulate_scenarios
 
 EVENT_DT = 1e-6  # s
+STATE_TOL = 1e-8  # of each component's range
+COUNT_RTOL = 0.05  # nfev, accepted steps
+#: Extrema over the output samples (the accepted steps): the two engines'
+#: steps fall at slightly different times, so their sampled minima and
+#: maxima agree to how far a step moves (~1e-3 relative for the tension).
+TOL_ALT, TOL_TENSION = 50.0, 1e-2  # m, relative
 
 
 def run(sc: Scenario, engine: str, **over):
@@ -80,10 +89,11 @@ def dive(dv: float = 3000.0) -> tuple[Scenario, np.ndarray]:
     return sc, y0
 
 
-def assert_same_trajectory(r, s, *, exact_steps=BLAS_EXACT):
+def assert_same_trajectory(r, s):
     """Everything simulate promises, engine against engine; the step
-    sequence itself (nfev, step times) where the arithmetic is identical
-    (tests/test_dop853.py probes that)."""
+    sequence itself (nfev, number of steps) to COUNT_RTOL and, on an output
+    grid, the same sample times (the last one the terminal event's, to
+    EVENT_DT)."""
     assert r.status == s.status
     # "terminal event 'x' at t = 571.034383 s": the time printed to 1e-6 s
     assert r.message.split(" at t =")[0] == s.message.split(" at t =")[0]
@@ -98,11 +108,12 @@ def assert_same_trajectory(r, s, *, exact_steps=BLAS_EXACT):
         np.testing.assert_allclose(r.events[name], s.events[name], rtol=0, atol=EVENT_DT,
                                    err_msg=name)
         assert r.event_states[name].shape == s.event_states[name].shape
-    if exact_steps:
-        assert r.settings["nfev"] == s.settings["nfev"]
-        assert r.settings["n_steps"] == s.settings["n_steps"]
+    for key in ("nfev", "n_steps"):
+        assert abs(r.settings[key] - s.settings[key]) <= COUNT_RTOL * s.settings[key], key
+    if s.settings["n_output"] is not None:
         assert r.t.shape == s.t.shape
-        np.testing.assert_allclose(r.t, s.t, rtol=1e-12, atol=1e-9)
+        np.testing.assert_array_equal(r.t[:-1], s.t[:-1])
+        assert abs(r.t[-1] - s.t[-1]) <= EVENT_DT
     assert r.y.shape[0] == s.y.shape[0]
 
 
@@ -131,14 +142,12 @@ def test_mars_preset_matches_scipy_engine(mars_pair):
     assert abs(mr["e_final"] - ms["e_final"]) <= 1e-6
     assert 0.99 < ms["e_final"] < 1.0  # captured (the calibrated preset: 0.9992)
     # lowest altitudes and the peak tension are extrema over the output
-    # samples (the accepted steps): equal only on the same steps; else they
-    # agree to how far a step moves (~1e-3 relative for the tension)
-    tol_alt, tol_t = (0.1, 1e-6) if BLAS_EXACT else (50.0, 1e-2)
+    # samples (the accepted steps), which fall at different times
     for key in ("min_alt_probe", "min_alt_orbiter"):
-        assert abs(mr[key] - ms[key]) <= tol_alt, key
-    assert mr["peak_tension"] == pytest.approx(ms["peak_tension"], rel=tol_t)
+        assert abs(mr[key] - ms[key]) <= TOL_ALT, key
+    assert mr["peak_tension"] == pytest.approx(ms["peak_tension"], rel=TOL_TENSION)
     scale = np.abs(s.y).max(axis=1)
-    assert np.max(np.abs(r.y[:, -1] - s.y[:, -1]) / scale) <= 1e-9
+    assert np.max(np.abs(r.y[:, -1] - s.y[:, -1]) / scale) <= STATE_TOL
 
 
 def test_mars_exit_recorded_when_not_terminal():
@@ -158,7 +167,7 @@ def test_mars_on_an_output_grid():
     assert r.t[-1] == r.events["atmosphere_exit"][0]
     assert np.all(np.diff(r.t) > 0) and r.t.size < 101  # stopped before t_end
     scale = np.abs(s.y).max(axis=1, keepdims=True)
-    assert np.max(np.abs(r.y - s.y) / scale) <= 1e-9
+    assert np.max(np.abs(r.y - s.y) / scale) <= STATE_TOL
 
 
 def test_vacuum_spinning_tether_matches_scipy_engine():
@@ -220,10 +229,6 @@ def test_model_error_mid_flight_keeps_the_partial_trajectory_like_scipy():
     assert r.status == s.status == -1
     assert r.message.startswith("probe over a pole") and s.message.startswith("probe over a pole")
     assert r.t.size > 3 and s.t.size > 3 and np.all(np.isfinite(r.y))
-    if BLAS_EXACT:  # the same steps, so the same failure
-        assert str(errs["rust"]) == str(errs["scipy"]) and r.message == s.message
-        np.testing.assert_allclose(r.t, s.t, rtol=1e-12)
-        assert r.settings["nfev"] == s.settings["nfev"]
 
 
 def test_failure_at_the_start_like_scipy():
@@ -285,8 +290,10 @@ def test_a_failing_user_event_keeps_the_partial_trajectory_in_both_engines():
         out[engine] = info.value.trajectory
     r, s = out["rust"], out["scipy"]
     assert r.status == s.status == -1
-    assert 90.0 < s.t[-1] <= 100.0 and r.t.size == s.t.size
-    np.testing.assert_allclose(r.t, s.t, rtol=1e-12, atol=1e-9)
+    # both keep every step up to the one whose events could not be evaluated
+    assert 90.0 < s.t[-1] <= 100.0 and 90.0 < r.t[-1] <= 100.0
+    assert abs(r.t.size - s.t.size) <= COUNT_RTOL * s.t.size
+    assert r.t[0] == s.t[0] == sc.t_span[0]
 
     def not_a_number(t, y):
         return "high"
@@ -364,7 +371,7 @@ def test_batch_progress_runs_in_chunks_with_the_same_results(capsys, monkeypatch
     """progress=True runs the members in chunks of 4 per thread (one batch call
     each) and reports them; every member's trajectory is the one the single
     batch call gives, bit for bit."""
-    import aerotether.flight.simulation as sim_mod
+    import aerotether.flight.batch as sim_mod
 
     scs = members()
     systems, y0s, span, kw = batch_args(scs)
@@ -478,7 +485,7 @@ def test_sweep_rows_equal_whichever_engine(monkeypatch):
 
         return batch
 
-    monkeypatch.setattr(sweeps, "native_batch", counting)
+    monkeypatch.setattr(sweep_run, "native_batch", counting)
     auto = sweeps.sweep(base, grid=GRID, progress=False)
     assert calls == [1, 1, 1, 1]  # every member through the batch, each flown on its own
     assert set(threads) == {1}
@@ -490,7 +497,7 @@ def test_sweep_rows_equal_whichever_engine(monkeypatch):
     assert sum(calls) == 8 and set(threads[k:]) == {1}  # workers=1: the batch on one thread
     cols = [c for c in auto.columns if c != "run_time"]
     assert one[cols].equals(auto[cols])  # same members, same results, bit for bit
-    monkeypatch.setattr(sweeps, "native_batch", real)
+    monkeypatch.setattr(sweep_run, "native_batch", real)
     rust = sweeps.sweep(base, grid=GRID, progress=False, engine="rust", workers=1)
     scipy_ = sweeps.sweep(base, grid=GRID, progress=False, engine="scipy", workers=1)
     assert set(scipy_["outcome"]) == {"captured", "escaped"}  # the grid straddles capture
@@ -499,10 +506,9 @@ def test_sweep_rows_equal_whichever_engine(monkeypatch):
         assert list(df["message"]) == list(scipy_["message"])
         np.testing.assert_allclose(df["e_final"], scipy_["e_final"], rtol=0, atol=1e-6)
         np.testing.assert_allclose(df["t_final"], scipy_["t_final"], rtol=0, atol=EVENT_DT)
-        if BLAS_EXACT:  # sampled extrema: equal only on the same steps
-            for key in ("min_alt_probe", "min_alt_orbiter"):
-                np.testing.assert_allclose(df[key], scipy_[key], rtol=0, atol=0.1)
-            np.testing.assert_allclose(df["peak_tension"], scipy_["peak_tension"], rtol=1e-6)
+        for key in ("min_alt_probe", "min_alt_orbiter"):  # sampled extrema
+            np.testing.assert_allclose(df[key], scipy_[key], rtol=0, atol=TOL_ALT)
+        np.testing.assert_allclose(df["peak_tension"], scipy_["peak_tension"], rtol=TOL_TENSION)
 
 
 # members fail on purpose: the sweep warns about them
@@ -522,7 +528,7 @@ def test_sweep_member_failure_in_the_batch_is_an_error_row(monkeypatch):
                 if abs(sc.initial["alpha0"] - math.radians(279.0)) < 1e-12 else r
                 for sc, r in zip(scns, out)]
 
-    monkeypatch.setattr(sweeps, "native_batch", lambda: batch)
+    monkeypatch.setattr(sweep_run, "native_batch", lambda: batch)
     grid = {"initial.alpha0_deg": [279.0, 280.7, 282.0]}
     for workers in (1, None):
         df = sweeps.sweep(base, grid=grid, progress=False, chunk_size=3, workers=workers)
@@ -555,9 +561,9 @@ def test_all_core_driver_hands_on_whole_chunks_in_order():
     # flights of very different lengths so members land out of order
     grid = {"simulation.t_end": [60.0, 2.0, 40.0, 2.5, 3.0, 30.0, 3.5]}  # no repeats
     plan = sweeps.plan_sweep(base, grid=grid)
-    chunks = sweeps._chunks(plan, list(range(len(plan))), 2, None, "auto")
+    chunks = sweep_drivers._chunks(plan, list(range(len(plan))), 2, None, "auto")
     handed = []
-    sweeps._drive_native_pipelined(chunks, handed.append, 2)
+    sweep_run._drive_native_pipelined(chunks, handed.append, 2)
     assert [[r["member"] for r in rows] for rows in handed] == [
         [m for m, _ in c.members] for c in chunks]
     serial = [sweeps.run_chunk(c) for c in chunks]

@@ -1,17 +1,24 @@
-//! The only code that knows about Python: the `aerotether._core` extension.
-//! `system.rs` wraps the model, `ode.rs` the Rust-native integrators.
+//! The only code that knows about Python: the `aerotether._core` extension,
+//! registered here in one place. `system.rs` is the model's class,
+//! `convert.rs` the conversions between Python objects and the core's types,
+//! `errors.rs` the mapping of errors to exceptions, `flight.rs` the native
+//! flights, and `probes.rs` the test-only probes, registered apart.
 
 use pyo3::prelude::*;
 
-mod ode;
+mod convert;
+mod errors;
+mod flight;
+mod probes;
 mod system;
 
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let profile = if cfg!(debug_assertions) { "debug" } else { "release" };
     m.add("build_profile", profile)?;
-    m.add("MAX_RODS", crate::params::MAX_RODS)?;
+    m.add("MAX_RODS", crate::model::params::MAX_RODS)?;
     system::register(m)?;
-    ode::register(m)?;
+    flight::register(m)?;
+    probes::register(m)?;
     Ok(())
 }

@@ -1,9 +1,9 @@
-//! Validated model parameters (SPEC §4), SI units. Built once (from the
+//! Validated model parameters (docs/conventions.md §4), SI units. Built once (from the
 //! canonical dictionary by the bindings, or directly in Rust) and checked by
 //! [`Params::validate`]; the per-call code never re-checks them.
 
-use crate::error::ModelError;
-use crate::state;
+use crate::model::error::ModelError;
+use crate::model::state;
 use nalgebra::{Matrix3, Vector3};
 
 /// The planet: gravitational parameter mu (m³/s²), reference radius (m),

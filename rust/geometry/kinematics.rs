@@ -17,7 +17,7 @@
 //! acceleration at q̈ = 0 is
 //! `λ = ω̇0 + α̇1α̇2 ∂u2/∂α1 + α̇3 (α̇1 ∂u3/∂α1 + α̇2 ∂u3/∂α2) + ω × Ω`.
 
-use crate::dcm::RodAxis;
+use crate::geometry::dcm::RodAxis;
 use nalgebra::{Matrix3, Vector3};
 
 pub type V3 = Vector3<f64>;
@@ -83,7 +83,7 @@ impl Frame {
 ///   ∂T/∂α_a = [u_a]× T,   Ṫ = [ω_rel]× T,   T̈0 = ([λ_rel]× + [ω_rel]×[ω_rel]×) T
 /// ```
 ///
-/// (the same values as the matrix products of [`Rot321`](crate::dcm::Rot321),
+/// (the same values as the matrix products of [`Rot321`](crate::geometry::dcm::Rot321),
 /// to rounding; tested below), so for a
 /// body-fixed point they are applied to the vector `T r` ([`EndAxes::point`]).
 #[derive(Debug, Clone, Copy)]
@@ -217,15 +217,15 @@ pub struct BodyRadii {
 /// `B_i + (y_i + u_i + x_i) b_i`, orbiter c.m. `B_{N+1} + T_o r_o(t)`.
 /// The same walk as `aerotether.simulate._Radii`. `q` is at least the n
 /// generalized coordinates (a whole state works); no guards.
-pub fn body_radii(p: &crate::params::Params, t: f64, q: &[f64]) -> BodyRadii {
-    use crate::dcm::{rx, ry, rz};
+pub fn body_radii(p: &crate::model::params::Params, t: f64, q: &[f64]) -> BodyRadii {
+    use crate::geometry::dcm::{rx, ry, rz};
     let t3 = |k: usize| rz(q[k]) * ry(q[k + 1]) * rx(q[k + 2]);
-    let mut b_pos = V3::x() * q[0] + t3(crate::state::IDX_AP) * (p.probe.attach + p.probe.attach_rate * t);
+    let mut b_pos = V3::x() * q[0] + t3(crate::model::state::IDX_AP) * (p.probe.attach + p.probe.attach_rate * t);
     let mut cm = V3::x() * (p.probe.mass * q[0]);
     let mut mass = p.probe.mass;
     let mut r_min = f64::INFINITY;
     for (i, seg) in p.tether.segments.iter().enumerate() {
-        let k0 = crate::state::rod(i);
+        let k0 = crate::model::state::rod(i);
         let (s1, c1) = q[k0].sin_cos();
         let (s2, c2) = q[k0 + 1].sin_cos();
         let b = V3::new(c1 * c2, s1 * c2, -s2);
@@ -238,7 +238,7 @@ pub fn body_radii(p: &crate::params::Params, t: f64, q: &[f64]) -> BodyRadii {
         mass += seg.mass;
         b_pos += b * (seg.length + seg.unstretched + q[k0 + 2]);
     }
-    let io = crate::state::orbiter(p.n_rods());
+    let io = crate::model::state::orbiter(p.n_rods());
     let o = b_pos + t3(io) * (p.orbiter.attach + p.orbiter.attach_rate * t);
     cm += o * p.orbiter.mass;
     mass += p.orbiter.mass;
@@ -252,7 +252,7 @@ pub fn body_radii(p: &crate::params::Params, t: f64, q: &[f64]) -> BodyRadii {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::dcm::Rot321;
+    use crate::geometry::dcm::Rot321;
 
     #[test]
     fn rod_points_are_the_gauss_points() {
@@ -302,7 +302,7 @@ mod tests {
     #[test]
     fn body_radii_of_a_radial_chain() {
         // All angles 0: every body on the radial line e1, so radii add up.
-        let mut p = crate::params::testing::conservative(2);
+        let mut p = crate::model::params::testing::conservative(2);
         p.probe.attach = V3::new(0.3, 0.0, 0.0);
         p.orbiter.attach = V3::new(0.5, 0.0, 0.0);
         let n = p.n_coords();

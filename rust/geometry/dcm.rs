@@ -1,4 +1,4 @@
-//! Direction cosine matrices (SPEC §2, Eqs. 6, 9, 16-17).
+//! Direction cosine matrices (docs/conventions.md §2, Eqs. 6, 9, 16-17).
 //!
 //! Active rotations, mapping rotated-frame components to parent components:
 //!

@@ -2,7 +2,7 @@
 //! aligned with the rod: generalized force on the stretch x_i is
 //! `-(k_i x_i + c_i ẋ_i)` (N). Linear in both directions, no slack model.
 
-use crate::params::Segment;
+use crate::model::params::Segment;
 
 /// Tension `k x + c ẋ` (N).
 #[inline]

@@ -34,7 +34,7 @@
 
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
-use crate::kinematics::M3;
+type M3 = Matrix3<f64>;
 
 /// Border size: R_p, φ1, φ2, α_p1, α_p2, α_p3.
 pub const BORDER: usize = 6;

@@ -3,7 +3,7 @@
 //! Force on a particle of mass m at R: `F = -μ m R/|R|³` (N); potential
 //! `V = -μ m/|R|` (J).
 
-use crate::kinematics::V3;
+use crate::geometry::kinematics::V3;
 
 /// Gravity force on mass `m` at `r` (p components).
 #[inline]

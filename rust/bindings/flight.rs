@@ -1,31 +1,21 @@
-//! Python face of the Rust-native integrators (`rust/integrate/`).
-//!
-//! `_core.dop853_toy(problem, t_span, y0=None, *, rtol, atol, max_step,
-//! first_step, t_eval, events, mu)` integrates a built-in toy problem
-//! (`integrate::toy`) entirely in Rust with the GIL released and returns
-//! solve_ivp's result fields as a dict, so the tests can run it beside
-//! `scipy.integrate.solve_ivp(method="DOP853")`:
-//!
-//!     {"t": (m,), "y": (n, m), "nfev", "njev", "n_accepted", "n_rejected",
-//!      "status", "message", "t_events": [(k_i,)], "y_events": [(k_i, n)]}
-//!
-//! Problems: "arenstorf" (mu default 0.012277471, y0 default the closed
-//! orbit), "vanderpol" (mu default 5, y0 [2, 0]), "kepler" (mu default 1,
-//! y0 required). Events: a list of `(kind, value, direction, terminal)`
-//! with kind "radius" (`|(y0, y1)| - value`) or "y<k>" (`y[k] - value`),
-//! terminal an int (0: not terminal, k: stop at the k-th occurrence).
+//! Python face of the tether flights (`crate::flight`): `integrate_system`
+//! (one trajectory), `integrate_batch` (many in parallel), `cancel_running`
+//! and `_max_steps_message` (the step-limit text the scipy engine reuses).
+//! Whole trajectories run with the GIL released and can be interrupted by
+//! Ctrl-C.
 //!
 //! `_core.integrate_system(system, y0, t0, t1, *, rtol, atol, max_step,
 //! first_step, t_eval, events=None, stop_on_exit=False, tension_limit=None,
-//! atmosphere_top=None, user_events=None, max_steps=None)` runs the tether model (`integrate::tether`, one
-//! workspace per call) in the same integrator with the GIL released; same
-//! dict, plus `"event_names"`, `"terminal_event"` (name or None), `"t_last"`
+//! atmosphere_top=None, user_events=None, max_steps=None)` runs the tether
+//! model (`flight::integrate`, one workspace per call) in the Rust DOP853
+//! with the GIL released and returns solve_ivp's result fields as a dict
+//! (`probes.rs` shows the layout), plus `"event_names"`, `"terminal_event"` (name or None), `"t_last"`
 //! and `"y_last"` (the last accepted step), `"model_error"` (the model's
 //! error text when that ended the run, else None), `"step_extrema"` (with
 //! `t_eval`: {name: (value, t)} over every accepted step,
-//! `integrate::tether::StepExtrema`; else None). Ctrl-C raises
-//! KeyboardInterrupt with `.result`, this dict up to where the run stopped. Events (`aerotether.simulate`'s
-//! built-ins, same functions and directions): `impact_probe`,
+//! `flight::StepExtrema`; else None). Ctrl-C raises KeyboardInterrupt
+//! with `.result`, this dict up to where the run stopped. Events
+//! (`aerotether.simulate`'s built-ins, same functions and directions): `impact_probe`,
 //! `impact_orbiter`, `impact_tether` (terminal, descending through the
 //! surface), `atmosphere_exit` (c.m. rising through `atmosphere_top`, m;
 //! terminal if `stop_on_exit`), `tension_limit` (largest spring tension
@@ -34,39 +24,37 @@
 //! if given, as `simulate` orders them. A model error mid-way ends the run
 //! with status -1 and the trajectory so far; so does reaching `max_steps`
 //! accepted steps (None: no limit), the message naming it. Before the first
-//! step (`tether::start_check`): a mass matrix at y0 that cannot be solved
+//! step (`flight::start_check`): a mass matrix at y0 that cannot be solved
 //! to working precision raises `aerotether.errors.ModelError`; rounding
 //! noise that would need far more than `max_steps` steps a ValueError whose
 //! message names max_steps.
 //!
 //! `_core.integrate_batch(systems, y0s, t0, t1, *, rtol, atol, max_step,
 //! first_step, stop_on_exit, tension_limit, atmosphere_top, n_threads=None,
-//! t_eval=None, max_steps=None)` integrates member k = (systems[k], y0s[k]) for all k in
-//! parallel (rayon; `n_threads=None`: all cores) with the GIL released and
+//! t_eval=None, max_steps=None)` integrates member k = (systems[k],
+//! y0s[k]) for all k in parallel (rayon; `n_threads=None`: all cores) with the GIL released and
 //! `events=None`'s events; returns a list of the same dicts. `atol`: a float,
 //! one vector for all, or a list of per-member vectors; `tension_limit`,
 //! `atmosphere_top`: a value (or None) for all or a list of per-member
 //! values. A member that cannot start or fails has status -1 and its reason
 //! as "message"; it never affects the others.
 
-use numpy::ndarray::Array2;
-use numpy::{IntoPyArray, PyArray1};
+use numpy::PyArray1;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
-pyo3::import_exception!(aerotether.errors, ModelError);
-
+use super::convert::{solution_dict, AtolArg};
+use super::errors::run_error;
 use super::system::PySystem;
-use crate::integrate::tether::{self, Member, Run, RunError, TetherEvent};
-use crate::integrate::toy::{Arenstorf, Kepler, ToyEvent, ToyEvents, VanDerPol};
-use crate::integrate::{dot_self, gemm_row, solve_ivp, GemvPlan, Atol, Dop853, OdeRhs, Options, Solution, Status};
-use crate::params::Params;
+use crate::flight::{self, Member, Run, RunError, TetherEvent};
+use crate::model::params::Params;
+use crate::ode::{Atol, Options, Solution, Status};
 
 /// Run `f` (whole trajectories in Rust) on a helper thread with the GIL
 /// released, while this thread looks for Ctrl-C every 50 ms. When Python's
 /// signal handler raises (KeyboardInterrupt), every run in progress is
-/// cancelled ([`tether::cancel_running`]: they stop at their next rhs call),
+/// cancelled ([`flight::cancel_running`]: they stop at their next rhs call),
 /// the helper is joined and the exception is returned: a Rust run is
 /// interrupted like Python code instead of running on to its end.
 /// (Signals reach only the main thread; elsewhere the check is a no-op.)
@@ -79,7 +67,7 @@ fn run_interruptible<T: Send>(py: Python<'_>, f: impl FnOnce() -> T + Send) -> P
 
 /// [`run_interruptible`] that keeps what the run computed when a signal
 /// stopped it: `(result, Some(the KeyboardInterrupt))`, the run having
-/// ended at its next rhs call ([`tether::cancel_running`]).
+/// ended at its next rhs call ([`flight::cancel_running`]).
 fn run_watched<T: Send>(py: Python<'_>, f: impl FnOnce() -> T + Send) -> PyResult<(T, Option<PyErr>)> {
     use std::sync::mpsc::{channel, RecvTimeoutError};
     use std::time::Duration;
@@ -102,7 +90,7 @@ fn run_watched<T: Send>(py: Python<'_>, f: impl FnOnce() -> T + Send) -> PyResul
                 if interrupt.is_none() {
                     if let Err(e) = Python::attach(|py| py.check_signals()) {
                         interrupt = Some(e);
-                        tether::cancel_running();
+                        flight::cancel_running();
                     }
                 }
             }
@@ -128,169 +116,8 @@ fn on_main_thread(py: Python<'_>) -> bool {
 /// (each ends at its next rhs call, as a failed run saying "cancelled").
 #[pyfunction]
 fn cancel_running() {
-    tether::cancel_running();
+    flight::cancel_running();
 }
-
-/// `atol` as a float or a sequence of floats.
-#[derive(FromPyObject)]
-enum AtolArg {
-    Scalar(f64),
-    Vector(Vec<f64>),
-}
-
-impl From<AtolArg> for Atol {
-    fn from(a: AtolArg) -> Self {
-        match a {
-            AtolArg::Scalar(v) => Atol::Scalar(v),
-            AtolArg::Vector(v) => Atol::Vector(v),
-        }
-    }
-}
-
-fn parse_events(events: Vec<(String, f64, f64, u32)>) -> PyResult<ToyEvents> {
-    let mut out = Vec::with_capacity(events.len());
-    for (kind, value, direction, terminal) in events {
-        let terminal = (terminal > 0).then_some(terminal);
-        let ev = if kind == "radius" {
-            ToyEvent::radius(value, direction, terminal)
-        } else if let Some(k) = kind.strip_prefix('y').and_then(|s| s.parse::<usize>().ok()) {
-            ToyEvent::component(k, value, direction, terminal)
-        } else {
-            return Err(PyValueError::new_err(format!(
-                "unknown event kind {kind:?}: expected \"radius\" or \"y<k>\""
-            )));
-        };
-        out.push(ev);
-    }
-    Ok(ToyEvents(out))
-}
-
-fn run<R: OdeRhs>(
-    mut rhs: R,
-    events: &mut ToyEvents,
-    t_span: (f64, f64),
-    y0: &[f64],
-    opts: &Options,
-    t_eval: Option<&[f64]>,
-) -> PyResult<Solution> {
-    let mut solver = Dop853::new(y0.len());
-    solve_ivp(&mut solver, &mut rhs, events, t_span, y0, opts, t_eval).map_err(|e| PyValueError::new_err(e.to_string()))
-}
-
-/// `rows` states of `n`, row by row, as an (n, rows) array (`transpose`) or
-/// a (rows, n) one.
-fn states<'py>(py: Python<'py>, flat: Vec<f64>, n: usize, transpose: bool) -> PyResult<Bound<'py, PyAny>> {
-    let rows = flat.len().checked_div(n).unwrap_or(0);
-    let a = Array2::from_shape_vec((rows, n), flat).map_err(|e| PyValueError::new_err(e.to_string()))?;
-    let a = if transpose {
-        a.reversed_axes().as_standard_layout().into_owned()
-    } else {
-        a
-    };
-    Ok(a.into_pyarray(py).into_any())
-}
-
-/// Solution fields as solve_ivp names them, plus the step counts.
-fn solution_dict<'py>(py: Python<'py>, sol: Solution) -> PyResult<Bound<'py, PyDict>> {
-    let d = PyDict::new(py);
-    let n = sol.n;
-    d.set_item("t", PyArray1::from_vec(py, sol.t))?;
-    d.set_item("y", states(py, sol.y, n, true)?)?;
-    d.set_item("nfev", sol.nfev)?;
-    d.set_item("njev", sol.njev)?;
-    d.set_item("n_accepted", sol.n_accepted)?;
-    d.set_item("n_rejected", sol.n_rejected)?;
-    d.set_item("status", sol.status.code())?;
-    d.set_item("message", sol.message)?;
-    let te = PyList::empty(py);
-    for t in sol.t_events {
-        te.append(PyArray1::from_vec(py, t))?;
-    }
-    let ye = PyList::empty(py);
-    for y in sol.y_events {
-        ye.append(states(py, y, n, false)?)?;
-    }
-    d.set_item("t_events", te)?;
-    d.set_item("y_events", ye)?;
-    Ok(d)
-}
-
-/// Integrate a built-in toy problem with the Rust DOP853 (GIL released).
-#[pyfunction]
-#[pyo3(signature = (problem, t_span, y0=None, *, rtol=1e-3, atol=AtolArg::Scalar(1e-6),
-                    max_step=f64::INFINITY, first_step=None, t_eval=None, events=None, mu=None, max_steps=None))]
-fn dop853_toy<'py>(
-    py: Python<'py>,
-    problem: &str,
-    t_span: (f64, f64),
-    y0: Option<Vec<f64>>,
-    rtol: f64,
-    atol: AtolArg,
-    max_step: f64,
-    first_step: Option<f64>,
-    t_eval: Option<Vec<f64>>,
-    events: Option<Vec<(String, f64, f64, u32)>>,
-    mu: Option<f64>,
-    max_steps: Option<usize>,
-) -> PyResult<Bound<'py, PyDict>> {
-    let opts = Options {
-        rtol,
-        atol: atol.into(),
-        max_step,
-        first_step,
-        max_steps,
-    };
-    let mut ev = parse_events(events.unwrap_or_default())?;
-    let need = |default: Option<Vec<f64>>| {
-        y0.clone()
-            .or(default)
-            .ok_or_else(|| PyValueError::new_err(format!("{problem}: y0 is required")))
-    };
-    let (y0, which) = match problem {
-        "arenstorf" => (need(Some(Arenstorf::Y0.to_vec()))?, 0),
-        "vanderpol" => (need(Some(vec![2.0, 0.0]))?, 1),
-        "kepler" => (need(None)?, 2),
-        other => {
-            return Err(PyValueError::new_err(format!(
-                "unknown problem {other:?}: expected \"arenstorf\", \"vanderpol\" or \"kepler\""
-            )))
-        }
-    };
-    let expected = if which == 1 { 2 } else { 4 };
-    if y0.len() != expected {
-        return Err(PyValueError::new_err(format!(
-            "{problem}: y0 must have {expected} components, got {}",
-            y0.len()
-        )));
-    }
-    for e in &ev.0 {
-        if let crate::integrate::toy::ToyEventKind::Component(k, _) = e.kind {
-            if k >= expected {
-                return Err(PyValueError::new_err(format!(
-                    "event on y{k}: the state has {expected} components"
-                )));
-            }
-        }
-    }
-    let t_eval = t_eval.as_deref();
-    let sol = py.detach(|| match which {
-        0 => run(
-            Arenstorf {
-                mu: mu.unwrap_or(Arenstorf::MU),
-            },
-            &mut ev,
-            t_span,
-            &y0,
-            &opts,
-            t_eval,
-        ),
-        1 => run(VanDerPol { mu: mu.unwrap_or(5.0) }, &mut ev, t_span, &y0, &opts, t_eval),
-        _ => run(Kepler { mu: mu.unwrap_or(1.0) }, &mut ev, t_span, &y0, &opts, t_eval),
-    })?;
-    solution_dict(py, sol)
-}
-
-// ---- the tether model -----------------------------------------------------------
 
 fn parse_event(name: &str, stop_on_exit: bool, tension_limit: Option<f64>, atmosphere_top: Option<f64>) -> PyResult<TetherEvent> {
     match name {
@@ -435,7 +262,7 @@ fn integrate_system<'py>(
     let t_eval = t_eval.as_deref();
     let mut interrupt = None;
     let run = if user.is_empty() {
-        let (run, stop) = run_watched(py, || tether::integrate(p, &y0, (t0, t1), &opts, &list, t_eval))?;
+        let (run, stop) = run_watched(py, || flight::integrate(p, &y0, (t0, t1), &opts, &list, t_eval))?;
         interrupt = stop;
         run
     } else {
@@ -444,13 +271,9 @@ fn integrate_system<'py>(
             let g = user[k].0.call1(py, (t, PyArray1::from_slice(py, y))).map_err(|e| e.value(py).to_string())?;
             g.extract::<f64>(py).map_err(|_| format!("returned {}, not a float", g.bind(py).repr().map_or("?".into(), |r| r.to_string())))
         };
-        tether::integrate_with(p, &y0, (t0, t1), &opts, &list, t_eval, Some(&mut call))
+        flight::integrate_with(p, &y0, (t0, t1), &opts, &list, t_eval, Some(&mut call))
     }
-    .map_err(|e| match e {
-        // a property of the model, not of the run: aerotether.errors.ModelError
-        RunError::IllConditioned { .. } => ModelError::new_err(e.to_string()),
-        _ => PyValueError::new_err(e.to_string()),
-    })?;
+    .map_err(run_error)?;
     let d = run_dict(py, run)?;
     if let Some(stop) = interrupt {
         // Ctrl-C: the KeyboardInterrupt carries the run up to where it stopped
@@ -554,7 +377,7 @@ fn integrate_batch<'py>(
         max_steps,
     };
     let t_eval = t_eval.as_deref();
-    let results = run_interruptible(py, || tether::integrate_batch(&members, (t0, t1), &base, t_eval, n_threads))?;
+    let results = run_interruptible(py, || flight::integrate_batch(&members, (t0, t1), &base, t_eval, n_threads))?;
     let out = PyList::empty(py);
     for (k, r) in results.into_iter().enumerate() {
         let d = match r {
@@ -566,73 +389,19 @@ fn integrate_batch<'py>(
     Ok(out)
 }
 
-
-// ---- summation-order probe ----------------------------------------------------------
-//
-// The sums the Rust DOP853 uses in place of numpy's `np.dot` (rust/integrate/
-// numpy_order.rs), for tests/test_dop853.py to compare bit for bit with
-// numpy on this machine: the exact-step assertions hold only where they agree.
-
-/// Stage rows `k` (s rows of n) as one flat row-major vector.
-fn flat_rows(k: &[Vec<f64>]) -> PyResult<(Vec<f64>, usize)> {
-    let n = k.first().map_or(0, |r| r.len());
-    if k.iter().any(|r| r.len() != n) {
-        return Err(PyValueError::new_err("k: rows of different lengths"));
-    }
-    Ok((k.concat(), n))
-}
-
-/// `sum_j coef[j] k[j]` as the Rust DOP853 computes `np.dot(K[:s].T, coef)`
-/// (the step loop's compiled kernel, zero coefficients left out).
-#[pyfunction]
-#[pyo3(name = "_numpy_order_gemv")]
-fn numpy_order_gemv(k: Vec<Vec<f64>>, coef: Vec<f64>) -> PyResult<Vec<f64>> {
-    if coef.len() > k.len() {
-        return Err(PyValueError::new_err("coef: more coefficients than rows of k"));
-    }
-    let (flat, n) = flat_rows(&k)?;
-    let finite: Vec<bool> = k.iter().map(|r| r.iter().all(|v| v.is_finite())).collect();
-    let mut out = vec![0.0; n];
-    GemvPlan::new(&coef).apply(&flat, n, &finite, &mut out);
-    Ok(out)
-}
-
-/// One row of `np.dot(D, K)` (16 stage rows) as the Rust dense output sums it.
-#[pyfunction]
-#[pyo3(name = "_numpy_order_gemm_row")]
-fn numpy_order_gemm_row(k: Vec<Vec<f64>>, drow: [f64; 16]) -> PyResult<Vec<f64>> {
-    if k.len() != 16 {
-        return Err(PyValueError::new_err("k: expected 16 rows"));
-    }
-    let (flat, n) = flat_rows(&k)?;
-    let mut out = vec![0.0; n];
-    gemm_row(&flat, &drow, n, &mut out);
-    Ok(out)
-}
-
-/// `x · x` as the Rust error norm sums it (`np.linalg.norm(x)**2`).
-#[pyfunction]
-#[pyo3(name = "_numpy_order_dot_self")]
-fn numpy_order_dot_self(x: Vec<f64>) -> f64 {
-    dot_self(&x)
-}
-
 /// Why a run stopped at its step limit, in the Rust driver's words
-/// (`integrate::max_steps_message`), for the scipy engine's message.
+/// (`ode::max_steps_message`), for the scipy engine's message.
 #[pyfunction]
 #[pyo3(name = "_max_steps_message")]
 fn max_steps_message(max_steps: usize, taken: usize, h_last: f64, t: f64, t_span: (f64, f64)) -> String {
-    crate::integrate::max_steps_message(max_steps, taken, h_last, t, t_span)
+    crate::ode::max_steps_message(max_steps, taken, h_last, t, t_span)
 }
 
+/// Register the flight functions in `_core`.
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
-    m.add_function(wrap_pyfunction!(dop853_toy, m)?)?;
     m.add_function(wrap_pyfunction!(integrate_system, m)?)?;
     m.add_function(wrap_pyfunction!(integrate_batch, m)?)?;
     m.add_function(wrap_pyfunction!(cancel_running, m)?)?;
-    m.add_function(wrap_pyfunction!(numpy_order_gemv, m)?)?;
-    m.add_function(wrap_pyfunction!(numpy_order_gemm_row, m)?)?;
-    m.add_function(wrap_pyfunction!(numpy_order_dot_self, m)?)?;
     m.add_function(wrap_pyfunction!(max_steps_message, m)?)?;
     Ok(())
 }

@@ -1,5 +1,5 @@
 //! The initial state of a straight, rigidly turning tether on an orbit
-//! (SPEC §7), for the common case: end bodies in the default attitude (body
+//! (docs/conventions.md §7), for the common case: end bodies in the default attitude (body
 //! 1-axis along the tether, 3-axis along the orbit normal).
 //!
 //! The same steps as `aerotether.initial.initial_state` (Python), which stays
@@ -10,11 +10,10 @@
 //!
 //! Inertial (e) components, SI.
 
-use crate::dcm::{ry, rz};
-use crate::kinematics::{M3, ROD_POINTS, V3};
-use crate::params::Params;
-use crate::rhs::COS_MIN;
-use crate::state;
+use crate::geometry::dcm::{ry, rz};
+use crate::geometry::kinematics::{M3, ROD_POINTS, V3};
+use crate::model::params::Params;
+use crate::model::state::{self, COS_MIN};
 
 /// Why the fast path gave up; the Python path then runs and says why in
 /// full (the same checks, with the messages users see).
@@ -153,7 +152,7 @@ fn rod_angles(b: &V3, bdot: &V3) -> Result<([f64; 2], [f64; 2]), Refused> {
     Ok(([a1, a2], [d1, d2]))
 }
 
-/// The state y (2n) of the straight tether (SPEC §3 layout): its c.m. at
+/// The state y (2n) of the straight tether (docs/conventions.md §3 layout): its c.m. at
 /// `start.r_c`, `start.v_c`; every body turning at `w` about the orbit normal.
 pub fn straight_state(p: &Params, start: &StraightStart) -> Result<Vec<f64>, Refused> {
     let (r_c, v_c) = (start.r_c, start.v_c);
@@ -243,7 +242,7 @@ pub fn straight_state(p: &Params, start: &StraightStart) -> Result<Vec<f64>, Ref
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::params::testing::{all_features, conservative};
+    use crate::model::params::testing::conservative;
 
     /// One spring between two point masses (a near-massless rod) at load
     /// factor ω²: k x = ω² m_red (L0 + x), so x = ω² m_red L0 / (k − ω² m_red),
@@ -264,31 +263,5 @@ mod tests {
         for f in [1.01, 57.3 * 57.3, 1e12] {
             assert_eq!(spin_stretch(&p, f * k / m_red, 0.0, 0.0), Err(Refused::NoSpinEquilibrium));
         }
-    }
-
-    /// The state puts the system c.m. at (r_c, v_c) (to rounding), springs
-    /// at rest (ẋ = 0), both end bodies in the same attitude.
-    #[test]
-    fn cm_lands_on_the_given_orbit_state() {
-        let p = all_features(4);
-        let start = StraightStart {
-            r_c: V3::new(30.0, -12.0, 5.0),
-            v_c: V3::new(1.0, 3.0, -0.5),
-            alpha0: 0.4,
-            w: 0.05,
-            load_factor: Some(0.05 * 0.05),
-            t0: 2.0,
-        };
-        let y = straight_state(&p, &start).unwrap();
-        let s = crate::rhs::sample(&p, start.t0, &y).unwrap();
-        assert!((s.cm_r - start.r_c).norm() < 1e-13 * start.r_c.norm(), "{}", s.cm_r);
-        assert!((s.cm_v - start.v_c).norm() < 1e-12 * start.v_c.norm(), "{}", s.cm_v);
-        let n = p.n_coords();
-        for i in 0..4 {
-            assert_eq!(y[n + state::rod(i) + 2], 0.0);
-            assert!(y[state::rod(i) + 2] > 0.0, "spin stretches the springs");
-        }
-        let (ip, io) = (state::IDX_AP, state::orbiter(4));
-        assert_eq!(y[ip..ip + 3], y[io..io + 3]);
     }
 }

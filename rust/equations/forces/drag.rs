@@ -1,4 +1,4 @@
-//! Aerodynamic forces (Eqs. 50-71, corrected per SPEC §9). Wind = velocity
+//! Aerodynamic forces (Eqs. 50-71, corrected per docs/conventions.md §9). Wind = velocity
 //! relative to the rotating atmosphere, `v_w = v − Ω_pl × R` (Eq. 51); p
 //! components, SI (N, m/s, kg/m³).
 //!
@@ -10,7 +10,7 @@
 //!   `Q_j += c [D1·J1_j I0 + (D1·J2_j + D2·J1_j) I1 + D2·J2_j I2]`,
 //!   `c = −½ C_D K d |v_ref × b|`, with `I_n = ∫_0^y ξ^n e^{−aξ} dξ`.
 
-use crate::kinematics::V3;
+use crate::geometry::kinematics::V3;
 
 /// Sphere drag force.
 #[inline]

@@ -1,10 +1,10 @@
-//! Density of the exponential atmosphere (SPEC §4; section II of the paper
-//! with the sign of the exponent restored, SPEC §9):
+//! Density of the exponential atmosphere (docs/conventions.md §4; section II of the paper
+//! with the sign of the exponent restored, docs/conventions.md §9):
 //!
 //! `rho(r) = rho_ref exp(-(r - radius - h_ref) / H)`, r = distance from the
 //! planet's centre (m), rho in kg/m³. No atmosphere = vacuum (rho = 0).
 
-use crate::params::{Atmosphere, Params};
+use crate::model::params::{Atmosphere, Params};
 
 /// Density at distance `r` from the planet's centre.
 #[inline]

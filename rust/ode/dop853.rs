@@ -2,8 +2,8 @@
 //! error estimation and 7th-order dense output (Hairer, Nørsett & Wanner,
 //! *Solving ODEs I*, Sec. II.10), following scipy's implementation
 //! (`scipy/integrate/_ivp/rk.py`, classes `RungeKutta` and `DOP853`, and
-//! `select_initial_step` in `common.py`) operation for operation, so that
-//! the accepted steps are the same to rounding.
+//! `select_initial_step` in `common.py`) step for step: the same formulas,
+//! decisions and corner cases.
 //!
 //! What is reproduced, and how scipy does it:
 //!
@@ -19,25 +19,20 @@
 //! * dense output: three extra stages and the 7-vector interpolant `F`,
 //!   evaluated by scipy's nested `x`/`1 - x` scheme.
 //!
-//! Every stage sum, the error estimates and the norms are summed in the
-//! order numpy's OpenBLAS sums them (`numpy_order`), because the error
-//! estimate amplifies a one-ulp difference in a stage into a visible change
-//! of the next step size; with that, the toy problems take scipy's steps
-//! bit for bit on the reference machine. The step loop runs each sum as a
-//! [`GemvPlan`] compiled once from the tableau: the same operations per
-//! component with the zero coefficients' terms left out, which is exact
-//! (see `GemvPlan`) and saves 30 of the 104 multiply-adds per component and
-//! step. The baseline x86-64 target has no FMA instruction, so a `mul_add`
-//! would be a library call; the plans (and the error-norm and dense-output
-//! sums) are therefore also compiled with `fma,avx2` and chosen at run time
-//! when the CPU has them, which gives the same bits (a fused multiply-add is
-//! one rounding either way) at a fraction of the cost.
+//! Every stage sum `Σ_j a_sj K_j` (and `B`, `E5`, `E3`, the dense output's
+//! `D`) is one plain loop over the stage rows ([`combine`]), and the error
+//! norms plain dot products. numpy sums the same quantities through its
+//! BLAS in an order that depends on the library and the CPU, so the two
+//! solvers agree to rounding, and their step sequences to rounding
+//! amplified by the step control (at tight tolerances the error estimate
+//! cancels the stages to ~1e-10 of their size, so one ulp in a stage moves
+//! the next step by ~1e-4 relative): the same trajectory to the tolerance,
+//! not the same bits.
 //!
 //! Layout: `k` holds the 16 stage derivatives row by row, `k[s*n..(s+1)*n]`
 //! = K_s; rows 0..13 are the step (row 0 = f(t, y), row 12 = f(t+h, y_new)),
 //! rows 13..16 the extra dense-output stages.
 
-use super::numpy_order::{dot_self, gemm_row, GemvPlan};
 use super::tableau::{A, B, C, D, E3, E5, INTERPOLATOR_POWER, N_STAGES, N_STAGES_EXTENDED};
 use super::{Atol, OdeRhs, Options, SetupError};
 
@@ -111,36 +106,9 @@ pub struct Dop853 {
     err3: Vec<f64>,
     /// `INTERPOLATOR_POWER` rows of `n`: scipy's `F`.
     interp: Vec<f64>,
-    /// Row `s` of `k` holds only finite values (what [`GemvPlan::apply`]
-    /// needs to leave zero coefficients out).
+    /// Row `s` of `k` holds only finite values (what [`combine`] needs to
+    /// leave zero coefficients out).
     k_finite: [bool; N_STAGES_EXTENDED],
-}
-
-/// [`GemvPlan`]s of the tableau's coefficient vectors.
-#[derive(Debug)]
-struct Plans {
-    /// `a[s]`: row `s` of `A`, its first `s` entries (`a[0]` unused).
-    a: Vec<GemvPlan>,
-    b: GemvPlan,
-    e5: GemvPlan,
-    e3: GemvPlan,
-}
-
-impl Plans {
-    /// Built on first use, shared by every solver.
-    fn get() -> &'static Plans {
-        static PLANS: std::sync::OnceLock<Plans> = std::sync::OnceLock::new();
-        PLANS.get_or_init(Plans::new)
-    }
-
-    fn new() -> Self {
-        Plans {
-            a: (0..N_STAGES_EXTENDED).map(|s| GemvPlan::new(&A[s][..s])).collect(),
-            b: GemvPlan::new(&B),
-            e5: GemvPlan::new(&E5),
-            e3: GemvPlan::new(&E3),
-        }
-    }
 }
 
 impl Dop853 {
@@ -443,13 +411,13 @@ impl Dop853 {
         self.k[..n].copy_from_slice(&self.f);
         self.k_finite[0] = all_finite(&self.f);
         for s in 1..N_STAGES {
-            Plans::get().a[s].apply(&self.k, n, &self.k_finite, &mut self.acc);
+            combine(&self.k, n, &A[s][..s], &self.k_finite, &mut self.acc);
             for i in 0..n {
                 self.y_stage[i] = self.y[i] + self.acc[i] * h;
             }
             self.eval(rhs, t + C[s] * h, Buf::Stage, Buf::K(s))?;
         }
-        Plans::get().b.apply(&self.k, n, &self.k_finite, &mut self.acc);
+        combine(&self.k, n, &B, &self.k_finite, &mut self.acc);
         for i in 0..n {
             self.y_new[i] = self.y[i] + h * self.acc[i];
         }
@@ -459,8 +427,8 @@ impl Dop853 {
     /// scipy's `DOP853._estimate_error_norm` for the step just computed.
     fn error_norm(&mut self, h: f64) -> f64 {
         let n = self.n;
-        Plans::get().e5.apply(&self.k, n, &self.k_finite, &mut self.err5);
-        Plans::get().e3.apply(&self.k, n, &self.k_finite, &mut self.err3);
+        combine(&self.k, n, &E5, &self.k_finite, &mut self.err5);
+        combine(&self.k, n, &E3, &self.k_finite, &mut self.err3);
         for i in 0..n {
             let scale = self.atol[i] + np_maximum(self.y[i].abs(), self.y_new[i].abs()) * self.rtol;
             self.err5[i] /= scale;
@@ -516,7 +484,7 @@ impl Dop853 {
         let n = self.n;
         let h = self.h_previous;
         for s in N_STAGES + 1..N_STAGES_EXTENDED {
-            Plans::get().a[s].apply(&self.k, n, &self.k_finite, &mut self.acc);
+            combine(&self.k, n, &A[s][..s], &self.k_finite, &mut self.acc);
             for i in 0..n {
                 self.y_stage[i] = self.y_old[i] + self.acc[i] * h;
             }
@@ -533,7 +501,7 @@ impl Dop853 {
             f2[i] = 2.0 * delta_y - h * (self.f[i] + f_old);
         }
         for (r, drow) in D.iter().enumerate() {
-            gemm_row(&self.k, drow, n, &mut self.acc);
+            combine(&self.k, n, drow, &self.k_finite, &mut self.acc);
             let out = &mut fd[r * n..(r + 1) * n];
             for i in 0..n {
                 out[i] = h * self.acc[i];
@@ -598,6 +566,31 @@ enum Buf {
     Stage,
     Acc,
     K(usize),
+}
+
+/// `out = Σ_j coef[j] K_j` over the first `coef.len()` stage rows of `k`
+/// (row `j` at `k[j*n..(j+1)*n]`): scipy's `np.dot(K[:s].T, coef)` and
+/// `np.dot(D, K)`. A zero coefficient's row is skipped when it is finite
+/// (its terms are exact zeros; DOP853's tableau has 30 zeros among a step's
+/// 104 coefficients) and kept when it holds an infinity or a NaN, so that
+/// `0 · inf = NaN` reaches the sum as it does in numpy.
+#[inline]
+fn combine(k: &[f64], n: usize, coef: &[f64], finite: &[bool], out: &mut [f64]) {
+    let out = &mut out[..n];
+    out.fill(0.0);
+    for (j, &c) in coef.iter().enumerate() {
+        if c != 0.0 || !finite[j] {
+            for (o, &x) in out.iter_mut().zip(&k[j * n..(j + 1) * n]) {
+                *o += c * x;
+            }
+        }
+    }
+}
+
+/// `x · x`, summed left to right.
+#[inline]
+fn dot_self(x: &[f64]) -> f64 {
+    x.iter().map(|v| v * v).sum()
 }
 
 /// No NaN or infinity in `x` (branch-free, so it vectorizes).

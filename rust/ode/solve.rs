@@ -364,8 +364,8 @@ fn validate_t_eval(te: &[f64], t0: f64, tf: f64) -> Result<(), SetupError> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::integrate::toy::{Kepler, ToyEvent, ToyEvents, VanDerPol};
-    use crate::integrate::{Atol, NoEvents};
+    use crate::ode::toy::{Kepler, ToyEvent, ToyEvents, VanDerPol};
+    use crate::ode::{Atol, NoEvents};
 
     fn opts(rtol: f64, atol: f64) -> Options {
         Options {

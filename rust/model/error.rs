@@ -37,8 +37,6 @@ pub enum ModelError {
     /// of a chain whose body masses span `ratio` (≥ 1e8): `lo`, `hi` are the
     /// lightest and heaviest (field, kg).
     MassesDisparate { ratio: f64, lo: (String, f64), hi: (String, f64), cause: Box<ModelError> },
-    /// The run was cancelled ([`crate::integrate::tether::cancel_running`]).
-    Cancelled,
 }
 
 impl ModelError {
@@ -103,7 +101,6 @@ impl fmt::Display for ModelError {
                  the masses' units (kg) and make them less disparate",
                 hi.0, hi.1, lo.0, lo.1
             ),
-            ModelError::Cancelled => write!(f, "interrupted (Ctrl-C)"),
         }
     }
 }

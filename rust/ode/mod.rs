@@ -1,38 +1,32 @@
-//! Whole-trajectory ODE integration in Rust, with no Python in the loop.
+//! A generic ODE solver: DOP853 built to scipy's algorithm
+//! (`scipy.integrate.solve_ivp(method="DOP853")`, scipy 1.17), with no
+//! knowledge of the model it integrates. Same tableau, initial step, error
+//! norm, step-size control, dense output and event location as scipy, so a
+//! trajectory agrees with scipy's on the same problem to the integration
+//! tolerance; the exact rounding of each sum is not scipy's (numpy hands
+//! those to a BLAS whose summation order depends on the machine), so step
+//! times agree to rounding amplified by the step control, not bit for bit
+//! (`tests/test_dop853.py` runs both side by side).
 //!
-//! The integrator is DOP853 built to scipy's algorithm (`scipy.integrate.
-//! solve_ivp(method="DOP853")`, scipy 1.17): same tableau, initial step,
-//! error norm, step-size control, dense output and event location, so that a
-//! trajectory takes the same accepted steps and the same number of right-hand
-//! side evaluations as scipy on the same problem (to the last few ulps; see
-//! `tests/test_dop853.py`, which runs both side by side).
-//!
-//! Units are whatever the model uses (the tether model: SI, t in s).
+//! Units are whatever the model uses.
 //!
 //! * [`OdeRhs`]: a model, `dy/dt = f(t, y)`, written into a caller's buffer.
 //! * [`Events`]: event functions `g_i(t, y)`, located where they cross zero.
 //! * [`Dop853`]: the stepper and its workspace (one per trajectory or per
-//!   thread; its step loop does not allocate).
+//!   thread; its step loop does not allocate), with the coefficients of `tableau.rs`.
 //! * [`solve_ivp`]: the driver of `scipy.integrate.solve_ivp`: t_eval,
-//!   events, terminal events, status and message.
-//! * [`tether`]: the tether model with `aerotether.simulate`'s built-in
-//!   events, one trajectory or a rayon-parallel batch.
+//!   events, terminal events, status and message; [`brentq`] locates events.
 //! * [`toy`]: small test problems (Arenstorf orbit, van der Pol, Kepler).
 
 mod brent;
-mod dop853;
-mod numpy_order;
+pub mod dop853;
 mod solve;
 mod tableau;
-pub mod tether;
 pub mod toy;
 
 pub use brent::{brentq, BrentError};
 pub use dop853::{Dop853, Dop853Dense, StepError, StepStatus};
 pub use solve::{max_steps_message, solve_ivp, Solution, Status};
-/// The BLAS summation orders, for the bindings' probe (`_core._numpy_order_*`).
-#[cfg(feature = "python")]
-pub(crate) use numpy_order::{dot_self, gemm_row, GemvPlan};
 
 use std::fmt;
 

@@ -1,4 +1,4 @@
-//! The one definition of the state layout (SPEC §3).
+//! The one definition of the state layout (docs/conventions.md §3).
 //!
 //! n = 9 + 3N generalized coordinates, paper order:
 //!
@@ -17,6 +17,18 @@ pub const IDX_PHI: usize = 1;
 pub const IDX_AP: usize = 3;
 /// First index of the rods' block.
 pub const IDX_RODS: usize = 6;
+
+/// The coordinate singularities' guard (formulation.md §5): a state whose
+/// |cos φ2| or |cos α_k2| (any body) is below this is refused, because the p
+/// frame or that body's 3-2-1 angles are singular there.
+pub const COS_MIN: f64 = 1e-6;
+
+/// The three 3-2-1 angles of the body whose block starts at `i` (`IDX_AP`
+/// for the probe, [`orbiter`] for the orbiter), from q or q̇.
+#[inline]
+pub fn angles3(q: &[f64], i: usize) -> [f64; 3] {
+    [q[i], q[i + 1], q[i + 2]]
+}
 
 /// Number of generalized coordinates for `n_rods` rods.
 #[inline]

@@ -1,0 +1,300 @@
+//! Conversion between Python objects and the core's types, in one place:
+//! the canonical parameter dictionary (docs/dev-interfaces.md) to
+//! [`Params`], state vectors in (zero-copy for a contiguous float64 array),
+//! the time argument, `atol`, and solver results out as solve_ivp-style
+//! dicts of numpy arrays. A malformed dictionary is a `ModelError` naming
+//! the dotted path of the offending field.
+
+use nalgebra::{Matrix3, Vector3};
+use numpy::ndarray::Array2;
+use numpy::{AllowTypeChange, IntoPyArray, PyArray1, PyArrayDescrMethods, PyArrayLikeDyn, PyArrayMethods, PyUntypedArray, PyUntypedArrayMethods};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::{PyBool, PyDict, PyFloat, PyList, PyString};
+
+use super::errors::ModelError;
+use crate::model::error::ModelError as CoreError;
+use crate::model::params::{Atmosphere, EndBody, Params, Planet, Plate, Segment, Sphere, Tether};
+use crate::ode::{Atol, Solution};
+
+fn perr(field: &str, msg: &str) -> CoreError {
+    CoreError::param(field, msg)
+}
+
+// ---- reading the canonical dictionary ----------------------------------------
+
+fn as_dict<'py>(obj: &Bound<'py, PyAny>, field: &str) -> Result<Bound<'py, PyDict>, CoreError> {
+    obj.cast::<PyDict>().map(|d| d.clone()).map_err(|_| perr(field, "expected a table (dict)"))
+}
+
+fn join(path: &str, key: &str) -> String {
+    if path.is_empty() {
+        key.to_string()
+    } else {
+        format!("{path}.{key}")
+    }
+}
+
+/// `d[key]`, `None` if absent or None.
+fn opt<'py>(d: &Bound<'py, PyDict>, path: &str, key: &str) -> Result<Option<Bound<'py, PyAny>>, CoreError> {
+    match d.get_item(key) {
+        Ok(Some(v)) if !v.is_none() => Ok(Some(v)),
+        Ok(_) => Ok(None),
+        Err(_) => Err(perr(&join(path, key), "could not be read")),
+    }
+}
+
+fn req<'py>(d: &Bound<'py, PyDict>, path: &str, key: &str) -> Result<Bound<'py, PyAny>, CoreError> {
+    opt(d, path, key)?.ok_or_else(|| perr(&join(path, key), "missing"))
+}
+
+fn number(v: &Bound<'_, PyAny>, field: &str) -> Result<f64, CoreError> {
+    if v.is_instance_of::<PyBool>() || v.is_instance_of::<PyString>() {
+        return Err(perr(field, "expected a number"));
+    }
+    v.extract::<f64>().map_err(|_| perr(field, "expected a number"))
+}
+
+fn num(d: &Bound<'_, PyDict>, path: &str, key: &str) -> Result<f64, CoreError> {
+    number(&req(d, path, key)?, &join(path, key))
+}
+
+fn numbers(v: &Bound<'_, PyAny>, len: usize) -> Option<Vec<f64>> {
+    if v.is_instance_of::<PyString>() {
+        return None;
+    }
+    let it = v.try_iter().ok()?;
+    let mut out = Vec::with_capacity(len);
+    for x in it {
+        let x = x.ok()?;
+        if x.is_instance_of::<PyBool>() || x.is_instance_of::<PyString>() {
+            return None;
+        }
+        out.push(x.extract::<f64>().ok()?);
+    }
+    (out.len() == len).then_some(out)
+}
+
+fn vec3(v: &Bound<'_, PyAny>, field: &str) -> Result<Vector3<f64>, CoreError> {
+    numbers(v, 3).map(|x| Vector3::new(x[0], x[1], x[2])).ok_or_else(|| perr(field, "expected a list of 3 numbers"))
+}
+
+fn vec3_or_zero(d: &Bound<'_, PyDict>, path: &str, key: &str) -> Result<Vector3<f64>, CoreError> {
+    match opt(d, path, key)? {
+        Some(v) => vec3(&v, &join(path, key)),
+        None => Ok(Vector3::zeros()),
+    }
+}
+
+fn mat3(v: &Bound<'_, PyAny>, field: &str) -> Result<Matrix3<f64>, CoreError> {
+    let bad = || perr(field, "expected a 3x3 list of numbers");
+    if v.is_instance_of::<PyString>() {
+        return Err(bad());
+    }
+    let rows: Vec<Bound<'_, PyAny>> = v.try_iter().map_err(|_| bad())?.collect::<PyResult<_>>().map_err(|_| bad())?;
+    if rows.len() != 3 {
+        return Err(bad());
+    }
+    let mut m = Matrix3::zeros();
+    for (i, r) in rows.iter().enumerate() {
+        let r = numbers(r, 3).ok_or_else(bad)?;
+        for j in 0..3 {
+            m[(i, j)] = r[j];
+        }
+    }
+    Ok(m)
+}
+
+fn end_body(root: &Bound<'_, PyDict>, name: &str) -> Result<EndBody, CoreError> {
+    let d = as_dict(&req(root, "", name)?, name)?;
+    let sphere = match opt(&d, name, "sphere")? {
+        Some(s) => {
+            let path = join(name, "sphere");
+            let s = as_dict(&s, &path)?;
+            Some(Sphere { cd: num(&s, &path, "cd")?, area: num(&s, &path, "area")? })
+        }
+        None => None,
+    };
+    let plate = match opt(&d, name, "plate")? {
+        Some(s) => {
+            let path = join(name, "plate");
+            let s = as_dict(&s, &path)?;
+            Some(Plate {
+                area: num(&s, &path, "area")?,
+                normal: vec3(&req(&s, &path, "normal")?, &join(&path, "normal"))?,
+                center: vec3_or_zero(&s, &path, "center")?,
+            })
+        }
+        None => None,
+    };
+    Ok(EndBody {
+        mass: num(&d, name, "mass")?,
+        inertia: mat3(&req(&d, name, "inertia")?, &join(name, "inertia"))?,
+        attach: vec3_or_zero(&d, name, "attach")?,
+        attach_rate: vec3_or_zero(&d, name, "attach_rate")?,
+        sphere,
+        plate,
+    })
+}
+
+/// Parameters from the canonical dictionary (never panics).
+pub(crate) fn params_from_dict(obj: &Bound<'_, PyAny>) -> Result<Params, CoreError> {
+    let root = as_dict(obj, "params")?;
+    let pl = as_dict(&req(&root, "", "planet")?, "planet")?;
+    let planet = Planet {
+        mu: num(&pl, "planet", "mu")?,
+        radius: num(&pl, "planet", "radius")?,
+        rotation_rate: num(&pl, "planet", "rotation_rate")?,
+    };
+    let atmosphere = match opt(&root, "", "atmosphere")? {
+        Some(a) => {
+            let a = as_dict(&a, "atmosphere")?;
+            if let Some(k) = opt(&a, "atmosphere", "kind")? {
+                match k.extract::<String>() {
+                    Ok(s) if s == "exponential" => {}
+                    _ => return Err(perr("atmosphere.kind", "expected \"exponential\"")),
+                }
+            }
+            Some(Atmosphere {
+                rho_ref: num(&a, "atmosphere", "rho_ref")?,
+                h_ref: num(&a, "atmosphere", "h_ref")?,
+                scale_height: num(&a, "atmosphere", "scale_height")?,
+            })
+        }
+        None => None,
+    };
+    let probe = end_body(&root, "probe")?;
+    let orbiter = end_body(&root, "orbiter")?;
+    let te = as_dict(&req(&root, "", "tether")?, "tether")?;
+    let segs = req(&te, "tether", "segments")?;
+    let segs = segs.cast::<PyList>().map_err(|_| perr("tether.segments", "expected a list of tables"))?;
+    let mut segments = Vec::with_capacity(segs.len());
+    for (i, s) in segs.iter().enumerate() {
+        let path = format!("tether.segments[{i}]");
+        let s = as_dict(&s, &path)?;
+        segments.push(Segment {
+            mass: num(&s, &path, "mass")?,
+            length: num(&s, &path, "length")?,
+            diameter: num(&s, &path, "diameter")?,
+            unstretched: num(&s, &path, "unstretched")?,
+            stiffness: num(&s, &path, "stiffness")?,
+            damping: num(&s, &path, "damping")?,
+        });
+    }
+    let tether = Tether { cd: num(&te, "tether", "cd")?, segments };
+    Params { planet, atmosphere, probe, orbiter, tether }.validate()
+}
+
+// ---- state vectors in --------------------------------------------------------
+
+/// Run `f` on `y` as a contiguous f64 slice: zero-copy for a contiguous
+/// float64 1-D array, one copy for anything else array-like.
+pub(crate) fn with_state<R>(y: &Bound<'_, PyAny>, f: impl FnOnce(&[f64]) -> R) -> PyResult<R> {
+    if let Ok(a) = y.cast::<PyArray1<f64>>() {
+        if let Ok(ro) = a.try_readonly() {
+            if let Ok(s) = ro.as_slice() {
+                return Ok(f(s));
+            }
+            let v: Vec<f64> = ro.as_array().iter().copied().collect();
+            return Ok(f(&v));
+        }
+    }
+    let bad = || ModelError::new_err("y: expected a 1-D array of floats");
+    refuse_complex(y)?;
+    let a: PyArrayLikeDyn<'_, f64, AllowTypeChange> = y.extract().map_err(|_| bad())?;
+    if a.ndim() != 1 {
+        return Err(ModelError::new_err(format!("y: expected a 1-D array, got {} dimensions", a.ndim())));
+    }
+    let v: Vec<f64> = a.as_array().iter().copied().collect();
+    Ok(f(&v))
+}
+
+/// A complex state (an array of complex dtype, or values numpy reads as
+/// complex) is a ModelError: numpy's cast to float64 would keep the real
+/// parts with only a ComplexWarning. Called on the slow path of
+/// [`with_state`] only (a float64 array never gets here).
+fn refuse_complex(y: &Bound<'_, PyAny>) -> PyResult<()> {
+    let kind = |a: &Bound<'_, PyAny>| a.cast::<PyUntypedArray>().ok().map(|u| u.dtype().kind());
+    let k = match kind(y) {
+        Some(k) => Some(k),
+        // not an array: what numpy would make of it (fails for ragged input,
+        // which the extraction then reports)
+        None => y.py().import("numpy")?.call_method1("asarray", (y,)).ok().and_then(|a| kind(&a)),
+    };
+    if k == Some(b'c') {
+        return Err(ModelError::new_err(
+            "y: complex values; the state is real (m, rad, m/s, rad/s), give a float array \
+             (y.real if the imaginary parts are meant to be zero)",
+        ));
+    }
+    Ok(())
+}
+
+/// The time argument `t` (s) of a method: a real number, else a ModelError
+/// naming it (pyo3's own conversion raised TypeError); None is t = 0.
+pub(crate) fn time_arg(t: Option<&Bound<'_, PyAny>>) -> PyResult<f64> {
+    let Some(t) = t else { return Ok(0.0) };
+    if let Ok(f) = t.cast_exact::<PyFloat>() {
+        return Ok(f.value()); // the common case, without a conversion
+    }
+    t.extract::<f64>().map_err(|_| {
+        let what = t.get_type().name().map_or("?".to_string(), |n| n.to_string());
+        ModelError::new_err(format!("t: expected a real number (s), got {what}"))
+    })
+}
+
+// ---- solver options and results ------------------------------------------------
+
+/// `atol` as a float or a sequence of floats.
+#[derive(FromPyObject)]
+pub(crate) enum AtolArg {
+    Scalar(f64),
+    Vector(Vec<f64>),
+}
+
+impl From<AtolArg> for Atol {
+    fn from(a: AtolArg) -> Self {
+        match a {
+            AtolArg::Scalar(v) => Atol::Scalar(v),
+            AtolArg::Vector(v) => Atol::Vector(v),
+        }
+    }
+}
+
+/// `rows` states of `n`, row by row, as an (n, rows) array (`transpose`) or
+/// a (rows, n) one.
+pub(crate) fn states<'py>(py: Python<'py>, flat: Vec<f64>, n: usize, transpose: bool) -> PyResult<Bound<'py, PyAny>> {
+    let rows = flat.len().checked_div(n).unwrap_or(0);
+    let a = Array2::from_shape_vec((rows, n), flat).map_err(|e| PyValueError::new_err(e.to_string()))?;
+    let a = if transpose {
+        a.reversed_axes().as_standard_layout().into_owned()
+    } else {
+        a
+    };
+    Ok(a.into_pyarray(py).into_any())
+}
+
+/// Solution fields as solve_ivp names them, plus the step counts.
+pub(crate) fn solution_dict<'py>(py: Python<'py>, sol: Solution) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    let n = sol.n;
+    d.set_item("t", PyArray1::from_vec(py, sol.t))?;
+    d.set_item("y", states(py, sol.y, n, true)?)?;
+    d.set_item("nfev", sol.nfev)?;
+    d.set_item("njev", sol.njev)?;
+    d.set_item("n_accepted", sol.n_accepted)?;
+    d.set_item("n_rejected", sol.n_rejected)?;
+    d.set_item("status", sol.status.code())?;
+    d.set_item("message", sol.message)?;
+    let te = PyList::empty(py);
+    for t in sol.t_events {
+        te.append(PyArray1::from_vec(py, t))?;
+    }
+    let ye = PyList::empty(py);
+    for y in sol.y_events {
+        ye.append(states(py, y, n, false)?)?;
+    }
+    d.set_item("t_events", te)?;
+    d.set_item("y_events", ye)?;
+    Ok(d)
+}

@@ -1,0 +1,28 @@
+//! The mapping of the core's errors to Python exceptions, in one place. A
+//! fault of the model or its parameters is `aerotether.errors.ModelError`
+//! (a ValueError subclass defined in Python); an invalid option or a run
+//! that cannot start for a reason of the run's own is a ValueError. Nothing
+//! panics across the boundary.
+
+use pyo3::exceptions::PyValueError;
+use pyo3::PyErr;
+
+use crate::flight::RunError;
+use crate::model::error::ModelError as CoreError;
+
+pyo3::import_exception!(aerotether.errors, ModelError);
+
+/// A [`CoreError`] as `aerotether.errors.ModelError`, its text unchanged.
+pub(crate) fn model_error(e: CoreError) -> PyErr {
+    ModelError::new_err(e.to_string())
+}
+
+/// A run that could not start: a mass matrix beyond working precision is a
+/// property of the model (ModelError); everything else (state length,
+/// options, rounding noise against `max_steps`, a panic) a ValueError.
+pub(crate) fn run_error(e: RunError) -> PyErr {
+    match e {
+        RunError::IllConditioned { .. } => ModelError::new_err(e.to_string()),
+        _ => PyValueError::new_err(e.to_string()),
+    }
+}

@@ -1,0 +1,59 @@
+//! Guards on a state (t, y) before the equations are evaluated
+//! (formulation.md §5, docs/conventions.md §3): its length, finite entries,
+//! R_p > 0 and the coordinate singularities (|cos| < [`COS_MIN`] of φ2 or of
+//! a body's second angle). Each failure is a [`ModelError`] naming the entry.
+
+use crate::model::error::ModelError;
+use crate::model::params::Params;
+use crate::model::state::{self, orbiter, rod, state_label, COS_MIN};
+
+/// Guards on (t, y) (formulation.md §5): length, finiteness, R_p > 0, the
+/// coordinate singularities.
+pub fn check_state(p: &Params, t: f64, y: &[f64]) -> Result<(), ModelError> {
+    check_values(p, t, y)?;
+    let nr = p.n_rods();
+    check_cos(y[state::IDX_PHI + 1].cos(), || ModelError::ProbeOverPole { phi2: y[state::IDX_PHI + 1] })?;
+    check_axis(y[state::IDX_AP + 1].cos(), "probe", y[state::IDX_AP + 1])?;
+    for i in 0..nr {
+        let a2 = y[rod(i) + 1];
+        check_cos(a2.cos(), || ModelError::AxisVertical { body: format!("rod {}", i + 1), alpha2: a2 })?;
+    }
+    check_axis(y[orbiter(nr) + 1].cos(), "orbiter", y[orbiter(nr) + 1])
+}
+
+/// The singularity guard on a cosine (|cos| < [`COS_MIN`] is an error).
+#[inline]
+pub(crate) fn check_cos(cos: f64, err: impl FnOnce() -> ModelError) -> Result<(), ModelError> {
+    if cos.abs() < COS_MIN {
+        Err(err())
+    } else {
+        Ok(())
+    }
+}
+
+#[inline]
+pub(crate) fn check_axis(cos2: f64, body: &str, alpha2: f64) -> Result<(), ModelError> {
+    check_cos(cos2, || ModelError::AxisVertical { body: body.into(), alpha2 })
+}
+
+/// The guards of [`check_state`] before the singularities: length,
+/// finiteness, R_p > 0. ([`assemble`](super::assembly::assemble) checks the singularities on the
+/// cosines the kinematics computes anyway, in the same order and with the
+/// same messages.)
+pub(crate) fn check_values(p: &Params, t: f64, y: &[f64]) -> Result<(), ModelError> {
+    let nr = p.n_rods();
+    let n = p.n_coords();
+    if y.len() != 2 * n {
+        return Err(ModelError::Length { what: "y", expected: 2 * n, got: y.len(), rule: "2n" });
+    }
+    if !t.is_finite() {
+        return Err(ModelError::NonFinite { what: "t".into(), value: t });
+    }
+    if let Some(j) = y.iter().position(|v| !v.is_finite()) {
+        return Err(ModelError::NonFinite { what: format!("y[{j}] ({})", state_label(nr, j)), value: y[j] });
+    }
+    if !(y[state::IDX_R] > 0.0) {
+        return Err(ModelError::RadiusNotPositive { value: y[0] });
+    }
+    Ok(())
+}

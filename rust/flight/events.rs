@@ -1,0 +1,164 @@
+//! The built-in events of `aerotether.simulate` as [`Events`] of the
+//! generic solver, and a caller's own event functions beside them. Each is
+//! a `g(t, y)` located where it crosses zero; the same functions,
+//! directions and terminal flags as `simulate`'s built-ins (SI: m, N):
+//!
+//! ```text
+//!   impact_probe     R_p − R_planet                      falling, terminal
+//!   impact_orbiter   |R_orbiter c.m.| − R_planet          falling, terminal
+//!   impact_tether    min |R_rod point| − R_planet         falling, terminal
+//!   atmosphere_exit  (|R_system c.m.| − R_planet) − top   rising, terminal if stop_on_exit
+//!   tension_limit    max_i (k_i x_i + c_i ẋ_i) − limit    rising, recorded only
+//! ```
+//!
+//! Radii come from [`body_radii`] (a position-only chain walk), computed
+//! once per (t, y) and shared by the events that need them.
+
+use crate::equations::energy::spring_tension;
+use crate::flight::extrema::StepExtrema;
+use crate::geometry::kinematics::{body_radii, BodyRadii};
+use crate::model::params::Params;
+use crate::model::state;
+use crate::ode::{EventSpec, Events};
+
+/// One built-in event (module docs).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum TetherEvent {
+    ImpactProbe,
+    ImpactOrbiter,
+    ImpactTether,
+    /// `top`: altitude of the atmosphere's top (m).
+    AtmosphereExit { top: f64, terminal: bool },
+    /// `limit`: tension (N).
+    TensionLimit { limit: f64 },
+    /// The `index`-th function of the caller's [`UserEvents`] callback, with
+    /// its solve_ivp `direction` and `terminal` count.
+    User { index: usize, direction: f64, terminal: Option<u32> },
+}
+
+/// A caller's event functions: `(index, t, y) -> g`, or an error message
+/// (which stops the run, see [`Events::failure`]).
+pub type UserEvents<'a> = dyn FnMut(usize, f64, &[f64]) -> Result<f64, String> + 'a;
+
+impl TetherEvent {
+    /// `simulate`'s name for it.
+    pub fn name(&self) -> &'static str {
+        match self {
+            TetherEvent::ImpactProbe => "impact_probe",
+            TetherEvent::ImpactOrbiter => "impact_orbiter",
+            TetherEvent::ImpactTether => "impact_tether",
+            TetherEvent::AtmosphereExit { .. } => "atmosphere_exit",
+            TetherEvent::TensionLimit { .. } => "tension_limit",
+            TetherEvent::User { .. } => "user",
+        }
+    }
+
+    /// `simulate`'s built-in list: the three impacts, then `atmosphere_exit`
+    /// if there is a `top`, then `tension_limit` if there is a limit.
+    pub fn builtin(stop_on_exit: bool, tension_limit: Option<f64>, atmosphere_top: Option<f64>) -> Vec<TetherEvent> {
+        let mut v = vec![TetherEvent::ImpactProbe, TetherEvent::ImpactOrbiter, TetherEvent::ImpactTether];
+        if let Some(top) = atmosphere_top {
+            v.push(TetherEvent::AtmosphereExit { top, terminal: stop_on_exit });
+        }
+        if let Some(limit) = tension_limit {
+            v.push(TetherEvent::TensionLimit { limit });
+        }
+        v
+    }
+
+    fn spec(&self) -> EventSpec {
+        match *self {
+            TetherEvent::ImpactProbe | TetherEvent::ImpactOrbiter | TetherEvent::ImpactTether => {
+                EventSpec::new(-1.0, Some(1))
+            }
+            TetherEvent::AtmosphereExit { terminal, .. } => EventSpec::new(1.0, terminal.then_some(1)),
+            TetherEvent::TensionLimit { .. } => EventSpec::new(1.0, None),
+            TetherEvent::User { direction, terminal, .. } => EventSpec::new(direction, terminal),
+        }
+    }
+}
+
+/// The events of one trajectory, with the radii of the last (t, y) cached.
+pub struct TetherEvents<'a> {
+    p: &'a Params,
+    list: Vec<TetherEvent>,
+    key_t: f64,
+    key_y: Vec<f64>,
+    radii: Option<BodyRadii>,
+    pub(super) user: Option<&'a mut UserEvents<'a>>,
+    failure: Option<String>,
+    /// Watched at every accepted step when `Some` (runs with an output grid).
+    pub extrema: Option<StepExtrema>,
+}
+
+impl<'a> TetherEvents<'a> {
+    pub fn new(p: &'a Params, list: Vec<TetherEvent>) -> Self {
+        TetherEvents {
+            p,
+            list,
+            key_t: f64::NAN,
+            key_y: Vec::new(),
+            radii: None,
+            user: None,
+            failure: None,
+            extrema: None,
+        }
+    }
+
+    fn radii(&mut self, t: f64, y: &[f64]) -> BodyRadii {
+        if let Some(r) = self.radii {
+            if t == self.key_t && y == self.key_y.as_slice() {
+                return r;
+            }
+        }
+        let r = body_radii(self.p, t, y);
+        self.key_t = t;
+        self.key_y.clear();
+        self.key_y.extend_from_slice(y);
+        self.radii = Some(r);
+        r
+    }
+}
+
+impl Events for TetherEvents<'_> {
+    fn len(&self) -> usize {
+        self.list.len()
+    }
+    fn spec(&self, i: usize) -> EventSpec {
+        self.list[i].spec()
+    }
+    fn g(&mut self, i: usize, t: f64, y: &[f64]) -> f64 {
+        let r = self.p.planet.radius;
+        match self.list[i] {
+            TetherEvent::ImpactProbe => y[state::IDX_R] - r,
+            TetherEvent::ImpactOrbiter => self.radii(t, y).orbiter - r,
+            TetherEvent::ImpactTether => self.radii(t, y).tether_min - r,
+            TetherEvent::AtmosphereExit { top, .. } => (self.radii(t, y).cm - r) - top,
+            TetherEvent::User { index, .. } => {
+                if self.failure.is_some() {
+                    return f64::NAN;
+                }
+                let result = match self.user.as_mut() {
+                    Some(f) => f(index, t, y),
+                    None => Err(format!("user event {index} has no function")),
+                };
+                result.unwrap_or_else(|e| {
+                    self.failure = Some(e);
+                    f64::NAN
+                })
+            }
+            TetherEvent::TensionLimit { limit } => {
+                let peak = (0..self.p.n_rods()).map(|i| spring_tension(self.p, y, i)).fold(f64::NEG_INFINITY, f64::max);
+                peak - limit
+            }
+        }
+    }
+    fn failure(&mut self) -> Option<String> {
+        self.failure.clone()
+    }
+    fn accepted(&mut self, t: f64, y: &[f64]) {
+        if let Some(x) = self.extrema.as_mut() {
+            x.watch(self.p, t, y);
+        }
+    }
+}
