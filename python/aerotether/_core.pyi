@@ -1,33 +1,50 @@
 """Typed stubs for ``aerotether._core``, the Rust extension (rust/bindings/).
 
-State vectors follow SPEC §3 (length 2n, n = 9 + 3N; SI units). Model
-errors raise :class:`aerotether.errors.ModelError` (a ValueError); invalid
-integrator options raise ValueError. Integrations release the GIL (except a
+State vectors follow docs/conventions.md §3 (length 2n, n = 9 + 3N; SI
+units). Model errors raise :class:`aerotether.errors.ModelError` (a
+ValueError); invalid integrator options raise ValueError. Integrations release the GIL (except a
 run with user event functions, which are called back holding it).
 """
 
 from collections.abc import Callable, Mapping, Sequence
-from typing import Any, Literal, TypeAlias, TypedDict
+from typing import Any, Literal, TypeAlias, TypedDict, final
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+__all__ = [
+    "__version__",
+    "build_profile",
+    "MAX_RODS",
+    "System",
+    "integrate_system",
+    "integrate_batch",
+    "cancel_running",
+    "_max_steps_message",
+    "dop853_toy",
+]
+
+#: The package version (Cargo.toml's, the one version of aerotether).
+__version__: str
 #: "release" or "debug" (benchmarks refuse a debug build).
 build_profile: Literal["release", "debug"]
+#: The most rods a tether may have.
+MAX_RODS: int
 
 _F64: TypeAlias = NDArray[np.float64]
 
+@final
 class System:
     """The tether model built from the canonical parameter dict
     (docs/dev-interfaces.md). Immutable and thread-safe."""
 
-    def __init__(self, canonical: Mapping[str, Any], /) -> None: ...
-    def rhs(self, t: float, y: ArrayLike, /) -> _F64:
+    def __new__(cls, canonical: Mapping[str, Any]) -> System: ...
+    def rhs(self, t: float, y: ArrayLike) -> _F64:
         """dy/dt at (t, y), a new (2n,) array each call."""
-    def mass_matrix(self, y: ArrayLike, t: float = 0.0) -> _F64:
-        """M(q, t), (n, n)."""
-    def energy(self, y: ArrayLike, t: float = 0.0) -> float:
-        """T + V, J."""
+    def mass_matrix(self, y: ArrayLike, t: float | None = None) -> _F64:
+        """M(q, t), (n, n); t = None is t = 0."""
+    def energy(self, y: ArrayLike, t: float | None = None) -> float:
+        """T + V, J; t = None is t = 0."""
     def spring_tensions(self, y: ArrayLike) -> _F64:
         """k_i x_i + c_i xdot_i, (N,), N."""
     def mass_matrix_condition(self, y: ArrayLike, t: float = 0.0) -> float:
@@ -54,7 +71,7 @@ class System:
     def state_size(self) -> int: ...
     def state_labels(self) -> list[str]: ...
 
-class SolveResult(TypedDict):
+class _SolveResult(TypedDict):
     """scipy.integrate.solve_ivp's fields (``y`` is (n, m), ``y_events[i]``
     is (k_i, n)) plus the step counts."""
 
@@ -69,15 +86,17 @@ class SolveResult(TypedDict):
     t_events: list[_F64]
     y_events: list[_F64]
 
-class _RunBase(SolveResult):
+class _RunBase(_SolveResult):
     event_names: list[str]
     terminal_event: str | None
     terminal_index: int | None
     t_last: float
     y_last: _F64
     model_error: str | None
+    #: With t_eval: {name: (value, t)} over every accepted step; else None.
+    step_extrema: dict[str, tuple[float, float]] | None
 
-class RunResult(_RunBase, total=False):
+class _RunResult(_RunBase, total=False):
     """A tether run: the event names (order of ``t_events``; a user event is
     "user"), the event that ended it (status 1) and its index
     (``terminal_index``), the last accepted step, the model's error text
@@ -90,20 +109,21 @@ _EventName: TypeAlias = Literal["impact_probe", "impact_orbiter", "impact_tether
                      "tension_limit"]
 _ToyEvent: TypeAlias = tuple[str, float, float, int]
 
+# test probe (rust/bindings/probes.rs), registered apart from the flights
 def dop853_toy(
     problem: Literal["arenstorf", "vanderpol", "kepler"],
     t_span: tuple[float, float],
     y0: Sequence[float] | None = None,
     *,
     rtol: float = 1e-3,
-    atol: float | Sequence[float] = 1e-6,
+    atol: float | Sequence[float] = ...,
     max_step: float = ...,
     first_step: float | None = None,
     t_eval: Sequence[float] | None = None,
     events: Sequence[_ToyEvent] | None = None,
     mu: float | None = None,
     max_steps: int | None = None,
-) -> SolveResult:
+) -> _SolveResult:
     """A toy problem in the Rust DOP853; events are (kind, value, direction,
     terminal) with kind "radius" or "y<k>"."""
 
@@ -114,7 +134,7 @@ def integrate_system(
     t1: float,
     *,
     rtol: float = 1e-3,
-    atol: float | Sequence[float] = 1e-6,
+    atol: float | Sequence[float] = ...,
     max_step: float = ...,
     first_step: float | None = None,
     t_eval: Sequence[float] | None = None,
@@ -124,7 +144,7 @@ def integrate_system(
     atmosphere_top: float | None = None,
     user_events: Sequence[tuple[Callable[[float, _F64], float], float, int | None]] | None = None,
     max_steps: int | None = None,
-) -> RunResult:
+) -> _RunResult:
     """The tether model in the Rust DOP853 with simulate's built-in events
     (events=None: impacts, then atmosphere_exit if atmosphere_top (m) is
     given, then tension_limit (N) if given).  ``"user:k"`` in ``events``
@@ -143,23 +163,23 @@ def integrate_batch(
     t1: float,
     *,
     rtol: float = 1e-3,
-    atol: float | Sequence[float] | Sequence[Sequence[float]] = 1e-6,
+    atol: float | Sequence[float] | Sequence[Sequence[float]] = ...,
     max_step: float = ...,
     first_step: float | None = None,
     stop_on_exit: bool = False,
-    tension_limit: float | None | Sequence[float | None] = None,
-    atmosphere_top: float | None | Sequence[float | None] = None,
+    tension_limit: float | None | Sequence[float | None] = ...,
+    atmosphere_top: float | None | Sequence[float | None] = ...,
     n_threads: int | None = None,
     t_eval: Sequence[float] | None = None,
     max_steps: int | None = None,
-) -> list[RunResult]:
+) -> list[_RunResult]:
     """Members (systems[k], y0s[k]) in parallel (rayon; n_threads=None: all
     cores); one result per member, a failing member has status -1."""
 
-# summation-order probe for tests/test_dop853.py (rust/integrate/numpy_order.rs)
-def _numpy_order_gemv(k: Sequence[Sequence[float]], coef: Sequence[float]) -> list[float]: ...
-def _numpy_order_gemm_row(k: Sequence[Sequence[float]], drow: Sequence[float]) -> list[float]: ...
-def _numpy_order_dot_self(x: Sequence[float]) -> float: ...
+def cancel_running() -> None:
+    """Stop every Rust run in progress in this process (each ends at its
+    next rhs call, as a failed run saying "interrupted (Ctrl-C)")."""
+
 def _max_steps_message(max_steps: int, taken: int, h_last: float, t: float,
                        t_span: tuple[float, float]) -> str:
     """The step-limit message of the Rust driver (the scipy engine uses it too)."""

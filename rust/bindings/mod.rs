@@ -15,6 +15,8 @@ mod system;
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let profile = if cfg!(debug_assertions) { "debug" } else { "release" };
+    // the one version string: Cargo.toml's, read by the Python package
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("build_profile", profile)?;
     m.add("MAX_RODS", crate::model::params::MAX_RODS)?;
     system::register(m)?;
