@@ -226,7 +226,7 @@ def bench_rhs(quick: bool) -> dict:
 # ---------------------------------------------------------------------------
 
 def _sim_kwargs(sc, rtol):
-    from aerotether.flight.simulation import default_atol
+    from aerotether.flight import default_atol
 
     sim = sc.simulation
     return {"method": "DOP853", "rtol": rtol, "atol": default_atol(sc.params, rtol),
@@ -385,7 +385,7 @@ def _members(n_members: int) -> list[float]:
 _CONTROL_WORKER = r"""
 import sys, time
 import aerotether as at
-from aerotether.flight.simulation import simulate_batch
+from aerotether.flight import simulate_batch
 sc = at.mars_aerocapture(3)
 rtol = float(sc.simulation["rtol"])
 def fly():
@@ -453,7 +453,7 @@ def bench_sweep(quick: bool) -> dict:
         return time.perf_counter() - t0, df
 
     # the module (``aerotether.simulate`` the attribute is the function)
-    _sim = importlib.import_module("aerotether.flight.simulation")
+    _sim = importlib.import_module("aerotether.flight.batch")
 
     has_batch = hasattr(_core, "integrate_batch")
     has_sim_batch = hasattr(_sim, "simulate_batch")
@@ -470,7 +470,7 @@ def bench_sweep(quick: bool) -> dict:
           f"({n_members / dtn:.2f}/s), speed-up {dt1 / dtn:.2f}", flush=True)
 
     # Rust-native integration alone, same members, each flown to atmosphere exit
-    from aerotether.flight.simulation import default_atol
+    from aerotether.flight import default_atol
     from aerotether.studies.sweeps.core import member_scenario
 
     rtol = float(base.simulation["rtol"])

@@ -54,7 +54,7 @@ import numpy as np
 import pytest
 from aerotether.errors import IntegrationError, ModelError
 from aerotether.model.schema import uniform_tether, validate
-from aerotether.flight.simulation import default_atol, simulate_batch
+from aerotether.flight import default_atol, simulate_batch
 from hypothesis import HealthCheck, assume, given, note, settings
 from hypothesis import strategies as st
 

@@ -19,7 +19,7 @@ from aerotether.geometry.rotations import cross3
 from aerotether.model.layout import params_of
 from aerotether.model.checks import plain_copy
 from aerotether.model.schema import validate
-from aerotether.flight.simulation import simulate_batch
+from aerotether.flight import simulate_batch
 
 
 @pytest.fixture(scope="module")

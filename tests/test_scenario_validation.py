@@ -22,7 +22,7 @@ import pytest
 from aerotether.studies.sweeps import core as sweeps
 from aerotether.errors import ModelError
 from aerotether.scenarios.scenario import Scenario, mars_aerocapture
-from aerotether.flight.simulation import simulate, simulate_batch
+from aerotether.flight import simulate, simulate_batch
 
 N2 = 36  # state length of the 3-rod preset: 2 (6 + 3 N + 3)
 NAN = float("nan")

@@ -15,7 +15,7 @@ from test_kinematics import MARS_MU, MARS_R, make_params
 
 from aerotether.errors import IntegrationError, ModelError
 from aerotether.geometry.kinematics import kinematics, n_coords
-from aerotether.flight.simulation import atmosphere_top, default_atol, simulate
+from aerotether.flight import atmosphere_top, default_atol, simulate
 from aerotether.flight.trajectory import Trajectory
 
 
@@ -440,7 +440,7 @@ def test_probe_impact_event_with_real_model():
 def test_event_radii_match_kinematics():
     """The fast per-state radii used by the built-in events equal the
     vectorised kinematics (orbiter, lowest rod point, c.m.)."""
-    from aerotether.flight.simulation import _Radii
+    from aerotether.flight.events import _Radii
     from test_kinematics import random_state
 
     params = make_params(N=4, attach_rate=True)
@@ -520,7 +520,7 @@ def test_max_steps_stops_the_run_keeping_its_steps(engine):
 
 
 def test_max_steps_same_cut_in_both_engines_and_a_batch():
-    from aerotether.flight.simulation import DEFAULT_MAX_STEPS, simulate_batch
+    from aerotether.flight import DEFAULT_MAX_STEPS, simulate_batch
 
     sc = _mars3()
     kw = dict(max_step=1e-6, max_steps=50, builtin_events=False)
@@ -542,7 +542,7 @@ def test_max_steps_same_cut_in_both_engines_and_a_batch():
 
 
 def test_max_steps_from_a_scenario_and_in_simulate_scenarios():
-    from aerotether.flight.simulation import simulate_scenarios
+    from aerotether.flight import simulate_scenarios
 
     sc = _mars3()
     few = sc.replace(simulation={**sc.simulation, "max_step": 1e-6, "max_steps": 40})
@@ -564,7 +564,7 @@ def test_default_max_steps_grows_with_the_rods_as_a_pass_does():
     its member with the most rods. Checked against the rule, not the code's
     own output: a 100-rod system gets 4e6, a 3-rod one 1e6."""
     import aerotether as at
-    from aerotether.flight.simulation import default_max_steps, simulate_batch
+    from aerotether.flight import default_max_steps, simulate_batch
 
     assert [default_max_steps(n) for n in (1, 3, 50, 51, 100, 1000)] == [
         10**6, 10**6, 10**6, 2 * 10**6, 4 * 10**6, 400 * 10**6]
@@ -678,7 +678,7 @@ def test_simulate_options_are_checked_alike_on_both_engines(engine, kwargs, said
 
 def test_simulate_names_a_non_finite_y0_entry_and_refuses_a_params_dict():
     import aerotether as at
-    from aerotether.flight.simulation import simulate_batch
+    from aerotether.flight import simulate_batch
 
     sc = at.mars_aerocapture(3)
     y0 = sc.y0
@@ -753,7 +753,7 @@ def test_a_first_step_that_fails_on_a_far_too_stiff_tether_names_the_spring(mars
             sc.run(engine=engine, t_end=5.0)
         assert "at t = 0 s" in str(exc.value)
         assert sc.run(method="Radau", t_end=5.0, rtol=1e-6).status == 0
-    from aerotether.flight.simulation import _first_step_hint
+    from aerotether.flight.reports import _first_step_hint
 
     assert 2 * np.pi * np.sqrt(21.49 / 230e9) == pytest.approx(6.07e-5, rel=1e-3)
     assert _first_step_hint(mars.params) == ""  # 3.9 s springs: no hint

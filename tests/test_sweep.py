@@ -452,7 +452,7 @@ def test_pass_undecided_rules(mars):
     or with an atmosphere_exit recorded, or in vacuum: decided."""
     from types import SimpleNamespace
 
-    from aerotether.flight.simulation import atmosphere_top
+    from aerotether.flight import atmosphere_top
 
     p = mars.params
     top = atmosphere_top(p)
@@ -703,7 +703,7 @@ def test_an_unguarded_script_runs_a_scipy_sweep_on_forked_workers(tmp_path):
     script.write_text(textwrap.dedent("""
         import os
         import aerotether as at
-        from aerotether.flight.simulation import simulate_batch
+        from aerotether.flight import simulate_batch
         from aerotether.studies.sweeps.core import _start_method
         print("body ran")
         sc = at.mars_aerocapture(3)

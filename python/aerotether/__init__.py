@@ -75,7 +75,7 @@ _LAZY_MODULES = {
     "orbits": "aerotether.geometry.orbits",
     "params": "aerotether.model",
     "plots": "aerotether.faces.plots",
-    "simulation": "aerotether.flight.simulation",
+    "simulation": "aerotether.flight",
     "sweeps": "aerotether.studies.sweeps",
     "system": "aerotether.model.system",
     "targeting": "aerotether.studies.targeting",

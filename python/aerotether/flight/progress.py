@@ -1,5 +1,7 @@
-"""Progress over a count of members (sweeps, batches): a tqdm bar when tqdm is
-installed (the ``progress`` extra), else one stderr line at most every 2 s."""
+"""Progress bars: simulated time of one run, members done of a sweep or batch (stderr).
+
+Each is a tqdm bar when tqdm is installed (the ``progress`` extra), else a
+plain stderr line."""
 
 from __future__ import annotations
 
@@ -52,3 +54,60 @@ class MemberProgress:
             self._bar.close()
         elif self.enabled:
             self._line(final=True)
+
+
+class _Progress:
+    """Simulated time done of t_span: a tqdm bar, or without tqdm a stderr
+    line (rewritten in place on a terminal; in 10 % steps, one line each,
+    into a file or pipe). A run that stops early (atmosphere exit, an event)
+    says so when it closes."""
+
+    def __init__(self, enabled, t0, t1):
+        self.bar, self.t0, self.span, self.last = None, t0, abs(t1 - t0) or 1.0, -1
+        self.t1, self.t, self.enabled = t1, t0, enabled
+        if not enabled:
+            return
+        self.tty = bool(getattr(sys.stderr, "isatty", lambda: False)())
+        try:
+            from tqdm.auto import tqdm
+            self.bar = tqdm(
+                total=self.span, desc="simulate", leave=True,
+                bar_format="{desc}: {percentage:3.0f}%|{bar}| t = {n:.1f} of {total:.1f} s "
+                           "[{elapsed} elapsed]",
+            )
+            self.pos = 0.0
+        except ImportError:
+            self.bar = None
+
+    def update(self, t):
+        if not self.enabled:
+            return
+        self.t = t
+        done = min(abs(t - self.t0), self.span)
+        if self.bar is not None:
+            self.bar.update(done - self.pos)
+            self.pos = done
+        else:
+            pct = int(100 * done / self.span)
+            if not self.tty:
+                pct -= pct % 10
+            if pct != self.last:
+                self.last = pct
+                sys.stderr.write(f"{chr(13) if self.tty else ''}simulate: t = {t:.6g} s "
+                                 f"({pct:3d}%){'' if self.tty else chr(10)}")
+                sys.stderr.flush()
+
+    def close(self):
+        if not self.enabled:
+            return
+        early = abs(self.t - self.t0) < self.span * (1 - 1e-9)
+        if self.bar is not None:
+            self.bar.close()
+            if early:
+                sys.stderr.write(f"simulate: stopped at t = {self.t:.6g} s, before "
+                                 f"t_end = {self.t1:.6g} s\n")
+        else:
+            end = (f", stopped before t_end = {self.t1:.6g} s" if early else "")
+            sys.stderr.write(f"{chr(13) if self.tty else ''}simulate: t = {self.t:.6g} s"
+                             f"{end}{' ' * 8 if self.tty else ''}\n")
+        sys.stderr.flush()

@@ -207,7 +207,7 @@ def _simulation_section(simulation: Any, params: dict) -> dict:
     """The checked [simulation] table, defaults filled in (None: the default
     for atol, n_output, tension_limit, max_step and engine)."""
     from aerotether.model.layout import n_coords
-    from aerotether.flight.simulation import (
+    from aerotether.flight.options import (
         _check_atol,
         _check_max_step,
         _check_max_steps,

@@ -141,7 +141,7 @@ def _fly_to_final_orbit(scenario, **run_kw):
     from aerotether.analysis.derived import elements_of
 
     from aerotether.geometry.kinematics import kinematics
-    from aerotether.flight.simulation import IMPACT_EVENTS
+    from aerotether.flight.events import IMPACT_EVENTS
     from aerotether.studies.sweeps.core import NOT_THROUGH, pass_undecided
 
     traj = scenario.run(**run_kw)

@@ -723,7 +723,7 @@ def pass_undecided(params, traj, r_end, v_end) -> bool:
     atmosphere (below ``simulation.atmosphere_top``), or above it but still
     coming in (r · v < 0), and no ``atmosphere_exit`` was recorded. Never in
     vacuum."""
-    from aerotether.flight.simulation import atmosphere_top
+    from aerotether.flight.events import atmosphere_top
 
     top = atmosphere_top(params)
     if top is None:
@@ -788,7 +788,7 @@ def native_batch():
     """
     try:
         from aerotether import _core
-        from aerotether.flight.simulation import simulate_scenarios
+        from aerotether.flight.batch import simulate_scenarios
     except ImportError:
         return None
     if not hasattr(_core, "integrate_batch"):

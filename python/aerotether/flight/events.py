@@ -1,0 +1,217 @@
+"""The events of a run, built-in and the user's (scipy's protocol): t in s, radii in m.
+
+Built-in events:
+
+``impact_probe``, ``impact_orbiter``, ``impact_tether``
+    a body (probe c.m., orbiter c.m., lowest rod mass point) reaches the
+    surface (altitude 0, descending). Terminal.
+``atmosphere_exit``
+    the system c.m. rises through ``atmosphere_top`` (an upward crossing,
+    so it was inside before and its radial velocity is > 0).  Recorded;
+    terminal when ``stop_on_exit``.  Only with an atmosphere.
+``tension_limit``
+    the largest spring tension rises above ``tension_limit`` (N).
+    Recorded, never terminal.
+
+User events follow scipy's protocol: ``event(t, y) -> float`` with optional
+attributes ``terminal`` (bool or a count) and ``direction``.  They are named
+by ``__name__`` (or ``event_<k>``), work with either engine (the Rust one
+calls them back), and one that raises stops the run with IntegrationError
+naming it, the steps before kept.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from aerotether.errors import ModelError
+from aerotether.model.layout import n_coords, params_of
+
+__all__ = ["IMPACT_EVENTS", "RHO_NEGLIGIBLE", "atmosphere_top"]
+
+#: density (kg/m³) below which the atmosphere is taken as negligible for the
+#: default ``atmosphere_top``.
+RHO_NEGLIGIBLE = 1e-12
+
+#: The built-in surface events, each terminal: the probe's c.m., the
+#: orbiter's c.m., or the tether's lowest point reaching the surface.
+IMPACT_EVENTS = ("impact_probe", "impact_orbiter", "impact_tether")
+
+
+def atmosphere_top(params, rho_negligible: float = RHO_NEGLIGIBLE) -> float | None:
+    """Altitude (m) where the exponential density falls to ``rho_negligible``
+    (kg/m³): ``h_ref + H ln(rho_ref / rho_negligible)``; None in vacuum,
+    and for ``rho_ref = 0`` (an atmosphere of zero density: a vacuum run
+    with the atmosphere section kept, e.g. a sweep's baseline member)."""
+    atm = params_of(params).get("atmosphere")
+    if not atm or not float(atm["rho_ref"]) > 0.0:
+        return None
+    return float(atm["h_ref"]) + float(atm["scale_height"]) * np.log(
+        float(atm["rho_ref"]) / rho_negligible)
+
+
+class _Event:
+    """One event function with its terminal count, direction and record
+    (times, states); a failure or NaN raises :class:`_EventError` naming it."""
+
+    def __init__(self, fn, name, terminal, direction, builtin=False):
+        self.fn, self.name, self.builtin = fn, name, builtin
+        self.max_count = int(terminal) if terminal is not None and terminal is not False else 0
+        self.direction = float(direction or 0.0)
+        self.times: list[float] = []
+        self.states: list[np.ndarray] = []
+
+    def __call__(self, t, y):
+        try:
+            g = float(self.fn(t, y))
+        except Exception as exc:  # name the function; the engines stop with IntegrationError
+            raise _EventError(f"event function '{self.name}' raised "
+                              f"{type(exc).__name__}: {exc}") from exc
+        if math.isnan(g):  # it could never cross zero: say so instead of never firing
+            raise _EventError(f"event function '{self.name}' returned NaN at t = {t:.9g} s; "
+                              "an event function must return a number whose sign changes "
+                              "when the event happens")
+        return g
+
+
+class _EventError(Exception):
+    """A user's event function raised (the message names it)."""
+
+
+class _Radii:
+    """Distances from the planet centre (m) of the orbiter c.m., the lowest
+    rod mass point and the system c.m. for one state, computed in p
+    components with plain floats (|R| is frame-independent).  Cached per
+    (t, y): the built-in events share one evaluation.
+
+    This walk of the chain is kept apart from :func:`kinematics` and the
+    Rust one on purpose: per state it costs ~14 µs against ~1.5 ms for
+    :func:`kinematics` (the N = 3 Mars preset), and the scipy engine calls it
+    at every step and every root-finding iteration; ``_core.System`` gives
+    no lowest rod point; and the tests hold it as the independent twin of
+    the Rust engine's built-in events (tests/test_dop853.py,
+    tests/test_rust_engine.py), so it must not call the Rust chain walk."""
+
+    def __init__(self, params):
+        pr, orb = params["probe"], params["orbiter"]
+        self.ap = [float(v) for v in pr.get("attach", (0, 0, 0))]
+        self.apr = [float(v) for v in pr.get("attach_rate", (0, 0, 0))]
+        self.ao = [float(v) for v in orb.get("attach", (0, 0, 0))]
+        self.aor = [float(v) for v in orb.get("attach_rate", (0, 0, 0))]
+        segs = params["tether"]["segments"]
+        self.segs = [(float(s["length"]), float(s["unstretched"]), 0.5 * float(s["mass"]))
+                     for s in segs]
+        self.m_p, self.m_o = float(pr["mass"]), float(orb["mass"])
+        self.M = self.m_p + self.m_o + sum(2 * m for _, _, m in self.segs)
+        self.N = len(segs)
+        self.key, self.value = None, None
+
+    @staticmethod
+    def _rot(a1, a2, a3, v):
+        c1, s1, c2, s2, c3, s3 = (math.cos(a1), math.sin(a1), math.cos(a2), math.sin(a2),
+                                  math.cos(a3), math.sin(a3))
+        x, y, z = v
+        # Rx(a3)
+        y, z = c3 * y - s3 * z, s3 * y + c3 * z
+        # Ry(a2)
+        x, z = c2 * x + s2 * z, -s2 * x + c2 * z
+        # Rz(a1)
+        x, y = c1 * x - s1 * y, s1 * x + c1 * y
+        return x, y, z
+
+    def __call__(self, t, y):
+        key = (float(t), y.tobytes())
+        if key == self.key:
+            return self.value
+        q = y.tolist()
+        t = float(t)
+        rp = [a + r * t for a, r in zip(self.ap, self.apr)]
+        bx, by, bz = self._rot(q[3], q[4], q[5], rp)
+        bx += q[0]
+        m = self.m_p
+        cx, cy, cz = m * q[0], 0.0, 0.0
+        rmin = math.inf
+        f1, f2 = (3.0 - math.sqrt(3.0)) / 6.0, (3.0 + math.sqrt(3.0)) / 6.0
+        for i, (yi, ui, mh) in enumerate(self.segs):
+            a1, a2, x = q[6 + 3 * i : 9 + 3 * i]
+            c2 = math.cos(a2)
+            ux, uy, uz = math.cos(a1) * c2, math.sin(a1) * c2, -math.sin(a2)
+            for f in (f1, f2):
+                px, py, pz = bx + f * yi * ux, by + f * yi * uy, bz + f * yi * uz
+                rmin = min(rmin, math.sqrt(px * px + py * py + pz * pz))
+                cx, cy, cz = cx + mh * px, cy + mh * py, cz + mh * pz
+            L = yi + ui + x
+            bx, by, bz = bx + L * ux, by + L * uy, bz + L * uz
+        j = 6 + 3 * self.N
+        ro = [a + r * t for a, r in zip(self.ao, self.aor)]
+        ox, oy, oz = self._rot(q[j], q[j + 1], q[j + 2], ro)
+        ox, oy, oz = ox + bx, oy + by, oz + bz
+        cx, cy, cz = cx + self.m_o * ox, cy + self.m_o * oy, cz + self.m_o * oz
+        r_o = math.sqrt(ox * ox + oy * oy + oz * oz)
+        r_cm = math.sqrt(cx * cx + cy * cy + cz * cz) / self.M
+        self.key, self.value = key, (r_o, rmin, r_cm)
+        return self.value
+
+
+def _builtin_events(params, stop_on_exit, tension_limit, top):
+    """The built-in events of a run (module doc), in the engines' order:
+    the three impacts, then atmosphere_exit (with ``top``, m) and
+    tension_limit (with a limit, N)."""
+    R = float(params["planet"]["radius"])
+    radii = _Radii(params)
+    segs = params["tether"]["segments"]
+    n = n_coords(params)
+    ix = 8 + 3 * np.arange(len(segs))
+    k = np.array([float(s["stiffness"]) for s in segs])
+    c = np.array([float(s["damping"]) for s in segs])
+    evs = [
+        _Event(lambda t, y: y[0] - R, IMPACT_EVENTS[0], True, -1, True),
+        _Event(lambda t, y: radii(t, y)[0] - R, IMPACT_EVENTS[1], True, -1, True),
+        _Event(lambda t, y: radii(t, y)[1] - R, IMPACT_EVENTS[2], True, -1, True),
+    ]
+    if top is not None:
+        evs.append(_Event(lambda t, y: radii(t, y)[2] - R - top,
+                          "atmosphere_exit", bool(stop_on_exit), +1, True))
+    if tension_limit is not None:
+        lim = float(tension_limit)
+        evs.append(_Event(lambda t, y: np.max(k * y[ix] + c * y[n + ix]) - lim,
+                          "tension_limit", False, +1, True))
+    return evs
+
+
+def _user_events(events, taken):
+    """The user's event functions as :class:`_Event` s, checked (callable,
+    ``terminal`` and ``direction``) and named apart from ``taken`` (a set of
+    names, extended here)."""
+    if events is None:
+        return []
+    if callable(events):
+        events = [events]
+    out = []
+    builtin = set(taken)
+    for j, fn in enumerate(events):
+        if not callable(fn):
+            raise ModelError(f"events[{j}]: {type(fn).__name__} is not callable; give "
+                             "functions g(t, y) -> float (scipy's event protocol)")
+        name = getattr(fn, "__name__", None) or f"event_{j}"
+        if name in builtin:
+            raise ModelError(f"events[{j}]: its name {name!r} is a built-in event's; rename the "
+                             "function (its results are keyed by name) or pass "
+                             "builtin_events=False")
+        if name == "<lambda>" or name in taken:
+            name = f"event_{j}"
+        taken.add(name)
+        terminal = getattr(fn, "terminal", False)
+        if not (terminal is None or isinstance(terminal, (bool, np.bool_)) or (
+                isinstance(terminal, (int, np.integer)) and terminal >= 0)):
+            raise ModelError(f"events[{j}] ({name}).terminal: {terminal!r}; give True/False or "
+                             "a whole number >= 0 (stop at that occurrence)")
+        direction = getattr(fn, "direction", 0.0)
+        if isinstance(direction, (bool, np.bool_)) or not isinstance(
+                direction, (int, float, np.number)) or not math.isfinite(float(direction)):
+            raise ModelError(f"events[{j}] ({name}).direction: {direction!r}; give -1, 0 or 1 "
+                             "(descending, either, ascending)")
+        out.append(_Event(fn, name, terminal, direction))
+    return out

@@ -1,0 +1,274 @@
+"""The scipy engine: a scipy solver stepped here on ``system.rhs``, with events and output (s)."""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.optimize import brentq
+
+from aerotether import _core
+from aerotether.errors import IntegrationError
+from aerotether.flight.events import _EventError
+from aerotether.flight.options import _EPS, _EXPLICIT, METHODS
+from aerotether.flight.progress import _Progress
+from aerotether.flight.reports import _extremes_as_lists, _first_step_hint, _interrupted
+from aerotether.flight.rust_engine import _core_of
+from aerotether.flight.trajectory import Trajectory
+from aerotether.model.checks import plain_copy
+
+
+def fly_scipy(system, params, y0, t0, t1, evs, grid, settings, *, method, rtol, atol,
+              max_step, first_step, max_steps, progress) -> Trajectory:
+    """:func:`aerotether.simulate`'s run on the scipy engine, its arguments
+    checked there: ``METHODS[method]`` stepped one accepted step at a time,
+    the sign changes of ``evs`` located by Brent's method on the step's dense
+    output, the output at every step or on ``grid``. A failure raises
+    IntegrationError and Ctrl-C RunInterrupted, each holding every step taken."""
+    run = _Run(system, params, y0, t0, t1, evs, grid, settings)
+    run.check_start(method, rtol, atol, max_steps)
+    bar = _Progress(progress, t0, t1)
+    try:
+        status, message = run.fly(method, rtol, atol, max_step, first_step, max_steps, bar)
+    except KeyboardInterrupt:  # Ctrl-C: keep every step taken so far
+        if run.solver is None:
+            raise
+        raise _interrupted(run.failed("interrupted (Ctrl-C)", "interrupted (Ctrl-C)").trajectory
+                           ) from None
+    finally:
+        bar.close()
+    return run.result(status, message)
+
+
+class _Run:
+    """One scipy run: its solver, its output so far (every accepted step, or
+    the grid samples up to the solver's time), its step extrema (with a
+    grid) and the counts its Trajectory reports."""
+
+    def __init__(self, system, params, y0, t0, t1, evs, grid, settings):
+        self.system, self.params, self.rhs = system, params, system.rhs
+        self.y0, self.t0, self.t1, self.evs, self.grid = y0, t0, t1, evs, grid
+        self.settings, self.n2 = settings, y0.size
+        self.sgn = 1.0 if t1 >= t0 else -1.0
+        self.solver, self.nfev, self.n_steps = None, 0, 0
+        self.ts, self.ys, self.gi = [], [], 0  # gi: the next grid index
+        if grid is None or (grid.size and grid[0] == t0):
+            self.ts.append(t0)
+            self.ys.append(y0.copy())
+            if grid is not None:
+                self.gi = 1
+        self.watch = _StepWatch(system, params) if grid is not None else None
+        if self.watch is not None:
+            self.watch.add(t0, y0)
+
+    def fun(self, t, y):
+        self.nfev += 1
+        return self.rhs(t, y)
+
+    def result(self, status, message) -> Trajectory:
+        self.settings.update(nfev=self.nfev, n_steps=self.n_steps,
+                             njev=getattr(self.solver, "njev", 0),
+                             nlu=getattr(self.solver, "nlu", 0))
+        if self.watch is not None:
+            self.settings["step_extrema"] = self.watch.result()
+        n2, evs = self.n2, self.evs
+        Y = np.array(self.ys).T if self.ys else np.zeros((n2, 0))
+        return Trajectory(
+            t=np.array(self.ts), y=Y, params=plain_copy(self.params), settings=self.settings,
+            status=status, message=message, events={e.name: np.array(e.times) for e in evs},
+            event_states={e.name: np.array(e.states).T.reshape(n2, -1) for e in evs},
+            system=self.system)
+
+    def failed(self, what, message) -> IntegrationError:
+        """IntegrationError with the partial trajectory: every accepted step is
+        in ts/ys already; on a grid the solver's last state is added (as the
+        Rust engine does)."""
+        solver = self.solver
+        if self.grid is not None and (not self.ts or self.ts[-1] != solver.t):
+            self.ts.append(solver.t)
+            self.ys.append(solver.y.copy())
+        if self.n_steps == 0:
+            what += _first_step_hint(self.params)
+        return IntegrationError(f"integration failed at t = {solver.t:.9g} s: {what}",
+                                self.result(-1, message))
+
+    def check_start(self, method, rtol, atol, max_steps) -> None:
+        """The Rust engine's start checks (ModelError raised; IntegrationError
+        for a step-size collapse). The noise probe estimates an explicit
+        method's steps; an implicit one (Radau, BDF, LSODA), chosen for a
+        stiff model, gets the conditioning check only."""
+        core = _start_checker(self.system)
+        if core is None:
+            return
+        why = core._start_check(self.y0.tolist(), self.t0, self.t1, rtol,
+                                np.broadcast_to(atol, (self.n2,)).tolist(),
+                                max_steps if method in _EXPLICIT else None)
+        if why is not None:
+            raise IntegrationError(f"integration could not start at t = {self.t0} s: {why}",
+                                   self.result(-1, why))
+
+    def fly(self, method, rtol, atol, max_step, first_step, max_steps, bar):
+        """Step to t1 or a terminal event: (status, message) of the Trajectory."""
+        t0, y0, evs = self.t0, self.y0, self.evs
+        try:
+            self.solver = METHODS[method](self.fun, t0, y0, self.t1, rtol=rtol, atol=atol,
+                                          max_step=max_step, first_step=first_step)
+            g = np.array([e(t0, y0) for e in evs])
+        except Exception as exc:
+            raise IntegrationError(f"integration could not start at t = {t0} s: {exc}",
+                                   self.result(-1, str(exc))) from exc
+        solver = self.solver
+        status, message = None, ""
+        while status is None:
+            t_old = solver.t
+            try:
+                msg = solver.step()
+            except Exception as exc:
+                raise self.failed(f"{type(exc).__name__}: {exc}", str(exc)) from exc
+            if solver.status == "failed":
+                raise self.failed(msg, str(msg))
+            self.n_steps += 1
+            t_new = solver.t
+            sol, t_stop = None, None
+            if evs:
+                try:
+                    g_new = np.array([e(t_new, solver.y) for e in evs])
+                except _EventError as exc:
+                    raise self.failed(exc, str(exc)) from exc
+                sol, t_stop, message = self._crossings(g, g_new, t_old, t_new)
+                g = g_new
+            status = self._output(sol, t_stop)
+            if status == 0:
+                message = "reached the end of t_span"
+            bar.update(self.ts[-1] if t_stop is not None else t_new)
+            if status is None and self.n_steps >= max_steps:
+                why = _core._max_steps_message(max_steps, self.n_steps, t_new - t_old, t_new,
+                                               (t0, self.t1))
+                raise self.failed(why, why)
+        return status, message
+
+    def _crossings(self, g, g_new, t_old, t_new):
+        """The events whose function crossed zero in the step from ``t_old``,
+        in their direction, recorded in time order up to the first terminal
+        one: (the step's dense output or None, the terminal time or None, the
+        run's message)."""
+        evs, sgn = self.evs, self.sgn
+        up = (g <= 0) & (g_new >= 0)
+        down = (g >= 0) & (g_new <= 0)
+        d = np.array([e.direction for e in evs])
+        active = np.nonzero((up & (d > 0)) | (down & (d < 0)) | ((up | down) & (d == 0)))[0]
+        if not active.size:
+            return None, None, ""
+        sol = self.solver.dense_output()
+        roots = []
+        for j in active:
+            ev = evs[j]
+            try:
+                tr = brentq(lambda s: ev(s, sol(s)), t_old, t_new,  # noqa: B023 - called here
+                            xtol=4 * _EPS, rtol=4 * _EPS)
+            except _EventError as exc:
+                raise self.failed(exc, str(exc)) from exc
+            roots.append((sgn * tr, j, tr))
+        t_stop, message = None, ""
+        for _, j, tr in sorted(roots):
+            ev = evs[j]
+            ev.times.append(tr)
+            ev.states.append(np.asarray(sol(tr), dtype=float))
+            if ev.max_count and len(ev.times) >= ev.max_count:
+                t_stop = tr
+                message = f"terminal event '{ev.name}' at t = {tr:.9g} s"
+                break
+        if t_stop is not None:  # drop later roots of this step
+            for _, j, tr in sorted(roots):
+                e = evs[j]
+                while e.times and sgn * (e.times[-1] - t_stop) > 0:
+                    e.times.pop()
+                    e.states.pop()
+        return sol, t_stop, message
+
+    def _output(self, sol, t_stop):
+        """Record the step just taken (to ``t_stop`` when a terminal event
+        ends it): the samples and the step extrema. Returns the status: 1 at
+        a terminal event, 0 at t1, else None."""
+        solver, grid, watch, ts, ys = self.solver, self.grid, self.watch, self.ts, self.ys
+        if t_stop is not None:
+            if grid is not None:
+                self._emit_grid(sol, t_stop, inclusive=False)
+            ts.append(t_stop)
+            ys.append(np.asarray(sol(t_stop), dtype=float))
+            if watch is not None:
+                watch.add(t_stop, ys[-1])
+            return 1
+        t_new, y_new = solver.t, solver.y
+        if watch is not None:
+            watch.add(t_new, y_new)
+        if grid is not None:
+            if sol is None and self.gi < grid.size and self.sgn * (grid[self.gi] - t_new) <= 0:
+                sol = solver.dense_output()
+            if sol is not None:
+                self._emit_grid(sol, t_new)
+        else:
+            ts.append(t_new)
+            ys.append(y_new.copy())
+        return 0 if solver.status == "finished" else None
+
+    def _emit_grid(self, sol, t_hi, inclusive=True):
+        """The grid samples before ``t_hi`` (and at it, ``inclusive``) from ``sol``."""
+        grid, sgn = self.grid, self.sgn
+        while self.gi < grid.size and (sgn * (grid[self.gi] - t_hi) < 0 or
+                                       (inclusive and grid[self.gi] == t_hi)):
+            self.ts.append(grid[self.gi])
+            self.ys.append(np.asarray(sol(grid[self.gi]), dtype=float))
+            self.gi += 1
+
+
+def _start_checker(system):
+    """The ``_core.System`` whose start checks (conditioning, rounding
+    noise) a scipy run gets: the system's own, or for the numpy reference
+    one built from its params (the same model); None for any other rhs."""
+    core = _core_of(system)
+    if core is not None:
+        return core
+    from aerotether.reference import System as ReferenceSystem
+
+    if isinstance(system, ReferenceSystem):
+        try:
+            return _core.System(system.params)
+        except Exception:  # noqa: BLE001 - params the Rust core refuses: the run goes unchecked
+            return None
+    return None
+
+
+class _StepWatch:
+    """The scipy engine's record of :data:`aerotether.analysis.EXTREMES`
+    over the start and every accepted step of a run with an output grid (the
+    Rust engine's ``StepExtrema``): steps are kept in blocks of ``BLOCK``
+    and reduced (``analysis.sample_extremes``), so memory stays bounded."""
+
+    BLOCK = 2048
+
+    def __init__(self, system, params):
+        self.params = params
+        self.core = _core_of(system)
+        self.ts, self.ys, self.best = [], [], None
+
+    def add(self, t, y):
+        self.ts.append(float(t))
+        self.ys.append(np.array(y, dtype=float))
+        if len(self.ts) >= self.BLOCK:
+            self._reduce()
+
+    def _reduce(self):
+        from aerotether.analysis.derived import fold_extremes, sample_extremes
+
+        if not self.ts:
+            return
+        try:
+            got = sample_extremes(self.params, np.array(self.ys).T, np.array(self.ts),
+                                  core=self.core)
+        except (ValueError, FloatingPointError):  # a state the model cannot evaluate
+            got = None  # (the Rust engine skips such steps too)
+        self.best = got if self.best is None else fold_extremes(self.best, got)
+        self.ts, self.ys = [], []
+
+    def result(self) -> dict:
+        self._reduce()
+        return _extremes_as_lists(self.best or {})
