@@ -1,7 +1,7 @@
 """A computed trajectory: times, states, the model it came from, and files.
 
-``Trajectory`` holds ``t`` (K,) in s, ``y`` (2n, K) in the SPEC §3 layout
-(SI: m, rad, m/s, rad/s), the canonical params dict, the integrator
+``Trajectory`` holds ``t`` (K,) in s, ``y`` (2n, K) in the docs/conventions.md
+§3 layout (SI: m, rad, m/s, rad/s), the canonical params dict, the integrator
 settings, the solver status/message and the events (name -> times, s).
 ``.analysis`` gives the derived quantities of :mod:`aerotether.analysis`
 (computed on first use, cached).
@@ -145,7 +145,7 @@ class _Analysis:
 class Trajectory:
     """Result of :func:`aerotether.simulation.simulate` (or loaded from a file).
 
-    t : (K,) s.  y : (2n, K), SPEC §3 layout, SI.  params : canonical dict.
+    t : (K,) s.  y : (2n, K), docs/conventions.md §3 layout, SI.  params : canonical dict.
     settings : integrator settings (JSON-able).  status : 0 finished,
     1 stopped by a terminal event, -1 failed.  message : solver text.
     events : name -> array of times (s).  event_states : name -> (2n, m).
@@ -194,7 +194,8 @@ class Trajectory:
 
     @property
     def state_labels(self) -> list[str]:
-        """Names of the 2n state entries, SPEC §3 order (``traj[label]`` reads one)."""
+        """Names of the 2n state entries in docs/conventions.md §3 order (``traj[label]``
+        reads one)."""
         return state_labels(self.n_rods)
 
     def __len__(self) -> int:
