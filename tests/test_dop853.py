@@ -1,8 +1,8 @@
-"""The Rust DOP853 (`rust/integrate/`) against scipy's, run side by side.
+"""The Rust DOP853 (`rust/ode/`) against scipy's, run side by side.
 
 Expected values come from `scipy.integrate.solve_ivp(method="DOP853")` on
 the same toy problems, implemented here with the same expressions in the
-same order as `rust/integrate/toy.rs`, so both sides evaluate bit-identical
+same order as `rust/ode/toy.rs`, so both sides evaluate bit-identical
 right-hand sides. Accepted and rejected step counts on the scipy side come
 from stepping `scipy.integrate.DOP853` by hand: each attempt costs 12
 evaluations and the start 2 (1 with a given first step), so
@@ -47,7 +47,7 @@ from aerotether import _core
 from scipy.integrate import DOP853, solve_ivp
 from scipy.integrate._ivp import dop853_coefficients as dopc
 
-# --- the toy problems, as in rust/integrate/toy.rs ---------------------------
+# --- the toy problems, as in rust/ode/toy.rs ---------------------------------
 
 ARENSTORF_MU = 0.012277471
 ARENSTORF_Y0 = [0.994, 0.0, 0.0, -2.00158510637908252240537862224]
