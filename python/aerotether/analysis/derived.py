@@ -39,6 +39,7 @@ __all__ = [
     "EXTREMES",
     "sample_extremes",
     "extremes",
+    "atmosphere_top",
 ]
 
 
@@ -350,3 +351,20 @@ def extremes(traj, *, core=None) -> dict:
         core = getattr(getattr(traj, "system", None), "_core", None)
     got = sample_extremes(traj.params, traj.y, traj.t, core=core)
     return fold_extremes(got, (getattr(traj, "settings", None) or {}).get("step_extrema"))
+
+
+#: density (kg/m³) below which the atmosphere is taken as negligible for the
+#: default ``atmosphere_top``.
+RHO_NEGLIGIBLE = 1e-12
+
+
+def atmosphere_top(params, rho_negligible: float = RHO_NEGLIGIBLE) -> float | None:
+    """Altitude (m) where the exponential density falls to ``rho_negligible``
+    (kg/m³): ``h_ref + H ln(rho_ref / rho_negligible)``; None in vacuum,
+    and for ``rho_ref = 0`` (an atmosphere of zero density: a vacuum run
+    with the atmosphere section kept, e.g. a sweep's baseline member)."""
+    atm = params_of(params).get("atmosphere")
+    if not atm or not float(atm["rho_ref"]) > 0.0:
+        return None
+    return float(atm["h_ref"]) + float(atm["scale_height"]) * np.log(
+        float(atm["rho_ref"]) / rho_negligible)

@@ -26,30 +26,15 @@ import math
 
 import numpy as np
 
+from aerotether.analysis.derived import RHO_NEGLIGIBLE, atmosphere_top
 from aerotether.errors import ModelError
-from aerotether.model.layout import n_coords, params_of
+from aerotether.model.layout import n_coords
 
 __all__ = ["IMPACT_EVENTS", "RHO_NEGLIGIBLE", "atmosphere_top"]
-
-#: density (kg/m³) below which the atmosphere is taken as negligible for the
-#: default ``atmosphere_top``.
-RHO_NEGLIGIBLE = 1e-12
 
 #: The built-in surface events, each terminal: the probe's c.m., the
 #: orbiter's c.m., or the tether's lowest point reaching the surface.
 IMPACT_EVENTS = ("impact_probe", "impact_orbiter", "impact_tether")
-
-
-def atmosphere_top(params, rho_negligible: float = RHO_NEGLIGIBLE) -> float | None:
-    """Altitude (m) where the exponential density falls to ``rho_negligible``
-    (kg/m³): ``h_ref + H ln(rho_ref / rho_negligible)``; None in vacuum,
-    and for ``rho_ref = 0`` (an atmosphere of zero density: a vacuum run
-    with the atmosphere section kept, e.g. a sweep's baseline member)."""
-    atm = params_of(params).get("atmosphere")
-    if not atm or not float(atm["rho_ref"]) > 0.0:
-        return None
-    return float(atm["h_ref"]) + float(atm["scale_height"]) * np.log(
-        float(atm["rho_ref"]) / rho_negligible)
 
 
 class _Event:
