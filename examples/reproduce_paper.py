@@ -23,7 +23,8 @@ import numpy as np
 
 import aerotether as at
 from aerotether.geometry.kinematics import kinematics
-from aerotether.scenarios.scenario import calibrate_density, mars_breaking_load
+from aerotether.scenarios.scenario import mars_breaking_load
+from aerotether.studies.calibration import calibrate_density
 
 
 def flight_numbers(sc, traj) -> dict:

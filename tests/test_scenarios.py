@@ -18,10 +18,10 @@ from aerotether.scenarios.scenario import (
     MARS_RHO_REF,
     MARS_RHO_REF_INERTIAL,
     Scenario,
-    calibrate_density,
     mars_aerocapture,
     mars_breaking_load,
 )
+from aerotether.studies.calibration import calibrate_density
 
 
 @pytest.fixture(scope="module")

@@ -52,7 +52,6 @@ __all__ = [
     "MARS_ASSUMPTIONS",
     "MARS_RHO_REF",
     "MARS_RHO_REF_INERTIAL",
-    "calibrate_density",
 ]
 
 _ORBIT_ANGLES = ("inclination", "raan", "arg_periapsis")
@@ -555,25 +554,3 @@ def mars_aerocapture(n_rods: int = 3, rho_ref: float | None = None,
                     name=f"mars_aerocapture_{n_rods}rods" + ("_inertial" if rate == "inertial" else ""),
                     assumptions=dict(MARS_ASSUMPTIONS))
 
-
-def calibrate_density(scenario: Scenario, target_e: float = 0.9992, bracket=(0.5, 2.0),
-                      xtol: float = 1e-9, progress: bool = False, **run_kw):
-    """Find the ``atmosphere.rho_ref`` (kg/m^3) that ends the run at ``target_e``.
-
-    A bracketing root solve (:func:`aerotether.targeting.target`) on
-    rho_ref between ``bracket[0]`` and ``bracket[1]`` times the scenario's
-    current value; each evaluation is a whole flight.  Returns the
-    :class:`~aerotether.targeting.TargetResult` (``.value`` is rho_ref; its
-    margin is the density deficit that would let the system escape).
-    ``xtol`` is relative to the current rho_ref (unlike ``target``'s absolute
-    one); ``run_kw`` go to each flight (``engine="rust"``, ...).
-    Raises TargetingError when the bracket does not contain the target.
-    """
-    from aerotether.studies.targeting import target
-
-    if "atmosphere" not in scenario.params:
-        raise ModelError("atmosphere: this scenario is in vacuum; there is no density to calibrate")
-    rho0 = scenario.params["atmosphere"]["rho_ref"]
-    lo, hi = bracket
-    return target(scenario, "atmosphere.rho_ref", (rho0 * lo, rho0 * hi), e_final=target_e,
-                  xtol=xtol * rho0, progress=progress, **run_kw)
