@@ -434,7 +434,7 @@ def test_sweep_workers_0_says_to_omit_it_for_all_cores(tmp_path, monkeypatch, ca
 def swept_table(tmp_path):
     """A 2 x 2 grid table as `aerotether sweep` writes it (closed-form members)."""
     pytest.importorskip("pyarrow")
-    from aerotether.studies.sweeps.core import sweep
+    from aerotether.studies.sweeps import sweep
 
     def runner(scn):  # captured below r_p 3472.8 km (the preset's), escaped above
         e = 0.99 if scn.orbit["r_periapsis"] < 3472.8e3 else 1.01

@@ -19,7 +19,7 @@ import warnings
 
 import numpy as np
 import pytest
-from aerotether.studies.sweeps import core as sweeps
+from aerotether.studies import sweeps
 from aerotether.errors import ModelError
 from aerotether.scenarios.scenario import Scenario, mars_aerocapture
 from aerotether.flight import simulate, simulate_batch

@@ -18,7 +18,7 @@ import pytest
 
 import aerotether as at
 from aerotether.analysis import derived as analysis
-from aerotether.studies.sweeps.core import measure
+from aerotether.analysis.outcome import measure
 
 
 @pytest.fixture(scope="module")

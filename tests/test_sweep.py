@@ -31,7 +31,10 @@ pd = pytest.importorskip("pandas")
 pytest.importorskip("pyarrow")
 
 # by module path: aerotether may export the function sweep under the same name
-S = importlib.import_module("aerotether.studies.sweeps.core")
+S = importlib.import_module("aerotether.studies.sweeps")
+PATHS = importlib.import_module("aerotether.scenarios.paths")
+TABLE = importlib.import_module("aerotether.studies.sweeps.table")
+CHECKPOINT = importlib.import_module("aerotether.studies.sweeps.checkpoint")
 from aerotether.faces.cli.sweep import load_sweep_file
 from aerotether.faces.cli.sweep import main as cli_main
 from aerotether.errors import ModelError
@@ -144,7 +147,7 @@ def test_dotted_paths_reach_every_section(mars):
     assert out["orbit"]["r_periapsis"] == 3.48e6 and out["orbit"]["v_inf"] == 2500.0
     # a *_deg path is handed to the scenario in degrees (it converts and range-checks it)
     assert out["initial"]["alpha0_deg"] == 270.0 and "alpha0" not in out["initial"]
-    assert S._spec_scenario(out).initial["alpha0"] == pytest.approx(math.radians(270.0),
+    assert PATHS._spec_scenario(out).initial["alpha0"] == pytest.approx(math.radians(270.0),
                                                                     rel=1e-15)
     assert out["initial"]["alpha_dot0"] == -0.02
     assert out["simulation"]["rtol"] == 1e-7
@@ -415,7 +418,7 @@ def test_table_columns_dtypes_and_gaps(mars):
             {"member": 2, "initial.alpha0_deg": 3.0, **good, "run_time": 9.9},  # a rerun copy
             {"member": 1, "initial.alpha0_deg": 2.0, "outcome": "error", "message": "boom",
              **{k: math.nan for k in S.METRICS}, "run_time": 0.2}]
-    df = S._table(rows, plan)
+    df = TABLE._table(rows, plan)
     assert list(df.columns) == ["member", "initial.alpha0_deg", "outcome", "message",
                                 *S.METRICS, "spin", "run_time"]
     assert df["member"].tolist() == [0, 1, 2] and df["member"].dtype == np.int64
@@ -425,7 +428,7 @@ def test_table_columns_dtypes_and_gaps(mars):
     assert all(df[k].dtype == np.float64 for k in (*S.METRICS, "run_time"))
     assert np.isnan(df["spin"][0]) and np.isnan(df["spin"][1]) and df["spin"][2] == 7.0
     assert df.loc[1, list(S.METRICS)].isna().all()
-    empty = S._table([], plan)
+    empty = TABLE._table([], plan)
     assert len(empty) == 0 and list(empty.columns) == ["member", "initial.alpha0_deg",
                                                        "outcome", "message", *S.METRICS,
                                                        "run_time"]
@@ -704,7 +707,7 @@ def test_an_unguarded_script_runs_a_scipy_sweep_on_forked_workers(tmp_path):
         import os
         import aerotether as at
         from aerotether.flight import simulate_batch
-        from aerotether.studies.sweeps.core import _start_method
+        from aerotether.studies.sweeps.drivers import _start_method
         print("body ran")
         sc = at.mars_aerocapture(3)
         before = len(os.listdir("/proc/self/task"))
@@ -853,7 +856,7 @@ sys.path.insert(0, {here!r})
 from test_sweep import FakeRunner, GRID_BIG
 from aerotether.scenarios.scenario import mars_aerocapture
 import importlib
-S = importlib.import_module("aerotether.studies.sweeps.core")
+S = importlib.import_module("aerotether.studies.sweeps")
 S.sweep(mars_aerocapture(3), GRID_BIG, runner=FakeRunner(sleep={sleep}, log={log!r}),
         workers=2, chunk_size=1, checkpoint={ck!r}, progress=False)
 """
@@ -1013,12 +1016,12 @@ def test_a_checkpoint_in_use_is_refused(mars, tmp_path):
     pytest.importorskip("pyarrow")
     plan = S.plan_sweep(mars, GRID)
     path = tmp_path / "c.parquet"
-    first = S._Checkpoint(path, plan, overwrite=False)
+    first = CHECKPOINT._Checkpoint(path, plan, overwrite=False)
     with pytest.raises(ModelError, match="another sweep is running on it"):
-        S._Checkpoint(path, plan, overwrite=True)
+        CHECKPOINT._Checkpoint(path, plan, overwrite=True)
     assert path.with_name("c.parquet.parts").exists()  # not cleared by the refused one
     first.close()
-    second = S._Checkpoint(path, plan, overwrite=False)
+    second = CHECKPOINT._Checkpoint(path, plan, overwrite=False)
     second.close()
     assert not path.with_name("c.parquet.lock").exists()
 

@@ -6,3 +6,5 @@ flight layer above can offer it as ``Trajectory.analysis``."""
 
 from aerotether.analysis.derived import *  # noqa: F401,F403  (aerotether.analysis.energy, ...)
 from aerotether.analysis.derived import __all__  # noqa: F401
+from aerotether.analysis.outcome import (  # noqa: F401
+    METRICS, NOT_THROUGH, OUTCOMES, UNITS, measure, pass_undecided)

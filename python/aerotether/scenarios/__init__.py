@@ -4,3 +4,5 @@ the presets (the paper's Mars aerocapture)."""
 
 from aerotether.scenarios.scenario import *  # noqa: F401,F403
 from aerotether.scenarios.scenario import __all__  # noqa: F401
+from aerotether.scenarios.paths import (  # noqa: F401
+    apply_overrides, axis_units, member_scenario, parse_path, scenario_spec)

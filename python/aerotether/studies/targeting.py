@@ -118,7 +118,7 @@ _CHOICE_PATHS = ("orbit.kind", "initial.rate", "initial.inbound", "initial.stret
 
 def _path_units(parsed) -> tuple[str, str | None]:
     """(units, what a fraction of the value is of, or None) of a parsed path."""
-    from aerotether.studies.sweeps.core import axis_units
+    from aerotether.scenarios.paths import axis_units
 
     key = parsed.tokens[-1][0]
     name = key if parsed.section == "params" else f"{parsed.section}.{key}"
@@ -139,10 +139,9 @@ def _fly_to_final_orbit(scenario, **run_kw):
     ("impact" | "undecided", what happened, how to fix it) when the flight
     has no final orbit."""
     from aerotether.analysis.derived import elements_of
-
-    from aerotether.geometry.kinematics import kinematics
+    from aerotether.analysis.outcome import NOT_THROUGH, pass_undecided
     from aerotether.flight.events import IMPACT_EVENTS
-    from aerotether.studies.sweeps.core import NOT_THROUGH, pass_undecided
+    from aerotether.geometry.kinematics import kinematics
 
     traj = scenario.run(**run_kw)
     if any(traj.events.get(k, np.empty(0)).size for k in IMPACT_EVENTS):
@@ -174,7 +173,7 @@ def _real(value, name: str):
 def _check_path(spec, path: str, bracket):
     """The parsed ``path`` if it is one continuous number of the scenario;
     TargetingError (before any flight) for a whole number or a choice."""
-    from aerotether.studies.sweeps.core import _base_value, parse_path
+    from aerotether.scenarios.paths import _base_value, parse_path
 
     parsed = parse_path(path, spec)  # ModelError, with a did-you-mean, if unknown
     values = "[...]"
@@ -280,7 +279,7 @@ def target(scenario, path: str, bracket, *, e_final: float | None = None,
     """
     from scipy.optimize import brentq
 
-    from aerotether.studies.sweeps.core import _base_spec, member_scenario
+    from aerotether.scenarios.paths import _base_spec, member_scenario
 
     if (e_final is None) == (r_apoapsis is None):
         raise TargetingError("give exactly one of e_final= or r_apoapsis= as the target")

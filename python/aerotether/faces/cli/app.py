@@ -51,7 +51,7 @@ from pathlib import Path
 
 __all__ = ["main", "load_scenario", "summarize", "scenario_toml", "PRESETS"]
 
-PROG = "aerotether"
+from aerotether.faces.cli.common import PROG
 #: Names ``run`` and ``show-scenario`` accept instead of a file.
 PRESETS = {"mars": "Preset 'mars': the Mars aerocapture of Biswell, Puig-Suari, Longuski and "
                    "Tragesser (1998), Section VII: Table 1 (tether 64.47 kg, 21.05 km, "
@@ -101,7 +101,7 @@ def load_scenario(name: str, rods: int | None = None, rate: str | None = None):
     scenario = Scenario.from_toml(path)
     name = scenario.name
     if rods is not None:
-        from aerotether.studies.sweeps.core import member_scenario
+        from aerotether.scenarios.paths import member_scenario
 
         old = len(scenario.params["tether"]["segments"])
         scenario = member_scenario(scenario, {"tether.n_rods": int(rods)})
@@ -271,7 +271,7 @@ def summarize(scenario, traj, out_path=None, run_time=None) -> str:
     import numpy as np
 
     from aerotether.faces.plots import breaking_load_of  # matplotlib-free helpers
-    from aerotether.studies.sweeps.core import NOT_THROUGH, measure
+    from aerotether.analysis.outcome import NOT_THROUGH, measure
 
     an = traj.analysis
     ex = an.extremes  # over every accepted step too when the output is a grid

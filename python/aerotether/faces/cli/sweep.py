@@ -2,7 +2,7 @@
 
 ``add_commands(subparsers)`` registers both on the main CLI's argparse
 subparsers; each sets ``func(args) -> exit code``.  ``python -m
-aerotether.cli_sweep ...`` runs them on their own.
+aerotether.faces.cli.sweep ...`` runs them on their own.
 
 A sweep file (TOML)::
 
@@ -48,7 +48,8 @@ from collections.abc import Mapping
 from pathlib import Path
 
 from aerotether.errors import ModelError
-from aerotether.model.schema import _is_number  # a TOML integer or float (a bool is neither)
+from aerotether.faces.cli.common import PROG
+from aerotether.model.checks import _is_number  # a TOML integer or float (a bool is neither)
 
 __all__ = ["add_commands", "load_sweep_file", "main"]
 
@@ -98,9 +99,9 @@ def _linspace(path: str, spec) -> list[float]:
 
 def load_sweep_file(path) -> dict:
     """Read a sweep TOML: ``{"base": Scenario, "grid", "samples", "n_samples", "seed"}``."""
-    from aerotether.model.schema import load_toml
+    from aerotether.model.tomlio import load_toml
+    from aerotether.scenarios.paths import member_scenario, scenario_spec
     from aerotether.scenarios.scenario import Scenario, _check_section, mars_aerocapture
-    from aerotether.studies.sweeps.core import member_scenario, scenario_spec
 
     path = Path(path)
     raw = load_toml(path, kind="a sweep .toml file (base, [grid], [samples])")
@@ -165,8 +166,7 @@ def _load_runner(spec: str):
 
 
 def _cmd_sweep(args) -> int:
-    from aerotether.faces.cli.app import PROG
-    from aerotether.studies.sweeps.core import NOT_THROUGH, OUTCOMES
+    from aerotether.analysis.outcome import NOT_THROUGH, OUTCOMES
 
     spec = load_sweep_file(args.file)
     if spec["samples"] and spec["seed"] is None:  # the command always checkpoints
@@ -227,7 +227,7 @@ def _sweep_quiet_on_failures(*args, **kwargs):
     """:func:`aerotether.sweep` without its warning about failed members:
     the command lists them itself (the first five, and exit 1 if all failed)."""
     from aerotether.errors import RunWarning
-    from aerotether.studies.sweeps.core import sweep
+    from aerotether.studies.sweeps.drivers import sweep
 
     with warnings.catch_warnings():
         warnings.filterwarnings("ignore", message="sweep: .* failed", category=RunWarning)
@@ -236,7 +236,7 @@ def _sweep_quiet_on_failures(*args, **kwargs):
 
 def _cmd_plot(args) -> int:
     from aerotether.faces.plots import _image_file_problem, corridor_map
-    from aerotether.studies.sweeps.core import load_sweep
+    from aerotether.studies.sweeps.table import load_sweep
 
     problem = _image_file_problem(args.out, "--out") if args.out else None
     if problem:  # before reading the table
@@ -250,7 +250,7 @@ def _cmd_plot(args) -> int:
 
 def add_commands(subparsers) -> None:
     """Register ``sweep`` and ``plot-sweep`` on an argparse subparsers object."""
-    from aerotether.studies.sweeps.core import SWEEP_ENGINES
+    from aerotether.studies.sweeps.drivers import SWEEP_ENGINES
 
     p = subparsers.add_parser(
         "sweep", help="run a parameter sweep from a sweep TOML into a parquet table",
@@ -289,7 +289,7 @@ def add_commands(subparsers) -> None:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="aerotether")
+    parser = argparse.ArgumentParser(prog=PROG)
     add_commands(parser.add_subparsers(dest="command", required=True))
     args = parser.parse_args(argv)
     try:
@@ -298,10 +298,6 @@ def main(argv=None) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return 2
 
-
-# ---------------------------------------------------------------------------
-# The corridor map
-# ---------------------------------------------------------------------------
 
 if __name__ == "__main__":
     raise SystemExit(main())

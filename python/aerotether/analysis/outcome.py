@@ -1,0 +1,128 @@
+"""The outcome of a finished pass: its row metrics and captured, escaped, impact or undecided."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+
+import numpy as np
+
+__all__ = ["METRICS", "NOT_THROUGH", "OUTCOMES", "UNITS", "measure", "pass_undecided"]
+
+#: Possible values of the ``outcome`` column.
+OUTCOMES = ("captured", "escaped", "impact", "undecided", "error")
+#: Numeric result columns, in table order (``run_time`` comes last).
+METRICS = ("e_final", "delta_i", "min_alt_probe", "min_alt_orbiter", "peak_tension",
+           "peak_q_probe", "t_final", "tension_ratio")
+#: Units of the result columns (also in ``df.attrs["units"]``).
+UNITS = {"e_final": "1", "delta_i": "rad", "min_alt_probe": "m", "min_alt_orbiter": "m",
+         "peak_tension": "N", "peak_q_probe": "Pa", "t_final": "s", "tension_ratio": "1",
+         "run_time": "s"}
+
+
+def measure(scenario, traj, *, extremes: Mapping | None = None) -> dict:
+    """Reduce a trajectory (``.t`` (K,), ``.y`` (2n, K)) to the row metrics
+    (:data:`METRICS`; ``outcome`` when impact or undecided decide it).
+
+    Lowest altitudes and peaks are :func:`aerotether.analysis.extremes`:
+    over the samples and, for a run with an output grid (``n_output``),
+    over every accepted step too. ``outcome`` is ``impact`` when the
+    trajectory reports a surface event or a body's altitude reaches zero;
+    otherwise left to the e rule. ``extremes``: the trajectory's, if the
+    caller has them already (``traj.analysis.extremes``).
+    """
+    from aerotether.analysis import derived as analysis
+    from aerotether.geometry.kinematics import kinematics
+    from aerotether.geometry.orbits import eccentricity_inclination
+
+    params = scenario.params
+    t = np.atleast_1d(np.asarray(traj.t, dtype=float))
+    y = np.asarray(traj.y, dtype=float)
+    n2 = 2 * (9 + 3 * len(params["tether"]["segments"]))  # 2n, docs/conventions.md §3
+    if y.ndim == 2 and y.shape[0] != n2 and y.shape[1] == n2:
+        y = y.T
+    y = y.reshape(n2, -1)
+    core = getattr(_scenario_system(scenario), "_core", None)
+    core = core if hasattr(core, "sample_summary") else None
+    ex = extremes if extremes is not None else analysis.fold_extremes(
+        analysis.sample_extremes(params, y, t, core=core),
+        (getattr(traj, "settings", None) or {}).get("step_extrema"))
+    ends = [0, -1] if t.size else []
+    if core is not None:  # the c.m. at the two ends (the Rust chain walk)
+        s = core.sample_summary(t[ends], y[:, ends])
+        cm_r, cm_v = s["cm_r"], s["cm_v"]
+    else:
+        kin = kinematics(params, y[:, ends], t[ends])
+        cm_r, cm_v = np.asarray(kin.cm_r).reshape(3, -1), np.asarray(kin.cm_v).reshape(3, -1)
+    e, inc = eccentricity_inclination(cm_r, cm_v, float(params["planet"]["mu"]))
+    e, inc = np.atleast_1d(e), np.atleast_1d(inc)
+    radius = float(params["planet"]["radius"])
+    row = {
+        "e_final": float(e[-1]),
+        "delta_i": float(inc[-1] - inc[0]),
+        "min_alt_probe": ex["min_probe_radius"][0] - radius,
+        "min_alt_orbiter": ex["min_orbiter_radius"][0] - radius,
+        "peak_tension": ex["max_tension"][0],
+        "peak_q_probe": ex["max_probe_q"][0],
+        "t_final": float(t[-1]),
+        "tension_ratio": _tension_ratio(ex["max_tension"][0], scenario),
+    }
+    if _reports_surface(traj) or min(row["min_alt_probe"], row["min_alt_orbiter"]) <= 0.0:
+        row["outcome"] = "impact"
+    elif pass_undecided(params, traj, cm_r[:, -1], cm_v[:, -1]):
+        row["outcome"] = "undecided"
+    return row
+
+
+def _tension_ratio(peak: float, scenario) -> float:
+    """``peak`` (N) over the scenario's ``simulation.tension_limit``; NaN
+    when it sets none (or is not a Scenario)."""
+    limit = (getattr(scenario, "simulation", None) or {}).get("tension_limit")
+    return float(peak) / float(limit) if limit else math.nan
+
+
+#: Why a pass is undecided, as the messages say it (:func:`pass_undecided`).
+NOT_THROUGH = "the c.m. still in, or not yet through, the atmosphere"
+
+
+def pass_undecided(params, traj, r_end, v_end) -> bool:
+    """Whether the atmospheric pass is not over when the run ends, so that
+    e_final is not yet the pass's outcome: the c.m. is still inside the
+    atmosphere (below ``simulation.atmosphere_top``), or above it but still
+    coming in (r · v < 0), and no ``atmosphere_exit`` was recorded. Never in
+    vacuum."""
+    from aerotether.analysis.derived import atmosphere_top
+
+    top = atmosphere_top(params)
+    if top is None:
+        return False
+    exits = (getattr(traj, "events", None) or {}).get("atmosphere_exit")
+    if exits is not None and np.size(exits):
+        return False
+    r_end, v_end = np.asarray(r_end, dtype=float), np.asarray(v_end, dtype=float)
+    altitude = float(np.linalg.norm(r_end)) - float(params["planet"]["radius"])
+    return altitude < top or float(r_end @ v_end) < 0.0
+
+
+def _scenario_system(scenario):
+    """The scenario's System if it is built or buildable, else None."""
+    try:
+        return scenario.system
+    except Exception:  # noqa: BLE001 - only picks the faster summary path
+        return None
+
+
+def _reports_surface(traj) -> bool:
+    """Whether a trajectory says a terminal surface/impact event ended it."""
+    for name in ("event", "terminal_event", "stop_reason", "reason", "status_message",
+                 "message", "termination"):
+        v = getattr(traj, name, None)
+        if isinstance(v, str) and any(w in v.lower() for w in ("surface", "impact")):
+            return True
+    events = getattr(traj, "events", None)
+    if isinstance(events, Mapping):
+        for k, v in events.items():
+            if any(w in str(k).lower() for w in ("surface", "impact")) and np.size(
+                    getattr(v, "t", v)) > 0:
+                return True
+    return False

@@ -1,0 +1,350 @@
+"""Scenario specs and the dotted paths that override one scenario field each."""
+
+from __future__ import annotations
+
+import copy
+import difflib
+import math
+import numbers
+import re
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from aerotether.errors import ModelError
+from aerotether.model.checks import plain_copy, plain_value
+
+__all__ = ["apply_overrides", "axis_units", "member_scenario", "parse_path", "scenario_spec"]
+
+_MODEL_SECTIONS = ("planet", "atmosphere", "probe", "orbiter", "tether")
+_ORBIT_KEYS = ("kind", "r_periapsis", "inclination", "raan", "arg_periapsis", "v_inf", "a",
+               "r_apoapsis")
+_INITIAL_KEYS = ("r_cm", "alpha0", "alpha_dot0", "rate", "inbound", "stretch")
+_SIM_KEYS = ("t_end", "t_start", "rtol", "atol", "stop_on_exit", "n_output", "tension_limit",
+             "method", "max_step", "max_steps", "engine")
+#: Angle paths that also take a ``_deg`` form (degrees; alpha_dot0_deg in deg/s).
+_ANGLE_PATHS = ("orbit.inclination", "orbit.raan", "orbit.arg_periapsis", "initial.alpha0",
+                "initial.alpha_dot0")
+_TOKEN = re.compile(r"^([A-Za-z_]\w*)(?:\[(\*|\d+)\])?$")
+#: Units of the scenario-section paths (angles: rad; their ``_deg`` forms: deg).
+_SECTION_UNITS = {
+    "orbit": {"r_periapsis": "m", "a": "m", "r_apoapsis": "m", "v_inf": "m/s",
+              "inclination": "rad", "raan": "rad", "arg_periapsis": "rad"},
+    "initial": {"r_cm": "m", "alpha0": "rad", "alpha_dot0": "rad/s"},
+    "simulation": {"t_end": "s", "t_start": "s", "max_step": "s", "tension_limit": "N"},
+}
+#: Units of the model's fields, by key (aerotether.params schema).
+_PARAM_UNITS = {"mu": "m^3/s^2", "radius": "m", "rotation_rate": "rad/s", "rho_ref": "kg/m^3",
+                "h_ref": "m", "scale_height": "m", "mass": "kg", "inertia": "kg m^2",
+                "attach": "m", "attach_rate": "m/s", "area": "m^2", "center": "m",
+                "length": "m", "diameter": "m", "unstretched": "m", "stiffness": "N/m",
+                "damping": "N s/m"}
+
+
+def _base_spec(base) -> Mapping:
+    """A sweep's base as a scenario spec: a Scenario's, or a spec dict as given."""
+    if not isinstance(base, Mapping):
+        return scenario_spec(base)
+    missing = [k for k in ("params", "orbit", "initial", "simulation") if k not in base]
+    if missing:
+        hint = (" (this looks like a model's parameter dict: a sweep needs a whole scenario)"
+                if "planet" in base else "")
+        raise ModelError(f"base: a dict without {', '.join(missing)}{hint}; give a Scenario "
+                         "(aerotether.mars_aerocapture(), Scenario.from_toml(...)) or "
+                         "sweeps.scenario_spec(scenario)")
+    return base
+
+
+def scenario_spec(scenario) -> dict:
+    """The plain-data form of a Scenario shipped to workers (no Rust objects)."""
+    if not all(hasattr(scenario, k) for k in ("params", "orbit", "initial", "simulation")):
+        raise ModelError(f"base: {type(scenario).__name__} is not a Scenario; sweep a Scenario "
+                         "(aerotether.mars_aerocapture(), Scenario.from_toml(...)) or a scenario "
+                         "spec dict with params, orbit, initial and simulation")
+    return {
+        "params": plain_copy(scenario.params),
+        "orbit": plain_copy(scenario.orbit),
+        "initial": plain_copy(scenario.initial),
+        "simulation": plain_copy(scenario.simulation),
+        "name": scenario.name,
+    }
+
+
+def _spec_scenario(spec: Mapping, copy_spec: bool = True):
+    """The Scenario of a spec; ``copy_spec=False`` when the spec is a fresh
+    copy of the caller's own (it then becomes the Scenario's data)."""
+    from aerotether.scenarios.scenario import Scenario
+
+    dup = plain_copy if copy_spec else (lambda v: v)
+    return Scenario(params=dup(spec["params"]), orbit=dup(spec["orbit"]),
+                    initial=dup(spec["initial"]), simulation=dup(spec["simulation"]),
+                    name=spec.get("name", "member"))
+
+
+@dataclass(frozen=True)
+class _Path:
+    text: str  # as the user wrote it
+    section: str  # params | orbit | initial | simulation
+    tokens: tuple  # ((name, index | "*" | None), ...) below the section root
+    degrees: bool = False
+    n_rods: bool = False
+
+
+def _known_paths(spec: Mapping) -> list[str]:
+    """Every path a member can vary in this base (for did-you-mean)."""
+    out: list[str] = []
+
+    def walk(node, prefix):
+        if isinstance(node, Mapping):
+            for k, v in node.items():
+                walk(v, f"{prefix}.{k}" if prefix else k)
+        elif isinstance(node, list) and node and isinstance(node[0], Mapping):
+            for k in node[0]:
+                out.append(f"{prefix}[*].{k}")
+        else:
+            out.append(prefix)
+
+    walk(spec["params"], "")
+    out.append("tether.n_rods")
+    for sec, keys in (("orbit", _ORBIT_KEYS), ("initial", _INITIAL_KEYS),
+                      ("simulation", _SIM_KEYS)):
+        out.extend(f"{sec}.{k}" for k in keys)
+    out.extend(p + "_deg" for p in _ANGLE_PATHS)
+    return out
+
+
+def _path_error(path: str, problem: str, spec: Mapping) -> ModelError:
+    close = difflib.get_close_matches(path, _known_paths(spec), n=1, cutoff=0.6)
+    hint = f"; did you mean {close[0]!r}?" if close else (
+        "; a path names a scenario field, e.g. 'atmosphere.rho_ref', "
+        "'tether.segments[*].diameter', 'orbit.r_periapsis', 'initial.alpha0_deg'")
+    return ModelError(f"{path}: {problem}{hint}")
+
+
+def parse_path(path: str, spec: Mapping) -> _Path:
+    """Check ``path`` against the base ``spec``; ModelError (with a did-you-mean) if bad."""
+    if not isinstance(path, str) or not path:
+        raise ModelError(f"{path!r}: a parameter path must be a non-empty string")
+    parts = path.split(".")
+    tokens = []
+    for part in parts:
+        m = _TOKEN.match(part)
+        if not m:
+            raise _path_error(path, f"cannot read {part!r} (names, [i] or [*] only)", spec)
+        idx = m.group(2)
+        tokens.append((m.group(1), None if idx is None else ("*" if idx == "*" else int(idx))))
+    head = tokens[0][0]
+    if path == "tether.n_rods":
+        _uniform_segments(spec["params"]["tether"])  # fails early if not uniform
+        return _Path(path, "params", tuple(tokens), n_rods=True)
+    if head in ("orbit", "initial", "simulation"):
+        allowed = {"orbit": _ORBIT_KEYS, "initial": _INITIAL_KEYS,
+                   "simulation": _SIM_KEYS}[head]
+        if len(tokens) != 2 or tokens[1][1] is not None:
+            raise _path_error(path, f"{head} takes one key, e.g. {head}.{allowed[1]}", spec)
+        key = tokens[1][0]
+        degrees = False
+        if key.endswith("_deg") and f"{head}.{key[:-4]}" in _ANGLE_PATHS:
+            key, degrees = key[:-4], True
+        if key not in allowed:
+            raise _path_error(path, f"unknown {head} key", spec)
+        return _Path(path, head, ((key, None),), degrees=degrees)
+    if head not in _MODEL_SECTIONS:
+        raise _path_error(path, "unknown section", spec)
+    node: Any = spec["params"]
+    where = ""
+    for i, (name, idx) in enumerate(tokens):
+        where = f"{where}.{name}" if where else name
+        if not isinstance(node, Mapping):
+            raise _path_error(path, f"{where.rsplit('.', 1)[0]} is a value, not a table", spec)
+        if name not in node:
+            what = "not in the base scenario" if i == 0 else "unknown key"
+            if i == 0 and head == "atmosphere":
+                what = "the base scenario is in vacuum (no atmosphere section)"
+            raise _path_error(path, what, spec)
+        node = node[name]
+        if idx is not None:
+            if not isinstance(node, list):
+                raise _path_error(path, f"{where} is not a list; drop the [{idx}]", spec)
+            if idx != "*" and not 0 <= idx < len(node):
+                raise _path_error(path, f"{where} has {len(node)} entries (0-based index)",
+                                  spec)
+            node = node[0] if idx == "*" else node[idx]
+            where += f"[{idx}]"
+    if isinstance(node, Mapping):
+        raise _path_error(path, "names a table; name one of its values", spec)
+    if isinstance(node, list) and node and isinstance(node[0], Mapping):
+        raise _path_error(path, "names a list of tables; use [i] or [*] and a key", spec)
+    return _Path(path, "params", tuple(tokens))
+
+
+def _base_value(parsed: _Path, spec: Mapping):
+    """The value a parsed model path (``section == "params"``) has in the base
+    ``spec`` (for ``[*]``, the first entry's)."""
+    node: Any = spec["params"]
+    for name, idx in parsed.tokens:
+        node = node[name]
+        if idx is not None:
+            node = node[0 if idx == "*" else idx]
+    return node
+
+
+def _set_in(node, tokens, value, path: str = ""):
+    (name, idx), rest = tokens[0], tokens[1:]
+    if idx is None:
+        if rest:
+            _set_in(node[name], rest, value, path)
+        else:
+            node[name] = copy.deepcopy(value)
+        return
+    seq = node[name]
+    if idx != "*" and not idx < len(seq):  # the base had it; a re-cut tether may not
+        raise ModelError(f"{path}: this member's {name} has {len(seq)} entries (0-based "
+                         f"index), fewer than the base's; with tether.n_rods swept, set "
+                         f"every rod with {name}[*]")
+    for j in (range(len(seq)) if idx == "*" else [idx]):
+        if rest:
+            _set_in(seq[j], rest, value, path)
+        else:
+            seq[j] = copy.deepcopy(value)
+
+
+_SEG_KEYS = ("mass", "length", "diameter", "unstretched", "stiffness", "damping")
+
+
+def _uniform_segments(tether: Mapping) -> dict:
+    segs = tether["segments"]
+    first = segs[0]
+    for i, s in enumerate(segs[1:], start=1):
+        for key in _SEG_KEYS:
+            if not math.isclose(float(s[key]), float(first[key]), rel_tol=1e-9, abs_tol=0.0):
+                raise ModelError(
+                    f"tether.n_rods: the base tether is not uniform (segments[{i}].{key} = "
+                    f"{s[key]!r}, segments[0].{key} = {first[key]!r}), so there is no single "
+                    "tether to re-cut; vary tether.segments[...] instead")
+    return first
+
+
+def _rebuild_n_rods(tether: dict, n_new) -> dict:
+    """The same uniform tether cut into ``n_new`` rods.
+
+    Kept: total mass, total length, unstretched fraction, diameter and
+    Young's modulus (``k_i = E A N / L``); the per-segment damping scales as
+    ``c_i ∝ N``, so N dampers in series keep the whole-tether damping
+    coefficient ``c_i / N`` (a Kelvin–Voigt material, and the
+    fundamental-mode damping ratio the Mars preset uses)."""
+    if isinstance(n_new, bool) or not float(n_new).is_integer() or int(n_new) < 1:
+        raise ModelError(f"tether.n_rods: {n_new!r}; give a whole number of rods >= 1")
+    n_new = int(n_new)
+    from aerotether.model.layout import MAX_RODS
+
+    if n_new > MAX_RODS:  # (the segments check said it of tether.segments, not swept)
+        raise ModelError(f"tether.n_rods: {n_new} rods; at most {MAX_RODS}")
+    seg = _uniform_segments(tether)
+    n_old = len(tether["segments"])
+    r = n_old / n_new
+    new = {
+        "mass": float(seg["mass"]) * r,
+        "length": float(seg["length"]) * r,
+        "diameter": float(seg["diameter"]),
+        "unstretched": float(seg["unstretched"]) * r,
+        "stiffness": float(seg["stiffness"]) / r,  # E A N / L
+        "damping": float(seg["damping"]) / r,  # c_i / N fixed
+    }
+    out = copy.deepcopy(tether)
+    out["segments"] = [dict(new) for _ in range(n_new)]
+    return out
+
+
+#: Scenario keys that give the same quantity as another (the orbit's size)
+_SAME_QUANTITY = {("orbit", "r_apoapsis"): ("orbit", "a")}
+
+
+def _check_distinct_targets(paths: Mapping[str, _Path]) -> None:
+    """Refuse two swept paths that set the same value (``initial.alpha0``
+    and ``initial.alpha0_deg``; ``orbit.a`` and ``orbit.r_apoapsis``;
+    ``tether.segments[*].mass`` and ``tether.segments[0].mass``): one would
+    silently win over the other in every member."""
+    items = list(paths.items())
+    for i, (p1, a) in enumerate(items):
+        for p2, b in items[i + 1:]:
+            if a.section != b.section:
+                continue
+            if a.section == "params":
+                same = a.n_rods == b.n_rods and (a.n_rods or (
+                    len(a.tokens) == len(b.tokens) and all(
+                        n1 == n2 and (i1 == i2 or "*" in (i1, i2))
+                        for (n1, i1), (n2, i2) in zip(a.tokens, b.tokens))))
+            else:
+                ka, kb = ((x.section, x.tokens[0][0]) for x in (a, b))
+                same = _SAME_QUANTITY.get(ka, ka) == _SAME_QUANTITY.get(kb, kb)
+            if same:
+                raise ModelError(f"{p1} and {p2}: both set the same value, so one would be "
+                                 "ignored in every member; sweep one of them")
+
+
+def _check_rod_indices(parsed: Mapping[str, _Path], members) -> None:
+    """With ``tether.n_rods`` swept, refuse before flying a ``segments[i]``
+    path that some member's re-cut tether does not reach (each such member
+    would fail alike)."""
+    n_path = next((p for p, x in parsed.items() if x.n_rods), None)
+    if n_path is None:
+        return
+    for p, x in parsed.items():
+        idx = [i for name, i in x.tokens if name == "segments" and isinstance(i, int)]
+        if not idx:
+            continue
+        few = [m[n_path] for m in members
+               if isinstance(m[n_path], numbers.Real) and not isinstance(m[n_path], bool)
+               and m[n_path] <= idx[0]]
+        if few:
+            raise ModelError(f"{p}: a member with {n_path} = {min(few)!r} has no segment "
+                             f"[{idx[0]}] (0-based); set every rod with segments[*], or "
+                             f"sweep {n_path} over values above {idx[0]}")
+
+
+def apply_overrides(spec: Mapping, overrides: Mapping[str, Any]) -> dict:
+    """A new scenario spec with each ``path: value`` applied (``tether.n_rods`` first)."""
+    out = plain_copy(dict(spec))
+    parsed = [(parse_path(p, spec), plain_value(v)) for p, v in overrides.items()]
+    parsed.sort(key=lambda pv: not pv[0].n_rods)  # stable: n_rods first
+    for path, value in parsed:
+        if path.n_rods:
+            out["params"]["tether"] = _rebuild_n_rods(out["params"]["tether"], value)
+            continue
+        if path.section == "params":
+            _set_in(out["params"], path.tokens, value, path.text)
+        else:
+            key = path.tokens[0][0]
+            sec = out[path.section]
+            if path.degrees:  # the scenario converts (and range-checks) <key>_deg itself
+                sec.pop(key, None)
+                key += "_deg"
+            else:  # a value in rad replaces the base's in degrees
+                sec.pop(key + "_deg", None)
+            sec[key] = value
+            if path.section == "orbit" and key in ("a", "r_apoapsis"):
+                sec.pop("r_apoapsis" if key == "a" else "a", None)
+    return out
+
+
+def member_scenario(base, overrides: Mapping[str, Any]):
+    """The base Scenario (or spec dict) with ``overrides`` applied, as a new Scenario."""
+    spec = _base_spec(base)
+    return _spec_scenario(apply_overrides(spec, overrides), copy_spec=False)  # a fresh copy
+
+
+def axis_units(path: str) -> str:
+    """The SI units of a swept path's values ("m", "deg", "kg/m^3", ...; ""
+    if unknown), from its last key: ``*_deg`` paths are in degrees
+    (``alpha_dot0_deg`` in deg/s), everything else as the parameter schema
+    has it."""
+    if path == "tether.n_rods":
+        return "1"
+    head = path.split(".", 1)[0]
+    key = re.sub(r"\[.*?\]", "", path.rsplit(".", 1)[-1])
+    if key.endswith("_deg"):
+        return "deg/s" if key == "alpha_dot0_deg" else "deg"
+    if head in _SECTION_UNITS:
+        return _SECTION_UNITS[head].get(key, "")
+    return _PARAM_UNITS.get(key, "")

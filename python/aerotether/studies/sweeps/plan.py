@@ -1,0 +1,206 @@
+"""A sweep's definition: its members expanded from a grid and samples, and its identity."""
+
+from __future__ import annotations
+
+import copy
+import hashlib
+import itertools
+import json
+import math
+import numbers
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from aerotether.errors import ModelError, warn_plausibility
+from aerotether.model.checks import plain_value
+from aerotether.scenarios.paths import (
+    _base_spec,
+    _base_value,
+    _check_distinct_targets,
+    _check_rod_indices,
+    _Path,
+    parse_path,
+)
+
+__all__ = ["SweepPlan", "plan_sweep"]
+
+_FORMAT = 1  # of the definition a checkpoint and a table store
+
+
+def _draw(rng, path: str, how, n: int) -> list:
+    if isinstance(how, (list, tuple)) and how and isinstance(how[0], str):
+        kind, *args = how
+        try:
+            args = [float(a) for a in args]
+        except (TypeError, ValueError):
+            raise ModelError(f"samples[{path!r}]: {how!r}; the parameters must be numbers")
+        if len(args) == 2 and kind in ("lognormal", "uniform", "normal"):
+            if not all(math.isfinite(a) for a in args):
+                raise ModelError(f"samples[{path!r}]: {how!r}; the parameters must be finite")
+            if kind == "uniform" and not args[0] <= args[1]:
+                raise ModelError(f"samples[{path!r}]: {how!r}; give ('uniform', lo, hi) with "
+                                 "lo <= hi")
+            if kind != "uniform" and args[1] < 0:
+                raise ModelError(f"samples[{path!r}]: {how!r}; the spread (the second "
+                                 "parameter: sigma or sd) must be >= 0")
+        if kind == "lognormal" and len(args) == 2:
+            return rng.lognormal(args[0], args[1], n).tolist()
+        if kind == "uniform" and len(args) == 2:
+            return rng.uniform(args[0], args[1], n).tolist()
+        if kind == "normal" and len(args) == 2:
+            return rng.normal(args[0], args[1], n).tolist()
+        raise ModelError(f"samples[{path!r}]: {how!r}; use ('lognormal', mean, sigma), "
+                         "('uniform', lo, hi), ('normal', mu, sd) or an array of values")
+    values = plain_value(list(np.asarray(how).ravel()) if isinstance(how, np.ndarray) else how)
+    if not isinstance(values, list) or len(values) != n:
+        got = len(values) if isinstance(values, list) else type(values).__name__
+        raise ModelError(f"samples[{path!r}]: an array of values must have n_samples = {n} "
+                         f"entries; got {got}")
+    return values
+
+
+def _warn_linear_lognormal(parsed: _Path, how, spec: Mapping) -> None:
+    """A PlausibilityWarning for ('lognormal', mean, sigma) whose mean is
+    about the base value itself, not its log (the audit's ('lognormal',
+    1.46e-5, 0.1) drew densities of 1 kg/m^3 for a base of 1.46e-5)."""
+    if not (isinstance(how, (list, tuple)) and len(how) == 3 and how[0] == "lognormal"):
+        return
+    path = parsed.text
+    if parsed.section != "params" or parsed.n_rods:
+        return
+    node = _base_value(parsed, spec)
+    mean, sigma = float(how[1]), float(how[2])
+    if not isinstance(node, (int, float)) or isinstance(node, bool) or not node > 0:
+        return
+    base, median = float(node), math.exp(min(mean, 700.0))
+    if abs(mean / base - 1.0) < 0.5 and not 1e-2 <= median / base <= 1e2:
+        warn_plausibility(
+            f"samples[{path!r}]: ('lognormal', {mean:g}, {sigma:g}) draws around "
+            f"e^{mean:g} = {median:.4g} (the mean is that of log(value)), {median / base:.2g} "
+            f"times the base's {base:g}; for a median of {base:g} give ('lognormal', "
+            f"{math.log(base):.4f}, {sigma:g})")
+
+
+def _n_from_arrays(samples: Mapping) -> int | None:
+    for how in samples.values():
+        if not (isinstance(how, (list, tuple)) and how and isinstance(how[0], str)):
+            return len(np.ravel(np.asarray(how, dtype=object)))
+    return None
+
+
+@dataclass(frozen=True)
+class SweepPlan:
+    """The expanded sweep: every member's overrides, and the sweep's identity.
+
+    ``members[i]`` is the ``{path: value}`` of member ``i``; ``grid`` holds
+    the axis values; ``definition`` is JSON-ready and ``digest`` its SHA-256
+    (the checkpoint identity).
+    """
+
+    base: dict
+    columns: tuple
+    grid: dict
+    samples: dict
+    n_samples: int | None
+    seed: int | None
+    members: tuple
+    definition: dict = field(repr=False)
+    digest: str = ""
+
+    def __len__(self) -> int:
+        return len(self.members)
+
+
+def plan_sweep(base, grid=None, samples=None, *, n_samples=None, seed=None) -> SweepPlan:
+    """Expand a sweep (see :func:`sweep`) without running it; bad paths raise here."""
+    spec = _base_spec(base)
+    grid = dict(grid or {})
+    samples = dict(samples or {})
+    if not grid and not samples:
+        raise ModelError("sweep: give a grid {path: values} and/or samples {path: distribution}")
+    both = set(grid) & set(samples)
+    if both:
+        raise ModelError(f"{min(both)}: in both grid and samples; give it once")
+    parsed = {p: parse_path(p, spec) for p in list(grid) + list(samples)}
+    _check_distinct_targets(parsed)
+    axes = {}
+    for p, values in grid.items():
+        vals = plain_value(list(np.asarray(values).ravel()) if isinstance(values, np.ndarray)
+                      else values)
+        if isinstance(vals, (str, bytes)) or not isinstance(vals, Iterable):
+            raise ModelError(f"grid[{p!r}]: give a list of values, got {values!r}")
+        vals = [plain_value(v) for v in vals]
+        if not vals:
+            raise ModelError(f"grid[{p!r}]: no values")
+        seen: dict[str, Any] = {}
+        for v in vals:  # a repeated value flies twice and makes the grid ragged
+            key = _canonical_json(v)
+            if key in seen:
+                raise ModelError(f"grid[{p!r}]: {v!r} appears twice; give each value once")
+            seen[key] = v
+        axes[p] = vals
+    drawn: dict[str, list] = {}
+    if samples:
+        if n_samples is None:
+            n_samples = _n_from_arrays(samples)
+            if n_samples is None:
+                raise ModelError("n_samples: give the number of Monte Carlo members")
+        if isinstance(n_samples, bool) or int(n_samples) != n_samples or n_samples < 1:
+            raise ModelError(f"n_samples: {n_samples!r}; give a whole number >= 1")
+        n_samples = int(n_samples)
+        if seed is None:
+            seed = int(np.random.SeedSequence().entropy % (2**63))
+        elif isinstance(seed, float) and seed.is_integer() and seed >= 0:
+            seed = int(seed)  # 2.0 is 2, as a TOML file's seed = 2.0 is for the CLI
+        elif not (isinstance(seed, numbers.Integral) and not isinstance(seed, bool)
+                  and seed >= 0):  # 1.5 was truncated to 1, -1 reached numpy's own error
+            raise ModelError(f"seed: {seed!r}; give a whole number >= 0")
+        rng = np.random.Generator(np.random.PCG64(int(seed)))
+        for p, how in samples.items():
+            drawn[p] = _draw(rng, p, how, n_samples)
+            _warn_linear_lognormal(parsed[p], how, spec)
+    elif n_samples is not None:
+        raise ModelError("n_samples: only with samples= (a Monte Carlo sweep)")
+    grid_points = list(itertools.product(*axes.values())) if axes else [()]
+    members = []
+    for g in grid_points:
+        point = dict(zip(axes, g))
+        for s in range(n_samples if samples else 1):
+            m = dict(point)
+            for p in drawn:
+                m[p] = drawn[p][s]
+            members.append(m)
+    columns = tuple(axes) + tuple(drawn)
+    _check_rod_indices(parsed, members)
+    definition = {
+        "format": _FORMAT,
+        "base": {k: spec[k] for k in ("params", "orbit", "initial", "simulation")},
+        "grid": axes,
+        "samples": {p: plain_value(list(h)) if isinstance(h, (tuple, list, np.ndarray)) else h
+                    for p, h in samples.items()},
+        "n_samples": n_samples if samples else None,
+        "seed": int(seed) if samples else None,
+        "columns": list(columns),
+        "members": hashlib.sha256(_canonical_json(members).encode()).hexdigest(),
+        "n_members": len(members),
+    }
+    digest = hashlib.sha256(_canonical_json(definition).encode()).hexdigest()
+    return SweepPlan(base=copy.deepcopy(dict(spec)), columns=columns, grid=axes,
+                     samples=dict(samples), n_samples=definition["n_samples"],
+                     seed=definition["seed"], members=tuple(members), definition=definition,
+                     digest=digest)
+
+
+def _canonical_json(obj) -> str:
+    return json.dumps(obj, sort_keys=True, separators=(",", ":"), default=plain_value,
+                      allow_nan=True)
+
+
+def _stored_json(obj) -> str:
+    """JSON for the files a sweep writes: keys in their own order, because the
+    order of ``samples`` is the order of the draws (sorted keys gave a
+    definition that, run again, drew different values)."""
+    return json.dumps(obj, separators=(",", ":"), default=plain_value, allow_nan=True)
