@@ -23,7 +23,7 @@ import numpy as np
 
 import aerotether as at
 from aerotether.geometry.kinematics import kinematics
-from aerotether.scenarios.scenario import mars_breaking_load
+from aerotether.scenarios.presets import mars_breaking_load
 from aerotether.studies.calibration import calibrate_density
 
 

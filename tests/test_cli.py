@@ -18,7 +18,8 @@ import numpy as np
 import pytest
 from aerotether import __version__
 from aerotether.faces.cli.app import main
-from aerotether.scenarios.scenario import MARS_ASSUMPTIONS, Scenario, mars_aerocapture
+from aerotether.scenarios.presets import MARS_ASSUMPTIONS, mars_aerocapture
+from aerotether.scenarios.scenario import Scenario
 from aerotether.flight.trajectory import Trajectory
 
 REPO = Path(__file__).resolve().parents[1]
@@ -254,8 +255,9 @@ def test_the_uniform_note_reads_the_modulus_over_rod_and_spring_length():
     2 % of the tether the note's modulus is still the 230e9 Pa it was
     built with (k times the rod alone read 225.5e9 Pa), so the
     [tether.uniform] table rebuilds the same tether."""
-    from aerotether.faces.cli.app import _uniform_tether_note
-    from aerotether.model.schema import segment_modulus, uniform_tether
+    from aerotether.faces.cli.scenario_file import _uniform_tether_note
+    from aerotether.model.plausibility import segment_modulus
+    from aerotether.model.uniform import uniform_tether
 
     sc = mars_aerocapture(3)
     params = dict(sc.params, tether=uniform_tether(
@@ -273,7 +275,7 @@ def test_show_scenario_says_so_when_the_tether_is_not_uniform():
     modulus; with segments that differ it says so, not "this tether's"."""
     import copy
 
-    from aerotether.faces.cli.app import scenario_toml
+    from aerotether.faces.cli.scenario_file import scenario_toml
 
     sc = mars_aerocapture(3)
     assert "(this tether's values)" in scenario_toml(sc)
@@ -485,7 +487,7 @@ def test_the_summary_names_a_compressed_spring(mars):
     The summary now names the most compressed spring. Here one sample of a
     real run is given x_2 = -2 m, x_2_dot = -0.5 m/s: tension k x + c ẋ =
     55.783 * -2 + 28.927 * -0.5 = -126.03 N (the preset's k and c)."""
-    from aerotether.faces.cli.app import summarize
+    from aerotether.faces.cli.summary import summarize
     from aerotether.flight.trajectory import Trajectory
 
     tr = mars.run(t_end=100.0, n_output=11)

@@ -45,7 +45,6 @@ import numpy as np
 import pytest
 from aerotether import _core
 from scipy.integrate import DOP853, solve_ivp
-from scipy.integrate._ivp import dop853_coefficients as dopc
 
 # --- the toy problems, as in rust/ode/toy.rs ---------------------------------
 

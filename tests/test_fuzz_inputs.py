@@ -53,7 +53,8 @@ import aerotether as at
 import numpy as np
 import pytest
 from aerotether.errors import IntegrationError, ModelError
-from aerotether.model.schema import uniform_tether, validate
+from aerotether.model.schema import validate
+from aerotether.model.uniform import uniform_tether
 from aerotether.flight import default_atol, simulate_batch
 from hypothesis import HealthCheck, assume, given, note, settings
 from hypothesis import strategies as st

@@ -19,7 +19,8 @@ import pytest
 pytest.importorskip("matplotlib")
 
 from aerotether.faces import plots
-from aerotether.scenarios.scenario import Scenario, mars_aerocapture, mars_breaking_load
+from aerotether.scenarios.presets import mars_aerocapture, mars_breaking_load
+from aerotether.scenarios.scenario import Scenario
 from aerotether.flight.trajectory import Trajectory
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"

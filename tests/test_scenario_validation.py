@@ -21,7 +21,8 @@ import numpy as np
 import pytest
 from aerotether.studies import sweeps
 from aerotether.errors import ModelError
-from aerotether.scenarios.scenario import Scenario, mars_aerocapture
+from aerotether.scenarios.presets import mars_aerocapture
+from aerotether.scenarios.scenario import Scenario
 from aerotether.flight import simulate, simulate_batch
 
 N2 = 36  # state length of the 3-rod preset: 2 (6 + 3 N + 3)
@@ -412,7 +413,7 @@ def test_a_scenario_file_given_as_a_sweep_says_how_to_sweep_it():
 
 
 def _implausible_with(mars, section, key, value):
-    from aerotether.model.schema import implausible
+    from aerotether.model.plausibility import implausible
 
     p = copy.deepcopy(mars.params)
     p[section][key] = value
@@ -420,7 +421,7 @@ def _implausible_with(mars, section, key, value):
 
 
 def test_the_preset_is_plausible(mars):
-    from aerotether.model.schema import implausible
+    from aerotether.model.plausibility import implausible
 
     assert implausible(mars.params) == []
     # a flat disc, I1 + I2 = I3 exactly (the preset's probe), is a real body
@@ -453,7 +454,7 @@ def test_an_implausible_tether_material_density_is_named(mars, where, value, fie
     p = copy.deepcopy(mars.params)
     for seg in p["tether"]["segments"]:
         seg[where] = value
-    from aerotether.model.schema import implausible
+    from aerotether.model.plausibility import implausible
 
     msgs = implausible(p)
     assert len(msgs) == 1 and msgs[0].startswith(field), msgs
@@ -465,7 +466,7 @@ def test_a_length_in_km_or_a_modulus_as_the_stiffness_is_named(mars):
     carbon fibre's Young's modulus typed as the spring constant (230e9 N/m
     for 55.8: E = k L / A = 9.5e20 Pa). The preset's own modulus, 230e9 Pa
     (k L / A from its 55.78 N/m), is quiet (test_the_preset_is_plausible)."""
-    from aerotether.model.schema import implausible
+    from aerotether.model.plausibility import implausible
 
     seg = mars.params["tether"]["segments"][0]
     area = np.pi * seg["diameter"] ** 2 / 4.0
@@ -491,7 +492,7 @@ def test_an_implausible_ballistic_coefficient_is_named(mars, area, flagged):
     100 m^2; an area in mm^2 or km^2 lands far outside 0.01..1e6."""
     p = copy.deepcopy(mars.params)
     p["probe"]["sphere"]["area"] = area
-    from aerotether.model.schema import implausible
+    from aerotether.model.plausibility import implausible
 
     msgs = [m for m in implausible(p) if m.startswith("probe: mass 1000 kg over c_D A")]
     assert bool(msgs) == flagged, msgs

@@ -14,13 +14,13 @@ import pytest
 
 from aerotether.analysis.derived import elements_of
 from aerotether.errors import ModelError
-from aerotether.scenarios.scenario import (
+from aerotether.scenarios.presets import (
     MARS_RHO_REF,
     MARS_RHO_REF_INERTIAL,
-    Scenario,
     mars_aerocapture,
     mars_breaking_load,
 )
+from aerotether.scenarios.scenario import Scenario
 from aerotether.studies.calibration import calibrate_density
 
 

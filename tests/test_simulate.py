@@ -14,7 +14,8 @@ import pytest
 from test_kinematics import MARS_MU, MARS_R, make_params
 
 from aerotether.errors import IntegrationError, ModelError
-from aerotether.geometry.kinematics import kinematics, n_coords
+from aerotether.geometry.kinematics import kinematics
+from aerotether.model.layout import n_coords
 from aerotether.flight import atmosphere_top, default_atol, simulate
 from aerotether.flight.trajectory import Trajectory
 

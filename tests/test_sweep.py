@@ -38,7 +38,7 @@ CHECKPOINT = importlib.import_module("aerotether.studies.sweeps.checkpoint")
 from aerotether.faces.cli.sweep import load_sweep_file
 from aerotether.faces.cli.sweep import main as cli_main
 from aerotether.errors import ModelError
-from aerotether.scenarios.scenario import mars_aerocapture
+from aerotether.scenarios.presets import mars_aerocapture
 
 # many tests fail members on purpose (FakeRunner(fail_above=...)): the sweep's
 # warning about them is expected there; test_failed_members_are_warned_about
@@ -239,7 +239,7 @@ def test_tension_ratio_is_the_peak_over_the_tension_limit(mars):
     """The preset's tension_limit is the breaking load (mars_breaking_load,
     5,956 N): a captured row with tension_ratio > 1 is a tether that broke.
     Without a limit the column is NaN."""
-    from aerotether.scenarios.scenario import mars_breaking_load
+    from aerotether.scenarios.presets import mars_breaking_load
 
     row = S.sweep(mars, {"initial.alpha0_deg": [280.7]}, progress=False).iloc[0]
     assert mars.simulation["tension_limit"] == mars_breaking_load()
@@ -854,7 +854,7 @@ KILL_SCRIPT = """
 import sys
 sys.path.insert(0, {here!r})
 from test_sweep import FakeRunner, GRID_BIG
-from aerotether.scenarios.scenario import mars_aerocapture
+from aerotether.scenarios.presets import mars_aerocapture
 import importlib
 S = importlib.import_module("aerotether.studies.sweeps")
 S.sweep(mars_aerocapture(3), GRID_BIG, runner=FakeRunner(sleep={sleep}, log={log!r}),

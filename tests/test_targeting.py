@@ -7,7 +7,8 @@ import pytest
 
 from aerotether.studies import targeting
 from aerotether.errors import TargetingError
-from aerotether.scenarios.scenario import Scenario, mars_aerocapture
+from aerotether.scenarios.presets import mars_aerocapture
+from aerotether.scenarios.scenario import Scenario
 from aerotether.studies.targeting import target
 
 MARS_RADIUS = 3397e3  # m, the preset's planet.radius

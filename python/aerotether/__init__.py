@@ -23,7 +23,8 @@ from aerotether.model.schema import validate
 from aerotether.model.tomlio import load_toml
 from aerotether.model.uniform import uniform_tether
 from aerotether.model.system import System
-from aerotether.scenarios.scenario import Scenario, mars_aerocapture
+from aerotether.scenarios.presets import mars_aerocapture
+from aerotether.scenarios.scenario import Scenario
 from aerotether.studies.calibration import calibrate_density
 from aerotether.studies.sweeps import load_sweep, sweep, sweep_dataset
 from aerotether.studies.targeting import target

@@ -20,7 +20,8 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from aerotether.geometry.kinematics import Kinematics, _as_states, kinematics, n_coords, n_rods, params_of
+from aerotether.geometry.kinematics import Kinematics, _as_states, kinematics
+from aerotether.model.layout import n_coords, n_rods, params_of
 from aerotether.geometry.orbits import Elements, elements
 
 __all__ = [
@@ -147,7 +148,7 @@ def attitude(system_or_params: Any, y, t=0.0, body: str = "probe", *, unwrap=Fal
     alpha : (3[, K]) the state's own 3-2-1 angles α_b1..3 (rad), relative
         to the probe's p frame (SPEC §2).
     """
-    from aerotether.geometry.kinematics import euler_321_angles
+    from aerotether.geometry.rotations import euler_321_angles
 
     if body not in ("probe", "orbiter"):
         raise ValueError("body must be 'probe' or 'orbiter'")

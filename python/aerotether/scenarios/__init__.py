@@ -2,7 +2,22 @@
 settings) checked as one file, dotted paths that override its fields, and
 the presets (the paper's Mars aerocapture)."""
 
-from aerotether.scenarios.scenario import *  # noqa: F401,F403
-from aerotether.scenarios.scenario import __all__  # noqa: F401
-from aerotether.scenarios.paths import (  # noqa: F401
-    apply_overrides, axis_units, member_scenario, parse_path, scenario_spec)
+from aerotether.scenarios.paths import (
+    apply_overrides,
+    axis_units,
+    member_scenario,
+    parse_path,
+    scenario_spec,
+)
+from aerotether.scenarios.presets import (
+    MARS_ASSUMPTIONS,
+    MARS_RHO_REF,
+    MARS_RHO_REF_INERTIAL,
+    mars_aerocapture,
+    mars_breaking_load,
+)
+from aerotether.scenarios.scenario import Scenario
+
+__all__ = ["Scenario", "mars_aerocapture", "mars_breaking_load", "MARS_ASSUMPTIONS",
+           "MARS_RHO_REF", "MARS_RHO_REF_INERTIAL", "scenario_spec", "parse_path",
+           "apply_overrides", "member_scenario", "axis_units"]

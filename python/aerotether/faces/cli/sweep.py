@@ -101,7 +101,8 @@ def load_sweep_file(path) -> dict:
     """Read a sweep TOML: ``{"base": Scenario, "grid", "samples", "n_samples", "seed"}``."""
     from aerotether.model.tomlio import load_toml
     from aerotether.scenarios.paths import member_scenario, scenario_spec
-    from aerotether.scenarios.scenario import Scenario, _check_section, mars_aerocapture
+    from aerotether.scenarios.presets import mars_aerocapture
+    from aerotether.scenarios.scenario import Scenario, _check_section
 
     path = Path(path)
     raw = load_toml(path, kind="a sweep .toml file (base, [grid], [samples])")

@@ -1,0 +1,149 @@
+"""The one-screen summary of a run: outcome, final orbit, lowest
+altitudes, clearance, peak tension against the breaking load, peak dynamic
+pressure, periapsis time.  Printed in km, s, deg, N and Pa."""
+
+from __future__ import annotations
+
+import math
+import sys
+
+from aerotether.faces.cli.common import PROG
+
+def _outcome(traj, row) -> str:
+    if row.get("outcome") == "impact":
+        return "impact"
+    if traj.status == -1:
+        return "incomplete (integration failed)"
+    so_far = "captured" if row["e_final"] < 1.0 else "escaped"
+    return f"undecided, {so_far} so far" if row.get("outcome") == "undecided" else so_far
+
+
+def _num(x: float, decimals: int) -> str:
+    """Fixed decimals, or 3 significant digits when that would show only zeros."""
+    if x != 0 and abs(x) < 10.0 ** -decimals:
+        return f"{x:.3e}"
+    return f"{x:.{decimals}f}"
+
+
+def _force(f: float) -> str:
+    return f"{f:,.0f} N" if abs(f) >= 100 else f"{f:.4g} N"
+
+
+def _delta_i_label() -> str:
+    enc = getattr(sys.stdout, "encoding", None) or "ascii"
+    try:
+        "Δi".encode(enc)
+    except (UnicodeEncodeError, LookupError):
+        return "delta i"
+    return "Δi"
+
+
+def summarize(scenario, traj, out_path=None, run_time=None) -> str:
+    """The one-screen run summary (text, units in each line)."""
+    import numpy as np
+
+    from aerotether.faces.plots import breaking_load_of  # matplotlib-free helpers
+    from aerotether.analysis.outcome import NOT_THROUGH, measure
+
+    an = traj.analysis
+    ex = an.extremes  # over every accepted step too when the output is a grid
+    row = measure(scenario, traj, extremes=ex)
+    t = traj.t
+    inc = np.atleast_1d(an.elements.i)
+    atm = traj.params.get("atmosphere")
+    R = float(traj.params["planet"]["radius"])
+    outcome = _outcome(traj, row)
+    e0 = float(np.atleast_1d(an.elements.e)[0])
+
+    lines = [(f"{PROG}: {scenario.name}: {traj.n_rods} rods, {t.size} samples, "
+              f"t = {t[0]:.1f} to {t[-1]:.1f} s"),
+             f"  {'stopped':<24}{traj.message or '-'}"]
+
+    def add(label, text):
+        lines.append(f"  {label:<24}{text}")
+
+    note = ""
+    if row.get("outcome") != "impact" and traj.status != -1:  # captured/escaped (so far)
+        bound = row["e_final"] < 1.0
+        note = f" (e_final {'<' if bound else '>='} 1"
+        note += "; bound from the start)" if e0 < 1.0 and bound else ")"
+        if row.get("outcome") == "undecided":  # the pass is not over: drag may still decide
+            note += (f"; the run ended before the pass was over ({NOT_THROUGH}): a later "
+                     "simulation.t_end (or --t-end) flies it to atmosphere exit")
+            note += _periapsis_ahead(traj)
+    add("outcome", outcome + note)
+    add("e_final", f"{_num(row['e_final'], 6)}   (from {_num(e0, 6)})")
+    di = math.degrees(row["delta_i"])
+    add(_delta_i_label(), f"{'+' if di >= 0 else '-'}{_num(abs(di), 4)} deg   "
+                          f"({math.degrees(inc[0]):.4f} -> {math.degrees(inc[-1]):.4f} deg)")
+    add("lowest probe", f"{row['min_alt_probe'] / 1e3:.2f} km altitude at "
+                        f"t = {ex['min_probe_radius'][1]:.1f} s")
+    add("lowest orbiter", f"{row['min_alt_orbiter'] / 1e3:.2f} km altitude at "
+                          f"t = {ex['min_orbiter_radius'][1]:.1f} s")
+    r_c, t_c = ex["min_cm_radius"]
+    through_periapsis = t.size > 2 and t[0] < t_c < t[-1]  # the c.m.'s lowest point is inside
+    if atm:
+        H = float(atm["scale_height"])
+        gap = row["min_alt_orbiter"] - row["min_alt_probe"]
+        partial = "" if through_periapsis else (
+            "; the run ended before the c.m.'s periapsis, so these lowest points are not "
+            "the pass's")
+        add("clearance", f"{gap / H:.2f} scale heights ({gap / 1e3:.2f} km; "
+                         f"H = {H / 1e3:.2f} km{partial})")
+    limit = breaking_load_of(traj)
+    if limit is None:
+        limit = scenario.simulation.get("tension_limit")
+    peak_orb, t_peak = ex["max_tension_orbiter"]
+    add("peak tension, orbiter", f"{_force(peak_orb)} at t = {t_peak:.1f} s "
+                                 f"(spring {traj.n_rods})")
+    if limit:
+        ratio = peak_orb / float(limit)
+        verdict = "EXCEEDED" if ratio > 1 else "not reached"
+        add("breaking load", f"{_force(float(limit))}: {verdict} (the peak is {ratio:.1%} of it)")
+    if traj.n_rods > 1 and row["peak_tension"] > 1.001 * peak_orb:
+        add("peak tension, any", f"{_force(row['peak_tension'])} (largest over all springs)")
+    tens = np.atleast_2d(an.tensions)
+    if tens.size and np.nanmin(tens) < 0.0:  # (output samples)
+        i, k = np.unravel_index(int(np.nanargmin(tens)), tens.shape)
+        add("COMPRESSED", f"spring {i + 1} at {_force(float(tens[i, k]))} at t = {t[k]:.1f} s: "
+                          "the model's springs have no slack, so they push where a real tether "
+                          "would go slack (docs/formulation.md §3)")
+    if atm:
+        add("peak dynamic pressure", f"{row['peak_q_probe']:.2f} Pa at the probe, "
+            f"t = {ex['max_probe_q'][1]:.1f} s (orbiter {ex['max_orbiter_q'][0]:.2f} Pa)")
+    else:
+        add("peak dynamic pressure", "0 Pa (vacuum)")
+    if e0 < 1e-3:
+        add("periapsis", "- (circular orbit)")
+    elif through_periapsis:
+        add("periapsis", f"t = {t_c:.1f} s (c.m. altitude {(r_c - R) / 1e3:.2f} km)")
+    else:
+        add("periapsis", "not reached in this run")
+    if traj.settings.get("n_output") is not None or "step_extrema" in traj.settings:
+        add("note", f"lowest points and peaks are over all {traj.settings.get('n_steps', '?')} "
+                    f"steps; the {t.size} samples are the output grid")
+    if run_time is not None:
+        add("run time", f"{run_time:.2f} s wall clock")
+    if out_path is not None:
+        add("trajectory", str(out_path))
+    return "\n".join(lines)
+
+
+def _periapsis_ahead(traj) -> str:
+    """'; its Kepler orbit reaches periapsis at t = ... s' for a c.m. still
+    on its way in at the run's end, else ''."""
+    import numpy as np
+
+    from aerotether.geometry.orbits import time_since_periapsis
+
+    kin = traj.analysis.kinematics
+    r = np.asarray(kin.cm_r).reshape(3, -1)[:, -1]
+    v = np.asarray(kin.cm_v).reshape(3, -1)[:, -1]
+    if not float(r @ v) < 0.0:
+        return ""
+    try:
+        ahead = -time_since_periapsis(r, v, float(traj.params["planet"]["mu"]))
+    except (ValueError, ArithmeticError):
+        return ""
+    return (f" (the c.m.'s Kepler orbit reaches periapsis at t = {traj.t[-1] + ahead:.4g} s, "
+            f"{ahead:.3g} s after the end)")
