@@ -5,7 +5,7 @@
 //! The same steps as `aerotether.initial.initial_state` (Python), which stays
 //! the reference and handles every other case; this is its fast path, since
 //! a sweep builds one initial state per member (the Python costs ~0.5 ms, a
-//! few per cent of a Mars flight). `tests/test_initial.py` holds the two
+//! few per cent of a Mars flight). `tests/geometry/test_initial.py` holds the two
 //! equal to rounding.
 //!
 //! Inertial (e) components, SI.

@@ -6,7 +6,7 @@
 //! tolerance; the exact rounding of each sum is not scipy's (numpy hands
 //! those to a BLAS whose summation order depends on the machine), so step
 //! times agree to rounding amplified by the step control, not bit for bit
-//! (`tests/test_dop853.py` runs both side by side).
+//! (`tests/flight/test_dop853.py` runs both side by side).
 //!
 //! Units are whatever the model uses.
 //!

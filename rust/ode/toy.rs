@@ -1,6 +1,6 @@
 //! Small test problems for the integrators, written so that a Python rhs
 //! with the same expressions in the same order gives the same bits
-//! (`tests/test_dop853.py` implements each one again for scipy). No `powf`:
+//! (`tests/flight/test_dop853.py` implements each one again for scipy). No `powf`:
 //! `r^3` is `r2 * sqrt(r2)`, as in the Python twin.
 //!
 //! * [`Arenstorf`]: the planar restricted three-body problem in the rotating

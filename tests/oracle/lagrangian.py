@@ -2,7 +2,7 @@
 
 Nothing here is taken from the implementations (python/aerotether/reference,
 rust/) or from the partial-velocity tables of the paper.  The only inputs are
-the kinematics of SPEC section 2 / formulation section 1 (frames, angles,
+the kinematics of docs/conventions.md §2 / formulation section 1 (frames, angles,
 positions by the chain), the mass model, the potential, and the force laws of
 formulation section 3.  Everything else -- velocities, angular velocities,
 the mass matrix, the Coriolis/centrifugal terms, partial velocities -- comes
@@ -33,7 +33,7 @@ import numpy as np
 from autograd import grad, jacobian, make_jvp
 
 SQ3 = np.sqrt(3.0)
-# Rod point-mass stations as fractions of the rod length y_i (SPEC section 1).
+# Rod point-mass stations as fractions of the rod length y_i (docs/conventions.md §1).
 ROD_STATIONS = ((3.0 - SQ3) / 6.0, (3.0 + SQ3) / 6.0)
 N_GAUSS = 40
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(N_GAUSS)
@@ -99,7 +99,7 @@ def model_from_params(p: dict) -> Model:
 
 
 # --------------------------------------------------------------------------
-# kinematics (SPEC section 2, formulation section 1)
+# kinematics (docs/conventions.md §2, formulation section 1)
 # --------------------------------------------------------------------------
 def Rz(a):
     c, s = anp.cos(a), anp.sin(a)

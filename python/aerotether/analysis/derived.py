@@ -1,4 +1,4 @@
-"""Derived quantities along a trajectory (SPEC §6), vectorised over time.
+"""Derived quantities along a trajectory (docs/conventions.md §6), vectorised over time.
 
 Every function takes the canonical params dict (or a System) and states
 ``y`` of shape (2n,) or (2n, K) — time on the last axis, as stored by
@@ -146,7 +146,7 @@ def attitude(system_or_params: Any, y, t=0.0, body: str = "probe", *, unwrap=Fal
         to the orbit frame (r̂, t̂, ĥ): ``C = Rz(a1) Ry(a2) Rx(a3)`` maps body
         components to orbit-frame components.
     alpha : (3[, K]) the state's own 3-2-1 angles α_b1..3 (rad), relative
-        to the probe's p frame (SPEC §2).
+        to the probe's p frame (docs/conventions.md §2).
     """
     from aerotether.geometry.rotations import euler_321_angles
 
@@ -170,7 +170,7 @@ def attitude(system_or_params: Any, y, t=0.0, body: str = "probe", *, unwrap=Fal
 
 
 def density(params: Mapping[str, Any], r) -> np.ndarray:
-    """Exponential density (kg/m³) at radius ``r`` (m), SPEC §4:
+    """Exponential density (kg/m³) at radius ``r`` (m), docs/conventions.md §4:
     ``ρ_ref exp(-(r - radius - h_ref)/H)``; zero without an atmosphere."""
     atm = params.get("atmosphere")
     r = np.asarray(r, dtype=float)
@@ -206,7 +206,7 @@ def aero_loads(system_or_params: Any, y, t=0.0, *, kin: Kinematics | None = None
 def energy_from_kinematics(params: Mapping[str, Any], kin: Kinematics, y) -> np.ndarray:
     """T + V (J) from the kinematics alone (formulation §4): translational and
     rotational kinetic energy of the end bodies, the rods as their two point
-    masses (exactly the rod's kinetic energy, SPEC §1), inverse-square
+    masses (exactly the rod's kinetic energy, docs/conventions.md §1), inverse-square
     gravity of the probe, orbiter and rod points, spring energy ½ k x²."""
     mu = float(params["planet"]["mu"])
     segs = params["tether"]["segments"]
@@ -295,7 +295,7 @@ def sample_extremes(system_or_params: Any, y, t, *, core=None) -> dict:
     ``y`` (2n, K); NaN pairs for no samples. ``core``: a Rust
     ``_core.System`` of the same params, whose chain walk
     (``sample_summary``) replaces the Python kinematics (the two agree to
-    rounding, ``tests/test_sweep.py``)."""
+    rounding, ``tests/studies/test_sweep.py``)."""
     params = params_of(system_or_params)
     t = np.atleast_1d(np.asarray(t, dtype=float))
     y = np.asarray(y, dtype=float).reshape(2 * n_coords(params), -1)

@@ -22,7 +22,7 @@ What it shows
                                   dynamic pressure, eccentricity, inclination
     =====================  =====  ============================================
 
-    The quantities are those of :mod:`aerotether.analysis` (SPEC §6); the
+    The quantities are those of :mod:`aerotether.analysis` (docs/conventions.md §6); the
     breaking load defaults to the trajectory's ``settings["tension_limit"]``
     (N), which :func:`aerotether.simulation.simulate` stores.  A vertical
     dotted line marks periapsis (the sample of least c.m. radius) when the

@@ -76,8 +76,8 @@ class _Radii:
     :func:`kinematics` (the N = 3 Mars preset), and the scipy engine calls it
     at every step and every root-finding iteration; ``_core.System`` gives
     no lowest rod point; and the tests hold it as the independent twin of
-    the Rust engine's built-in events (tests/test_dop853.py,
-    tests/test_rust_engine.py), so it must not call the Rust chain walk."""
+    the Rust engine's built-in events (tests/flight/test_dop853.py,
+    tests/flight/test_rust_engine.py), so it must not call the Rust chain walk."""
 
     def __init__(self, params):
         pr, orb = params["probe"], params["orbiter"]

@@ -1,12 +1,12 @@
 """Initial conditions from an orbit, and Cartesian <-> generalized coordinates.
 
-Models SPEC §7: a straight tether whose system c.m. sits on a two-body conic
+Models docs/conventions.md §7: a straight tether whose system c.m. sits on a two-body conic
 at a given radius, lying in the orbit plane at angle α0 from the local
 vertical, spinning rigidly at a given rate, springs unstretched or
 pre-stretched to carry the quasi-static spin (+ gravity-gradient) tension.
 
 Frames: inertial frame e (planet centre, e3 = spin axis) for every Cartesian
-quantity; the generalized coordinates are those of SPEC §3 (p frame, 3-2-1
+quantity; the generalized coordinates are those of docs/conventions.md §3 (p frame, 3-2-1
 body angles).  Units: SI (m, m/s, rad, rad/s, N).
 
 Functions
@@ -285,7 +285,7 @@ def initial_state(
     gravity_gradient: bool = True,
     t0: float = 0.0,
 ) -> np.ndarray:
-    """State y (2n,) of a straight, rigidly turning tether on an orbit (SPEC §7).
+    """State y (2n,) of a straight, rigidly turning tether on an orbit (docs/conventions.md §7).
 
     Parameters
     ----------

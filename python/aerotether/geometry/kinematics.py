@@ -1,7 +1,7 @@
 """Inertial kinematics of the hinged-rod tether, vectorised over time.
 
 Models
-    The chain of SPEC §2 / docs/formulation.md §1: probe c.m. ``P = R_p p1``,
+    The chain of docs/conventions.md §2 / docs/formulation.md §1: probe c.m. ``P = R_p p1``,
     tether foot ``B_1 = P + T_p r_p(t)``, rod bases ``B_i+1 = B_i + L_i b_i``
     (``L_i = y_i + u_i + x_i``), rod mass points ``B_i + s y_i b_i`` with
     ``s = (3 ∓ √3)/6``, rod c.m. ``B_i + y_i/2 b_i``, orbiter c.m.
@@ -125,7 +125,7 @@ def _as_states(params, y):
     if bad.size:  # a NaN state gave NaN results, silently
         j, k = (int(v) for v in bad[0])
         raise ModelError(f"state: y[{j}] ({state_labels(n_rods(params))[j]}) of sample {k} is "
-                         f"not finite ({y[j, k]}); the state must be finite (SPEC §3 layout)")
+                         f"not finite ({y[j, k]}); the state must be finite (docs/conventions.md §3 layout)")
     return y, single, n
 
 
@@ -135,7 +135,7 @@ def kinematics(system_or_params: Any, y, t=0.0) -> Kinematics:
     Parameters
     ----------
     system_or_params : canonical params dict (docs/dev-interfaces.md) or a System.
-    y : state (2n,) or (2n, K), SPEC §3 layout, SI units.
+    y : state (2n,) or (2n, K), docs/conventions.md §3 layout, SI units.
     t : time (s), scalar or (K,); only used by moving attachments
         (``r(t) = attach + attach_rate t``).
 

@@ -1,6 +1,6 @@
 """The model's parameter schema: :func:`validate` and its section checks.
 
-The model (SPEC §4) is described by one dictionary with the sections
+The model (docs/conventions.md §4) is described by one dictionary with the sections
 ``planet``, ``atmosphere`` (optional), ``probe``, ``orbiter`` and ``tether``.
 All quantities are SI: m, kg, s, rad; vectors and matrices are in the body
 frame of the body they belong to.
@@ -15,7 +15,7 @@ point: ``validate(validate(p)) == validate(p)``. Every problem raises
 path of the offending field (``tether.segments[2].stiffness: ...``) and says
 what to give instead.
 
-Schema (SPEC §4)::
+Schema (docs/conventions.md §4)::
 
     planet      mu > 0 [m^3/s^2], radius > 0 [m], rotation_rate [rad/s about e3],
                 |rotation_rate| < sqrt(mu / radius^3) (below breakup)
@@ -29,7 +29,7 @@ Schema (SPEC §4)::
                     positive definite. Shorthand: a list of 3 numbers is the
                     diagonal of a principal-axis inertia.
                 attach [m] (default [0,0,0]): probe: c.m. -> tether foot;
-                    orbiter: tether top -> c.m. (SPEC §2)
+                    orbiter: tether top -> c.m. (docs/conventions.md §2)
                 attach_rate [m/s] (default [0,0,0]): r(t) = attach + attach_rate t
                 sphere = {cd >= 0, area >= 0 [m^2]}                  optional
                 plate  = {area >= 0 [m^2], normal (non-zero; any length, the

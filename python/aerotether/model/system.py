@@ -2,7 +2,7 @@
 
 :class:`System` validates the parameters (:func:`aerotether.params.validate`),
 builds ``aerotether._core.System`` from the canonical dictionary and exposes
-its methods. The state layout is SPEC §3: n = 9 + 3N generalized coordinates
+its methods. The state layout is docs/conventions.md §3: n = 9 + 3N generalized coordinates
 
     q = [R_p, phi1, phi2, alpha_p1, alpha_p2, alpha_p3,
          alpha_1_1, alpha_1_2, x_1, ..., alpha_N_1, alpha_N_2, x_N,
@@ -32,7 +32,7 @@ class System:
     """A probe, an N-rod elastic tether and an orbiter (Biswell et al. 1998).
 
     Build with :meth:`from_dict` or :meth:`from_toml`. All methods take the
-    state ``y = [q, qdot]`` (length :attr:`state_size`, layout SPEC §3) and
+    state ``y = [q, qdot]`` (length :attr:`state_size`, layout docs/conventions.md §3) and
     raise :class:`~aerotether.errors.ModelError` naming ``y`` for a state of
     the wrong length or a non-finite entry; ``rhs``, ``energy`` and
     ``mass_matrix`` also for a configuration at a coordinate singularity
@@ -87,7 +87,7 @@ class System:
 
     @classmethod
     def from_dict(cls, params: Mapping) -> System:
-        """Validate ``params`` (SPEC §4 schema) and build the model."""
+        """Validate ``params`` (docs/conventions.md §4 schema) and build the model."""
         return cls(params)
 
     @classmethod

@@ -1,4 +1,4 @@
-"""Exponential atmosphere (SPEC §4, Section II with its sign restored, Eq. 61).
+"""Exponential atmosphere (docs/conventions.md §4, Section II with its sign restored, Eq. 61).
 
     ρ(r) = ρ_ref exp(-(r - R_planet - h_ref) / H)     kg/m^3, r in m
 """

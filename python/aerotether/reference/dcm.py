@@ -1,6 +1,6 @@
 """Direction cosine matrices of the 3-2-1 Euler sequence (Eqs. 6, 8, 9, 16, 17).
 
-Active rotations (SPEC §2)::
+Active rotations (docs/conventions.md §2)::
 
     Rz(a) = [[c,-s,0],[s,c,0],[0,0,1]]   Ry(a) = [[c,0,s],[0,1,0],[-s,0,c]]
     Rx(a) = [[1,0,0],[0,c,-s],[0,s,c]]

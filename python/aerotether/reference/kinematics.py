@@ -1,6 +1,6 @@
 """Positions, velocities and their partials in the p frame (Eqs. 3-10, 15, 18-40).
 
-Everything here is in p-frame components (SPEC §2): the p frame is carried by
+Everything here is in p-frame components (docs/conventions.md §2): the p frame is carried by
 the probe's radius vector, T_e = Rz(φ1) Ry(φ2), and turns at
 
     ω = φ̇1 (-sin φ2, 0, cos φ2) + φ̇2 (0, 1, 0)       (rad/s).
@@ -83,7 +83,7 @@ class PointTables:
         # R_p, Eq. (18)
         P[:, state.IDX_R] = E1
         G[:, state.IDX_R] = om_t @ E1
-        # φ1, φ2, Eqs. (19)-(24) with Eq. (24) corrected (SPEC §9)
+        # φ1, φ2, Eqs. (19)-(24) with Eq. (24) corrected (docs/conventions.md §9)
         i1, i2 = state.IDX_PHI
         P[:, i1] = skew(frame.w) @ R
         P[:, i2] = skew(E2) @ R

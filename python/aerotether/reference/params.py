@@ -1,4 +1,4 @@
-"""The canonical parameter dictionary (SPEC §4) as plain attributes, SI units.
+"""The canonical parameter dictionary (docs/conventions.md §4) as plain attributes, SI units.
 
 The dictionary is validated by :func:`aerotether.params.validate` before it
 gets here; this module only converts it to numpy arrays once.
@@ -28,7 +28,7 @@ class Plate:
 class EndBody:
     mass: float  # kg
     inertia: np.ndarray  # 3x3 about the c.m., body frame, kg m^2
-    attach: np.ndarray  # m, body frame (SPEC §2)
+    attach: np.ndarray  # m, body frame (docs/conventions.md §2)
     attach_rate: np.ndarray  # m/s, body frame: r(t) = attach + attach_rate t
     sphere: Sphere | None
     plate: Plate | None

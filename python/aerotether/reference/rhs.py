@@ -2,7 +2,7 @@
 
 Q collects gravity (Eqs. 41-48), springs and dampers (Eqs. 49, 70) and drag
 (Eqs. 50-71); M and h come from Eq. (14) (see ``mass_matrix``).  The state
-is y = [q, q̇] in the layout of SPEC §3, SI units; ``rhs`` returns
+is y = [q, q̇] in the layout of docs/conventions.md §3, SI units; ``rhs`` returns
 dy/dt = [q̇, q̈].
 """
 
@@ -34,13 +34,13 @@ class System:
 
     @classmethod
     def from_dict(cls, params) -> "System":
-        """Validate ``params`` (SPEC §4, SI units) and build the reference system."""
+        """Validate ``params`` (docs/conventions.md §4, SI units) and build the reference system."""
         from aerotether.model.schema import validate
 
         return cls(validate(params))
 
     def state_labels(self) -> list[str]:
-        """Names of the 2n state entries, SPEC §3 order."""
+        """Names of the 2n state entries, docs/conventions.md §3 order."""
         return state.labels(self.n_rods)
 
     # -- checks -----------------------------------------------------------
@@ -76,7 +76,7 @@ class System:
 
     # -- model ------------------------------------------------------------
     def kinematics(self, t: float, y) -> Kinematics:
-        """Positions, velocities and their partials at (t s, y (2n,)), SPEC §2-§3."""
+        """Positions, velocities and their partials at (t s, y (2n,)), docs/conventions.md §2-§3."""
         q, qd = self._split(y)
         return Kinematics(self.model, t, q, qd)
 

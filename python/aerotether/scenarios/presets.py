@@ -41,18 +41,18 @@ MARS_RHO_REF = 1.4642445750104826e-05
 MARS_RHO_REF_INERTIAL = 1.3193573378546124e-05
 
 MARS_ASSUMPTIONS = {
-    "planet.mu": ("4.2828e13 m^3/s^2", "NSSDC Mars fact sheet (SPEC §8)"),
-    "planet.radius": ("3397.0e3 m", "1990s equatorial radius (SPEC §8)"),
-    "planet.rotation_rate": ("7.0882e-5 rad/s", "sidereal day 24.6229 h (SPEC §8)"),
+    "planet.mu": ("4.2828e13 m^3/s^2", "NSSDC Mars fact sheet (docs/conventions.md §8)"),
+    "planet.radius": ("3397.0e3 m", "1990s equatorial radius (docs/conventions.md §8)"),
+    "planet.rotation_rate": ("7.0882e-5 rad/s", "sidereal day 24.6229 h (docs/conventions.md §8)"),
     "atmosphere.scale_height": ("11.1e3 m", "NSSDC; matches the paper's 1.8 scale heights = 20 km"),
     "atmosphere.h_ref": ("62e3 m", "the paper's lowest probe altitude, so rho_ref reads directly"),
     "atmosphere.rho_ref": ("calibrated", "root solve for e_final = 0.9992 (calibrate_density)"),
-    "tether.youngs_modulus": ("230e9 Pa", "carbon fibre; 1800 kg/m^3 implied by Table 1 (SPEC §8)"),
-    "tether.strength": ("3.5e9 Pa", "carbon fibre (SPEC §8); breaking load = strength x area"),
-    "tether.cd": ("2.2", "near free-molecular at 62 km (SPEC §8)"),
+    "tether.youngs_modulus": ("230e9 Pa", "carbon fibre; 1800 kg/m^3 implied by Table 1 (docs/conventions.md §8)"),
+    "tether.strength": ("3.5e9 Pa", "carbon fibre (docs/conventions.md §8); breaking load = strength x area"),
+    "tether.cd": ("2.2", "near free-molecular at 62 km (docs/conventions.md §8)"),
     "tether.damping_ratio": ("0.05 of the fundamental axial mode",
                              "assumed light structural damping; the paper gives none"),
-    "probe.sphere.cd": ("1.0", "SPEC §8 gives 1-2; only rho*cd matters and rho is calibrated"),
+    "probe.sphere.cd": ("1.0", "docs/conventions.md §8 gives 1-2; only rho*cd matters and rho is calibrated"),
     "probe.inertia": ("diag(8000, 8000, 16000) kg m^2",
                       "assumed: a 1000 kg disc of 100 m^2 (radius 5.64 m), axis along 3"),
     "orbiter.inertia": ("diag(667, 667, 667) kg m^2", "assumed: a 1000 kg, 2 m cube"),
@@ -80,7 +80,7 @@ def mars_breaking_load() -> float:
 
 def mars_aerocapture(n_rods: int = 3, rho_ref: float | None = None,
                      rate: str = "relative") -> Scenario:
-    """The paper's Mars aerocapture (Tables 1 and 2; SPEC §8), SI units.
+    """The paper's Mars aerocapture (Tables 1 and 2; docs/conventions.md §8), SI units.
 
     ``n_rods`` cuts Table 1's tether into that many equal rods (the paper
     flies 3). ``rate`` picks the reading of the paper's α̇0 ("relative" or

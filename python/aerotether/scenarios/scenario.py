@@ -1,10 +1,10 @@
 """Scenarios: a system, an arrival orbit and an initial tether state, ready to fly.
 
-A :class:`Scenario` bundles the canonical model parameters (SPEC §4), the
-c.m.'s two-body arrival orbit, the initial tether state (SPEC §7) and the
+A :class:`Scenario` bundles the canonical model parameters (docs/conventions.md §4), the
+c.m.'s two-body arrival orbit, the initial tether state (docs/conventions.md §7) and the
 integration settings.  It reads and writes one TOML file::
 
-    [planet] [atmosphere] [probe] [orbiter] [tether]   the model (SPEC §4)
+    [planet] [atmosphere] [probe] [orbiter] [tether]   the model (docs/conventions.md §4)
     [orbit]       kind = "hyperbolic" | "elliptic", r_periapsis (m),
                   v_inf (m/s) | a (m) | r_apoapsis (m),
                   inclination, raan, arg_periapsis (rad; or *_deg in degrees)
@@ -251,7 +251,7 @@ class Scenario:
     Attributes
     ----------
     params : dict
-        Canonical model parameters (SPEC §4).
+        Canonical model parameters (docs/conventions.md §4).
     orbit : dict
         The c.m.'s arrival conic, keys of :class:`aerotether.orbits.Orbit`
         (angles in rad, lengths in m, speeds in m/s).
@@ -311,7 +311,7 @@ class Scenario:
 
     @property
     def y0(self):
-        """Initial state (SPEC §3) from the orbit and the initial tether state."""
+        """Initial state (docs/conventions.md §3) from the orbit and the initial tether state."""
         self._checked()
         if self._y0 is None:
             from aerotether.geometry.initial import initial_state

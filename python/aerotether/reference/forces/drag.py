@@ -12,7 +12,7 @@ paper's closed-form approximation:
     Q_j = ∫ dF · ∂R_ξ/∂q_j                                   (Eq. 68)
 
 with R_ξ = B1 + B2 ξ (Eq. 59), v_w(ξ) = D1 + D2 ξ (Eq. 60 as corrected in
-SPEC §9) and the integrals I_n = ∫_0^y ξ^n e^{-aξ} dξ (Eq. 71).  Forces in N,
+docs/conventions.md §9) and the integrals I_n = ∫_0^y ξ^n e^{-aξ} dξ (Eq. 71).  Forces in N,
 densities in kg/m³, velocities in m/s.
 """
 
@@ -101,7 +101,7 @@ def rod_force(model, kin, i: int) -> np.ndarray:
     eu = kin.eu_rods[i]
     b = kin.rod_axis[i]
     B1, B2 = base.R, b  # Eq. (59)
-    D1 = _wind(kin, base.R, base.v)  # Eq. (60), SPEC §9
+    D1 = _wind(kin, base.R, base.v)  # Eq. (60), docs/conventions.md §9
     D2 = eu.Tdot @ E1 + np.cross(fr.omega - fr.Omega_pl, B2)
     v_ref = D1 + 0.5 * seg.length * D2  # wind at the rod's c.m. (Eq. 65)
     a = math.cos(eu.angles[0]) * math.cos(eu.angles[1]) / atm.scale_height

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-_PATH = Path(__file__).resolve().parent.parent / "benches" / "bench_python.py"
+_PATH = Path(__file__).resolve().parents[2] / "benches" / "bench_python.py"
 
 
 @pytest.fixture(scope="module")

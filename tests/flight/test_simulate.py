@@ -11,7 +11,7 @@ import json
 import numpy as np
 import pytest
 
-from test_kinematics import MARS_MU, MARS_R, make_params
+from builders import MARS_MU, MARS_R, make_params
 
 from aerotether.errors import IntegrationError, ModelError
 from aerotether.geometry.kinematics import kinematics
@@ -231,7 +231,7 @@ def test_save_load_round_trip(tmp_path):
     df = pytest.importorskip("pandas") and tr.to_dataframe()
     assert list(df.index) == list(tr.t) and "alt_probe" in df and "tension_2" in df
     assert np.allclose(df["alt_probe"], tr.y[0] - MARS_R)
-    # every column's units (SPEC §3 for the state), as the sweep table has them
+    # every column's units (docs/conventions.md §3 for the state), as the sweep table has them
     u = df.attrs["units"]
     assert set(df.columns) <= set(u) and u["t"] == "s" and u["R_p"] == "m"
     assert u["phi1_dot"] == "rad/s" and u["x_2"] == "m" and u["tension_2"] == "N"
@@ -442,7 +442,7 @@ def test_event_radii_match_kinematics():
     """The fast per-state radii used by the built-in events equal the
     vectorised kinematics (orbiter, lowest rod point, c.m.)."""
     from aerotether.flight.events import _Radii
-    from test_kinematics import random_state
+    from builders import random_state
 
     params = make_params(N=4, attach_rate=True)
     rng = np.random.default_rng(9)

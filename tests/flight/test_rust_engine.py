@@ -8,7 +8,7 @@ implementation of the radii). Both are scipy's algorithm, so the expected
 values are the scipy engine's own results on the same scenario.
 
 Tolerances: the engines sum in different orders (numpy's BLAS against
-plain Rust loops, tests/test_dop853.py), so they take the same steps only
+plain Rust loops, tests/flight/test_dop853.py), so they take the same steps only
 to rounding amplified over the flight; the bounds here hold on any CPU and
 BLAS: event times within 1e-6 s (rounding gives ~1e-12 s), final and grid
 states within 1e-8 of each component's range (rtol is 1e-9), nfev and step

@@ -6,8 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from test_initial import ALPHA0, ALPHA_DOT0, ORBIT, R_CM
-from test_kinematics import MARS_R, make_params, random_state
+from builders import ALPHA0, ALPHA_DOT0, MARS_R, ORBIT, R_CM, make_params, random_state
 
 from aerotether.analysis import derived as analysis
 from aerotether.geometry.initial import cartesian, initial_state, state_from_cartesian

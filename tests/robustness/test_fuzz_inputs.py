@@ -1,4 +1,4 @@
-"""Property-based fuzzing of the input boundary (SPEC §3 state layout, §4 schema).
+"""Property-based fuzzing of the input boundary (docs/conventions.md §3 state layout, §4 schema).
 
 The project's rule for bad input: a :class:`~aerotether.errors.ModelError`
 (a ValueError) whose message starts with the offending field's path — never
@@ -32,7 +32,7 @@ and its entry in ``_KNOWN``.
 Runtime: about 15 s in total on a 2-core machine, examples derandomized
 (deterministic in CI). To hunt with more examples locally::
 
-    AEROTETHER_FUZZ_SCALE=20 AEROTETHER_FUZZ_RANDOM=1 python -m pytest tests/test_fuzz_inputs.py
+    AEROTETHER_FUZZ_SCALE=20 AEROTETHER_FUZZ_RANDOM=1 python -m pytest tests/robustness/test_fuzz_inputs.py
 """
 
 from __future__ import annotations

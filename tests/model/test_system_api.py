@@ -1,7 +1,7 @@
 """aerotether.System: construction, round trip, state layout, argument checks.
 
 Physics of rhs / mass_matrix / energy is tested elsewhere (reference vs Rust,
-conservation); here only the Python-facing contract (SPEC §3,
+conservation); here only the Python-facing contract (docs/conventions.md §3,
 docs/dev-interfaces.md).
 """
 
@@ -21,7 +21,7 @@ pytestmark = pytest.mark.skipif(
     not hasattr(_core, "System"), reason="aerotether._core.System not built yet"
 )
 
-EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
 
 def model(n_rods=3):
@@ -69,7 +69,7 @@ def test_from_dict_to_dict_round_trip(sys3):
 @pytest.mark.parametrize("n_rods", [1, 3, 10])
 def test_sizes(n_rods):
     s = System.from_dict(model(n_rods))
-    # SPEC §3: n = 9 + 3N, state = 2n.
+    # docs/conventions.md §3: n = 9 + 3N, state = 2n.
     assert s.n_rods == n_rods
     assert s.n_coords == 9 + 3 * n_rods
     assert s.state_size == 2 * (9 + 3 * n_rods)
@@ -99,7 +99,7 @@ def test_rhs_returns_a_new_array(sys3):
     assert a is not b and not np.shares_memory(a, b) and not np.shares_memory(a, y)
     np.testing.assert_array_equal(a, b)
     np.testing.assert_array_equal(y, y0)  # input not touched
-    # dy/dt starts with qdot (SPEC §3).
+    # dy/dt starts with qdot (docs/conventions.md §3).
     np.testing.assert_array_equal(a[: sys3.n_coords], y[sys3.n_coords:])
     assert np.all(np.isfinite(a))
 

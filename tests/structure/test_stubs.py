@@ -14,7 +14,7 @@ import pytest
 
 import aerotether._core as core
 
-STUB = Path(__file__).resolve().parents[1] / "python" / "aerotether" / "_core.pyi"
+STUB = Path(__file__).resolve().parents[2] / "python" / "aerotether" / "_core.pyi"
 
 
 def _stub_names() -> set[str]:

@@ -181,7 +181,7 @@ def test_a_misspelled_table_or_a_model_only_file(mars, tmp_path):
     path.write_text(mars.to_toml().replace("[initial]", "[inital]", 1))
     with pytest.raises(ModelError, match=r"^inital: unknown section; did you mean \[initial\]"):
         Scenario.from_toml(path)
-    minimal = Path(__file__).resolve().parent.parent / "examples" / "minimal.toml"
+    minimal = Path(__file__).resolve().parents[2] / "examples" / "minimal.toml"
     with pytest.raises(ModelError, match=r"^orbit: missing section; .*model-only file.*"
                                          r"show-scenario mars"):
         Scenario.from_toml(minimal)
@@ -322,7 +322,7 @@ def test_presets_examples_and_round_trip_still_work(mars):
 
     from aerotether.faces.cli.sweep import load_sweep_file
 
-    root = Path(__file__).resolve().parents[1]
+    root = Path(__file__).resolve().parents[2]
     for name in ("mars.toml", "vacuum_spin.toml"):
         sc = Scenario.from_toml(root / "examples" / name)
         back = Scenario.from_dict(_toml_dict(sc.to_toml()))
@@ -385,7 +385,7 @@ def test_a_sweep_file_given_as_a_scenario_says_how_to_fly_it():
 
     import aerotether as at
 
-    path = Path(__file__).resolve().parent.parent / "examples" / "sweep_corridor.toml"
+    path = Path(__file__).resolve().parents[2] / "examples" / "sweep_corridor.toml"
     for load in (Scenario.from_toml, at.System.from_toml):
         with pytest.raises(ModelError, match=r"base: this file is a sweep definition.*"
                                              r"aerotether sweep FILE"):
@@ -400,7 +400,7 @@ def test_a_scenario_file_given_as_a_sweep_says_how_to_sweep_it():
 
     from aerotether.faces.cli.sweep import load_sweep_file
 
-    path = Path(__file__).resolve().parent.parent / "examples" / "mars.toml"
+    path = Path(__file__).resolve().parents[2] / "examples" / "mars.toml"
     with pytest.raises(ModelError, match=r"base: missing; this file is a scenario.*"
                                          r"aerotether run FILE.*base = \"mars.toml\""):
         load_sweep_file(path)

@@ -1,6 +1,6 @@
 """The paper's Mars aerocapture (Biswell et al. 1998, Section VII) and scenario files.
 
-Expected values are the paper's reported figures (SPEC §8):
+Expected values are the paper's reported figures (docs/conventions.md §8):
 periapsis near 250 s, orbiter lowest near 82 km, probe near 62 km,
 a slight inclination decrease, capture with e_final = 0.9992 (the
 calibration target), tension slightly above the breaking strength,

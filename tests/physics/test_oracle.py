@@ -36,7 +36,7 @@ import sys
 import numpy as np
 import pytest
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))  # tests/: the oracle package
 
 from oracle import (
     angular_momentum,
@@ -309,7 +309,7 @@ def test_energy(impl, N, seed):
 
 
 def test_angular_momentum_bookkeeping():
-    """Oracle sanity: H of the lone probe = m R × v + C_p I ω_b, with ω_b from SPEC §2's
+    """Oracle sanity: H of the lone probe = m R × v + C_p I ω_b, with ω_b from docs/conventions.md §2's
     closed form ω = φ̇1 (−sin φ2, 0, cos φ2) + φ̇2 e2 plus the 3-2-1 rates -- not from the DCMs."""
     from oracle.lagrangian import Rx, Ry, Rz
 

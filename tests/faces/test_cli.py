@@ -22,7 +22,7 @@ from aerotether.scenarios.presets import MARS_ASSUMPTIONS, mars_aerocapture
 from aerotether.scenarios.scenario import Scenario
 from aerotether.flight.trajectory import Trajectory
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 SPIN = REPO / "examples" / "vacuum_spin.toml"
 MARS_TOML = REPO / "examples" / "mars.toml"
 SUMMARY_FIELDS = ("outcome", "e_final", "Δi", "lowest probe", "lowest orbiter",

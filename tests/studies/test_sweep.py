@@ -1027,7 +1027,7 @@ def test_a_checkpoint_in_use_is_refused(mars, tmp_path):
 
 
 def test_shipped_example_expands(tmp_path):
-    spec = load_sweep_file(HERE.parent / "examples" / "sweep_corridor.toml")
+    spec = load_sweep_file(HERE.parents[1] / "examples" / "sweep_corridor.toml")
     plan = S.plan_sweep(spec["base"], spec["grid"], spec["samples"])
     assert len(plan) == 25
     assert set(plan.columns) == {"orbit.r_periapsis", "initial.alpha0_deg"}

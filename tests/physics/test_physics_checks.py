@@ -9,14 +9,14 @@ masses, lengths, stiffnesses and mu alone: never from a number the package
 produced.  The model is exercised
 only through the public API (System.rhs / mass_matrix / energy, simulate
 with the Rust engine, initial_state, kinematics).  Frame: inertial,
-planet-centred (SPEC §2); SI units; state layout SPEC §3.
+planet-centred (docs/conventions.md §2); SI units; state layout docs/conventions.md §3.
 
 Not repeated here (tested elsewhere): energy and angular-momentum
 conservation (test_conservation), small librations at √3 n and 2 n, a lone
 spring at √(k/m_red) (test_simulate), the spin pre-stretch
 (test_initial), agreement with the numpy reference and the autodiff oracle.
 
-Model facts used (SPEC §1): rod i is rigid, its mass two equal points at
+Model facts used (docs/conventions.md §1): rod i is rigid, its mass two equal points at
 (3 ∓ √3)/6 · y_i along it, hinged at its foot (rod 1 at the tether foot on
 the probe), its spring at its top; with ``attach = 0`` the hinges sit at the
 end bodies' centres of mass, so the end bodies' attitudes decouple and
@@ -40,7 +40,7 @@ OMEGA_MARS = 7.0882e-5  # rad/s
 #: "Free space": a point mass's pull at 1e7 m is 1e-24 m/s^2, n^2 ~ 1e-31 s^-2.
 MU_FREE = 1e-10
 R_FREE = 1e7
-#: Rod point masses at these fractions of the rod length (SPEC §1).
+#: Rod point masses at these fractions of the rod length (docs/conventions.md §1).
 ROD_FRACTIONS = np.array([(3 - np.sqrt(3)) / 6, (3 + np.sqrt(3)) / 6])
 
 

@@ -6,7 +6,7 @@ motion), so the expected value is exact and known in advance (zero
 difference), never a number the package produced.  Each test also runs the
 same comparison with the symmetry deliberately broken and asserts that the
 difference is then large: the checks can fail.  Frame: inertial,
-planet-centred (SPEC §2); SI units; state layout SPEC §3.  Only the public
+planet-centred (docs/conventions.md §2); SI units; state layout docs/conventions.md §3.  Only the public
 API is used (System.rhs / mass_matrix / energy, simulate with the Rust
 engine, cartesian / state_from_cartesian, analysis.cm_elements).
 

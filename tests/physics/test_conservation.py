@@ -34,7 +34,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))  # tests/: the oracle package
 
 from oracle import angular_momentum_parts, oracle_energy
 from oracle.impls import build

@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from test_kinematics import make_params, random_state
+from builders import ALPHA0, ALPHA_DOT0, ORBIT, R_CM, make_params, random_state
 
 from aerotether.analysis import derived as analysis
 from aerotether.errors import ModelError
@@ -16,10 +16,6 @@ from aerotether.geometry.rotations import euler_321
 from aerotether.model.layout import n_coords
 from aerotether.geometry.orbits import Orbit, elements, state_at_radius
 
-ORBIT = {"kind": "hyperbolic", "v_inf": 2649.0, "r_periapsis": 3472.8e3,
-         "inclination": np.radians(24.0), "raan": 0.0, "arg_periapsis": 0.0}
-R_CM = 3654.0e3
-ALPHA0, ALPHA_DOT0 = np.radians(280.7), -0.01703  # paper Table 2
 
 
 def _system(params):

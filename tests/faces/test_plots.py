@@ -23,7 +23,7 @@ from aerotether.scenarios.presets import mars_aerocapture, mars_breaking_load
 from aerotether.scenarios.scenario import Scenario
 from aerotether.flight.trajectory import Trajectory
 
-EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
 
 @pytest.fixture(scope="module")

@@ -4,7 +4,7 @@ The reference evaluates the paper's Lagrange form, Eq. (14), with the tables
 of Eqs. (18)-(40); the Rust core evaluates Kane's form (docs/formulation.md
 §2).  They share no code, so agreement to rounding on random states and
 parameter sets is evidence that both evaluate the same equations (that those
-are the *right* equations is tests/test_oracle.py's job).
+are the *right* equations is tests/physics/test_oracle.py's job).
 
 Tolerance: norm-wise relative 1e-10 on q̈ (the issue's figure).  The mass
 matrix is badly conditioned (R_p ~ 6e6 m beside metre-size offsets,

@@ -1,12 +1,12 @@
 """The tether's distributed drag (Eqs. 58–71) against an independent quadrature.
 
-Set-up: the paper's Mars pass (``mars_aerocapture``, SPEC §8) with the
+Set-up: the paper's Mars pass (``mars_aerocapture``, docs/conventions.md §8) with the
 probe's sphere taken off (the preset has no plates and no orbiter sphere)
 and the dampers set to zero, so the only non-conservative force is the drag
 distributed along the rods.  DOP853 (Rust engine) at rtol 1e-10, densely
 sampled (every 0.1 s over 600 s: periapsis is at ~266 s, drag is ~1e-6 of its
-peak before 28 s and after 510 s).  Frame: inertial, planet-centred (SPEC
-§2); SI units; state layout SPEC §3.
+peak before 28 s and after 510 s).  Frame: inertial, planet-centred
+(docs/conventions.md §2); SI units; state layout docs/conventions.md §3.
 
 The independent computation (here, from the positions and velocities of
 material points, :func:`aerotether.kinematics.kinematics`; nothing from the

@@ -27,7 +27,7 @@ from pathlib import Path
 
 import pytest
 
-PKG = Path(__file__).resolve().parents[1] / "python" / "aerotether"
+PKG = Path(__file__).resolve().parents[2] / "python" / "aerotether"
 
 LAYERS = ["errors", "_core", "model", "reference", "geometry", "analysis", "flight",
           "scenarios", "studies", "faces", "__init__", "__main__"]
