@@ -1,4 +1,4 @@
-"""``python -m aerotether``: the command line of :mod:`aerotether.cli`."""
+"""``python -m aerotether``: the command line of :mod:`aerotether.faces.cli`."""
 
 import sys
 

@@ -61,7 +61,7 @@ class System:
     def straight_state(self, r_c: Sequence[float], v_c: Sequence[float], alpha0: float,
                        w: float, load_factor: float | None, t0: float) -> _F64 | None:
         """Initial state (2n,) of a straight tether, end bodies in the default
-        attitude (the fast path of aerotether.initial.initial_state), or
+        attitude (the fast path of aerotether.geometry.initial.initial_state), or
         None where the Python path must decide."""
     @property
     def n_rods(self) -> int: ...

@@ -2,7 +2,7 @@
 
 Every function takes the canonical params dict (or a System) and states
 ``y`` of shape (2n,) or (2n, K) — time on the last axis, as stored by
-:class:`aerotether.trajectory.Trajectory` — plus the times ``t`` (s) where
+:class:`aerotether.Trajectory` — plus the times ``t`` (s) where
 moving attachments make positions time-dependent.  Results keep time on the
 last axis.
 
@@ -50,7 +50,7 @@ def _kin(params, y, t, kin):
 
 def cm_elements(system_or_params: Any, y, t=0.0, *, kin: Kinematics | None = None) -> Elements:
     """Osculating two-body elements of the system c.m. (m, rad, J/kg);
-    conventions of :mod:`aerotether.orbits`."""
+    conventions of :mod:`aerotether.geometry.orbits`."""
     params = params_of(system_or_params)
     k = _kin(params, y, t, kin)
     return elements(k.cm_r, k.cm_v, float(params["planet"]["mu"]))

@@ -24,7 +24,7 @@ What it shows
 
     The quantities are those of :mod:`aerotether.analysis` (docs/conventions.md §6); the
     breaking load defaults to the trajectory's ``settings["tension_limit"]``
-    (N), which :func:`aerotether.simulation.simulate` stores.  A vertical
+    (N), which :func:`aerotether.simulate` stores.  A vertical
     dotted line marks periapsis (the sample of least c.m. radius) when the
     orbit has one.
 
@@ -135,7 +135,7 @@ def _finish(ax, title=None, xlabel="time (s)", ylabel=None):
 def _legend(ax, figure_level: bool = False, handles=None):
     """The panel's legend to the right of its plot area, outside the axes,
     so it never covers a curve whatever the run's curves do (a legend inside,
-    at a fixed or "best" place, sat on the curves of some runs). One column,
+    at a fixed or "best" place, would sit on the curves of some runs). One column,
     more when there are many entries (rods) so it stays as tall as the panel.
     ``figure_level``: right of everything in the figure instead (a panel with
     a secondary axis on the right, whose labels an axes legend would cover).

@@ -166,7 +166,7 @@ def _check_method_engine(method, engine, prefix: str = "") -> None:
 
 
 def _check_threshold(value, name: str, fix: str, positive: bool = True):
-    """None, or :func:`aerotether.params._number` (finite; > 0 with ``positive``)."""
+    """None, or :func:`aerotether.model.checks._number` (finite; > 0 with ``positive``)."""
     return None if value is None else _number(value, name, fix, "pos" if positive else None)
 
 

@@ -82,7 +82,7 @@ class _Analysis:
 
     @cached_property
     def kinematics(self):
-        """:class:`aerotether.kinematics.Kinematics` over the trajectory."""
+        """:class:`aerotether.geometry.kinematics.Kinematics` over the trajectory."""
         return kinematics(self._t.params, self._t.y, self._t.t)
 
     def _args(self):
@@ -143,7 +143,7 @@ class _Analysis:
 
 @dataclass(eq=False)
 class Trajectory:
-    """Result of :func:`aerotether.simulation.simulate` (or loaded from a file).
+    """Result of :func:`aerotether.simulate` (or loaded from a file).
 
     t : (K,) s.  y : (2n, K), docs/conventions.md §3 layout, SI.  params : canonical dict.
     settings : integrator settings (JSON-able).  status : 0 finished,

@@ -46,7 +46,7 @@ def _rz_ry(a1, a2):
 
 def cartesian(system_or_params: Any, y, t=0.0) -> Kinematics:
     """Inertial positions, velocities and attitudes for state(s) ``y``
-    ((2n,) or (2n, K)); see :class:`aerotether.kinematics.Kinematics`."""
+    ((2n,) or (2n, K)); see :class:`aerotether.geometry.kinematics.Kinematics`."""
     return kinematics(system_or_params, y, t)
 
 
@@ -290,7 +290,7 @@ def initial_state(
     Parameters
     ----------
     system_or_params : System or canonical params dict.
-    orbit : :class:`aerotether.orbits.Orbit` or a dict such as
+    orbit : :class:`aerotether.Orbit` or a dict such as
         ``{"kind": "hyperbolic", "v_inf": 2649.0, "r_periapsis": 3472.8e3,
         "inclination": 0.4189, "raan": 0.0, "arg_periapsis": 0.0}`` or
         ``{"kind": "elliptic", "a": ... | "r_apoapsis": ..., "r_periapsis": ...}``

@@ -1,6 +1,6 @@
 """The tether model as a Python object: a thin wrapper of the Rust core.
 
-:class:`System` validates the parameters (:func:`aerotether.params.validate`),
+:class:`System` validates the parameters (:func:`aerotether.validate`),
 builds ``aerotether._core.System`` from the canonical dictionary and exposes
 its methods. The state layout is docs/conventions.md §3: n = 9 + 3N generalized coordinates
 
@@ -95,7 +95,7 @@ class System:
         """Build the model from the model sections of a scenario TOML file.
 
         The scenario tables (``[orbit]``, ``[initial]``, ``[simulation]``)
-        are ignored here (see :func:`aerotether.params.split_scenario`); any
+        are ignored here (see :func:`aerotether.model.tomlio.split_scenario`); any
         other table is an error naming it, as a misspelled model section
         would otherwise be silently left out.
         """

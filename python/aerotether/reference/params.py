@@ -1,6 +1,6 @@
 """The canonical parameter dictionary (docs/conventions.md §4) as plain attributes, SI units.
 
-The dictionary is validated by :func:`aerotether.params.validate` before it
+The dictionary is validated by :func:`aerotether.validate` before it
 gets here; this module only converts it to numpy arrays once.
 """
 

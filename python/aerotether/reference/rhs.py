@@ -24,7 +24,7 @@ class System:
     """Pure-numpy reference of the model, the executable form of the paper."""
 
     def __init__(self, params: dict):
-        """From a canonical parameter dict as :func:`aerotether.params.validate`
+        """From a canonical parameter dict as :func:`aerotether.validate`
         returns it (not checked here: use :meth:`from_dict` for raw input)."""
         self.params = params
         self.model = Model(params)

@@ -33,7 +33,7 @@ _SECTION_UNITS = {
     "initial": {"r_cm": "m", "alpha0": "rad", "alpha_dot0": "rad/s"},
     "simulation": {"t_end": "s", "t_start": "s", "max_step": "s", "tension_limit": "N"},
 }
-#: Units of the model's fields, by key (aerotether.params schema).
+#: Units of the model's fields, by key (the schema of aerotether.model.schema).
 _PARAM_UNITS = {"mu": "m^3/s^2", "radius": "m", "rotation_rate": "rad/s", "rho_ref": "kg/m^3",
                 "h_ref": "m", "scale_height": "m", "mass": "kg", "inertia": "kg m^2",
                 "attach": "m", "attach_rate": "m/s", "area": "m^2", "center": "m",

@@ -152,7 +152,7 @@ def _orbit_section(orbit: Any, params: dict):
 
 def _initial_section(initial: Any, orbit, params: dict) -> dict:
     """The checked [initial] table (alpha0 in rad, defaults filled in), on
-    ``orbit`` (the scenario's :class:`~aerotether.orbits.Orbit`)."""
+    ``orbit`` (the scenario's :class:`~aerotether.Orbit`)."""
     sec = _mapping(initial, "initial", "a table {r_cm, alpha0 | alpha0_deg, alpha_dot0, ...}")
     _check_section(sec, _INITIAL_KEYS | {"alpha0_deg", "alpha_dot0_deg"}, "initial")
     init = _degrees_to_radians(sec, ("alpha0",), "initial", {"alpha0": (-360.0, 360.0)})
@@ -253,7 +253,7 @@ class Scenario:
     params : dict
         Canonical model parameters (docs/conventions.md §4).
     orbit : dict
-        The c.m.'s arrival conic, keys of :class:`aerotether.orbits.Orbit`
+        The c.m.'s arrival conic, keys of :class:`aerotether.Orbit`
         (angles in rad, lengths in m, speeds in m/s).
     initial : dict
         ``r_cm`` (m), ``alpha0`` (rad), ``alpha_dot0`` (rad/s), ``rate``

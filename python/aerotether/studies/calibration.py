@@ -12,10 +12,10 @@ def calibrate_density(scenario, target_e: float = 0.9992, bracket=(0.5, 2.0),
                       xtol: float = 1e-9, progress: bool = False, **run_kw):
     """Find the ``atmosphere.rho_ref`` (kg/m^3) that ends the run at ``target_e``.
 
-    A bracketing root solve (:func:`aerotether.targeting.target`) on
+    A bracketing root solve (:func:`aerotether.target`) on
     rho_ref between ``bracket[0]`` and ``bracket[1]`` times the scenario's
     current value; each evaluation is a whole flight.  Returns the
-    :class:`~aerotether.targeting.TargetResult` (``.value`` is rho_ref; its
+    :class:`~aerotether.studies.targeting.TargetResult` (``.value`` is rho_ref; its
     margin is the density deficit that would let the system escape).
     ``xtol`` is relative to the current rho_ref (unlike ``target``'s absolute
     one); ``run_kw`` go to each flight (``engine="rust"``, ...).

@@ -3,7 +3,7 @@
 Aerocapture is steered by a handful of numbers fixed before arrival: the
 tether's angle α0 at the entry radius, the periapsis radius of the arrival
 conic, and the atmosphere the designer assumes.  :func:`target` finds, for
-one such parameter (a dotted path, as in :mod:`aerotether.sweeps`), the value
+one such parameter (a dotted path, as in :mod:`aerotether.scenarios.paths`), the value
 that ends the flight at a target eccentricity or apoapsis radius, by a
 bracketing root solve (Brent) where each evaluation is a whole flight.
 
@@ -253,7 +253,7 @@ def target(scenario, path: str, bracket, *, e_final: float | None = None,
     scenario : :class:`aerotether.scenarios.Scenario`
     path : dotted path of the parameter (``initial.alpha0_deg``,
         ``orbit.r_periapsis``, ``atmosphere.rho_ref``, ...; see
-        :mod:`aerotether.sweeps`): one continuous number (not
+        :mod:`aerotether.scenarios.paths`): one continuous number (not
         ``tether.n_rods`` or another whole number or choice: sweep those).
     bracket : (lo, hi) values of the parameter; the target must lie between
         the final orbits they give.

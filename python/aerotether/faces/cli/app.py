@@ -11,7 +11,7 @@ Commands
         eccentricity, inclination change, lowest altitudes, clearance in
         scale heights, peak tension against the breaking load, peak dynamic
         pressure, periapsis time, run time.  ``--plots DIR`` also writes the
-        paper's Figs. 3–9 (:mod:`aerotether.plots`).
+        paper's Figs. 3–9 (:mod:`aerotether.faces.plots`).
     ``aerotether plot run.nc [--out DIR]``
         The figures of a saved trajectory.
     ``aerotether show-scenario mars > mars.toml``

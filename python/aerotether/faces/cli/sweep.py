@@ -26,7 +26,7 @@ A sweep file (TOML)::
     "atmosphere.rho_ref" = ["lognormal", -11.13, 0.1]   # median e^-11.13 = 1.46e-5 (the preset)
                                   # | ["normal", mu, sd] | [values]
 
-Paths are those of :mod:`aerotether.sweeps`; quote them (dotted bare keys
+Paths are those of :mod:`aerotether.scenarios.paths`; quote them (dotted bare keys
 would be read as nested tables, which are also accepted and joined back).
 
 Units: SI throughout (m, s, rad), except the ``*_deg`` paths (degrees).

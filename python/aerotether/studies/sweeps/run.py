@@ -35,7 +35,7 @@ class ScenarioRunner:
 def native_batch():
     """The Rust batch integrator when the extension provides one, else None.
 
-    Returns ``aerotether.simulation.simulate_scenarios``: ``batch(scenarios)
+    Returns ``aerotether.flight.simulate_scenarios``: ``batch(scenarios)
     -> list[Trajectory | Exception]``, each scenario flown as
     ``Scenario.run()`` would (same settings, built-in events), the members
     integrated by ``_core.integrate_batch`` on all cores (rayon, GIL
