@@ -90,8 +90,8 @@ def _as_degrees(rad: float) -> float | None:
 def _uniform_tether_note(params) -> list[str]:
     """Comment lines before the first ``[[tether.segments]]``: the segments'
     stiffness and damping are derived, and the ``[tether.uniform]`` table
-    that rebuilds a tether from its length, diameter and material (an
-    audit: editing the length meant recomputing k and c by hand). The
+    that rebuilds a tether from its length, diameter and material (so that
+    changing the length does not mean recomputing k and c by hand). The
     values are this tether's own; the damping ratio is an example."""
     from aerotether.model.plausibility import segment_modulus
     from aerotether.model.tomlio import toml_value

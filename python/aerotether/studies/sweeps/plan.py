@@ -64,8 +64,8 @@ def _draw(rng, path: str, how, n: int) -> list:
 
 def _warn_linear_lognormal(parsed: _Path, how, spec: Mapping) -> None:
     """A PlausibilityWarning for ('lognormal', mean, sigma) whose mean is
-    about the base value itself, not its log (the audit's ('lognormal',
-    1.46e-5, 0.1) drew densities of 1 kg/m^3 for a base of 1.46e-5)."""
+    about the base value itself, not its log: ('lognormal', 1.46e-5, 0.1)
+    for rho_ref draws densities of ~1 kg/m^3 around a base of 1.46e-5."""
     if not (isinstance(how, (list, tuple)) and len(how) == 3 and how[0] == "lognormal"):
         return
     path = parsed.text
