@@ -122,7 +122,7 @@ def _as_states(params, y):
             f"rods, got {np.shape(y)}"
         )
     bad = np.argwhere(~np.isfinite(y))
-    if bad.size:  # a NaN state gave NaN results, silently
+    if bad.size:  # a NaN state would give NaN results, silently
         j, k = (int(v) for v in bad[0])
         raise ModelError(f"state: y[{j}] ({state_labels(n_rods(params))[j]}) of sample {k} is "
                          f"not finite ({y[j, k]}); the state must be finite (docs/conventions.md §3 layout)")

@@ -238,7 +238,7 @@ def _rebuild_n_rods(tether: dict, n_new) -> dict:
     n_new = int(n_new)
     from aerotether.model.layout import MAX_RODS
 
-    if n_new > MAX_RODS:  # (the segments check said it of tether.segments, not swept)
+    if n_new > MAX_RODS:  # (named as tether.n_rods, the swept path, not as tether.segments)
         raise ModelError(f"tether.n_rods: {n_new} rods; at most {MAX_RODS}")
     seg = _uniform_segments(tether)
     n_old = len(tether["segments"])

@@ -290,7 +290,7 @@ class Scenario:
     def _checked(self) -> None:
         """The sections are plain, editable dicts: if one was edited since it
         was validated, validate all again and drop the cached System and y0
-        (they were silently kept: an edited r_periapsis flew the old orbit)."""
+        (kept, they would silently fly an edited r_periapsis on the old orbit)."""
         if (self.params, self.orbit, self.initial, self.simulation) != self._seen:
             self.__post_init__()
 

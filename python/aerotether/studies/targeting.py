@@ -45,7 +45,7 @@ class TargetResult:
     r_apoapsis: float  # m; inf when not captured
     escape_value: float | None  # where e_final = 1 (None: not inside the bracket)
     margin: float | None  # |value - escape_value|, in ``units``
-    # margin / |value|: kept as it always was, but it means something only
+    # margin / |value|: kept for existing callers, but it means something only
     # when ``margin_relative_to`` is not None (not for an angle, whose zero is
     # a choice of axis, nor for a radius from the planet centre)
     relative_margin: float | None

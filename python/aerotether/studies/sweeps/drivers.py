@@ -121,9 +121,9 @@ def _start_method() -> str:
     "__main__":``).
 
     The Rust batch runs on a thread pool of each call's own, which ends with
-    the call, so no Rust threads outlive it to make a fork unsafe (forking
-    was refused whenever the extension had a batch integrator, so every
-    unguarded script's scipy sweep with workers >= 2 broke its workers)."""
+    the call, so no Rust threads outlive it to make a fork unsafe (refusing
+    to fork whenever the extension has a batch integrator would break the
+    workers of every unguarded script's scipy sweep with workers >= 2)."""
     import multiprocessing as mp
     import threading
 
@@ -304,9 +304,9 @@ def _sweep_run(plan, ckpt, workers, client, executor, runner, engine, chunk_size
 
 
 def _warn_failed(df) -> None:
-    """A RunWarning when members failed (``error`` rows): a table of NaNs
-    came back without a word, even when every member failed (a swept value
-    in km, say). The message counts them and quotes the first."""
+    """A RunWarning when members failed (``error`` rows), so a table of NaNs
+    does not come back without a word, even when every member failed (a
+    swept value in km, say). The message counts them and quotes the first."""
     failed = df[df["outcome"] == "error"]
     if len(failed):
         from aerotether.errors import RunWarning, warn_user

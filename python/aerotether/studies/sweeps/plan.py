@@ -156,7 +156,7 @@ def plan_sweep(base, grid=None, samples=None, *, n_samples=None, seed=None) -> S
         elif isinstance(seed, float) and seed.is_integer() and seed >= 0:
             seed = int(seed)  # 2.0 is 2, as a TOML file's seed = 2.0 is for the CLI
         elif not (isinstance(seed, numbers.Integral) and not isinstance(seed, bool)
-                  and seed >= 0):  # 1.5 was truncated to 1, -1 reached numpy's own error
+                  and seed >= 0):  # not 1.5 truncated to 1, nor -1 to numpy's own error
             raise ModelError(f"seed: {seed!r}; give a whole number >= 0")
         rng = np.random.Generator(np.random.PCG64(int(seed)))
         for p, how in samples.items():
@@ -201,6 +201,6 @@ def _canonical_json(obj) -> str:
 
 def _stored_json(obj) -> str:
     """JSON for the files a sweep writes: keys in their own order, because the
-    order of ``samples`` is the order of the draws (sorted keys gave a
-    definition that, run again, drew different values)."""
+    order of ``samples`` is the order of the draws (sorted keys would give a
+    definition that, run again, draws different values)."""
     return json.dumps(obj, separators=(",", ":"), default=plain_value, allow_nan=True)

@@ -223,9 +223,9 @@ def _drive_native_pipelined(chunks, on_rows, threads: int) -> None:
     builds the next members and measures finished ones. A chunk's rows are
     handed on, in chunk order, once all of its members have landed.
 
-    (Flying a whole chunk per batch call instead left a core idle while the
-    chunk's last member finished, up to one flight per chunk: 8-member chunks
-    on 2 cores ran ~15 % over the ideal.)"""
+    (Flying a whole chunk per batch call instead leaves a core idle while the
+    chunk's last member finishes, up to one flight per chunk: 8-member chunks
+    on 2 cores run ~15 % over the ideal.)"""
     batch = native_batch()
 
     def finish(flights):  # [(single-member chunk, prepared, future), ...] of one chunk
