@@ -1,4 +1,4 @@
-"""Derived quantities (python/aerotether/analysis.py): conventions checked on
+"""Derived quantities (aerotether.analysis.derived): conventions checked on
 configurations whose answer is known by construction."""
 
 from __future__ import annotations

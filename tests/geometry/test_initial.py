@@ -1,4 +1,4 @@
-"""Initial conditions (python/aerotether/initial.py): the c.m. lands on the
+"""Initial conditions (aerotether.geometry.initial): the c.m. lands on the
 orbit, the tether is straight at α0 and spins at the requested rate, the
 spin pre-stretch balances the centripetal load, Cartesian <-> q round trips."""
 
@@ -125,7 +125,7 @@ def test_spin_stretch_exists_below_the_dumbbell_limit_only():
     k x = ω² m_red (L0 + x), so x = ω² m_red L0 / (k − ω² m_red), and there is
     no equilibrium for ω² ≥ k / m_red (the load outgrows the spring). Physics,
     not the code: below the limit the stretch is that value; above it, a
-    ModelError naming initial.alpha_dot0 (it used to return a diverged 1e74 m)."""
+    ModelError naming initial.alpha_dot0 (not a diverged stretch such as 1e74 m)."""
     params = make_params(N=1, attach=False, seg_mass=1e-9)
     seg = params["tether"]["segments"][0]
     k, L0 = seg["stiffness"], seg["length"] + seg["unstretched"]

@@ -1,4 +1,4 @@
-"""Kinematics (python/aerotether/kinematics.py): positions against the chain
+"""Kinematics (aerotether.geometry.kinematics): positions against the chain
 written out by hand, velocities against finite differences of positions."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Two-body tools (python/aerotether/orbits.py): round trips elements <-> r, v,
+"""Two-body tools (aerotether.geometry.orbits): round trips elements <-> r, v,
 and identities that hold for any Kepler orbit (vis-viva, h² = mu p)."""
 
 from __future__ import annotations

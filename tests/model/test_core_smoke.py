@@ -1,4 +1,5 @@
-"""Smoke tests of the Rust extension ``aerotether._core.System`` (the binding).
+"""Smoke tests of the Rust extension ``aerotether._core.System`` (the binding,
+rust/bindings/system.rs).
 
 Physics is checked in the Rust unit tests (``cargo test --no-default-features``)
 and against the numpy reference elsewhere; here: construction from the

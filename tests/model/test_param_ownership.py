@@ -1,4 +1,6 @@
-"""Who owns a parameter dict, now that the hot paths avoid copying it.
+"""Who owns a parameter dict, given that the hot paths avoid copying it
+(aerotether.model.layout, aerotether.model.system, aerotether.scenarios.scenario,
+aerotether.flight.trajectory).
 
 ``aerotether.model.layout.params_of`` hands aerotether's own functions a
 System's dict uncopied, and ``Scenario.system`` skips a second validation of

@@ -1,4 +1,5 @@
-"""aerotether.params: validation messages, canonical form, uniform builder, TOML.
+"""The parameter model (aerotether.model: schema, checks, uniform, tomlio, layout):
+validation messages, canonical form, uniform builder, TOML.
 
 Expected numbers are computed by hand in the test that uses them.
 """
@@ -329,7 +330,7 @@ def test_uniform_bad_arguments(kwargs, field):
 
 def test_too_many_rods_is_refused_before_any_allocation():
     """More than MAX_RODS rods is a ModelError in Python and in Rust alike
-    (200 000 rods used to abort the process allocating a 2.9 TB mass matrix);
+    (200 000 rods would abort the process allocating a 2.9 TB mass matrix);
     MAX_RODS itself builds and evaluates."""
     from aerotether import _core, mars_aerocapture
     from aerotether.model.layout import MAX_RODS

@@ -1,4 +1,5 @@
-"""aerotether.System: construction, round trip, state layout, argument checks.
+"""aerotether.System (aerotether.model.system, over the binding of
+rust/bindings/system.rs): construction, round trip, state layout, argument checks.
 
 Physics of rhs / mass_matrix / energy is tested elsewhere (reference vs Rust,
 conservation); here only the Python-facing contract (docs/conventions.md §3,
@@ -168,8 +169,8 @@ def test_from_toml_example():
 
 
 def test_from_toml_refuses_a_misspelled_section(tmp_path):
-    """A typo in a table name is an error (from_toml used to drop it: a
-    misspelled [atmosphere] gave a vacuum model); scenario tables are fine."""
+    """A typo in a table name is an error (dropped silently, a misspelled
+    [atmosphere] would give a vacuum model); scenario tables are fine."""
     text = (EXAMPLES / "minimal.toml").read_text()
     assert "[atmosphere]" in text
     bad = tmp_path / "typo.toml"

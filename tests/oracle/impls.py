@@ -1,4 +1,5 @@
-"""Access to the implementations under test, skipping cleanly while they are being written."""
+"""Access to the implementations under test (aerotether.reference and the Rust
+aerotether._core), skipping cleanly where one is not built."""
 from __future__ import annotations
 
 import pytest
@@ -16,7 +17,7 @@ def available(name):
             import aerotether._core as core
 
             return hasattr(core, "System")
-    except Exception:  # noqa: BLE001 -- an import error means "not there yet"
+    except Exception:  # noqa: BLE001 -- an import error means "not built"
         return False
     return False
 

@@ -26,9 +26,9 @@ def _rot(rng):
 def _inertia(rng, scale, offdiag=True):
     """A physical inertia tensor, non-diagonal if asked: principal moments
     I1 = s2 + s3, I2 = s1 + s3, I3 = s1 + s2 from second moments s_k =
-    ∫x_k² dm > 0, so all three triangle inequalities hold strictly. (The
-    earlier draw enforced only I1 + I2 > I3; PlausibilityWarning caught sets
-    like 285, 507, 873 kg m² that no rigid body has.)"""
+    ∫x_k² dm > 0, so all three triangle inequalities hold strictly. (A draw
+    enforcing only I1 + I2 > I3 would give sets like 285, 507, 873 kg m²
+    that no rigid body has, which PlausibilityWarning flags.)"""
     s1, s2, s3 = 0.5 * scale * rng.uniform(0.15, 1.0, size=3)
     principal = np.array([s2 + s3, s1 + s3, s1 + s2])
     if not offdiag:

@@ -1,6 +1,7 @@
-"""Conservation laws along trajectories integrated with scipy DOP853 on System.rhs.
+"""Conservation laws along trajectories integrated with scipy DOP853 on System.rhs
+(aerotether.System, the Rust equations of rust/equations/).
 
-The integrator runs on the Rust-backed System (skipped until it is built: the
+The integrator runs on the Rust-backed System (skipped where it is not built: the
 numpy reference is ~1000x slower, minutes per orbit); energies and angular momenta are *measured*
 with the independent oracle (tests/oracle), so a consistent mistake shared by
 the implementation's rhs and its own energy() would still be caught.
@@ -110,7 +111,7 @@ def energy_check(p_integrate, p_measure, y0):
     return S, sol, E, drift, exchange
 
 
-@pytest.mark.parametrize("N", [2, 3, 8])  # 8: the O(N) chain solve (rhs.rs CHAIN_SOLVE_MIN_RODS)
+@pytest.mark.parametrize("N", [2, 3, 8])  # 8: the O(N) chain solve (CHAIN_SOLVE_MIN_RODS)
 def test_energy_conserved_over_one_orbit(N):
     # dampers off, no atmosphere (the planet's rotation enters only through the wind,
     # so it is left on), fixed attachments: L has no explicit t, T + V is the Jacobi integral
@@ -140,8 +141,8 @@ def test_angular_momentum_conserved(N):
     # planet not rotating, no drag.  Springs, dampers and the prescribed attachment
     # motion r(t) are internal (action-reaction at shared points, central gravity
     # on particles), so the total inertial H about the planet centre is constant.
-    # At N = 8 this run is also the regression test for the chain solve's rounding:
-    # without its refinement step the steps collapsed (18.8 million rhs calls).
+    # At N = 8 this run also checks the chain solve's rounding (rust/linalg/chain_solve.rs):
+    # without its refinement step the steps collapse (18.8 million rhs calls).
     p = orbit_params(N, rotating=False, damping=5.0, moving=True)
     y0 = orbit_state(p, seed=4)
     _, sol = integrate(p, y0, n_out=101)

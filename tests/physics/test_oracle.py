@@ -1,4 +1,5 @@
-"""The independent autodiff derivation (tests/oracle) against the reference and the Rust core.
+"""The independent autodiff derivation (tests/oracle) against the reference and the Rust core
+(aerotether.reference and aerotether.System, whose equations are rust/equations/).
 
 Tolerances.  The oracle, the numpy reference (Lagrange form, Eq. 14) and the
 Rust core (Kane's form) evaluate the *same* exact equations by different

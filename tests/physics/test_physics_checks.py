@@ -7,8 +7,9 @@ pendulum, a vehicle co-rotating with the atmosphere, the work of drag, the
 c.m. on its Kepler orbit), and computes the expected value here, from the
 masses, lengths, stiffnesses and mu alone: never from a number the package
 produced.  The model is exercised
-only through the public API (System.rhs / mass_matrix / energy, simulate
-with the Rust engine, initial_state, kinematics).  Frame: inertial,
+only through the public API (aerotether.System's rhs / mass_matrix /
+energy, aerotether.simulate with the Rust engine, aerotether.initial_state,
+aerotether.geometry.kinematics).  Frame: inertial,
 planet-centred (docs/conventions.md §2); SI units; state layout docs/conventions.md §3.
 
 Not repeated here (tested elsewhere): energy and angular-momentum
@@ -327,7 +328,7 @@ def test_large_amplitude_libration_period_is_elliptic():
     octupole tide, O(L/r) = 1.3e-3 relative; stiff springs (k = 300 N/m) keep
     the length change ~1e-5.  Asserted: period and amplitude to L/r.  The
     angle is the probe→orbiter chord's in-plane angle from the c.m. radius
-    (positions from aerotether.kinematics)."""
+    (positions from aerotether.geometry.kinematics)."""
     rods = [(150.0, 1500.0, 300.0, 0.0), (200.0, 2000.0, 300.0, 0.0),
             (250.0, 1500.0, 300.0, 0.0)]
     p = _params(600.0, 400.0, rods, rotation=OMEGA_MARS)

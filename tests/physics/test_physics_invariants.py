@@ -7,8 +7,9 @@ difference), never a number the package produced.  Each test also runs the
 same comparison with the symmetry deliberately broken and asserts that the
 difference is then large: the checks can fail.  Frame: inertial,
 planet-centred (docs/conventions.md §2); SI units; state layout docs/conventions.md §3.  Only the public
-API is used (System.rhs / mass_matrix / energy, simulate with the Rust
-engine, cartesian / state_from_cartesian, analysis.cm_elements).
+API is used (aerotether.System's rhs / mass_matrix / energy,
+aerotether.simulate with the Rust engine, cartesian / state_from_cartesian
+of aerotether.geometry.initial, aerotether.analysis.cm_elements).
 
 1. Time reversal.  With dampers off and no atmosphere, L = T − V with T
    quadratic in the velocities (the generalized rates and, for moving

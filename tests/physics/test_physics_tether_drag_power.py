@@ -1,4 +1,7 @@
-"""The tether's distributed drag (Eqs. 58–71) against an independent quadrature.
+"""The tether's distributed drag (Eqs. 58–71) against an independent quadrature:
+the Rust rod drag (rust/equations/forces/drag.rs) through aerotether.System and
+aerotether.simulate, and at one state the numpy reference's
+(aerotether.reference.forces.drag).
 
 Set-up: the paper's Mars pass (``mars_aerocapture``, docs/conventions.md §8) with the
 probe's sphere taken off (the preset has no plates and no orbiter sphere)
@@ -9,7 +12,7 @@ peak before 28 s and after 510 s).  Frame: inertial, planet-centred
 (docs/conventions.md §2); SI units; state layout docs/conventions.md §3.
 
 The independent computation (here, from the positions and velocities of
-material points, :func:`aerotether.kinematics.kinematics`; nothing from the
+material points, :func:`aerotether.geometry.kinematics.kinematics`; nothing from the
 package's drag code): along rod i, ξ ∈ [0, y_i] from its base B_i along its
 axis b_i, the point R(ξ) = B_i + ξ b_i moves at v(ξ) = v_B + ξ ḃ (inertial;
 ḃ from the rod's two mass points), the wind is w(ξ) = v − Ω e3 × R (Eq. 51),

@@ -1,10 +1,11 @@
-"""Kernels of the numpy reference against finite differences and quadrature.
+"""Kernels of the numpy reference (aerotether.reference.dcm,
+aerotether.reference.forces.drag) against finite differences and quadrature.
 
 DCM partials (Eqs. 8, 9, 16, 17, 32-34) against central differences of
 T = C1 C2 C3; the rod-drag integrals I_n of Eq. (71) against adaptive
 quadrature, including the horizontal rod (a = 0) where the closed forms
 cancel and the series takes over.  (The Rust kernels have the same checks
-inline: rust/dcm.rs, rust/forces/drag.rs.)
+inline: rust/geometry/dcm.rs, rust/equations/forces/drag.rs.)
 """
 
 import numpy as np

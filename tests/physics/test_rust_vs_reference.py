@@ -1,4 +1,5 @@
-"""The Rust core against the pure-numpy reference (two implementations of one model).
+"""The Rust core against the pure-numpy reference (two implementations of one model):
+aerotether.System (rust/equations/) against aerotether.reference.System.
 
 The reference evaluates the paper's Lagrange form, Eq. (14), with the tables
 of Eqs. (18)-(40); the Rust core evaluates Kane's form (docs/formulation.md
@@ -6,7 +7,7 @@ of Eqs. (18)-(40); the Rust core evaluates Kane's form (docs/formulation.md
 parameter sets is evidence that both evaluate the same equations (that those
 are the *right* equations is tests/physics/test_oracle.py's job).
 
-Tolerance: norm-wise relative 1e-10 on q̈ (the issue's figure).  The mass
+Tolerance: norm-wise relative 1e-10 on q̈ (the agreement required of the two).  The mass
 matrix is badly conditioned (R_p ~ 6e6 m beside metre-size offsets,
 cond(M) ~ 1e15), so on some draws rounding alone exceeds that: there the
 difference must instead lie within 1e-11 of the rounding scale
@@ -80,7 +81,7 @@ def test_each_feature_alone_and_all_together(N, feature):
         _compare(rust, refsys, random_state(p, seed=k), t=0.37 * k)
 
 
-@settings(max_examples=max(200, settings.default.max_examples))  # >= 200 (issue)
+@settings(max_examples=max(200, settings.default.max_examples))  # >= 200 draws, always
 @given(
     N=st.sampled_from([1, 2, 3, 7]),
     seed=st.integers(0, 2**31 - 1),

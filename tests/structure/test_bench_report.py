@@ -39,7 +39,7 @@ def test_speedup_splits_into_busy_cores_over_cpu_time_ratio(bench):
 
 
 def test_idle_second_core_shows_as_one_busy_core(bench):
-    # all-core run no faster and no more CPU: the code kept one core busy
+    # all-core run no faster and no more CPU: the code keeps one core busy
     rec = bench.paired_speedup([1.0, 1.1], [1.0, 1.1], [1.0, 1.1], [1.0, 1.1])
     assert rec["busy_cores"] == pytest.approx(1.0, rel=1e-14)
     assert rec["cpu_time_ratio"] == pytest.approx(1.0, rel=1e-14)

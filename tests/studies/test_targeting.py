@@ -1,4 +1,4 @@
-"""Targeting by bracketing root solves (aerotether.targeting)."""
+"""Targeting by bracketing root solves (aerotether.target, aerotether.studies.targeting)."""
 
 import math
 import re
