@@ -1,4 +1,5 @@
-"""The ``aerotether`` command line, end to end.
+"""The ``aerotether`` command line, end to end (aerotether.faces.cli: app,
+commands, scenario_file, summary, sweep; ``python -m aerotether``).
 
 In-process ``main([...])`` in a temporary directory for most checks, and
 once as a subprocess (``python -m aerotether run examples/vacuum_spin.toml``)
@@ -85,8 +86,8 @@ def test_run_rods_and_rate_on_a_file(tmp_path, monkeypatch, capsys):
     assert rc == 0
     assert "3 rods" in out
     assert Trajectory.load(out_nc).n_rods == 3
-    # without --out, the file is named for what was flown (the audit's
-    # "--rods 10" overwrote mars_aerocapture_3rods.nc)
+    # without --out, the file is named for what was flown (so that "--rods 10"
+    # does not overwrite mars_aerocapture_3rods.nc)
     rc, out, _ = run_main(capsys, "run", str(MARS_TOML), "--rods", "4", "--rate", "inertial",
                           "--t-end", "5", "--no-progress")
     assert rc == 0 and "mars_aerocapture_4rods_inertial: 4 rods" in out
@@ -213,9 +214,9 @@ def test_show_scenario_mars_round_trips(tmp_path, capsys):
 @pytest.mark.parametrize("n_rods", [3, 7])
 def test_show_scenario_tells_how_to_rebuild_the_tether_from_its_material(tmp_path, capsys,
                                                                          n_rods):
-    """An audit: the written segments carry derived stiffness and damping,
-    so changing the tether's length meant recomputing them by hand. The
-    file now shows the [tether.uniform] table with this tether's values;
+    """The written segments carry derived stiffness and damping; so that
+    changing the tether's length does not mean recomputing them by hand, the
+    file also shows the [tether.uniform] table with this tether's values;
     uncommented in place of [tether] and its segments, it rebuilds the
     preset's tether (built by uniform_tether with damping ratio 0.05), and
     a changed length there gives a changed stiffness E A / L."""
@@ -329,8 +330,8 @@ def test_bad_scenario_file(tmp_path, capsys, old, new, field):
     (["run", "mars", "--rods", "0"], "--rods"),
     (["run", "mars", "--rate", "sideways"], "--rate"),
     (["frobnicate"], "frobnicate"),
-    # a user audit: these were accepted (a CSV name got NetCDF, a negative
-    # breaking load was drawn)
+    # refused, not silently taken (a CSV name would get NetCDF, a negative
+    # breaking load would be drawn)
     (["run", "mars", "--out", "run.csv"], "--out: run.csv: a trajectory is written as NetCDF"),
     (["plot", "x.nc", "--breaking-load", "-5"], "give a force > 0 in N"),
 ])
@@ -349,8 +350,9 @@ def test_plot_of_a_file_that_is_not_a_trajectory(tmp_path, capsys):
 
 
 def test_missing_file_is_a_model_error_and_a_file_not_found(tmp_path):
-    """System.from_toml of a missing file raised a bare FileNotFoundError
-    (audit); it is now a ModelError (a ValueError) that still is one."""
+    """System.from_toml of a missing file raises a ModelError (a ValueError,
+    like every bad input) that is also a FileNotFoundError, so both kinds of
+    handler catch it."""
     from aerotether.errors import ModelError
     from aerotether.model.system import System
 
@@ -368,7 +370,7 @@ def test_trajectory_repr_is_one_line():
 
 
 # ---------------------------------------------------------------------------
-# sweep and plot-sweep: user errors (a user audit)
+# sweep and plot-sweep: user errors, each one line
 # ---------------------------------------------------------------------------
 MC_NO_SEED = ('base = "mars"\nn_samples = 3\n[samples]\n'
               '"orbit.r_periapsis" = ["normal", 3472.8e3, 1e3]\n')
@@ -382,8 +384,8 @@ def sweep_file(tmp_path, text, name="s.toml"):
 
 def test_sweep_monte_carlo_without_a_seed_says_the_command_needs_one(tmp_path, capsys):
     """The command always checkpoints, so a Monte Carlo needs a seed; the
-    message said 'a checkpointed Monte Carlo sweep needs a seed', though the
-    user never asked for a checkpoint."""
+    message says the command needs one, not 'a checkpointed Monte Carlo
+    sweep', since the user never asked for a checkpoint."""
     f = sweep_file(tmp_path, MC_NO_SEED)
     out = tmp_path / "mc.parquet"
     rc, _, err = run_main(capsys, "sweep", str(f), "--out", str(out), "--no-progress")
@@ -395,7 +397,8 @@ def test_sweep_monte_carlo_without_a_seed_says_the_command_needs_one(tmp_path, c
 
 @pytest.mark.parametrize("seed", ["-1", '"abc"', "1.5", "true"])
 def test_sweep_seed_must_be_a_whole_number(tmp_path, capsys, seed):
-    """-1 and "abc" were tracebacks from numpy; 1.5 was silently seed 1."""
+    """-1 and "abc" are one-line errors, not numpy's tracebacks; 1.5 is
+    refused, not silently seed 1."""
     f = sweep_file(tmp_path, f"seed = {seed}\n" + MC_NO_SEED)
     out = tmp_path / "mc.parquet"
     rc, _, err = run_main(capsys, "sweep", str(f), "--out", str(out), "--no-progress")
@@ -419,14 +422,15 @@ def test_sweep_of_a_missing_file_asks_for_a_sweep_file(tmp_path, monkeypatch, ca
 
 
 def test_sweep_workers_0_says_to_omit_it_for_all_cores(tmp_path, monkeypatch, capsys):
-    """It said '(or None: all cores)', the API's wording."""
+    """The advice is the command line's (omit --workers for all cores), not
+    the API's '(or None: all cores)'."""
     monkeypatch.chdir(tmp_path)
     f = sweep_file(tmp_path, 'base = "mars"\n[grid]\n"initial.alpha0_deg" = [270.0, 280.0]\n')
     rc, _, err = run_main(capsys, "sweep", str(f), "--workers", "0", "--no-progress")
     assert_one_line_error(rc, err, "--workers: 0", "omit --workers to use all cores")
     assert "None" not in err
     assert not (tmp_path / "s.parquet").exists()
-    # --chunk-size 0 named the API's chunk_size, not the option
+    # --chunk-size 0 names the option, not the API's chunk_size
     rc, _, err = run_main(capsys, "sweep", str(f), "--chunk-size", "0", "--no-progress")
     assert_one_line_error(rc, err, "--chunk-size: 0", "give a whole number >= 1")
     assert not (tmp_path / "s.parquet").exists()
@@ -457,8 +461,9 @@ def swept_table(tmp_path):
      ["x and y are both 'orbit.r_periapsis'", "must differ"]),
 ])
 def test_plot_sweep_bad_output_or_axes(swept_table, monkeypatch, capsys, extra, needles):
-    """A user audit: .pdff was a matplotlib traceback, a missing directory
-    was 'nodir/x.png: no such file', and x = y drew a diagonal."""
+    """One-line errors naming the option: an unknown extension (not a
+    matplotlib traceback), a missing directory (named as the directory, not
+    'nodir/x.png: no such file'), and x = y (refused, not a diagonal)."""
     monkeypatch.chdir(swept_table.parent)
     rc, _, err = run_main(capsys, "plot-sweep", str(swept_table), *extra)
     assert_one_line_error(rc, err, *needles)
@@ -482,9 +487,9 @@ def test_target_command_aims_the_tether_and_names_bad_paths(capsys):
 
 
 def test_the_summary_names_a_compressed_spring(mars):
-    """A physics review: the springs are linear both ways, as in the paper
-    (no slack), so a tether that should go slack pushes instead, silently.
-    The summary now names the most compressed spring. Here one sample of a
+    """The springs are linear both ways, as in the paper (no slack), so a
+    tether that should go slack pushes instead, silently; the summary
+    therefore names the most compressed spring. Here one sample of a
     real run is given x_2 = -2 m, x_2_dot = -0.5 m/s: tension k x + c ẋ =
     55.783 * -2 + 28.927 * -0.5 = -126.03 N (the preset's k and c)."""
     from aerotether.faces.cli.summary import summarize

@@ -1,4 +1,5 @@
-"""aerotether.plots: the paper's Figs. 3-9 and the overview from a Trajectory.
+"""aerotether.faces.plots: the paper's Figs. 3-9 and the overview from a
+Trajectory, and the corridor map of a sweep table.
 
 The figures are checked for what they draw (number of axes and data lines,
 the data behind the lines against aerotether.analysis, the breaking-load
@@ -188,7 +189,7 @@ def test_only_plots_imports_matplotlib():
 def test_no_legend_covers_a_plot_area_or_a_secondary_axis(mars, spin, name):
     """Every legend sits outside every plot area (so no curve of any run lies
     under it) and clear of secondary axes and insets with their labels. The
-    vacuum spin's curves fill its panels, where legends inside used to cover
+    vacuum spin's curves fill its panels, where a legend inside would cover
     them."""
     fn = plots.PAPER_FIGURES[name]
     for traj in (mars, spin):
@@ -233,10 +234,10 @@ def corridor_table():
 
 
 def test_corridor_map_contours_only_the_final_orbits(tmp_path):
-    """A user audit: e_final contours ran through undecided and impact
-    members, whose e_final is an osculating value in mid-pass, not the orbit
-    after it. The contours are drawn from the captured and escaped members
-    only (e 0.95-1.15 here); the other cells keep their outcome colour."""
+    """The e_final contours are drawn from the captured and escaped members
+    only (e 0.95-1.15 here): an undecided or impact member's e_final is an
+    osculating value in mid-pass, not the orbit after it. The other cells
+    keep their outcome colour."""
     from matplotlib.contour import ContourSet
 
     df = corridor_table()
@@ -318,8 +319,8 @@ def test_corridor_map_reads_a_periapsis_radius_as_altitude_too(tmp_path, axis):
 
 
 def test_corridor_map_legend_is_outside_the_plot_area(tmp_path):
-    """A user audit: in the 9 x 9 map the legend covered grid points; it now
-    sits right of the axes, as the other figures' legends (_legend)."""
+    """The legend sits right of the axes, as the other figures' legends
+    (_legend): inside, it would cover grid points of the 9 x 9 map."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
 
     fig = plots.corridor_map(corridor_table(), tmp_path / "c.png")
@@ -341,8 +342,9 @@ def test_corridor_map_legend_is_outside_the_plot_area(tmp_path):
     ("c.png", RP, RP, "x and y must differ"),
 ])
 def test_corridor_map_refuses_what_it_cannot_draw(tmp_path, out, x, y, needle):
-    """A user audit: an unknown extension was a matplotlib traceback, a
-    missing directory was called a missing file, and x = y drew a diagonal."""
+    """ModelErrors naming the problem: an unknown extension (not a matplotlib
+    traceback), a missing directory (named as a directory, not a missing
+    file), and x = y (refused, not drawn as a diagonal)."""
     from aerotether.errors import ModelError
 
     with pytest.raises(ModelError, match=re.escape(needle)) as info:
@@ -358,15 +360,15 @@ def test_corridor_map_refuses_what_it_cannot_draw(tmp_path, out, x, y, needle):
 
 def test_corridor_map_default_x_is_not_the_given_y(tmp_path):
     """Only y given, and it is the first swept column: x is the other one
-    (it was that same first column, a diagonal)."""
+    (not that same first column, which would draw a diagonal)."""
     fig = plots.corridor_map(corridor_table(), tmp_path / "c.png", y=RP)
     ax = fig.axes[0]
     assert (ax.get_xlabel(), ax.get_ylabel()) == (plots._LABELS[A0], plots._LABELS[RP])
 
 
 def test_corridor_map_title_names_the_base_scenario(tmp_path):
-    """A user audit: two corridor maps of different scenarios had the same
-    title; the sweep table carries the base scenario's name into it."""
+    """The title names the base scenario (the sweep table carries its name),
+    so corridor maps of different scenarios are told apart."""
     df = corridor_table()
     df.attrs["sweep"]["base_name"] = "mars_aerocapture_3rods"
     title = plots.corridor_map(df, tmp_path / "c.png").axes[0].get_title()

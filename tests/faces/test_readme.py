@@ -1,6 +1,7 @@
 """The README stays true: its Python quick start runs as written, the figures
-its comments state are what the code prints, and its command-line table
-names commands the CLI has.
+its comments state are what the code prints, its command-line table names
+commands the CLI has (aerotether.faces.cli.app), and the modules it names
+are attributes of the package front (aerotether/__init__.py).
 
 Expected values come from the README's own text (a new user reads them
 there), and the README's figures come from the paper: e_final = 0.9992 for
@@ -67,9 +68,10 @@ def test_every_command_in_the_cli_table_exists():
 
 
 def test_the_modules_the_readme_names_are_attributes_after_import_aerotether():
-    """An audit: ``aerotether.reference.System`` (README, "Python") raised
-    AttributeError after ``import aerotether`` alone. A fresh interpreter,
-    since this one has imported the reference already."""
+    """Every ``aerotether.<module>.<name>`` the README names (e.g.
+    ``aerotether.reference.System``) is an attribute after ``import
+    aerotether`` alone, not an AttributeError. A fresh interpreter, since
+    this one has imported the reference already."""
     import subprocess
     import sys
 

@@ -1,4 +1,6 @@
-"""The Rust DOP853 (`rust/ode/`) against scipy's, run side by side.
+"""The Rust DOP853 (`rust/ode/`, through ``aerotether._core``) against scipy's,
+run side by side; at the end, the tether model in it with the built-in
+events (aerotether.flight.events) as solve_ivp events.
 
 Expected values come from `scipy.integrate.solve_ivp(method="DOP853")` on
 the same toy problems, implemented here with the same expressions in the
@@ -596,7 +598,7 @@ def test_unknown_problem_and_event_kind():
 
 # --- the tether model in the Rust integrator ------------------------------------------
 #
-# The impact events' scipy twins are `aerotether.simulation`'s built-in event
+# The impact events' scipy twins are `aerotether.flight.events`'s built-in event
 # functions (Python radii of the probe, orbiter and lowest rod point, an
 # implementation independent of the Rust chain walk in rust/flight/events.rs),
 # given solve_ivp's `terminal`/`direction` attributes.

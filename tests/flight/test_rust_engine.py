@@ -1,9 +1,11 @@
-"""The Rust-native engine against the scipy engine, and the parallel batch.
+"""The Rust-native engine against the scipy engine, and the parallel batch
+(aerotether.flight: simulation, rust_engine, scipy_engine, events, batch;
+the batch as the sweeps use it, aerotether.studies.sweeps.run / drivers).
 
 `simulate(..., engine="rust")` runs the whole trajectory in the Rust DOP853
-(`rust/flight/`) with `simulate`'s built-in events computed in
+(`rust/flight/`, `rust/ode/`) with `simulate`'s built-in events computed in
 Rust; `engine="scipy"` steps scipy's DOP853 on the same Rust rhs with the
-events in Python (`aerotether.simulation._Radii`, an independent
+events in Python (`aerotether.flight.events._Radii`, an independent
 implementation of the radii). Both are scipy's algorithm, so the expected
 values are the scipy engine's own results on the same scenario.
 
@@ -576,10 +578,10 @@ def test_all_core_driver_hands_on_whole_chunks_in_order():
 def test_a_batch_leaves_no_thread_behind_when_it_returns(mars):
     """The batch's pool threads are joined before the call returns, so the
     very next line (a sweep forking its workers, say) sees the process's
-    threads as they were before. Dropping the rayon pool alone only told
-    them to end: with the other core busy, 83 of 300 batches returned with
-    a pool thread still listed in /proc/self/task (a helper's audit saw the
-    fork test fail so)."""
+    threads as they were before. Dropping the rayon pool alone only tells
+    them to end: with the other core busy, 83 of 300 batches would return
+    with a pool thread still listed in /proc/self/task, and a fork right
+    after (test_sweep's unguarded-script test) would fail."""
     before = len(os.listdir("/proc/self/task"))
     after = []
     for _ in range(60):

@@ -1,8 +1,9 @@
-"""simulate() and Trajectory: events, failures, output grids, files.
+"""simulate() and Trajectory: events, failures, output grids, files
+(aerotether.flight: simulation, options, events, reports, batch, trajectory).
 
 Mechanics tests use a stand-in system whose rhs has a closed-form solution
 (radial free fall, uniform motion); physics tests with the real model are
-in the second half (skipped until a System can be built)."""
+in the second half (skipped where no System can be built)."""
 
 from __future__ import annotations
 
@@ -240,8 +241,9 @@ def test_save_load_round_trip(tmp_path):
 
 
 def test_trajectory_equality_is_identity_not_an_error():
-    """An audit: ``a == b`` raised numpy's "truth value of an array is
-    ambiguous" (the dataclass compared arrays field by field)."""
+    """Trajectories compare by identity: ``a == b`` on two runs is a bool,
+    never numpy's "truth value of an array is ambiguous" (a dataclass's
+    generated ``__eq__`` would compare their arrays field by field)."""
     params = make_params(N=1, atmosphere=False)
     y0 = vertical_state(params, MARS_R + 1e5)
     a, b = (simulate(FreeFall(params), y0, (0, 10.0)) for _ in range(2))
@@ -251,10 +253,10 @@ def test_trajectory_equality_is_identity_not_an_error():
 
 
 def test_a_scenario_run_file_names_the_scenario_and_flies_again(mars, tmp_path):
-    """An audit: a run's file had the model but not the orbit, initial state
-    or simulation settings, nor the scenario's name, so it could not say
-    what produced it. They are now in the file, enough to fly it again:
-    the same y0 and, flown, the same trajectory bit for bit."""
+    """A scenario run's file holds the scenario's name, orbit, initial state
+    and simulation settings beside the model, so it says what produced it
+    and is enough to fly it again: the same y0 and, flown, the same
+    trajectory bit for bit."""
     from aerotether import Scenario
 
     tr = mars.run(t_end=40.0)
@@ -579,10 +581,10 @@ def test_default_max_steps_grows_with_the_rods_as_a_pass_does():
 
 
 def test_polar_orbit_singularity_says_to_tilt_the_plane():
-    """A user audit: a polar Mars pass stopped at t = 10.8 s, far from any
-    pole, when the spinning tether lay horizontal along the north-south line
-    (the 3-2-1 angles' singular axis); the message now says so and what to
-    do, and the plane tilted to 89 deg flies past that point."""
+    """A polar Mars pass stops at t = 10.8 s, far from any pole, when the
+    spinning tether lies horizontal along the north-south line (the 3-2-1
+    angles' singular axis); the message says so and what to do, and the
+    plane tilted to 89 deg flies past that point."""
     import aerotether as at
     from aerotether.errors import IntegrationError
 
@@ -665,11 +667,11 @@ def test_cli_run_saves_the_trajectory_on_ctrl_c(tmp_path, signame, code):
     ({"first_step": -1.0}, r"^first_step: must be > 0 \(got -1\.0\); give the first step in s"),
 ])
 def test_simulate_options_are_checked_alike_on_both_engines(engine, kwargs, said):
-    """An API audit: the scipy engine took stop_on_exit='no' as true,
-    returned one sample for a t_eval outside t_span, kept an unsorted one
-    unsorted, and flew a negative tension_limit; the Rust engine raised a
-    TypeError or IntegrationError for some. Now a ModelError naming the
-    option, before integrating, on both."""
+    """A bad option (stop_on_exit='no', a t_eval outside t_span or unsorted,
+    a negative tension_limit) is a ModelError naming it, raised before
+    integrating, on both engines alike: unchecked, one engine would read
+    'no' as true or return a single sample where the other raises a bare
+    TypeError or IntegrationError."""
     import aerotether as at
 
     sc = at.mars_aerocapture(3)
@@ -696,9 +698,10 @@ def test_simulate_names_a_non_finite_y0_entry_and_refuses_a_params_dict():
 
 @pytest.mark.parametrize("engine", ["scipy", "rust"])
 def test_user_event_mistakes_are_named(engine):
-    """An API audit: a non-callable event was a TypeError, a user function
-    named like a built-in event was silently renamed, terminal='yes' an
-    unnamed ValueError, and an event returning NaN never fired, silently."""
+    """Mistakes in user events are ModelErrors naming the event: a
+    non-callable event, a function named like a built-in event (it would
+    otherwise be silently renamed), terminal='yes', and an event returning
+    NaN (which would otherwise never fire, silently)."""
     import aerotether as at
     from aerotether.errors import IntegrationError
 
@@ -730,12 +733,13 @@ def test_user_event_mistakes_are_named(engine):
 
 @pytest.mark.parametrize("engine", ["rust", "scipy"])
 def test_a_first_step_that_fails_on_a_far_too_stiff_tether_names_the_spring(mars, engine):
-    """An audit: the carbon fibre's modulus typed as the stiffness (230e9
-    N/m for 55.8) ended at t = 0 in "R_p must be > 0, got -2.9e7": the
-    explicit method's trial stages overshoot a spring ringing at
-    2 pi sqrt(21.49 kg / 230e9 N/m) = 6.07e-5 s. The message now names the
-    spring and its period; the preset's springs (3.9 s) add nothing to a
-    failure, and method='Radau', which the message suggests, flies it."""
+    """The carbon fibre's modulus typed as the stiffness (230e9 N/m for
+    55.8) fails at t = 0, where the bare symptom would be "R_p must be > 0,
+    got -2.9e7": the explicit method's trial stages overshoot a spring
+    ringing at 2 pi sqrt(21.49 kg / 230e9 N/m) = 6.07e-5 s. So the message
+    names the spring and its period; the preset's springs (3.9 s) add
+    nothing to a failure, and method='Radau', which the message suggests,
+    flies it."""
     import copy
     import warnings
 
@@ -785,8 +789,9 @@ def test_a_reversed_t_span_flies_backward_to_the_start(mars, engine):
 
 
 def test_a_span_the_springs_cannot_be_flown_through_in_max_steps_is_warned_before_flying(mars):
-    """An audit: t_end = 1e9 s with stop_on_exit = false ran 2.5 minutes
-    into a max_steps error. An explicit step cannot exceed |ω h| ≈ 6 on an
+    """A span too long for max_steps is warned before flying: t_end = 1e9 s
+    with stop_on_exit = false would run 2.5 minutes into a max_steps error.
+    An explicit step cannot exceed |ω h| ≈ 6 on an
     undamped spring, so the preset's (ω = sqrt(55.78 N/m / 21.49 kg) =
     1.61 rad/s) need at least 1e9 × 1.61 / 6 = 2.7e8 steps > 1e6: warned at
     once. The warning is a floor, not a forecast: the preset itself steps at

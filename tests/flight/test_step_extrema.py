@@ -1,14 +1,19 @@
 """Lowest points and peaks of a run with an output grid (``n_output``,
 ``t_eval``) are taken over every accepted step, not only over the grid's
-samples, which can miss them (a user audit found ``n_output = 50`` turning
-the Mars pass's 6,320 N peak tension, 106 % of the breaking load, into
-5,561 N, "not reached").
+samples, which can miss them (with ``n_output = 50`` the grid alone would
+turn the Mars pass's 6,320 N peak tension, 106 % of the breaking load, into
+5,561 N, "not reached").  Under test: the step extrema of both engines
+(aerotether.flight.scipy_engine, rust/flight/extrema.rs), their use in
+aerotether.analysis.extremes and aerotether.analysis.outcome.measure, the
+sweep table (aerotether.sweep), a saved Trajectory, and the breaking-load
+figures of aerotether.faces.plots.
 
 The reference is the same flight without a grid: DOP853's steps do not
 depend on the output times, so its samples are exactly the steps the gridded
 run watched, and their extremes are computed here by the Python kinematics
-(``aerotether.kinematics``), an implementation independent of the Rust chain
-walk (``rhs::sample``) that the Rust engine watches with.
+(``aerotether.geometry.kinematics``), an implementation independent of the
+Rust chain walk (``equations::energy::sample``, rust/equations/energy.rs)
+that the Rust engine watches with.
 """
 
 from __future__ import annotations

@@ -1,7 +1,9 @@
-"""Bad input to the Python API, as an API audit met it: each is a
-ValueError subclass (ModelError, TargetingError) naming what was wrong,
-where it was a bare TypeError, KeyError, IndexError, FileNotFoundError or a
-silent wrong answer."""
+"""Bad input to the public Python API (aerotether.analysis, Trajectory of
+aerotether.flight.trajectory, aerotether.sweep / load_sweep, aerotether.target,
+System of aerotether.model.system, Orbit of aerotether.geometry.orbits, the
+tension_limit warning of aerotether.flight): each mistake is a ValueError
+subclass (ModelError, TargetingError) naming what was wrong, never a bare
+TypeError, KeyError, IndexError, FileNotFoundError or a silent wrong answer."""
 
 from __future__ import annotations
 
@@ -56,7 +58,8 @@ def test_target_arguments_are_checked(mars, kwargs, said):
 
 
 def test_system_methods_name_a_bad_time(mars):
-    """System.rhs('0', y) was pyo3's TypeError ('must be real number')."""
+    """System.rhs('0', y) is a ModelError naming t, not pyo3's TypeError
+    ('must be real number')."""
     s, y0 = mars.system, mars.y0
     for call in (lambda: s.rhs("0", y0), lambda: s.rhs(None, y0),
                  lambda: s.energy(y0, "x"), lambda: s.mass_matrix(y0, [1.0])):
@@ -70,8 +73,8 @@ def test_system_methods_name_a_bad_time(mars):
 
 def test_orbit_constructors_check_like_from_dict():
     """Orbit.hyperbolic(v_inf=-1, r_periapsis=-5) and Orbit.elliptic(3.5e6)
-    built without error (API audit); an Orbit whose fields were set by hand
-    is checked again by from_dict."""
+    are refused as from_dict would refuse them; an Orbit whose fields were
+    set by hand is checked again by from_dict."""
     import dataclasses
 
     from aerotether.geometry.orbits import Orbit
@@ -90,8 +93,8 @@ def test_orbit_constructors_check_like_from_dict():
 
 def test_tension_limit_already_exceeded_at_the_start_warns(mars):
     """The event records upward crossings only: a limit below the start's
-    tension (2,596 N on the preset) made its first time read as the first
-    exceedance (API audit)."""
+    tension (2,596 N on the preset) would make its first time read as the
+    first exceedance, so such a limit warns."""
     from aerotether.errors import RunWarning
 
     with pytest.warns(RunWarning, match=r"tension_limit: a spring is at 2,595\.7 N at the start"):
@@ -104,7 +107,8 @@ def test_tension_limit_already_exceeded_at_the_start_warns(mars):
 
 
 def test_analysis_of_a_non_finite_state_names_the_entry(mars):
-    """altitudes / cm_elements of an all-NaN state returned NaN silently."""
+    """altitudes / cm_elements / aero_loads of a state with a NaN entry name
+    the entry, rather than returning NaN silently."""
     y = mars.y0
     y[4] = np.nan
     for fn in (at.analysis.altitudes, at.analysis.cm_elements, at.analysis.aero_loads):

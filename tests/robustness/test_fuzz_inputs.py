@@ -1,4 +1,8 @@
-"""Property-based fuzzing of the input boundary (docs/conventions.md §3 state layout, §4 schema).
+"""Property-based fuzzing of the input boundary (docs/conventions.md §3 state layout, §4 schema):
+System.from_dict and the System's methods (aerotether.model.system, checked by
+aerotether.model.schema and aerotether.model.uniform; the numpy twin
+aerotether.reference.System), and aerotether.simulate / simulate_batch
+(aerotether.flight) on the Rust engine.
 
 The project's rule for bad input: a :class:`~aerotether.errors.ModelError`
 (a ValueError) whose message starts with the offending field's path — never
@@ -142,8 +146,8 @@ def _base_dicts():
 # Known findings (see the test_finding_* cases): tolerated by the properties
 # ---------------------------------------------------------------------------
 
-_KNOWN_EXC: dict = {  # findings still open that raise a non-ModelError (none now: int
-    # overflow, inertia overflow and the uniform tether's zero division are fixed)
+_KNOWN_EXC: dict = {  # open findings that raise a non-ModelError (none is open: int
+    # overflow, inertia overflow and the uniform tether's zero division are test_fixed_* cases)
 }
 
 
@@ -172,7 +176,8 @@ def _known_exc(exc: BaseException) -> str | None:
 
 
 def _known_message(msg: str, mutated: list | None) -> str | None:
-    # (the plate-normal and empty-key findings are fixed: no tolerance left)
+    # no message finding is open, so none is tolerated (the plate-normal and
+    # empty-key cases are test_fixed_* cases)
     return None
 
 
@@ -249,8 +254,8 @@ def _check_param_error(exc: BaseException, mutated: list | None, action: str | N
 
 _SINGULAR_RE = re.compile(r"^(probe over a pole|(probe|orbiter|rod \d+): body 1-axis)")
 # rhs messages that name neither the state entry nor a parameter. For a
-# state of the state fuzzers none is tolerated (rhs-unnamed-nonfinite and
-# rhs-unnamed-mass-matrix are fixed: a failure at an absurd entry names it).
+# state of the state fuzzers none is tolerated: a failure at an absurd entry
+# names it (test_fixed_rhs_nonfinite_message_unnamed, ..._mass_matrix_...).
 # At the plausible state of a System built from mutated parameters, an
 # absurd parameter is named (a rotation past breakup, masses or moments of
 # inertia spanning 1e8 / 1e16, lengths of 1e8 planet radii or 1e-8 of one,
@@ -490,7 +495,7 @@ def test_uniform_tether_extremes(mass, length, diameter, youngs, zeta, n_rods, f
 @functools.cache
 def _systems():
     """name -> System: the preset (N = 3), a 1-rod and a 9-rod uniform tether
-    (N >= 8 takes the chain solve, rust/chain_solve.rs), all features on."""
+    (N >= 8 takes the chain solve, rust/linalg/chain_solve.rs), all features on."""
     out = {"preset": at.System.from_dict(_preset_params())}
     for n in (1, 9):
         p = _base_dicts()[3][1]  # the one with plates, spheres, attach_rate
@@ -644,7 +649,7 @@ _MAX_STIFF_CYCLES = 2e4
 # exceed that bound on a slow spell of a shared machine: the watchdog is a
 # Python event function called back at every step, and a legitimate
 # 50 000-step run was measured at 4.74 s (about 10 000 steps/s) on one, so
-# the 5 s budget this had fired on it. A hang is unbounded, so 15 s still
+# a 5 s budget would fire on it. A hang is unbounded, so 15 s still
 # tells one apart.
 _RUN_BUDGET = 15.0  # below the examples' 20 s hypothesis deadline (_fuzz)
 _FUZZ_MAX_STEPS = 50_000
@@ -682,8 +687,8 @@ def test_rust_simulate_short_span(model, t1, rtol, stretch):
     traj, exc = _call(lambda: at.simulate(system, y0, (0.0, t1), engine="rust", rtol=rtol,
                                           events=[dog], max_steps=_FUZZ_MAX_STEPS))
     note(f"{time.monotonic() - start:.2f} s")
-    # max_steps bounds every run (the step-collapse finding is fixed): the
-    # watchdog is a safety net only
+    # max_steps bounds every run (a step collapse is refused at the start,
+    # test_fixed_step_size_collapse): the watchdog is a safety net only
     assert not dog.fired, f"a run still going after {_RUN_BUDGET} s: {exc}"
     if exc is not None:
         if not isinstance(exc, (ModelError, IntegrationError)):
@@ -732,7 +737,8 @@ def test_rust_simulate_batch(models, t1, bad, n_threads):
 
 
 # ---------------------------------------------------------------------------
-# Findings: minimal reproducers, xfail(strict) until fixed
+# Findings: minimal reproducers; test_finding_* (xfail, strict) while open,
+# test_fixed_* (pinning the rule) once fixed
 # ---------------------------------------------------------------------------
 
 
@@ -836,7 +842,7 @@ def test_fixed_spring_tensions_nonfinite():
 
 def test_fixed_rhs_nonfinite_message_unnamed():
     # R_p_dot = 1e300 m/s: the centripetal terms overflow (q̈ not finite);
-    # the message blames the entry (was: "the derivative is not finite at R_p_ddot")
+    # the message blames the entry, not q̈ ("the derivative is not finite at R_p_ddot")
     system = _systems()["preset"]
     y = _preset_y0()
     y[18] = 1e300  # R_p_dot
@@ -844,8 +850,8 @@ def test_fixed_rhs_nonfinite_message_unnamed():
 
 
 def test_fixed_rhs_mass_matrix_message_unnamed():
-    # R_p = 1e300 m: M's m R_p² entries overflow (was: "mass matrix is not
-    # positive definite (its factorization failed at phi1)")
+    # R_p = 1e300 m: M's m R_p² entries overflow; the entry is named, not M
+    # ("mass matrix is not positive definite (its factorization failed at phi1)")
     system = _systems()["preset"]
     y = _preset_y0()
     y[0] = 1e300
@@ -860,10 +866,10 @@ def test_fixed_absurd_time_is_named():
 
 
 def test_fixed_probe_underground_is_named():
-    # found by test_from_dict_mutations: a planet of radius 11 192 km puts the
+    # a planet of radius 11 192 km (a test_from_dict_mutations input) puts the
     # preset's probe (R_p = 3 652 km) 7 540 km deep, where the exponential
-    # density exp(7.5e6 m / 11.1 km) overflows (was: "the derivative is not
-    # finite at R_p_ddot")
+    # density exp(7.5e6 m / 11.1 km) overflows: the depth is named, not q̈
+    # ("the derivative is not finite at R_p_ddot")
     system = at.System.from_dict(_with(("planet", "radius"), 11191659.0))
     _expect_model_error(lambda: system.rhs(0.0, _preset_y0()), "y: the state puts the probe "
                         f"{11191659.0 - _preset_y0()[0]:.4e}".replace("e+0", "e") + " m below")
@@ -914,21 +920,21 @@ def test_fixed_complex_y0(engine):
     (("probe", "mass"), 1e300, "probe.mass"),
     (("probe", "attach"), [1e300, 0.0, 0.0], "probe.attach"),
     (("orbiter", "attach"), [1e150, 0.0, 0.0], "orbiter.attach"),
-    (("atmosphere", "h_ref"), 6.2e24, "atmosphere: its density"),  # found by the fuzzer
+    (("atmosphere", "h_ref"), 6.2e24, "atmosphere: its density"),  # h_ref ~2e18 radii up
     (("atmosphere", "rho_ref"), 1e305, "atmosphere: its density"),
     (("probe", "attach_rate"), [1e300, 0.0, 0.0], "probe.attach_rate"),
-    (("atmosphere", "scale_height"), 1.11e-296, "atmosphere.scale_height"),  # the fuzzer's
+    (("atmosphere", "scale_height"), 1.11e-296, "atmosphere.scale_height"),  # subnormal H
     (("orbiter", "inertia"), [[667.0, 0.0, 0.0], [0.0, 667.0, 0.0], [0.0, 0.0, 6.67e22]],
-     "orbiter.inertia"),  # the fuzzer's: I33 scaled by 1e20
-    # the fuzzer's: each plausible, together no body: an attach point 8.2e6 m
+     "orbiter.inertia"),  # I33 scaled by 1e20
+    # each plausible, together no body: an attach point 8.2e6 m
     # out on an orbiter whose radius of gyration is 0.82 m
     (("orbiter", "attach"), [1.0, 0.0, 8235334.0], "orbiter.attach: the attach point is"),
     (("planet", "mu"), 1.7e308, "planet.mu: 1.7e308 m^3/s^2 overflows"),  # gravity overflows
     (("tether", "cd"), 1e308, "tether.segments[0]: its drag area"),  # cd A overflows
 ])
 def test_fixed_param_caused_failure_names_the_parameter(path, value, named):
-    """Was: an absurd parameter that makes the model fail at a plausible
-    state blamed q̈ or M ('the derivative is not finite at R_p_ddot'). A
+    """An absurd parameter that makes the model fail at a plausible state is
+    named, not q̈ or M ('the derivative is not finite at R_p_ddot'). A
     rotation past breakup is refused when the System is built; body masses
     spanning 1e8 or more and lengths of 1e8 planet radii are named when the
     model fails."""
@@ -939,9 +945,9 @@ def test_fixed_param_caused_failure_names_the_parameter(path, value, named):
 
 
 def test_fixed_drag_overflow_names_the_drag_area():
-    """The fuzzer's: a probe sphere's cd of 1.5e149 in an atmosphere whose
-    rho_ref is 8.7e150 kg/m^3, each finite, their drag force not: the drag
-    area is named (was 'the derivative is not finite at R_p_ddot')."""
+    """A probe sphere's cd of 1.5e149 in an atmosphere whose rho_ref is
+    8.7e150 kg/m^3, each finite, their drag force not: the drag area is
+    named, not q̈ ('the derivative is not finite at R_p_ddot')."""
     p = _with(("probe", "sphere"), {"cd": 1.4995005174847914e149, "area": 100.0})
     p["atmosphere"]["rho_ref"] = 8.65081904531025e150
     p["planet"]["rotation_rate"] = 0.0
@@ -1038,8 +1044,8 @@ def test_fixed_rust_engine_run_stops_on_ctrl_c():
 
 
 def _collapse_params() -> dict:
-    """Found by test_rust_simulate_short_span: every value in the fuzzed
-    ranges, mass ratio ~4e7, cond(M) ~ 1e21 at the start state."""
+    """A system within test_rust_simulate_short_span's fuzzed ranges (every
+    value), mass ratio ~4e7, cond(M) ~ 1e21 at the start state."""
     p = _preset_params()
     p["probe"].update(mass=1.0, inertia=[0.01714, 0.01714, 0.02571], attach=[0.2889, 0.0, 0.0])
     p["orbiter"].update(mass=431064.3, inertia=[331566.9, 331566.9, 497350.3],
@@ -1057,9 +1063,10 @@ def _collapse_params() -> dict:
 
 @pytest.mark.parametrize("engine", ["rust", "scipy"])
 def test_fixed_step_size_collapse(engine):
-    """Was: steps of ~1e-14 s, a 1 us span never ending. Not the mass matrix
-    alone (cond 6.5e8 with its diagonal scaled to 1, no worse than systems
-    that integrate well; the same M with a soft third spring takes 2 steps):
+    """Refused at the start, where it would take steps of ~1e-14 s and never
+    end a 1 us span. Not the mass matrix alone (cond 6.5e8 with its diagonal
+    scaled to 1, no worse than systems that integrate well; the same M with
+    a soft third spring takes 2 steps):
     the stiff spring turns the rounding noise of the solve into accelerations
     that fill the error tolerance at ~1e-15 s steps. The start check measures
     that noise and refuses the run at once, naming max_steps."""
@@ -1085,9 +1092,9 @@ def test_fixed_step_size_collapse(engine):
 
 
 def test_reference_system_gets_the_start_checks_too():
-    """The numpy reference System (scipy engine) skipped the start checks
-    and would crawl at ~1e-15 s steps on the collapse case; it now gets
-    those of a Rust System of the same params."""
+    """The numpy reference System (scipy engine) gets the start checks of a
+    Rust System of the same params; without them it would crawl at ~1e-15 s
+    steps on the collapse case."""
     from aerotether.reference import System as ReferenceSystem
 
     ref = ReferenceSystem.from_dict(_collapse_params())

@@ -1,14 +1,18 @@
-"""Checks of a scenario's [orbit], [initial] and [simulation] sections.
+"""Checks of a scenario's [orbit], [initial] and [simulation] sections
+(aerotether.scenarios.scenario, aerotether.scenarios.paths), the arguments
+of aerotether.flight's simulate / simulate_batch, sweep and scenario files
+mistaken for each other (aerotether.faces.cli.sweep), and the plausibility
+warnings of aerotether.model.plausibility.
 
 A bad field is a ModelError raised when the scenario is built (Scenario(),
 from_dict, from_toml, replace, the overrides of run()), whose message
 starts with the field's dotted path: never a raw traceback, a NaN, a hang
-or a silently different run. The bad inputs are the ones a fresh-user
-audit tried (strings for numbers and booleans, degrees in a radian field,
-km for m, out-of-range angles and tolerances, misspelled choices); each
-case here was accepted, or failed only at run time without naming the
-field, before these checks. Good inputs (numpy scalars, ints) must still
-give exactly the scenario they gave before.
+or a silently different run. The bad inputs are the mistakes a new user
+makes (strings for numbers and booleans, degrees in a radian field, km for
+m, out-of-range angles and tolerances, misspelled choices); unchecked, each
+would be accepted, or fail only at run time without naming the field.
+Good inputs (numpy scalars, ints) are numbers like any other: they give
+exactly the scenario the same values as plain floats give.
 """
 
 from __future__ import annotations
@@ -45,7 +49,7 @@ def build(base: Scenario, section: str, changes: dict, drop: str | None = None) 
 
 # (section, changes, key dropped first (the rad form when giving *_deg), field path)
 BAD = [
-    # W3/W4/W11: real booleans and real numbers only
+    # real booleans and real numbers only
     ("simulation", {"stop_on_exit": "false"}, None, "simulation.stop_on_exit"),
     ("simulation", {"stop_on_exit": 1}, None, "simulation.stop_on_exit"),
     ("initial", {"inbound": "false"}, None, "initial.inbound"),
@@ -54,7 +58,7 @@ BAD = [
     ("initial", {"alpha0": "4.9"}, None, "initial.alpha0"),
     ("initial", {"r_cm": "3654e3"}, None, "initial.r_cm"),
     ("simulation", {"t_end": "1200"}, None, "simulation.t_end"),
-    # W5: angle ranges, in the unit given
+    # angle ranges, in the unit given
     ("initial", {"alpha0": 280.7}, None, "initial.alpha0"),
     ("initial", {"alpha0_deg": 500.0}, "alpha0", "initial.alpha0_deg"),
     ("orbit", {"inclination_deg": 400.0}, "inclination", "orbit.inclination_deg"),
@@ -63,7 +67,7 @@ BAD = [
     ("orbit", {"raan": 7.0}, None, "orbit.raan"),
     ("orbit", {"raan_deg": 720.0}, "raan", "orbit.raan_deg"),
     ("orbit", {"arg_periapsis": -7.0}, None, "orbit.arg_periapsis"),
-    # W6: radii in m, above the surface, r_cm on the conic; finite orbit numbers
+    # radii in m, above the surface, r_cm on the conic; finite orbit numbers
     ("orbit", {"r_periapsis": 3472.8}, None, "orbit.r_periapsis"),
     ("orbit", {"r_periapsis": 3000e3}, None, "orbit.r_periapsis"),
     ("initial", {"r_cm": 3000e3}, None, "initial.r_cm"),
@@ -78,7 +82,7 @@ BAD = [
     ("orbit", {"kind": "elliptic", "r_apoapsis": NAN}, "v_inf", "orbit.r_apoapsis"),
     ("orbit", {"kind": "elliptic", "r_apoapsis": 3.0e6}, "v_inf", "orbit.r_apoapsis"),
     ("orbit", {"kind": "hyperbolc"}, None, "orbit.kind"),
-    # W7, W8
+    # tension_limit > 0; n_output a whole number >= 2
     ("simulation", {"tension_limit": 0.0}, None, "simulation.tension_limit"),
     ("simulation", {"tension_limit": -5.0}, None, "simulation.tension_limit"),
     ("simulation", {"n_output": 0}, None, "simulation.n_output"),
@@ -86,7 +90,7 @@ BAD = [
     ("simulation", {"n_output": -5}, None, "simulation.n_output"),
     ("simulation", {"n_output": 10.5}, None, "simulation.n_output"),
     ("simulation", {"n_output": True}, None, "simulation.n_output"),
-    # C1/C3: types, choices, tolerances
+    # types, choices, tolerances
     ("initial", {"alpha_dot0": "x"}, None, "initial.alpha_dot0"),
     ("simulation", {"rtol": "1e-9"}, None, "simulation.rtol"),
     ("orbit", {"inclination_deg": [24.0]}, "inclination", "orbit.inclination_deg"),
@@ -190,20 +194,20 @@ def test_a_misspelled_table_or_a_model_only_file(mars, tmp_path):
 def test_replace_checks_too(mars):
     with pytest.raises(ModelError, match=r"^simulation\.rtol:"):
         mars.replace(simulation={"rtol": 0.0})
-    # the audit's rtol = 0.5 flew 9 s and failed at R_p = -1.9e12 m
+    # rtol = 0.5 would fly 9 s and fail at R_p = -1.9e12 m
     for loose in (0.5, 0.0101):
         with pytest.raises(ModelError, match=r"^simulation\.rtol: .* is above 0\.01, too loose"):
             mars.replace(simulation={"rtol": loose})
     assert mars.replace(simulation={"rtol": 0.01}).simulation["rtol"] == 0.01
     with pytest.raises(ModelError, match=r"^initial\.alpha0:"):
         mars.replace(initial={"alpha0": 280.7})
-    # a new angle in degrees replaces the old one in rad (it was "not both")
+    # a new angle in degrees replaces the old one in rad (not "not both")
     sc = mars.replace(initial={"alpha0_deg": 270.0})
     assert sc.initial["alpha0"] == math.radians(270.0) and "alpha0_deg" not in sc.initial
 
 
 # ---------------------------------------------------------------------------
-# W1: run() overrides
+# run() overrides
 # ---------------------------------------------------------------------------
 
 
@@ -282,7 +286,7 @@ def test_simulate_batch_names_the_bad_argument(mars, kwargs, name):
 
 
 # ---------------------------------------------------------------------------
-# good inputs still give the same scenario
+# good inputs give the same scenario as plain floats
 # ---------------------------------------------------------------------------
 
 
@@ -379,8 +383,8 @@ def test_a_bad_field_message_in_the_cli_is_one_line(tmp_path, capsys):
 
 def test_a_sweep_file_given_as_a_scenario_says_how_to_fly_it():
     """`aerotether run examples/sweep_corridor.toml` (or Scenario.from_toml /
-    System.from_toml on it) used to say "base: unknown section"; it is a
-    sweep definition, and the error says to use `aerotether sweep`."""
+    System.from_toml on it) is refused as a sweep definition, with the advice
+    to use `aerotether sweep`, rather than a bare "base: unknown section"."""
     from pathlib import Path
 
     import aerotether as at
@@ -393,9 +397,9 @@ def test_a_sweep_file_given_as_a_scenario_says_how_to_fly_it():
 
 
 def test_a_scenario_file_given_as_a_sweep_says_how_to_sweep_it():
-    """The reverse: `aerotether sweep examples/mars.toml` used to say
-    "planet: unknown key"; the error says it is a scenario, how to run it,
-    and how a sweep file points at it."""
+    """The reverse: `aerotether sweep examples/mars.toml` is refused as a
+    scenario, rather than a bare "planet: unknown key": the error says how to
+    run it and how a sweep file points at it."""
     from pathlib import Path
 
     from aerotether.faces.cli.sweep import load_sweep_file
@@ -407,8 +411,8 @@ def test_a_scenario_file_given_as_a_sweep_says_how_to_sweep_it():
 
 
 # ---------------------------------------------------------------------------
-# Plausibility: valid, but no real system (a user audit's unit mix-ups ran
-# without a word: a radius in km, a scale height in km, impossible inertia)
+# Plausibility: valid, but no real system (unit mix-ups that would otherwise
+# fly without a word: a radius in km, a scale height in km, impossible inertia)
 # ---------------------------------------------------------------------------
 
 
@@ -444,7 +448,7 @@ def test_implausible_parameters_are_named(mars, section, key, value, field):
     ("diameter", 1.472, "tether.segments[0]: 21.49 kg over 7016.67 m of diameter 1.472 m"),
     # ... and as 1.472e-6 (µm read as mm): 1.8e9 kg/m^3
     ("diameter", 1.472e-6, "tether.segments[0]: "),
-    # π d²/4 underflows to 0: inf, not ZeroDivisionError (found by the fuzzer)
+    # π d²/4 underflows to 0: inf, not ZeroDivisionError
     ("diameter", 1e-170, "tether.segments[0]: 21.49 kg over 7016.67 m of diameter 1e-170 m "
                          "is a material density of inf"),
 ])
@@ -461,7 +465,7 @@ def test_an_implausible_tether_material_density_is_named(mars, where, value, fie
 
 
 def test_a_length_in_km_or_a_modulus_as_the_stiffness_is_named(mars):
-    """An audit's two slips that flew without a word: every segment length
+    """Two slips that would otherwise fly without a word: every segment length
     in km (7.0167 for 7016.7 m: 1.8e6 kg/m^3, 80 times osmium) and the
     carbon fibre's Young's modulus typed as the spring constant (230e9 N/m
     for 55.8: E = k L / A = 9.5e20 Pa). The preset's own modulus, 230e9 Pa
@@ -499,8 +503,9 @@ def test_an_implausible_ballistic_coefficient_is_named(mars, area, flagged):
 
 
 def test_alpha_dot0_deg_is_the_rate_in_degrees_per_second(mars):
-    """The sweep module documented initial.alpha_dot0_deg (deg/s) but a
-    Scenario refused the key: every such member was an error row."""
+    """initial.alpha_dot0_deg (deg/s), a path the sweeps accept, is a key a
+    Scenario takes too, so such sweep members fly instead of being error
+    rows."""
     rate = mars.initial["alpha_dot0"]  # rad/s
     sc = Scenario(mars.params, mars.orbit, {**{k: v for k, v in mars.initial.items()
                                                if k != "alpha_dot0"},
@@ -546,11 +551,11 @@ def test_a_scenario_warns_and_the_cli_says_it_on_one_line(mars, tmp_path, capsys
 
 
 def test_edits_after_first_use_are_flown_and_checked():
-    """An API audit: a Scenario's System and y0 were cached at first use, so
-    an edited section was silently ignored (r_periapsis 3475 km flew the old
-    orbit: e 0.9992 instead of escaping), and edits went unvalidated. Now an
-    edit is validated again and flown; the expected e comes from a scenario
-    built with the same value."""
+    """An edit to a Scenario's section after its first run is validated
+    again and flown: a System and y0 cached at first use would ignore it
+    silently (r_periapsis 3475 km flying the old orbit: e 0.9992 instead of
+    escaping). The expected e comes from a scenario built with the same
+    value."""
     sc = mars_aerocapture(3)
     sc.run(engine="rust")
     sc.orbit["r_periapsis"] = 3475e3
@@ -570,8 +575,8 @@ def test_edits_after_first_use_are_flown_and_checked():
 
 
 def test_plausibility_warning_from_system_too_and_at_the_users_line(mars):
-    """An API audit: System.from_dict was silent on a scale height in km, and
-    the Scenario's warning pointed at aerotether's own lines."""
+    """A scale height in km warns from System.from_dict as well as from a
+    Scenario, and the warning points at the user's line, not aerotether's."""
     from aerotether.errors import PlausibilityWarning
     from aerotether.model.system import System
 
@@ -586,6 +591,6 @@ def test_plausibility_warning_from_system_too_and_at_the_users_line(mars):
 @pytest.mark.parametrize("radius", [1e-110, 1e200])
 def test_implausible_survives_extreme_radii(mars, radius):
     """radius**3 under- or overflows: still a message, not ZeroDivisionError
-    (found when System.from_dict began to check plausibility)."""
+    (System.from_dict checks plausibility on any radius it accepts)."""
     msgs = _implausible_with(mars, "planet", "radius", radius)
     assert msgs and msgs[0].startswith("planet: mu = ")

@@ -1,4 +1,6 @@
-"""The paper's Mars aerocapture (Biswell et al. 1998, Section VII) and scenario files.
+"""The paper's Mars aerocapture (Biswell et al. 1998, Section VII) and scenario files:
+the presets (aerotether.scenarios.presets), Scenario (aerotether.scenarios.scenario)
+and the density calibration (aerotether.studies.calibration).
 
 Expected values are the paper's reported figures (docs/conventions.md §8):
 periapsis near 250 s, orbiter lowest near 82 km, probe near 62 km,
@@ -62,7 +64,7 @@ def test_preset_constants_are_the_papers_tables():
 def test_mars_captures_with_the_calibrated_density(mars3):
     sc, traj = mars3
     el = elements_of(traj)
-    # calibrated to the paper's e_final = 0.9992; the issue asks e in [0.99, 1)
+    # calibrated to the paper's e_final = 0.9992; the band asserted is e in [0.99, 1)
     assert 0.99 <= el.e[-1] < 1.0
     assert el.e[-1] == pytest.approx(0.9992, abs=2e-6)
     assert traj.events["atmosphere_exit"].size == 1
@@ -70,9 +72,9 @@ def test_mars_captures_with_the_calibrated_density(mars3):
 
 
 def test_mars_inertial_reading_has_its_own_calibrated_density():
-    """A user audit: ``--rate inertial`` kept the relative reading's density
-    and ended at e = 0.963, not the paper's 0.9992. Each reading now has its
-    own calibrated density (calibrate_density, to the paper's e_final)."""
+    """Each reading of the paper's spin rate has its own calibrated density
+    (calibrate_density, to the paper's e_final): ``--rate inertial`` with the
+    relative reading's density would end at e = 0.963, not 0.9992."""
     sc = mars_aerocapture(3, rate="inertial")
     assert sc.name == "mars_aerocapture_3rods_inertial"
     assert sc.params["atmosphere"]["rho_ref"] == MARS_RHO_REF_INERTIAL != MARS_RHO_REF
@@ -145,7 +147,7 @@ def test_scenario_toml_round_trip(tmp_path):
     assert back.params == sc.params
     assert back.orbit == sc.orbit and back.initial == sc.initial
     assert back.simulation == sc.simulation
-    assert back.name == sc.name  # written in the file (it came back as the file's stem)
+    assert back.name == sc.name  # written in the file, not taken from the file's stem
     np.testing.assert_array_equal(back.y0, sc.y0)
 
 

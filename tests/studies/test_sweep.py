@@ -1,4 +1,6 @@
-"""Parameter sweeps (aerotether.sweep, aerotether.cli_sweep).
+"""Parameter sweeps: aerotether.sweep / sweep_dataset / load_sweep and the
+modules behind them (aerotether.studies.sweeps: plan, run, drivers, table,
+checkpoint), and the ``aerotether sweep`` command (aerotether.faces.cli.sweep).
 
 The orchestration is tested with :class:`FakeRunner`, a fast, physics-free
 member runner whose "results" are closed-form functions of the member's
@@ -164,8 +166,8 @@ def test_unknown_engine_is_refused_before_any_member(mars):
 
 def test_a_degree_path_out_of_range_is_named_in_degrees(mars):
     """A sweep value of a *_deg path out of range is reported under that path,
-    in degrees (it was reported as 'initial.alpha0: 6.98 rad ... looks like
-    degrees', the wrong field and the wrong fix)."""
+    in degrees: reported under its radian twin ('initial.alpha0: 6.98 rad
+    ... looks like degrees') it would name the wrong field and the wrong fix."""
     df = S.sweep(mars, {"initial.alpha0_deg": [400.0]}, runner=never_called, workers=1,
                  progress=False)
     assert df["message"][0].startswith(
@@ -219,8 +221,8 @@ def test_n_rods_recuts_the_uniform_tether(mars):
 
 @pytest.mark.parametrize("seed", [-1, 1.5, "7", True, math.nan])
 def test_a_bad_seed_is_refused(mars, seed):
-    """1.5 drew seed 1's samples and was recorded as 1; -1 and "7" reached
-    numpy's unnamed errors."""
+    """Refused naming seed: 1.5 would draw seed 1's samples and be recorded
+    as 1; -1 and "7" would reach numpy's unnamed errors."""
     with pytest.raises(ModelError, match=r"^seed: .*give a whole number >= 0"):
         S.plan_sweep(mars, samples={"initial.alpha0_deg": ("uniform", 270.0, 290.0)},
                      n_samples=3, seed=seed)
@@ -264,8 +266,9 @@ def test_cli_sweep_says_how_many_members_exceeded_the_tension_limit(tmp_path, ca
 
 
 def test_failed_members_are_warned_about(mars):
-    """A table of error rows came back without a word (r_periapsis in km:
-    every member fails); now a RunWarning counts them and quotes the first."""
+    """A RunWarning counts the failed members and quotes the first, so a
+    table of error rows (r_periapsis in km: every member fails) does not come
+    back without a word."""
     from aerotether.errors import RunWarning
 
     with pytest.warns(RunWarning, match=r"^sweep: every member failed .* member 0: "
@@ -280,8 +283,9 @@ def test_failed_members_are_warned_about(mars):
 
 
 def test_a_repeated_grid_value_is_refused(mars):
-    """It flew twice and left a grid sweep_dataset could not index (xarray:
-    'non-unique MultiIndex') and a corridor map of 1-2 members per cell."""
+    """A value given twice would fly twice and leave a grid sweep_dataset
+    cannot index (xarray: 'non-unique MultiIndex') and a corridor map of 1-2
+    members per cell."""
     grid = {"orbit.r_periapsis": [RP0, RP0 + 1e3, RP0 + 1e3], "initial.alpha0_deg": [270.0]}
     with pytest.raises(ModelError, match=r"^grid\['orbit\.r_periapsis'\]: 3473800\.0 appears "
                                          r"twice"):
@@ -289,7 +293,7 @@ def test_a_repeated_grid_value_is_refused(mars):
 
 
 def test_a_segment_index_past_a_swept_rod_count_is_refused_before_flying(mars):
-    """segments[2] with n_rods = 2 used to fail in every such member with a
+    """segments[2] with n_rods = 2 would fail in every such member with a
     bare IndexError; the plan refuses it naming the path and the rod count,
     and a member built directly says the same."""
     grid = {"tether.segments[2].diameter": [1e-3], "tether.n_rods": [2, 3]}
@@ -339,8 +343,8 @@ def metrics_runner(metrics):
 def test_rust_summary_equals_the_python_kinematics(mars):
     """measure() takes altitudes, probe dynamic pressure and the c.m. state from
     the Rust chain walk (System.sample_summary); the reference for them is the
-    Python kinematics (aerotether.kinematics / analysis), an implementation of
-    its own.  A real Mars trajectory (plus moving attachments and a rotating,
+    Python kinematics (aerotether.geometry.kinematics / aerotether.analysis),
+    an implementation of its own.  A real Mars trajectory (plus moving attachments and a rotating,
     tilted start, so every term of the walk is exercised) must agree to
     rounding, and so must the row measure() builds either way."""
     from aerotether.analysis import derived as analysis
@@ -387,7 +391,7 @@ def test_bad_workers_is_a_clear_error(mars, workers):
 @pytest.mark.parametrize("chunk_size", [0, -1, 2.5, "4", "abc", [2], True, math.nan, math.inf])
 def test_bad_chunk_size_is_a_clear_error(mars, chunk_size):
     """Each is refused naming chunk_size, before any member runs ("abc" and
-    [2] used to escape as int()'s own unnamed ValueError and TypeError)."""
+    [2] must not escape as int()'s own unnamed ValueError and TypeError)."""
     with pytest.raises(ModelError, match=r"^chunk_size: .*give a whole number >= 1"):
         S.sweep(mars, GRID, runner=never_called, workers=1, chunk_size=chunk_size,
                 progress=False)
@@ -434,7 +438,7 @@ def test_table_columns_dtypes_and_gaps(mars):
                                                        "run_time"]
     assert empty["member"].dtype == np.int64 and empty["e_final"].dtype == np.float64
     assert df.attrs["units"]["delta_i"] == "rad" and df.attrs["units"]["peak_tension"] == "N"
-    # the swept columns too, from the path (an audit: the grid columns had none)
+    # the swept columns too, from the path (a grid column has units like any other)
     assert set(df.attrs["units"]) == {*S.METRICS, "run_time", "initial.alpha0_deg"}
     assert df.attrs["units"]["initial.alpha0_deg"] == "deg"
 
@@ -531,9 +535,9 @@ def test_grid_times_samples_and_given_arrays(mars):
 
 
 @pytest.mark.parametrize("how, fragment", [
-    (("normal", 1.4e-5, -1e-6), "must be >= 0"),     # numpy raised a bare 'scale < 0'
+    (("normal", 1.4e-5, -1e-6), "must be >= 0"),     # not numpy's bare 'scale < 0'
     (("lognormal", -11.6, -0.2), "must be >= 0"),
-    (("uniform", 2e-5, 1e-5), "lo <= hi"),            # numpy drew from the swapped range
+    (("uniform", 2e-5, 1e-5), "lo <= hi"),            # numpy would draw from the swapped range
     (("normal", math.nan, 1e-6), "must be finite"),
 ])
 def test_bad_distribution_parameters_are_named(mars, how, fragment):
@@ -545,7 +549,7 @@ def test_bad_distribution_parameters_are_named(mars, how, fragment):
 
 def test_sweep_without_pandas_says_which_extra_before_flying(mars, monkeypatch):
     """Without pandas (the [data] extra) the sweep stops before any member is
-    flown (it used to fly them all, then fail importing pandas)."""
+    flown, rather than flying them all and then failing to import pandas."""
     import builtins
 
     real = builtins.__import__
@@ -646,7 +650,7 @@ def test_checkpoint_resumes_after_an_interrupt(mars, tmp_path):
 def test_a_loaded_sweep_keeps_the_grid_order(mars, tmp_path):
     """The file stores the grid with sorted keys; load_sweep gives it back in
     the sweep's order, so sweep_dataset has the same dims before and after
-    (it had (alpha0, r_periapsis) after loading, (r_periapsis, alpha0) before)."""
+    (the sorted order would give (alpha0, r_periapsis) after loading)."""
     pytest.importorskip("xarray")
     grid = {"orbit.r_periapsis": [RP0, RP0 + 1e3], "initial.alpha0_deg": [280.0, 281.0]}
     path = tmp_path / "c.parquet"
@@ -664,7 +668,7 @@ def test_a_loaded_sweep_keeps_the_grid_order(mars, tmp_path):
 def test_a_monte_carlo_run_again_from_its_file_draws_the_same_samples(mars, tmp_path):
     """The draws follow the order of samples=, so the stored definition must
     keep it: sorted keys (alphabetical: rho_ref, alpha0_deg, r_periapsis)
-    redrew r_periapsis from another stream than the sweep did."""
+    would redraw r_periapsis from another stream than the sweep did."""
     samples = {"atmosphere.rho_ref": ("lognormal", -11.13, 0.2),
                "orbit.r_periapsis": ("normal", RP0, 1e3),
                "initial.alpha0_deg": ("uniform", 270.0, 290.0)}
@@ -699,9 +703,9 @@ def test_an_unguarded_script_runs_a_scipy_sweep_on_forked_workers(tmp_path):
     """A script with no `if __name__ == "__main__":` guard, which has flown a
     Rust batch on all cores first, runs a workers=2 scipy sweep: the batch's
     threads end with it (the process has as many OS threads after it as
-    before), so the workers are forked and the script body runs once. It used
-    to start them with forkserver, re-running the script in each worker, and
-    every member came back an error (BrokenProcessPool)."""
+    before), so the workers are forked and the script body runs once.
+    Started with forkserver instead, each worker would re-run the script and
+    every member would come back an error (BrokenProcessPool)."""
     script = tmp_path / "study.py"
     script.write_text(textwrap.dedent("""
         import os
@@ -773,8 +777,8 @@ def test_a_killed_sweep_leaves_no_worker_processes(tmp_path):
 
 @pytest.mark.skipif(not Path("/proc/self/task").is_dir(), reason="Linux /proc")
 def test_cli_sweep_stops_on_sigterm_as_on_ctrl_c(tmp_path):
-    """SIGTERM (a batch scheduler's stop) killed the CLI at once, rc -15 and
-    no word, its workers flying on; now it stops as on Ctrl-C: the finished
+    """SIGTERM (a batch scheduler's stop) stops the CLI as Ctrl-C does, not
+    at once with rc -15 and no word while its workers fly on: the finished
     chunks are kept and named, the workers end, exit 143, and --resume
     completes every member once."""
     sweep_file = tmp_path / "s.toml"
@@ -805,9 +809,9 @@ def test_cli_sweep_stops_on_sigterm_as_on_ctrl_c(tmp_path):
 
 def test_resuming_with_another_engine_says_so(mars, tmp_path):
     """The engine is not part of a sweep's identity (members agree to the
-    integration tolerance), so a resume with another one mixed the two in one
-    table without a word (an audit measured 1.1e-3 N in peak_tension);
-    now a RunWarning names both. The same engine resumes quietly."""
+    integration tolerance), but a resume with another one mixes the two in
+    one table (peak_tension differing by 1.1e-3 N in one measured case), so a
+    RunWarning names both. The same engine resumes quietly."""
     from aerotether.errors import RunWarning
 
     ck = tmp_path / "c.parquet"
@@ -927,10 +931,10 @@ def test_sweep_dataset_over_the_grid_axes(mars):
         == pytest.approx(fake_metrics(RP0, math.radians(270.0), RHO0)["e_final"], rel=1e-12)
     assert str(ds["outcome"].sel({"orbit.r_periapsis": RP0 + 5e3,
                                   "initial.alpha0_deg": 280.7}).values) == "error"
-    # units as the table's (API audit: the Dataset had none)
+    # units as the table's: a Dataset carries them like the DataFrame
     assert ds["peak_tension"].attrs["units"] == "N" and ds["delta_i"].attrs["units"] == "rad"
     assert ds["initial.alpha0_deg"].attrs["units"] == "deg"
-    assert ds["orbit.r_periapsis"].attrs["units"] == "m"  # a grid axis too (sweep audit)
+    assert ds["orbit.r_periapsis"].attrs["units"] == "m"  # a grid axis too
     mc = S.sweep(mars, samples=SAMPLES, n_samples=3, seed=1, runner=FakeRunner(), workers=1,
                  progress=False)
     with pytest.raises(ModelError, match="no grid axes"):
@@ -981,9 +985,10 @@ def test_cli_sweep_file_errors(tmp_path):
 
 
 def test_cli_sweep_bad_runner_and_workers_are_one_line_errors(tmp_path, capsys):
-    """A user audit: --runner of a missing module or attribute dumped a
-    traceback, a non-callable ran every member as an error, and a refused
-    --workers 0 left a checkpoint behind that blocked the next run."""
+    """One-line errors, before any member runs: --runner of a missing module
+    or attribute (not a traceback), a non-callable runner (not every member
+    an error row), and a refused --workers 0, which leaves no checkpoint
+    behind to block the next run."""
     f = tmp_path / "s.toml"
     f.write_text('base = "mars"\n[grid]\n"initial.alpha0_deg" = [270.0, 280.0]\n')
     out = tmp_path / "o.parquet"
@@ -1000,7 +1005,7 @@ def test_cli_sweep_bad_runner_and_workers_are_one_line_errors(tmp_path, capsys):
 
 def test_cli_sweep_where_every_member_fails_exits_1(tmp_path, capsys):
     """Periapsis radii in km: every member is an error row, and the command
-    says so and exits 1 (was 0)."""
+    says so and exits 1, not 0, so a script can tell."""
     f = tmp_path / "km.toml"
     f.write_text('base = "mars"\n[grid]\n"orbit.r_periapsis" = [3470.0, 3475.0]\n')
     assert cli_main(["sweep", str(f), "--out", str(tmp_path / "km.parquet"),
@@ -1011,7 +1016,7 @@ def test_cli_sweep_where_every_member_fails_exits_1(tmp_path, capsys):
 
 def test_a_checkpoint_in_use_is_refused(mars, tmp_path):
     """Two sweeps on one checkpoint: the second is refused while the first
-    holds it (the audit's second run crashed when the first removed the
+    holds it (sharing it, the second would crash when the first removes the
     parts), and accepted once the first is done."""
     pytest.importorskip("pyarrow")
     plan = S.plan_sweep(mars, GRID)
@@ -1071,8 +1076,9 @@ def test_mars_corridor_2x2_is_physical():
     ("tether.segments[*].mass", "tether.segments[0].mass"),
 ])
 def test_two_paths_for_one_value_are_refused(mars, a, b):
-    """A user audit swept initial.alpha0 and initial.alpha0_deg together: the
-    degrees silently won in every member, though alpha0 was a column."""
+    """initial.alpha0 and initial.alpha0_deg swept together are refused:
+    otherwise the degrees would silently win in every member, though alpha0
+    is a column of the table."""
     with pytest.raises(ModelError, match=rf"^{re.escape(a)} and {re.escape(b)}: both set"):
         S.plan_sweep(mars, grid={a: [1.0, 2.0], b: [3.0, 4.0]})
     with pytest.raises(ModelError, match="both set"):
@@ -1081,7 +1087,7 @@ def test_two_paths_for_one_value_are_refused(mars, a, b):
 
 def test_an_angle_in_rad_overrides_the_base_in_degrees(mars):
     """A base that gives alpha0 in degrees: a member's alpha0 (rad) replaces
-    it (was: both kept, and the scenario refused the member)."""
+    it (keeping both, the scenario would refuse the member)."""
     base = S.scenario_spec(mars)  # a spec dict (a Scenario keeps angles in rad)
     del base["initial"]["alpha0"]
     base["initial"]["alpha0_deg"] = 280.0
@@ -1092,10 +1098,10 @@ def test_an_angle_in_rad_overrides_the_base_in_degrees(mars):
 
 
 def test_corridor_map_of_grid_and_samples_shows_each_cells_capture_fraction(mars, tmp_path):
-    """A user audit: a grid x Monte Carlo table was drawn from the first
-    member of each cell only. Each cell now shows the fraction of its
-    members captured; the expected fractions are counted here from the
-    table itself."""
+    """A grid x Monte Carlo table is drawn from all of each cell's members,
+    not its first alone: each cell shows the fraction of its members
+    captured; the expected fractions are counted here from the table
+    itself."""
     pytest.importorskip("matplotlib")
     pytest.importorskip("pandas")
     from aerotether.faces.plots import corridor_map
@@ -1121,8 +1127,8 @@ def test_corridor_map_of_grid_and_samples_shows_each_cells_capture_fraction(mars
 
 
 def test_lognormal_mean_on_a_linear_scale_warns(mars):
-    """A user audit gave ('lognormal', 1.46e-5, 0.1) for rho_ref: densities
-    of 1 kg/m^3 and every member undecided. A mean close to the base value
+    """('lognormal', 1.46e-5, 0.1) for rho_ref draws densities of ~1 kg/m^3
+    and leaves every member undecided. A mean close to the base value
     itself (not its log) warns; the log-scale mean does not."""
     from aerotether.errors import PlausibilityWarning
 
@@ -1137,8 +1143,8 @@ def test_lognormal_mean_on_a_linear_scale_warns(mars):
 
 
 def test_cli_sweep_default_output_is_in_the_current_directory(tmp_path, monkeypatch, capsys):
-    """Like `run` (the audit found the table written next to the sweep file,
-    e.g. inside the repository's examples/)."""
+    """Like `run`: the table goes to the current directory, not next to the
+    sweep file (which may be inside the repository's examples/)."""
     (tmp_path / "defs").mkdir()
     f = tmp_path / "defs" / "s.toml"
     f.write_text('base = "mars"\n[grid]\n"initial.alpha0_deg" = [270.0, 280.0]\n')
