@@ -81,7 +81,7 @@ def _plt():
         import matplotlib
     except ImportError as exc:
         raise ImportError(
-            "aerotether.plots needs matplotlib: pip install 'aerotether[plot]'") from exc
+            "aerotether.faces.plots needs matplotlib: pip install 'aerotether[plot]'") from exc
     if "matplotlib.pyplot" not in sys.modules and not os.environ.get("MPLBACKEND"):
         headless = sys.platform.startswith("linux") and not (
             os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))

@@ -90,7 +90,7 @@ def _check_atol(atol, n2: int | None, prefix: str = ""):
         return None
     fix = ("the absolute tolerance, a number > 0 (e.g. 1e-12), a list of one per "
            f"state component{'' if n2 is None else f' ({n2})'}, or leave it out for "
-           "aerotether.simulation.default_atol")
+           "aerotether.flight.default_atol")
     if isinstance(atol, (list, tuple)) or (isinstance(atol, np.ndarray) and atol.ndim > 0):
         arr = np.asarray(atol, dtype=object)
         if arr.ndim != 1 or (n2 is not None and arr.size != n2):

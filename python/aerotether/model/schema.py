@@ -339,7 +339,7 @@ def validate(params: Mapping) -> dict:
         if key in SCENARIO_SECTIONS:
             raise ModelError(
                 f"{key}: not a model section; separate the model from the simulation "
-                f"settings with aerotether.params.split_scenario(raw)"
+                f"settings with aerotether.model.split_scenario(raw)"
             )
     required = {k: f"the [{k}] section" for k in ("planet", "probe", "orbiter", "tether")}
     _check_keys(params, "", required, {"atmosphere": "the [atmosphere] section"})

@@ -99,7 +99,7 @@ def to_toml(params: Mapping) -> str:
     written with their shortest round-trip representation.
     """
     p = validate(params)
-    out = ["# aerotether model parameters (SI units), written by aerotether.params.to_toml", ""]
+    out = ["# aerotether model parameters (SI units), written by aerotether.model.to_toml", ""]
 
     def table(name: str, sec: Mapping) -> None:
         out.append(f"[{name}]")
