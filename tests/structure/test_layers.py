@@ -18,6 +18,9 @@ The layers, lowest first, follow the data (docs/architecture.md)::
 
 A module may import its own layer and those below it.  The test fails on an
 upward import or on any circle among modules, naming the modules and lines.
+The Rust crate is held to its own order (``RUST_USES``, read from the
+``crate::`` paths of each module): model, geometry, linalg (a leaf),
+equations, ode (generic), flight, bindings (the only one that knows Python).
 """
 
 from __future__ import annotations
@@ -171,3 +174,58 @@ def test_the_checker_sees_an_upward_import(tmp_path, monkeypatch):
         test_no_module_imports_a_layer_above_its_own()
     with pytest.raises(AssertionError, match="import circles"):
         test_no_import_circles()
+
+
+# --- the Rust crate ------------------------------------------------------------------
+RUST = Path(__file__).resolve().parents[2] / "rust"
+
+#: What each top-level module of the crate may use (``crate::X``), lowest
+#: first: linalg is a leaf and ode a generic solver, so neither uses the
+#: tether's modules; only bindings knows Python.
+RUST_USES = {
+    "model": {"model"},
+    "geometry": {"model", "geometry"},
+    "linalg": {"linalg"},
+    "equations": {"model", "geometry", "linalg", "equations"},
+    "ode": {"ode"},
+    "flight": {"model", "geometry", "linalg", "equations", "ode", "flight", "alloc_count"},
+    "bindings": {"model", "geometry", "linalg", "equations", "ode", "flight", "bindings"},
+}
+
+
+def _rust_violations(root: Path) -> list[str]:
+    import re
+
+    bad = []
+    for path in sorted(root.rglob("*.rs")):
+        rel = path.relative_to(root)
+        if len(rel.parts) < 2:  # lib.rs, alloc_count.rs
+            continue
+        top = rel.parts[0]
+        allowed = RUST_USES.get(top)
+        if allowed is None:
+            bad.append(f"{rel}: module {top} is in no layer (add it to RUST_USES)")
+            continue
+        for n, line in enumerate(path.read_text().splitlines(), 1):
+            code = line.split("//", 1)[0]
+            for used in re.findall(r"crate::([a-z_]+)", code):
+                if used not in allowed:
+                    bad.append(f"{rel}:{n}: {top} uses crate::{used}")
+            if top != "bindings" and re.search(r"\b(pyo3|numpy)::", code):
+                bad.append(f"{rel}:{n}: {top} knows Python ({code.strip()})")
+    return bad
+
+
+def test_the_rust_modules_use_only_those_below_them():
+    bad = _rust_violations(RUST)
+    assert not bad, "Rust layer violations:\n" + "\n".join(bad)
+
+
+def test_the_rust_checker_sees_an_upward_use(tmp_path):
+    (tmp_path / "linalg").mkdir()
+    (tmp_path / "linalg" / "mod.rs").write_text("use crate::model::params::Params;\n")
+    (tmp_path / "equations").mkdir()
+    (tmp_path / "equations" / "rhs.rs").write_text("use pyo3::prelude::*;\n")
+    bad = _rust_violations(tmp_path)
+    assert any("linalg uses crate::model" in b for b in bad), bad
+    assert any("equations knows Python" in b for b in bad), bad
