@@ -89,7 +89,7 @@ def main(argv=None) -> int:
         wall = time.perf_counter() - t0
         runs[label] = (sc, traj, flight_numbers(sc, traj), note, wall)
         if label == "3 rods, relative" and args.figures:
-            from aerotether.faces.plots import save_paper_figures
+            from aerotether.faces.plots.paper import save_paper_figures
 
             paths = save_paper_figures(traj, args.figures, breaking_load=mars_breaking_load())
             print(f"<!-- figures: {', '.join(str(p) for p in paths)} -->")

@@ -20,6 +20,7 @@ import pytest
 pytest.importorskip("matplotlib")
 
 from aerotether.faces import plots
+from aerotether.faces.plots import corridor, style
 from aerotether.scenarios.presets import mars_aerocapture, mars_breaking_load
 from aerotether.scenarios.scenario import Scenario
 from aerotether.flight.trajectory import Trajectory
@@ -175,7 +176,7 @@ def test_save_paper_figures_writes_the_pngs(spin, tmp_path):
 def test_missing_matplotlib_names_the_extra(monkeypatch):
     monkeypatch.setitem(sys.modules, "matplotlib", None)
     with pytest.raises(ImportError, match=r"aerotether\[plot\]"):
-        plots._plt()
+        style._plt()
 
 
 def test_only_plots_imports_matplotlib():
@@ -256,7 +257,7 @@ def test_corridor_map_contours_only_the_final_orbits(tmp_path):
         assert xy[:, 0].min() >= 3480.0 - 1e-9
     assert any(1.0 in cs.levels for cs in sets)  # the capture boundary, 3480-3490 km
     # the outcome colours: every cell, undecided and impact included
-    names = list(plots._OUTCOME_COLOURS)
+    names = list(corridor._OUTCOME_COLOURS)
     mesh = next(c for c in ax.collections if not isinstance(c, ContourSet)
                 and c.get_array() is not None and np.size(c.get_array()) == len(df))
     want = [names.index(o) for o in df.sort_values([A0, RP])["outcome"]]
@@ -363,7 +364,7 @@ def test_corridor_map_default_x_is_not_the_given_y(tmp_path):
     (not that same first column, which would draw a diagonal)."""
     fig = plots.corridor_map(corridor_table(), tmp_path / "c.png", y=RP)
     ax = fig.axes[0]
-    assert (ax.get_xlabel(), ax.get_ylabel()) == (plots._LABELS[A0], plots._LABELS[RP])
+    assert (ax.get_xlabel(), ax.get_ylabel()) == (corridor._LABELS[A0], corridor._LABELS[RP])
 
 
 def test_corridor_map_title_names_the_base_scenario(tmp_path):

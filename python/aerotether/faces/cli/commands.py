@@ -25,7 +25,7 @@ def _cmd_run(args) -> int:
     if not out.parent.exists():
         raise UsageError(f"--out: directory {out.parent} does not exist")
     if args.plots:
-        from aerotether.faces.plots import _plt
+        from aerotether.faces.plots.style import _plt
 
         _plt()  # fail before the flight if matplotlib is missing
     overrides = {}
@@ -66,7 +66,7 @@ def _cmd_run(args) -> int:
 
 
 def _write_plots(traj, outdir: Path, breaking_load) -> None:
-    from aerotether.faces.plots import save_paper_figures
+    from aerotether.faces.plots.paper import save_paper_figures
 
     if outdir.exists() and not outdir.is_dir():
         raise UsageError(f"{outdir}: exists and is not a directory")

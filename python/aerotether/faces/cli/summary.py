@@ -42,7 +42,7 @@ def summarize(scenario, traj, out_path=None, run_time=None) -> str:
     """The one-screen run summary (text, units in each line)."""
     import numpy as np
 
-    from aerotether.faces.plots import breaking_load_of  # matplotlib-free helpers
+    from aerotether.faces.plots.paper import breaking_load_of  # matplotlib-free helpers
     from aerotether.analysis.outcome import NOT_THROUGH, measure
 
     an = traj.analysis

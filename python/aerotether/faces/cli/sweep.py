@@ -236,7 +236,8 @@ def _sweep_quiet_on_failures(*args, **kwargs):
 
 
 def _cmd_plot(args) -> int:
-    from aerotether.faces.plots import _image_file_problem, corridor_map
+    from aerotether.faces.plots import corridor_map
+    from aerotether.faces.plots.corridor import _image_file_problem
     from aerotether.studies.sweeps.table import load_sweep
 
     problem = _image_file_problem(args.out, "--out") if args.out else None

@@ -1,0 +1,236 @@
+"""The capture-corridor map of a sweep (``aerotether plot-sweep``): the
+outcome of each member over two swept parameters, final eccentricity
+contours, and hatching where the peak tension passed ``tension_limit``."""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from aerotether.errors import ModelError
+from aerotether.faces.plots.style import _legend, _plt
+
+_OUTCOME_COLOURS = {"captured": "#2ca02c", "escaped": "#1f77b4", "impact": "#d62728",
+                    "undecided": "#ff7f0e", "error": "#7f7f7f"}
+
+
+_LABELS = {
+    "orbit.r_periapsis": "periapsis radius r_p (km)",
+    "initial.alpha0_deg": "initial tether angle α0 (deg)",
+    "initial.alpha0": "initial tether angle α0 (rad)",
+    "atmosphere.rho_ref": "reference density ρ_ref (kg/m³)",
+}
+
+
+_SCALE = {"orbit.r_periapsis": 1e-3}
+
+
+RP_PATH = "orbit.r_periapsis"
+
+
+#: Outcomes whose e_final is the orbit after the pass (the others' is an
+#: osculating value in mid-pass: undecided, impact; or none: error).
+_FINAL_E = ("captured", "escaped")
+
+
+def _image_file_problem(out, field: str = "out") -> str | None:
+    """Why matplotlib cannot write a figure to the file name ``out``, as a
+    ``"<field>: ..."`` message, or None when it can: an extension it has no
+    format for (or none at all), a directory, a directory that does not
+    exist.  A file object (not a str or path) is left to matplotlib."""
+    if not isinstance(out, (str, os.PathLike)):
+        return None
+    from matplotlib.backend_bases import FigureCanvasBase
+
+    path = Path(out)
+    if path.is_dir():
+        return f"{field}: {path} is a directory; give an image file name such as corridor.png"
+    formats = sorted(FigureCanvasBase.get_supported_filetypes())
+    ext = path.suffix.lower().lstrip(".")
+    if ext not in formats:
+        what = f"unsupported extension .{ext}" if ext else "no file extension"
+        return (f"{field}: {path.name}: {what}; give one of "
+                + ", ".join(f".{f}" for f in formats))
+    parent = path.parent
+    if not parent.exists():
+        return f"{field}: directory {parent} does not exist"
+    if not parent.is_dir():
+        return f"{field}: {parent} is not a directory"
+    return None
+
+
+def corridor_map(df, out, x: str | None = None, y: str | None = None):
+    """Capture-corridor map: outcome colour per member, e_final contours (PNG etc.).
+
+    Axes default to the first two swept columns with more than one value.
+    A grid with one member per cell: each cell coloured by its outcome, and
+    contours of e_final through the captured and escaped cells only (an
+    undecided or impact member's e_final is a mid-pass osculating value, not
+    the orbit after the pass); a grid with several (Monte Carlo samples or
+    more swept axes): coloured by the fraction of its members captured,
+    written in the cell; anything else: a scatter.  ``out``: the image file
+    (its extension gives the format) in an existing directory.  Returns the
+    matplotlib Figure.
+    """
+    plt = _plt()
+    from matplotlib.colors import ListedColormap
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    problem = _image_file_problem(out)
+    if problem:
+        raise ModelError(problem)
+
+    info = df.attrs.get("sweep", {})
+    grid: Mapping[str, Any] = info.get("grid") or {}
+    cols = [c for c in info.get("columns", []) if df[c].nunique() > 1] or [
+        c for c in grid if df[c].nunique() > 1]
+    x = x or next((c for c in cols if c != y), None)
+    y = y or next((c for c in cols if c != x), None)
+    if x is None or y is None:
+        raise ModelError("plot-sweep: need two swept columns with more than one value; "
+                         "give --x and --y")
+    if x == y:
+        raise ModelError(f"plot-sweep: x and y are both {x!r} (x and y must differ); give "
+                         "two different columns with --x and --y")
+    for c in (x, y):
+        if c not in df.columns:
+            raise ModelError(f"plot-sweep: {c!r} is not a column; columns: {list(df.columns)}")
+    sx, sy = _SCALE.get(x, 1.0), _SCALE.get(y, 1.0)
+    fig, ax = plt.subplots(figsize=(8.0, 5.5), constrained_layout=True)
+    contours = None  # the legend's line for the e_final contours, if any are drawn
+    broken = None  # ... and the mark of members above simulation.tension_limit
+    names = list(_OUTCOME_COLOURS)
+    xs = np.sort(df[x].unique())
+    ys = np.sort(df[y].unique())
+    cells = df.drop_duplicates([x, y])
+    is_grid = x in grid and y in grid and len(xs) * len(ys) == len(cells)
+    base = info.get("base_name")
+    of = f" of {base}" if isinstance(base, str) and base else ""
+    title = f"capture corridor{of}: {len(df)} members"
+    fraction_map = is_grid and len(cells) < len(df)  # several members per cell
+    ix = {v: i for i, v in enumerate(xs)}
+    iy = {v: i for i, v in enumerate(ys)}
+    if fraction_map:  # (Monte Carlo samples, or more swept axes)
+        per_cell = df.groupby([y, x])["outcome"].agg(
+            captured=lambda o: float(np.mean(o == "captured")), n="size")
+        frac = np.full((len(ys), len(xs)), np.nan)
+        for (vy, vx), r in per_cell.iterrows():
+            frac[iy[vy], ix[vx]] = r["captured"]
+            ax.annotate(f"{r['captured']:.0%}", (vx * sx, vy * sy), ha="center", va="center",
+                        fontsize=7)
+        mesh = ax.pcolormesh(_edges(xs * sx), _edges(ys * sy), frac, cmap="RdYlGn", vmin=0.0,
+                             vmax=1.0, shading="flat")
+        fig.colorbar(mesh, ax=ax, label="fraction of the cell's members captured")
+        n_cell = per_cell["n"]
+        many = f"{n_cell.min()}" if n_cell.min() == n_cell.max() else \
+            f"{n_cell.min()}-{n_cell.max()}"
+        counts = ", ".join(f"{n} {(df['outcome'] == n).sum()}" for n in names
+                           if (df["outcome"] == n).any())
+        title = f"capture corridor{of}: {len(df)} members, {many} per cell\n({counts})"
+    elif is_grid:
+        code = np.full((len(ys), len(xs)), np.nan)
+        e = np.full((len(ys), len(xs)), np.nan)
+        for _, r in cells.iterrows():
+            code[iy[r[y]], ix[r[x]]] = names.index(r["outcome"])
+            if r["outcome"] in _FINAL_E:  # others keep their outcome colour only
+                e[iy[r[y]], ix[r[x]]] = r["e_final"]
+        ax.pcolormesh(_edges(xs * sx), _edges(ys * sy), code,
+                      cmap=ListedColormap([_OUTCOME_COLOURS[n] for n in names]),
+                      vmin=-0.5, vmax=len(names) - 0.5, shading="flat", alpha=0.55)
+        if len(xs) > 1 and len(ys) > 1 and np.isfinite(e).sum() >= 4:
+            levels, one = _levels(e)
+            X, Y, E = xs * sx, ys * sy, np.ma.masked_invalid(e)
+            if levels:
+                cs = ax.contour(X, Y, E, levels=levels, colors="k", linewidths=0.8)
+                ax.clabel(cs, fmt="e=%.3g", fontsize=8)
+            if one:  # the capture boundary
+                cs = ax.contour(X, Y, E, levels=[1.0], colors="k", linewidths=2.0)
+                ax.clabel(cs, fmt="e=1", fontsize=9)
+            if levels or one:
+                contours = Line2D([], [], color="k", linewidth=0.8,
+                                  label="e_final (captured,\nescaped members only)")
+        gx, gy = np.meshgrid(xs * sx, ys * sy)
+        ax.plot(gx.ravel(), gy.ravel(), "k.", ms=3, alpha=0.5)
+        over = _over_limit(cells)
+        if len(over):  # hatch the cells whose tether would have broken
+            from matplotlib.patches import Rectangle
+
+            ex, ey = _edges(xs * sx), _edges(ys * sy)
+            for _, r in over.iterrows():
+                i, j = ix[r[x]], iy[r[y]]
+                ax.add_patch(Rectangle((ex[i], ey[j]), ex[i + 1] - ex[i], ey[j + 1] - ey[j],
+                                       fill=False, hatch="///", edgecolor="0.15",
+                                       linewidth=0.0))
+            broken = Patch(facecolor="none", edgecolor="0.15", hatch="///",
+                           label=f"peak tension above\ntension_limit ({len(over)})")
+    else:
+        for n in names:
+            sel = df[df["outcome"] == n]
+            if len(sel):
+                ax.scatter(sel[x] * sx, sel[y] * sy, s=14, color=_OUTCOME_COLOURS[n], label=n)
+        over = _over_limit(df)
+        if len(over):
+            ax.scatter(over[x] * sx, over[y] * sy, s=30, marker="x", color="0.15",
+                       linewidths=0.8)
+            broken = Line2D([], [], marker="x", color="0.15", linestyle="none",
+                            label=f"peak tension above\ntension_limit ({len(over)})")
+    ax.set_xlabel(_LABELS.get(x, x))
+    ax.set_ylabel(_LABELS.get(y, y))
+    # a periapsis radius axis also reads as altitude (what a designer thinks in)
+    radius = info.get("planet_radius")
+    right = False
+    if radius and RP_PATH in (x, y):
+        r_km = float(radius) * 1e-3
+        to_alt = (lambda r: r - r_km, lambda h: h + r_km)
+        if x == RP_PATH:
+            sec = ax.secondary_xaxis("top", functions=to_alt)
+            sec.set_xlabel("periapsis altitude (km)")
+        else:
+            sec = ax.secondary_yaxis("right", functions=to_alt)
+            sec.set_ylabel("periapsis altitude (km)")
+            right = True
+    if not fraction_map:  # outcome colours (a fraction map has its colour bar)
+        handles = [Patch(color=_OUTCOME_COLOURS[n], label=f"{n} ({(df['outcome'] == n).sum()})")
+                   for n in names if (df["outcome"] == n).any()]
+        _legend(ax, figure_level=right, handles=handles + [h for h in (contours, broken) if h])
+    ax.set_title(title)
+    fig.savefig(out, dpi=120)
+    plt.close(fig)
+    return fig
+
+
+def _over_limit(df):
+    """The members whose peak tension exceeded ``simulation.tension_limit``
+    (``tension_ratio`` > 1; none in a table from before that column)."""
+    if "tension_ratio" not in df.columns:
+        return df.iloc[:0]
+    return df[df["tension_ratio"].astype(float) > 1.0]
+
+
+def _edges(v):
+    v = np.asarray(v, dtype=float)
+    if len(v) == 1:
+        d = abs(v[0]) * 0.01 or 1.0
+        return np.array([v[0] - d, v[0] + d])
+    mid = 0.5 * (v[1:] + v[:-1])
+    return np.concatenate([[2 * v[0] - mid[0]], mid, [2 * v[-1] - mid[-1]]])
+
+
+def _levels(e):
+    """Round e_final contour levels inside the data, and whether e = 1 is crossed."""
+    from matplotlib.ticker import MaxNLocator
+
+    finite = e[np.isfinite(e)]
+    lo, hi = float(finite.min()), float(finite.max())
+    if not hi > lo:
+        return [], False
+    one = lo < 1.0 < hi
+    gap = (hi - lo) / 20.0
+    levels = [float(v) for v in MaxNLocator(nbins=6).tick_values(lo, hi)
+              if lo < v < hi and not (one and abs(v - 1.0) < gap)]
+    return levels, one
