@@ -13,15 +13,12 @@ from typing import Any
 
 from aerotether.errors import ModelError
 from aerotether.model.checks import plain_copy, plain_value
+from aerotether.model.layout import MAX_RODS
+from aerotether.model.schema import MODEL_SECTIONS
+from aerotether.scenarios.scenario import _INITIAL_KEYS, _ORBIT_KEYS, _SIM_KEYS, Scenario
 
 __all__ = ["apply_overrides", "axis_units", "member_scenario", "parse_path", "scenario_spec"]
 
-_MODEL_SECTIONS = ("planet", "atmosphere", "probe", "orbiter", "tether")
-_ORBIT_KEYS = ("kind", "r_periapsis", "inclination", "raan", "arg_periapsis", "v_inf", "a",
-               "r_apoapsis")
-_INITIAL_KEYS = ("r_cm", "alpha0", "alpha_dot0", "rate", "inbound", "stretch")
-_SIM_KEYS = ("t_end", "t_start", "rtol", "atol", "stop_on_exit", "n_output", "tension_limit",
-             "method", "max_step", "max_steps", "engine")
 #: Angle paths that also take a ``_deg`` form (degrees; alpha_dot0_deg in deg/s).
 _ANGLE_PATHS = ("orbit.inclination", "orbit.raan", "orbit.arg_periapsis", "initial.alpha0",
                 "initial.alpha_dot0")
@@ -73,8 +70,6 @@ def scenario_spec(scenario) -> dict:
 def _spec_scenario(spec: Mapping, copy_spec: bool = True):
     """The Scenario of a spec; ``copy_spec=False`` when the spec is a fresh
     copy of the caller's own (it then becomes the Scenario's data)."""
-    from aerotether.scenarios.scenario import Scenario
-
     dup = plain_copy if copy_spec else (lambda v: v)
     return Scenario(params=dup(spec["params"]), orbit=dup(spec["orbit"]),
                     initial=dup(spec["initial"]), simulation=dup(spec["simulation"]),
@@ -149,7 +144,7 @@ def parse_path(path: str, spec: Mapping) -> _Path:
         if key not in allowed:
             raise _path_error(path, f"unknown {head} key", spec)
         return _Path(path, head, ((key, None),), degrees=degrees)
-    if head not in _MODEL_SECTIONS:
+    if head not in MODEL_SECTIONS:
         raise _path_error(path, "unknown section", spec)
     node: Any = spec["params"]
     where = ""
@@ -236,8 +231,6 @@ def _rebuild_n_rods(tether: dict, n_new) -> dict:
     if isinstance(n_new, bool) or not float(n_new).is_integer() or int(n_new) < 1:
         raise ModelError(f"tether.n_rods: {n_new!r}; give a whole number of rods >= 1")
     n_new = int(n_new)
-    from aerotether.model.layout import MAX_RODS
-
     if n_new > MAX_RODS:  # (named as tether.n_rods, the swept path, not as tether.segments)
         raise ModelError(f"tether.n_rods: {n_new} rods; at most {MAX_RODS}")
     seg = _uniform_segments(tether)

@@ -47,14 +47,17 @@ from aerotether.model.tomlio import load_toml, split_scenario, to_toml, toml_val
 __all__ = ["Scenario"]
 
 _ORBIT_ANGLES = ("inclination", "raan", "arg_periapsis")
-_ORBIT_KEYS = {"kind", "r_periapsis", "v_inf", "a", "r_apoapsis", *_ORBIT_ANGLES}
+#: The keys of each scenario section, in the order messages and the dotted
+#: paths of :mod:`aerotether.scenarios.paths` list them.
+_ORBIT_KEYS = ("kind", "r_periapsis", "inclination", "raan", "arg_periapsis", "v_inf", "a",
+               "r_apoapsis")
 # The ranges of the *_deg forms (degrees); the radian forms are checked by
 # Orbit.from_dict: inclination in [0, pi], raan and arg_periapsis within +-2 pi.
 _ORBIT_DEG_LIMITS = {"inclination": (0.0, 180.0), "raan": (-360.0, 360.0),
                      "arg_periapsis": (-360.0, 360.0)}
-_INITIAL_KEYS = {"r_cm", "alpha0", "alpha_dot0", "rate", "inbound", "stretch"}
-_SIM_KEYS = {"t_end", "t_start", "rtol", "atol", "stop_on_exit", "n_output", "tension_limit",
-             "method", "max_step", "max_steps", "engine"}
+_INITIAL_KEYS = ("r_cm", "alpha0", "alpha_dot0", "rate", "inbound", "stretch")
+_SIM_KEYS = ("t_end", "t_start", "rtol", "atol", "stop_on_exit", "n_output", "tension_limit",
+             "method", "max_step", "max_steps", "engine")
 _SIM_DEFAULTS = {"t_start": 0.0, "t_end": 1000.0, "rtol": 1e-9, "stop_on_exit": True,
                  "method": "DOP853"}
 
@@ -129,7 +132,7 @@ def _orbit_section(orbit: Any, params: dict):
     from aerotether.geometry.orbits import Orbit
 
     sec = _mapping(orbit, "orbit", "a table {kind, r_periapsis, v_inf | a | r_apoapsis, ...}")
-    _check_section(sec, _ORBIT_KEYS | {k + "_deg" for k in _ORBIT_ANGLES}, "orbit")
+    _check_section(sec, {*_ORBIT_KEYS, *(k + "_deg" for k in _ORBIT_ANGLES)}, "orbit")
     sec = _degrees_to_radians(sec, _ORBIT_ANGLES, "orbit", _ORBIT_DEG_LIMITS)
     o = Orbit.from_dict(sec)
     radius = params["planet"]["radius"]
@@ -154,7 +157,7 @@ def _initial_section(initial: Any, orbit, params: dict) -> dict:
     """The checked [initial] table (alpha0 in rad, defaults filled in), on
     ``orbit`` (the scenario's :class:`~aerotether.Orbit`)."""
     sec = _mapping(initial, "initial", "a table {r_cm, alpha0 | alpha0_deg, alpha_dot0, ...}")
-    _check_section(sec, _INITIAL_KEYS | {"alpha0_deg", "alpha_dot0_deg"}, "initial")
+    _check_section(sec, {*_INITIAL_KEYS, "alpha0_deg", "alpha_dot0_deg"}, "initial")
     init = _degrees_to_radians(sec, ("alpha0",), "initial", {"alpha0": (-360.0, 360.0)})
     if "alpha_dot0_deg" in init:  # a rate: deg/s, no range
         if "alpha_dot0" in init:
@@ -381,9 +384,9 @@ class Scenario:
             if key not in allowed and not open_:
                 import difflib
 
-                close = difflib.get_close_matches(key, sorted(allowed | _SIM_KEYS), n=1)
+                close = difflib.get_close_matches(key, sorted(allowed | set(_SIM_KEYS)), n=1)
                 hint = f"did you mean {close[0]!r}?" if close else (
-                    f"allowed: {', '.join(sorted(allowed | _SIM_KEYS))}")
+                    f"allowed: {', '.join(sorted(allowed | set(_SIM_KEYS)))}")
                 raise ModelError(f"run: unknown argument {key!r}; {hint}")
         sim = _simulation_section({**self.simulation, **section}, self.params) if section else (
             self.simulation)
