@@ -100,9 +100,10 @@ def simulate(
         {name: [value, t]}), which :func:`aerotether.analysis.extremes` combines.
     max_step : s.  first_step : s or None (solver's choice).
     engine : "scipy" (default): scipy's solver stepped in Python, the rhs in
-        Rust; "rust": the whole trajectory in the Rust DOP853 (scipy's algorithm,
-        events and output, agreeing with "scipy" to the tolerance; DOP853 only; user events are called back holding
-        the GIL; needs a Rust-backed system).
+        Rust; "rust": the whole trajectory in the Rust DOP853 (scipy's
+        algorithm, events and output, agreeing with "scipy" to the tolerance;
+        DOP853 only; user events are called back holding the GIL; needs a
+        Rust-backed system).
     progress : a progress bar (tqdm if installed, else a stderr line).
     stop_on_exit : make ``atmosphere_exit`` terminal.
     tension_limit : N; records ``tension_limit`` events above it.
