@@ -14,7 +14,7 @@ use pyo3::types::{PyBool, PyDict, PyFloat, PyList, PyString};
 
 use super::errors::ModelError;
 use crate::model::error::ModelError as CoreError;
-use crate::model::params::{Atmosphere, EndBody, Params, Planet, Plate, Segment, Sphere, Tether};
+use crate::model::params::{Atmosphere, Compression, EndBody, Params, Planet, Plate, Segment, Sphere, Tether};
 use crate::ode::{Atol, Solution};
 
 fn perr(field: &str, msg: &str) -> CoreError {
@@ -181,7 +181,16 @@ pub(crate) fn params_from_dict(obj: &Bound<'_, PyAny>) -> Result<Params, CoreErr
             damping: num(&s, &path, "damping")?,
         });
     }
-    let tether = Tether { cd: num(&te, "tether", "cd")?, segments };
+    // absent: "slack", the schema's default (a real tether carries no compression)
+    let compression = match opt(&te, "tether", "compression")? {
+        None => Compression::Slack,
+        Some(v) => match v.extract::<String>() {
+            Ok(s) if s == "linear" => Compression::Linear,
+            Ok(s) if s == "slack" => Compression::Slack,
+            _ => return Err(perr("tether.compression", "expected \"slack\" (tension only) or \"linear\" (the paper's spring, pushes when compressed)")),
+        },
+    };
+    let tether = Tether { cd: num(&te, "tether", "cd")?, segments, compression };
     Params { planet, atmosphere, probe, orbiter, tether }.validate()
 }
 

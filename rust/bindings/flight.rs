@@ -44,7 +44,7 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
-use super::convert::{solution_dict, AtolArg};
+use super::convert::{solution_dict, states, AtolArg};
 use super::errors::run_error;
 use super::system::PySystem;
 use crate::flight::{self, Member, Run, RunError, TetherEvent};
@@ -119,24 +119,37 @@ fn cancel_running() {
     flight::cancel_running();
 }
 
-fn parse_event(name: &str, stop_on_exit: bool, tension_limit: Option<f64>, atmosphere_top: Option<f64>) -> PyResult<TetherEvent> {
+fn parse_event(name: &str, stop_on_exit: bool, tension_limit: Option<f64>, tension_stop: bool, atmosphere_top: Option<f64>) -> PyResult<TetherEvent> {
     match name {
         "impact_probe" => Ok(TetherEvent::ImpactProbe),
         "impact_orbiter" => Ok(TetherEvent::ImpactOrbiter),
         "impact_tether" => Ok(TetherEvent::ImpactTether),
+        "transitions" => Ok(TetherEvent::Transitions),
         "atmosphere_exit" => match atmosphere_top {
             Some(top) => Ok(TetherEvent::AtmosphereExit { top, terminal: stop_on_exit }),
             None => Err(PyValueError::new_err("event \"atmosphere_exit\" needs atmosphere_top (m)")),
         },
         "tension_limit" => match tension_limit {
-            Some(limit) => Ok(TetherEvent::TensionLimit { limit }),
+            Some(limit) => Ok(TetherEvent::TensionLimit { limit, terminal: tension_stop }),
             None => Err(PyValueError::new_err("event \"tension_limit\" needs tension_limit (N)")),
         },
         other => Err(PyValueError::new_err(format!(
             "unknown event {other:?}: expected \"impact_probe\", \"impact_orbiter\", \"impact_tether\", \
-             \"atmosphere_exit\" or \"tension_limit\""
+             \"atmosphere_exit\", \"tension_limit\" or \"transitions\""
         ))),
     }
+}
+
+/// The built-in list with the tension limit's action and the slack
+/// transitions (which expand to nothing under the linear law).
+fn with_transitions(mut list: Vec<TetherEvent>, tension_stop: bool) -> Vec<TetherEvent> {
+    for e in list.iter_mut() {
+        if let TetherEvent::TensionLimit { terminal, .. } = e {
+            *terminal = tension_stop;
+        }
+    }
+    list.push(TetherEvent::Transitions);
+    list
 }
 
 fn check_threshold(what: &str, v: Option<f64>) -> PyResult<()> {
@@ -149,13 +162,29 @@ fn check_threshold(what: &str, v: Option<f64>) -> PyResult<()> {
 /// A run as a dict: solve_ivp's fields, `event_names`, `terminal_event`
 /// (its name, or None) and `terminal_index` (its position in the event
 /// list), `t_last` and `y_last` (the last accepted step).
-fn run_dict<'py>(py: Python<'py>, run: Run) -> PyResult<Bound<'py, PyDict>> {
+fn run_dict<'py>(py: Python<'py>, mut run: Run) -> PyResult<Bound<'py, PyDict>> {
+    // the per-segment transitions are reported apart, as "transitions"
+    let keep: Vec<bool> = run.events.iter().map(|e| !matches!(e, TetherEvent::Transition { .. })).collect();
+    let terminal_index = run.terminal.map(|i| keep[..i].iter().filter(|k| **k).count());
+    let mut k = keep.iter();
+    run.events.retain(|_| *k.next().unwrap_or(&true));
+    let mut k = keep.iter();
+    run.sol.t_events.retain(|_| *k.next().unwrap_or(&true));
+    let mut k = keep.iter();
+    run.sol.y_events.retain(|_| *k.next().unwrap_or(&true));
     let names: Vec<&str> = run.events.iter().map(|e| e.name()).collect();
-    let terminal = run.terminal.map(|i| names[i]);
+    let terminal = terminal_index.map(|i| names[i]);
+    let n = run.sol.n;
+    let tr = PyDict::new(py);
+    tr.set_item("t", run.transitions.iter().map(|x| x.0).collect::<Vec<f64>>())?;
+    tr.set_item("segment", run.transitions.iter().map(|x| x.1 + 1).collect::<Vec<usize>>())?;
+    tr.set_item("taut", run.transitions.iter().map(|x| x.2).collect::<Vec<bool>>())?;
+    tr.set_item("y", states(py, std::mem::take(&mut run.transition_states), n, false)?)?;
     let d = solution_dict(py, run.sol)?;
     d.set_item("event_names", names)?;
     d.set_item("terminal_event", terminal)?;
-    d.set_item("terminal_index", run.terminal)?;
+    d.set_item("terminal_index", terminal_index)?;
+    d.set_item("transitions", tr)?;
     d.set_item("t_last", run.t_last)?;
     d.set_item("y_last", PyArray1::from_vec(py, run.y_last))?;
     d.set_item("model_error", run.model_error)?;
@@ -187,6 +216,8 @@ fn failed_dict<'py>(py: Python<'py>, err: &RunError, events: &[TetherEvent], y0:
             terminal: None,
             model_error: None,
             extrema: None,
+            transitions: Vec::new(),
+            transition_states: Vec::new(),
         },
     )?;
     d.set_item("start_failed", true)?;
@@ -201,7 +232,7 @@ fn failed_dict<'py>(py: Python<'py>, err: &RunError, events: &[TetherEvent], y0:
 #[pyfunction]
 #[pyo3(signature = (system, y0, t0, t1, *, rtol=1e-3, atol=AtolArg::Scalar(1e-6), max_step=f64::INFINITY,
                     first_step=None, t_eval=None, events=None, stop_on_exit=false, tension_limit=None,
-                    atmosphere_top=None, user_events=None, max_steps=None))]
+                    atmosphere_top=None, user_events=None, max_steps=None, tension_stop=false))]
 fn integrate_system<'py>(
     py: Python<'py>,
     system: &Bound<'py, PySystem>,
@@ -219,6 +250,7 @@ fn integrate_system<'py>(
     atmosphere_top: Option<f64>,
     user_events: Option<Vec<(Py<PyAny>, f64, Option<u32>)>>,
     max_steps: Option<usize>,
+    tension_stop: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     let sys: &PySystem = system.get();
     let user = user_events.unwrap_or_default();
@@ -235,7 +267,7 @@ fn integrate_system<'py>(
     check_threshold("tension_limit", tension_limit)?;
     check_threshold("atmosphere_top", atmosphere_top)?;
     let list = match events {
-        None => TetherEvent::builtin(stop_on_exit, tension_limit, atmosphere_top),
+        None => with_transitions(TetherEvent::builtin(stop_on_exit, tension_limit, atmosphere_top), tension_stop),
         Some(names) => names
             .iter()
             .map(|e| match e.strip_prefix("user:") {
@@ -248,7 +280,7 @@ fn integrate_system<'py>(
                     })?;
                     Ok(TetherEvent::User { index, direction: *direction, terminal: *terminal })
                 }
-                None => parse_event(e, stop_on_exit, tension_limit, atmosphere_top),
+                None => parse_event(e, stop_on_exit, tension_limit, tension_stop, atmosphere_top),
             })
             .collect::<PyResult<Vec<_>>>()?,
     };
@@ -325,7 +357,8 @@ impl PerMember {
 #[pyfunction]
 #[pyo3(signature = (systems, y0s, t0, t1, *, rtol=1e-3, atol=BatchAtol::Scalar(1e-6), max_step=f64::INFINITY,
                     first_step=None, stop_on_exit=false, tension_limit=PerMember::One(None),
-                    atmosphere_top=PerMember::One(None), n_threads=None, t_eval=None, max_steps=None))]
+                    atmosphere_top=PerMember::One(None), n_threads=None, t_eval=None, max_steps=None,
+                    tension_stop=false, builtin_events=true))]
 fn integrate_batch<'py>(
     py: Python<'py>,
     systems: Vec<Bound<'py, PySystem>>,
@@ -342,6 +375,8 @@ fn integrate_batch<'py>(
     n_threads: Option<usize>,
     t_eval: Option<Vec<f64>>,
     max_steps: Option<usize>,
+    tension_stop: bool,
+    builtin_events: bool,
 ) -> PyResult<Bound<'py, PyList>> {
     let m = systems.len();
     if y0s.len() != m {
@@ -366,7 +401,11 @@ fn integrate_batch<'py>(
             params: params[k],
             y0: &y0s[k],
             atol: atols[k].clone(),
-            events: TetherEvent::builtin(stop_on_exit, limits[k], tops[k]),
+            events: if builtin_events {
+                with_transitions(TetherEvent::builtin(stop_on_exit, limits[k], tops[k]), tension_stop)
+            } else {
+                Vec::new()
+            },
         })
         .collect();
     let base = Options {

@@ -37,7 +37,7 @@
 
 use crate::equations::atmosphere::density_of;
 use crate::equations::forces::{drag, gravity, springs};
-use crate::equations::guards::{check_axis, check_cos, check_values};
+use crate::equations::guards::{check_axis, check_chord, check_cos, check_values};
 use crate::geometry::kinematics::{inertia_p, EndAxes, Frame, RodRot, M3, ROD_POINTS, V3};
 use crate::linalg::chain_solve::ChainWork;
 use crate::linalg::cols::{add_cross_chain, add_dense, add_dense_force, add_gram, add_sparse, fold_upper, Cols};
@@ -178,6 +178,7 @@ pub fn assemble(p: &Params, ws: &mut Workspace, t: f64, y: &[f64]) -> Result<(),
         let (x, xd) = (q[k0 + 2], qd[k0 + 2]);
         let yl = seg.length;
         let len = yl + seg.unstretched + x;
+        check_chord(i, len)?;
         let (wb, e2b) = fr.phi_columns(&b);
         // J2 (partials of b, the vectors v below), sparse, increasing columns
         let j2 = [(1, wb), (2, e2b), (k0, rr.ax.db[0]), (k0 + 1, rr.ax.db[1])];
@@ -239,7 +240,7 @@ pub fn assemble(p: &Params, ws: &mut Workspace, t: f64, y: &[f64]) -> Result<(),
         for (j, w) in &wcols {
             gen[*j] += w.dot(&pang);
         }
-        gen[k0 + 2] -= springs::tension(seg, x, xd);
+        gen[k0 + 2] -= springs::tension(seg, x, xd, p.tether.compression);
         // generators of the chain coupling (chain_solve): U_i, V_i = S_i U_i + m_i U_i^own
         let u = M3::from_columns(&[rr.ax.db[0] * len, rr.ax.db[1] * len, b]);
         let u_own = M3::from_columns(&[rr.ax.db[0] * lc, rr.ax.db[1] * lc, V3::zeros()]);

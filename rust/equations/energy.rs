@@ -82,7 +82,7 @@ pub fn energies(p: &Params, t: f64, y: &[f64]) -> Result<(f64, f64), ModelError>
             for s in ROD_POINTS {
                 pe += gravity::potential(mu, 0.5 * seg.mass, &(base + b * (s * seg.length)));
             }
-            pe += springs::potential(seg, x);
+            pe += springs::potential(seg, x, p.tether.compression);
         }
     });
     Ok((tk, pe))
@@ -141,14 +141,22 @@ pub fn energy(p: &Params, t: f64, y: &[f64]) -> Result<f64, ModelError> {
     energies(p, t, y).map(|(a, b)| a + b)
 }
 
-/// Spring `i`'s tension `k x + c ẋ` (N) at state `y` (length 2n, unchecked).
+/// Spring `i`'s tension (N) at state `y` (length 2n, unchecked), under the
+/// tether's compression law ([`springs::tension`]).
 #[inline]
 pub fn spring_tension(p: &Params, y: &[f64], i: usize) -> f64 {
     let k = state::rod_x(i);
-    springs::tension(&p.tether.segments[i], y[k], y[p.n_coords() + k])
+    springs::tension(&p.tether.segments[i], y[k], y[p.n_coords() + k], p.tether.compression)
 }
 
-/// Spring tensions `k_i x_i + c_i ẋ_i` (N) into `out` (length N).
+/// [`springs::taut_margin`] of spring `i` at state `y` (length 2n, unchecked), N.
+#[inline]
+pub fn taut_margin(p: &Params, y: &[f64], i: usize) -> f64 {
+    let k = state::rod_x(i);
+    springs::taut_margin(&p.tether.segments[i], y[k], y[p.n_coords() + k])
+}
+
+/// Spring tensions (N) into `out` (length N), under the compression law.
 pub fn spring_tensions(p: &Params, y: &[f64], out: &mut [f64]) -> Result<(), ModelError> {
     let n = p.n_coords();
     if y.len() != 2 * n {
@@ -159,7 +167,7 @@ pub fn spring_tensions(p: &Params, y: &[f64], out: &mut [f64]) -> Result<(), Mod
     }
     for (i, seg) in p.tether.segments.iter().enumerate() {
         let j = state::rod_x(i);
-        out[i] = springs::tension(seg, y[j], y[n + j]);
+        out[i] = springs::tension(seg, y[j], y[n + j], p.tether.compression);
     }
     Ok(())
 }

@@ -14,11 +14,26 @@ pub fn check_state(p: &Params, t: f64, y: &[f64]) -> Result<(), ModelError> {
     let nr = p.n_rods();
     check_cos(y[state::IDX_PHI + 1].cos(), || ModelError::ProbeOverPole { phi2: y[state::IDX_PHI + 1] })?;
     check_axis(y[state::IDX_AP + 1].cos(), "probe", y[state::IDX_AP + 1])?;
+    for (i, seg) in p.tether.segments.iter().enumerate() {
+        check_chord(i, seg.length + seg.unstretched + y[rod(i) + 2])?;
+    }
     for i in 0..nr {
         let a2 = y[rod(i) + 1];
         check_cos(a2.cos(), || ModelError::AxisVertical { body: format!("rod {}", i + 1), alpha2: a2 })?;
     }
     check_axis(y[orbiter(nr) + 1].cos(), "orbiter", y[orbiter(nr) + 1])
+}
+
+/// Segment `i`'s chord `L = y + u + x` (m) must be positive: at L <= 0 the
+/// rod's top would fold onto (or through) its base, where a slack spring
+/// no longer keeps the chain apart and the mass matrix becomes singular.
+#[inline]
+pub(crate) fn check_chord(i: usize, len: f64) -> Result<(), ModelError> {
+    if len > 0.0 {
+        Ok(())
+    } else {
+        Err(ModelError::SegmentFolded { segment: i + 1, length: len })
+    }
 }
 
 /// The singularity guard on a cosine (|cos| < [`COS_MIN`] is an error).

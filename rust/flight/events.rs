@@ -8,13 +8,24 @@
 //!   impact_orbiter   |R_orbiter c.m.| − R_planet          falling, terminal
 //!   impact_tether    min |R_rod point| − R_planet         falling, terminal
 //!   atmosphere_exit  (|R_system c.m.| − R_planet) − top   rising, terminal if stop_on_exit
-//!   tension_limit    max_i (k_i x_i + c_i ẋ_i) − limit    rising, recorded only
+//!   tension_limit    max_i T_i − limit                    rising, recorded or terminal
+//!   transition i     min(κ x_i, k_i x_i + c_i ẋ_i)        (slack law only) restarts the step
 //! ```
+//!
+//! The transitions ([`TetherEvent::Transitions`], expanded into one
+//! [`TetherEvent::Transition`] per segment that can pull) locate where a
+//! segment under the slack law goes slack (falling) or comes taut (rising);
+//! each segment's direction follows its current state, so a root is only
+//! found where it changes, and the integration restarts at every one
+//! (`EventSpec::restart`), so no step spans the kink in the force.
+//! [`TetherEvents::transitions`] logs them.
 //!
 //! Radii come from [`body_radii`] (a position-only chain walk), computed
 //! once per (t, y) and shared by the events that need them.
 
-use crate::equations::energy::spring_tension;
+use crate::equations::energy::{spring_tension, taut_margin};
+use crate::equations::forces::springs;
+use crate::model::params::Compression;
 use crate::flight::extrema::StepExtrema;
 use crate::geometry::kinematics::{body_radii, BodyRadii};
 use crate::model::params::Params;
@@ -29,8 +40,14 @@ pub enum TetherEvent {
     ImpactTether,
     /// `top`: altitude of the atmosphere's top (m).
     AtmosphereExit { top: f64, terminal: bool },
-    /// `limit`: tension (N).
-    TensionLimit { limit: f64 },
+    /// `limit`: tension (N); `terminal`: stop the run at the first crossing
+    /// (the `"stop"` and `"sever"` actions), else only recorded.
+    TensionLimit { limit: f64, terminal: bool },
+    /// Stands for one [`TetherEvent::Transition`] per segment that can pull
+    /// ([`TetherEvent::expand`]); nothing under the linear law.
+    Transitions,
+    /// Segment `segment` (0-based) going slack or coming taut.
+    Transition { segment: usize },
     /// The `index`-th function of the caller's [`UserEvents`] callback, with
     /// its solve_ivp `direction` and `terminal` count.
     User { index: usize, direction: f64, terminal: Option<u32> },
@@ -49,6 +66,7 @@ impl TetherEvent {
             TetherEvent::ImpactTether => "impact_tether",
             TetherEvent::AtmosphereExit { .. } => "atmosphere_exit",
             TetherEvent::TensionLimit { .. } => "tension_limit",
+            TetherEvent::Transitions | TetherEvent::Transition { .. } => "transition",
             TetherEvent::User { .. } => "user",
         }
     }
@@ -61,9 +79,33 @@ impl TetherEvent {
             v.push(TetherEvent::AtmosphereExit { top, terminal: stop_on_exit });
         }
         if let Some(limit) = tension_limit {
-            v.push(TetherEvent::TensionLimit { limit });
+            v.push(TetherEvent::TensionLimit { limit, terminal: false });
         }
         v
+    }
+
+    /// `list` with [`TetherEvent::Transitions`] replaced by the transitions
+    /// of `p`'s segments (none under the linear law).
+    pub fn expand(list: &[TetherEvent], p: &Params) -> Vec<TetherEvent> {
+        let mut out = Vec::with_capacity(list.len());
+        for e in list {
+            match e {
+                TetherEvent::Transitions => {
+                    if p.tether.compression == Compression::Slack {
+                        out.extend(
+                            p.tether
+                                .segments
+                                .iter()
+                                .enumerate()
+                                .filter(|(_, s)| springs::can_pull(s))
+                                .map(|(segment, _)| TetherEvent::Transition { segment }),
+                        );
+                    }
+                }
+                other => out.push(*other),
+            }
+        }
+        out
     }
 
     fn spec(&self) -> EventSpec {
@@ -72,7 +114,9 @@ impl TetherEvent {
                 EventSpec::new(-1.0, Some(1))
             }
             TetherEvent::AtmosphereExit { terminal, .. } => EventSpec::new(1.0, terminal.then_some(1)),
-            TetherEvent::TensionLimit { .. } => EventSpec::new(1.0, None),
+            TetherEvent::TensionLimit { terminal, .. } => EventSpec::new(1.0, terminal.then_some(1)),
+            // (the direction is the segment's, from TetherEvents)
+            TetherEvent::Transitions | TetherEvent::Transition { .. } => EventSpec::restarting(0.0),
             TetherEvent::User { direction, terminal, .. } => EventSpec::new(direction, terminal),
         }
     }
@@ -89,6 +133,12 @@ pub struct TetherEvents<'a> {
     failure: Option<String>,
     /// Watched at every accepted step when `Some` (runs with an output grid).
     pub extrema: Option<StepExtrema>,
+    /// Per segment: taut (true) or slack, for the direction of its transition.
+    taut: Vec<bool>,
+    /// Every transition located: (t, segment 0-based, came taut), and the
+    /// state there (one per entry, in order).
+    pub transitions: Vec<(f64, usize, bool)>,
+    pub transition_states: Vec<f64>,
 }
 
 impl<'a> TetherEvents<'a> {
@@ -102,6 +152,17 @@ impl<'a> TetherEvents<'a> {
             user: None,
             failure: None,
             extrema: None,
+            taut: vec![true; p.n_rods()],
+            transitions: Vec::new(),
+            transition_states: Vec::new(),
+        }
+    }
+
+    /// Set each segment's taut/slack state from the start state `y0`: taut
+    /// where [`taut_margin`] > 0. Call before the integration starts.
+    pub fn prime(&mut self, y0: &[f64]) {
+        for i in 0..self.p.n_rods() {
+            self.taut[i] = taut_margin(self.p, y0, i) > 0.0;
         }
     }
 
@@ -125,7 +186,11 @@ impl Events for TetherEvents<'_> {
         self.list.len()
     }
     fn spec(&self, i: usize) -> EventSpec {
-        self.list[i].spec()
+        match self.list[i] {
+            // a taut segment can only go slack (falling), a slack one come taut
+            TetherEvent::Transition { segment } => EventSpec::restarting(if self.taut[segment] { -1.0 } else { 1.0 }),
+            e => e.spec(),
+        }
     }
     fn g(&mut self, i: usize, t: f64, y: &[f64]) -> f64 {
         let r = self.p.planet.radius;
@@ -147,10 +212,19 @@ impl Events for TetherEvents<'_> {
                     f64::NAN
                 })
             }
-            TetherEvent::TensionLimit { limit } => {
+            TetherEvent::TensionLimit { limit, .. } => {
                 let peak = (0..self.p.n_rods()).map(|i| spring_tension(self.p, y, i)).fold(f64::NEG_INFINITY, f64::max);
                 peak - limit
             }
+            TetherEvent::Transition { segment } => taut_margin(self.p, y, segment),
+            TetherEvent::Transitions => unreachable!("expanded before the run (TetherEvent::expand)"),
+        }
+    }
+    fn restarted(&mut self, i: usize, t: f64, y: &[f64]) {
+        if let TetherEvent::Transition { segment } = self.list[i] {
+            self.taut[segment] = !self.taut[segment];
+            self.transitions.push((t, segment, self.taut[segment]));
+            self.transition_states.extend_from_slice(y);
         }
     }
     fn failure(&mut self) -> Option<String> {

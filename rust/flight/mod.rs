@@ -95,6 +95,10 @@ pub struct Run {
     pub model_error: Option<String>,
     /// With `t_eval`: the extremes over every accepted step.
     pub extrema: Option<StepExtrema>,
+    /// The slack/taut transitions: (t, segment 0-based, came taut), and
+    /// the states there, row by row (`TetherEvents::transitions`).
+    pub transitions: Vec<(f64, usize, bool)>,
+    pub transition_states: Vec<f64>,
 }
 
 /// Integrate the model from `y0` over `t_span` with `events`, as
@@ -130,7 +134,9 @@ pub fn integrate_with<'a>(
     start_check(p, t_span, y0, opts)?;
     let mut solver = Dop853::new(y0.len());
     let mut model = ModelRhs::new(p);
-    let mut ev = TetherEvents::new(p, events.to_vec());
+    let events = TetherEvent::expand(events, p);
+    let mut ev = TetherEvents::new(p, events.clone());
+    ev.prime(y0);
     ev.user = user;
     ev.extrema = t_eval.map(|_| StepExtrema::new());
     let sol = solve_ivp(&mut solver, &mut model, &mut ev, t_span, y0, opts, t_eval)?;
@@ -144,10 +150,12 @@ pub fn integrate_with<'a>(
         model_error,
         t_last: solver.t(),
         y_last: solver.y().to_vec(),
-        events: events.to_vec(),
+        events,
         terminal,
         sol,
         extrema: ev.extrema.take(),
+        transitions: std::mem::take(&mut ev.transitions),
+        transition_states: std::mem::take(&mut ev.transition_states),
     })
 }
 

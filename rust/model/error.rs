@@ -21,6 +21,9 @@ pub enum ModelError {
     ProbeOverPole { phi2: f64 },
     /// `|cos alpha_k2| < 1e-6` for the named body ("probe", "rod 2", "orbiter").
     AxisVertical { body: String, alpha2: f64 },
+    /// Segment `segment` (1-based) has a chord `L = y + u + x <= 0` (m):
+    /// its spring folded the rod's top onto its base.
+    SegmentFolded { segment: usize, length: f64 },
     /// The L D Lᵀ factorization of M failed (pivot not positive) at the given coordinate.
     MassMatrix { label: String },
     /// The computed derivative has a non-finite entry.
@@ -59,6 +62,13 @@ impl fmt::Display for ModelError {
             ModelError::RadiusNotPositive { value } => write!(
                 f,
                 "y[0] (R_p): the probe's distance from the planet centre must be > 0, got {value}"
+            ),
+            ModelError::SegmentFolded { segment, length } => write!(
+                f,
+                "tether segment {segment} folded: its chord y + u + x = {length} m is not positive \
+                 (the top of rod {segment} reached its base); a slack tether collapsed onto itself: \
+                 start it taut, slow the closing, or use a spring that pushes back \
+                 (tether.compression = \"linear\")"
             ),
             ModelError::ProbeOverPole { phi2 } => write!(
                 f,

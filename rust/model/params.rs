@@ -71,10 +71,32 @@ pub struct Segment {
     pub damping: f64,
 }
 
+/// How a segment's spring-damper acts when the tether is not stretched
+/// (docs/conventions.md §1): `Linear` pushes as it pulls, the paper's law;
+/// `Slack` carries tension only, `T = k x + c ẋ` while `x > 0` and that is
+/// positive, else 0 (a real tether: it neither pushes nor, through its
+/// damper, pulls back together).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Compression {
+    Linear,
+    Slack,
+}
+
+impl Compression {
+    /// The parameter dict's word for it (`tether.compression`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Compression::Linear => "linear",
+            Compression::Slack => "slack",
+        }
+    }
+}
+
 #[derive(Debug, Clone, PartialEq)]
 pub struct Tether {
     pub cd: f64,
     pub segments: Vec<Segment>,
+    pub compression: Compression,
 }
 
 /// The whole parameter set.
@@ -287,7 +309,7 @@ pub(crate) mod testing {
             atmosphere: Some(Atmosphere { rho_ref: 0.9, h_ref: 1.5, scale_height: 1.7 }),
             probe: body(2.0, 1.0),
             orbiter: body(3.0, 1.4),
-            tether: Tether { cd: 2.2, segments },
+            tether: Tether { cd: 2.2, segments, compression: Compression::Linear },
         }
         .validate()
         .unwrap()

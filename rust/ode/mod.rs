@@ -57,11 +57,22 @@ pub struct EventSpec {
     /// Stop the integration at the `n`-th occurrence (`Some(1)` is
     /// `terminal=True`); `None` never stops.
     pub terminal: Option<u32>,
+    /// Not in solve_ivp: the step is cut at the event and the solver starts
+    /// afresh there (a new initial step), so that no step spans it. For a
+    /// kink in the right-hand side (a force law switching), whose error a
+    /// step across it would carry. [`Events::restarted`] is then told, and
+    /// the specs are read again.
+    pub restart: bool,
 }
 
 impl EventSpec {
     pub const fn new(direction: f64, terminal: Option<u32>) -> Self {
-        Self { direction, terminal }
+        Self { direction, terminal, restart: false }
+    }
+
+    /// A non-terminal event that restarts the integration at its root.
+    pub const fn restarting(direction: f64) -> Self {
+        Self { direction, terminal: None, restart: true }
     }
 }
 
@@ -86,6 +97,9 @@ pub trait Events {
     /// event's state where a terminal event ends the step): a place to
     /// watch the run between output times.
     fn accepted(&mut self, _t: f64, _y: &[f64]) {}
+    /// The integration restarts at `(t, y)`, the root of event `i` (one
+    /// whose spec has `restart`); called after `accepted` for that point.
+    fn restarted(&mut self, _i: usize, _t: f64, _y: &[f64]) {}
 }
 
 /// No events.

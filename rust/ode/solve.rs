@@ -13,6 +13,11 @@
 //!   reaches its `terminal` count, the roots are sorted in the direction of
 //!   integration, those after the first terminating one are dropped, and the
 //!   trajectory ends at that root with status 1.
+//! * Restarting events (not in solve_ivp; [`EventSpec::restart`]): when the
+//!   earliest stopping root of a step is one, the step is cut there exactly
+//!   as a terminal event cuts it (output, later roots dropped), and the
+//!   solver starts afresh from that point with its own initial step; the
+//!   counts (nfev, steps) run on across restarts.
 //! * nfev counts the three extra rhs evaluations of each dense output, which
 //!   is computed only for steps that need it (an event or a `t_eval` time),
 //!   exactly as scipy does.
@@ -147,7 +152,7 @@ pub fn solve_ivp<R: OdeRhs, E: Events>(
         return Ok(sol);
     }
 
-    let specs: Vec<EventSpec> = (0..ne).map(|i| events.spec(i)).collect();
+    let mut specs: Vec<EventSpec> = (0..ne).map(|i| events.spec(i)).collect();
     let mut g: Vec<f64> = (0..ne).map(|i| events.g(i, t0, y0)).collect();
     if let Some(msg) = events.failure() {
         sol.nfev = solver.nfev();
@@ -163,6 +168,10 @@ pub fn solve_ivp<R: OdeRhs, E: Events>(
     let mut y_tmp = vec![0.0; n];
     let forward = solver.direction() > 0.0;
     let mut t_eval_i = 0usize;
+    // counts of the solvers before the last restart, and the restart options
+    let (mut nfev0, mut acc0, mut rej0) = (0usize, 0usize, 0usize);
+    let restart_opts = Options { first_step: None, ..opts.clone() };
+    let mut y_restart = vec![0.0; n];
 
     let status = loop {
         let mut status = match solver.step(rhs) {
@@ -181,6 +190,8 @@ pub fn solve_ivp<R: OdeRhs, E: Events>(
         let mut t = solver.t();
         // The output state is `y_tmp` (set) or the solver's `y`.
         let mut y_is_tmp = false;
+        // The restarting event whose root ends this step, if any.
+        let mut restart_at: Option<usize> = None;
 
         if ne > 0 {
             for i in 0..ne {
@@ -205,14 +216,22 @@ pub fn solve_ivp<R: OdeRhs, E: Events>(
                     roots.push((r, i));
                 }
                 let reached = |i: usize| specs[i].terminal.is_some_and(|m| count[i] >= m);
-                let terminate = active.iter().any(|&i| reached(i));
-                if terminate {
+                let cuts = |i: usize| reached(i) || specs[i].restart;
+                let cut = active.iter().any(|&i| cuts(i));
+                if cut {
                     if t > t_old {
                         roots.sort_by(|a, b| a.0.total_cmp(&b.0));
                     } else {
                         roots.sort_by(|a, b| b.0.total_cmp(&a.0));
                     }
-                    let first = roots.iter().position(|&(_, i)| reached(i)).unwrap_or(0);
+                    let first = roots.iter().position(|&(_, i)| cuts(i)).unwrap_or(0);
+                    let restarts = !reached(roots[first].1);
+                    if restarts {
+                        // the roots after a restart are found again from there
+                        for &(_, i) in &roots[first + 1..] {
+                            count[i] -= 1;
+                        }
+                    }
                     roots.truncate(first + 1);
                 }
                 for &(r, i) in &roots {
@@ -220,11 +239,17 @@ pub fn solve_ivp<R: OdeRhs, E: Events>(
                     sol.t_events[i].push(r);
                     sol.y_events[i].extend_from_slice(&y_tmp);
                 }
-                if terminate {
-                    status = Some(Status::TerminalEvent);
-                    t = roots.last().map_or(t, |r| r.0);
+                if cut {
+                    let (r, i) = *roots.last().expect("a cutting root");
+                    t = r;
                     dense.eval(t, &mut y_tmp);
                     y_is_tmp = true;
+                    if specs[i].terminal.is_some_and(|m| count[i] >= m) {
+                        status = Some(Status::TerminalEvent);
+                    } else {
+                        status = None;
+                        restart_at = Some(i);
+                    }
                 }
             }
             std::mem::swap(&mut g, &mut g_new);
@@ -265,9 +290,35 @@ pub fn solve_ivp<R: OdeRhs, E: Events>(
         if let Some(s) = status {
             break s;
         }
-        if solver.n_accepted() >= max_steps {
-            sol.message = max_steps_message(max_steps, solver.n_accepted(), solver.t() - t_old, solver.t(), t_span);
+        if acc0 + solver.n_accepted() >= max_steps {
+            sol.message = max_steps_message(max_steps, acc0 + solver.n_accepted(), solver.t() - t_old, t, t_span);
             break Status::Failed;
+        }
+        if let Some(i) = restart_at {
+            y_restart.copy_from_slice(&y_tmp);
+            events.restarted(i, t, &y_restart);
+            nfev0 += solver.nfev();
+            acc0 += solver.n_accepted();
+            rej0 += solver.n_rejected();
+            match solver.reset(rhs, t, &y_restart, tf, &restart_opts) {
+                Ok(Ok(())) => {}
+                Ok(Err(e)) => {
+                    sol.message = format!("right-hand side failed at t = {t} (restart after event {i}): {e}");
+                    break Status::Failed;
+                }
+                Err(e) => {
+                    sol.message = format!("could not restart at t = {t}: {e}");
+                    break Status::Failed;
+                }
+            }
+            for k in 0..ne {
+                specs[k] = events.spec(k);
+                g[k] = events.g(k, t, &y_restart);
+            }
+            if let Some(msg) = events.failure() {
+                sol.message = msg;
+                break Status::Failed;
+            }
         }
     };
 
@@ -277,9 +328,9 @@ pub fn solve_ivp<R: OdeRhs, E: Events>(
         Status::TerminalEvent => sol.message = "A termination event occurred.".into(),
         Status::Failed => {}
     }
-    sol.nfev = solver.nfev();
-    sol.n_accepted = solver.n_accepted();
-    sol.n_rejected = solver.n_rejected();
+    sol.nfev = nfev0 + solver.nfev();
+    sol.n_accepted = acc0 + solver.n_accepted();
+    sol.n_rejected = rej0 + solver.n_rejected();
     Ok(sol)
 }
 
