@@ -15,8 +15,10 @@ MARS_R = 3397.0e3
 
 def make_params(N=3, *, atmosphere=True, attach=True, rotation=7.0882e-5, stiffness=None,
                 damping=0.0, seg_mass=None, length=21.05e3, probe_mass=1000.0,
-                orbiter_mass=1000.0, inertia=None, attach_rate=False, sphere=True):
-    """A canonical params dict (docs/dev-interfaces.md) shaped like docs/conventions.md §8."""
+                orbiter_mass=1000.0, inertia=None, attach_rate=False, sphere=True,
+                compression="linear"):
+    """A canonical params dict (docs/dev-interfaces.md) shaped like docs/conventions.md §8,
+    with the paper's linear spring unless ``compression="slack"``."""
     total = 64.47 if seg_mass is None else seg_mass * N
     L = length / N
     area = np.pi * (1.472e-3) ** 2 / 4
@@ -34,7 +36,7 @@ def make_params(N=3, *, atmosphere=True, attach=True, rotation=7.0882e-5, stiffn
         "tether": {"cd": 2.2, "segments": [
             {"mass": total / N, "length": 0.999 * L, "diameter": 1.472e-3,
              "unstretched": 0.001 * L, "stiffness": k, "damping": damping}
-            for _ in range(N)]},
+            for _ in range(N)], "compression": compression},
     }
     if sphere:
         p["probe"]["sphere"] = {"cd": 1.5, "area": 100.0}

@@ -62,6 +62,10 @@ class Model:
     orbiter: Body
     tether_cd: float
     seg: list = field(default_factory=list)  # list of dicts (mass, length, ...)
+    # "linear" (V = ½ k x², damper −c ẋ) or "slack": a tension-only segment,
+    # T = k x + c ẋ where x > 0 and T > 0, else 0, split as V = ½ k max(x, 0)²
+    # plus the non-conservative rest, −(T − k max(x, 0)), in Q
+    compression: str = "linear"
 
     @property
     def N(self):
@@ -95,6 +99,7 @@ def model_from_params(p: dict) -> Model:
         orbiter=_body(p["orbiter"]),
         tether_cd=float(p["tether"]["cd"]),
         seg=[dict(s) for s in p["tether"]["segments"]],
+        compression=str(p["tether"].get("compression", "slack")),
     )
 
 
@@ -195,6 +200,8 @@ def _energies(m: Model, z):
         k += 9
     for i, s in enumerate(m.seg):
         x = q[8 + 3 * i]
+        if m.compression == "slack":
+            x = anp.maximum(x, 0.0)
         V = V + 0.5 * float(s["stiffness"]) * x * x
     return T, V
 
@@ -234,7 +241,14 @@ def generalized_forces(m: Model, t, q, qd, parts=("damper", "drag")):
     Q = np.zeros(n)
     if "damper" in parts:
         for i, s in enumerate(m.seg):
-            Q[8 + 3 * i] -= float(s["damping"]) * qd[8 + 3 * i]
+            j = 8 + 3 * i
+            k, c = float(s["stiffness"]), float(s["damping"])
+            if m.compression == "slack":
+                x, xd = float(q[j]), float(qd[j])
+                total = k * x + c * xd if (x > 0.0 and k * x + c * xd > 0.0) else 0.0
+                Q[j] -= total - k * max(x, 0.0)  # the spring part is in V
+            else:
+                Q[j] -= c * qd[j]
     if "drag" not in parts or m.atmosphere is None:
         return Q
     qt = np.concatenate([q, [t]])

@@ -60,8 +60,10 @@ def _body(rng, mass, *, attach, moving, offdiag, sphere, plate, attach_dir):
 
 
 def random_params(N, seed=0, *, atmosphere=True, rotating=True, attach=True, moving=True,
-                  offdiag=True, spheres=True, plates=True, damping=True, rho_ref=1e-7):
-    """Every feature on by default; Earth-like planet, ~1-3 km rods, 120 km altitude."""
+                  offdiag=True, spheres=True, plates=True, damping=True, rho_ref=1e-7,
+                  compression="linear"):
+    """Every feature on by default; Earth-like planet, ~1-3 km rods, 120 km altitude;
+    the paper's linear springs unless ``compression="slack"``."""
     rng = np.random.default_rng(seed)
     p = {
         "planet": {"mu": EARTH_MU, "radius": EARTH_RADIUS,
@@ -70,7 +72,7 @@ def random_params(N, seed=0, *, atmosphere=True, rotating=True, attach=True, mov
                        sphere=spheres, plate=plates, attach_dir=1.0),
         "orbiter": _body(rng, rng.uniform(500, 1200), attach=attach, moving=moving,
                          offdiag=offdiag, sphere=spheres, plate=plates, attach_dir=1.0),
-        "tether": {"cd": 2.2, "segments": []},
+        "tether": {"cd": 2.2, "segments": [], "compression": compression},
     }
     if atmosphere:
         p["atmosphere"] = {"kind": "exponential", "rho_ref": float(rho_ref), "h_ref": 120e3,
@@ -144,7 +146,7 @@ def frozen_attachments(params, t):
 # --------------------------------------------------------------------------
 def orbit_params(N=2, *, tether_length=6.0e3, rod_mass=40.0, stiffness=1.0, damping=0.0,
                  rotating=False, atmosphere=False, attach=True, moving=False, offdiag=True,
-                 seed=1):
+                 seed=1, compression="linear"):
     """A soft, modest tether in low Earth orbit: N rods, 500 kg probe, 800 kg orbiter.
 
     Deliberately soft (k ~ 1 N/m, 40 kg rods: axial periods ~ 1 min) so that
@@ -165,7 +167,8 @@ def orbit_params(N=2, *, tether_length=6.0e3, rod_mass=40.0, stiffness=1.0, damp
                     "plate": {"area": 3.0, "normal": [1.0, 0.2, 0.0], "center": [0.2, 0.0, 0.3]}},
         "tether": {"cd": 2.2, "segments": [
             {"mass": float(rod_mass), "length": float(y), "diameter": 1e-3, "unstretched": 1.0,
-             "stiffness": float(stiffness), "damping": float(damping)} for _ in range(N)]},
+             "stiffness": float(stiffness), "damping": float(damping)} for _ in range(N)],
+            "compression": compression},
     }
     if atmosphere:
         p["atmosphere"] = {"kind": "exponential", "rho_ref": 1e-9, "h_ref": 300e3,

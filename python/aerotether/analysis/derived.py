@@ -80,9 +80,11 @@ def altitudes(system_or_params: Any, y, t=0.0, *, kin: Kinematics | None = None)
 
 
 def spring_tensions(system_or_params: Any, y) -> np.ndarray:
-    """Tension k_i x_i + c_i ẋ_i (N) of each spring, (N,) or (N, K); spring N
-    is "the tether force at the orbiter" of the paper's Fig. 5.  Linear both
-    ways (negative = compression), as the model."""
+    """Tension (N) of each spring, (N,) or (N, K); spring N is "the tether
+    force at the orbiter" of the paper's Fig. 5.  Under ``tether.compression
+    = "linear"`` T = k_i x_i + c_i ẋ_i both ways (negative = compression);
+    under ``"slack"`` the same where x_i > 0 and T > 0, else 0
+    (docs/conventions.md §1)."""
     params = params_of(system_or_params)
     n, N = n_coords(params), n_rods(params)
     _as_states(params, y)  # the shape, checked (ModelError naming it)
@@ -93,7 +95,10 @@ def spring_tensions(system_or_params: Any, y) -> np.ndarray:
     idx = 8 + 3 * np.arange(N)
     x, xd = y[idx], y[n + idx]
     shape = (N,) + (1,) * (y.ndim - 1)
-    return k.reshape(shape) * x + c.reshape(shape) * xd
+    t = k.reshape(shape) * x + c.reshape(shape) * xd
+    if params["tether"].get("compression", "slack") == "slack":
+        t = np.where((x > 0.0) & (t > 0.0), t, 0.0)
+    return t
 
 
 def orbit_frame(kin: Kinematics):

@@ -7,17 +7,23 @@ from collections.abc import Mapping
 
 import numpy as np
 
-__all__ = ["METRICS", "NOT_THROUGH", "OUTCOMES", "UNITS", "measure", "pass_undecided"]
+__all__ = ["METRICS", "NOT_THROUGH", "OUTCOMES", "UNITS", "broke", "final_outcome", "measure",
+           "pass_undecided", "slack_count"]
 
-#: Possible values of the ``outcome`` column.
-OUTCOMES = ("captured", "escaped", "impact", "undecided", "error")
+#: Possible values of the ``outcome`` column: ``captured`` (e_final < 1),
+#: ``captured, slack`` (the same, with some segment slack at least once on
+#: the way: a ``tether.compression = "slack"`` run with slack transitions),
+#: ``escaped``, ``broke`` (the run stopped where the tension reached
+#: ``tension_limit``, ``tension_action = "stop"``), ``impact``, ``undecided``
+#: (the pass is not over at the end of the run), ``error``.
+OUTCOMES = ("captured", "captured, slack", "escaped", "broke", "impact", "undecided", "error")
 #: Numeric result columns, in table order (``run_time`` comes last).
 METRICS = ("e_final", "delta_i", "min_alt_probe", "min_alt_orbiter", "peak_tension",
-           "peak_q_probe", "t_final", "tension_ratio")
+           "peak_q_probe", "t_final", "tension_ratio", "n_slack")
 #: Units of the result columns (also in ``df.attrs["units"]``).
 UNITS = {"e_final": "1", "delta_i": "rad", "min_alt_probe": "m", "min_alt_orbiter": "m",
          "peak_tension": "N", "peak_q_probe": "Pa", "t_final": "s", "tension_ratio": "1",
-         "run_time": "s"}
+         "n_slack": "1", "run_time": "s"}
 
 
 def measure(scenario, traj, *, extremes: Mapping | None = None) -> dict:
@@ -66,12 +72,39 @@ def measure(scenario, traj, *, extremes: Mapping | None = None) -> dict:
         "peak_q_probe": ex["max_probe_q"][0],
         "t_final": float(t[-1]),
         "tension_ratio": _tension_ratio(ex["max_tension"][0], scenario),
+        "n_slack": float(slack_count(traj)),
     }
     if _reports_surface(traj) or min(row["min_alt_probe"], row["min_alt_orbiter"]) <= 0.0:
         row["outcome"] = "impact"
+    elif broke(traj):
+        row["outcome"] = "broke"
     elif pass_undecided(params, traj, cm_r[:, -1], cm_v[:, -1]):
         row["outcome"] = "undecided"
     return row
+
+
+def slack_count(traj) -> int:
+    """How many times a segment went slack in ``traj`` (its ``slack`` event)."""
+    events = getattr(traj, "events", None) or {}
+    return int(np.size(events.get("slack", ())))
+
+
+def broke(traj) -> bool:
+    """Whether ``traj`` ended at its ``tension_limit`` event (``tension_action = "stop"``)."""
+    return str(getattr(traj, "message", "")).startswith("terminal event 'tension_limit'")
+
+
+def final_outcome(row: Mapping) -> str:
+    """The outcome of a row whose ``outcome`` :func:`measure` left open:
+    ``impact`` for a body at or below the surface, else ``captured`` /
+    ``captured, slack`` for e_final < 1 (the latter when ``n_slack`` > 0),
+    else ``escaped``."""
+    alts = [float(row[k]) for k in ("min_alt_probe", "min_alt_orbiter")]
+    if any(a <= 0.0 for a in alts):
+        return "impact"
+    if float(row["e_final"]) < 1.0:
+        return "captured, slack" if float(row.get("n_slack") or 0.0) > 0 else "captured"
+    return "escaped"
 
 
 def _tension_ratio(peak: float, scenario) -> float:

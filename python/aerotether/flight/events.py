@@ -11,7 +11,13 @@ Built-in events:
     terminal when ``stop_on_exit``.  Only with an atmosphere.
 ``tension_limit``
     the largest spring tension rises above ``tension_limit`` (N).
-    Recorded, never terminal.
+    Recorded; terminal when ``tension_action`` is ``"stop"`` or ``"sever"``.
+``slack``, ``taut``
+    under ``tether.compression = "slack"``: a segment goes slack (its
+    tension falls to zero) or comes taut again.  Each is located and the
+    integration restarts there (:class:`_Transitions`), so that no step
+    spans the kink in the force; ``Trajectory.transitions`` says which
+    segment.
 
 User events follow scipy's protocol: ``event(t, y) -> float`` with optional
 attributes ``terminal`` (bool or a count) and ``direction``.  They are named
@@ -30,7 +36,7 @@ from aerotether.analysis.derived import RHO_NEGLIGIBLE, atmosphere_top
 from aerotether.errors import ModelError
 from aerotether.model.layout import n_coords
 
-__all__ = ["IMPACT_EVENTS", "RHO_NEGLIGIBLE", "atmosphere_top"]
+__all__ = ["IMPACT_EVENTS", "RHO_NEGLIGIBLE", "TRANSITION_EVENTS", "atmosphere_top"]
 
 #: The built-in surface events, each terminal: the probe's c.m., the
 #: orbiter's c.m., or the tether's lowest point reaching the surface.
@@ -140,10 +146,10 @@ class _Radii:
         return self.value
 
 
-def _builtin_events(params, stop_on_exit, tension_limit, top):
+def _builtin_events(params, stop_on_exit, tension_limit, top, tension_stop=False):
     """The built-in events of a run (module doc), in the engines' order:
     the three impacts, then atmosphere_exit (with ``top``, m) and
-    tension_limit (with a limit, N)."""
+    tension_limit (with a limit, N; terminal with ``tension_stop``)."""
     R = float(params["planet"]["radius"])
     radii = _Radii(params)
     segs = params["tether"]["segments"]
@@ -151,6 +157,15 @@ def _builtin_events(params, stop_on_exit, tension_limit, top):
     ix = 8 + 3 * np.arange(len(segs))
     k = np.array([float(s["stiffness"]) for s in segs])
     c = np.array([float(s["damping"]) for s in segs])
+    slack = params["tether"].get("compression", "slack") == "slack"
+
+    def peak(y):
+        x, xd = y[ix], y[n + ix]
+        tension = k * x + c * xd
+        if slack:
+            tension = np.where((x > 0.0) & (tension > 0.0), tension, 0.0)
+        return np.max(tension)
+
     evs = [
         _Event(lambda t, y: y[0] - R, IMPACT_EVENTS[0], True, -1, True),
         _Event(lambda t, y: radii(t, y)[0] - R, IMPACT_EVENTS[1], True, -1, True),
@@ -161,9 +176,73 @@ def _builtin_events(params, stop_on_exit, tension_limit, top):
                           "atmosphere_exit", bool(stop_on_exit), +1, True))
     if tension_limit is not None:
         lim = float(tension_limit)
-        evs.append(_Event(lambda t, y: np.max(k * y[ix] + c * y[n + ix]) - lim,
-                          "tension_limit", False, +1, True))
+        evs.append(_Event(lambda t, y: peak(y) - lim, "tension_limit", bool(tension_stop), +1,
+                          True))
     return evs
+
+
+#: Names of the transition events of a slack-law tether in a Trajectory.
+TRANSITION_EVENTS = ("slack", "taut")
+
+
+class _Transitions:
+    """The slack ↔ taut transitions of a ``tether.compression = "slack"``
+    tether, for the scipy engine (the Rust engine's ``TetherEvent::Transition``).
+
+    Segment i is taut where ``g_i = min(κ_i x_i, k_i x_i + c_i ẋ_i) > 0``
+    (κ_i = k_i, or 1 N/m for a pure damper), which is where the slack law's
+    tension is positive; g_i is continuous and crosses zero exactly at the
+    kinks of the force. Each segment is watched in one direction only, from
+    its current state (a taut one for g falling through 0, a slack one for
+    rising), so the restart point itself, where g is 0 to rounding, is never
+    found again. Segments with k = c = 0 carry nothing and are not watched."""
+
+    def __init__(self, params, y0):
+        segs = params["tether"]["segments"]
+        self.n = n_coords(params)
+        self.ix = 8 + 3 * np.arange(len(segs))
+        self.k = np.array([float(s["stiffness"]) for s in segs])
+        self.c = np.array([float(s["damping"]) for s in segs])
+        self.kappa = np.where(self.k > 0.0, self.k, 1.0)
+        self.watched = (self.k > 0.0) | (self.c > 0.0)
+        self.g = self.margin(y0)
+        self.taut = self.g > 0.0
+        self.log: list[tuple[float, int, bool, np.ndarray]] = []
+
+    def margin(self, y) -> np.ndarray:
+        """g_i (N) of every segment at state y."""
+        y = np.asarray(y, dtype=float)
+        x, xd = y[self.ix], y[self.n + self.ix]
+        return np.minimum(self.kappa * x, self.k * x + self.c * xd)
+
+    def crossed(self, g_new) -> np.ndarray:
+        """Indices of the segments whose g crossed zero in their direction
+        between the last point and ``g_new``."""
+        g = self.g
+        fall = self.taut & (g >= 0.0) & (g_new <= 0.0)
+        rise = ~self.taut & (g <= 0.0) & (g_new >= 0.0)
+        return np.nonzero((fall | rise) & self.watched)[0]
+
+    def flip(self, j: int, t: float, y) -> None:
+        """Segment j changed state at (t, y): log it; the run restarts there."""
+        self.taut[j] = not self.taut[j]
+        self.log.append((float(t), int(j) + 1, bool(self.taut[j]), np.array(y, dtype=float)))
+
+
+def transition_record(t, segment, taut, states, n2: int):
+    """The transitions of a run as a Trajectory reports them: (events,
+    event_states, settings entry). ``events["slack"]`` / ``["taut"]`` hold
+    the times (s) a segment went slack / came taut, ``event_states`` the
+    states (2n, m); ``settings["transitions"]`` holds all of them in order,
+    {"t": s, "segment": 1-based, "kind": "slack" | "taut"}."""
+    t = np.asarray(t, dtype=float).reshape(-1)
+    taut = np.asarray(taut, dtype=bool).reshape(-1)
+    states = np.asarray(states, dtype=float).reshape(t.size, n2)
+    events = {"slack": t[~taut], "taut": t[taut]}
+    event_states = {"slack": states[~taut].T, "taut": states[taut].T}
+    entry = {"t": t.tolist(), "segment": [int(s) for s in np.asarray(segment).reshape(-1)],
+             "kind": ["taut" if b else "slack" for b in taut]}
+    return events, event_states, entry
 
 
 def _user_events(events, taken):

@@ -6,6 +6,7 @@ import numpy as np
 
 from aerotether import _core
 from aerotether.errors import IntegrationError, ModelError
+from aerotether.flight.events import transition_record
 from aerotether.flight.progress import _Progress
 from aerotether.flight.reports import _extremes_as_lists, _first_step_hint, _interrupted
 from aerotether.flight.trajectory import Trajectory
@@ -14,14 +15,18 @@ from aerotether.model.layout import n_coords
 
 
 def fly_rust(system, params, y0, t0, t1, evs, grid, settings, *, rtol, atol, max_step,
-             first_step, max_steps, stop_on_exit, tension_limit, top, progress) -> Trajectory:
+             first_step, max_steps, stop_on_exit, tension_limit, top, progress,
+             transitions=False, tension_stop=False) -> Trajectory:
     """:func:`aerotether.simulate`'s run on the Rust engine, its arguments
     checked there: the built-in events ``evs`` computed in Rust, the user's
-    called back (with the GIL, as "user:k"); Ctrl-C raises RunInterrupted
-    holding the steps taken."""
+    called back (with the GIL, as "user:k"), and with ``transitions`` the
+    slack-law tether's transitions (which restart the step); Ctrl-C raises
+    RunInterrupted holding the steps taken."""
     core = _rust_system(system, params)
     user = [e for e in evs if not e.builtin]
     names = [e.name if e.builtin else f"user:{user.index(e)}" for e in evs]
+    if transitions:
+        names.append("transitions")
     bar = _Progress(progress, t0, t1)
     try:
         try:
@@ -31,7 +36,7 @@ def fly_rust(system, params, y0, t0, t1, evs, grid, settings, *, rtol, atol, max
                 t_eval=_rust_t_eval(grid, t0), events=names,
                 stop_on_exit=stop_on_exit, tension_limit=tension_limit, atmosphere_top=top,
                 user_events=[(e, e.direction, e.max_count or None) for e in user] or None,
-                max_steps=max_steps)
+                max_steps=max_steps, tension_stop=tension_stop)
             res["event_names"] = [e.name for e in evs]  # Rust calls user events "user"
             if res.get("terminal_index") is not None:
                 res["terminal_event"] = evs[int(res["terminal_index"])].name
@@ -142,11 +147,17 @@ def _rust_trajectory(res, system, params, y0, t0, grid, settings):
     settings.update(nfev=int(res["nfev"]), n_steps=int(res["n_accepted"]), njev=0, nlu=0)
     if res.get("step_extrema") is not None:  # a grid: extremes over every accepted step
         settings["step_extrema"] = _extremes_as_lists(res["step_extrema"])
+    events = dict(zip(names, t_events))
+    event_states = {nm: ye.T.reshape(n2, -1) for nm, ye in zip(names, y_events)}
+    tr = res.get("transitions")
+    if tr is not None and settings.get("slack_transitions"):
+        ev, st, settings["transitions"] = transition_record(
+            tr["t"], tr["segment"], tr["taut"], rows(tr["y"], len(tr["t"])), n2)
+        events.update(ev)
+        event_states.update(st)
     traj = Trajectory(
         t=t, y=y, params=plain_copy(params), settings=settings, status=status, message=message,
-        events=dict(zip(names, t_events)),
-        event_states={nm: ye.T.reshape(n2, -1) for nm, ye in zip(names, y_events)},
-        system=system)
+        events=events, event_states=event_states, system=system)
     if status == -1:
         t_last = float(res["t_last"])
         if no_start:

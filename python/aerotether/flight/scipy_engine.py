@@ -7,7 +7,7 @@ from scipy.optimize import brentq
 
 from aerotether import _core
 from aerotether.errors import IntegrationError
-from aerotether.flight.events import _EventError
+from aerotether.flight.events import _EventError, transition_record
 from aerotether.flight.options import _EPS, _EXPLICIT, METHODS
 from aerotether.flight.progress import _Progress
 from aerotether.flight.reports import _extremes_as_lists, _first_step_hint, _interrupted
@@ -17,13 +17,17 @@ from aerotether.model.checks import plain_copy
 
 
 def fly_scipy(system, params, y0, t0, t1, evs, grid, settings, *, method, rtol, atol,
-              max_step, first_step, max_steps, progress) -> Trajectory:
+              max_step, first_step, max_steps, progress, transitions=None) -> Trajectory:
     """:func:`aerotether.simulate`'s run on the scipy engine, its arguments
     checked there: ``METHODS[method]`` stepped one accepted step at a time,
     the sign changes of ``evs`` located by Brent's method on the step's dense
-    output, the output at every step or on ``grid``. A failure raises
-    IntegrationError and Ctrl-C RunInterrupted, each holding every step taken."""
+    output, the output at every step or on ``grid``. With ``transitions``
+    (a slack-law tether's :class:`~aerotether.flight.events._Transitions`)
+    the step is cut at every slack ↔ taut transition and the solver started
+    afresh there. A failure raises IntegrationError and Ctrl-C
+    RunInterrupted, each holding every step taken."""
     run = _Run(system, params, y0, t0, t1, evs, grid, settings)
+    run.trans = transitions
     run.check_start(method, rtol, atol, max_steps)
     bar = _Progress(progress, t0, t1)
     try:
@@ -49,6 +53,7 @@ class _Run:
         self.settings, self.n2 = settings, y0.size
         self.sgn = 1.0 if t1 >= t0 else -1.0
         self.solver, self.nfev, self.n_steps = None, 0, 0
+        self.trans = None  # the slack transitions (_Transitions) or None
         self.ts, self.ys, self.gi = [], [], 0  # gi: the next grid index
         if grid is None or (grid.size and grid[0] == t0):
             self.ts.append(t0)
@@ -71,10 +76,18 @@ class _Run:
             self.settings["step_extrema"] = self.watch.result()
         n2, evs = self.n2, self.evs
         Y = np.array(self.ys).T if self.ys else np.zeros((n2, 0))
+        events = {e.name: np.array(e.times) for e in evs}
+        states = {e.name: np.array(e.states).T.reshape(n2, -1) for e in evs}
+        if self.trans is not None:
+            log = self.trans.log
+            ev, st, self.settings["transitions"] = transition_record(
+                [x[0] for x in log], [x[1] for x in log], [x[2] for x in log],
+                np.array([x[3] for x in log]).reshape(len(log), n2), n2)
+            events.update(ev)
+            states.update(st)
         return Trajectory(
             t=np.array(self.ts), y=Y, params=plain_copy(self.params), settings=self.settings,
-            status=status, message=message, events={e.name: np.array(e.times) for e in evs},
-            event_states={e.name: np.array(e.states).T.reshape(n2, -1) for e in evs},
+            status=status, message=message, events=events, event_states=states,
             system=self.system)
 
     def failed(self, what, message) -> IntegrationError:
@@ -127,17 +140,45 @@ class _Run:
                 raise self.failed(msg, str(msg))
             self.n_steps += 1
             t_new = solver.t
-            sol, t_stop = None, None
+            sol, t_stop, cut = None, None, None
+            trans = self.trans
+            # the slack transitions first: the step is cut at the earliest
+            # (and other events' roots after it are found again from there)
+            if trans is not None:
+                gt_new = trans.margin(solver.y)
+                js = trans.crossed(gt_new)
+                if js.size:
+                    sol = solver.dense_output()
+                    cut = self._first_transition(sol, js, t_old, t_new)
             if evs:
                 try:
                     g_new = np.array([e(t_new, solver.y) for e in evs])
                 except _EventError as exc:
                     raise self.failed(exc, str(exc)) from exc
-                sol, t_stop, message = self._crossings(g, g_new, t_old, t_new)
+                sol, t_stop, message = self._crossings(g, g_new, t_old, t_new, sol,
+                                                       None if cut is None else cut[0])
                 g = g_new
-            status = self._output(sol, t_stop)
-            if status == 0:
-                message = "reached the end of t_span"
+            if cut is not None and t_stop is None:  # restart at the transition
+                t_cut, j = cut
+                y_cut = np.asarray(sol(t_cut), dtype=float)
+                self._output_restart(sol, t_cut, y_cut)
+                trans.flip(j, t_cut, y_cut)
+                trans.g = trans.margin(y_cut)
+                try:
+                    self.solver = solver = METHODS[method](
+                        self.fun, t_cut, y_cut, self.t1, rtol=rtol, atol=atol, max_step=max_step)
+                    g = np.array([e(t_cut, y_cut) for e in evs])
+                except _EventError as exc:
+                    raise self.failed(exc, str(exc)) from exc
+                except Exception as exc:
+                    raise self.failed(f"{type(exc).__name__}: {exc}", str(exc)) from exc
+                status = None
+            else:
+                if trans is not None:
+                    trans.g = gt_new
+                status = self._output(sol, t_stop)
+                if status == 0:
+                    message = "reached the end of t_span"
             bar.update(self.ts[-1] if t_stop is not None else t_new)
             if status is None and self.n_steps >= max_steps:
                 why = _core._max_steps_message(max_steps, self.n_steps, t_new - t_old, t_new,
@@ -145,19 +186,42 @@ class _Run:
                 raise self.failed(why, why)
         return status, message
 
-    def _crossings(self, g, g_new, t_old, t_new):
-        """The events whose function crossed zero in the step from ``t_old``,
-        in their direction, recorded in time order up to the first terminal
-        one: (the step's dense output or None, the terminal time or None, the
-        run's message)."""
+    def _first_transition(self, sol, js, t_old, t_new):
+        """The earliest (in the direction of integration) slack/taut root
+        among segments ``js`` in the step: (t, segment index)."""
+        trans, best = self.trans, None
+        for j in js:
+            tr = brentq(lambda s: trans.margin(sol(s))[j], t_old, t_new,  # noqa: B023
+                        xtol=4 * _EPS, rtol=4 * _EPS)
+            if best is None or self.sgn * (tr - best[0]) < 0:
+                best = (tr, int(j))
+        return best
+
+    def _output_restart(self, sol, t_cut, y_cut) -> None:
+        """Record the step cut at a transition (t_cut, y_cut): the grid
+        samples up to and at t_cut, else t_cut itself as a step's end."""
+        if self.grid is not None:
+            self._emit_grid(sol, t_cut)
+        else:
+            self.ts.append(t_cut)
+            self.ys.append(y_cut)
+        if self.watch is not None:
+            self.watch.add(t_cut, y_cut)
+
+    def _crossings(self, g, g_new, t_old, t_new, sol=None, t_limit=None):
+        """The events whose function crossed zero in the step from ``t_old``
+        (up to ``t_limit``, where the step is cut, when given), in their
+        direction, recorded in time order up to the first terminal one: (the
+        step's dense output or None, the terminal time or None, the run's
+        message)."""
         evs, sgn = self.evs, self.sgn
         up = (g <= 0) & (g_new >= 0)
         down = (g >= 0) & (g_new <= 0)
         d = np.array([e.direction for e in evs])
         active = np.nonzero((up & (d > 0)) | (down & (d < 0)) | ((up | down) & (d == 0)))[0]
         if not active.size:
-            return None, None, ""
-        sol = self.solver.dense_output()
+            return sol, None, ""
+        sol = sol if sol is not None else self.solver.dense_output()
         roots = []
         for j in active:
             ev = evs[j]
@@ -166,7 +230,8 @@ class _Run:
                             xtol=4 * _EPS, rtol=4 * _EPS)
             except _EventError as exc:
                 raise self.failed(exc, str(exc)) from exc
-            roots.append((sgn * tr, j, tr))
+            if t_limit is None or sgn * (tr - t_limit) <= 0:  # later: found again after it
+                roots.append((sgn * tr, j, tr))
         t_stop, message = None, ""
         for _, j, tr in sorted(roots):
             ev = evs[j]

@@ -30,7 +30,7 @@ from typing import Any
 import numpy as np
 
 from aerotether.errors import ModelError
-from aerotether.flight.events import _builtin_events, _user_events, atmosphere_top
+from aerotether.flight.events import _builtin_events, _Transitions, _user_events, atmosphere_top
 from aerotether.flight.options import (
     _EXPLICIT,
     _FIRST_STEP_FIX,
@@ -57,7 +57,7 @@ from aerotether.flight.trajectory import Trajectory
 from aerotether.model.checks import _bool
 from aerotether.model.layout import n_coords, n_rods, params_of, state_labels
 
-__all__ = ["simulate"]
+__all__ = ["TENSION_ACTIONS", "simulate"]
 
 
 def simulate(
@@ -80,6 +80,7 @@ def simulate(
     builtin_events: bool = True,
     first_step: float | None = None,
     max_steps: int | None = None,
+    tension_action: str = "record",
 ) -> Trajectory:
     """Integrate ``system.rhs`` from ``y0`` over ``t_span = (t0, t1)`` (s);
     ``t1 < t0`` integrates backward in time (as ``solve_ivp`` does).
@@ -106,10 +107,20 @@ def simulate(
         Rust-backed system).
     progress : a progress bar (tqdm if installed, else a stderr line).
     stop_on_exit : make ``atmosphere_exit`` terminal.
-    tension_limit : N; records ``tension_limit`` events above it.
+    tension_limit : N, > 0: the ``tension_limit`` event where the largest
+        spring tension rises above it (the tether's breaking load).
+    tension_action : what that event does (:data:`TENSION_ACTIONS`):
+        ``"record"`` (default) records it; ``"stop"`` ends the run there
+        (status 1, terminal event ``tension_limit``: the tether broke);
+        ``"sever"`` cuts the segment that crossed the limit and flies the
+        two halves on (:func:`aerotether.flight.sever.fly_severed`).
     atmosphere_top_altitude : m, the ``atmosphere_exit`` threshold on the
         c.m. altitude; None → :func:`atmosphere_top` (density 1e-12 kg/m³).
-    builtin_events : False switches all built-in events off.
+    builtin_events : False switches all built-in events off (the slack
+        transitions too: under ``tether.compression = "slack"`` every
+        segment going slack or coming taut is located, recorded as the
+        ``slack`` / ``taut`` events and ``Trajectory.transitions``, and the
+        step restarted there, so that no step spans the kink in the force).
     max_steps : the most accepted steps (None: :func:`default_max_steps`);
         reaching it raises IntegrationError with the steps so far.  A
         Rust-backed system's run is also refused before its first step when
@@ -134,6 +145,7 @@ def simulate(
     stop_on_exit = _bool(stop_on_exit, "stop_on_exit", "True: stop at atmosphere exit")
     builtin_events = _bool(builtin_events, "builtin_events", "False: no built-in events")
     tension_limit = _check_threshold(tension_limit, "tension_limit", _TENSION_FIX)
+    tension_action = _check_tension_action(tension_action, tension_limit)
     atmosphere_top_altitude = _check_threshold(atmosphere_top_altitude,
                                                "atmosphere_top_altitude", _TOP_FIX, positive=False)
     first_step = _check_threshold(first_step, "first_step", _FIRST_STEP_FIX)
@@ -150,20 +162,42 @@ def simulate(
     atol = default_atol(params, rtol) if atol is None else atol
     top = atmosphere_top(params) if atmosphere_top_altitude is None else atmosphere_top_altitude
     evs = _events_and_warnings(params, y0, t0, t1, method, max_steps, events, builtin_events,
-                               stop_on_exit, tension_limit, top)
+                               stop_on_exit, tension_limit, top, tension_action != "record")
+    slack = builtin_events and params["tether"].get("compression", "slack") == "slack"
     grid = _output_grid(t_eval, n_output, t0, t1)
     settings = dict(method=method, rtol=rtol, atol=np.broadcast_to(atol, (n2,)).tolist(),
                     max_step=max_step if np.isfinite(max_step) else "inf", engine=engine,
                     t_span=[t0, t1], n_output=n_output, stop_on_exit=stop_on_exit,
                     tension_limit=tension_limit, atmosphere_top=top,
                     events=[e.name for e in evs], state_labels=state_labels(N),
-                    max_steps=max_steps)
+                    max_steps=max_steps, tension_action=tension_action,
+                    slack_transitions=bool(slack))
     run = {"rtol": rtol, "atol": atol, "max_step": max_step, "first_step": first_step,
            "max_steps": max_steps, "progress": progress}
     if engine == "rust":
         return fly_rust(system, params, y0, t0, t1, evs, grid, settings, **run,
-                        stop_on_exit=stop_on_exit, tension_limit=tension_limit, top=top)
-    return fly_scipy(system, params, y0, t0, t1, evs, grid, settings, method=method, **run)
+                        stop_on_exit=stop_on_exit, tension_limit=tension_limit, top=top,
+                        transitions=slack, tension_stop=tension_action != "record")
+    return fly_scipy(system, params, y0, t0, t1, evs, grid, settings, method=method, **run,
+                     transitions=_Transitions(params, y0) if slack else None)
+
+
+#: What the ``tension_limit`` event does (``simulate(tension_action=...)``,
+#: ``simulation.tension_action``, ``aerotether run --tension-action``).
+TENSION_ACTIONS = ("record", "stop", "sever")
+
+
+def _check_tension_action(action, limit) -> str:
+    """``tension_action`` checked: one of :data:`TENSION_ACTIONS`, and
+    ``"stop"`` / ``"sever"`` only with a ``tension_limit`` (ModelError)."""
+    if not isinstance(action, str) or action not in TENSION_ACTIONS:
+        raise ModelError(f"tension_action: {action!r}; give one of "
+                         + ", ".join(repr(a) for a in TENSION_ACTIONS)
+                         + " (what the tension_limit event does)")
+    if action != "record" and limit is None:
+        raise ModelError(f"tension_action: {action!r} needs a tension_limit (N), the load at "
+                         "which the tether breaks; give tension_limit")
+    return action
 
 
 def _check_y0(y0, n2: int, N: int) -> np.ndarray:
@@ -176,12 +210,13 @@ def _check_y0(y0, n2: int, N: int) -> np.ndarray:
 
 
 def _events_and_warnings(params, y0, t0, t1, method, max_steps, events, builtin_events,
-                         stop_on_exit, tension_limit, top) -> list:
+                         stop_on_exit, tension_limit, top, tension_stop=False) -> list:
     """The run's events, the built-in ones then the user's, after the
     warnings that precede a flight: a spring already past ``tension_limit``
     (N) at y0, and springs needing more than ``max_steps`` explicit steps in
     a run that no atmosphere exit at ``top`` (m) stops early."""
-    evs = _builtin_events(params, stop_on_exit, tension_limit, top) if builtin_events else []
+    evs = (_builtin_events(params, stop_on_exit, tension_limit, top, tension_stop)
+           if builtin_events else [])
     if builtin_events and tension_limit is not None:
         _warn_tension_at_start(params, y0, tension_limit)
     if method in _EXPLICIT and not (stop_on_exit and top is not None and builtin_events):

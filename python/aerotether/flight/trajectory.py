@@ -215,6 +215,18 @@ class Trajectory:
             raise unknown_key(f"trajectory[{label!r}]", label, labels, what="state label")
         return self.y[labels.index(label)]
 
+    @property
+    def transitions(self) -> dict:
+        """The slack ↔ taut transitions of a ``tether.compression = "slack"``
+        run, in time order: ``{"t": array (s), "segment": array (1-based),
+        "kind": list of "slack" | "taut"}`` (empty arrays for none, or for a
+        run that did not watch them: the linear law, ``builtin_events=False``).
+        ``events["slack"]`` / ``events["taut"]`` hold the same times by kind."""
+        tr = (self.settings or {}).get("transitions") or {}
+        return {"t": np.asarray(tr.get("t", []), dtype=float),
+                "segment": np.asarray(tr.get("segment", []), dtype=int),
+                "kind": list(tr.get("kind", []))}
+
     @cached_property
     def analysis(self) -> _Analysis:
         """Derived quantities (see :class:`_Analysis`)."""
@@ -291,7 +303,12 @@ class Trajectory:
                                 else np.zeros((len(labels), 0)))
             msg = text("message")
             scenario = json.loads(text("scenario")) if "scenario" in a else None  # files since 2026-12-14
-            return cls(t=t, y=y, params=json.loads(text("params")),
+            params = json.loads(text("params"))
+            tether = params.get("tether") if isinstance(params, dict) else None
+            if isinstance(tether, dict) and "compression" not in tether:
+                # written before the slack law existed: flown with the linear spring
+                tether["compression"] = "linear"
+            return cls(t=t, y=y, params=params,
                        settings=json.loads(text("settings")), status=int(a["status"]),
                        message="" if msg == " " else msg, events=events, event_states=states,
                        scenario=scenario)

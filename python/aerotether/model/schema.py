@@ -42,6 +42,9 @@ Schema (docs/conventions.md §4)::
                             ...]      at least one; segment 1 is at the probe
                 or, instead of cd and segments, uniform = {arguments of
                 :func:`uniform_tether`}, expanded into canonical segments.
+                compression = "slack" (default: tension only, T = k x + c x_dot
+                    while x > 0 and that is > 0, else 0) or "linear" (the
+                    paper's spring, which pushes when compressed)
 
 Numbers may be ``int``, ``float`` or numpy scalars (never ``bool``);
 vectors and matrices may be lists, tuples or numpy arrays.
@@ -146,6 +149,12 @@ _TETHER = {
 }
 _TETHER_UNIFORM = {
     "uniform": "a table of uniform_tether() arguments instead of cd and segments",
+}
+#: ``tether.compression``: the spring-damper law of every segment (docs/conventions.md §1).
+COMPRESSION_LAWS = ("slack", "linear")
+_TETHER_OPTIONAL = {
+    "compression": ('"slack" (a real tether: tension only, the default) or "linear" (the '
+                    "paper's spring, which pushes when compressed)"),
 }
 _SEGMENT = {
     "mass": "the segment's mass in kg (> 0)",
@@ -282,17 +291,25 @@ def _segment(sec: Any, path: str) -> dict:
     }
 
 
+def _compression(sec: Mapping) -> str:
+    law = sec.get("compression", "slack")
+    if not isinstance(law, str) or law not in COMPRESSION_LAWS:
+        raise _fail("tether.compression", f"unknown law {law!r}", _TETHER_OPTIONAL["compression"])
+    return law
+
+
 def _tether(sec: Any) -> dict:
     sec = _section(sec, "tether", "a table {cd, segments} or {uniform}")
+    law = _compression(sec)
     if "uniform" in sec:
         for key in sec:
-            if key != "uniform":
+            if key not in ("uniform", *_TETHER_OPTIONAL):
                 raise ModelError(
                     f"tether.{key}: not allowed next to tether.uniform; put cd inside "
                     f"[tether.uniform] and give either uniform or segments, not both"
                 )
-        return _uniform_from_table(sec["uniform"], "tether.uniform")
-    _check_keys(sec, "tether", _TETHER, _TETHER_UNIFORM)
+        return {**_uniform_from_table(sec["uniform"], "tether.uniform"), "compression": law}
+    _check_keys(sec, "tether", _TETHER, {**_TETHER_UNIFORM, **_TETHER_OPTIONAL})
     segs = sec["segments"]
     if isinstance(segs, Mapping) or not isinstance(segs, (list, tuple)):
         raise _fail(
@@ -308,6 +325,7 @@ def _tether(sec: Any) -> dict:
     return {
         "cd": _number(sec["cd"], "tether.cd", _TETHER["cd"], "nonneg"),
         "segments": [_segment(s, f"tether.segments[{i}]") for i, s in enumerate(segs)],
+        "compression": law,
     }
 
 

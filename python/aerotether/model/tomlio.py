@@ -116,6 +116,10 @@ def to_toml(params: Mapping) -> str:
             table(name, p[name])
     out.append("[tether]")
     out.append(f"cd = {toml_value(p['tether']['cd'])}")
+    law = p["tether"].get("compression", "slack")
+    out.append(f"compression = {toml_value(law)}  # " + (
+        "tension only: goes slack instead of pushing" if law == "slack" else
+        "the paper's spring: pushes when compressed"))
     out.append("")
     for i, seg in enumerate(p["tether"]["segments"], start=1):
         out.append(f"[[tether.segments]]  # {i}" + (" (at the probe)" if i == 1 else ""))

@@ -90,6 +90,8 @@ class Model:
         self.orbiter = _end_body(params["orbiter"])
         th = params["tether"]
         self.tether_cd = float(th["cd"])
+        # "slack" (tension only) or "linear" (docs/conventions.md §1); absent: the schema's default
+        self.compression = str(th.get("compression", "slack"))
         self.segments = [
             Segment(
                 float(s["mass"]),

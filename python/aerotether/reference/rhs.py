@@ -63,6 +63,12 @@ class System:
                 f"y: coordinate singularity: the probe is over a pole (cos phi2 = {np.cos(q[2]):.3g}); "
                 "the model's spherical coordinates cannot represent this state"
             )
+        for i, seg in enumerate(self.model.segments):
+            chord = seg.length + seg.unstretched + q[state.rod_x(i)]
+            if not chord > 0.0:
+                raise ModelError(
+                    f"y: tether segment {i + 1} folded: its chord y + u + x = {chord} m is not "
+                    "positive (the top of the rod reached its base)")
         bodies = [("probe", state.IDX_AP[1])]
         bodies += [(f"rod {i + 1}", state.rod_alpha(i)[1]) for i in range(self.n_rods)]
         bodies += [("orbiter", state.orbiter_alpha(self.n_rods)[1])]
@@ -122,6 +128,6 @@ class System:
         )
 
     def spring_tensions(self, y) -> np.ndarray:
-        """Tension k_i x_i + c_i ẋ_i (N) of each spring, (N,)."""
+        """Tension (N) of each spring under the compression law, (N,)."""
         q, qd = self._split(y)
         return springs.tensions(self.model, q, qd)

@@ -50,6 +50,8 @@ MARS_ASSUMPTIONS = {
     "tether.youngs_modulus": ("230e9 Pa", "carbon fibre; 1800 kg/m^3 implied by Table 1 (docs/conventions.md §8)"),
     "tether.strength": ("3.5e9 Pa", "carbon fibre (docs/conventions.md §8); breaking load = strength x area"),
     "tether.cd": ("2.2", "near free-molecular at 62 km (docs/conventions.md §8)"),
+    "tether.compression": ("linear", "the paper's spring, which pushes when compressed; its "
+                                     "tension stays above 1.3 kN, so slack would fly the same"),
     "tether.damping_ratio": ("0.05 of the fundamental axial mode",
                              "assumed light structural damping; the paper gives none"),
     "probe.sphere.cd": ("1.0", "docs/conventions.md §8 gives 1-2; only rho*cd matters and rho is calibrated"),
@@ -110,7 +112,9 @@ def mars_aerocapture(n_rods: int = 3, rho_ref: float | None = None,
                   "attach": [1.0, 0.0, 0.0], "sphere": {"cd": 1.0, "area": 100.0}},
         "orbiter": {"mass": 1000.0, "inertia": [[667.0, 0, 0], [0, 667.0, 0], [0, 0, 667.0]],
                     "attach": [1.0, 0.0, 0.0]},
-        "tether": tether,
+        # the paper's spring pushes when compressed; its pass never comes near
+        # (the tension stays above 1.3 kN), so the law matters only off-design
+        "tether": {**tether, "compression": "linear"},
     }
     orbit = {"kind": "hyperbolic", "v_inf": 2649.0, "r_periapsis": 3472.8e3,
              "inclination": math.radians(24.0), "raan": 0.0, "arg_periapsis": 0.0}

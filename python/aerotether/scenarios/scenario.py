@@ -12,7 +12,8 @@ integration settings.  It reads and writes one TOML file::
                   alpha_dot0 (rad/s), rate = "relative" | "inertial",
                   inbound = true, stretch = "spin" | "none"
     [simulation]  t_start = 0, t_end (s), rtol, atol, stop_on_exit = true,
-                  n_output, tension_limit (N), method = "DOP853", max_step (s),
+                  n_output, tension_limit (N), tension_action = "record" | "stop" |
+                  "sever", method = "DOP853", max_step (s),
                   max_steps (most accepted steps, default 1e6, x (N/50)^2 past 50 rods), engine = "scipy" | "rust"
 
 Every field is checked when the scenario is built (``Scenario(...)``,
@@ -57,7 +58,7 @@ _ORBIT_DEG_LIMITS = {"inclination": (0.0, 180.0), "raan": (-360.0, 360.0),
                      "arg_periapsis": (-360.0, 360.0)}
 _INITIAL_KEYS = ("r_cm", "alpha0", "alpha_dot0", "rate", "inbound", "stretch")
 _SIM_KEYS = ("t_end", "t_start", "rtol", "atol", "stop_on_exit", "n_output", "tension_limit",
-             "method", "max_step", "max_steps", "engine")
+             "tension_action", "method", "max_step", "max_steps", "engine")
 _SIM_DEFAULTS = {"t_start": 0.0, "t_end": 1000.0, "rtol": 1e-9, "stop_on_exit": True,
                  "method": "DOP853"}
 
@@ -74,8 +75,8 @@ _INITIAL_FIX = {
 _SIM_FIX = {
     "t_start": "the start time in s (default 0)",
     "t_end": "the end time in s, later than t_start",
-    "tension_limit": "the tension in N above which tension_limit events are recorded "
-                     "(> 0; leave it out for none)",
+    "tension_limit": "the tension in N at which the tension_limit event fires, the "
+                     "breaking load (> 0; leave it out for none)",
 }
 
 
@@ -237,6 +238,14 @@ def _simulation_section(simulation: Any, params: dict) -> dict:
             raise ModelError(f"simulation.tension_limit: {lim!r} N must be > 0; give "
                              f"{_SIM_FIX['tension_limit']}")
         sim["tension_limit"] = plain_value(sim["tension_limit"])
+    if sim.get("tension_action") is not None:
+        from aerotether.flight.simulation import TENSION_ACTIONS
+
+        _choice(sim["tension_action"], "simulation.tension_action", TENSION_ACTIONS)
+        if sim["tension_action"] != "record" and sim.get("tension_limit") is None:
+            raise ModelError(f"simulation.tension_action: {sim['tension_action']!r} needs "
+                             "simulation.tension_limit, the load in N at which the tether "
+                             "breaks; give it (the Mars preset's is the breaking load)")
     if sim.get("max_step") is not None:
         _check_max_step(sim["max_step"], "simulation.")
         sim["max_step"] = plain_value(sim["max_step"])

@@ -10,12 +10,30 @@ import sys
 from aerotether.faces.cli.common import PROG
 
 def _outcome(traj, row) -> str:
+    from aerotether.analysis.outcome import final_outcome
+
     if row.get("outcome") == "impact":
         return "impact"
+    if row.get("outcome") == "broke":
+        return f"tether broke at {traj.t[-1]:.1f} s (tension limit reached; run stopped)"
     if traj.status == -1:
         return "incomplete (integration failed)"
-    so_far = "captured" if row["e_final"] < 1.0 else "escaped"
+    so_far = final_outcome(row)
     return f"undecided, {so_far} so far" if row.get("outcome") == "undecided" else so_far
+
+
+def _transitions_line(traj) -> str | None:
+    """The slack/taut transitions of a slack-law run, or None for none."""
+    tr = traj.transitions
+    if not tr["t"].size:
+        return None
+    kinds = tr["kind"]
+    n_slack = sum(k == "slack" for k in kinds)
+    segs = sorted({int(s) for s, k in zip(tr["segment"], kinds) if k == "slack"})
+    first = next((t for t, k in zip(tr["t"], kinds) if k == "slack"), None)
+    where = f", first at {first:.1f} s" if first is not None else ""
+    return (f"{n_slack} slack, {len(kinds) - n_slack} taut (segments "
+            f"{', '.join(map(str, segs)) or '-'}{where})")
 
 
 def _num(x: float, decimals: int) -> str:
@@ -106,8 +124,11 @@ def summarize(scenario, traj, out_path=None, run_time=None) -> str:
     if tens.size and np.nanmin(tens) < 0.0:  # (output samples)
         i, k = np.unravel_index(int(np.nanargmin(tens)), tens.shape)
         add("COMPRESSED", f"spring {i + 1} at {_force(float(tens[i, k]))} at t = {t[k]:.1f} s: "
-                          "the model's springs have no slack, so they push where a real tether "
-                          "would go slack (docs/formulation.md §3)")
+                          'tether.compression = "linear" springs push where a real tether '
+                          'would go slack; "slack" makes them tension-only (docs/conventions.md §1)')
+    slack = _transitions_line(traj)
+    if slack is not None:
+        add("slack", slack + "; the peak tension includes the snaps")
     if atm:
         add("peak dynamic pressure", f"{row['peak_q_probe']:.2f} Pa at the probe, "
             f"t = {ex['max_probe_q'][1]:.1f} s (orbiter {ex['max_orbiter_q'][0]:.2f} Pa)")

@@ -14,7 +14,8 @@ import numpy as np
 from aerotether.errors import ModelError
 from aerotether.faces.plots.style import _legend, _plt
 
-_OUTCOME_COLOURS = {"captured": "#2ca02c", "escaped": "#1f77b4", "impact": "#d62728",
+_OUTCOME_COLOURS = {"captured": "#2ca02c", "captured, slack": "#98df8a",
+                    "escaped": "#1f77b4", "broke": "#9467bd", "impact": "#d62728",
                     "undecided": "#ff7f0e", "error": "#7f7f7f"}
 
 
@@ -34,7 +35,9 @@ RP_PATH = "orbit.r_periapsis"
 
 #: Outcomes whose e_final is the orbit after the pass (the others' is an
 #: osculating value in mid-pass: undecided, impact; or none: error).
-_FINAL_E = ("captured", "escaped")
+_FINAL_E = ("captured", "captured, slack", "escaped")
+#: Outcomes that count as a capture in a cell's fraction.
+_CAPTURED = ("captured", "captured, slack")
 
 
 def _image_file_problem(out, field: str = "out") -> str | None:
@@ -117,7 +120,7 @@ def corridor_map(df, out, x: str | None = None, y: str | None = None):
     iy = {v: i for i, v in enumerate(ys)}
     if fraction_map:  # (Monte Carlo samples, or more swept axes)
         per_cell = df.groupby([y, x])["outcome"].agg(
-            captured=lambda o: float(np.mean(o == "captured")), n="size")
+            captured=lambda o: float(np.mean(o.isin(_CAPTURED))), n="size")
         frac = np.full((len(ys), len(xs)), np.nan)
         for (vy, vx), r in per_cell.iterrows():
             frac[iy[vy], ix[vx]] = r["captured"]

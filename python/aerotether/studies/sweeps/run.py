@@ -10,7 +10,7 @@ from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from typing import Any
 
-from aerotether.analysis.outcome import METRICS, OUTCOMES, measure
+from aerotether.analysis.outcome import METRICS, OUTCOMES, final_outcome, measure
 from aerotether.model.checks import plain_value
 from aerotether.scenarios.paths import member_scenario
 
@@ -72,9 +72,7 @@ def _finish_row(mid: int, inputs: Mapping, result, scenario, t0: float) -> dict:
         e = float(row["e_final"])
         if math.isnan(e):
             raise ValueError("runner gave neither an outcome nor e_final")
-        alts = [float(row[k]) for k in ("min_alt_probe", "min_alt_orbiter")]
-        outcome = "impact" if any(a <= 0.0 for a in alts) else (
-            "captured" if e < 1.0 else "escaped")
+        outcome = final_outcome(row)
     if outcome not in OUTCOMES:
         raise ValueError(f"runner gave outcome {outcome!r}; expected one of {OUTCOMES}")
     row["outcome"] = outcome
