@@ -95,6 +95,8 @@ class _RunBase(_SolveResult):
     model_error: str | None
     #: With t_eval: {name: (value, t)} over every accepted step; else None.
     step_extrema: dict[str, tuple[float, float]] | None
+    #: The slack/taut transitions: {"t": [s], "segment": [1-based], "taut": [bool], "y": (m, 2n)}.
+    transitions: dict[str, Any]
 
 class _RunResult(_RunBase, total=False):
     """A tether run: the event names (order of ``t_events``; a user event is
@@ -106,7 +108,7 @@ class _RunResult(_RunBase, total=False):
     start_failed: bool
 
 _EventName: TypeAlias = Literal["impact_probe", "impact_orbiter", "impact_tether", "atmosphere_exit",
-                     "tension_limit"]
+                     "tension_limit", "transitions"]
 _ToyEvent: TypeAlias = tuple[str, float, float, int]
 
 # test probe (rust/bindings/probes.rs), registered apart from the flights
@@ -144,10 +146,16 @@ def integrate_system(
     atmosphere_top: float | None = None,
     user_events: Sequence[tuple[Callable[[float, _F64], float], float, int | None]] | None = None,
     max_steps: int | None = None,
+    tension_stop: bool = False,
 ) -> _RunResult:
     """The tether model in the Rust DOP853 with simulate's built-in events
     (events=None: impacts, then atmosphere_exit if atmosphere_top (m) is
-    given, then tension_limit (N) if given).  ``"user:k"`` in ``events``
+    given, then tension_limit (N) if given, terminal with ``tension_stop``,
+    then the slack-law transitions). ``"transitions"`` in ``events`` stands
+    for the slack/taut transitions of every segment (none under the linear
+    law), which restart the step and are reported in the result's
+    ``transitions`` ({"t", "segment" (1-based), "taut", "y"}), not in
+    ``t_events``.  ``"user:k"`` in ``events``
     stands for ``user_events[k] = (g, direction, terminal count or None)``,
     ``g(t, y) -> float`` called back with the GIL held (the run then does not
     release it); an exception in ``g`` ends the run (status -1, its text),
@@ -172,9 +180,13 @@ def integrate_batch(
     n_threads: int | None = None,
     t_eval: Sequence[float] | None = None,
     max_steps: int | None = None,
+    tension_stop: bool = False,
+    builtin_events: bool = True,
 ) -> list[_RunResult]:
     """Members (systems[k], y0s[k]) in parallel (rayon; n_threads=None: all
-    cores); one result per member, a failing member has status -1."""
+    cores), each with integrate_system's built-in events (none with
+    ``builtin_events=False``); one result per member, a failing member has
+    status -1."""
 
 def cancel_running() -> None:
     """Stop every Rust run in progress in this process (each ends at its

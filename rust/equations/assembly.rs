@@ -178,7 +178,7 @@ pub fn assemble(p: &Params, ws: &mut Workspace, t: f64, y: &[f64]) -> Result<(),
         let (x, xd) = (q[k0 + 2], qd[k0 + 2]);
         let yl = seg.length;
         let len = yl + seg.unstretched + x;
-        check_chord(i, len)?;
+        check_chord(i, seg, x)?;
         let (wb, e2b) = fr.phi_columns(&b);
         // J2 (partials of b, the vectors v below), sparse, increasing columns
         let j2 = [(1, wb), (2, e2b), (k0, rr.ax.db[0]), (k0 + 1, rr.ax.db[1])];

@@ -4,7 +4,7 @@
 //! a body's second angle). Each failure is a [`ModelError`] naming the entry.
 
 use crate::model::error::ModelError;
-use crate::model::params::Params;
+use crate::model::params::{Params, Segment};
 use crate::model::state::{self, orbiter, rod, state_label, COS_MIN};
 
 /// Guards on (t, y) (formulation.md §5): length, finiteness, R_p > 0, the
@@ -15,7 +15,7 @@ pub fn check_state(p: &Params, t: f64, y: &[f64]) -> Result<(), ModelError> {
     check_cos(y[state::IDX_PHI + 1].cos(), || ModelError::ProbeOverPole { phi2: y[state::IDX_PHI + 1] })?;
     check_axis(y[state::IDX_AP + 1].cos(), "probe", y[state::IDX_AP + 1])?;
     for (i, seg) in p.tether.segments.iter().enumerate() {
-        check_chord(i, seg.length + seg.unstretched + y[rod(i) + 2])?;
+        check_chord(i, seg, y[rod(i) + 2])?;
     }
     for i in 0..nr {
         let a2 = y[rod(i) + 1];
@@ -28,11 +28,12 @@ pub fn check_state(p: &Params, t: f64, y: &[f64]) -> Result<(), ModelError> {
 /// rod's top would fold onto (or through) its base, where a slack spring
 /// no longer keeps the chain apart and the mass matrix becomes singular.
 #[inline]
-pub(crate) fn check_chord(i: usize, len: f64) -> Result<(), ModelError> {
-    if len > 0.0 {
+pub(crate) fn check_chord(i: usize, seg: &Segment, x: f64) -> Result<(), ModelError> {
+    let length = seg.length + seg.unstretched + x;
+    if length > 0.0 {
         Ok(())
     } else {
-        Err(ModelError::SegmentFolded { segment: i + 1, length: len })
+        Err(ModelError::SegmentFolded { segment: i + 1, index: rod(i) + 2, x, length })
     }
 }
 

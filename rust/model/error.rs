@@ -23,7 +23,7 @@ pub enum ModelError {
     AxisVertical { body: String, alpha2: f64 },
     /// Segment `segment` (1-based) has a chord `L = y + u + x <= 0` (m):
     /// its spring folded the rod's top onto its base.
-    SegmentFolded { segment: usize, length: f64 },
+    SegmentFolded { segment: usize, index: usize, x: f64, length: f64 },
     /// The L D Lᵀ factorization of M failed (pivot not positive) at the given coordinate.
     MassMatrix { label: String },
     /// The computed derivative has a non-finite entry.
@@ -63,12 +63,12 @@ impl fmt::Display for ModelError {
                 f,
                 "y[0] (R_p): the probe's distance from the planet centre must be > 0, got {value}"
             ),
-            ModelError::SegmentFolded { segment, length } => write!(
+            ModelError::SegmentFolded { segment, index, x, length } => write!(
                 f,
-                "tether segment {segment} folded: its chord y + u + x = {length} m is not positive \
-                 (the top of rod {segment} reached its base); a slack tether collapsed onto itself: \
-                 start it taut, slow the closing, or use a spring that pushes back \
-                 (tether.compression = \"linear\")"
+                "y[{index}] (x_{segment}) = {x} m: tether segment {segment} folded, its chord \
+                 y + u + x = {length} m is not positive (the top of rod {segment} reached its base); \
+                 a slack tether collapsed onto itself: start it taut, slow the closing, or use a \
+                 spring that pushes back (tether.compression = \"linear\")"
             ),
             ModelError::ProbeOverPole { phi2 } => write!(
                 f,

@@ -29,7 +29,7 @@ def canonical(n_rods=2):
         "atmosphere": {"kind": "exponential", "rho_ref": 0.9, "h_ref": 1.5, "scale_height": 1.7},
         "probe": copy.deepcopy(body),
         "orbiter": copy.deepcopy(body),
-        "tether": {"cd": 2.2, "segments": [dict(seg) for _ in range(n_rods)]},
+        "tether": {"cd": 2.2, "segments": [dict(seg) for _ in range(n_rods)], "compression": "linear"},
     }
 
 

@@ -58,7 +58,8 @@ def _params(m_probe, m_orbiter, rods, *, mu=MU_MARS, rotation=0.0):
         "orbiter": _body(m_orbiter),
         "tether": {"cd": 2.2, "segments": [
             {"mass": m, "length": y, "diameter": 1e-3, "unstretched": u,
-             "stiffness": k, "damping": 0.0} for m, y, k, u in rods]},
+             "stiffness": k, "damping": 0.0} for m, y, k, u in rods],
+            "compression": "linear"},  # the paper's spring: linear modes about x = 0
     }
 
 

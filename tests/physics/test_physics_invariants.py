@@ -133,7 +133,8 @@ def _params(*, atmosphere=True, rho_ref=1e-5, rotation=OMEGA_MARS, damping=True,
             {"mass": m, "length": y, "diameter": 1.5e-3, "unstretched": u, "stiffness": k,
              "damping": c if damping else 0.0}
             for m, y, u, k, c in [(20.0, 3000.0, 1.0, 50.0, 20.0), (25.0, 2000.0, 0.0, 60.0, 25.0),
-                                  (15.0, 1000.0, 2.0, 40.0, 15.0)]]},
+                                  (15.0, 1000.0, 2.0, 40.0, 15.0)]],
+            "compression": "linear"},
     }
     if atmosphere:
         p["atmosphere"] = {"kind": "exponential", "rho_ref": rho_ref, "h_ref": 60e3,

@@ -99,8 +99,7 @@ def test_the_two_really_differ_when_a_parameter_does():
     p = random_params(3, 5)
     y = random_state(p, 1)
     q = dict(p)
-    q["tether"] = {"cd": p["tether"]["cd"],
-                   "segments": [dict(s) for s in p["tether"]["segments"]]}
+    q["tether"] = {**p["tether"], "segments": [dict(s) for s in p["tether"]["segments"]]}
     q["tether"]["segments"][1]["stiffness"] *= 1 + 1e-6
     n = 9 + 3 * 3
     a = System.from_dict(p).rhs(0.0, y)[n:]

@@ -41,7 +41,7 @@ def _regime_state(p, seed):
         k, c = segs[i]["stiffness"], segs[i]["damping"]
         y[8 + 3 * i] = x
         # taut: ẋ small; slack under the damper: c ẋ = -2 k x
-        y[n + 8 + 3 * i] = 0.01 if sign > 0 else -2.0 * k * abs(x) / c
+        y[n + 8 + 3 * i] = 0.01 if sign > 0 else (-2.0 * k * abs(x) / c if c else -1.0)
     return y
 
 
@@ -75,10 +75,11 @@ def test_the_linear_law_pushes_and_the_slack_law_does_not():
     y = _regime_state(at.validate(p), 4)
     q = {law: ref.System.from_dict({**p, "tether": {**p["tether"], "compression": law}})
          .generalized_forces(0.0, y) for law in ("linear", "slack")}
-    j = 8 + 3 * 2
+    j = 8 + 3 * 2  # x_3, compressed by 0.6 m: the only force the laws disagree on
     k = p["tether"]["segments"][2]["stiffness"]
-    assert q["linear"][j] == pytest.approx(0.6 * k, rel=1e-12)
-    assert q["slack"][j] == 0.0
+    diff = q["linear"] - q["slack"]
+    assert diff[j] == pytest.approx(0.6 * k, rel=1e-12)
+    assert np.all(np.delete(diff, j) == 0.0)
 
 
 # ---------------------------------------------------------------------------
@@ -202,7 +203,7 @@ def test_the_mars_pass_flies_the_same_under_either_law():
 
 def test_a_folding_segment_stops_the_run_naming_it():
     p = make_params(N=1, atmosphere=False, attach=False, rotation=0.0, compression="slack",
-                    length=20.0, sphere=False)
+                    length=20.0, sphere=False, seg_mass=0.03)
     system = at.System.from_dict(p)
     n = system.n_coords
     y = np.zeros(2 * n)

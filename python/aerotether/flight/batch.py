@@ -154,7 +154,7 @@ def simulate_batch(
                     "t_span": [t0, t1], "n_output": n_output, "stop_on_exit": stop_on_exit,
                     "tension_limit": lim, "atmosphere_top": top,
                     "events": list(res["event_names"]), "state_labels": state_labels(N),
-                    "max_steps": max_steps,
+                    "max_steps": max_steps, "tension_action": "record",
                     "slack_transitions": p["tether"].get("compression", "slack") == "slack"}
         if y0.size != 2 * n_coords(p):
             res = dict(res, start_failed=True)

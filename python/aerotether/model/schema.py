@@ -70,7 +70,12 @@ from aerotether.model.checks import (
     _vector,
 )
 from aerotether.model.layout import MAX_RODS
-from aerotether.model.uniform import _uniform_from_table
+from aerotether.model.uniform import (
+    _COMPRESSION_FIX,
+    COMPRESSION_LAWS,  # noqa: F401 - the schema's names for the law, re-exported
+    _uniform_from_table,
+    compression_law,
+)
 
 __all__ = ["MODEL_SECTIONS", "SCENARIO_SECTIONS", "check_sections", "validate"]
 
@@ -150,12 +155,7 @@ _TETHER = {
 _TETHER_UNIFORM = {
     "uniform": "a table of uniform_tether() arguments instead of cd and segments",
 }
-#: ``tether.compression``: the spring-damper law of every segment (docs/conventions.md §1).
-COMPRESSION_LAWS = ("slack", "linear")
-_TETHER_OPTIONAL = {
-    "compression": ('"slack" (a real tether: tension only, the default) or "linear" (the '
-                    "paper's spring, which pushes when compressed)"),
-}
+_TETHER_OPTIONAL = {"compression": _COMPRESSION_FIX}
 _SEGMENT = {
     "mass": "the segment's mass in kg (> 0)",
     "length": "the rod length y_i in m (> 0)",
@@ -291,16 +291,9 @@ def _segment(sec: Any, path: str) -> dict:
     }
 
 
-def _compression(sec: Mapping) -> str:
-    law = sec.get("compression", "slack")
-    if not isinstance(law, str) or law not in COMPRESSION_LAWS:
-        raise _fail("tether.compression", f"unknown law {law!r}", _TETHER_OPTIONAL["compression"])
-    return law
-
-
 def _tether(sec: Any) -> dict:
     sec = _section(sec, "tether", "a table {cd, segments} or {uniform}")
-    law = _compression(sec)
+    law = compression_law(sec.get("compression", "slack"), "tether.compression")
     if "uniform" in sec:
         for key in sec:
             if key not in ("uniform", *_TETHER_OPTIONAL):
@@ -308,7 +301,14 @@ def _tether(sec: Any) -> dict:
                     f"tether.{key}: not allowed next to tether.uniform; put cd inside "
                     f"[tether.uniform] and give either uniform or segments, not both"
                 )
-        return {**_uniform_from_table(sec["uniform"], "tether.uniform"), "compression": law}
+        out = _uniform_from_table(sec["uniform"], "tether.uniform")
+        inner = sec["uniform"].get("compression") if isinstance(sec["uniform"], Mapping) else None
+        if "compression" in sec and inner is not None and inner != law:
+            raise ModelError(f"tether.compression: {law!r} next to tether.uniform.compression = "
+                             f"{inner!r}; give the law once")
+        if "compression" in sec:
+            out["compression"] = law
+        return out
     _check_keys(sec, "tether", _TETHER, {**_TETHER_UNIFORM, **_TETHER_OPTIONAL})
     segs = sec["segments"]
     if isinstance(segs, Mapping) or not isinstance(segs, (list, tuple)):

@@ -32,7 +32,14 @@ _UNIFORM_REQUIRED = {
     "damping_ratio": "the axial damping ratio zeta (>= 0)",
     "n_rods": "the number of rods, an integer from 1 to 1000",
 }
+#: ``tether.compression``: the spring-damper law of every segment
+#: (docs/conventions.md §1): tension only, or the paper's linear spring.
+COMPRESSION_LAWS = ("slack", "linear")
+_COMPRESSION_FIX = ('"slack" (a real tether: tension only, the default) or "linear" (the '
+                    "paper's spring, which pushes when compressed)")
+
 _UNIFORM_OPTIONAL = {
+    "compression": _COMPRESSION_FIX,
     "mass": "the total tether mass in kg (> 0); give mass or density",
     "density": "the material density in kg/m^3 (> 0); give mass or density",
     "cd": "the tether's drag coefficient (>= 0, default 2.2)",
@@ -76,6 +83,7 @@ def uniform_tether(
     cd: float = 2.2,
     unstretched_fraction: float = 0.0,
     end_mass: float | tuple[float, float] | None = None,
+    compression: str = "slack",
 ) -> dict:
     """The canonical ``tether`` section of a uniform tether cut into N rods.
 
@@ -129,12 +137,16 @@ def uniform_tether(
         f in [0, 1) (default 0).
     end_mass : float or (float, float), optional
         See m_eff above.
+    compression : str
+        ``"slack"`` (default: tension only) or ``"linear"`` (the paper's
+        spring, which pushes when compressed), docs/conventions.md §1.
 
     Returns
     -------
     dict
         ``{"cd": cd, "segments": [{mass, length, diameter, unstretched,
-        stiffness, damping}] * N}`` (canonical, segment 1 at the probe).
+        stiffness, damping}] * N, "compression": compression}`` (canonical,
+        segment 1 at the probe).
 
     Raises
     ------
@@ -146,6 +158,7 @@ def uniform_tether(
             mass=mass, density=density, length=length, diameter=diameter,
             youngs_modulus=youngs_modulus, damping_ratio=damping_ratio, n_rods=n_rods,
             cd=cd, unstretched_fraction=unstretched_fraction, end_mass=end_mass,
+            compression=compression,
         ),
         "",
     )
@@ -155,7 +168,7 @@ def _uniform_from_table(sec: Any, path: str) -> dict:
     sec = _section(sec, path, "a table of uniform_tether() arguments")
     _check_keys(sec, path, _UNIFORM_REQUIRED, _UNIFORM_OPTIONAL)
     args = {"cd": 2.2, "unstretched_fraction": 0.0, "mass": None, "density": None,
-            "end_mass": None}
+            "end_mass": None, "compression": "slack"}
     args.update(sec)
     return _uniform(args, path)
 
@@ -230,4 +243,12 @@ def _uniform(a: dict, path: str) -> dict:
 
     seg = {"mass": m_i, "length": y_i, "diameter": d, "unstretched": u_i,
            "stiffness": k_i, "damping": c_i}
-    return {"cd": cd, "segments": [dict(seg) for _ in range(n)]}
+    return {"cd": cd, "segments": [dict(seg) for _ in range(n)],
+            "compression": compression_law(a.get("compression", "slack"), p("compression"))}
+
+
+def compression_law(law: Any, path: str) -> str:
+    """``law`` checked against :data:`COMPRESSION_LAWS` (ModelError naming ``path``)."""
+    if not isinstance(law, str) or law not in COMPRESSION_LAWS:
+        raise _fail(path, f"unknown law {law!r}", _COMPRESSION_FIX)
+    return law

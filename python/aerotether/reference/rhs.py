@@ -64,11 +64,12 @@ class System:
                 "the model's spherical coordinates cannot represent this state"
             )
         for i, seg in enumerate(self.model.segments):
-            chord = seg.length + seg.unstretched + q[state.rod_x(i)]
+            j = state.rod_x(i)
+            chord = seg.length + seg.unstretched + q[j]
             if not chord > 0.0:
                 raise ModelError(
-                    f"y: tether segment {i + 1} folded: its chord y + u + x = {chord} m is not "
-                    "positive (the top of the rod reached its base)")
+                    f"y[{j}] (x_{i + 1}) = {q[j]} m: tether segment {i + 1} folded, its chord "
+                    f"y + u + x = {chord} m is not positive (the top of the rod reached its base)")
         bodies = [("probe", state.IDX_AP[1])]
         bodies += [(f"rod {i + 1}", state.rod_alpha(i)[1]) for i in range(self.n_rods)]
         bodies += [("orbiter", state.orbiter_alpha(self.n_rods)[1])]

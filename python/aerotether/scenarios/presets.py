@@ -102,6 +102,9 @@ def mars_aerocapture(n_rods: int = 3, rho_ref: float | None = None,
         mass=MARS_TETHER["mass"], length=MARS_TETHER["length"],
         diameter=MARS_TETHER["diameter"], youngs_modulus=MARS_TETHER["youngs_modulus"],
         damping_ratio=0.05, n_rods=n_rods, cd=2.2, end_mass=(1000.0, 1000.0),
+        # the paper's spring pushes when compressed; its pass never comes near
+        # (the tension stays above 1.3 kN), so the law matters only off-design
+        compression="linear",
     )
     params = {
         "planet": {"mu": 4.2828e13, "radius": 3397.0e3, "rotation_rate": 7.0882e-5},
@@ -112,9 +115,7 @@ def mars_aerocapture(n_rods: int = 3, rho_ref: float | None = None,
                   "attach": [1.0, 0.0, 0.0], "sphere": {"cd": 1.0, "area": 100.0}},
         "orbiter": {"mass": 1000.0, "inertia": [[667.0, 0, 0], [0, 667.0, 0], [0, 0, 667.0]],
                     "attach": [1.0, 0.0, 0.0]},
-        # the paper's spring pushes when compressed; its pass never comes near
-        # (the tension stays above 1.3 kN), so the law matters only off-design
-        "tether": {**tether, "compression": "linear"},
+        "tether": tether,
     }
     orbit = {"kind": "hyperbolic", "v_inf": 2649.0, "r_periapsis": 3472.8e3,
              "inclination": math.radians(24.0), "raan": 0.0, "arg_periapsis": 0.0}

@@ -80,7 +80,7 @@ class _Checkpoint:
         if self.path.exists():
             meta = pq.read_schema(self.path).metadata or {}
             stored = json.loads(meta.get(_META_KEY, b"{}"))
-            if stored.get("digest") != self.plan.digest:
+            if not self.plan.same_sweep(stored.get("digest")):
                 raise self._mismatch(self.path, stored)
             self.rows.extend(_read_rows(self.path))
         self.parts.mkdir(parents=True, exist_ok=True)
@@ -88,7 +88,7 @@ class _Checkpoint:
         before = None
         if dfile.exists():
             stored = json.loads(dfile.read_text())
-            if stored.get("digest") != self.plan.digest:
+            if not self.plan.same_sweep(stored.get("digest")):
                 raise self._mismatch(self.parts, stored)
             before = stored.get("flown_by")
         else:

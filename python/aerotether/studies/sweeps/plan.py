@@ -113,6 +113,19 @@ class SweepPlan:
     def __len__(self) -> int:
         return len(self.members)
 
+    def same_sweep(self, digest) -> bool:
+        """Whether a stored ``digest`` is this sweep's: its own, or the one
+        its definition had before ``tether.compression`` existed, when the
+        base flies the linear law (the only law there was then)."""
+        if digest == self.digest:
+            return True
+        tether = self.definition["base"]["params"].get("tether", {})
+        if tether.get("compression") != "linear":
+            return False
+        old = copy.deepcopy(self.definition)
+        del old["base"]["params"]["tether"]["compression"]
+        return digest == hashlib.sha256(_canonical_json(old).encode()).hexdigest()
+
 
 def plan_sweep(base, grid=None, samples=None, *, n_samples=None, seed=None) -> SweepPlan:
     """Expand a sweep (see :func:`sweep`) without running it; bad paths raise here."""
