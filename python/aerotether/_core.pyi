@@ -46,7 +46,10 @@ class System:
     def energy(self, y: ArrayLike, t: float | None = None) -> float:
         """T + V, J; t = None is t = 0."""
     def spring_tensions(self, y: ArrayLike) -> _F64:
-        """k_i x_i + c_i xdot_i, (N,), N."""
+        """k_i x_i + c_i xdot_i, (N,), N; 0 for an absent spring."""
+    def positions(self, y: ArrayLike, t: float | None = None) -> dict[str, _F64]:
+        """Inertial positions (m): probe, orbiter (3,) of the bodies present,
+        chain_points (N + 1, 3); t = None is t = 0."""
     def mass_matrix_condition(self, y: ArrayLike, t: float = 0.0) -> float:
         """Condition number of M(q, t) with its diagonal scaled to 1 (inf if
         not positive definite to working precision)."""
@@ -57,7 +60,8 @@ class System:
         noise would need over 100 x max_steps steps (None: not probed); else None."""
     def sample_summary(self, t: ArrayLike, y: ArrayLike) -> dict[str, _F64]:
         """Per sample (t (K,), y (2n, K)): probe_radius, orbiter_radius (m),
-        probe_q (Pa), cm_r (3, K) m and cm_v (3, K) m/s inertial."""
+        probe_q (Pa), cm_r (3, K) m and cm_v (3, K) m/s inertial; an absent
+        end body (a free end) has no probe_* / orbiter_* keys."""
     def straight_state(self, r_c: Sequence[float], v_c: Sequence[float], alpha0: float,
                        w: float, load_factor: float | None, t0: float) -> _F64 | None:
         """Initial state (2n,) of a straight tether, end bodies in the default
@@ -65,6 +69,8 @@ class System:
         None where the Python path must decide."""
     @property
     def n_rods(self) -> int: ...
+    @property
+    def free_end(self) -> str: ...
     @property
     def n_coords(self) -> int: ...
     @property

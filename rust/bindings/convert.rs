@@ -14,7 +14,8 @@ use pyo3::types::{PyBool, PyDict, PyFloat, PyList, PyString};
 
 use super::errors::ModelError;
 use crate::model::error::ModelError as CoreError;
-use crate::model::params::{Atmosphere, EndBody, Params, Planet, Plate, Segment, Sphere, Tether};
+use crate::model::params::{end_bodies_for, parse_free_end, Atmosphere, EndBody, Params, Planet, Plate, Segment, Sphere, Tether};
+use crate::model::state::FreeEnd;
 use crate::ode::{Atol, Solution};
 
 fn perr(field: &str, msg: &str) -> CoreError {
@@ -163,9 +164,18 @@ pub(crate) fn params_from_dict(obj: &Bound<'_, PyAny>) -> Result<Params, CoreErr
         }
         None => None,
     };
-    let probe = end_body(&root, "probe")?;
-    let orbiter = end_body(&root, "orbiter")?;
     let te = as_dict(&req(&root, "", "tether")?, "tether")?;
+    let free_end = match opt(&te, "tether", "free_end")? {
+        Some(v) => parse_free_end(&v.extract::<String>().map_err(|_| perr("tether.free_end", "expected a string"))?)?,
+        None => FreeEnd::None,
+    };
+    let body = |name: &str| -> Result<Option<EndBody>, CoreError> {
+        match opt(&root, "", name)? {
+            Some(_) => end_body(&root, name).map(Some),
+            None => Ok(None),
+        }
+    };
+    let (probe, orbiter) = end_bodies_for(free_end, body("probe")?, body("orbiter")?)?;
     let segs = req(&te, "tether", "segments")?;
     let segs = segs.cast::<PyList>().map_err(|_| perr("tether.segments", "expected a list of tables"))?;
     let mut segments = Vec::with_capacity(segs.len());

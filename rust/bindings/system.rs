@@ -8,8 +8,9 @@
 //! float64 array each call: scipy keeps it), `mass_matrix(y, t=0)`,
 //! `energy(y, t=0)`, `spring_tensions(y)`, `sample_summary(t, y)` (the
 //! per-sample quantities of a sweep's summary), `mass_matrix_condition`,
-//! `straight_state`, `_start_check`, `state_labels()`, properties `n_rods`,
-//! `n_coords`, `state_size`.
+//! `straight_state`, `_start_check`, `state_labels()`, `positions(y, t=0)`
+//! (inertial positions of the bodies present and of the chain points),
+//! properties `n_rods`, `n_coords`, `state_size`, `free_end`.
 //!
 //! Other bindings (`flight.rs`) take a `&PySystem` (the class is `frozen`:
 //! `bound.get()`) and call the pure-Rust side with [`PySystem::params`].
@@ -113,7 +114,8 @@ impl PySystem {
         Ok(e)
     }
 
-    /// Spring tensions k_i x_i + c_i ẋ_i (N), shape (N,).
+    /// Spring tensions k_i x_i + c_i ẋ_i (N), shape (N,); 0 for the unused
+    /// spring at the free top of a chain without orbiter.
     fn spring_tensions<'py>(&self, py: Python<'py>, y: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let nr = self.params.n_rods();
         let v = with_state(y, |y| {
@@ -170,10 +172,15 @@ impl PySystem {
             })
             .map_err(model_error)?;
         let d = PyDict::new(py);
-        d.set_item("probe_radius", PyArray1::from_vec(py, rp))?;
-        d.set_item("orbiter_radius", PyArray1::from_vec(py, ro))?;
-        d.set_item("probe_q", PyArray1::from_vec(py, qp))?;
-        d.set_item("orbiter_q", PyArray1::from_vec(py, qo))?;
+        // an absent end body (a free end) has no entries
+        if params.probe.is_some() {
+            d.set_item("probe_radius", PyArray1::from_vec(py, rp))?;
+            d.set_item("probe_q", PyArray1::from_vec(py, qp))?;
+        }
+        if params.orbiter.is_some() {
+            d.set_item("orbiter_radius", PyArray1::from_vec(py, ro))?;
+            d.set_item("orbiter_q", PyArray1::from_vec(py, qo))?;
+        }
         d.set_item("cm_r", cr.into_pyarray(py))?;
         d.set_item("cm_v", cv.into_pyarray(py))?;
         Ok(d)
@@ -209,6 +216,35 @@ impl PySystem {
         initial::straight_state(&self.params, &start).ok().map(|y| PyArray1::from_vec(py, y))
     }
 
+    /// Inertial positions (m, e components) at (t, y) (`geometry::kinematics::
+    /// chain_positions`): a dict with `probe` and `orbiter` (3,), the c.m. of
+    /// each end body present (a free end has no key), and `chain_points`
+    /// (N + 1, 3): the rod bases B_1..B_N and the chain's top B_{N+1} (the
+    /// top of spring N; without an orbiter the free tip of rod N).
+    #[pyo3(signature = (y, t = None))]
+    fn positions<'py>(&self, py: Python<'py>, y: &Bound<'py, PyAny>, t: Option<&Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyDict>> {
+        let t = time_arg(t)?;
+        let pos = with_state(y, |y| {
+            equations::check_state(&self.params, t, y).map(|_| crate::geometry::kinematics::chain_positions(&self.params, t, y))
+        })?
+        .map_err(model_error)?;
+        let d = PyDict::new(py);
+        if let Some(r) = pos.probe {
+            finite_out("probe position", r.as_slice())?;
+            d.set_item("probe", PyArray1::from_slice(py, r.as_slice()))?;
+        }
+        if let Some(r) = pos.orbiter {
+            finite_out("orbiter position", r.as_slice())?;
+            d.set_item("orbiter", PyArray1::from_slice(py, r.as_slice()))?;
+        }
+        let k = pos.points.len();
+        let flat: Vec<f64> = pos.points.iter().flat_map(|v| [v.x, v.y, v.z]).collect();
+        finite_out("chain points", &flat)?;
+        let a = Array2::from_shape_vec((k, 3), flat).map_err(|e| ModelError::new_err(e.to_string()))?;
+        d.set_item("chain_points", a.into_pyarray(py))?;
+        Ok(d)
+    }
+
     /// The condition number of the mass matrix at (t, y) with its diagonal
     /// scaled to 1 (`linalg::ldlt::scaled_condition`; infinite if not positive
     /// definite to working precision).
@@ -241,7 +277,14 @@ impl PySystem {
         self.params.n_rods()
     }
 
-    /// n = 9 + 3N.
+    /// Which chain end has no body: "none", "probe" or "orbiter".
+    #[getter]
+    fn free_end(&self) -> &'static str {
+        self.params.free_end().name()
+    }
+
+    /// n = 9 + 3N with both end bodies, 6 + 3N without a probe, 5 + 3N
+    /// without an orbiter (6 at N = 0).
     #[getter]
     fn n_coords(&self) -> usize {
         self.params.n_coords()
@@ -253,13 +296,16 @@ impl PySystem {
         self.params.state_size()
     }
 
-    /// The 2n state labels ("R_p", ..., "alpha_o3_dot").
+    /// The 2n state labels ("R_p", ..., "alpha_o3_dot"; "R_f" first without a probe).
     fn state_labels(&self) -> Vec<String> {
-        state::state_labels(self.params.n_rods())
+        self.params.layout().state_labels()
     }
 
     fn __repr__(&self) -> String {
-        format!("<aerotether._core.System N={} n={}>", self.params.n_rods(), self.params.n_coords())
+        match self.params.free_end() {
+            state::FreeEnd::None => format!("<aerotether._core.System N={} n={}>", self.params.n_rods(), self.params.n_coords()),
+            f => format!("<aerotether._core.System N={} n={} free_end={}>", self.params.n_rods(), self.params.n_coords(), f.name()),
+        }
     }
 }
 

@@ -40,10 +40,10 @@ use crate::equations::forces::{drag, gravity, springs};
 use crate::equations::guards::{check_axis, check_cos, check_values};
 use crate::geometry::kinematics::{inertia_p, EndAxes, Frame, RodRot, M3, ROD_POINTS, V3};
 use crate::linalg::chain_solve::ChainWork;
-use crate::linalg::cols::{add_cross_chain, add_dense, add_dense_force, add_gram, add_sparse, fold_upper, Cols};
+use crate::linalg::cols::{add_cross_chain, add_cross_chain4, add_dense, add_dense_force, add_gram, add_sparse, fold_upper, Cols};
 use crate::model::error::ModelError;
 use crate::model::params::{EndBody, Params};
-use crate::model::state::{angles3, orbiter, rod};
+use crate::model::state::angles3;
 
 /// Preallocated scratch for one parameter set (one per thread).
 #[derive(Debug, Clone)]
@@ -116,10 +116,16 @@ fn end_body_terms(p: &Params, b: &EndBody, fr: &Frame, er: &EndAxes, r: &V3, rho
 }
 
 /// Assemble M (lower triangle, `ws.mass`) and g = Q − h (`ws.gen`) at (t, y).
+///
+/// A chain with a free end (docs/conventions.md §3) skips that body: without
+/// a probe the chain starts at B_1 = R_f e1 (its partials e1, w × B_1,
+/// e2 × B_1, no probe angles) and rod 1's block follows φ2; without an
+/// orbiter nothing lies beyond rod N, which has no spring coordinate.
 pub fn assemble(p: &Params, ws: &mut Workspace, t: f64, y: &[f64]) -> Result<(), ModelError> {
     check_values(p, t, y)?;
-    let nr = p.n_rods();
-    let n = p.n_coords();
+    let lay = p.layout();
+    let nr = lay.n_rods;
+    let n = lay.n_coords();
     debug_assert_eq!(ws.n, n, "workspace built for another parameter set");
     let (q, qd) = y.split_at(n);
     let Workspace { mass, gen, chain, jt, chain_work, .. } = ws;
@@ -131,51 +137,55 @@ pub fn assemble(p: &Params, ws: &mut Workspace, t: f64, y: &[f64]) -> Result<(),
     let fr = Frame::new(q[2], qd[1], qd[2], p.planet.rotation_rate);
     check_cos(fr.w.z, || ModelError::ProbeOverPole { phi2: q[2] })?;
     let atm = p.atmosphere.as_ref();
-
-    // ---- probe: R = R_p e1, ρ̇ = Ṙ_p e1, ρ̈0 = 0 ------------------------------
-    let pr = EndAxes::new(angles3(q, 3), angles3(qd, 3));
-    check_axis(pr.cos2, "probe", q[4])?;
     let rpos = e1 * q[0];
     let rhod = e1 * qd[0];
-    let (c1, c2) = fr.phi_columns(&rpos);
-    jt.set(0, e1);
-    jt.set(1, c1);
-    jt.set(2, c2);
-    let (ip, plin, pang, _) = end_body_terms(p, &p.probe, &fr, &pr, &rpos, &rhod, &V3::zeros());
-    let wcols = [(1, fr.w), (2, e2), (3, pr.u[0]), (4, pr.u[1]), (5, pr.u[2])];
-    add_dense(mass, n, jt, 3, p.probe.mass);
-    add_sparse(mass, n, &wcols, &ip);
-    add_dense_force(gen, jt, 3, &plin);
-    for (j, w) in &wcols {
-        gen[*j] += w.dot(&pang);
-    }
 
-    // ---- tether foot B1 = P + T_p r_p(t) -----------------------------------
-    let att = pr.point(&(p.probe.attach + p.probe.attach_rate * t), &p.probe.attach_rate);
-    let mut b_pos = rpos + att.pos;
-    let mut b_rhod = rhod + att.rhod;
-    let mut b_rhodd0 = att.rhodd0;
+    // ---- probe: R = R_p e1, ρ̇ = Ṙ_p e1, ρ̈0 = 0; tether foot B1 = P + T_p r_p(t)
+    let (mut b_pos, mut b_rhod, mut b_rhodd0, r0) = if let Some(probe) = &p.probe {
+        let pr = EndAxes::new(angles3(q, 3), angles3(qd, 3));
+        check_axis(pr.cos2, "probe", q[4])?;
+        let (c1, c2) = fr.phi_columns(&rpos);
+        jt.set(0, e1);
+        jt.set(1, c1);
+        jt.set(2, c2);
+        let (ip, plin, pang, _) = end_body_terms(p, probe, &fr, &pr, &rpos, &rhod, &V3::zeros());
+        let wcols = [(1, fr.w), (2, e2), (3, pr.u[0]), (4, pr.u[1]), (5, pr.u[2])];
+        add_dense(mass, n, jt, 3, probe.mass);
+        add_sparse(mass, n, &wcols, &ip);
+        add_dense_force(gen, jt, 3, &plin);
+        for (j, w) in &wcols {
+            gen[*j] += w.dot(&pang);
+        }
+        let att = pr.point(&(probe.attach + probe.attach_rate * t), &probe.attach_rate);
+        for a in 0..3 {
+            chain.set(3 + a, att.d[a]);
+        }
+        (rpos + att.pos, rhod + att.rhod, att.rhodd0, 6)
+    } else {
+        // the free foot: B1 = R_f e1
+        (rpos, rhod, V3::zeros(), 3)
+    };
     let (c1, c2) = fr.phi_columns(&b_pos);
     chain.set(0, e1);
     chain.set(1, c1);
     chain.set(2, c2);
-    for a in 0..3 {
-        chain.set(3 + a, att.d[a]);
-    }
     // Every body after the probe has J_b = C_i(b) + E_b, C_i the partials of
     // the chain point B_i and E_b sparse. Σ_b m_b C_i(b)ᵀ C_i(b) is built from
     // C_{k+1} = C_k + Δ_k as W_tot C_0ᵀC_0 + Σ_k W_{k+1} (C_kᵀΔ_k + Δ_kᵀC_k + Δ_kᵀΔ_k),
     // W_{k+1} the mass of the bodies beyond rod k: O(n N) instead of O(n² N).
-    let mut beyond: f64 = p.orbiter.mass + p.tether.segments.iter().map(|s| s.mass).sum::<f64>();
-    add_dense(mass, n, chain, 6, beyond);
+    let m_orbiter = p.orbiter.as_ref().map_or(0.0, |o| o.mass);
+    let mut beyond: f64 = m_orbiter + p.tether.segments.iter().map(|s| s.mass).sum::<f64>();
+    add_dense(mass, n, chain, r0, beyond);
 
     // ---- rods ---------------------------------------------------------------
     for (i, seg) in p.tether.segments.iter().enumerate() {
-        let k0 = rod(i);
+        let k0 = lay.rod(i);
+        // the top rod of a chain without orbiter has no spring coordinate
+        let has_x = lay.rod_has_x(i);
         let rr = RodRot::new(q[k0], q[k0 + 1], qd[k0], qd[k0 + 1]);
         check_cos(rr.ax.cos2, || ModelError::AxisVertical { body: format!("rod {}", i + 1), alpha2: q[k0 + 1] })?;
         let b = rr.ax.b;
-        let (x, xd) = (q[k0 + 2], qd[k0 + 2]);
+        let (x, xd) = if has_x { (q[k0 + 2], qd[k0 + 2]) } else { (0.0, 0.0) };
         let yl = seg.length;
         let len = yl + seg.unstretched + x;
         let (wb, e2b) = fr.phi_columns(&b);
@@ -221,15 +231,25 @@ pub fn assemble(p: &Params, ws: &mut Workspace, t: f64, y: &[f64]) -> Result<(),
         beyond -= seg.mass;
         let w1 = seg.mass * lc + beyond * len;
         let w2 = seg.mass * lc * lc + beyond * len * len;
-        let cross = [wb * w1, e2b * w1, rr.ax.db[0] * w1, rr.ax.db[1] * w1, b * beyond];
-        add_cross_chain(mass, n, chain, k0, &cross, 1.0);
+        if has_x {
+            let cross = [wb * w1, e2b * w1, rr.ax.db[0] * w1, rr.ax.db[1] * w1, b * beyond];
+            add_cross_chain(mass, n, chain, k0, &cross, 1.0);
+        } else {
+            // nothing beyond: the rod's own c.m. only (S = 0), no x column
+            let cross = [wb * w1, e2b * w1, rr.ax.db[0] * w1, rr.ax.db[1] * w1];
+            add_cross_chain4(mass, n, chain, k0, &cross);
+        }
         for (a, &(ia, va)) in j2.iter().enumerate() {
             for &(ic, vc) in &j2[..=a] {
                 mass[ia * n + ic] += w2 * va.dot(&vc);
             }
-            mass[(k0 + 2) * n + ia] += beyond * len * va.dot(&b);
+            if has_x {
+                mass[(k0 + 2) * n + ia] += beyond * len * va.dot(&b);
+            }
         }
-        mass[(k0 + 2) * n + k0 + 2] += beyond * b.dot(&b);
+        if has_x {
+            mass[(k0 + 2) * n + k0 + 2] += beyond * b.dot(&b);
+        }
         add_sparse(mass, n, &wcols, &ip);
         add_dense_force(gen, chain, k0, &pc);
         let p2c = p2 + pc * lc;
@@ -238,6 +258,9 @@ pub fn assemble(p: &Params, ws: &mut Workspace, t: f64, y: &[f64]) -> Result<(),
         }
         for (j, w) in &wcols {
             gen[*j] += w.dot(&pang);
+        }
+        if !has_x {
+            break; // the top rod of a chain without orbiter: nothing beyond it
         }
         gen[k0 + 2] -= springs::tension(seg, x, xd);
         // generators of the chain coupling (chain_solve): U_i, V_i = S_i U_i + m_i U_i^own
@@ -256,30 +279,34 @@ pub fn assemble(p: &Params, ws: &mut Workspace, t: f64, y: &[f64]) -> Result<(),
     }
 
     // ---- orbiter: O = B_{N+1} + T_o r_o(t) ----------------------------------
-    let io = orbiter(nr);
-    let or = EndAxes::new(angles3(q, io), angles3(qd, io));
-    check_axis(or.cos2, "orbiter", q[io + 1])?;
-    let att = or.point(&(p.orbiter.attach + p.orbiter.attach_rate * t), &p.orbiter.attach_rate);
-    let off = att.pos;
-    let opos = b_pos + off;
-    let o_rhod = b_rhod + att.rhod;
-    let o_rhodd0 = b_rhodd0 + att.rhodd0;
-    let (c1, c2) = fr.phi_columns(&off);
-    let e_orb = [(1, c1), (2, c2), (io, att.d[0]), (io + 1, att.d[1]), (io + 2, att.d[2])];
-    let (ip, plin, pang, _) = end_body_terms(p, &p.orbiter, &fr, &or, &opos, &o_rhod, &o_rhodd0);
-    let wcols = [(1, fr.w), (2, e2), (io, or.u[0]), (io + 1, or.u[1]), (io + 2, or.u[2])];
-    add_cross_chain(mass, n, chain, io, &e_orb.map(|(_, v)| v), p.orbiter.mass);
-    let g_o = M3::from_columns(&att.d);
-    chain_work.gens[nr] = (M3::zeros(), g_o * p.orbiter.mass);
-    add_gram(mass, n, &e_orb, p.orbiter.mass);
-    add_sparse(mass, n, &wcols, &ip);
-    add_dense_force(gen, chain, io, &plin);
-    for (j, v) in &e_orb {
-        gen[*j] += v.dot(&plin);
-    }
-    fold_upper(mass, n);
-    for (j, w) in &wcols {
-        gen[*j] += w.dot(&pang);
+    if let Some(orb) = &p.orbiter {
+        let io = lay.orbiter();
+        let or = EndAxes::new(angles3(q, io), angles3(qd, io));
+        check_axis(or.cos2, "orbiter", q[io + 1])?;
+        let att = or.point(&(orb.attach + orb.attach_rate * t), &orb.attach_rate);
+        let off = att.pos;
+        let opos = b_pos + off;
+        let o_rhod = b_rhod + att.rhod;
+        let o_rhodd0 = b_rhodd0 + att.rhodd0;
+        let (c1, c2) = fr.phi_columns(&off);
+        let e_orb = [(1, c1), (2, c2), (io, att.d[0]), (io + 1, att.d[1]), (io + 2, att.d[2])];
+        let (ip, plin, pang, _) = end_body_terms(p, orb, &fr, &or, &opos, &o_rhod, &o_rhodd0);
+        let wcols = [(1, fr.w), (2, e2), (io, or.u[0]), (io + 1, or.u[1]), (io + 2, or.u[2])];
+        add_cross_chain(mass, n, chain, io, &e_orb.map(|(_, v)| v), orb.mass);
+        let g_o = M3::from_columns(&att.d);
+        chain_work.gens[nr] = (M3::zeros(), g_o * orb.mass);
+        add_gram(mass, n, &e_orb, orb.mass);
+        add_sparse(mass, n, &wcols, &ip);
+        add_dense_force(gen, chain, io, &plin);
+        for (j, v) in &e_orb {
+            gen[*j] += v.dot(&plin);
+        }
+        fold_upper(mass, n);
+        for (j, w) in &wcols {
+            gen[*j] += w.dot(&pang);
+        }
+    } else {
+        fold_upper(mass, n);
     }
     Ok(())
 }

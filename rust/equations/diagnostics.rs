@@ -9,7 +9,7 @@ use crate::equations::atmosphere::density_of;
 use crate::geometry::kinematics::{body_radii, M3, V3};
 use crate::model::error::ModelError;
 use crate::model::params::Params;
-use crate::model::state::{self, state_label};
+use crate::model::state;
 
 /// How many times its natural scale a state entry may be before a failure
 /// of the model at that state is blamed on it ([`blame_state`]): 1e8 planet
@@ -22,11 +22,13 @@ const ABSURD_RATIO: f64 = 1e8;
 /// (rad), R_p_dot and x_i_dot the circular speed at the surface √(μ/R)
 /// (m/s), angle rates the orbital rate there √(μ/R³) (rad/s).
 fn entry_scale(p: &Params, j: usize) -> (f64, &'static str) {
-    let n = p.n_coords();
+    let lay = p.layout();
+    let n = lay.n_coords();
     let (r, mu) = (p.planet.radius, p.planet.mu);
     let (k, rate) = if j < n { (j, false) } else { (j - n, true) };
-    let rod_i = (state::IDX_RODS..state::orbiter(p.n_rods())).contains(&k).then(|| (k - state::IDX_RODS) / 3);
-    let is_x = rod_i.is_some_and(|i| k == state::rod_x(i));
+    let r0 = lay.rods_start();
+    let rod_i = (r0..lay.orbiter().min(n)).contains(&k).then(|| (k - r0) / 3);
+    let is_x = rod_i.is_some_and(|i| lay.rod_x(i) == Some(k));
     match (k == state::IDX_R || is_x, rate) {
         (true, true) => ((mu / r).sqrt(), "m/s, the circular speed at the surface"),
         (false, true) => ((mu / (r * r * r)).sqrt(), "rad/s, the orbital rate at the surface"),
@@ -66,7 +68,7 @@ pub(crate) fn blame_state(p: &Params, t: f64, y: &[f64], cause: ModelError) -> M
     };
     let worst = (0..y.len()).map(|j| (j, excess(j))).filter(|(_, e)| e.is_finite()).max_by(|a, b| a.1.total_cmp(&b.1));
     // t's scale: the time in which the fastest attachment moves 1 m
-    let rate = p.probe.attach_rate.norm().max(p.orbiter.attach_rate.norm());
+    let rate = p.end_bodies().map(|(_, b)| b.attach_rate.norm()).fold(0.0, f64::max);
     let t_scale = 1.0 / rate;
     let t_excess = t.abs().log10() - t_scale.log10();
     if t_excess.is_finite() && t_excess >= limit && worst.is_none_or(|(_, e)| t_excess > e) {
@@ -83,7 +85,7 @@ pub(crate) fn blame_state(p: &Params, t: f64, y: &[f64], cause: ModelError) -> M
         if e >= limit {
             let (scale, what) = entry_scale(p, j);
             return ModelError::StateOutOfRange {
-                entry: format!("y[{j}] ({})", state_label(p.n_rods(), j)),
+                entry: format!("y[{j}] ({})", p.layout().state_label(j)),
                 value: y[j],
                 log10_ratio: (y[j].abs().log10() - scale.log10()).round(),
                 scale,
@@ -97,7 +99,9 @@ pub(crate) fn blame_state(p: &Params, t: f64, y: &[f64], cause: ModelError) -> M
     }
     if let Some(a) = &p.atmosphere {
         let r = body_radii(p, t, y);
-        let bodies = [("probe", y[state::IDX_R]), ("orbiter", r.orbiter), ("tether", r.tether_min)];
+        // without an end body its entry is the chain's free end there
+        let (lo, hi) = (if p.probe.is_some() { "probe" } else { "tether" }, if p.orbiter.is_some() { "orbiter" } else { "tether" });
+        let bodies = [(lo, y[state::IDX_R]), (hi, r.orbiter), ("tether", r.tether_min)];
         let deepest = bodies.iter().filter(|b| b.1.is_finite()).min_by(|a, b| a.1.total_cmp(&b.1));
         if let Some(&(body, radius)) = deepest {
             if radius < p.planet.radius {
@@ -165,7 +169,7 @@ type DragArea = (String, f64, f64, &'static str);
 /// Newtonian), and each rod (tether.cd × diameter × length).
 fn drag_areas(p: &Params) -> Vec<DragArea> {
     let mut out = Vec::new();
-    for (name, b) in [("probe", &p.probe), ("orbiter", &p.orbiter)] {
+    for (name, b) in p.end_bodies() {
         if let Some(s) = &b.sphere {
             out.push((format!("{name}.sphere"), s.cd * s.area, b.mass, "its cd (about 1) and area (m^2)"));
         }
@@ -205,7 +209,7 @@ fn absurd_parameter(p: &Params, cause: &ModelError) -> Option<ModelError> {
         }
     }
     // a length parameter no tether has (ABSURD_RATIO planet radii)
-    let mut lengths = vec![("probe.attach".to_string(), p.probe.attach.amax()), ("orbiter.attach".to_string(), p.orbiter.attach.amax())];
+    let mut lengths: Vec<(String, f64)> = p.end_bodies().map(|(name, b)| (format!("{name}.attach"), b.attach.amax())).collect();
     for (i, s) in p.tether.segments.iter().enumerate() {
         lengths.push((format!("tether.segments[{i}].length"), s.length));
         lengths.push((format!("tether.segments[{i}].unstretched"), s.unstretched));
@@ -221,7 +225,7 @@ fn absurd_parameter(p: &Params, cause: &ModelError) -> Option<ModelError> {
     }
     // an attachment moving at ABSURD_RATIO circular speeds
     let v_circ = (p.planet.mu / p.planet.radius).sqrt();
-    for (field, rate) in [("probe.attach_rate", p.probe.attach_rate.amax()), ("orbiter.attach_rate", p.orbiter.attach_rate.amax())] {
+    for (field, rate) in p.end_bodies().map(|(name, b)| (format!("{name}.attach_rate"), b.attach_rate.amax())) {
         if rate >= ABSURD_RATIO * v_circ {
             return Some(ModelError::param(
                 field,
@@ -242,7 +246,7 @@ fn absurd_parameter(p: &Params, cause: &ModelError) -> Option<ModelError> {
         // moments of inertia (kg m², ~ m L²) spanning ABSURD_RATIO²: the end
         // bodies' principal diagonal and the rods' m y² / 12
         let mut moments = Vec::new(); // (field, which moment, kg m²)
-        for (name, b) in [("probe", &p.probe), ("orbiter", &p.orbiter)] {
+        for (name, b) in p.end_bodies() {
             for k in 0..3 {
                 moments.push((format!("{name}.inertia"), format!("{name}.inertia[{k}][{k}]"), b.inertia[(k, k)]));
             }
@@ -265,7 +269,7 @@ fn absurd_parameter(p: &Params, cause: &ModelError) -> Option<ModelError> {
         }
         // an attach point far out on a body of no size: its arm m|a|^2
         // swamps the body's own inertia in M
-        for (name, b) in [("probe", &p.probe), ("orbiter", &p.orbiter)] {
+        for (name, b) in p.end_bodies() {
             let arm = b.attach.norm();
             let gyration = (inertia_across(&b.inertia, &b.attach) / b.mass).sqrt();
             if arm > 0.0 && gyration > 0.0 && arm / gyration >= ABSURD_RATIO.sqrt() {

@@ -11,47 +11,59 @@ use crate::geometry::dcm::{ry, rz};
 use crate::geometry::kinematics::{inertia_p, EndAxes, Frame, RodRot, ROD_POINTS, V3};
 use crate::model::error::ModelError;
 use crate::model::params::{EndBody, Params, Segment};
-use crate::model::state::{self, angles3, orbiter, rod};
+use crate::model::state::angles3;
 
 /// One body of the chain at a state (p components, SI), as [`walk_chain`]
 /// visits them: the probe, the rods in order, the orbiter.
 enum Link<'a> {
     /// Probe or orbiter: c.m. position `r` and velocity `v = ρ̇ + ω × R`.
     End { body: &'a EndBody, axes: &'a EndAxes, r: V3, v: V3 },
-    /// Rod: base B_i, c.m. position and velocity, spring stretch x_i.
-    Rod { seg: &'a Segment, rot: &'a RodRot, base: V3, cm: V3, cm_v: V3, x: f64 },
+    /// Rod: base B_i, c.m. position and velocity, spring stretch x_i (`None`:
+    /// the top rod of a chain without orbiter, whose spring is unused).
+    Rod { seg: &'a Segment, rot: &'a RodRot, base: V3, cm: V3, cm_v: V3, x: Option<f64> },
 }
 
 /// The chain's positions and velocities (formulation.md §1) for
-/// [`energies`] and [`sample`]: one walk probe → rods → orbiter. `y` must
-/// have passed [`check_state`].
+/// [`energies`] and [`sample`]: one walk probe → rods → orbiter, skipping
+/// an absent end body (docs/conventions.md §3). `y` must have passed
+/// [`check_state`].
 fn walk_chain(p: &Params, t: f64, y: &[f64], fr: &Frame, mut visit: impl FnMut(Link<'_>)) {
-    let n = p.n_coords();
+    let lay = p.layout();
+    let n = lay.n_coords();
     let (q, qd) = y.split_at(n);
     let rpos = V3::x() * q[0];
     let rhod = V3::x() * qd[0];
-    let pr = EndAxes::new(angles3(q, 3), angles3(qd, 3));
-    visit(Link::End { body: &p.probe, axes: &pr, r: rpos, v: fr.velocity(&rpos, &rhod) });
-    let att = pr.point(&(p.probe.attach + p.probe.attach_rate * t), &p.probe.attach_rate);
-    let mut b_pos = rpos + att.pos;
-    let mut b_rhod = rhod + att.rhod;
+    let (mut b_pos, mut b_rhod) = (rpos, rhod);
+    if let Some(probe) = &p.probe {
+        let pr = EndAxes::new(angles3(q, 3), angles3(qd, 3));
+        visit(Link::End { body: probe, axes: &pr, r: rpos, v: fr.velocity(&rpos, &rhod) });
+        let att = pr.point(&(probe.attach + probe.attach_rate * t), &probe.attach_rate);
+        b_pos += att.pos;
+        b_rhod += att.rhod;
+    }
     for (i, seg) in p.tether.segments.iter().enumerate() {
-        let k0 = rod(i);
+        let k0 = lay.rod(i);
         let rr = RodRot::new(q[k0], q[k0 + 1], qd[k0], qd[k0 + 1]);
         let b = rr.ax.b;
         let lc = 0.5 * seg.length;
         let cm = b_pos + b * lc;
         let cm_v = fr.velocity(&cm, &(b_rhod + rr.bdot * lc));
-        visit(Link::Rod { seg, rot: &rr, base: b_pos, cm, cm_v, x: q[k0 + 2] });
-        let len = seg.length + seg.unstretched + q[k0 + 2];
+        let (x, xd) = match lay.rod_x(i) {
+            Some(j) => (q[j], qd[j]),
+            None => (0.0, 0.0),
+        };
+        visit(Link::Rod { seg, rot: &rr, base: b_pos, cm, cm_v, x: lay.rod_x(i).map(|_| x) });
+        let len = seg.length + seg.unstretched + x;
         b_pos += b * len;
-        b_rhod += rr.bdot * len + b * qd[k0 + 2];
+        b_rhod += rr.bdot * len + b * xd;
     }
-    let io = orbiter(p.n_rods());
-    let or = EndAxes::new(angles3(q, io), angles3(qd, io));
-    let att = or.point(&(p.orbiter.attach + p.orbiter.attach_rate * t), &p.orbiter.attach_rate);
-    let opos = b_pos + att.pos;
-    visit(Link::End { body: &p.orbiter, axes: &or, r: opos, v: fr.velocity(&opos, &(b_rhod + att.rhod)) });
+    if let Some(orb) = &p.orbiter {
+        let io = lay.orbiter();
+        let or = EndAxes::new(angles3(q, io), angles3(qd, io));
+        let att = or.point(&(orb.attach + orb.attach_rate * t), &orb.attach_rate);
+        let opos = b_pos + att.pos;
+        visit(Link::End { body: orb, axes: &or, r: opos, v: fr.velocity(&opos, &(b_rhod + att.rhod)) });
+    }
 }
 
 fn frame_of(p: &Params, y: &[f64]) -> Frame {
@@ -82,7 +94,9 @@ pub fn energies(p: &Params, t: f64, y: &[f64]) -> Result<(f64, f64), ModelError>
             for s in ROD_POINTS {
                 pe += gravity::potential(mu, 0.5 * seg.mass, &(base + b * (s * seg.length)));
             }
-            pe += springs::potential(seg, x);
+            if let Some(x) = x {
+                pe += springs::potential(seg, x);
+            }
         }
     });
     Ok((tk, pe))
@@ -91,6 +105,8 @@ pub fn energies(p: &Params, t: f64, y: &[f64]) -> Result<(f64, f64), ModelError>
 /// What a sweep's summary of one state needs (formulation.md §1), SI:
 /// distances from the planet centre of the probe and orbiter c.m., the
 /// probe's dynamic pressure ½ρ|v_w|² (Pa; 0 in vacuum), and the system c.m.
+/// An absent end body (a free end) has NaN radius and pressure here; the
+/// bindings leave its keys out.
 /// position and velocity in **inertial** components (`T_e = Rz(φ1) Ry(φ2)`
 /// applied to the p-frame values), for its osculating elements.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -108,8 +124,9 @@ pub fn sample(p: &Params, t: f64, y: &[f64]) -> Result<Sample, ModelError> {
     check_state(p, t, y)?;
     let fr = frame_of(p, y);
     let (mut m_tot, mut mr, mut mv) = (0.0, V3::zeros(), V3::zeros());
-    let mut ends = [(V3::zeros(), V3::zeros()); 2]; // (r, v) of the probe, then the orbiter
-    let mut k = 0;
+    let nan = V3::repeat(f64::NAN);
+    let mut ends = [(nan, nan); 2]; // (r, v) of the probe, then the orbiter
+    let mut k = usize::from(p.probe.is_none());
     walk_chain(p, t, y, &fr, |link| {
         let (m, r, v) = match link {
             Link::End { body, r, v, .. } => {
@@ -124,7 +141,7 @@ pub fn sample(p: &Params, t: f64, y: &[f64]) -> Result<Sample, ModelError> {
         mv += v * m;
     });
     let [(r_probe, v_probe), (r_orbiter, v_orbiter)] = ends;
-    let q_at = |r: &V3, v: &V3| if p.atmosphere.is_some() { 0.5 * density_of(p, r.norm()) * fr.wind(r, v).norm_squared() } else { 0.0 };
+    let q_at = |r: &V3, v: &V3| if !r.x.is_finite() { f64::NAN } else if p.atmosphere.is_some() { 0.5 * density_of(p, r.norm()) * fr.wind(r, v).norm_squared() } else { 0.0 };
     let t_e = rz(y[1]) * ry(y[2]); // T_e = Rz(φ1) Ry(φ2)
     Ok(Sample {
         probe_radius: r_probe.norm(),
@@ -141,14 +158,18 @@ pub fn energy(p: &Params, t: f64, y: &[f64]) -> Result<f64, ModelError> {
     energies(p, t, y).map(|(a, b)| a + b)
 }
 
-/// Spring `i`'s tension `k x + c ẋ` (N) at state `y` (length 2n, unchecked).
+/// Spring `i`'s tension `k x + c ẋ` (N) at state `y` (length 2n, unchecked);
+/// 0 for the unused spring at the free top of a chain without orbiter.
 #[inline]
 pub fn spring_tension(p: &Params, y: &[f64], i: usize) -> f64 {
-    let k = state::rod_x(i);
-    springs::tension(&p.tether.segments[i], y[k], y[p.n_coords() + k])
+    match p.layout().rod_x(i) {
+        Some(k) => springs::tension(&p.tether.segments[i], y[k], y[p.n_coords() + k]),
+        None => 0.0,
+    }
 }
 
-/// Spring tensions `k_i x_i + c_i ẋ_i` (N) into `out` (length N).
+/// Spring tensions `k_i x_i + c_i ẋ_i` (N) into `out` (length N; 0 for an
+/// absent spring, the top one of a chain without orbiter).
 pub fn spring_tensions(p: &Params, y: &[f64], out: &mut [f64]) -> Result<(), ModelError> {
     let n = p.n_coords();
     if y.len() != 2 * n {
@@ -157,9 +178,12 @@ pub fn spring_tensions(p: &Params, y: &[f64], out: &mut [f64]) -> Result<(), Mod
     if out.len() != p.n_rods() {
         return Err(ModelError::Length { what: "tensions output", expected: p.n_rods(), got: out.len(), rule: "N" });
     }
+    let lay = p.layout();
     for (i, seg) in p.tether.segments.iter().enumerate() {
-        let j = state::rod_x(i);
-        out[i] = springs::tension(seg, y[j], y[n + j]);
+        out[i] = match lay.rod_x(i) {
+            Some(j) => springs::tension(seg, y[j], y[n + j]),
+            None => 0.0,
+        };
     }
     Ok(())
 }

@@ -5,20 +5,25 @@
 
 use crate::model::error::ModelError;
 use crate::model::params::Params;
-use crate::model::state::{self, orbiter, rod, state_label, COS_MIN};
+use crate::model::state::{self, COS_MIN};
 
 /// Guards on (t, y) (formulation.md §5): length, finiteness, R_p > 0, the
 /// coordinate singularities.
 pub fn check_state(p: &Params, t: f64, y: &[f64]) -> Result<(), ModelError> {
     check_values(p, t, y)?;
-    let nr = p.n_rods();
+    let lay = p.layout();
     check_cos(y[state::IDX_PHI + 1].cos(), || ModelError::ProbeOverPole { phi2: y[state::IDX_PHI + 1] })?;
-    check_axis(y[state::IDX_AP + 1].cos(), "probe", y[state::IDX_AP + 1])?;
-    for i in 0..nr {
-        let a2 = y[rod(i) + 1];
+    if lay.has_probe() {
+        check_axis(y[state::IDX_AP + 1].cos(), "probe", y[state::IDX_AP + 1])?;
+    }
+    for i in 0..lay.n_rods {
+        let a2 = y[lay.rod(i) + 1];
         check_cos(a2.cos(), || ModelError::AxisVertical { body: format!("rod {}", i + 1), alpha2: a2 })?;
     }
-    check_axis(y[orbiter(nr) + 1].cos(), "orbiter", y[orbiter(nr) + 1])
+    if lay.has_orbiter() {
+        check_axis(y[lay.orbiter() + 1].cos(), "orbiter", y[lay.orbiter() + 1])?;
+    }
+    Ok(())
 }
 
 /// The singularity guard on a cosine (|cos| < [`COS_MIN`] is an error).
@@ -41,8 +46,8 @@ pub(crate) fn check_axis(cos2: f64, body: &str, alpha2: f64) -> Result<(), Model
 /// cosines the kinematics computes anyway, in the same order and with the
 /// same messages.)
 pub(crate) fn check_values(p: &Params, t: f64, y: &[f64]) -> Result<(), ModelError> {
-    let nr = p.n_rods();
-    let n = p.n_coords();
+    let lay = p.layout();
+    let n = lay.n_coords();
     if y.len() != 2 * n {
         return Err(ModelError::Length { what: "y", expected: 2 * n, got: y.len(), rule: "2n" });
     }
@@ -50,7 +55,7 @@ pub(crate) fn check_values(p: &Params, t: f64, y: &[f64]) -> Result<(), ModelErr
         return Err(ModelError::NonFinite { what: "t".into(), value: t });
     }
     if let Some(j) = y.iter().position(|v| !v.is_finite()) {
-        return Err(ModelError::NonFinite { what: format!("y[{j}] ({})", state_label(nr, j)), value: y[j] });
+        return Err(ModelError::NonFinite { what: format!("y[{j}] ({})", lay.state_label(j)), value: y[j] });
     }
     if !(y[state::IDX_R] > 0.0) {
         return Err(ModelError::RadiusNotPositive { value: y[0] });

@@ -28,7 +28,9 @@ pub fn rhs_into(p: &Params, ws: &mut Workspace, t: f64, y: &[f64], dydt: &mut [f
         return Err(ModelError::Length { what: "dydt", expected: 2 * n, got: dydt.len(), rule: "2n" });
     }
     assemble(p, ws, t, y)?;
-    let solved = if p.n_rods() >= CHAIN_SOLVE_MIN_RODS {
+    // the chain elimination is written for both end bodies (a 6-coordinate
+    // border and a closing orbiter block); a free-end chain uses the dense solve
+    let solved = if p.n_rods() >= CHAIN_SOLVE_MIN_RODS && p.free_end() == state::FreeEnd::None {
         // the chain elimination, then one step of iterative refinement with the
         // residual of the assembled M (formulation.md §6: without it the
         // rounding of q̈ on badly scaled states defeats tight error control)
@@ -46,12 +48,12 @@ pub fn rhs_into(p: &Params, ws: &mut Workspace, t: f64, y: &[f64], dydt: &mut [f
         ldlt_factor_solve(&mut ws.mass, n, &mut ws.diag, &mut ws.gen)
     };
     if let Err(k) = solved {
-        return Err(blame_state(p, t, y, ModelError::MassMatrix { label: state::coord_label(p.n_rods(), k) }));
+        return Err(blame_state(p, t, y, ModelError::MassMatrix { label: p.layout().coord_label(k) }));
     }
     dydt[..n].copy_from_slice(&y[n..]);
     dydt[n..].copy_from_slice(&ws.gen);
     if let Some(j) = ws.gen.iter().position(|v| !v.is_finite()) {
-        let label = format!("{}_ddot", state::coord_label(p.n_rods(), j));
+        let label = format!("{}_ddot", p.layout().coord_label(j));
         return Err(blame_state(p, t, y, ModelError::NonFiniteResult { label }));
     }
     Ok(())

@@ -182,8 +182,8 @@ fn dampers_dissipate_sum_c_xdot_squared() {
     for nr in [1, 3] {
         let mut p = all_features(nr);
         p.atmosphere = None;
-        p.probe.attach_rate = V3::zeros();
-        p.orbiter.attach_rate = V3::zeros();
+        p.probe.as_mut().unwrap().attach_rate = V3::zeros();
+        p.orbiter.as_mut().unwrap().attach_rate = V3::zeros();
         let n = p.n_coords();
         let y = random_state(&p, &mut rng);
         let (rate, scale) = energy_rate(&p, 0.0, &y);
@@ -209,7 +209,7 @@ fn positions(p: &Params, t: f64, q: &[f64]) -> Pos {
     let te = rz(q[1]) * ry(q[2]);
     let tp = Rot321::new(angles3(q, 3)).t;
     let probe = V3::x() * q[0];
-    let mut b = probe + tp * (p.probe.attach + p.probe.attach_rate * t);
+    let mut b = probe + tp * (p.probe.as_ref().unwrap().attach + p.probe.as_ref().unwrap().attach_rate * t);
     let (mut bases, mut axes) = (vec![], vec![]);
     for (i, s) in p.tether.segments.iter().enumerate() {
         let ax = (rz(q[rod(i)]) * ry(q[rod(i) + 1])) * V3::x();
@@ -218,7 +218,7 @@ fn positions(p: &Params, t: f64, q: &[f64]) -> Pos {
         b += ax * (s.length + s.unstretched + q[rod(i) + 2]);
     }
     let to = Rot321::new(angles3(q, orbiter(nr))).t;
-    let orbiter = b + to * (p.orbiter.attach + p.orbiter.attach_rate * t);
+    let orbiter = b + to * (p.orbiter.as_ref().unwrap().attach + p.orbiter.as_ref().unwrap().attach_rate * t);
     Pos { probe, tp, bases, axes, orbiter, to, te }
 }
 
@@ -263,8 +263,8 @@ fn kinetic_energy_matches_finite_difference_velocities() {
             0.5 * b.mass * v.norm_squared() + 0.5 * om.dot(&(tb * b.inertia * tb.transpose() * om))
         };
         let ps = positions(&p, t, &y[..p.n_coords()]);
-        let mut want = rigid(&p.probe, fd_velocity(&p, t, &y, &|s| s.probe), fd_omega(&p, t, &y, &|s| s.tp), ps.tp);
-        want += rigid(&p.orbiter, fd_velocity(&p, t, &y, &|s| s.orbiter), fd_omega(&p, t, &y, &|s| s.to), ps.to);
+        let mut want = rigid(p.probe.as_ref().unwrap(), fd_velocity(&p, t, &y, &|s| s.probe), fd_omega(&p, t, &y, &|s| s.tp), ps.tp);
+        want += rigid(p.orbiter.as_ref().unwrap(), fd_velocity(&p, t, &y, &|s| s.orbiter), fd_omega(&p, t, &y, &|s| s.to), ps.to);
         for (i, s) in p.tether.segments.iter().enumerate() {
             for f in ROD_POINTS {
                 let l = f * s.length;
@@ -285,7 +285,7 @@ fn drag_power(p: &Params, t: f64, y: &[f64]) -> f64 {
     let om_pl = ps.te.transpose() * V3::z() * p.planet.rotation_rate;
     let wind = |r: &V3, v: &V3| v - om_pl.cross(r);
     let mut pw = 0.0;
-    for (b, sel) in [(&p.probe, 0), (&p.orbiter, 1)] {
+    for (b, sel) in [(p.probe.as_ref().unwrap(), 0), (p.orbiter.as_ref().unwrap(), 1)] {
         let c = move |s: &Pos| if sel == 0 { s.probe } else { s.orbiter };
         let tb = move |s: &Pos| if sel == 0 { s.tp } else { s.to };
         let r = c(&ps);
@@ -329,8 +329,8 @@ fn drag_power_matches_energy_rate() {
     let mut rng = Rng(19);
     for nr in [1, 3] {
         let mut p = all_features(nr);
-        p.probe.attach_rate = V3::zeros();
-        p.orbiter.attach_rate = V3::zeros();
+        p.probe.as_mut().unwrap().attach_rate = V3::zeros();
+        p.orbiter.as_mut().unwrap().attach_rate = V3::zeros();
         for s in &mut p.tether.segments {
             s.damping = 0.0;
         }
@@ -525,3 +525,56 @@ mod timing {
     }
 }
 
+
+/// A chain with a free end (docs/conventions.md §3): the rhs conserves the
+/// energy of [`energies`] along its own flow (dE/dt by central differences
+/// of E along dy/dt is 0 to the differences' error) with dampers and moving
+/// attachments off, and with dampers on loses exactly Σ c ẋ² over the
+/// springs that have a coordinate. The energy and the rhs are written
+/// separately (a position walk vs Kane's form), so they check each other.
+#[test]
+fn free_end_chains_conserve_energy_and_dampers_dissipate() {
+    use crate::model::params::testing::{conservative, with_free_end};
+    use crate::model::state::FreeEnd;
+    let mut rng = Rng(29);
+    for free in [FreeEnd::Probe, FreeEnd::Orbiter] {
+        for nr in [0, 1, 3] {
+            let base = if nr == 0 {
+                let mut p = conservative(1);
+                p.tether.segments.clear();
+                p
+            } else {
+                conservative(nr)
+            };
+            let p = with_free_end(base, free);
+            let lay = p.layout();
+            let n = lay.n_coords();
+            let mut y: Vec<f64> = (0..2 * n).map(|j| if j < n { 3.0 * rng.next() } else { 0.4 * rng.next() }).collect();
+            y[0] = 11.0 + rng.next();
+            y[n] = 0.5 * rng.next();
+            y[2] = 1.2 * rng.next();
+            if lay.has_probe() {
+                y[4] = 1.2 * rng.next();
+            }
+            if lay.has_orbiter() {
+                y[lay.orbiter() + 1] = 1.2 * rng.next();
+            }
+            for i in 0..nr {
+                y[lay.rod(i) + 1] = 1.2 * rng.next();
+                if let Some(j) = lay.rod_x(i) {
+                    y[j] = 0.1 * rng.next();
+                    y[n + j] = 0.2 * rng.next();
+                }
+            }
+            let (rate, scale) = energy_rate(&p, 0.0, &y);
+            assert!(rate.abs() < 1e-7 * scale, "{free:?} N={nr}: dE/dt = {rate:e} of {scale:e}");
+            let mut pd = p.clone();
+            for s in &mut pd.tether.segments {
+                s.damping = 0.7;
+            }
+            let (rate, scale) = energy_rate(&pd, 0.0, &y);
+            let want: f64 = (0..nr).filter_map(|i| lay.rod_x(i)).map(|j| -0.7 * y[n + j] * y[n + j]).sum();
+            assert!((rate - want).abs() < 1e-7 * scale, "{free:?} N={nr}: {rate:e} vs {want:e}");
+        }
+    }
+}

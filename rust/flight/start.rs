@@ -130,8 +130,9 @@ mod tests {
         // rods' angle modes that leave it in place have ~1e-20 of the inertia
         // of its own, so the scaled M is singular to working precision
         let mut p = all_features(2);
-        p.orbiter.mass *= 1e20;
-        p.orbiter.inertia *= 1e20;
+        let o = p.orbiter.as_mut().unwrap();
+        o.mass *= 1e20;
+        o.inertia *= 1e20;
         let y0 = state(&p);
         match integrate(&p, &y0, (0.0, 1.0), &opts(), &ev, None) {
             Err(e @ RunError::IllConditioned { .. }) => {

@@ -25,6 +25,9 @@ pub enum Refused {
     Singular,
     /// A zero or non-finite vector where a direction was needed.
     Degenerate,
+    /// A chain with a free end (`tether.free_end`): an initial state from
+    /// an orbit is built for a tether between two end bodies only.
+    FreeEnd,
 }
 
 /// What `initial_state` decides before the geometry: the c.m. on its conic
@@ -57,17 +60,20 @@ fn unit(v: &V3) -> Result<V3, Refused> {
 pub fn spin_stretch(p: &Params, load_factor: f64, attach_p: f64, attach_o: f64) -> Result<Vec<f64>, Refused> {
     let segs = &p.tether.segments;
     let n = segs.len();
+    let (Some(probe), Some(orbiter)) = (&p.probe, &p.orbiter) else {
+        return Err(Refused::FreeEnd);
+    };
     if segs.iter().any(|s| !(s.stiffness > 0.0)) {
         return Err(Refused::NoSpinEquilibrium);
     }
     // masses: probe, rod i's two points, ..., orbiter
     let mut m = Vec::with_capacity(2 * n + 2);
-    m.push(p.probe.mass);
+    m.push(probe.mass);
     for s in segs {
         m.push(0.5 * s.mass);
         m.push(0.5 * s.mass);
     }
-    m.push(p.orbiter.mass);
+    m.push(orbiter.mass);
     let m_tot: f64 = m.iter().sum();
     let mut pos = vec![0.0; 2 * n + 2];
     let mut x = vec![0.0; n];
@@ -164,8 +170,11 @@ pub fn straight_state(p: &Params, start: &StraightStart) -> Result<Vec<f64>, Ref
     let a = M3::from_columns(&[u, hhat.cross(&u), hhat]); // both end bodies' attitude
     let segs = &p.tether.segments;
     let nr = segs.len();
-    let rp = p.probe.attach + p.probe.attach_rate * start.t0;
-    let ro = p.orbiter.attach + p.orbiter.attach_rate * start.t0;
+    let (Some(probe), Some(orbiter)) = (&p.probe, &p.orbiter) else {
+        return Err(Refused::FreeEnd);
+    };
+    let rp = probe.attach + probe.attach_rate * start.t0;
+    let ro = orbiter.attach + orbiter.attach_rate * start.t0;
     let (ap, ao) = (a * rp, a * ro);
     let x = match start.load_factor {
         Some(lf) => spin_stretch(p, lf, ap.dot(&u), ao.dot(&u))?,
@@ -180,13 +189,13 @@ pub fn straight_state(p: &Params, start: &StraightStart) -> Result<Vec<f64>, Ref
         nodes.push(last + u * (s.length + s.unstretched + x[i]));
     }
     let o_rel = nodes[nr] + ao;
-    let m_tot = p.probe.mass + p.orbiter.mass + segs.iter().map(|s| s.mass).sum::<f64>();
+    let m_tot = probe.mass + orbiter.mass + segs.iter().map(|s| s.mass).sum::<f64>();
     // c.m. and its velocity relative to the probe: rigid rotation about the
     // c.m. plus moving attachments
-    let arm_p = a * p.probe.attach_rate;
-    let arm_o = a * p.orbiter.attach_rate;
-    let mut cm = o_rel * p.orbiter.mass;
-    let mut v_rel_cm = (wv.cross(&o_rel) + arm_p + arm_o) * p.orbiter.mass;
+    let arm_p = a * probe.attach_rate;
+    let arm_o = a * orbiter.attach_rate;
+    let mut cm = o_rel * orbiter.mass;
+    let mut v_rel_cm = (wv.cross(&o_rel) + arm_p + arm_o) * orbiter.mass;
     for (i, s) in segs.iter().enumerate() {
         let rod_cm = nodes[i] + u * (0.5 * s.length);
         cm += rod_cm * s.mass;
@@ -250,11 +259,12 @@ mod tests {
     #[test]
     fn dumbbell_stretch_and_its_limit() {
         let mut p = conservative(1);
-        p.probe.attach = V3::zeros();
-        p.orbiter.attach = V3::zeros();
+        p.probe.as_mut().unwrap().attach = V3::zeros();
+        p.orbiter.as_mut().unwrap().attach = V3::zeros();
         p.tether.segments[0].mass = 1e-9;
         let s = p.tether.segments[0].clone();
-        let m_red = p.probe.mass * p.orbiter.mass / (p.probe.mass + p.orbiter.mass);
+        let (mp, mo) = (p.probe.as_ref().unwrap().mass, p.orbiter.as_ref().unwrap().mass);
+        let m_red = mp * mo / (mp + mo);
         let (k, l0) = (s.stiffness, s.length + s.unstretched);
         let w2 = 0.5 * k / m_red;
         let x = spin_stretch(&p, w2, 0.0, 0.0).unwrap();

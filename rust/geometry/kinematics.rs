@@ -201,12 +201,14 @@ pub fn inertia_p(t: &M3, i: &M3) -> M3 {
 /// the orbiter c.m., the lowest rod point mass and the system c.m.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BodyRadii {
-    /// |R| of the orbiter c.m.
+    /// |R| of the orbiter c.m.; without an orbiter (a free top end) the
+    /// chain's free top, the tip `B_N + y_N b_N` of rod N (B_1 without rods).
     pub orbiter: f64,
-    /// Smallest |R| over the rods' point masses (Eq. 12, [`ROD_POINTS`]).
+    /// Smallest |R| over the rods' point masses (Eq. 12, [`ROD_POINTS`]);
+    /// infinite without rods.
     pub tether_min: f64,
     /// |R| of the system c.m.: probe, the two point masses m_i/2 of each
-    /// rod, orbiter.
+    /// rod, orbiter (the bodies present).
     pub cm: f64,
 }
 
@@ -215,17 +217,25 @@ pub struct BodyRadii {
 /// attachment `T_p r_p(t)` (r_p = attach + attach_rate t), rod i from its
 /// foot B_i along `b_i` with point masses at `s y_i`, next foot
 /// `B_i + (y_i + u_i + x_i) b_i`, orbiter c.m. `B_{N+1} + T_o r_o(t)`.
-/// The same walk as `aerotether.simulate._Radii`. `q` is at least the n
-/// generalized coordinates (a whole state works); no guards.
+/// Without a probe the foot is `B_1 = R_f e1`. The same walk as
+/// `aerotether.simulate._Radii`. `q` is at least the n generalized
+/// coordinates (a whole state works); no guards.
 pub fn body_radii(p: &crate::model::params::Params, t: f64, q: &[f64]) -> BodyRadii {
     use crate::geometry::dcm::{rx, ry, rz};
+    let lay = p.layout();
     let t3 = |k: usize| rz(q[k]) * ry(q[k + 1]) * rx(q[k + 2]);
-    let mut b_pos = V3::x() * q[0] + t3(crate::model::state::IDX_AP) * (p.probe.attach + p.probe.attach_rate * t);
-    let mut cm = V3::x() * (p.probe.mass * q[0]);
-    let mut mass = p.probe.mass;
+    let mut b_pos = V3::x() * q[0];
+    let mut cm = V3::zeros();
+    let mut mass = 0.0;
+    if let Some(probe) = &p.probe {
+        cm = V3::x() * (probe.mass * q[0]);
+        mass = probe.mass;
+        b_pos += t3(crate::model::state::IDX_AP) * (probe.attach + probe.attach_rate * t);
+    }
     let mut r_min = f64::INFINITY;
+    let mut tip = b_pos;
     for (i, seg) in p.tether.segments.iter().enumerate() {
-        let k0 = crate::model::state::rod(i);
+        let k0 = lay.rod(i);
         let (s1, c1) = q[k0].sin_cos();
         let (s2, c2) = q[k0 + 1].sin_cos();
         let b = V3::new(c1 * c2, s1 * c2, -s2);
@@ -236,17 +246,67 @@ pub fn body_radii(p: &crate::model::params::Params, t: f64, q: &[f64]) -> BodyRa
             cm += pt * mh;
         }
         mass += seg.mass;
-        b_pos += b * (seg.length + seg.unstretched + q[k0 + 2]);
+        tip = b_pos + b * seg.length;
+        let x = lay.rod_x(i).map_or(0.0, |j| q[j]);
+        b_pos += b * (seg.length + seg.unstretched + x);
     }
-    let io = crate::model::state::orbiter(p.n_rods());
-    let o = b_pos + t3(io) * (p.orbiter.attach + p.orbiter.attach_rate * t);
-    cm += o * p.orbiter.mass;
-    mass += p.orbiter.mass;
+    let top = if let Some(orb) = &p.orbiter {
+        let o = b_pos + t3(lay.orbiter()) * (orb.attach + orb.attach_rate * t);
+        cm += o * orb.mass;
+        mass += orb.mass;
+        o
+    } else {
+        tip
+    };
     BodyRadii {
-        orbiter: o.norm(),
+        orbiter: top.norm(),
         tether_min: r_min,
         cm: cm.norm() / mass,
     }
+}
+
+/// Inertial positions (m, e components) of the bodies present and of the
+/// chain points at (t, q) ([`chain_positions`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ChainPositions {
+    /// The probe's c.m. (`None` without a probe).
+    pub probe: Option<V3>,
+    /// The orbiter's c.m. (`None` without an orbiter).
+    pub orbiter: Option<V3>,
+    /// N + 1 chain points: B_1 (the tether's foot) .. B_N (rod bases) and
+    /// the top, B_{N+1} = B_N + L_N b_N (the top of spring N), or, without
+    /// an orbiter, the free tip B_N + y_N b_N of rod N (its spring unused).
+    pub points: Vec<V3>,
+}
+
+/// [`ChainPositions`] at (t, q): the walk of [`body_radii`] (formulation.md
+/// §1) mapped to e by `T_e = Rz(φ1) Ry(φ2)`. No guards.
+pub fn chain_positions(p: &crate::model::params::Params, t: f64, q: &[f64]) -> ChainPositions {
+    use crate::geometry::dcm::{rx, ry, rz};
+    let lay = p.layout();
+    let te = rz(q[1]) * ry(q[2]);
+    let t3 = |k: usize| rz(q[k]) * ry(q[k + 1]) * rx(q[k + 2]);
+    let mut b_pos = V3::x() * q[0];
+    let mut probe = None;
+    if let Some(pb) = &p.probe {
+        probe = Some(te * b_pos);
+        b_pos += t3(crate::model::state::IDX_AP) * (pb.attach + pb.attach_rate * t);
+    }
+    let mut points = Vec::with_capacity(lay.n_rods + 1);
+    let mut tip = b_pos;
+    for (i, seg) in p.tether.segments.iter().enumerate() {
+        let k0 = lay.rod(i);
+        let (s1, c1) = q[k0].sin_cos();
+        let (s2, c2) = q[k0 + 1].sin_cos();
+        let b = V3::new(c1 * c2, s1 * c2, -s2);
+        points.push(te * b_pos);
+        tip = b_pos + b * seg.length;
+        let x = lay.rod_x(i).map_or(0.0, |j| q[j]);
+        b_pos += b * (seg.length + seg.unstretched + x);
+    }
+    let orbiter = p.orbiter.as_ref().map(|o| te * (b_pos + t3(lay.orbiter()) * (o.attach + o.attach_rate * t)));
+    points.push(te * if p.orbiter.is_some() { b_pos } else { tip });
+    ChainPositions { probe, orbiter, points }
 }
 
 #[cfg(test)]
@@ -303,15 +363,17 @@ mod tests {
     fn body_radii_of_a_radial_chain() {
         // All angles 0: every body on the radial line e1, so radii add up.
         let mut p = crate::model::params::testing::conservative(2);
-        p.probe.attach = V3::new(0.3, 0.0, 0.0);
-        p.orbiter.attach = V3::new(0.5, 0.0, 0.0);
+        let (pa, oa) = (V3::new(0.3, 0.0, 0.0), V3::new(0.5, 0.0, 0.0));
+        p.probe.as_mut().unwrap().attach = pa;
+        p.orbiter.as_mut().unwrap().attach = oa;
+        let (pm, om) = (p.probe.as_ref().unwrap().mass, p.orbiter.as_ref().unwrap().mass);
         let n = p.n_coords();
         let mut q = vec![0.0; n];
         q[0] = 10.0;
         let r = body_radii(&p, 0.0, &q);
-        let mut foot = q[0] + p.probe.attach.x;
-        let mut m_r = p.probe.mass * q[0];
-        let mut m = p.probe.mass;
+        let mut foot = q[0] + pa.x;
+        let mut m_r = pm * q[0];
+        let mut m = pm;
         let lowest = foot + ROD_POINTS[0] * p.tether.segments[0].length;
         for seg in &p.tether.segments {
             for s in ROD_POINTS {
@@ -320,9 +382,9 @@ mod tests {
             m += seg.mass;
             foot += seg.length + seg.unstretched;
         }
-        let ro = foot + p.orbiter.attach.x;
-        m_r += p.orbiter.mass * ro;
-        m += p.orbiter.mass;
+        let ro = foot + oa.x;
+        m_r += om * ro;
+        m += om;
         assert!((r.orbiter - ro).abs() < 1e-12, "{r:?}");
         assert!((r.tether_min - lowest).abs() < 1e-12, "{r:?}");
         assert!((r.cm - m_r / m).abs() < 1e-12, "{r:?}");

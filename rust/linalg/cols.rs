@@ -104,6 +104,31 @@ pub fn add_cross_chain(mm: &mut [f64], n: usize, cm: &Cols, c: usize, d: &[V3; 5
     r2[2] += dot(p2, cx[2], cy[2], cz[2]);
 }
 
+/// [`add_cross_chain`] for a body with no third own column (weight 1): the
+/// top rod of a chain without orbiter, whose block (α1, α2) ends q. `d`:
+/// columns 1, 2, c, c+1.
+#[inline]
+pub fn add_cross_chain4(mm: &mut [f64], n: usize, cm: &Cols, c: usize, d: &[V3; 4]) {
+    assert!(c >= FOLD_ROWS && c + 2 <= n && mm.len() >= n * n, "add_cross_chain4: bad block {c} of {n}");
+    let [p1, p2, b0, b1] = d.map(|v| (v.x, v.y, v.z));
+    let (cx, cy, cz) = (&cm.x[..c], &cm.y[..c], &cm.z[..c]);
+    let (top, rest) = mm.split_at_mut(c * n);
+    let (r1, r2) = top[n..3 * n].split_at_mut(n);
+    let (r1, r2) = (&mut r1[..c], &mut r2[..c]);
+    let (s0, s1) = rest.split_at_mut(n);
+    let (s0, s1) = (&mut s0[..c], &mut s1[..c]);
+    let dot = |a: (f64, f64, f64), x: f64, y: f64, z: f64| a.0 * x + a.1 * y + a.2 * z;
+    for j in 0..c {
+        let (x, y, z) = (cx[j], cy[j], cz[j]);
+        r1[j] += dot(p1, x, y, z);
+        r2[j] += dot(p2, x, y, z);
+        s0[j] += dot(b0, x, y, z);
+        s1[j] += dot(b1, x, y, z);
+    }
+    r1[1] += dot(p1, cx[1], cy[1], cz[1]);
+    r2[2] += dot(p2, cx[2], cy[2], cz[2]);
+}
+
 /// Rows whose upper part [`add_cross_chain`] may use as an accumulator.
 pub const FOLD_ROWS: usize = 3;
 

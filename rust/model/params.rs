@@ -83,8 +83,10 @@ pub struct Params {
     pub planet: Planet,
     /// `None` = vacuum.
     pub atmosphere: Option<Atmosphere>,
-    pub probe: EndBody,
-    pub orbiter: EndBody,
+    /// `None`: the chain's foot is a free end (`tether.free_end = "probe"`).
+    pub probe: Option<EndBody>,
+    /// `None`: the top of rod N is a free end (`tether.free_end = "orbiter"`).
+    pub orbiter: Option<EndBody>,
     pub tether: Tether,
 }
 
@@ -166,6 +168,43 @@ impl EndBody {
     }
 }
 
+/// `tether.free_end` from its parameter value ("none", "probe", "orbiter").
+pub fn parse_free_end(value: &str) -> Result<state::FreeEnd, ModelError> {
+    match value {
+        "none" => Ok(state::FreeEnd::None),
+        "probe" => Ok(state::FreeEnd::Probe),
+        "orbiter" => Ok(state::FreeEnd::Orbiter),
+        other => Err(ModelError::param(
+            "tether.free_end",
+            format!("unknown value {other:?}; choose \"none\" (both end bodies), \"probe\" (no probe: the chain's foot is free) or \"orbiter\" (no orbiter: rod N's top is free)"),
+        )),
+    }
+}
+
+/// The end bodies for `free_end`, checked against the sections given: the
+/// free end's section must be absent (a chain end without a body has no
+/// mass or shape), the other one present.
+pub fn end_bodies_for(
+    free_end: state::FreeEnd,
+    probe: Option<EndBody>,
+    orbiter: Option<EndBody>,
+) -> Result<(Option<EndBody>, Option<EndBody>), ModelError> {
+    use state::FreeEnd;
+    for (name, body, free) in [("probe", &probe, free_end == FreeEnd::Probe), ("orbiter", &orbiter, free_end == FreeEnd::Orbiter)] {
+        match (body.is_some(), free) {
+            (true, true) => {
+                return Err(ModelError::param(
+                    name,
+                    format!("not allowed with tether.free_end = \"{name}\": that end of the chain has no body; remove the [{name}] section or set free_end = \"none\""),
+                ))
+            }
+            (false, false) => return Err(ModelError::param(name, "missing")),
+            _ => {}
+        }
+    }
+    Ok((probe, orbiter))
+}
+
 /// The most rods a tether may have. The dense mass matrix and its factor
 /// take (9 + 3N)² doubles each: 72 MB at N = 1000, 7 GB at 10 000 (an
 /// allocation that size aborts the process instead of failing).
@@ -176,7 +215,10 @@ impl Params {
     /// each, fields as the parameter dict names them ("probe", "orbiter",
     /// "tether.segments[i]").
     pub fn mass_range(&self) -> [(String, f64); 2] {
-        let mut all = vec![("probe".to_string(), self.probe.mass), ("orbiter".to_string(), self.orbiter.mass)];
+        let mut all = Vec::new();
+        for (name, b) in self.end_bodies() {
+            all.push((name.to_string(), b.mass));
+        }
         for (i, s) in self.tether.segments.iter().enumerate() {
             all.push((format!("tether.segments[{i}]"), s.mass));
         }
@@ -209,11 +251,24 @@ impl Params {
             finite("atmosphere.h_ref", a.h_ref)?;
             positive("atmosphere.scale_height", a.scale_height)?;
         }
-        self.probe.validate("probe")?;
-        self.orbiter.validate("orbiter")?;
+        if let Some(b) = &mut self.probe {
+            b.validate("probe")?;
+        }
+        if let Some(b) = &mut self.orbiter {
+            b.validate("orbiter")?;
+        }
+        if self.probe.is_none() && self.orbiter.is_none() {
+            return Err(ModelError::param(
+                "tether.free_end",
+                "a chain can have one free end, not two: give the probe or the orbiter section",
+            ));
+        }
         nonneg("tether.cd", self.tether.cd)?;
-        if self.tether.segments.is_empty() {
-            return Err(ModelError::param("tether.segments", "needs at least one segment"));
+        if self.tether.segments.is_empty() && self.free_end() == state::FreeEnd::None {
+            return Err(ModelError::param(
+                "tether.segments",
+                "needs at least one segment (no rods is a lone rigid body: set tether.free_end = \"probe\" or \"orbiter\")",
+            ));
         }
         if self.tether.segments.len() > MAX_RODS {
             return Err(ModelError::param(
@@ -239,16 +294,39 @@ impl Params {
         self.tether.segments.len()
     }
 
-    /// n = 9 + 3N.
+    /// The end without a body, if any.
+    #[inline]
+    pub fn free_end(&self) -> state::FreeEnd {
+        match (&self.probe, &self.orbiter) {
+            (None, _) => state::FreeEnd::Probe,
+            (_, None) => state::FreeEnd::Orbiter,
+            _ => state::FreeEnd::None,
+        }
+    }
+
+    /// The state layout (docs/conventions.md §3).
+    #[inline]
+    pub fn layout(&self) -> state::Layout {
+        state::Layout::new(self.n_rods(), self.free_end())
+    }
+
+    /// The end bodies present, probe first, with their parameter names.
+    pub fn end_bodies(&self) -> impl Iterator<Item = (&'static str, &EndBody)> {
+        [("probe", self.probe.as_ref()), ("orbiter", self.orbiter.as_ref())]
+            .into_iter()
+            .filter_map(|(n, b)| b.map(|b| (n, b)))
+    }
+
+    /// n: 9 + 3N with both end bodies (docs/conventions.md §3 for the others).
     #[inline]
     pub fn n_coords(&self) -> usize {
-        state::n_coords(self.n_rods())
+        self.layout().n_coords()
     }
 
     /// 2n.
     #[inline]
     pub fn state_size(&self) -> usize {
-        state::state_size(self.n_rods())
+        self.layout().state_size()
     }
 }
 
@@ -285,8 +363,8 @@ pub(crate) mod testing {
         Params {
             planet: Planet { mu: 400.0, radius: 8.0, rotation_rate: 0.3 },
             atmosphere: Some(Atmosphere { rho_ref: 0.9, h_ref: 1.5, scale_height: 1.7 }),
-            probe: body(2.0, 1.0),
-            orbiter: body(3.0, 1.4),
+            probe: Some(body(2.0, 1.0)),
+            orbiter: Some(body(3.0, 1.4)),
             tether: Tether { cd: 2.2, segments },
         }
         .validate()
@@ -297,13 +375,23 @@ pub(crate) mod testing {
     pub fn conservative(n_rods: usize) -> Params {
         let mut p = all_features(n_rods);
         p.atmosphere = None;
-        for b in [&mut p.probe, &mut p.orbiter] {
+        for b in [p.probe.as_mut(), p.orbiter.as_mut()].into_iter().flatten() {
             b.attach_rate = Vector3::zeros();
         }
         for s in &mut p.tether.segments {
             s.damping = 0.0;
         }
         p
+    }
+
+    /// [`all_features`] with the body at `free` removed (`FreeEnd::None`: both kept).
+    pub fn with_free_end(mut p: Params, free: state::FreeEnd) -> Params {
+        match free {
+            state::FreeEnd::None => {}
+            state::FreeEnd::Probe => p.probe = None,
+            state::FreeEnd::Orbiter => p.orbiter = None,
+        }
+        p.validate().unwrap()
     }
 }
 
@@ -320,18 +408,26 @@ mod tests {
         assert!(e.starts_with("tether.segments[1].mass"), "{e}");
 
         let mut p = all_features(1);
-        p.orbiter.inertia[(2, 2)] = -5.0;
+        p.orbiter.as_mut().unwrap().inertia[(2, 2)] = -5.0;
         let e = p.validate().unwrap_err().to_string();
         assert!(e.starts_with("orbiter.inertia"), "{e}");
 
         let mut p = all_features(1);
-        p.probe.plate.as_mut().unwrap().normal = Vector3::zeros();
+        p.probe.as_mut().unwrap().plate.as_mut().unwrap().normal = Vector3::zeros();
         let e = p.validate().unwrap_err().to_string();
         assert!(e.starts_with("probe.plate.normal"), "{e}");
 
         let mut p = all_features(1);
         p.tether.segments.clear();
         assert!(p.validate().unwrap_err().to_string().starts_with("tether.segments"));
+
+        let mut p = all_features(1);
+        p.tether.segments.clear();
+        assert!(p.clone().validate().unwrap_err().to_string().starts_with("tether.segments"));
+        p.orbiter = None;
+        assert!(p.clone().validate().is_ok(), "a lone probe is a free rigid body");
+        p.probe = None;
+        assert!(p.validate().unwrap_err().to_string().starts_with("tether.free_end"));
 
         let mut p = all_features(1);
         p.planet.mu = f64::NAN;

@@ -1,6 +1,6 @@
 //! The one definition of the state layout (docs/conventions.md §3).
 //!
-//! n = 9 + 3N generalized coordinates, paper order:
+//! With both end bodies, n = 9 + 3N generalized coordinates, paper order:
 //!
 //! ```text
 //!   q = [R_p, phi1, phi2, alpha_p1, alpha_p2, alpha_p3,
@@ -8,6 +8,20 @@
 //!        alpha_o1, alpha_o2, alpha_o3]
 //!   y = [q, q_dot]   (length 2n; m, rad, m/s, rad/s)
 //! ```
+//!
+//! A chain with a free end ([`FreeEnd`], `tether.free_end`) drops that
+//! body's block ([`Layout`]):
+//!
+//! ```text
+//!   free probe:   q = [R_f, phi1, phi2, (alpha_i1, alpha_i2, x_i) i = 1..N, alpha_o1..3]
+//!                 n = 6 + 3N; (R_f, phi1, phi2) locate the chain's foot B_1
+//!   free orbiter: q = [R_p, phi1, phi2, alpha_p1..3, (alpha_i1, alpha_i2, x_i) i = 1..N-1,
+//!                      alpha_N1, alpha_N2]
+//!                 n = 5 + 3N (6 at N = 0); the top rod has no spring coordinate
+//! ```
+//!
+//! The free functions below ([`n_coords`], [`rod`], [`orbiter`], ...) are the
+//! layout with both bodies; [`Layout`] holds every layout.
 
 /// Index of R_p.
 pub const IDX_R: usize = 0;
@@ -93,9 +107,172 @@ pub fn state_labels(n_rods: usize) -> Vec<String> {
     (0..state_size(n_rods)).map(|j| state_label(n_rods, j)).collect()
 }
 
+/// Which end of the chain has no body (`tether.free_end`,
+/// docs/conventions.md §3-4).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum FreeEnd {
+    /// Both end bodies: the paper's model.
+    #[default]
+    None,
+    /// No probe: the chain's foot B_1 is a free end.
+    Probe,
+    /// No orbiter: the top of rod N is a free end (its spring is unused).
+    Orbiter,
+}
+
+impl FreeEnd {
+    /// The parameter value: "none", "probe" or "orbiter".
+    pub const fn name(self) -> &'static str {
+        match self {
+            FreeEnd::None => "none",
+            FreeEnd::Probe => "probe",
+            FreeEnd::Orbiter => "orbiter",
+        }
+    }
+}
+
+/// The state layout of a chain of `n_rods` rods with the given free end
+/// (docs/conventions.md §3). All indices into q (add n for q̇).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Layout {
+    pub n_rods: usize,
+    pub free_end: FreeEnd,
+}
+
+impl Layout {
+    #[inline]
+    pub const fn new(n_rods: usize, free_end: FreeEnd) -> Self {
+        Layout { n_rods, free_end }
+    }
+
+    /// Whether the probe (3 attitude angles after φ2) is in the state.
+    #[inline]
+    pub const fn has_probe(&self) -> bool {
+        !matches!(self.free_end, FreeEnd::Probe)
+    }
+
+    /// Whether the orbiter (3 attitude angles at the end of q) is in the state.
+    #[inline]
+    pub const fn has_orbiter(&self) -> bool {
+        !matches!(self.free_end, FreeEnd::Orbiter)
+    }
+
+    /// First index of the rods' block: 6 with a probe, 3 without.
+    #[inline]
+    pub const fn rods_start(&self) -> usize {
+        if self.has_probe() {
+            IDX_RODS
+        } else {
+            IDX_AP
+        }
+    }
+
+    /// First index of rod `i` (0-based): α_i1, α_i2 (and x_i if present).
+    #[inline]
+    pub const fn rod(&self, i: usize) -> usize {
+        self.rods_start() + 3 * i
+    }
+
+    /// Whether rod `i` carries a spring coordinate x_i: every rod but the
+    /// top one of a chain without orbiter (nothing beyond it to stretch to).
+    #[inline]
+    pub const fn rod_has_x(&self, i: usize) -> bool {
+        self.has_orbiter() || i + 1 < self.n_rods
+    }
+
+    /// Index of x_i, `None` where the rod has none ([`Layout::rod_has_x`]).
+    #[inline]
+    pub const fn rod_x(&self, i: usize) -> Option<usize> {
+        if self.rod_has_x(i) {
+            Some(self.rod(i) + 2)
+        } else {
+            None
+        }
+    }
+
+    /// First index of the orbiter's angles (meaningful with an orbiter).
+    #[inline]
+    pub const fn orbiter(&self) -> usize {
+        self.rods_start() + 3 * self.n_rods
+    }
+
+    /// n, the number of generalized coordinates.
+    #[inline]
+    pub const fn n_coords(&self) -> usize {
+        match self.free_end {
+            FreeEnd::None => 9 + 3 * self.n_rods,
+            FreeEnd::Probe => 6 + 3 * self.n_rods,
+            FreeEnd::Orbiter if self.n_rods == 0 => 6,
+            FreeEnd::Orbiter => 5 + 3 * self.n_rods,
+        }
+    }
+
+    /// 2n.
+    #[inline]
+    pub const fn state_size(&self) -> usize {
+        2 * self.n_coords()
+    }
+
+    /// Label of coordinate `j` (0 <= j < n), 1-based rod numbers; q[0] is
+    /// "R_f" (the free foot's radius) without a probe.
+    pub fn coord_label(&self, j: usize) -> String {
+        const HEAD: [&str; 6] = ["R_p", "phi1", "phi2", "alpha_p1", "alpha_p2", "alpha_p3"];
+        let r0 = self.rods_start();
+        if j == 0 && !self.has_probe() {
+            "R_f".to_string()
+        } else if j < r0 {
+            HEAD[j].to_string()
+        } else if j < self.orbiter().min(self.n_coords()) {
+            let k = (j - r0) / 3 + 1;
+            match (j - r0) % 3 {
+                0 => format!("alpha_{k}_1"),
+                1 => format!("alpha_{k}_2"),
+                _ => format!("x_{k}"),
+            }
+        } else {
+            format!("alpha_o{}", j - self.orbiter() + 1)
+        }
+    }
+
+    /// Label of state entry `j` (0 <= j < 2n).
+    pub fn state_label(&self, j: usize) -> String {
+        let n = self.n_coords();
+        if j < n {
+            self.coord_label(j)
+        } else {
+            format!("{}_dot", self.coord_label(j - n))
+        }
+    }
+
+    /// All 2n state labels, in order.
+    pub fn state_labels(&self) -> Vec<String> {
+        (0..self.state_size()).map(|j| self.state_label(j)).collect()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn free_end_layouts() {
+        let both = Layout::new(2, FreeEnd::None);
+        assert_eq!(both.state_labels(), state_labels(2));
+        let fp = Layout::new(2, FreeEnd::Probe);
+        assert_eq!(fp.n_coords(), 12);
+        let l = fp.state_labels();
+        assert_eq!(&l[..12], &["R_f", "phi1", "phi2", "alpha_1_1", "alpha_1_2", "x_1", "alpha_2_1", "alpha_2_2", "x_2", "alpha_o1", "alpha_o2", "alpha_o3"]);
+        assert_eq!(l[23], "alpha_o3_dot");
+        assert_eq!(fp.rod_x(1), Some(8));
+        let fo = Layout::new(2, FreeEnd::Orbiter);
+        assert_eq!(fo.n_coords(), 11);
+        let l = fo.state_labels();
+        assert_eq!(&l[..11], &["R_p", "phi1", "phi2", "alpha_p1", "alpha_p2", "alpha_p3", "alpha_1_1", "alpha_1_2", "x_1", "alpha_2_1", "alpha_2_2"]);
+        assert_eq!(fo.rod_x(1), None);
+        assert_eq!(fo.rod_x(0), Some(8));
+        assert_eq!(Layout::new(0, FreeEnd::Orbiter).state_labels()[..6], ["R_p", "phi1", "phi2", "alpha_p1", "alpha_p2", "alpha_p3"]);
+        assert_eq!(Layout::new(0, FreeEnd::Probe).state_labels()[..6], ["R_f", "phi1", "phi2", "alpha_o1", "alpha_o2", "alpha_o3"]);
+    }
 
     #[test]
     fn labels_follow_the_layout() {

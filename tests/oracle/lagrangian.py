@@ -23,6 +23,13 @@ out of ``autograd``:
 
 All vectors below are *inertial* components (frame e), unlike the
 implementations, which work in p components.
+
+A chain with a free end (``tether.free_end``, docs/conventions.md §3) has no
+body there: without a probe, (q[0], q[1], q[2]) are the spherical
+coordinates of the chain's foot B_1 and the rods' angles follow; without an
+orbiter, rod N carries only its two angles (nothing lies beyond it to
+stretch to).  The index map of that layout is written out here
+(:func:`_indices`), not taken from the package.
 """
 from __future__ import annotations
 
@@ -58,8 +65,8 @@ class Model:
     radius: float
     omega_planet: float
     atmosphere: dict | None
-    probe: Body
-    orbiter: Body
+    probe: Body | None  # None: a free foot
+    orbiter: Body | None  # None: a free top
     tether_cd: float
     seg: list = field(default_factory=list)  # list of dicts (mass, length, ...)
 
@@ -69,7 +76,31 @@ class Model:
 
     @property
     def n(self):
-        return 9 + 3 * self.N
+        return _indices(self)[3]
+
+    def bodies(self):
+        """(name, Body) of the end bodies present, probe first."""
+        return [(k, b) for k, b in (("probe", self.probe), ("orbiter", self.orbiter))
+                if b is not None]
+
+
+def _indices(m: Model):
+    """(probe angle indices or None, [(a1, a2, x or None) per rod], orbiter
+    angle indices or None, n): the coordinates in order R, φ1, φ2, probe
+    angles, rods, orbiter angles, each block present only with its body."""
+    k = 3
+    probe = None
+    if m.probe is not None:
+        probe, k = (3, 4, 5), 6
+    rods = []
+    for i in range(m.N):
+        top_free = m.orbiter is None and i == m.N - 1
+        rods.append((k, k + 1, None if top_free else k + 2))
+        k += 2 if top_free else 3
+    orbiter = None
+    if m.orbiter is not None:
+        orbiter, k = (k, k + 1, k + 2), k + 3
+    return probe, rods, orbiter, k
 
 
 def _body(d):
@@ -91,8 +122,8 @@ def model_from_params(p: dict) -> Model:
         radius=float(p["planet"]["radius"]),
         omega_planet=float(p["planet"].get("rotation_rate", 0.0)),
         atmosphere=p.get("atmosphere"),
-        probe=_body(p["probe"]),
-        orbiter=_body(p["orbiter"]),
+        probe=_body(p["probe"]) if "probe" in p else None,
+        orbiter=_body(p["orbiter"]) if "orbiter" in p else None,
         tether_cd=float(p["tether"]["cd"]),
         seg=[dict(s) for s in p["tether"]["segments"]],
     )
@@ -123,45 +154,59 @@ def geometry(m: Model, q, t):
     """Inertial positions and DCMs as functions of (q, t).
 
     Returns a dict:
-      P, O            probe / orbiter c.m.
-      Cp, Co          probe / orbiter body -> inertial DCMs (T_e T_k)
+      P, O            probe / orbiter c.m. (None for a free end)
+      Cp, Co          probe / orbiter body -> inertial DCMs (T_e T_k; None likewise)
       Te              p -> inertial
       B[i], b[i]      foot of rod i and its unit axis (inertial)
       pts[i]          the rod's two mass points
     """
-    N = m.N
+    ip, rods, io, _ = _indices(m)
     Te = anp.dot(Rz(q[1]), Ry(q[2]))
-    Tp = anp.dot(anp.dot(Rz(q[3]), Ry(q[4])), Rx(q[5]))
-    io = 6 + 3 * N
-    To = anp.dot(anp.dot(Rz(q[io]), Ry(q[io + 1])), Rx(q[io + 2]))
-    Cp = anp.dot(Te, Tp)
-    Co = anp.dot(Te, To)
-    P = q[0] * anp.dot(Te, E1)
-    r_p = m.probe.attach + m.probe.attach_rate * t
-    r_o = m.orbiter.attach + m.orbiter.attach_rate * t
-    Bi = P + anp.dot(Cp, r_p)
+    P = O = Cp = Co = None
+    Bi = q[0] * anp.dot(Te, E1)
+    if ip is not None:
+        Tp = anp.dot(anp.dot(Rz(q[ip[0]]), Ry(q[ip[1]])), Rx(q[ip[2]]))
+        Cp = anp.dot(Te, Tp)
+        P = Bi
+        r_p = m.probe.attach + m.probe.attach_rate * t
+        Bi = P + anp.dot(Cp, r_p)
     B, b, pts = [], [], []
-    for i, s in enumerate(m.seg):
-        a1, a2, x = q[6 + 3 * i], q[7 + 3 * i], q[8 + 3 * i]
-        bi = anp.dot(anp.dot(Te, anp.dot(Rz(a1), Ry(a2))), E1)
+    for (j1, j2, jx), s in zip(rods, m.seg):
+        bi = anp.dot(anp.dot(Te, anp.dot(Rz(q[j1]), Ry(q[j2]))), E1)
         y = float(s["length"])
         B.append(Bi)
         b.append(bi)
         pts.append([Bi + f * y * bi for f in ROD_STATIONS])
-        Bi = Bi + (y + float(s["unstretched"]) + x) * bi
-    O = Bi + anp.dot(Co, r_o)
+        if jx is not None:
+            Bi = Bi + (y + float(s["unstretched"]) + q[jx]) * bi
+    if io is not None:
+        To = anp.dot(anp.dot(Rz(q[io[0]]), Ry(q[io[1]])), Rx(q[io[2]]))
+        Co = anp.dot(Te, To)
+        r_o = m.orbiter.attach + m.orbiter.attach_rate * t
+        O = Bi + anp.dot(Co, r_o)
     return {"P": P, "O": O, "Cp": Cp, "Co": Co, "Te": Te, "B": B, "b": b, "pts": pts}
 
 
 def _mass_points_flat(m: Model, qt):
-    """Flat vector [P, O, rod points..., Cp.ravel(), Co.ravel()] of (q, t)."""
+    """Flat vector [P, O, rod points..., Cp.ravel(), Co.ravel()] of (q, t)
+    (the end bodies present only)."""
     n = m.n
     g = geometry(m, qt[:n], qt[n])
-    parts = [g["P"], g["O"]]
+    parts = [g[k] for k in ("P", "O") if g[k] is not None]
     for pp in g["pts"]:
         parts.extend(pp)
-    parts += [anp.reshape(g["Cp"], (9,)), anp.reshape(g["Co"], (9,))]
+    parts += [anp.reshape(g[k], (9,)) for k in ("Cp", "Co") if g[k] is not None]
     return anp.concatenate(parts)
+
+
+def _point_masses(m: Model):
+    """Masses in the order of :func:`_mass_points_flat`, with their owners."""
+    masses = [b.mass for _, b in m.bodies()]
+    owner = [k for k, _ in m.bodies()]
+    for s in m.seg:
+        masses += [0.5 * float(s["mass"])] * 2
+        owner += ["tether"] * 2
+    return masses, owner
 
 
 def _vee(W):
@@ -179,23 +224,21 @@ def _energies(m: Model, z):
     k = 0
     T = 0.0
     V = 0.0
-    masses = [m.probe.mass, m.orbiter.mass]
-    for s in m.seg:
-        masses += [0.5 * float(s["mass"])] * 2
+    masses, _ = _point_masses(m)
     for mass in masses:
         R, v = X[k:k + 3], Xd[k:k + 3]
         T = T + 0.5 * mass * anp.dot(v, v)
         V = V - m.mu * mass / anp.sqrt(anp.dot(R, R))
         k += 3
-    for body in (m.probe, m.orbiter):
+    for _, body in m.bodies():
         C = anp.reshape(X[k:k + 9], (3, 3))
         Cd = anp.reshape(Xd[k:k + 9], (3, 3))
         w = _vee(anp.dot(C.T, Cd))  # body-frame angular velocity
         T = T + 0.5 * anp.dot(w, anp.dot(body.inertia, w))
         k += 9
-    for i, s in enumerate(m.seg):
-        x = q[8 + 3 * i]
-        V = V + 0.5 * float(s["stiffness"]) * x * x
+    for (_, _, jx), s in zip(_indices(m)[1], m.seg):
+        if jx is not None:
+            V = V + 0.5 * float(s["stiffness"]) * q[jx] * q[jx]
     return T, V
 
 
@@ -211,9 +254,9 @@ def _force_points_flat(m: Model, qt):
     """Points at which drag acts, plus rod feet and rod axes, flattened."""
     n = m.n
     g = geometry(m, qt[:n], qt[n])
-    parts = [g["P"], g["O"]]
+    parts = [g[k] for k in ("P", "O") if g[k] is not None]
     for body, R, C in ((m.probe, g["P"], g["Cp"]), (m.orbiter, g["O"], g["Co"])):
-        if body.plate is not None:
+        if body is not None and body.plate is not None:
             parts.append(R + anp.dot(C, np.array(body.plate["center"], float)))
             nn = np.array(body.plate["normal"], float)
             parts.append(anp.dot(C, nn / np.linalg.norm(nn)))
@@ -233,8 +276,9 @@ def generalized_forces(m: Model, t, q, qd, parts=("damper", "drag")):
     n = m.n
     Q = np.zeros(n)
     if "damper" in parts:
-        for i, s in enumerate(m.seg):
-            Q[8 + 3 * i] -= float(s["damping"]) * qd[8 + 3 * i]
+        for (_, _, jx), s in zip(_indices(m)[1], m.seg):
+            if jx is not None:
+                Q[jx] -= float(s["damping"]) * qd[jx]
     if "drag" not in parts or m.atmosphere is None:
         return Q
     qt = np.concatenate([q, [t]])
@@ -250,18 +294,17 @@ def generalized_forces(m: Model, t, q, qd, parts=("damper", "drag")):
     def wind(R, v):
         return v - np.cross(Om, R)
 
-    k = 0
-    # spheres at the c.m.s (blocks 0 and 1)
-    for body, kb in ((m.probe, 0), (m.orbiter, 1)):
+    # spheres at the c.m.s (blocks 0 and 1, the bodies present)
+    for kb, (_, body) in enumerate(m.bodies()):
         if body.sphere is not None:
             R, v, JR = blk(kb)
             w = wind(R, v)
             F = -0.5 * density(m, np.linalg.norm(R)) * body.sphere["cd"] \
                 * body.sphere["area"] * np.linalg.norm(w) * w
             Q += JR.T @ F
-    k = 2
+    k = len(m.bodies())
     # plates (Newtonian, C_D = 4): F = -2 rho A (w.n)|w.n| n at the centre of pressure
-    for body in (m.probe, m.orbiter):
+    for _, body in m.bodies():
         if body.plate is not None:
             R, v, JR = blk(k)
             nvec = X[3 * (k + 1):3 * (k + 1) + 3]
@@ -392,16 +435,13 @@ def angular_momentum_parts(params, y, t=0.0):
     q, qd = _split(m, y)
     qt = np.concatenate([q, [t]])
     X, Xd = make_jvp(lambda s: _mass_points_flat(m, s))(qt)(np.concatenate([qd, [1.0]]))
-    masses = [m.probe.mass, m.orbiter.mass]
-    for s in m.seg:
-        masses += [0.5 * float(s["mass"])] * 2
-    owner = ["probe", "orbiter"] + ["tether"] * (2 * m.N)
+    masses, owner = _point_masses(m)
     H = {"probe": np.zeros(3), "orbiter": np.zeros(3), "tether": np.zeros(3)}
     k = 0
     for mass, who in zip(masses, owner):
         H[who] = H[who] + mass * np.cross(X[k:k + 3], Xd[k:k + 3])
         k += 3
-    for body, who in ((m.probe, "probe"), (m.orbiter, "orbiter")):
+    for who, body in m.bodies():
         C = X[k:k + 9].reshape(3, 3)
         Cd = Xd[k:k + 9].reshape(3, 3)
         w = np.asarray(_vee(C.T @ Cd))

@@ -203,3 +203,29 @@ def orbit_state(params, *, altitude=400e3, inclination=0.5, libration=0.05, seed
         qd[j:j + 2] = rng.uniform(-2e-4, 2e-4, 2)
         qd[j + 2] = rng.uniform(-0.02, 0.02)
     return np.concatenate([q, qd])
+
+
+# --------------------------------------------------------------------------
+# chains with a free end (docs/conventions.md §3)
+# --------------------------------------------------------------------------
+def free_end_params(params, free_end):
+    """A copy of a canonical dict with the body at ``free_end`` ("probe" or
+    "orbiter") removed and ``tether.free_end`` set; "none" returns a copy."""
+    p = copy.deepcopy(params)
+    if free_end != "none":
+        p.pop(free_end)
+        p["tether"]["free_end"] = free_end
+    return p
+
+
+def free_end_state(y, n_rods, free_end):
+    """A state of the layout with both bodies (length 2(9 + 3N)) with the
+    blocks a ``free_end`` chain does not have dropped: the probe's angles
+    (``"probe"``), or the orbiter's angles and x_N (``"orbiter"``; at N = 0
+    the orbiter's angles only). q[0] is then read as R_f, the foot's radius."""
+    y = np.asarray(y, dtype=float)
+    n = 9 + 3 * n_rods
+    drop = {"none": [], "probe": [3, 4, 5],
+            "orbiter": [n - 3, n - 2, n - 1] + ([n - 4] if n_rods else [])}[free_end]
+    keep = [j for j in range(n) if j not in drop]
+    return np.concatenate([y[:n][keep], y[n:][keep]])

@@ -20,8 +20,9 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from aerotether.errors import ModelError
 from aerotether.geometry.kinematics import Kinematics, _as_states, kinematics
-from aerotether.model.layout import n_coords, n_rods, params_of
+from aerotether.model.layout import layout_of, params_of
 from aerotether.geometry.orbits import Elements, elements
 
 __all__ = [
@@ -65,35 +66,49 @@ def elements_of(traj) -> Elements:
 def altitudes(system_or_params: Any, y, t=0.0, *, kin: Kinematics | None = None) -> dict:
     """Altitudes (m) above ``planet.radius`` of the probe c.m., the orbiter
     c.m., the system c.m., and the lowest tether mass point (keys
-    ``probe, orbiter, cm, tether_min``)."""
+    ``probe, orbiter, cm, tether_min``).  A chain with a free end has no key
+    for the absent body and, in its place, ``free_foot`` (B_1, without a
+    probe) or ``free_top`` (the tip of rod N, without an orbiter); a lone
+    body (no rods) has no ``tether_min``."""
     params = params_of(system_or_params)
     k = _kin(params, y, t, kin)
     R = float(params["planet"]["radius"])
-    out = {
-        "probe": np.linalg.norm(k.probe_r, axis=0) - R,
-        "orbiter": np.linalg.norm(k.orbiter_r, axis=0) - R,
-        "cm": np.linalg.norm(k.cm_r, axis=0) - R,
-    }
-    pts = np.linalg.norm(k.rod_points_r, axis=2)  # (N, 2[, K])
-    out["tether_min"] = pts.reshape((-1,) + pts.shape[2:]).min(axis=0) - R
+    out = {}
+    if k.probe_r is not None:
+        out["probe"] = np.linalg.norm(k.probe_r, axis=0) - R
+    else:
+        out["free_foot"] = np.linalg.norm(k.tether_foot_r, axis=0) - R
+    if k.orbiter_r is not None:
+        out["orbiter"] = np.linalg.norm(k.orbiter_r, axis=0) - R
+    else:
+        out["free_top"] = np.linalg.norm(k.tether_top_r, axis=0) - R
+    out["cm"] = np.linalg.norm(k.cm_r, axis=0) - R
+    if k.rod_points_r.shape[0]:
+        pts = np.linalg.norm(k.rod_points_r, axis=2)  # (N, 2[, K])
+        out["tether_min"] = pts.reshape((-1,) + pts.shape[2:]).min(axis=0) - R
     return out
 
 
 def spring_tensions(system_or_params: Any, y) -> np.ndarray:
     """Tension k_i x_i + c_i ẋ_i (N) of each spring, (N,) or (N, K); spring N
     is "the tether force at the orbiter" of the paper's Fig. 5.  Linear both
-    ways (negative = compression), as the model."""
+    ways (negative = compression), as the model; 0 for the unused top spring
+    of a chain without orbiter (docs/conventions.md §3)."""
     params = params_of(system_or_params)
-    n, N = n_coords(params), n_rods(params)
+    lay = layout_of(params)
+    n, N = lay.n_coords, lay.n_rods
     _as_states(params, y)  # the shape, checked (ModelError naming it)
     y = np.asarray(y, dtype=float)
     segs = params["tether"]["segments"]
-    k = np.array([float(s["stiffness"]) for s in segs])
-    c = np.array([float(s["damping"]) for s in segs])
-    idx = 8 + 3 * np.arange(N)
+    have = [i for i in range(N) if lay.rod_x(i) is not None]
+    k = np.array([float(segs[i]["stiffness"]) for i in have])
+    c = np.array([float(segs[i]["damping"]) for i in have])
+    idx = np.array([lay.rod_x(i) for i in have], dtype=int)
     x, xd = y[idx], y[n + idx]
-    shape = (N,) + (1,) * (y.ndim - 1)
-    return k.reshape(shape) * x + c.reshape(shape) * xd
+    shape = (len(have),) + (1,) * (y.ndim - 1)
+    out = np.zeros((N,) + y.shape[1:])
+    out[have] = k.reshape(shape) * x + c.reshape(shape) * xd
+    return out
 
 
 def orbit_frame(kin: Kinematics):
@@ -153,6 +168,10 @@ def attitude(system_or_params: Any, y, t=0.0, body: str = "probe", *, unwrap=Fal
     if body not in ("probe", "orbiter"):
         raise ValueError("body must be 'probe' or 'orbiter'")
     params = params_of(system_or_params)
+    lay = layout_of(params)
+    if body == lay.free_end:
+        raise ModelError(f"attitude: this chain has no {body} (tether.free_end = {body!r}); "
+                         f"ask for the other end body")
     k = _kin(params, y, t, kin)
     A = k.probe_dcm if body == "probe" else k.orbiter_dcm  # (3, 3[, K])
     frame = orbit_frame(k)
@@ -163,9 +182,8 @@ def attitude(system_or_params: Any, y, t=0.0, body: str = "probe", *, unwrap=Fal
     eul = np.array(euler_321_angles(Cm))
     if unwrap and eul.ndim == 2:
         eul = np.unwrap(eul, axis=-1)
-    N = n_rods(params)
     y = np.asarray(y, dtype=float)
-    j = 3 if body == "probe" else 6 + 3 * N
+    j = (lay.probe_alpha if body == "probe" else lay.orbiter_alpha)[0]
     return {"in_plane": ip, "out_of_plane": op, "euler_321_orbit": eul, "alpha": y[j : j + 3]}
 
 
@@ -188,13 +206,16 @@ def aero_loads(system_or_params: Any, y, t=0.0, *, kin: Kinematics | None = None
     Wind (Eq. 51): ``v_w = v − Ω e3 × R`` (atmosphere co-rotating with the
     planet).  Keys ``{body}_rho`` (kg/m³), ``{body}_wind`` (m/s),
     ``{body}_q`` = ½ρ|v_w|² (Pa), ``{body}_rho_v3`` = ρ|v_w|³ (kg/s³, the
-    convective heat-rate proxy), for body in (probe, orbiter).
+    convective heat-rate proxy), for body in (probe, orbiter): the bodies
+    present (a free end has no keys).
     """
     params = params_of(system_or_params)
     k = _kin(params, y, t, kin)
     Om = float(params["planet"]["rotation_rate"])
     out = {}
     for name, R, V in (("probe", k.probe_r, k.probe_v), ("orbiter", k.orbiter_r, k.orbiter_v)):
+        if R is None:
+            continue
         w = V - Om * np.stack([-R[1], R[0], np.zeros_like(R[2])])
         s = np.linalg.norm(w, axis=0)
         rho = density(params, np.linalg.norm(R, axis=0))
@@ -211,12 +232,17 @@ def energy_from_kinematics(params: Mapping[str, Any], kin: Kinematics, y) -> np.
     mu = float(params["planet"]["mu"])
     segs = params["tether"]["segments"]
     m_r = np.array([float(s["mass"]) for s in segs])
-    k_s = np.array([float(s["stiffness"]) for s in segs])
-    T = np.zeros(np.shape(kin.probe_r)[1:])
+    lay = layout_of(params)
+    # the unused top spring of a chain without orbiter stores nothing
+    k_s = np.array([float(s["stiffness"]) if lay.rod_x(i) is not None else 0.0
+                    for i, s in enumerate(segs)])
+    T = np.zeros(np.shape(kin.cm_r)[1:])
     V = np.zeros_like(T)
     for body, R, Vv, A, W in (("probe", kin.probe_r, kin.probe_v, kin.probe_dcm, kin.probe_omega),
                               ("orbiter", kin.orbiter_r, kin.orbiter_v, kin.orbiter_dcm,
                                kin.orbiter_omega)):
+        if R is None:
+            continue
         m = float(params[body]["mass"])
         I = np.asarray(params[body]["inertia"], dtype=float)
         wb = np.einsum("ji...,j...->i...", A, W)  # body components
@@ -262,21 +288,24 @@ def summary(system_or_params: Any, y, t=0.0, *, unwrap=True) -> dict:
     """All of the above in one dict of arrays (time last), sharing one
     kinematics evaluation.  Keys: elements (dict), altitudes (dict),
     tensions (N, K), rod_in_plane, rod_out_of_plane (N, K), probe_attitude,
-    orbiter_attitude (dicts), aero (dict), energy (K,)."""
+    orbiter_attitude (dicts; only for the end bodies present), aero (dict),
+    energy (K,)."""
     params = params_of(system_or_params)
     k = kinematics(params, y, t)
     ip, op = rod_angles(params, y, t, unwrap=unwrap, kin=k)
-    return {
+    out = {
         "elements": cm_elements(params, y, t, kin=k).as_dict(),
         "altitudes": altitudes(params, y, t, kin=k),
         "tensions": spring_tensions(params, y),
         "rod_in_plane": ip,
         "rod_out_of_plane": op,
-        "probe_attitude": attitude(params, y, t, "probe", unwrap=unwrap, kin=k),
-        "orbiter_attitude": attitude(params, y, t, "orbiter", unwrap=unwrap, kin=k),
-        "aero": aero_loads(params, y, t, kin=k),
-        "energy": energy(system_or_params, y, t, kin=k),
     }
+    for body in ("probe", "orbiter"):
+        if body in params:
+            out[f"{body}_attitude"] = attitude(params, y, t, body, unwrap=unwrap, kin=k)
+    out["aero"] = aero_loads(params, y, t, kin=k)
+    out["energy"] = energy(system_or_params, y, t, kin=k)
+    return out
 
 
 # ---------------------------------------------------------------------------
@@ -298,24 +327,31 @@ def sample_extremes(system_or_params: Any, y, t, *, core=None) -> dict:
     rounding, ``tests/studies/test_sweep.py``)."""
     params = params_of(system_or_params)
     t = np.atleast_1d(np.asarray(t, dtype=float))
-    y = np.asarray(y, dtype=float).reshape(2 * n_coords(params), -1)
+    y = np.asarray(y, dtype=float).reshape(2 * layout_of(params).n_coords, -1)
     if t.size == 0:
         return {k: (np.nan, np.nan) for k in EXTREMES}
     if core is not None and hasattr(core, "sample_summary"):
         s = core.sample_summary(t, y)
-        r_p, r_o, q_p, q_o = s["probe_radius"], s["orbiter_radius"], s["probe_q"], s["orbiter_q"]
+        nan = np.full(t.size, np.nan)  # an absent end body (a free end): no values
+        r_p, r_o = s.get("probe_radius", nan), s.get("orbiter_radius", nan)
+        q_p, q_o = s.get("probe_q", nan), s.get("orbiter_q", nan)
         r_c = np.linalg.norm(s["cm_r"], axis=0)
     else:
         kin = kinematics(params, y, t)
         R = float(params["planet"]["radius"])
         alts = altitudes(params, y, t, kin=kin)
-        r_p, r_o, r_c = alts["probe"] + R, alts["orbiter"] + R, alts["cm"] + R
+        nan = np.full(t.size, np.nan)
+        r_p, r_o = alts.get("probe", nan - R) + R, alts.get("orbiter", nan - R) + R
+        r_c = alts["cm"] + R
         if params.get("atmosphere"):
             aero = aero_loads(params, y, t, kin=kin)
-            q_p, q_o = aero["probe_q"], aero["orbiter_q"]
+            q_p, q_o = aero.get("probe_q", nan), aero.get("orbiter_q", nan)
         else:
-            q_p = q_o = np.zeros(t.size)
+            q_p = np.zeros(t.size) if "probe" in params else nan
+            q_o = np.zeros(t.size) if "orbiter" in params else nan
     tens = np.atleast_2d(spring_tensions(params, y))
+    if tens.shape[0] == 0:  # a lone body: no springs
+        tens = np.full((1, t.size), np.nan)
 
     def pick(values, lowest):
         values = np.asarray(values, dtype=float).reshape(-1)

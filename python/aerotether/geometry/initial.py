@@ -28,7 +28,7 @@ import numpy as np
 from aerotether.errors import ModelError
 from aerotether.geometry.kinematics import ROD_POINT_FRACTIONS, Kinematics, kinematics
 from aerotether.geometry.rotations import cross3, euler_321, euler_321_angles
-from aerotether.model.layout import n_coords, n_rods, params_of
+from aerotether.model.layout import layout_of, params_of
 from aerotether.geometry.orbits import Orbit
 
 __all__ = ["initial_state", "cartesian", "state_from_cartesian", "spin_stretch"]
@@ -96,7 +96,9 @@ def state_from_cartesian(system_or_params: Any, cart, like=None) -> np.ndarray:
     :func:`cartesian`) or a mapping with the same names; only these are used
     (inertial components): ``probe_r, probe_v, probe_dcm, probe_omega,
     rod_base_r, rod_base_v, rod_axis, rod_omega, tether_top_r,
-    tether_top_v, orbiter_dcm, orbiter_omega``.  Stretches come from the
+    tether_top_v, orbiter_dcm, orbiter_omega``.  For a chain with a free end
+    (docs/conventions.md §3) the absent body's names are not read; without a
+    probe ``tether_foot_r, tether_foot_v`` (B_1) define the p frame.  Stretches come from the
     base-to-base distances projected on each rod axis, their rates from the
     projected relative velocities — unless ``cart`` carries ``stretch`` and
     ``stretch_rate`` (a :class:`Kinematics` does), which are then used as
@@ -108,16 +110,22 @@ def state_from_cartesian(system_or_params: Any, cart, like=None) -> np.ndarray:
     a multiple of 2π to the branch nearest ``like``'s.
     """
     params = params_of(system_or_params)
-    N, n = n_rods(params), n_coords(params)
+    lay = layout_of(params)
+    N, n = lay.n_rods, lay.n_coords
     segs = params["tether"]["segments"]
-    P, vP = _get(cart, "probe_r"), _get(cart, "probe_v")
+    # the p frame is carried by the probe's c.m., or by the free foot B_1
+    if lay.has_probe:
+        P, vP = _get(cart, "probe_r"), _get(cart, "probe_v")
+    else:
+        P, vP = _get(cart, "tether_foot_r"), _get(cart, "tether_foot_v")
+    who = "probe" if lay.has_probe else "free foot"
     Rp = float(np.linalg.norm(P))
     if not Rp > 0:
-        raise ModelError("probe at the planet centre: R_p = 0")
+        raise ModelError(f"{who} at the planet centre: R = 0")
     ph1 = np.arctan2(P[1], P[0])
     ph2 = np.arctan2(-P[2], np.hypot(P[0], P[1]))
     if abs(np.cos(ph2)) < _SINGULAR:
-        raise ModelError("probe over a pole (cos φ2 = 0): spherical coordinates singular")
+        raise ModelError(f"{who} over a pole (cos φ2 = 0): spherical coordinates singular")
     T_e = _rz_ry(ph1, ph2)
     v_p = T_e.T @ vP  # probe velocity, p components: (Ṙ_p, R_p φ̇1 cos φ2, -R_p φ̇2)
     Rpd = v_p[0]
@@ -128,45 +136,52 @@ def state_from_cartesian(system_or_params: Any, cart, like=None) -> np.ndarray:
     q, qd = np.zeros(n), np.zeros(n)
     q[:3], qd[:3] = (Rp, ph1, ph2), (Rpd, ph1d, ph2d)
 
-    Tp = T_e.T @ _get(cart, "probe_dcm")
-    q[3:6], qd[3:6] = _body_angles(Tp, T_e.T @ _get(cart, "probe_omega") - omega, "probe")
+    if lay.has_probe:
+        Tp = T_e.T @ _get(cart, "probe_dcm")
+        q[3:6], qd[3:6] = _body_angles(Tp, T_e.T @ _get(cart, "probe_omega") - omega, "probe")
 
-    bases, bases_v = _get(cart, "rod_base_r"), _get(cart, "rod_base_v")
-    axes, w_rods = _get(cart, "rod_axis"), _get(cart, "rod_omega")
-    top, top_v = _get(cart, "tether_top_r"), _get(cart, "tether_top_v")
-    # optional exact stretches: base-to-base differences of absolute positions
-    # (|R| ~ 4e6 m) carry ~1e-9 m of rounding, so a caller who knows x passes it
-    has = (lambda name: name in cart) if isinstance(cart, Mapping) else (
-        lambda name: hasattr(cart, name))
-    x_given = _get(cart, "stretch").reshape(N) if has("stretch") else None
-    xd_given = _get(cart, "stretch_rate").reshape(N) if has("stretch_rate") else None
-    if (x_given is None) != (xd_given is None):
-        raise ModelError("cartesian: give both 'stretch' and 'stretch_rate' or neither")
-    nodes = np.vstack([bases.reshape(N, 3), top[None]])
-    nodes_v = np.vstack([bases_v.reshape(N, 3), top_v[None]])
+    if N:
+        bases, bases_v = _get(cart, "rod_base_r"), _get(cart, "rod_base_v")
+        axes, w_rods = _get(cart, "rod_axis"), _get(cart, "rod_omega")
+        top, top_v = _get(cart, "tether_top_r"), _get(cart, "tether_top_v")
+        # optional exact stretches: base-to-base differences of absolute positions
+        # (|R| ~ 4e6 m) carry ~1e-9 m of rounding, so a caller who knows x passes it
+        has = (lambda name: name in cart) if isinstance(cart, Mapping) else (
+            lambda name: hasattr(cart, name))
+        x_given = _get(cart, "stretch").reshape(N) if has("stretch") else None
+        xd_given = _get(cart, "stretch_rate").reshape(N) if has("stretch_rate") else None
+        if (x_given is None) != (xd_given is None):
+            raise ModelError("cartesian: give both 'stretch' and 'stretch_rate' or neither")
+        nodes = np.vstack([bases.reshape(N, 3), top[None]])
+        nodes_v = np.vstack([bases_v.reshape(N, 3), top_v[None]])
     for i, seg in enumerate(segs):
         b = axes[i] / np.linalg.norm(axes[i])
         b_p = T_e.T @ b
         # p-component rate of b: T_eᵀ (Ω_rod × b) − ω × b_p
         bdot_p = T_e.T @ cross3(w_rods[i], b) - cross3(omega, b_p)
-        j = 6 + 3 * i
+        j = lay.rod_alpha(i)[0]
         q[j : j + 2], qd[j : j + 2] = _rod_angles(b_p, bdot_p, f"rod {i + 1}")
+        jx = lay.rod_x(i)
+        if jx is None:  # the free top rod: no spring coordinate
+            continue
         if x_given is not None:
-            q[j + 2], qd[j + 2] = x_given[i], xd_given[i]
+            q[jx], qd[jx] = x_given[i], xd_given[i]
         else:
-            q[j + 2] = ((nodes[i + 1] - nodes[i]) @ b - float(seg["length"])
-                        - float(seg["unstretched"]))
-            qd[j + 2] = (nodes_v[i + 1] - nodes_v[i]) @ b
+            q[jx] = ((nodes[i + 1] - nodes[i]) @ b - float(seg["length"])
+                     - float(seg["unstretched"]))
+            qd[jx] = (nodes_v[i + 1] - nodes_v[i]) @ b
 
-    To = T_e.T @ _get(cart, "orbiter_dcm")
-    jo = 6 + 3 * N
-    q[jo:], qd[jo:] = _body_angles(To, T_e.T @ _get(cart, "orbiter_omega") - omega, "orbiter")
+    if lay.has_orbiter:
+        To = T_e.T @ _get(cart, "orbiter_dcm")
+        jo = lay.orbiter_alpha[0]
+        q[jo:], qd[jo:] = _body_angles(To, T_e.T @ _get(cart, "orbiter_omega") - omega,
+                                       "orbiter")
 
     if like is not None:
         like = np.asarray(like, dtype=float)[:n]
         ang = np.ones(n, dtype=bool)
         ang[0] = False
-        ang[8 : 6 + 3 * N : 3] = False  # stretches
+        ang[[lay.rod_x(i) for i in range(N) if lay.rod_x(i) is not None]] = False  # stretches
         q[ang] += 2 * np.pi * np.round((like[ang] - q[ang]) / (2 * np.pi))
     return np.concatenate([q, qd])
 
@@ -325,6 +340,12 @@ def initial_state(
     ``v_cm + ω ĥ × (R − R_cm)`` (plus the moving-attachment rates).
     """
     params = params_of(system_or_params)
+    free = layout_of(params).free_end
+    if free != "none":
+        raise ModelError(
+            f"tether.free_end = {free!r}: an initial state from an orbit is built for a tether "
+            "between two end bodies; give a free-end chain its state from inertial positions "
+            "and velocities (aerotether.geometry.cut.chain_state, or state_from_cartesian)")
     mu = float(params["planet"]["mu"])
     r_c, v_c = Orbit.from_dict(orbit).state_at_radius(mu, float(r_cm), inbound)
     rhat = r_c / np.linalg.norm(r_c)

@@ -4,6 +4,17 @@
          α_11, α_12, x_1, …, α_N1, α_N2, x_N,
          α_o1, α_o2, α_o3]           n = 9 + 3N,   y = [q, q̇] (length 2n)
 
+A chain with a free end (``tether.free_end``) drops that body's block:
+
+    free_end = "probe":   q = [R_f, φ1, φ2, (α_i1, α_i2, x_i) i = 1..N, α_o1..3]
+                          n = 6 + 3N; (R_f, φ1, φ2) locate the chain's foot B_1
+    free_end = "orbiter": q = [R_p, φ1, φ2, α_p1..3, (α_i1, α_i2, x_i) i = 1..N-1,
+                               α_N1, α_N2]
+                          n = 5 + 3N (6 at N = 0): rod N has no spring coordinate
+
+:class:`Layout` holds every layout; the module functions take ``free_end``
+(default ``"none"``, the layout with both bodies).
+
 Units: m for R_p and the stretches x_i, rad for every angle; their rates in
 m/s and rad/s.  The Rust core holds the same layout (``rust/model/state.rs``;
 ``System.state_labels()`` gives its labels, and tests hold the two equal).
@@ -15,8 +26,9 @@ from typing import Any, Mapping
 
 from aerotether.errors import ModelError
 
-__all__ = ["MAX_RODS", "IDX_R", "IDX_PHI", "IDX_AP", "coords", "rod_alpha", "rod_x",
-           "orbiter_alpha", "state_labels", "state_units", "n_rods", "n_coords", "params_of"]
+__all__ = ["MAX_RODS", "IDX_R", "IDX_PHI", "IDX_AP", "FREE_ENDS", "Layout", "coords",
+           "rod_alpha", "rod_x", "orbiter_alpha", "state_labels", "state_units", "n_rods",
+           "n_coords", "free_end", "layout_of", "params_of"]
 
 #: The most rods a tether may have (``aerotether._core.MAX_RODS`` is the
 #: same number): the dense mass matrix takes (9 + 3N)² doubles, 72 MB at
@@ -28,40 +40,137 @@ IDX_PHI = (1, 2)  # φ1, φ2
 IDX_AP = (3, 4, 5)  # α_p1, α_p2, α_p3
 
 
-def coords(N: int) -> int:
-    """n = 9 + 3N generalized coordinates for N rods."""
-    return 9 + 3 * N
+#: The values of ``tether.free_end``: which chain end has no body.
+FREE_ENDS = ("none", "probe", "orbiter")
 
 
-def rod_alpha(i: int) -> tuple[int, int]:
+class Layout:
+    """The state layout of ``n_rods`` rods with free end ``free_end``
+    (docs/conventions.md §3). Indices are into q (add n for q̇)."""
+
+    __slots__ = ("free_end", "n_rods")
+
+    def __init__(self, n_rods: int, free_end: str = "none"):
+        if free_end not in FREE_ENDS:
+            raise ModelError(f"tether.free_end: unknown value {free_end!r}; choose one of "
+                             + ", ".join(repr(f) for f in FREE_ENDS))
+        self.n_rods = int(n_rods)
+        self.free_end = free_end
+
+    def __repr__(self) -> str:
+        return f"Layout(n_rods={self.n_rods}, free_end={self.free_end!r})"
+
+    def __eq__(self, other) -> bool:
+        return isinstance(other, Layout) and (self.n_rods, self.free_end) == (
+            other.n_rods, other.free_end)
+
+    def __hash__(self) -> int:
+        return hash((self.n_rods, self.free_end))
+
+    @property
+    def has_probe(self) -> bool:
+        return self.free_end != "probe"
+
+    @property
+    def has_orbiter(self) -> bool:
+        return self.free_end != "orbiter"
+
+    @property
+    def rods_start(self) -> int:
+        """Index of α_11: 6 with a probe, 3 without."""
+        return 6 if self.has_probe else 3
+
+    @property
+    def n_coords(self) -> int:
+        """n: 9 + 3N, 6 + 3N without a probe, 5 + 3N without an orbiter (6 at N = 0)."""
+        N = self.n_rods
+        if self.free_end == "none":
+            return 9 + 3 * N
+        if self.free_end == "probe":
+            return 6 + 3 * N
+        return 6 if N == 0 else 5 + 3 * N
+
+    @property
+    def state_size(self) -> int:
+        return 2 * self.n_coords
+
+    @property
+    def probe_alpha(self) -> tuple[int, int, int] | None:
+        """Indices of (α_p1, α_p2, α_p3); None without a probe."""
+        return IDX_AP if self.has_probe else None
+
+    def rod_alpha(self, i: int) -> tuple[int, int]:
+        """Indices of (α_i1, α_i2) for rod i (0-based)."""
+        j = self.rods_start + 3 * i
+        return (j, j + 1)
+
+    def rod_x(self, i: int) -> int | None:
+        """Index of x_i for rod i (0-based); None for the top rod of a chain
+        without orbiter, whose spring is unused."""
+        if not self.has_orbiter and i == self.n_rods - 1:
+            return None
+        return self.rods_start + 3 * i + 2
+
+    @property
+    def orbiter_alpha(self) -> tuple[int, int, int] | None:
+        """Indices of (α_o1, α_o2, α_o3); None without an orbiter."""
+        if not self.has_orbiter:
+            return None
+        base = self.rods_start + 3 * self.n_rods
+        return (base, base + 1, base + 2)
+
+    def coord_labels(self) -> list[str]:
+        q = (["R_p", "phi1", "phi2", "alpha_p1", "alpha_p2", "alpha_p3"] if self.has_probe
+             else ["R_f", "phi1", "phi2"])
+        for i in range(1, self.n_rods + 1):
+            q += [f"alpha_{i}_1", f"alpha_{i}_2"]
+            if self.rod_x(i - 1) is not None:
+                q.append(f"x_{i}")
+        if self.has_orbiter:
+            q += ["alpha_o1", "alpha_o2", "alpha_o3"]
+        return q
+
+    def state_labels(self) -> list[str]:
+        """The 2n state labels: q names, then the same with ``_dot``."""
+        q = self.coord_labels()
+        return q + [f"{s}_dot" for s in q]
+
+    def state_units(self) -> list[str]:
+        """SI units of each state entry."""
+        q = ["m" if (name in ("R_p", "R_f") or name.startswith("x_")) else "rad"
+             for name in self.coord_labels()]
+        return q + [{"m": "m/s", "rad": "rad/s"}[u] for u in q]
+
+
+def coords(N: int, free_end: str = "none") -> int:
+    """n generalized coordinates for N rods (9 + 3N with both end bodies)."""
+    return Layout(N, free_end).n_coords
+
+
+def rod_alpha(i: int, free_end: str = "none") -> tuple[int, int]:
     """Indices of (α_i1, α_i2) for rod i (0-based)."""
-    return (6 + 3 * i, 7 + 3 * i)
+    return Layout(i + 1, free_end).rod_alpha(i)
 
 
-def rod_x(i: int) -> int:
-    """Index of the spring stretch x_i of rod i (0-based)."""
-    return 8 + 3 * i
+def rod_x(i: int, free_end: str = "none", N: int | None = None) -> int | None:
+    """Index of the spring stretch x_i of rod i (0-based); with
+    ``free_end="orbiter"`` give ``N`` (the top rod has none: None)."""
+    return Layout(i + 1 if N is None else N, free_end).rod_x(i)
 
 
-def orbiter_alpha(N: int) -> tuple[int, int, int]:
-    """Indices of (α_o1, α_o2, α_o3) for N rods."""
-    base = 6 + 3 * N
-    return (base, base + 1, base + 2)
+def orbiter_alpha(N: int, free_end: str = "none") -> tuple[int, int, int] | None:
+    """Indices of (α_o1, α_o2, α_o3) for N rods; None without an orbiter."""
+    return Layout(N, free_end).orbiter_alpha
 
 
-def state_labels(N: int) -> list[str]:
+def state_labels(N: int, free_end: str = "none") -> list[str]:
     """The 2n state labels: q names, then the same with ``_dot``."""
-    q = ["R_p", "phi1", "phi2", "alpha_p1", "alpha_p2", "alpha_p3"]
-    for i in range(1, N + 1):
-        q += [f"alpha_{i}_1", f"alpha_{i}_2", f"x_{i}"]
-    q += ["alpha_o1", "alpha_o2", "alpha_o3"]
-    return q + [f"{s}_dot" for s in q]
+    return Layout(N, free_end).state_labels()
 
 
-def state_units(N: int) -> list[str]:
+def state_units(N: int, free_end: str = "none") -> list[str]:
     """SI units of each state entry."""
-    q = ["m", "rad", "rad", "rad", "rad", "rad"] + ["rad", "rad", "m"] * N + ["rad"] * 3
-    return q + [{"m": "m/s", "rad": "rad/s"}[u] for u in q]
+    return Layout(N, free_end).state_units()
 
 
 def params_of(system_or_params: Any) -> Mapping[str, Any]:
@@ -96,6 +205,18 @@ def n_rods(params: Mapping[str, Any]) -> int:
         raise ModelError("params: missing tether.segments") from exc
 
 
+def free_end(params: Mapping[str, Any]) -> str:
+    """``tether.free_end`` of a canonical dict: "none", "probe" or "orbiter"."""
+    return str(params["tether"].get("free_end", "none"))
+
+
+def layout_of(params: Mapping[str, Any]) -> Layout:
+    """The :class:`Layout` of a canonical dict (or a System, via :func:`params_of`)."""
+    params = params_of(params)
+    return Layout(n_rods(params), free_end(params))
+
+
 def n_coords(params: Mapping[str, Any]) -> int:
-    """Number of generalized coordinates n = 9 + 3N (docs/conventions.md §3)."""
-    return coords(n_rods(params))
+    """Number of generalized coordinates n (9 + 3N with both end bodies,
+    docs/conventions.md §3)."""
+    return layout_of(params).n_coords

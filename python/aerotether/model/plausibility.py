@@ -99,7 +99,8 @@ def implausible(params: Mapping[str, Any]) -> list[str]:
         if not 1e-4 <= h / radius <= 0.1:
             out.append(f"atmosphere.scale_height: {h:.6g} m is {h / radius:.2g} of the planet "
                        "radius, no atmosphere's (1e-3 to 2e-2); give it in m (Mars: 11.1e3)")
-    for body in ("probe", "orbiter"):
+    bodies = [b for b in ("probe", "orbiter") if b in params]  # a free end has none
+    for body in bodies:
         moments = np.linalg.eigvalsh(np.asarray(params[body]["inertia"], dtype=float))
         lo2, hi = moments[0] + moments[1], moments[2]
         if lo2 < hi * (1.0 - 1e-9):
@@ -109,7 +110,7 @@ def implausible(params: Mapping[str, Any]) -> list[str]:
     tether = _tether_implausible(params["tether"]["segments"])
     if tether:
         out.append(tether)
-    for body in ("probe", "orbiter"):
+    for body in bodies:
         b = params[body]
         drag = sum(float(b[k]["cd"]) * float(b[k]["area"]) for k in ("sphere", "plate")
                    if b.get(k) and "cd" in b[k])

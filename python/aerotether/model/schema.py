@@ -39,9 +39,14 @@ Schema (docs/conventions.md §4)::
                 segments = [{mass > 0 [kg], length > 0 [m] (rod, y_i),
                              diameter >= 0 [m], unstretched >= 0 [m] (u_i),
                              stiffness >= 0 [N/m] (k_i), damping >= 0 [N s/m] (c_i)},
-                            ...]      at least one; segment 1 is at the probe
+                            ...]      at least one (none only with a free end);
+                                      segment 1 is at the probe
                 or, instead of cd and segments, uniform = {arguments of
                 :func:`uniform_tether`}, expanded into canonical segments.
+                free_end = "none" (default) | "probe" | "orbiter": the chain
+                    end without a body (docs/conventions.md §3); that body's
+                    section must then be absent. Kept in the canonical form
+                    only when not "none".
 
 Numbers may be ``int``, ``float`` or numpy scalars (never ``bool``);
 vectors and matrices may be lists, tuples or numpy arrays.
@@ -69,7 +74,7 @@ from aerotether.model.checks import (
 from aerotether.model.layout import MAX_RODS
 from aerotether.model.uniform import _uniform_from_table
 
-__all__ = ["MODEL_SECTIONS", "SCENARIO_SECTIONS", "check_sections", "validate"]
+__all__ = ["FREE_END_CHOICES", "MODEL_SECTIONS", "SCENARIO_SECTIONS", "check_sections", "validate"]
 
 #: The top-level tables that describe the model; everything else in a
 #: scenario file (``orbit``, ``initial``, ``simulation``, ...) belongs to the
@@ -147,6 +152,24 @@ _TETHER = {
 _TETHER_UNIFORM = {
     "uniform": "a table of uniform_tether() arguments instead of cd and segments",
 }
+_FREE_END_KEY = {
+    "free_end": 'the chain end without a body: "none" (default), "probe" or "orbiter"',
+}
+#: The values of ``tether.free_end`` (docs/conventions.md §3-4).
+FREE_END_CHOICES = ("none", "probe", "orbiter")
+
+
+def _free_end(tether: Any) -> str:
+    """``tether.free_end`` of a raw tether section ("none" when absent)."""
+    if not isinstance(tether, Mapping) or tether.get("free_end") is None:
+        return "none"
+    value = tether["free_end"]
+    if not isinstance(value, str) or value not in FREE_END_CHOICES:
+        raise _fail("tether.free_end", f"unknown value {value!r}",
+                    "one of " + ", ".join(f'"{c}"' for c in FREE_END_CHOICES)
+                    + ' ("probe": no probe, the chain\'s foot is free; "orbiter": no '
+                    "orbiter, rod N's top is free)")
+    return value
 _SEGMENT = {
     "mass": "the segment's mass in kg (> 0)",
     "length": "the rod length y_i in m (> 0)",
@@ -284,30 +307,34 @@ def _segment(sec: Any, path: str) -> dict:
 
 def _tether(sec: Any) -> dict:
     sec = _section(sec, "tether", "a table {cd, segments} or {uniform}")
+    free_end = _free_end(sec)
+    tail = {} if free_end == "none" else {"free_end": free_end}
     if "uniform" in sec:
         for key in sec:
-            if key != "uniform":
+            if key not in ("uniform", "free_end"):
                 raise ModelError(
                     f"tether.{key}: not allowed next to tether.uniform; put cd inside "
                     f"[tether.uniform] and give either uniform or segments, not both"
                 )
-        return _uniform_from_table(sec["uniform"], "tether.uniform")
-    _check_keys(sec, "tether", _TETHER, _TETHER_UNIFORM)
+        return {**_uniform_from_table(sec["uniform"], "tether.uniform"), **tail}
+    _check_keys(sec, "tether", _TETHER, {**_TETHER_UNIFORM, **_FREE_END_KEY})
     segs = sec["segments"]
     if isinstance(segs, Mapping) or not isinstance(segs, (list, tuple)):
         raise _fail(
             "tether.segments", f"expected a list of tables, got {_type_name(segs)}",
             _TETHER["segments"],
         )
-    if len(segs) == 0:
+    if len(segs) == 0 and free_end == "none":
         raise _fail("tether.segments", "is empty: the tether needs at least one rod",
-                    _TETHER["segments"])
+                    _TETHER["segments"] + ' (no rods is a lone rigid body: set tether.free_end '
+                    '= "probe" or "orbiter" and leave that body out)')
     if len(segs) > MAX_RODS:
         raise _fail("tether.segments", f"{len(segs)} segments; at most {MAX_RODS} "
                     "(the dense mass matrix grows as (9 + 3N)^2 doubles)", _TETHER["segments"])
     return {
         "cd": _number(sec["cd"], "tether.cd", _TETHER["cd"], "nonneg"),
         "segments": [_segment(s, f"tether.segments[{i}]") for i, s in enumerate(segs)],
+        **tail,
     }
 
 
@@ -341,12 +368,22 @@ def validate(params: Mapping) -> dict:
                 f"{key}: not a model section; separate the model from the simulation "
                 f"settings with aerotether.model.split_scenario(raw)"
             )
-    required = {k: f"the [{k}] section" for k in ("planet", "probe", "orbiter", "tether")}
-    _check_keys(params, "", required, {"atmosphere": "the [atmosphere] section"})
+    free_end = _free_end(params.get("tether"))
+    bodies = [b for b in ("probe", "orbiter") if b != free_end]
+    for body in ("probe", "orbiter"):
+        if body == free_end and params.get(body) is not None:
+            raise ModelError(
+                f"{body}: not allowed with tether.free_end = \"{body}\": that end of the chain "
+                f"has no body; remove the [{body}] section or set tether.free_end = \"none\"")
+    required = {k: f"the [{k}] section" for k in ("planet", *bodies, "tether")}
+    optional = {"atmosphere": "the [atmosphere] section"}
+    if free_end != "none":  # present but None: as absent
+        optional[free_end] = f"nothing: with tether.free_end = \"{free_end}\" there is no {free_end}"
+    _check_keys(params, "", required, optional)
     out = {"planet": _planet(params["planet"])}
     if params.get("atmosphere") is not None:
         out["atmosphere"] = _atmosphere(params["atmosphere"])
-    out["probe"] = _body(params["probe"], "probe")
-    out["orbiter"] = _body(params["orbiter"], "orbiter")
+    for body in bodies:
+        out[body] = _body(params[body], body)
     out["tether"] = _tether(params["tether"])
     return out

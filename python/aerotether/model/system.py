@@ -8,7 +8,10 @@ its methods. The state layout is docs/conventions.md §3: n = 9 + 3N generalized
          alpha_1_1, alpha_1_2, x_1, ..., alpha_N_1, alpha_N_2, x_N,
          alpha_o1, alpha_o2, alpha_o3]
 
-and y = [q, qdot] of length 2n, SI units (m, rad, m/s, rad/s).
+and y = [q, qdot] of length 2n, SI units (m, rad, m/s, rad/s). A chain
+with a free end (``tether.free_end = "probe"`` or ``"orbiter"``) drops that
+body's block (:attr:`System.free_end`, :meth:`System.layout`,
+docs/conventions.md §3).
 """
 
 from __future__ import annotations
@@ -50,7 +53,11 @@ class System:
     ``energy(y, t=0.0) -> float``
         T + V in J (kinetic, gravitational and spring energy).
     ``spring_tensions(y) -> ndarray (N,)``
-        k_i x_i + c_i xdot_i in N, spring 1 at the probe.
+        k_i x_i + c_i xdot_i in N, spring 1 at the probe (0 for the unused
+        top spring of a chain without orbiter).
+    ``positions(y, t=0.0) -> dict``
+        inertial positions (m): ``probe``, ``orbiter`` (the c.m. of each end
+        body present) and ``chain_points`` (N + 1, 3).
 
     Instances are immutable: :attr:`params` and :meth:`to_dict` return copies.
     """
@@ -78,6 +85,7 @@ class System:
         core = self._core
         self.rhs = core.rhs
         self._n_rods = int(core.n_rods)
+        self._free_end = str(core.free_end)
         self._n_coords = int(core.n_coords)
         self._state_size = int(core.state_size)
         self._labels = tuple(core.state_labels())
@@ -131,8 +139,21 @@ class System:
         return self._n_rods
 
     @property
+    def free_end(self) -> str:
+        """The chain end without a body: ``"none"`` (both end bodies, the
+        paper's model), ``"probe"`` or ``"orbiter"`` (``tether.free_end``)."""
+        return self._free_end
+
+    def layout(self):
+        """The state layout (:class:`aerotether.model.layout.Layout`)."""
+        from aerotether.model.layout import Layout
+
+        return Layout(self._n_rods, self._free_end)
+
+    @property
     def n_coords(self) -> int:
-        """n = 9 + 3N, the number of generalized coordinates."""
+        """n, the number of generalized coordinates: 9 + 3N, or 6 + 3N
+        without a probe, 5 + 3N without an orbiter (6 at N = 0)."""
         return self._n_coords
 
     @property
@@ -168,8 +189,17 @@ class System:
         moving attachments), J."""
         return self._core.energy(y, t)
 
+    def positions(self, y, t: float = 0.0) -> dict:
+        """Inertial positions (m, e components) at state y, time t: ``probe``
+        and ``orbiter`` (3,), the c.m. of each end body present (a free end
+        has no key), and ``chain_points`` (N + 1, 3): the rod bases B_1..B_N
+        and the chain's top, the top of spring N (without an orbiter: the
+        free tip of rod N)."""
+        return self._core.positions(y, t)
+
     def spring_tensions(self, y) -> np.ndarray:
-        """Spring-damper tensions k_i x_i + c_i xdot_i at state y, N, shape (N,)."""
+        """Spring-damper tensions k_i x_i + c_i xdot_i at state y, N, shape (N,);
+        0 for the unused top spring of a chain without orbiter."""
         out = self._core.spring_tensions(y)
         # The core checks only the length here; keep the contract that every
         # method rejects a non-finite state (cheap: this is not a hot path).
@@ -187,8 +217,9 @@ class System:
         m_t = sum(s["mass"] for s in segs)
         length = sum(s["length"] + s["unstretched"] for s in segs)
         atm = "exponential atmosphere" if "atmosphere" in p else "vacuum"
+        ends = ", ".join(f"{b} {p[b]['mass']:g} kg" if b in p else f"no {b} (free end)"
+                         for b in ("probe", "orbiter"))
         return (
-            f"<aerotether.System: {self._n_rods} rods, probe {p['probe']['mass']:g} kg, "
-            f"orbiter {p['orbiter']['mass']:g} kg, tether {m_t:g} kg / {length / 1e3:g} km, "
-            f"{atm}>"
+            f"<aerotether.System: {self._n_rods} rods, {ends}, "
+            f"tether {m_t:g} kg / {length / 1e3:g} km, {atm}>"
         )

@@ -116,6 +116,10 @@ def to_toml(params: Mapping) -> str:
             table(name, p[name])
     out.append("[tether]")
     out.append(f"cd = {toml_value(p['tether']['cd'])}")
+    if "free_end" in p["tether"]:
+        out.append(f"free_end = {toml_value(p['tether']['free_end'])}")
+    if not p["tether"]["segments"]:  # a lone rigid body (a free end, no rods)
+        out.append("segments = []")
     out.append("")
     for i, seg in enumerate(p["tether"]["segments"], start=1):
         out.append(f"[[tether.segments]]  # {i}" + (" (at the probe)" if i == 1 else ""))

@@ -147,11 +147,18 @@ class BodyRotation:
 
 
 class Kinematics:
-    """All bodies and points of the model at one state (t, q, q̇)."""
+    """All bodies and points of the model at one state (t, q, q̇).
+
+    A chain with a free end (``model.free_end``, docs/conventions.md §3)
+    has no tables for the absent body (``probe`` / ``orbiter`` = None):
+    without a probe the chain starts at B_1 = R_f e1, with no probe link;
+    without an orbiter rod N's link has no stretch (nothing lies beyond it).
+    """
 
     def __init__(self, model, t: float, q: np.ndarray, qd: np.ndarray):
         N = model.n_rods
-        n = state.n_coords(N)
+        lay = model.layout
+        n = lay.n_coords
         self.n = n
         self.q, self.qd = q, qd
         self.frame = fr = Frame(q, qd, model.rotation_rate)
@@ -159,56 +166,59 @@ class Kinematics:
         def euler(idx):
             return Euler(q[list(idx)], qd[list(idx)])
 
-        self.eu_p = euler(state.IDX_AP)
-        self.eu_rods = [euler(state.rod_alpha(i)) for i in range(N)]
-        self.eu_o = euler(state.orbiter_alpha(N))
+        self.eu_p = euler(lay.probe_alpha) if lay.has_probe else None
+        self.eu_rods = [euler(lay.rod_alpha(i)) for i in range(N)]
+        self.eu_o = euler(lay.orbiter_alpha) if lay.has_orbiter else None
 
         pr, orb = model.probe, model.orbiter
-        r_p = pr.attach + pr.attach_rate * t
-        r_o = orb.attach + orb.attach_rate * t
-        self.r_p, self.r_o = r_p, r_o
-        link_p = Link(self.eu_p, state.IDX_AP, r_p, pr.attach_rate)
+        head = []
+        self.r_p = self.r_o = None
+        if pr is not None:
+            self.r_p = pr.attach + pr.attach_rate * t
+            head = [Link(self.eu_p, lay.probe_alpha, self.r_p, pr.attach_rate)]
         rod_links = []
         for i, seg in enumerate(model.segments):
-            xi, xdi = q[state.rod_x(i)], qd[state.rod_x(i)]
+            j = lay.rod_x(i)
+            xi, xdi = (q[j], qd[j]) if j is not None else (0.0, 0.0)
             L = seg.length + seg.unstretched + xi  # Eq. (5): l_k = y_k + x_k + u_k
-            rod_links.append(
-                Link(self.eu_rods[i], state.rod_alpha(i), L * E1, xdi * E1, state.rod_x(i))
-            )
-        link_o = Link(self.eu_o, state.orbiter_alpha(N), r_o, orb.attach_rate)
+            rod_links.append(Link(self.eu_rods[i], lay.rod_alpha(i), L * E1, xdi * E1, j))
+        tail = []
+        if orb is not None:
+            self.r_o = orb.attach + orb.attach_rate * t
+            tail = [Link(self.eu_o, lay.orbiter_alpha, self.r_o, orb.attach_rate)]
 
         def point(links):
             return PointTables(fr, n, q[0], qd[0], links)
 
         def part_of_rod(i, frac):
             y = model.segments[i].length
-            return Link(self.eu_rods[i], state.rod_alpha(i), frac * y * E1, np.zeros(3))
+            return Link(self.eu_rods[i], lay.rod_alpha(i), frac * y * E1, np.zeros(3))
 
         self._point = point
-        self._chains = {"probe": [], "orbiter": [link_p] + rod_links + [link_o]}
+        self._chains = {"probe": [], "orbiter": head + rod_links + tail}
         self._body_links = {
-            "probe": (self.eu_p, state.IDX_AP),
-            "orbiter": (self.eu_o, state.orbiter_alpha(N)),
+            "probe": (self.eu_p, lay.probe_alpha),
+            "orbiter": (self.eu_o, lay.orbiter_alpha),
         }
-        self.probe = point([])
-        self.bases = [point([link_p] + rod_links[:i]) for i in range(N)]
-        self.rod_cm = [point([link_p] + rod_links[:i] + [part_of_rod(i, 0.5)]) for i in range(N)]
+        self.probe = point([]) if pr is not None else None
+        self.bases = [point(head + rod_links[:i]) for i in range(N)]
+        self.rod_cm = [point(head + rod_links[:i] + [part_of_rod(i, 0.5)]) for i in range(N)]
         s1, s2 = (3.0 - np.sqrt(3.0)) / 6.0, (3.0 + np.sqrt(3.0)) / 6.0
         self.rod_points = [
             (
-                point([link_p] + rod_links[:i] + [part_of_rod(i, s1)]),
-                point([link_p] + rod_links[:i] + [part_of_rod(i, s2)]),
+                point(head + rod_links[:i] + [part_of_rod(i, s1)]),
+                point(head + rod_links[:i] + [part_of_rod(i, s2)]),
             )
             for i in range(N)
         ]
-        self.orbiter = point([link_p] + rod_links + [link_o])
+        self.orbiter = point(head + rod_links + tail) if orb is not None else None
 
         # Rotations (probe, rods, orbiter)
-        self.rot_p = BodyRotation(fr, n, self.eu_p, state.IDX_AP)
+        self.rot_p = BodyRotation(fr, n, self.eu_p, lay.probe_alpha) if pr is not None else None
         self.rot_rods = [
-            BodyRotation(fr, n, self.eu_rods[i], state.rod_alpha(i)) for i in range(N)
+            BodyRotation(fr, n, self.eu_rods[i], lay.rod_alpha(i)) for i in range(N)
         ]
-        self.rot_o = BodyRotation(fr, n, self.eu_o, state.orbiter_alpha(N))
+        self.rot_o = BodyRotation(fr, n, self.eu_o, lay.orbiter_alpha) if orb is not None else None
         # Rod axes b_i = [T]_i e1 and their partials (for rod drag, Eq. 68)
         self.rod_axis = [eu.T @ E1 for eu in self.eu_rods]
 

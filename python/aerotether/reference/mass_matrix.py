@@ -22,12 +22,15 @@ import numpy as np
 
 
 def _bodies(model, kin):
-    """(mass, c.m. tables, rotation tables, body-frame inertia) of every body."""
-    yield model.probe.mass, kin.probe, kin.rot_p, model.probe.inertia
+    """(mass, c.m. tables, rotation tables, body-frame inertia) of every body
+    present (a free end has none)."""
+    if model.probe is not None:
+        yield model.probe.mass, kin.probe, kin.rot_p, model.probe.inertia
     for i, seg in enumerate(model.segments):
         Irod = np.diag([0.0, 1.0, 1.0]) * seg.mass * seg.length**2 / 12.0
         yield seg.mass, kin.rod_cm[i], kin.rot_rods[i], Irod
-    yield model.orbiter.mass, kin.orbiter, kin.rot_o, model.orbiter.inertia
+    if model.orbiter is not None:
+        yield model.orbiter.mass, kin.orbiter, kin.rot_o, model.orbiter.inertia
 
 
 

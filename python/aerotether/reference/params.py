@@ -10,6 +10,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from aerotether.reference import state
+
 
 @dataclass
 class Sphere:
@@ -86,9 +88,12 @@ class Model:
             if atm
             else None
         )
-        self.probe = _end_body(params["probe"])
-        self.orbiter = _end_body(params["orbiter"])
         th = params["tether"]
+        #: "none", "probe" or "orbiter": the chain end without a body, whose
+        #: EndBody is None (docs/conventions.md §3)
+        self.free_end = str(th.get("free_end", "none"))
+        self.probe = _end_body(params["probe"]) if self.free_end != "probe" else None
+        self.orbiter = _end_body(params["orbiter"]) if self.free_end != "orbiter" else None
         self.tether_cd = float(th["cd"])
         self.segments = [
             Segment(
@@ -102,3 +107,4 @@ class Model:
             for s in th["segments"]
         ]
         self.n_rods = len(self.segments)
+        self.layout = state.Layout(self.n_rods, self.free_end)

@@ -11,7 +11,6 @@ from __future__ import annotations
 import numpy as np
 
 from aerotether.errors import ModelError
-from aerotether.reference import state
 from aerotether.reference.forces import drag, gravity, springs
 from aerotether.reference.kinematics import Kinematics
 from aerotether.reference.mass_matrix import kinetic_energy, mass_matrix, velocity_terms
@@ -29,7 +28,9 @@ class System:
         self.params = params
         self.model = Model(params)
         self.n_rods = self.model.n_rods
-        self.n_coords = state.n_coords(self.n_rods)
+        self.free_end = self.model.free_end
+        self.layout = self.model.layout
+        self.n_coords = self.layout.n_coords
         self.state_size = 2 * self.n_coords
 
     @classmethod
@@ -41,7 +42,7 @@ class System:
 
     def state_labels(self) -> list[str]:
         """Names of the 2n state entries, docs/conventions.md §3 order."""
-        return state.labels(self.n_rods)
+        return self.layout.state_labels()
 
     # -- checks -----------------------------------------------------------
     def _split(self, y):
@@ -49,7 +50,7 @@ class System:
         if y.ndim != 1 or y.shape[0] != self.state_size:
             raise ModelError(
                 f"y: expected a 1-D state of length 2n = {self.state_size} "
-                f"(n = 9 + 3N, N = {self.n_rods}), got shape {y.shape}"
+                f"(N = {self.n_rods}, free_end = {self.free_end!r}), got shape {y.shape}"
             )
         if not np.all(np.isfinite(y)):
             bad = [self.state_labels()[k] for k in np.flatnonzero(~np.isfinite(y))[:3]]
@@ -57,15 +58,18 @@ class System:
         n = self.n_coords
         q, qd = y[:n], y[n:]
         if q[0] <= 0.0:
-            raise ModelError(f"y: R_p = {q[0]} m must be positive (distance from the planet centre)")
+            name = "R_p" if self.layout.has_probe else "R_f"
+            raise ModelError(f"y: {name} = {q[0]} m must be positive (distance from the planet centre)")
         if abs(np.cos(q[2])) < COS_SINGULAR:
             raise ModelError(
                 f"y: coordinate singularity: the probe is over a pole (cos phi2 = {np.cos(q[2]):.3g}); "
                 "the model's spherical coordinates cannot represent this state"
             )
-        bodies = [("probe", state.IDX_AP[1])]
-        bodies += [(f"rod {i + 1}", state.rod_alpha(i)[1]) for i in range(self.n_rods)]
-        bodies += [("orbiter", state.orbiter_alpha(self.n_rods)[1])]
+        lay = self.layout
+        bodies = [("probe", lay.probe_alpha[1])] if lay.has_probe else []
+        bodies += [(f"rod {i + 1}", lay.rod_alpha(i)[1]) for i in range(self.n_rods)]
+        if lay.has_orbiter:
+            bodies += [("orbiter", lay.orbiter_alpha[1])]
         for name, j in bodies:
             if abs(np.cos(q[j])) < COS_SINGULAR:
                 raise ModelError(

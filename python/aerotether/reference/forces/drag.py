@@ -67,7 +67,7 @@ def sphere_force(model, kin, body: str) -> np.ndarray:
     """Q of Eq. (53) for a sphere at the c.m. of ``body`` ('probe'/'orbiter')."""
     eb = getattr(model, body)
     pt = getattr(kin, body)
-    if eb.sphere is None or model.atmosphere is None:
+    if eb is None or eb.sphere is None or model.atmosphere is None:
         return np.zeros(kin.n)
     vw = _wind(kin, pt.R, pt.v)
     rho = density(model, np.linalg.norm(pt.R))
@@ -78,7 +78,7 @@ def sphere_force(model, kin, body: str) -> np.ndarray:
 def plate_force(model, kin, body: str) -> np.ndarray:
     """Q of Eq. (57) for a Newtonian flat plate on ``body``."""
     eb = getattr(model, body)
-    if eb.plate is None or model.atmosphere is None:
+    if eb is None or eb.plate is None or model.atmosphere is None:
         return np.zeros(kin.n)
     T = (kin.eu_p if body == "probe" else kin.eu_o).T
     cp = kin.body_point(body, eb.plate.center)
@@ -114,7 +114,7 @@ def rod_force(model, kin, i: int) -> np.ndarray:
     i1, i2 = state.IDX_PHI
     J2[:, i1] = skew(fr.w) @ b  # Eq. (54) applied to B2
     J2[:, i2] = skew(E2) @ b
-    for k, j in enumerate(state.rod_alpha(i)):
+    for k, j in enumerate(model.layout.rod_alpha(i)):
         J2[:, j] = eu.dT[k] @ E1
     return c * (D1 @ J1 * I0 + (D1 @ J2 + D2 @ J1) * I1 + D2 @ J2 * I2)
 

@@ -12,8 +12,10 @@ import numpy as np
 
 
 def _points(model, kin):
-    yield model.probe.mass, kin.probe
-    yield model.orbiter.mass, kin.orbiter
+    if model.probe is not None:
+        yield model.probe.mass, kin.probe
+    if model.orbiter is not None:
+        yield model.orbiter.mass, kin.orbiter
     for seg, (p1, p2) in zip(model.segments, kin.rod_points):
         yield 0.5 * seg.mass, p1
         yield 0.5 * seg.mass, p2
