@@ -97,7 +97,7 @@ impl TetherEvent {
                                 .segments
                                 .iter()
                                 .enumerate()
-                                .filter(|(_, s)| springs::can_pull(s))
+                                .filter(|(i, s)| springs::can_pull(s) && p.layout().rod_x(*i).is_some())
                                 .map(|(segment, _)| TetherEvent::Transition { segment }),
                         );
                     }
@@ -162,7 +162,7 @@ impl<'a> TetherEvents<'a> {
     /// where [`taut_margin`] > 0. Call before the integration starts.
     pub fn prime(&mut self, y0: &[f64]) {
         for i in 0..self.p.n_rods() {
-            self.taut[i] = taut_margin(self.p, y0, i) > 0.0;
+            self.taut[i] = taut_margin(self.p, y0, i).is_some_and(|g| g > 0.0);
         }
     }
 
@@ -216,7 +216,7 @@ impl Events for TetherEvents<'_> {
                 let peak = (0..self.p.n_rods()).map(|i| spring_tension(self.p, y, i)).fold(f64::NEG_INFINITY, f64::max);
                 peak - limit
             }
-            TetherEvent::Transition { segment } => taut_margin(self.p, y, segment),
+            TetherEvent::Transition { segment } => taut_margin(self.p, y, segment).unwrap_or(1.0),
             TetherEvent::Transitions => unreachable!("expanded before the run (TetherEvent::expand)"),
         }
     }

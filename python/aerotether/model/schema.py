@@ -39,12 +39,17 @@ Schema (docs/conventions.md §4)::
                 segments = [{mass > 0 [kg], length > 0 [m] (rod, y_i),
                              diameter >= 0 [m], unstretched >= 0 [m] (u_i),
                              stiffness >= 0 [N/m] (k_i), damping >= 0 [N s/m] (c_i)},
-                            ...]      at least one; segment 1 is at the probe
+                            ...]      at least one (none only with a free end);
+                                      segment 1 is at the probe
                 or, instead of cd and segments, uniform = {arguments of
                 :func:`uniform_tether`}, expanded into canonical segments.
                 compression = "slack" (default: tension only, T = k x + c x_dot
                     while x > 0 and that is > 0, else 0) or "linear" (the
                     paper's spring, which pushes when compressed)
+                free_end = "none" (default) | "probe" | "orbiter": the chain
+                    end without a body (docs/conventions.md §3); that body's
+                    section must then be absent. Kept in the canonical form
+                    only when not "none".
 
 Numbers may be ``int``, ``float`` or numpy scalars (never ``bool``);
 vectors and matrices may be lists, tuples or numpy arrays.
@@ -77,7 +82,7 @@ from aerotether.model.uniform import (
     compression_law,
 )
 
-__all__ = ["MODEL_SECTIONS", "SCENARIO_SECTIONS", "check_sections", "validate"]
+__all__ = ["FREE_END_CHOICES", "MODEL_SECTIONS", "SCENARIO_SECTIONS", "check_sections", "validate"]
 
 #: The top-level tables that describe the model; everything else in a
 #: scenario file (``orbit``, ``initial``, ``simulation``, ...) belongs to the
@@ -156,6 +161,24 @@ _TETHER_UNIFORM = {
     "uniform": "a table of uniform_tether() arguments instead of cd and segments",
 }
 _TETHER_OPTIONAL = {"compression": _COMPRESSION_FIX}
+_FREE_END_KEY = {
+    "free_end": 'the chain end without a body: "none" (default), "probe" or "orbiter"',
+}
+#: The values of ``tether.free_end`` (docs/conventions.md §3-4).
+FREE_END_CHOICES = ("none", "probe", "orbiter")
+
+
+def _free_end(tether: Any) -> str:
+    """``tether.free_end`` of a raw tether section ("none" when absent)."""
+    if not isinstance(tether, Mapping) or tether.get("free_end") is None:
+        return "none"
+    value = tether["free_end"]
+    if not isinstance(value, str) or value not in FREE_END_CHOICES:
+        raise _fail("tether.free_end", f"unknown value {value!r}",
+                    "one of " + ", ".join(f'"{c}"' for c in FREE_END_CHOICES)
+                    + ' ("probe": no probe, the chain\'s foot is free; "orbiter": no '
+                    "orbiter, rod N's top is free)")
+    return value
 _SEGMENT = {
     "mass": "the segment's mass in kg (> 0)",
     "length": "the rod length y_i in m (> 0)",
@@ -294,9 +317,11 @@ def _segment(sec: Any, path: str) -> dict:
 def _tether(sec: Any) -> dict:
     sec = _section(sec, "tether", "a table {cd, segments} or {uniform}")
     law = compression_law(sec.get("compression", "slack"), "tether.compression")
+    free_end = _free_end(sec)
+    tail = {} if free_end == "none" else {"free_end": free_end}
     if "uniform" in sec:
         for key in sec:
-            if key not in ("uniform", *_TETHER_OPTIONAL):
+            if key not in ("uniform", "free_end", *_TETHER_OPTIONAL):
                 raise ModelError(
                     f"tether.{key}: not allowed next to tether.uniform; put cd inside "
                     f"[tether.uniform] and give either uniform or segments, not both"
@@ -308,17 +333,18 @@ def _tether(sec: Any) -> dict:
                              f"{inner!r}; give the law once")
         if "compression" in sec:
             out["compression"] = law
-        return out
-    _check_keys(sec, "tether", _TETHER, {**_TETHER_UNIFORM, **_TETHER_OPTIONAL})
+        return {**out, **tail}
+    _check_keys(sec, "tether", _TETHER, {**_TETHER_UNIFORM, **_TETHER_OPTIONAL, **_FREE_END_KEY})
     segs = sec["segments"]
     if isinstance(segs, Mapping) or not isinstance(segs, (list, tuple)):
         raise _fail(
             "tether.segments", f"expected a list of tables, got {_type_name(segs)}",
             _TETHER["segments"],
         )
-    if len(segs) == 0:
+    if len(segs) == 0 and free_end == "none":
         raise _fail("tether.segments", "is empty: the tether needs at least one rod",
-                    _TETHER["segments"])
+                    _TETHER["segments"] + ' (no rods is a lone rigid body: set tether.free_end '
+                    '= "probe" or "orbiter" and leave that body out)')
     if len(segs) > MAX_RODS:
         raise _fail("tether.segments", f"{len(segs)} segments; at most {MAX_RODS} "
                     "(the dense mass matrix grows as (9 + 3N)^2 doubles)", _TETHER["segments"])
@@ -326,6 +352,7 @@ def _tether(sec: Any) -> dict:
         "cd": _number(sec["cd"], "tether.cd", _TETHER["cd"], "nonneg"),
         "segments": [_segment(s, f"tether.segments[{i}]") for i, s in enumerate(segs)],
         "compression": law,
+        **tail,
     }
 
 
@@ -359,12 +386,22 @@ def validate(params: Mapping) -> dict:
                 f"{key}: not a model section; separate the model from the simulation "
                 f"settings with aerotether.model.split_scenario(raw)"
             )
-    required = {k: f"the [{k}] section" for k in ("planet", "probe", "orbiter", "tether")}
-    _check_keys(params, "", required, {"atmosphere": "the [atmosphere] section"})
+    free_end = _free_end(params.get("tether"))
+    bodies = [b for b in ("probe", "orbiter") if b != free_end]
+    for body in ("probe", "orbiter"):
+        if body == free_end and params.get(body) is not None:
+            raise ModelError(
+                f"{body}: not allowed with tether.free_end = \"{body}\": that end of the chain "
+                f"has no body; remove the [{body}] section or set tether.free_end = \"none\"")
+    required = {k: f"the [{k}] section" for k in ("planet", *bodies, "tether")}
+    optional = {"atmosphere": "the [atmosphere] section"}
+    if free_end != "none":  # present but None: as absent
+        optional[free_end] = f"nothing: with tether.free_end = \"{free_end}\" there is no {free_end}"
+    _check_keys(params, "", required, optional)
     out = {"planet": _planet(params["planet"])}
     if params.get("atmosphere") is not None:
         out["atmosphere"] = _atmosphere(params["atmosphere"])
-    out["probe"] = _body(params["probe"], "probe")
-    out["orbiter"] = _body(params["orbiter"], "orbiter")
+    for body in bodies:
+        out[body] = _body(params[body], body)
     out["tether"] = _tether(params["tether"])
     return out

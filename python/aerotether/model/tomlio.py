@@ -120,6 +120,10 @@ def to_toml(params: Mapping) -> str:
     out.append(f"compression = {toml_value(law)}  # " + (
         "tension only: goes slack instead of pushing" if law == "slack" else
         "the paper's spring: pushes when compressed"))
+    if "free_end" in p["tether"]:
+        out.append(f"free_end = {toml_value(p['tether']['free_end'])}")
+    if not p["tether"]["segments"]:  # a lone rigid body (a free end, no rods)
+        out.append("segments = []")
     out.append("")
     for i, seg in enumerate(p["tether"]["segments"], start=1):
         out.append(f"[[tether.segments]]  # {i}" + (" (at the probe)" if i == 1 else ""))

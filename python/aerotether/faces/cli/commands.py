@@ -31,6 +31,10 @@ def _cmd_run(args) -> int:
     overrides = {}
     if args.t_end is not None:
         overrides["t_end"] = args.t_end
+    if getattr(args, "tension_limit", None) is not None:
+        overrides["tension_limit"] = args.tension_limit
+    if getattr(args, "tension_action", None) is not None:
+        overrides["tension_action"] = args.tension_action
     if overrides:
         scenario = scenario.replace(simulation=overrides)
     status = 0
