@@ -7,23 +7,32 @@ from collections.abc import Mapping
 
 import numpy as np
 
-__all__ = ["METRICS", "NOT_THROUGH", "OUTCOMES", "UNITS", "broke", "final_outcome", "measure",
-           "pass_undecided", "slack_count"]
+from aerotether.model.layout import n_coords
+
+__all__ = ["HALF_OUTCOMES", "METRICS", "NOT_THROUGH", "OUTCOMES", "UNITS", "broke",
+           "final_outcome", "half_fate", "measure", "pass_undecided", "slack_count"]
 
 #: Possible values of the ``outcome`` column: ``captured`` (e_final < 1),
 #: ``captured, slack`` (the same, with some segment slack at least once on
 #: the way: a ``tether.compression = "slack"`` run with slack transitions),
 #: ``escaped``, ``broke`` (the run stopped where the tension reached
-#: ``tension_limit``, ``tension_action = "stop"``), ``impact``, ``undecided``
-#: (the pass is not over at the end of the run), ``error``.
-OUTCOMES = ("captured", "captured, slack", "escaped", "broke", "impact", "undecided", "error")
+#: ``tension_limit``, ``tension_action = "stop"``), ``severed`` (it broke
+#: there and both halves flew on, ``tension_action = "sever"``: the row's
+#: ``orbiter_half`` / ``probe_half`` columns give each half's fate and its
+#: ``e_final`` is the orbiter half's), ``impact``, ``undecided`` (the pass
+#: is not over at the end of the run), ``error``.
+OUTCOMES = ("captured", "captured, slack", "escaped", "broke", "severed", "impact", "undecided",
+            "error")
+#: The fate of one half of a severed tether (``orbiter_half``, ``probe_half``).
+HALF_OUTCOMES = ("captured", "escaped", "impact", "undecided", "error")
 #: Numeric result columns, in table order (``run_time`` comes last).
 METRICS = ("e_final", "delta_i", "min_alt_probe", "min_alt_orbiter", "peak_tension",
-           "peak_q_probe", "t_final", "tension_ratio", "n_slack")
+           "peak_q_probe", "t_final", "tension_ratio", "n_slack", "t_sever",
+           "e_final_probe_half")
 #: Units of the result columns (also in ``df.attrs["units"]``).
 UNITS = {"e_final": "1", "delta_i": "rad", "min_alt_probe": "m", "min_alt_orbiter": "m",
          "peak_tension": "N", "peak_q_probe": "Pa", "t_final": "s", "tension_ratio": "1",
-         "n_slack": "1", "run_time": "s"}
+         "n_slack": "1", "t_sever": "s", "e_final_probe_half": "1", "run_time": "s"}
 
 
 def measure(scenario, traj, *, extremes: Mapping | None = None) -> dict:
@@ -44,7 +53,7 @@ def measure(scenario, traj, *, extremes: Mapping | None = None) -> dict:
     params = scenario.params
     t = np.atleast_1d(np.asarray(traj.t, dtype=float))
     y = np.asarray(traj.y, dtype=float)
-    n2 = 2 * (9 + 3 * len(params["tether"]["segments"]))  # 2n, docs/conventions.md §3
+    n2 = 2 * n_coords(params)  # 2n, docs/conventions.md §3
     if y.ndim == 2 and y.shape[0] != n2 and y.shape[1] == n2:
         y = y.T
     y = y.reshape(n2, -1)
@@ -74,13 +83,50 @@ def measure(scenario, traj, *, extremes: Mapping | None = None) -> dict:
         "tension_ratio": _tension_ratio(ex["max_tension"][0], scenario),
         "n_slack": float(slack_count(traj)),
     }
-    if _reports_surface(traj) or min(row["min_alt_probe"], row["min_alt_orbiter"]) <= 0.0:
+    row["t_sever"] = row["e_final_probe_half"] = math.nan
+    halves = getattr(traj, "halves", None)
+    if halves:
+        fates = {name: half_fate(half) for name, half in halves.items()}
+        row.update(outcome="severed", t_sever=float(traj.severed["t"]),
+                   orbiter_half=fates["orbiter"][0], probe_half=fates["probe"][0],
+                   e_final=fates["orbiter"][1], e_final_probe_half=fates["probe"][1],
+                   t_final=max(float(h.t[-1]) for h in halves.values() if h.t.size))
+        radius = float(params["planet"]["radius"])
+        for name, key in (("probe", "min_probe_radius"), ("orbiter", "min_orbiter_radius")):
+            if halves[name].t.size:
+                low = halves[name].analysis.extremes[key][0] - radius
+                row[f"min_alt_{name}"] = min(row[f"min_alt_{name}"], low)
+    elif _reports_surface(traj) or min(row["min_alt_probe"], row["min_alt_orbiter"]) <= 0.0:
         row["outcome"] = "impact"
     elif broke(traj):
         row["outcome"] = "broke"
     elif pass_undecided(params, traj, cm_r[:, -1], cm_v[:, -1]):
         row["outcome"] = "undecided"
     return row
+
+
+def half_fate(half) -> tuple[str, float]:
+    """(fate, e_final) of one half of a severed tether (:data:`HALF_OUTCOMES`):
+    ``impact`` when a surface event ended it, ``error`` when its flight
+    failed, ``undecided`` when its pass is not over, else ``captured`` or
+    ``escaped`` by the osculating e of its c.m. at its end."""
+    from aerotether.geometry.kinematics import kinematics
+    from aerotether.geometry.orbits import eccentricity_inclination
+
+    params = half.params
+    if not half.t.size:
+        return "error", math.nan
+    kin = kinematics(params, half.y[:, -1], half.t[-1])
+    r, v = np.asarray(kin.cm_r, dtype=float).reshape(3), np.asarray(kin.cm_v, dtype=float).reshape(3)
+    e, _ = eccentricity_inclination(r, v, float(params["planet"]["mu"]))
+    e = float(np.atleast_1d(e)[0])
+    if half.status == -1:
+        return "error", e
+    if _reports_surface(half):
+        return "impact", e
+    if pass_undecided(params, half, r, v):
+        return "undecided", e
+    return ("captured" if e < 1.0 else "escaped"), e
 
 
 def slack_count(traj) -> int:

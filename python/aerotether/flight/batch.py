@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 
 from aerotether import _core
+from aerotether.analysis.outcome import broke
 from aerotether.errors import IntegrationError, ModelError
 from aerotether.flight.events import atmosphere_top
 from aerotether.flight.options import (
@@ -29,7 +30,7 @@ from aerotether.flight.options import (
 )
 from aerotether.flight.progress import MemberProgress
 from aerotether.flight.rust_engine import _rust_system, _rust_t_eval, _rust_trajectory
-from aerotether.flight.simulation import _output_grid
+from aerotether.flight.simulation import _check_tension_action, _fly_halves, _output_grid
 from aerotether.flight.trajectory import Trajectory
 from aerotether.model.checks import _bool, check_cores
 from aerotether.model.layout import n_coords, n_rods, params_of, state_labels
@@ -55,8 +56,13 @@ def simulate_batch(
     n_threads: int | None = None,
     progress: bool = False,
     max_steps: int | None = None,
+    tension_action: str = "record",
 ) -> list[Trajectory | IntegrationError]:
     """Integrate many systems at once in the Rust DOP853, in parallel.
+
+    ``tension_action`` is :func:`simulate`'s, for every member: ``"stop"``
+    ends a member at its tension_limit; ``"sever"`` then flies that member's
+    two halves on (one by one, after the batch).
 
     Member k is ``(systems[k], y0s[k])``; every member gets
     ``simulate(systems[k], y0s[k], t_span, engine="rust", ...)``'s result
@@ -110,6 +116,8 @@ def simulate_batch(
 
     limits = [_check_threshold(v, f"tension_limit[{k}]", _TENSION_FIX)
               for k, v in enumerate(per_member(tension_limit, "tension_limit"))]
+    for lim in limits:
+        tension_action = _check_tension_action(tension_action, lim)
     tops_in = [_check_threshold(v, f"atmosphere_top_altitude[{k}]", _TOP_FIX, positive=False)
                for k, v in enumerate(per_member(atmosphere_top_altitude,
                                                 "atmosphere_top_altitude"))]
@@ -142,7 +150,7 @@ def simulate_batch(
                 cores[sl], y0_lists[sl], t0, t1, rtol=rtol, atol=atols[sl], max_step=max_step,
                 first_step=first_step, stop_on_exit=stop_on_exit, tension_limit=limits[sl],
                 atmosphere_top=tops[sl], n_threads=n_threads, t_eval=_rust_t_eval(grid, t0),
-                max_steps=max_steps)
+                max_steps=max_steps, tension_stop=tension_action != "record")
             bar.update(len(cores[sl]))
     finally:
         bar.close()
@@ -154,12 +162,18 @@ def simulate_batch(
                     "t_span": [t0, t1], "n_output": n_output, "stop_on_exit": stop_on_exit,
                     "tension_limit": lim, "atmosphere_top": top,
                     "events": list(res["event_names"]), "state_labels": state_labels(N),
-                    "max_steps": max_steps, "tension_action": "record",
+                    "max_steps": max_steps, "tension_action": tension_action,
                     "slack_transitions": p["tether"].get("compression", "slack") == "slack"}
         if y0.size != 2 * n_coords(p):
             res = dict(res, start_failed=True)
         try:
-            out.append(_rust_trajectory(res, sys_, p, y0, t0, grid, settings))
+            traj = _rust_trajectory(res, sys_, p, y0, t0, grid, settings)
+            if tension_action == "sever" and broke(traj):
+                half = dict(method=method, rtol=rtol, max_step=max_step, engine="rust",
+                            stop_on_exit=stop_on_exit, atmosphere_top_altitude=top,
+                            max_steps=max_steps)
+                traj = _fly_halves(sys_, p, traj, t1, grid, lim, half)
+            out.append(traj)
         except IntegrationError as exc:
             out.append(exc)
     return out
@@ -186,7 +200,7 @@ def simulate_scenarios(scenarios, *, n_threads: int | None = None
             continue
         key = repr([sim.get(name) for name in (
             "t_start", "t_end", "rtol", "atol", "stop_on_exit", "n_output", "max_step",
-            "max_steps")])
+            "max_steps", "tension_action")])
         groups.setdefault(key, []).append(k)
     for ks in groups.values():
         sim = scenarios[ks[0]].simulation
@@ -200,7 +214,8 @@ def simulate_scenarios(scenarios, *, n_threads: int | None = None
         if not ok:
             continue
         kw = {name: sim[name] for name in ("rtol", "atol", "stop_on_exit", "n_output",
-                                           "max_step", "max_steps") if sim.get(name) is not None}
+                                           "max_step", "max_steps", "tension_action")
+              if sim.get(name) is not None}
         try:
             res = simulate_batch(
                 [s for s, _ in members], [y for _, y in members], scenarios[ok[0]].t_span,

@@ -34,7 +34,7 @@ import numpy as np
 
 from aerotether.analysis.derived import RHO_NEGLIGIBLE, atmosphere_top
 from aerotether.errors import ModelError
-from aerotether.model.layout import n_coords
+from aerotether.model.layout import layout_of, n_coords
 
 __all__ = ["IMPACT_EVENTS", "RHO_NEGLIGIBLE", "TRANSITION_EVENTS", "atmosphere_top"]
 
@@ -86,17 +86,23 @@ class _Radii:
     tests/flight/test_rust_engine.py), so it must not call the Rust chain walk."""
 
     def __init__(self, params):
-        pr, orb = params["probe"], params["orbiter"]
-        self.ap = [float(v) for v in pr.get("attach", (0, 0, 0))]
-        self.apr = [float(v) for v in pr.get("attach_rate", (0, 0, 0))]
-        self.ao = [float(v) for v in orb.get("attach", (0, 0, 0))]
-        self.aor = [float(v) for v in orb.get("attach_rate", (0, 0, 0))]
+        lay = layout_of(params)
+        pr, orb = params.get("probe"), params.get("orbiter")
+        zero = (0.0, 0.0, 0.0)
+        self.ap = [float(v) for v in pr.get("attach", zero)] if pr else None
+        self.apr = [float(v) for v in pr.get("attach_rate", zero)] if pr else None
+        self.ao = [float(v) for v in orb.get("attach", zero)] if orb else None
+        self.aor = [float(v) for v in orb.get("attach_rate", zero)] if orb else None
         segs = params["tether"]["segments"]
         self.segs = [(float(s["length"]), float(s["unstretched"]), 0.5 * float(s["mass"]))
                      for s in segs]
-        self.m_p, self.m_o = float(pr["mass"]), float(orb["mass"])
+        self.m_p = float(pr["mass"]) if pr else 0.0
+        self.m_o = float(orb["mass"]) if orb else 0.0
         self.M = self.m_p + self.m_o + sum(2 * m for _, _, m in self.segs)
         self.N = len(segs)
+        self.rod = [lay.rod_alpha(i)[0] for i in range(self.N)]
+        self.x = [lay.rod_x(i) for i in range(self.N)]
+        self.orbiter_at = lay.orbiter_alpha[0] if orb else None
         self.key, self.value = None, None
 
     @staticmethod
@@ -113,33 +119,43 @@ class _Radii:
         return x, y, z
 
     def __call__(self, t, y):
+        """(|R| of the orbiter c.m. — without an orbiter, of the chain's free
+        top, rod N's tip —, the lowest rod point's, the system c.m.'s), m."""
         key = (float(t), y.tobytes())
         if key == self.key:
             return self.value
         q = y.tolist()
         t = float(t)
-        rp = [a + r * t for a, r in zip(self.ap, self.apr)]
-        bx, by, bz = self._rot(q[3], q[4], q[5], rp)
-        bx += q[0]
+        bx, by, bz = q[0], 0.0, 0.0  # the probe c.m., or the free foot B_1
         m = self.m_p
         cx, cy, cz = m * q[0], 0.0, 0.0
+        if self.ap is not None:
+            rp = [a + r * t for a, r in zip(self.ap, self.apr)]
+            ax, ay, az = self._rot(q[3], q[4], q[5], rp)
+            bx, by, bz = bx + ax, ay, az
         rmin = math.inf
+        tip = (bx, by, bz)
         f1, f2 = (3.0 - math.sqrt(3.0)) / 6.0, (3.0 + math.sqrt(3.0)) / 6.0
         for i, (yi, ui, mh) in enumerate(self.segs):
-            a1, a2, x = q[6 + 3 * i : 9 + 3 * i]
+            a1, a2 = q[self.rod[i]], q[self.rod[i] + 1]
+            x = q[self.x[i]] if self.x[i] is not None else 0.0
             c2 = math.cos(a2)
             ux, uy, uz = math.cos(a1) * c2, math.sin(a1) * c2, -math.sin(a2)
             for f in (f1, f2):
                 px, py, pz = bx + f * yi * ux, by + f * yi * uy, bz + f * yi * uz
                 rmin = min(rmin, math.sqrt(px * px + py * py + pz * pz))
                 cx, cy, cz = cx + mh * px, cy + mh * py, cz + mh * pz
+            tip = (bx + yi * ux, by + yi * uy, bz + yi * uz)
             L = yi + ui + x
             bx, by, bz = bx + L * ux, by + L * uy, bz + L * uz
-        j = 6 + 3 * self.N
-        ro = [a + r * t for a, r in zip(self.ao, self.aor)]
-        ox, oy, oz = self._rot(q[j], q[j + 1], q[j + 2], ro)
-        ox, oy, oz = ox + bx, oy + by, oz + bz
-        cx, cy, cz = cx + self.m_o * ox, cy + self.m_o * oy, cz + self.m_o * oz
+        if self.ao is not None:
+            j = self.orbiter_at
+            ro = [a + r * t for a, r in zip(self.ao, self.aor)]
+            ox, oy, oz = self._rot(q[j], q[j + 1], q[j + 2], ro)
+            ox, oy, oz = ox + bx, oy + by, oz + bz
+            cx, cy, cz = cx + self.m_o * ox, cy + self.m_o * oy, cz + self.m_o * oz
+        else:
+            ox, oy, oz = tip
         r_o = math.sqrt(ox * ox + oy * oy + oz * oz)
         r_cm = math.sqrt(cx * cx + cy * cy + cz * cz) / self.M
         self.key, self.value = key, (r_o, rmin, r_cm)
@@ -154,9 +170,11 @@ def _builtin_events(params, stop_on_exit, tension_limit, top, tension_stop=False
     radii = _Radii(params)
     segs = params["tether"]["segments"]
     n = n_coords(params)
-    ix = 8 + 3 * np.arange(len(segs))
-    k = np.array([float(s["stiffness"]) for s in segs])
-    c = np.array([float(s["damping"]) for s in segs])
+    lay = layout_of(params)
+    have = [i for i in range(len(segs)) if lay.rod_x(i) is not None]
+    ix = np.array([lay.rod_x(i) for i in have], dtype=int)
+    k = np.array([float(segs[i]["stiffness"]) for i in have])
+    c = np.array([float(segs[i]["damping"]) for i in have])
     slack = params["tether"].get("compression", "slack") == "slack"
 
     def peak(y):
@@ -164,7 +182,7 @@ def _builtin_events(params, stop_on_exit, tension_limit, top, tension_stop=False
         tension = k * x + c * xd
         if slack:
             tension = np.where((x > 0.0) & (tension > 0.0), tension, 0.0)
-        return np.max(tension)
+        return np.max(tension) if tension.size else 0.0
 
     evs = [
         _Event(lambda t, y: y[0] - R, IMPACT_EVENTS[0], True, -1, True),
@@ -198,11 +216,14 @@ class _Transitions:
     found again. Segments with k = c = 0 carry nothing and are not watched."""
 
     def __init__(self, params, y0):
+        lay = layout_of(params)
         segs = params["tether"]["segments"]
         self.n = n_coords(params)
-        self.ix = 8 + 3 * np.arange(len(segs))
-        self.k = np.array([float(s["stiffness"]) for s in segs])
-        self.c = np.array([float(s["damping"]) for s in segs])
+        have = [i for i in range(len(segs)) if lay.rod_x(i) is not None]
+        self.segment = np.array(have, dtype=int)  # the 0-based segment of each watched spring
+        self.ix = np.array([lay.rod_x(i) for i in have], dtype=int)
+        self.k = np.array([float(segs[i]["stiffness"]) for i in have])
+        self.c = np.array([float(segs[i]["damping"]) for i in have])
         self.kappa = np.where(self.k > 0.0, self.k, 1.0)
         self.watched = (self.k > 0.0) | (self.c > 0.0)
         self.g = self.margin(y0)
@@ -226,7 +247,8 @@ class _Transitions:
     def flip(self, j: int, t: float, y) -> None:
         """Segment j changed state at (t, y): log it; the run restarts there."""
         self.taut[j] = not self.taut[j]
-        self.log.append((float(t), int(j) + 1, bool(self.taut[j]), np.array(y, dtype=float)))
+        self.log.append((float(t), int(self.segment[j]) + 1, bool(self.taut[j]),
+                         np.array(y, dtype=float)))
 
 
 def transition_record(t, segment, taut, states, n2: int):

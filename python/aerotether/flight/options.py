@@ -10,7 +10,7 @@ from scipy import integrate
 
 from aerotether.errors import ModelError
 from aerotether.model.checks import _as_float, _number
-from aerotether.model.layout import n_coords, params_of, state_labels
+from aerotether.model.layout import layout_of, n_coords, params_of, state_labels
 
 __all__ = ["DEFAULT_MAX_STEPS", "METHODS", "default_atol", "default_max_steps"]
 
@@ -204,12 +204,12 @@ def _state_vector(y0, what: str = "y0") -> np.ndarray:
     return y
 
 
-def _check_finite_state(y, nr: int, what: str = "y0") -> None:
+def _check_finite_state(y, nr: int, what: str = "y0", free_end: str = "none") -> None:
     """ModelError naming the first non-finite entry of a state, by label."""
     bad = np.flatnonzero(~np.isfinite(y))
     if bad.size:
         j = int(bad[0])
-        raise ModelError(f"{what}[{j}] ({state_labels(nr)[j]}) is not finite ({y[j]}); "
+        raise ModelError(f"{what}[{j}] ({state_labels(nr, free_end)[j]}) is not finite ({y[j]}); "
                          "every entry of the state must be a finite number "
                          "(docs/conventions.md §3 layout)")
 
@@ -241,10 +241,14 @@ def default_atol(params, rtol: float) -> np.ndarray:
     q = np.ones(n)
     qd = np.full(n, n0)
     q[0], qd[0] = R, np.sqrt(mu / R)
+    lay = layout_of(params)
     for i, (s, rate) in enumerate(zip(params["tether"]["segments"], _spring_rates(params))):
+        j = lay.rod_x(i)
+        if j is None:  # the free top rod of a chain without orbiter: no spring
+            continue
         xs = 1e-4 * (float(s["length"]) + float(s["unstretched"]))
-        q[8 + 3 * i] = xs
-        qd[8 + 3 * i] = xs * max(rate, n0)
+        q[j] = xs
+        qd[j] = xs * max(rate, n0)
     return rtol * np.concatenate([q, qd])
 
 

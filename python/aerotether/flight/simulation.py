@@ -55,7 +55,9 @@ from aerotether.flight.rust_engine import fly_rust
 from aerotether.flight.scipy_engine import fly_scipy
 from aerotether.flight.trajectory import Trajectory
 from aerotether.model.checks import _bool
-from aerotether.model.layout import n_coords, n_rods, params_of, state_labels
+from aerotether.analysis.outcome import broke
+from aerotether.model.layout import free_end, n_coords, n_rods, params_of, state_labels
+from aerotether.model.system import System
 
 __all__ = ["TENSION_ACTIONS", "simulate"]
 
@@ -154,10 +156,10 @@ def simulate(
     n_output = _check_n_output(n_output)
     max_steps = _check_max_steps(max_steps)
     params = params_of(system)
-    n2, N = 2 * n_coords(params), n_rods(params)
+    n2, N, end = 2 * n_coords(params), n_rods(params), free_end(params)
     max_steps = default_max_steps(N) if max_steps is None else max_steps
     atol = _check_atol(atol, n2)
-    y0 = _check_y0(y0, n2, N)
+    y0 = _check_y0(y0, n2, N, end)
     t0, t1 = _check_t_span(t_span)
     atol = default_atol(params, rtol) if atol is None else atol
     top = atmosphere_top(params) if atmosphere_top_altitude is None else atmosphere_top_altitude
@@ -169,17 +171,58 @@ def simulate(
                     max_step=max_step if np.isfinite(max_step) else "inf", engine=engine,
                     t_span=[t0, t1], n_output=n_output, stop_on_exit=stop_on_exit,
                     tension_limit=tension_limit, atmosphere_top=top,
-                    events=[e.name for e in evs], state_labels=state_labels(N),
+                    events=[e.name for e in evs], state_labels=state_labels(N, end),
                     max_steps=max_steps, tension_action=tension_action,
                     slack_transitions=bool(slack))
     run = {"rtol": rtol, "atol": atol, "max_step": max_step, "first_step": first_step,
            "max_steps": max_steps, "progress": progress}
     if engine == "rust":
-        return fly_rust(system, params, y0, t0, t1, evs, grid, settings, **run,
+        traj = fly_rust(system, params, y0, t0, t1, evs, grid, settings, **run,
                         stop_on_exit=stop_on_exit, tension_limit=tension_limit, top=top,
                         transitions=slack, tension_stop=tension_action != "record")
-    return fly_scipy(system, params, y0, t0, t1, evs, grid, settings, method=method, **run,
-                     transitions=_Transitions(params, y0) if slack else None)
+    else:
+        traj = fly_scipy(system, params, y0, t0, t1, evs, grid, settings, method=method, **run,
+                         transitions=_Transitions(params, y0) if slack else None)
+    if tension_action == "sever" and broke(traj):
+        half = dict(method=method, rtol=rtol, max_step=max_step, engine=engine,
+                    stop_on_exit=stop_on_exit, atmosphere_top_altitude=atmosphere_top_altitude,
+                    max_steps=max_steps)
+        traj = _fly_halves(system, params, traj, t1, grid, tension_limit, half)
+    return traj
+
+
+def _fly_halves(system, params, traj, t1, grid, limit, half) -> Trajectory:
+    """The severed run (:mod:`aerotether.flight.sever`): ``traj`` up to the
+    cut, with ``traj.halves`` = {"orbiter", "probe"}: each half flown from
+    the cut to ``t1`` (or its own terminal event) with the run's settings
+    (``half``), its own default atol, the built-in events and the grid's
+    times after the cut; its tension_limit only recorded (a half does not
+    break again). A half that fails keeps its partial trajectory, and the
+    run then raises IntegrationError holding both."""
+    from aerotether.errors import IntegrationError
+    from aerotether.flight.sever import HALVES, cut_at, severed_record
+
+    t_cut, y_cut = float(traj.t[-1]), traj.y[:, -1].copy()
+    i, halves = cut_at(params, t_cut, y_cut)
+    build = getattr(type(system), "from_dict", None) or System.from_dict
+    flown, failed = {}, []
+    for name in HALVES:
+        p_half, y_half = halves[name]
+        t_eval = None if grid is None else grid[(grid - t_cut) * np.sign(t1 - t_cut) > 0]
+        try:
+            flown[name] = simulate(build(p_half), y_half, (t_cut, t1), tension_limit=limit,
+                                   t_eval=t_eval, **half)
+        except IntegrationError as exc:
+            flown[name], _ = exc.trajectory, failed.append(f"{name} half: {exc}")
+    traj.halves = flown
+    traj.severed = severed_record(params, t_cut, y_cut, i, limit)
+    traj.settings["severed"] = dict(traj.severed)
+    traj.message = (f"tether severed at t = {t_cut:.9g} s (segment {i + 1}); "
+                    + "; ".join(f"{n} half: {flown[n].message}" for n in HALVES))
+    if failed:
+        raise IntegrationError("after the sever, " + "; ".join(failed), traj)
+    return traj
+
 
 
 #: What the ``tension_limit`` event does (``simulate(tension_action=...)``,
@@ -200,12 +243,13 @@ def _check_tension_action(action, limit) -> str:
     return action
 
 
-def _check_y0(y0, n2: int, N: int) -> np.ndarray:
+def _check_y0(y0, n2: int, N: int, end: str = "none") -> np.ndarray:
     """y0 as a float state of the system's ``n2`` entries, all finite (ModelError)."""
     y0 = _state_vector(y0)
     if y0.size != n2:
-        raise ModelError(f"y0: expected {n2} entries for N = {N} rods, got {y0.size}")
-    _check_finite_state(y0, N)
+        where = "" if end == "none" else f" and free_end = {end!r}"
+        raise ModelError(f"y0: expected {n2} entries for N = {N} rods{where}, got {y0.size}")
+    _check_finite_state(y0, N, free_end=end)
     return y0
 
 
@@ -264,7 +308,10 @@ def _warn_tension_at_start(params, y0, limit: float) -> None:
     from aerotether.analysis.derived import spring_tensions
     from aerotether.errors import RunWarning, warn_user
 
-    peak = float(np.max(spring_tensions(params, y0)))
+    tensions = spring_tensions(params, y0)
+    if not tensions.size:  # a lone rigid body: no spring
+        return
+    peak = float(np.max(tensions))
     if peak > limit:
         warn_user(f"tension_limit: a spring is at {peak:,.1f} N at the start, already above "
                   f"the limit of {limit:,.1f} N; the tension_limit event records upward "
@@ -285,7 +332,8 @@ def _warn_steps_past_limit(params, t0: float, t1: float, max_steps: int) -> None
     the segments (the Mars preset's 1.6 rad/s). Only for a run that nothing
     stops early (no atmosphere exit that ends it): such a run would otherwise
     fly for minutes into a max_steps error (t_end = 1e9 s: 2.5 minutes)."""
-    omega = float(_spring_rates(params).max())  # 0 without springs: nothing to say
+    rates = _spring_rates(params)
+    omega = float(rates.max()) if rates.size else 0.0  # 0 without springs: nothing to say
     floor = abs(t1 - t0) * omega / _STABLE_OMEGA_H
     if floor > max_steps:
         from aerotether.errors import RunWarning, warn_user

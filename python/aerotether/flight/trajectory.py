@@ -42,7 +42,7 @@ import numpy as np
 
 from aerotether.analysis import derived as _an
 from aerotether.geometry.kinematics import kinematics
-from aerotether.model.layout import n_coords, n_rods, state_labels, state_units
+from aerotether.model.layout import free_end, n_coords, n_rods, state_labels, state_units
 
 __all__ = ["Trajectory", "state_labels", "state_units"]
 
@@ -167,6 +167,11 @@ class Trajectory:
     event_states: dict = field(default_factory=dict)
     system: Any = field(default=None, repr=False, compare=False)
     scenario: dict | None = field(default=None, repr=False)
+    #: A severed run (``tension_action="sever"``): the two halves flown on
+    #: from the cut, {"orbiter": Trajectory, "probe": Trajectory}, and the
+    #: cut itself (:func:`aerotether.flight.sever.severed_record`); else None.
+    halves: dict | None = field(default=None, repr=False)
+    severed: dict | None = field(default=None, repr=False)
 
     def __post_init__(self):
         self.t = np.asarray(self.t, dtype=float).reshape(-1)
@@ -196,7 +201,7 @@ class Trajectory:
     def state_labels(self) -> list[str]:
         """Names of the 2n state entries in docs/conventions.md §3 order (``traj[label]``
         reads one)."""
-        return state_labels(self.n_rods)
+        return state_labels(self.n_rods, free_end(self.params))
 
     def __len__(self) -> int:
         return self.t.size
@@ -240,7 +245,7 @@ class Trajectory:
         from aerotether._core import __version__
 
         labels = self.state_labels
-        units = state_units(self.n_rods)
+        units = state_units(self.n_rods, free_end(self.params))
         with netcdf_file(str(path), "w", version=2) as f:
             name = (self.scenario or {}).get("name")
             f.title = (f"aerotether trajectory{f' of {name}' if name else ''} (Biswell et al. "
@@ -255,6 +260,9 @@ class Trajectory:
             f.settings = json.dumps(self.settings, default=_json_default)
             f.status = np.int32(self.status)
             f.message = self.message or " "
+            if self.halves:
+                f.severed = json.dumps({**(self.severed or {}), "files": {
+                    name: _half_path(path, name).name for name in self.halves}})
             f.event_names = json.dumps(list(self.events))
             f.createDimension("time", self.t.size)
             v = f.createVariable("time", "d", ("time",))
@@ -279,9 +287,13 @@ class Trajectory:
                     v2[:] = self.event_states[name]
                     v2.units, v2.long_name = "SI (see state_labels)", f"states at event '{name}'"
 
+        for name, half in (self.halves or {}).items():
+            half.save(_half_path(path, name))
+
     @classmethod
     def load(cls, path: str | Path) -> "Trajectory":
-        """Read a file written by :meth:`save`."""
+        """Read a file written by :meth:`save` (a severed run's halves from
+        their files beside it)."""
         from scipy.io import netcdf_file
 
         with netcdf_file(str(path), "r", mmap=False) as f:
@@ -303,6 +315,7 @@ class Trajectory:
                                 else np.zeros((len(labels), 0)))
             msg = text("message")
             scenario = json.loads(text("scenario")) if "scenario" in a else None  # files since 2026-12-14
+            severed = json.loads(text("severed")) if "severed" in a else None
             params = json.loads(text("params"))
             tether = params.get("tether") if isinstance(params, dict) else None
             if isinstance(tether, dict) and "compression" not in tether:
@@ -311,7 +324,7 @@ class Trajectory:
             return cls(t=t, y=y, params=params,
                        settings=json.loads(text("settings")), status=int(a["status"]),
                        message="" if msg == " " else msg, events=events, event_states=states,
-                       scenario=scenario)
+                       scenario=scenario, **_load_halves(path, severed))
 
     def to_dataframe(self):
         """A pandas DataFrame indexed by time (s), one column per state label
@@ -330,11 +343,37 @@ class Trajectory:
         for i, tens in enumerate(np.atleast_2d(self.analysis.tensions), start=1):
             data[f"tension_{i}"] = tens
         df = pd.DataFrame(data, index=pd.Index(self.t, name="t"))
-        units = dict(zip(self.state_labels, state_units(self.n_rods)))
+        units = dict(zip(self.state_labels, state_units(self.n_rods, free_end(self.params))))
         units.update({"t": "s", "alt_probe": "m", "alt_orbiter": "m"})
         units.update({c: "N" for c in data if c.startswith("tension_")})
         df.attrs["units"] = units
         return df
+
+
+def _half_path(path, name: str) -> Path:
+    """The file of a severed run's ``name`` half beside ``path``:
+    ``run.nc`` -> ``run.orbiter_half.nc``."""
+    path = Path(path)
+    return path.with_name(f"{path.stem}.{name}_half{path.suffix or '.nc'}")
+
+
+def _load_halves(path, severed) -> dict:
+    """``halves`` and ``severed`` of a file's Trajectory: the halves read from
+    the files its ``severed`` attribute names, beside ``path``."""
+    if not severed:
+        return {}
+    files = severed.pop("files", {})
+    halves = {}
+    for name, file in files.items():
+        where = Path(path).with_name(file)
+        if not where.exists():
+            from aerotether.errors import ModelFileNotFound
+
+            raise ModelFileNotFound(f"{path}: the {name} half of this severed run is in {file}, "
+                                    f"which is not beside it ({where}); keep the three files "
+                                    "together")
+        halves[name] = Trajectory.load(where)
+    return {"halves": halves, "severed": severed}
 
 
 def _json_default(o):

@@ -16,10 +16,31 @@ def _outcome(traj, row) -> str:
         return "impact"
     if row.get("outcome") == "broke":
         return f"tether broke at {traj.t[-1]:.1f} s (tension limit reached; run stopped)"
+    if row.get("outcome") == "severed":
+        cut = traj.severed
+        return (f"tether severed at {cut['t']:.1f} s (segment {cut['segment']}, "
+                f"{_force(cut['tension'])}): orbiter half {row['orbiter_half']} "
+                f"(e {_num(row['e_final'], 4)}), probe half {row['probe_half']} "
+                f"(e {_num(row['e_final_probe_half'], 4)})")
     if traj.status == -1:
         return "incomplete (integration failed)"
     so_far = final_outcome(row)
     return f"undecided, {so_far} so far" if row.get("outcome") == "undecided" else so_far
+
+
+def _half_line(half, radius: float) -> str:
+    """One half of a severed tether: its end, final orbit and lowest point."""
+    from aerotether.analysis.outcome import half_fate
+
+    fate, e = half_fate(half)
+    ex = half.analysis.extremes
+    body = "probe" if "probe" in half.params else "orbiter"
+    low = ex[f"min_{body}_radius"][0] - radius
+    rods = len(half.params["tether"]["segments"])
+    what = f"{rods} rod{'s' if rods != 1 else ''}" if rods else "no rods"
+    t_end = f"{half.t[-1]:.1f} s" if half.t.size else "-"
+    return (f"{fate}: e_final {_num(e, 6)}, lowest {body} {low / 1e3:.2f} km, {what}; "
+            f"flown to {t_end} ({half.message or '-'})")
 
 
 def _transitions_line(traj) -> str | None:
@@ -81,7 +102,9 @@ def summarize(scenario, traj, out_path=None, run_time=None) -> str:
         lines.append(f"  {label:<24}{text}")
 
     note = ""
-    if row.get("outcome") != "impact" and traj.status != -1:  # captured/escaped (so far)
+    if row.get("outcome") in ("severed", "broke"):
+        pass
+    elif row.get("outcome") != "impact" and traj.status != -1:  # captured/escaped (so far)
         bound = row["e_final"] < 1.0
         note = f" (e_final {'<' if bound else '>='} 1"
         note += "; bound from the start)" if e0 < 1.0 and bound else ")"
@@ -117,6 +140,8 @@ def summarize(scenario, traj, out_path=None, run_time=None) -> str:
     if limit:
         ratio = peak_orb / float(limit)
         verdict = "EXCEEDED" if ratio > 1 else "not reached"
+        if row.get("outcome") in ("severed", "broke"):
+            ratio, verdict = row["peak_tension"] / float(limit), f"REACHED at t = {t[-1]:.1f} s"
         add("breaking load", f"{_force(float(limit))}: {verdict} (the peak is {ratio:.1%} of it)")
     if traj.n_rods > 1 and row["peak_tension"] > 1.001 * peak_orb:
         add("peak tension, any", f"{_force(row['peak_tension'])} (largest over all springs)")
@@ -129,6 +154,8 @@ def summarize(scenario, traj, out_path=None, run_time=None) -> str:
     slack = _transitions_line(traj)
     if slack is not None:
         add("slack", slack + "; the peak tension includes the snaps")
+    for name, half in (traj.halves or {}).items():
+        add(f"{name} half", _half_line(half, R))
     if atm:
         add("peak dynamic pressure", f"{row['peak_q_probe']:.2f} Pa at the probe, "
             f"t = {ex['max_probe_q'][1]:.1f} s (orbiter {ex['max_orbiter_q'][0]:.2f} Pa)")
