@@ -46,7 +46,8 @@ Members
 
 Rows (units SI)
     ``member``, one column per varied path (the value as given, e.g. degrees
-    for ``*_deg``), ``outcome`` (captured | escaped | impact | undecided | error),
+    for ``*_deg``), ``outcome`` (captured | captured, slack | escaped | broke |
+    severed | impact | undecided | error),
     ``message`` (the error text of a failed member, else ""), ``e_final``
     (c.m. osculating eccentricity at the end), ``delta_i`` (rad, final minus
     initial c.m. inclination), ``min_alt_probe``, ``min_alt_orbiter`` (m,
@@ -56,13 +57,22 @@ Rows (units SI)
     the output coarser (:func:`aerotether.analysis.extremes`), ``t_final`` (s),
     ``tension_ratio`` (``peak_tension`` / ``simulation.tension_limit``, the
     breaking load in the Mars preset: above 1 the tether would have broken,
-    whatever the outcome; NaN without a limit), ``run_time`` (s, wall clock
-    of the member); ``df.attrs["units"]`` gives these units by column.
-    Outcome: impact if a body reached the surface; else undecided if the
-    run ended before the pass was over (the c.m. still in the atmosphere,
-    or above it but still coming in: give a later ``simulation.t_end``);
-    else captured if e_final < 1, else escaped. Any exception is ``error``
-    and never stops the sweep.
+    whatever the outcome; NaN without a limit), ``n_slack`` (times a segment
+    went slack, ``tether.compression = "slack"``), ``t_sever`` (s, when a
+    ``simulation.tension_action = "sever"`` tether broke; NaN if it did
+    not), ``e_final_probe_half`` (the probe half's, after a sever; NaN
+    otherwise), ``run_time`` (s, wall clock of the member);
+    ``df.attrs["units"]`` gives these units by column. A severed member
+    also has ``orbiter_half`` and ``probe_half``: each half's fate
+    (captured, escaped, impact, undecided, error).
+    Outcome: severed if the tether broke and both halves flew on (the row's
+    ``e_final`` is then the orbiter half's); else impact if a body reached
+    the surface; else broke if the run stopped at its tension limit
+    (``tension_action = "stop"``); else undecided if the run ended before
+    the pass was over (the c.m. still in the atmosphere, or above it but
+    still coming in: give a later ``simulation.t_end``); else captured if
+    e_final < 1 (captured, slack when a segment went slack on the way),
+    else escaped. Any exception is ``error`` and never stops the sweep.
 
 Checkpoints
     ``checkpoint="sweep.parquet"`` keeps ``sweep.parquet.parts/``: a
