@@ -83,6 +83,7 @@ class _Path:
     tokens: tuple  # ((name, index | "*" | None), ...) below the section root
     degrees: bool = False
     n_rods: bool = False
+    diameter: bool = False  # tether.diameter: the whole uniform tether rescaled
 
 
 def _known_paths(spec: Mapping) -> list[str]:
@@ -100,7 +101,7 @@ def _known_paths(spec: Mapping) -> list[str]:
             out.append(prefix)
 
     walk(spec["params"], "")
-    out.append("tether.n_rods")
+    out.extend(["tether.n_rods", "tether.diameter"])
     for sec, keys in (("orbit", _ORBIT_KEYS), ("initial", _INITIAL_KEYS),
                       ("simulation", _SIM_KEYS)):
         out.extend(f"{sec}.{k}" for k in keys)
@@ -129,9 +130,10 @@ def parse_path(path: str, spec: Mapping) -> _Path:
         idx = m.group(2)
         tokens.append((m.group(1), None if idx is None else ("*" if idx == "*" else int(idx))))
     head = tokens[0][0]
-    if path == "tether.n_rods":
-        _uniform_segments(spec["params"]["tether"])  # fails early if not uniform
-        return _Path(path, "params", tuple(tokens), n_rods=True)
+    if path in ("tether.n_rods", "tether.diameter"):
+        _uniform_segments(spec["params"]["tether"], path)  # fails early if not uniform
+        return _Path(path, "params", tuple(tokens), n_rods=path == "tether.n_rods",
+                     diameter=path == "tether.diameter")
     if head in ("orbit", "initial", "simulation"):
         allowed = {"orbit": _ORBIT_KEYS, "initial": _INITIAL_KEYS,
                    "simulation": _SIM_KEYS}[head]
@@ -207,17 +209,45 @@ def _set_in(node, tokens, value, path: str = ""):
 _SEG_KEYS = ("mass", "length", "diameter", "unstretched", "stiffness", "damping")
 
 
-def _uniform_segments(tether: Mapping) -> dict:
+def _uniform_segments(tether: Mapping, path: str = "tether.n_rods") -> dict:
     segs = tether["segments"]
     first = segs[0]
     for i, s in enumerate(segs[1:], start=1):
         for key in _SEG_KEYS:
             if not math.isclose(float(s[key]), float(first[key]), rel_tol=1e-9, abs_tol=0.0):
                 raise ModelError(
-                    f"tether.n_rods: the base tether is not uniform (segments[{i}].{key} = "
+                    f"{path}: the base tether is not uniform (segments[{i}].{key} = "
                     f"{s[key]!r}, segments[0].{key} = {first[key]!r}), so there is no single "
                     "tether to re-cut; vary tether.segments[...] instead")
     return first
+
+
+def _rescale_diameter(spec: dict, d_new) -> None:
+    """The same uniform tether (material, length, rods) at diameter ``d_new``
+    (m), in place in the spec: with the cross-section area ratio
+    a = (d_new / d)², every segment's mass and stiffness (E A / L) scale by
+    a, its damping by a too (a Kelvin–Voigt material: c ∝ A; the damping
+    ratio of the end bodies' axial mode then scales as √a), its drag
+    diameter is d_new; and ``simulation.tension_limit``, when the base sets
+    one, scales by a: the breaking load of the same material (strength ×
+    area). A ``simulation.tension_limit`` swept beside it wins."""
+    if isinstance(d_new, bool) or not isinstance(d_new, numbers.Real) or not (
+            math.isfinite(d_new) and d_new > 0):
+        raise ModelError(f"tether.diameter: {d_new!r}; give the tether diameter in m (> 0)")
+    tether = spec["params"]["tether"]
+    d_old = float(_uniform_segments(tether, "tether.diameter")["diameter"])
+    if not d_old > 0:
+        raise ModelError("tether.diameter: the base tether has diameter 0, so there is no "
+                         "cross-section to rescale; give segments[*].diameter and the masses "
+                         "and stiffnesses instead")
+    a = (float(d_new) / d_old) ** 2
+    for seg in tether["segments"]:
+        seg["diameter"] = float(d_new)
+        for key in ("mass", "stiffness", "damping"):
+            seg[key] = float(seg[key]) * a
+    sim = spec.get("simulation") or {}
+    if sim.get("tension_limit") is not None:
+        sim["tension_limit"] = float(sim["tension_limit"]) * a
 
 
 def _rebuild_n_rods(tether: dict, n_new) -> dict:
@@ -300,10 +330,14 @@ def apply_overrides(spec: Mapping, overrides: Mapping[str, Any]) -> dict:
     """A new scenario spec with each ``path: value`` applied (``tether.n_rods`` first)."""
     out = plain_copy(dict(spec))
     parsed = [(parse_path(p, spec), plain_value(v)) for p, v in overrides.items()]
-    parsed.sort(key=lambda pv: not pv[0].n_rods)  # stable: n_rods first
+    # stable: n_rods first, then diameter, then the rest (which override either)
+    parsed.sort(key=lambda pv: (not pv[0].n_rods, not pv[0].diameter))
     for path, value in parsed:
         if path.n_rods:
             out["params"]["tether"] = _rebuild_n_rods(out["params"]["tether"], value)
+            continue
+        if path.diameter:
+            _rescale_diameter(out, value)
             continue
         if path.section == "params":
             _set_in(out["params"], path.tokens, value, path.text)
@@ -334,6 +368,8 @@ def axis_units(path: str) -> str:
     has it."""
     if path == "tether.n_rods":
         return "1"
+    if path == "tether.diameter":
+        return "m"
     head = path.split(".", 1)[0]
     key = re.sub(r"\[.*?\]", "", path.rsplit(".", 1)[-1])
     if key.endswith("_deg"):

@@ -17,6 +17,7 @@ Members
     ``tether.segments[2].diameter``              one segment (0-based index)
     ``tether.segments[*].diameter``              every segment
     ``tether.n_rods``                            rebuild a uniform tether with N rods
+    ``tether.diameter``                          resize a uniform tether (m): same material
     ``orbit.r_periapsis``, ``orbit.v_inf``       the arrival conic (m, m/s, rad)
     ``initial.alpha0``, ``initial.alpha_dot0``   the initial tether state (rad, rad/s)
     ``simulation.rtol``, ``simulation.t_end``    run settings
@@ -30,9 +31,16 @@ Members
     per-segment damping as ``c_i ∝ N``: N dampers in series then keep the
     same whole-tether damping coefficient ``c_i / N`` (a Kelvin–Voigt
     material, and the fundamental-mode damping ratio the Mars preset uses).
-    It is applied before the other paths of a member.  A segment's
-    ``diameter`` sets its drag area only: ``stiffness`` and ``mass`` are
-    fields of their own, and ``simulation.tension_limit`` is not rescaled.
+    It is applied before the other paths of a member.  ``tether.diameter``
+    (applied next) keeps the material, length and rods: with the area ratio
+    a = (d / d_base)², every segment's mass, stiffness and damping scale by
+    a (a Kelvin–Voigt material), its drag diameter becomes d, and the base's
+    ``simulation.tension_limit`` scales by a (the same material's breaking
+    load, strength × area), so a sweep over it with ``simulation.
+    tension_action = "sever"`` shows where the tether survives.  A segment's
+    ``diameter`` (``tether.segments[*].diameter``) sets its drag area only:
+    ``stiffness`` and ``mass`` are fields of their own, and
+    ``simulation.tension_limit`` is not rescaled.
 
     ``grid={path: values}`` is the full Cartesian product (first path
     slowest); ``samples={path: ("lognormal", mean, sigma) | ("uniform", lo,
