@@ -41,11 +41,19 @@ def test_the_slack_example_goes_slack_and_still_captures(tmp_path, capsys):
 def test_the_sever_example_breaks_where_the_limit_is_first_reached(tmp_path, capsys):
     sc = at.Scenario.from_toml(EXAMPLES / "mars_sever.toml")
     first = sc.run(engine="rust", tension_action="record").events["tension_limit"][0]
+    pytest.importorskip("matplotlib")
     out = tmp_path / "sever.nc"
-    rc = main(["run", str(EXAMPLES / "mars_sever.toml"), "--out", str(out), "--no-progress"])
+    rc = main(["run", str(EXAMPLES / "mars_sever.toml"), "--out", str(out), "--no-progress",
+               "--plots", str(tmp_path / "figs")])
     text = capsys.readouterr().out
     assert rc == 0
     assert "tether severed at" in text and "orbiter half" in text and "probe half" in text
     traj = at.Trajectory.load(out)
     assert traj.severed["t"] == pytest.approx(first, abs=1e-6)
     assert set(traj.halves) == {"orbiter", "probe"}
+    # the halves' own figures: the probe half has rods and a probe; the lone
+    # orbiter half (the top segment broke) only its orbit
+    probe_figs = {p.name for p in (tmp_path / "figs" / "probe_half").iterdir()}
+    orbiter_figs = {p.name for p in (tmp_path / "figs" / "orbiter_half").iterdir()}
+    assert {"fig3_in_plane.png", "fig6_probe_attitude.png", "fig7_radius.png"} <= probe_figs
+    assert orbiter_figs == {"fig7_radius.png", "fig8_inclination.png", "fig9_eccentricity.png"}

@@ -76,6 +76,9 @@ def _write_plots(traj, outdir: Path, breaking_load) -> None:
         raise UsageError(f"{outdir}: exists and is not a directory")
     paths = save_paper_figures(traj, outdir, breaking_load=breaking_load)
     print(f"figures ({len(paths)}) in {outdir}/: " + ", ".join(p.name for p in paths))
+    for name, half in (getattr(traj, "halves", None) or {}).items():  # a severed run
+        if half.t.size > 1:
+            _write_plots(half, outdir / f"{name}_half", breaking_load)
 
 
 def _cmd_plot(args) -> int:

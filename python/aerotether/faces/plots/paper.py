@@ -176,6 +176,8 @@ def _draw_radius(ax, traj, annotate=True):
     R_km = float(traj.params["planet"]["radius"]) / 1e3
     alts = traj.analysis.altitudes
     for key, colour in (("orbiter", ORBITER_COLOUR), ("probe", PROBE_COLOUR)):
+        if key not in alts:  # a chain with a free end has no such body
+            continue
         r = alts[key] / 1e3 + R_km
         ax.plot(traj.t, r, color=colour, label=key)
         if annotate and r.size:
@@ -329,10 +331,25 @@ PAPER_FIGURES = {
 _TAKES_LOAD = {"fig5_tension", "overview"}
 
 
+def _applies(stem: str, params) -> bool:
+    """Whether figure ``stem`` has something to draw for this chain: the rod
+    figures need rods, Fig. 5 a spring at an orbiter, Fig. 6 a probe and a
+    rod, the overview both end bodies (a half of a severed tether has one)."""
+    n_rods = len(params["tether"]["segments"])
+    has_probe, has_orbiter = "probe" in params, "orbiter" in params
+    need = {"fig3_in_plane": n_rods > 0, "fig4_out_of_plane": n_rods > 0,
+            "fig5_tension": n_rods > 0 and has_orbiter,
+            "fig6_probe_attitude": n_rods > 0 and has_probe,
+            "overview": has_probe and has_orbiter and n_rods > 0}
+    return need.get(stem, True)
+
+
 def save_paper_figures(traj, outdir, breaking_load: float | None = None,
                        dpi: int = 150, fmt: str = "png") -> list[Path]:
     """Write every figure of :data:`PAPER_FIGURES` as ``outdir/<stem>.<fmt>``
-    (the directory is created) and return the paths, in that order.
+    (the directory is created) and return the paths, in that order; a
+    figure with nothing to draw for the chain (:func:`_applies`: a half of a
+    severed tether has no rods, or no orbiter) is left out.
     ``breaking_load`` (N) as in :func:`fig_tension`."""
     if traj.t.size < 2:
         from aerotether.errors import ModelError
@@ -343,6 +360,8 @@ def save_paper_figures(traj, outdir, breaking_load: float | None = None,
     outdir.mkdir(parents=True, exist_ok=True)
     paths = []
     for stem, fn in PAPER_FIGURES.items():
+        if not _applies(stem, traj.params):
+            continue
         kw: dict[str, Any] = {"breaking_load": breaking_load} if stem in _TAKES_LOAD else {}
         fig = fn(traj, **kw)
         path = outdir / f"{stem}.{fmt}"
