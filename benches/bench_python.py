@@ -947,6 +947,30 @@ def markdown(res: dict) -> str:
                         f"{_us(c['best_sample'] - m['best_sample'])}")
             a(f"| {n} | {cell('rhs_into')} | {cell('assemble')} | {chol} | {cell('chol_solve')} |")
     a("")
+    if res.get("slack"):
+        sl = res["slack"]
+        a("## 6. The slack law's transitions")
+        a("")
+        a("From `benches/bench_slack.py` (run here too): a one-rod dumbbell in vacuum whose "
+          "tension-only tether goes slack and snaps taut about every 90 s, flown natively "
+          "for 3000 s (rtol 1e-10, max_step 2 s), in alternating rounds "
+          f"({sl['per_transition']['rounds']}); medians.")
+        a("")
+        a("| case | wall (ms) | rhs calls | transitions |")
+        a("|---|---|---|---|")
+        for key, what in (("events", "slack law, transitions located, step restarted (default)"),
+                          ("no events", "slack law, `builtin_events=False`: the step control "
+                           "alone meets the kinks"),
+                          ("linear", "the paper's linear spring (it pushes; no slack)")):
+            c = sl[key]
+            a(f"| {what} | {c['time'] * 1e3:.1f} | {c['nfev']} | {c['transitions']} |")
+        pt = sl["per_transition"]
+        a("")
+        a(f"Per transition the events cost {pt['nfev']:+.1f} rhs calls and "
+          f"{pt['time'] * 1e6:+.0f} µs of wall time (events / no events: "
+          f"{pt['time_ratio']:.3f}× the time): a restart at the kink replaces the rejected "
+          "steps a step across it would take.")
+        a("")
     a("## What the numbers mean")
     a("")
     a("* *Rust (µs)*: one `aerotether.System.rhs(t, y)` call from Python: argument "
@@ -1017,6 +1041,10 @@ def main(argv=None) -> int:
     res["loadavg_after_mars"] = loadavg()
     print("4. sweep throughput", flush=True)
     res["sweep"] = bench_sweep(quick)
+    print("6. slack transitions", flush=True)
+    import bench_slack  # benches/, beside this file
+
+    res["slack"] = bench_slack.measure(3 if quick else 7)
     res["loadavg_after"] = loadavg()
     res["wall_s"] = time.perf_counter() - start
 

@@ -55,17 +55,31 @@ def _fly(law: str, events: bool):
     return time.perf_counter() - t0, traj.settings["nfev"], len(traj.transitions["t"])
 
 
+def measure(rounds: int = 5) -> dict:
+    """{case: {"time": median s, "nfev": rhs calls, "transitions": count}} and
+    the per-transition cost of the events, from ``rounds`` alternating rounds."""
+    cases = {"events": ("slack", True), "no events": ("slack", False), "linear": ("linear", True)}
+    got: dict[str, list] = {k: [] for k in cases}
+    for r in range(rounds):
+        order = list(cases) if r % 2 == 0 else list(cases)[::-1]
+        for k in order:
+            got[k].append(_fly(*cases[k]))
+    out = {k: {"time": statistics.median(x[0] for x in v), "nfev": v[0][1],
+               "transitions": v[0][2]} for k, v in got.items()}
+    e, f = out["events"], out["no events"]
+    out["per_transition"] = {"nfev": (e["nfev"] - f["nfev"]) / e["transitions"],
+                             "time": (e["time"] - f["time"]) / e["transitions"],
+                             "time_ratio": e["time"] / f["time"], "rounds": rounds}
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--rounds", type=int, default=5)
     args = ap.parse_args()
-    cases = {"events": ("slack", True), "no events": ("slack", False), "linear": ("linear", True)}
-    got: dict[str, list] = {k: [] for k in cases}
-    for r in range(args.rounds):
-        order = list(cases) if r % 2 == 0 else list(cases)[::-1]
-        for k in order:
-            got[k].append(_fly(*cases[k]))
-    med = {k: (statistics.median(x[0] for x in v), v[0][1], v[0][2]) for k, v in got.items()}
+    res = measure(args.rounds)
+    med = {k: (v["time"], v["nfev"], v["transitions"]) for k, v in res.items()
+           if k != "per_transition"}
     for k, (t, nfev, ntr) in med.items():
         print(f"{k:>10}: {t * 1e3:8.2f} ms  {nfev:7d} rhs calls  {ntr:3d} transitions")
     (te, fe, n), (tn, fn, _) = med["events"], med["no events"]
