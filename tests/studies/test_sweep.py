@@ -376,8 +376,8 @@ def test_rust_summary_equals_the_python_kinematics(mars):
     fast, slow = S.measure(sc, traj), S.measure(ref, traj)
     assert fast.keys() == slow.keys()
     assert fast["outcome"] == slow["outcome"] == "undecided"  # 300 s: still in the pass
-    for k in S.METRICS:
-        assert fast[k] == pytest.approx(slow[k], rel=1e-12, abs=1e-9), k
+    for k in S.METRICS:  # (NaN for both: a metric this run has none of, e.g. t_sever)
+        assert fast[k] == pytest.approx(slow[k], rel=1e-12, abs=1e-9, nan_ok=True), k
     with pytest.raises(ModelError, match="shape"):
         sc.system._core.sample_summary(t, y[:-1])
 

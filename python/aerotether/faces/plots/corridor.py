@@ -15,7 +15,8 @@ from aerotether.errors import ModelError
 from aerotether.faces.plots.style import _legend, _plt
 
 _OUTCOME_COLOURS = {"captured": "#2ca02c", "captured, slack": "#98df8a",
-                    "escaped": "#1f77b4", "broke": "#9467bd", "impact": "#d62728",
+                    "escaped": "#1f77b4", "broke": "#9467bd", "severed": "#c5b0d5",
+                    "impact": "#d62728",
                     "undecided": "#ff7f0e", "error": "#7f7f7f"}
 
 
