@@ -19,7 +19,7 @@ __all__ = [
     "System",
     "integrate_system",
     "integrate_batch",
-    "cancel_running",
+    "CancelToken",
     "_max_steps_message",
     "dop853_toy",
 ]
@@ -104,6 +104,10 @@ class _RunResult(_RunBase, total=False):
     could not start (bad y0, bad atol)."""
 
     start_failed: bool
+    #: Stopped by its call's CancelToken (or Ctrl-C) before its end.
+    cancelled: bool
+    #: A batch member whose output could not be allocated.
+    memory_error: bool
 
 _EventName: TypeAlias = Literal["impact_probe", "impact_orbiter", "impact_tether", "atmosphere_exit",
                      "tension_limit"]
@@ -144,6 +148,7 @@ def integrate_system(
     atmosphere_top: float | None = None,
     user_events: Sequence[tuple[Callable[[float, _F64], float], float, int | None]] | None = None,
     max_steps: int | None = None,
+    cancel: CancelToken | None = None,
 ) -> _RunResult:
     """The tether model in the Rust DOP853 with simulate's built-in events
     (events=None: impacts, then atmosphere_exit if atmosphere_top (m) is
@@ -152,9 +157,12 @@ def integrate_system(
     ``g(t, y) -> float`` called back with the GIL held (the run then does not
     release it); an exception in ``g`` ends the run (status -1, its text),
     and so does reaching ``max_steps`` accepted steps (None: no limit).
-    Raises ModelError for a mass matrix at y0 beyond working precision and
+    Raises ModelError for a mass matrix at y0 beyond working precision,
     ValueError (naming max_steps) when rounding noise at y0 would need over
-    100 x max_steps steps."""
+    100 x max_steps steps, MemoryError for an output the allocator refuses;
+    KeyboardInterrupt or SystemExit raised in ``g`` propagate as
+    themselves. ``cancel``: this call's token (None: one of its own, which
+    Ctrl-C cancels)."""
 
 def integrate_batch(
     systems: Sequence[System],
@@ -172,13 +180,22 @@ def integrate_batch(
     n_threads: int | None = None,
     t_eval: Sequence[float] | None = None,
     max_steps: int | None = None,
+    cancel: CancelToken | None = None,
 ) -> list[_RunResult]:
     """Members (systems[k], y0s[k]) in parallel (rayon; n_threads=None: all
-    cores); one result per member, a failing member has status -1."""
+    cores); one result per member, a failing member has status -1. Once
+    ``cancel`` is cancelled, members not started are not started and those
+    in flight stop at their next rhs call (``cancelled`` True)."""
 
-def cancel_running() -> None:
-    """Stop every Rust run in progress in this process (each ends at its
-    next rhs call, as a failed run saying "interrupted (Ctrl-C)")."""
+@final
+class CancelToken:
+    """The cancel flag of the calls given it (``cancel=``): ``cancel()``
+    stops their runs at the next rhs call; other calls' runs fly on."""
+
+    def __init__(self) -> None: ...
+    def cancel(self) -> None: ...
+    @property
+    def cancelled(self) -> bool: ...
 
 def _max_steps_message(max_steps: int, taken: int, h_last: float, t: float,
                        t_span: tuple[float, float]) -> str:

@@ -266,11 +266,9 @@ impl From<AtolArg> for Atol {
 pub(crate) fn states<'py>(py: Python<'py>, flat: Vec<f64>, n: usize, transpose: bool) -> PyResult<Bound<'py, PyAny>> {
     let rows = flat.len().checked_div(n).unwrap_or(0);
     let a = Array2::from_shape_vec((rows, n), flat).map_err(|e| PyValueError::new_err(e.to_string()))?;
-    let a = if transpose {
-        a.reversed_axes().as_standard_layout().into_owned()
-    } else {
-        a
-    };
+    // transposed as a view of the same buffer (an F-ordered (n, rows) array):
+    // the output is never copied on its way to numpy
+    let a = if transpose { a.reversed_axes() } else { a };
     Ok(a.into_pyarray(py).into_any())
 }
 

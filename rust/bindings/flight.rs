@@ -1,8 +1,10 @@
 //! Python face of the tether flights (`crate::flight`): `integrate_system`
-//! (one trajectory), `integrate_batch` (many in parallel), `cancel_running`
-//! and `_max_steps_message` (the step-limit text the scipy engine reuses).
+//! (one trajectory), `integrate_batch` (many in parallel), `CancelToken`
+//! (the cancel flag of the calls given it as `cancel=`) and
+//! `_max_steps_message` (the step-limit text the scipy engine reuses).
 //! Whole trajectories run with the GIL released and can be interrupted by
-//! Ctrl-C.
+//! Ctrl-C, which stops the interrupted call's runs only. An output the
+//! allocator refuses raises MemoryError (the process lives on).
 //!
 //! `_core.integrate_system(system, y0, t0, t1, *, rtol, atol, max_step,
 //! first_step, t_eval, events=None, stop_on_exit=False, tension_limit=None,
@@ -13,8 +15,11 @@
 //! and `"y_last"` (the last accepted step), `"model_error"` (the model's
 //! error text when that ended the run, else None), `"step_extrema"` (with
 //! `t_eval`: {name: (value, t)} over every accepted step,
-//! `flight::StepExtrema`; else None). Ctrl-C raises KeyboardInterrupt
-//! with `.result`, this dict up to where the run stopped. Events
+//! `flight::StepExtrema`; else None), `"cancelled"` (stopped by its
+//! token). Ctrl-C raises KeyboardInterrupt with `.result`, this dict up to
+//! where the run stopped (no `.result` when the start checks were still
+//! running). A KeyboardInterrupt or SystemExit raised by a user event
+//! function propagates as itself. Events
 //! (`aerotether.simulate`'s built-ins, same functions and directions): `impact_probe`,
 //! `impact_orbiter`, `impact_tether` (terminal, descending through the
 //! surface), `atmosphere_exit` (c.m. rising through `atmosphere_top`, m;
@@ -37,7 +42,9 @@
 //! one vector for all, or a list of per-member vectors; `tension_limit`,
 //! `atmosphere_top`: a value (or None) for all or a list of per-member
 //! values. A member that cannot start or fails has status -1 and its reason
-//! as "message"; it never affects the others.
+//! as "message" (`"cancelled"`: the batch's token stopped it before it
+//! started; `"memory_error"`: its output could not be allocated); it never
+//! affects the others.
 
 use numpy::PyArray1;
 use pyo3::exceptions::PyValueError;
@@ -47,58 +54,76 @@ use pyo3::types::{PyDict, PyList};
 use super::convert::{solution_dict, AtolArg};
 use super::errors::run_error;
 use super::system::PySystem;
-use crate::flight::{self, Member, Run, RunError, TetherEvent};
+use crate::flight::{self, CancelToken, Member, Run, RunError, TetherEvent};
 use crate::model::params::Params;
 use crate::ode::{Atol, Options, Solution, Status};
 
+/// How long an interrupted call waits for its helper thread to stop (s):
+/// a run stops at its next rhs call, at once; a start check of a very long
+/// chain (the eigenvalues of a 3000-coordinate mass matrix take ~20 s)
+/// cannot be interrupted, and is left to finish in the background.
+const INTERRUPT_GRACE: std::time::Duration = std::time::Duration::from_millis(1500);
+
 /// Run `f` (whole trajectories in Rust) on a helper thread with the GIL
 /// released, while this thread looks for Ctrl-C every 50 ms. When Python's
-/// signal handler raises (KeyboardInterrupt), every run in progress is
-/// cancelled ([`flight::cancel_running`]: they stop at their next rhs call),
-/// the helper is joined and the exception is returned: a Rust run is
-/// interrupted like Python code instead of running on to its end.
-/// (Signals reach only the main thread; elsewhere the check is a no-op.)
-fn run_interruptible<T: Send>(py: Python<'_>, f: impl FnOnce() -> T + Send) -> PyResult<T> {
-    match run_watched(py, f)? {
-        (_, Some(interrupt)) => Err(interrupt),
-        (out, None) => Ok(out),
-    }
-}
-
-/// [`run_interruptible`] that keeps what the run computed when a signal
-/// stopped it: `(result, Some(the KeyboardInterrupt))`, the run having
-/// ended at its next rhs call ([`flight::cancel_running`]).
-fn run_watched<T: Send>(py: Python<'_>, f: impl FnOnce() -> T + Send) -> PyResult<(T, Option<PyErr>)> {
+/// signal handler raises (KeyboardInterrupt), this call's runs are
+/// cancelled (`cancel`: they stop at their next rhs call, queued batch
+/// members never start; runs of other calls fly on), the helper is awaited
+/// for at most [`INTERRUPT_GRACE`] and `(its result if it finished, Some(the
+/// KeyboardInterrupt))` is returned: a Rust run is interrupted like Python
+/// code instead of running on to its end. (Signals reach only the main
+/// thread; elsewhere `f` runs on this thread and the caller cancels the
+/// token itself, as a sweep's driver does on Ctrl-C.)
+fn run_watched<T: Send + 'static>(
+    py: Python<'_>,
+    cancel: &CancelToken,
+    f: impl FnOnce() -> T + Send + 'static,
+) -> PyResult<(Option<T>, Option<PyErr>)> {
+    use std::panic::{catch_unwind, AssertUnwindSafe};
     use std::sync::mpsc::{channel, RecvTimeoutError};
-    use std::time::Duration;
+    use std::time::{Duration, Instant};
 
     if !on_main_thread(py) {
-        // no signal ever reaches this thread: no watcher, no helper thread
-        // (a sweep's flier threads; their driver cancels them on Ctrl-C)
-        return Ok((py.detach(f), None));
+        return Ok((Some(py.detach(f)), None));
     }
-    let mut interrupt: Option<PyErr> = None;
-    let joined = py.detach(|| {
-        std::thread::scope(|s| {
-            let (done, finished) = channel::<()>();
-            let helper = s.spawn(move || {
-                let out = f();
-                let _ = done.send(());
-                out
-            });
-            while let Err(RecvTimeoutError::Timeout) = finished.recv_timeout(Duration::from_millis(50)) {
-                if interrupt.is_none() {
+    let (done, finished) = channel();
+    let helper = std::thread::Builder::new()
+        .spawn(move || {
+            let _ = done.send(catch_unwind(AssertUnwindSafe(f)));
+        })
+        .map_err(|e| PyValueError::new_err(format!("could not start the integrator's thread: {e}")))?;
+    let (out, interrupt, helper) = py.detach(move || {
+        let mut interrupt: Option<PyErr> = None;
+        let mut deadline: Option<Instant> = None;
+        loop {
+            match finished.recv_timeout(Duration::from_millis(50)) {
+                Ok(out) => return (Some(out), interrupt, Some(helper)),
+                Err(RecvTimeoutError::Disconnected) => return (None, interrupt, Some(helper)),
+                Err(RecvTimeoutError::Timeout) => {}
+            }
+            match deadline {
+                None => {
                     if let Err(e) = Python::attach(|py| py.check_signals()) {
                         interrupt = Some(e);
-                        flight::cancel_running();
+                        cancel.cancel();
+                        deadline = Some(Instant::now() + INTERRUPT_GRACE);
                     }
                 }
+                Some(d) if Instant::now() >= d => return (None, interrupt, None), // left running
+                Some(_) => {}
             }
-            helper.join()
-        })
+        }
     });
-    let out = joined.map_err(|_| PyValueError::new_err("the Rust integrator panicked (a bug: please report it)"))?;
-    Ok((out, interrupt))
+    if let Some(h) = helper {
+        let _ = h.join(); // no thread of this call outlives it (a fork is safe)
+    }
+    match (out, interrupt) {
+        (Some(Ok(v)), stop) => Ok((Some(v), stop)),
+        (Some(Err(_)), _) | (None, None) => {
+            Err(PyValueError::new_err("the Rust integrator panicked (a bug: please report it)"))
+        }
+        (None, Some(stop)) => Ok((None, Some(stop))),
+    }
 }
 
 /// Whether this is Python's main thread (the one its signal handlers run in).
@@ -112,11 +137,44 @@ fn on_main_thread(py: Python<'_>) -> bool {
     check().unwrap_or(true)
 }
 
-/// `_core.cancel_running()`: stop every Rust run in progress in this process
-/// (each ends at its next rhs call, as a failed run saying "cancelled").
-#[pyfunction]
-fn cancel_running() {
-    flight::cancel_running();
+/// `_core.CancelToken()`: a cancel flag for the runs of the calls it is
+/// given to (`cancel=`). `token.cancel()` stops them at their next rhs
+/// call and keeps a batch's queued members from starting; runs holding
+/// other tokens are not affected. A call without a token makes its own,
+/// which Ctrl-C in the main thread cancels.
+#[pyclass(name = "CancelToken", module = "aerotether._core", frozen)]
+pub(crate) struct PyCancelToken(CancelToken);
+
+#[pymethods]
+impl PyCancelToken {
+    #[new]
+    fn new() -> Self {
+        PyCancelToken(CancelToken::new())
+    }
+
+    fn cancel(&self) {
+        self.0.cancel();
+    }
+
+    #[getter]
+    fn cancelled(&self) -> bool {
+        self.0.is_cancelled()
+    }
+
+    fn __repr__(&self) -> String {
+        format!("CancelToken(cancelled={})", if self.0.is_cancelled() { "True" } else { "False" })
+    }
+}
+
+fn token_of(cancel: Option<Bound<'_, PyCancelToken>>) -> CancelToken {
+    cancel.map(|c| c.get().0.clone()).unwrap_or_default()
+}
+
+/// An exception a user's event function raised that must stop the program,
+/// not only the run: KeyboardInterrupt, SystemExit (any BaseException that
+/// is not an Exception).
+fn must_propagate(py: Python<'_>, e: &PyErr) -> bool {
+    !e.is_instance_of::<pyo3::exceptions::PyException>(py)
 }
 
 fn parse_event(name: &str, stop_on_exit: bool, tension_limit: Option<f64>, atmosphere_top: Option<f64>) -> PyResult<TetherEvent> {
@@ -159,6 +217,7 @@ fn run_dict<'py>(py: Python<'py>, run: Run) -> PyResult<Bound<'py, PyDict>> {
     d.set_item("t_last", run.t_last)?;
     d.set_item("y_last", PyArray1::from_vec(py, run.y_last))?;
     d.set_item("model_error", run.model_error)?;
+    d.set_item("cancelled", run.cancelled)?;
     match run.extrema {
         Some(x) => {
             let e = PyDict::new(py);
@@ -187,6 +246,7 @@ fn failed_dict<'py>(py: Python<'py>, err: &RunError, events: &[TetherEvent], y0:
             terminal: None,
             model_error: None,
             extrema: None,
+            cancelled: matches!(err, RunError::Cancelled),
         },
     )?;
     d.set_item("start_failed", true)?;
@@ -201,7 +261,7 @@ fn failed_dict<'py>(py: Python<'py>, err: &RunError, events: &[TetherEvent], y0:
 #[pyfunction]
 #[pyo3(signature = (system, y0, t0, t1, *, rtol=1e-3, atol=AtolArg::Scalar(1e-6), max_step=f64::INFINITY,
                     first_step=None, t_eval=None, events=None, stop_on_exit=false, tension_limit=None,
-                    atmosphere_top=None, user_events=None, max_steps=None))]
+                    atmosphere_top=None, user_events=None, max_steps=None, cancel=None))]
 fn integrate_system<'py>(
     py: Python<'py>,
     system: &Bound<'py, PySystem>,
@@ -219,7 +279,9 @@ fn integrate_system<'py>(
     atmosphere_top: Option<f64>,
     user_events: Option<Vec<(Py<PyAny>, f64, Option<u32>)>>,
     max_steps: Option<usize>,
+    cancel: Option<Bound<'py, PyCancelToken>>,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let token = token_of(cancel);
     let sys: &PySystem = system.get();
     let user = user_events.unwrap_or_default();
     let p = sys.params();
@@ -259,25 +321,49 @@ fn integrate_system<'py>(
         first_step,
         max_steps,
     };
-    let t_eval = t_eval.as_deref();
-    let mut interrupt = None;
+    let interrupt;
     let run = if user.is_empty() {
-        let (run, stop) = run_watched(py, || flight::integrate(p, &y0, (t0, t1), &opts, &list, t_eval))?;
+        // the helper thread owns what it flies (it may outlive an interrupted call)
+        let (p, tok) = (p.clone(), token.clone());
+        let (run, stop) =
+            run_watched(py, &token, move || flight::integrate_with(&p, &y0, (t0, t1), &opts, &list, t_eval.as_deref(), None, &tok))?;
+        interrupt = stop;
+        match run {
+            Some(r) => r,
+            None => return Err(interrupt.expect("no result only after an interrupt")),
+        }
+    } else {
+        // the user's functions need the GIL: run in this thread, holding it.
+        // KeyboardInterrupt or SystemExit in one stops the run and is
+        // re-raised as itself; any other exception ends the run as failed
+        // with its text.
+        let mut stop: Option<PyErr> = None;
+        let run = {
+            let mut call = |k: usize, t: f64, y: &[f64]| -> Result<f64, String> {
+                let g = match user[k].0.call1(py, (t, PyArray1::from_slice(py, y))) {
+                    Ok(g) => g,
+                    Err(e) => {
+                        let text = e.value(py).to_string();
+                        if stop.is_none() && must_propagate(py, &e) {
+                            stop = Some(e);
+                        }
+                        return Err(text);
+                    }
+                };
+                g.extract::<f64>(py).map_err(|_| format!("returned {}, not a float", g.bind(py).repr().map_or("?".into(), |r| r.to_string())))
+            };
+            flight::integrate_with(p, &y0, (t0, t1), &opts, &list, t_eval.as_deref(), Some(&mut call), &token)
+        };
         interrupt = stop;
         run
-    } else {
-        // the user's functions need the GIL: run in this thread, holding it
-        let mut call = |k: usize, t: f64, y: &[f64]| -> Result<f64, String> {
-            let g = user[k].0.call1(py, (t, PyArray1::from_slice(py, y))).map_err(|e| e.value(py).to_string())?;
-            g.extract::<f64>(py).map_err(|_| format!("returned {}, not a float", g.bind(py).repr().map_or("?".into(), |r| r.to_string())))
-        };
-        flight::integrate_with(p, &y0, (t0, t1), &opts, &list, t_eval, Some(&mut call))
     }
     .map_err(run_error)?;
     let d = run_dict(py, run)?;
     if let Some(stop) = interrupt {
         // Ctrl-C: the KeyboardInterrupt carries the run up to where it stopped
-        stop.value(py).setattr("result", &d)?;
+        if stop.is_instance_of::<pyo3::exceptions::PyKeyboardInterrupt>(py) {
+            stop.value(py).setattr("result", &d)?;
+        }
         return Err(stop);
     }
     Ok(d)
@@ -325,7 +411,7 @@ impl PerMember {
 #[pyfunction]
 #[pyo3(signature = (systems, y0s, t0, t1, *, rtol=1e-3, atol=BatchAtol::Scalar(1e-6), max_step=f64::INFINITY,
                     first_step=None, stop_on_exit=false, tension_limit=PerMember::One(None),
-                    atmosphere_top=PerMember::One(None), n_threads=None, t_eval=None, max_steps=None))]
+                    atmosphere_top=PerMember::One(None), n_threads=None, t_eval=None, max_steps=None, cancel=None))]
 fn integrate_batch<'py>(
     py: Python<'py>,
     systems: Vec<Bound<'py, PySystem>>,
@@ -342,7 +428,9 @@ fn integrate_batch<'py>(
     n_threads: Option<usize>,
     t_eval: Option<Vec<f64>>,
     max_steps: Option<usize>,
+    cancel: Option<Bound<'py, PyCancelToken>>,
 ) -> PyResult<Bound<'py, PyList>> {
+    let token = token_of(cancel);
     let m = systems.len();
     if y0s.len() != m {
         return Err(PyValueError::new_err(format!("{m} systems but {} initial states", y0s.len())));
@@ -360,15 +448,10 @@ fn integrate_batch<'py>(
     };
     let limits = tension_limit.expand("tension_limit", m)?;
     let tops = atmosphere_top.expand("atmosphere_top", m)?;
-    let params: Vec<&Params> = systems.iter().map(|s| s.get().params()).collect();
-    let members: Vec<Member<'_>> = (0..m)
-        .map(|k| Member {
-            params: params[k],
-            y0: &y0s[k],
-            atol: atols[k].clone(),
-            events: TetherEvent::builtin(stop_on_exit, limits[k], tops[k]),
-        })
-        .collect();
+    // the helper thread owns what it flies (it may outlive an interrupted call)
+    let params: Vec<Params> = systems.iter().map(|s| s.get().params().clone()).collect();
+    let events: Vec<Vec<TetherEvent>> = (0..m).map(|k| TetherEvent::builtin(stop_on_exit, limits[k], tops[k])).collect();
+    let starts = y0s.clone();
     let base = Options {
         rtol,
         atol: Atol::Scalar(0.0),
@@ -376,13 +459,28 @@ fn integrate_batch<'py>(
         first_step,
         max_steps,
     };
-    let t_eval = t_eval.as_deref();
-    let results = run_interruptible(py, || flight::integrate_batch(&members, (t0, t1), &base, t_eval, n_threads))?;
+    let (tok, evs) = (token.clone(), events.clone());
+    let fly = move || {
+        let members: Vec<Member<'_>> = (0..m)
+            .map(|k| Member { params: &params[k], y0: &y0s[k], atol: atols[k].clone(), events: evs[k].clone() })
+            .collect();
+        flight::integrate_batch(&members, (t0, t1), &base, t_eval.as_deref(), n_threads, &tok)
+    };
+    let results = match run_watched(py, &token, fly)? {
+        (_, Some(interrupt)) => return Err(interrupt),
+        (Some(r), None) => r,
+        (None, None) => unreachable!("no result only after an interrupt"),
+    };
     let out = PyList::empty(py);
     for (k, r) in results.into_iter().enumerate() {
         let d = match r {
             Ok(run) => run_dict(py, run)?,
-            Err(e) => failed_dict(py, &e, &members[k].events, members[k].y0, t0)?,
+            Err(e) => {
+                let d = failed_dict(py, &e, &events[k], &starts[k], t0)?;
+                d.set_item("cancelled", matches!(e, RunError::Cancelled))?;
+                d.set_item("memory_error", matches!(e, RunError::OutOfMemory { .. } | RunError::Setup(crate::ode::SetupError::OutOfMemory { .. })))?;
+                d
+            }
         };
         out.append(d)?;
     }
@@ -401,7 +499,7 @@ fn max_steps_message(max_steps: usize, taken: usize, h_last: f64, t: f64, t_span
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(integrate_system, m)?)?;
     m.add_function(wrap_pyfunction!(integrate_batch, m)?)?;
-    m.add_function(wrap_pyfunction!(cancel_running, m)?)?;
+    m.add_class::<PyCancelToken>()?;
     m.add_function(wrap_pyfunction!(max_steps_message, m)?)?;
     Ok(())
 }

@@ -6,9 +6,10 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 
 use rayon::prelude::*;
 
+use crate::flight::cancel::CancelToken;
 use crate::flight::error::RunError;
 use crate::flight::events::TetherEvent;
-use crate::flight::{integrate, Run};
+use crate::flight::{integrate_with, Run};
 use crate::model::params::Params;
 use crate::ode::{Atol, Options};
 
@@ -28,6 +29,11 @@ pub struct Member<'a> {
 /// thread). Results are in member order; a member's failure never affects
 /// another's result.
 ///
+/// `cancel` is the batch's token: once cancelled, members in flight stop at
+/// their next rhs evaluation and members not yet started are not started
+/// (both [`RunError::Cancelled`] or a run that failed saying so), so an
+/// interrupted batch ends within one rhs evaluation per thread.
+///
 /// The threads are a pool of this call's own, which ends with it (never
 /// rayon's global pool, whose threads would outlive the call): a process
 /// that flew a batch holds no idle Rust threads afterwards, so it can still
@@ -38,13 +44,17 @@ pub fn integrate_batch(
     base: &Options,
     t_eval: Option<&[f64]>,
     n_threads: Option<usize>,
+    cancel: &CancelToken,
 ) -> Vec<Result<Run, RunError>> {
     let one = |m: &Member<'_>| -> Result<Run, RunError> {
+        if cancel.is_cancelled() {
+            return Err(RunError::Cancelled); // queued: never started
+        }
         let opts = Options {
             atol: m.atol.clone(),
             ..base.clone()
         };
-        catch_unwind(AssertUnwindSafe(|| integrate(m.params, m.y0, t_span, &opts, &m.events, t_eval)))
+        catch_unwind(AssertUnwindSafe(|| integrate_with(m.params, m.y0, t_span, &opts, &m.events, t_eval, None, cancel)))
             .unwrap_or_else(|e| Err(RunError::Panic(panic_message(&e))))
     };
     // One member per rayon job (`with_max_len(1)`): a free thread can then
@@ -98,6 +108,7 @@ mod tests {
     use super::*;
     use crate::flight::testing::{opts, state};
     use crate::model::params::testing::all_features;
+    use crate::flight::integrate;
     use crate::ode::Status;
 
     #[test]
@@ -120,7 +131,7 @@ mod tests {
             })
             .collect();
         for threads in [Some(1), Some(2), None] {
-            let out = integrate_batch(&members, (0.0, 5.0), &opts(), None, threads);
+            let out = integrate_batch(&members, (0.0, 5.0), &opts(), None, threads, &CancelToken::new());
             assert_eq!(out.len(), 5);
             for (k, r) in out.iter().enumerate() {
                 if k == 2 {
@@ -130,6 +141,25 @@ mod tests {
                     assert_eq!(r.as_ref().unwrap(), &single);
                 }
             }
+        }
+    }
+
+    /// A cancelled token stops the batch's members before they start; a
+    /// fresh token for the next call flies them.
+    #[test]
+    fn a_cancelled_batch_starts_no_member() {
+        let p = all_features(2);
+        let y0 = state(&p);
+        let members: Vec<Member<'_>> = (0..4)
+            .map(|_| Member { params: &p, y0: &y0, atol: Atol::Scalar(1e-10), events: TetherEvent::builtin(false, None, None) })
+            .collect();
+        let stop = CancelToken::new();
+        stop.cancel();
+        for r in integrate_batch(&members, (0.0, 1.0), &opts(), None, Some(2), &stop) {
+            assert!(matches!(r, Err(RunError::Cancelled)), "{r:?}");
+        }
+        for r in integrate_batch(&members, (0.0, 1.0), &opts(), None, Some(2), &CancelToken::new()) {
+            assert_eq!(r.unwrap().sol.status, Status::Finished);
         }
     }
 }

@@ -1,54 +1,50 @@
-//! Cancellation of runs in progress: a process-wide epoch that
-//! [`cancel_running`] bumps, and the token each run takes at its start and
-//! checks before every right-hand side evaluation. A run whose token is
-//! stale stops with [`Cancelled`], an integrator-side error: the model's
-//! [`ModelError`](crate::model::ModelError) knows nothing of it.
+//! Cancellation of runs in progress, scoped to the call that started them:
+//! a [`CancelToken`] is a shared flag that one call (a run, or a batch of
+//! runs) makes, hands to each of its runs, and sets when it is interrupted.
+//! A run checks it before every right-hand side evaluation (and a batch
+//! before each member starts) and stops with [`Cancelled`], an
+//! integrator-side error: the model's [`ModelError`](crate::model::ModelError)
+//! knows nothing of it. Runs of other calls hold other tokens and fly on,
+//! so Ctrl-C in one thread never stops the runs of another.
 
 use std::fmt;
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 
-/// Bumped by [`cancel_running`]; every run started before stops at its next
-/// right-hand side evaluation with [`Cancelled`]. (A counter rather than a
-/// flag: runs started after a cancel are not affected.)
-static CANCEL_EPOCH: AtomicU64 = AtomicU64::new(0);
-
-/// Stop every run in progress in this process (the Python bindings call it
-/// on Ctrl-C: a trajectory in Rust cannot otherwise be interrupted).
-pub fn cancel_running() {
-    CANCEL_EPOCH.fetch_add(1, Ordering::Relaxed);
-}
-
-/// The epoch a run started in.
-#[derive(Clone, Copy, Debug)]
+/// The cancel flag of one call; clones share it.
+#[derive(Clone, Debug, Default)]
 pub struct CancelToken {
-    epoch: u64,
+    flag: Arc<AtomicBool>,
 }
 
 impl CancelToken {
-    /// A token for a run starting now.
+    /// A token not yet cancelled.
     pub fn new() -> Self {
-        CancelToken { epoch: CANCEL_EPOCH.load(Ordering::Relaxed) }
+        Self::default()
     }
 
-    /// `Err(Cancelled)` once [`cancel_running`] has been called since the
-    /// token was made.
+    /// Stop every run holding this token (or a clone of it) at its next
+    /// right-hand side evaluation, and every batch member not yet started.
+    pub fn cancel(&self) {
+        self.flag.store(true, Ordering::Relaxed);
+    }
+
+    pub fn is_cancelled(&self) -> bool {
+        self.flag.load(Ordering::Relaxed)
+    }
+
+    /// `Err(Cancelled)` once [`cancel`](Self::cancel) has been called.
     #[inline]
     pub fn check(&self) -> Result<(), Cancelled> {
-        if CANCEL_EPOCH.load(Ordering::Relaxed) == self.epoch {
-            Ok(())
-        } else {
+        if self.is_cancelled() {
             Err(Cancelled)
+        } else {
+            Ok(())
         }
     }
 }
 
-impl Default for CancelToken {
-    fn default() -> Self {
-        Self::new()
-    }
-}
-
-/// A run stopped by [`cancel_running`].
+/// A run stopped by its call's [`CancelToken`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Cancelled;
 
@@ -59,3 +55,18 @@ impl fmt::Display for Cancelled {
 }
 
 impl std::error::Error for Cancelled {}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_token_stops_its_own_runs_only() {
+        let (a, b) = (CancelToken::new(), CancelToken::new());
+        let a2 = a.clone();
+        assert!(a.check().is_ok() && b.check().is_ok());
+        a2.cancel();
+        assert_eq!(a.check(), Err(Cancelled));
+        assert!(b.check().is_ok(), "another call's token is untouched");
+    }
+}

@@ -1,7 +1,8 @@
 //! Why a trajectory could not start (before its first step): a state of
 //! the wrong length, an option the solver refuses, a mass matrix beyond
 //! working precision, rounding noise that no step limit could overcome, or
-//! a panic inside the model or the integrator.
+//! a panic inside the model or the integrator, a cancelled call, an
+//! output the allocator refused.
 
 use crate::flight::start::{COND_MAX, NOISE_MARGIN};
 use crate::ode::SetupError;
@@ -20,6 +21,11 @@ pub enum RunError {
     NoiseLimited { max_steps: usize, h_noise: f64, needed: f64, t0: f64, t1: f64, cond: f64 },
     /// A panic inside the model or the integrator (a bug): its message.
     Panic(String),
+    /// The call was cancelled (Ctrl-C) before this run's first step.
+    Cancelled,
+    /// The output (`what`: "t_eval" or the steps) needs `bytes` the
+    /// allocator refused.
+    OutOfMemory { what: &'static str, bytes: usize },
 }
 
 impl std::fmt::Display for RunError {
@@ -54,6 +60,13 @@ impl std::fmt::Display for RunError {
                  loosen rtol/atol, or raise max_steps to try anyway"
             ),
             RunError::Panic(m) => write!(f, "internal error (panic) in the Rust integrator: {m}"),
+            RunError::Cancelled => write!(f, "interrupted (Ctrl-C) before its first step"),
+            RunError::OutOfMemory { what, bytes } => write!(
+                f,
+                "out of memory: the output of {what} needs {bytes} bytes ({:.3} GB) that could not \
+                 be allocated; ask for fewer output samples (n_output / t_eval) or a shorter t_span",
+                *bytes as f64 / 1e9
+            ),
         }
     }
 }

@@ -17,7 +17,7 @@ pub mod start;
 use std::fmt;
 
 pub use batch::{integrate_batch, Member};
-pub use cancel::{cancel_running, CancelToken, Cancelled};
+pub use cancel::{CancelToken, Cancelled};
 pub use error::RunError;
 pub use events::{TetherEvent, TetherEvents, UserEvents};
 pub use extrema::StepExtrema;
@@ -49,24 +49,37 @@ impl fmt::Display for RhsError {
 impl std::error::Error for RhsError {}
 
 /// The model as an [`OdeRhs`], with its own workspace.
-/// The last error it returned is kept (any error ends a run, so that is
-/// the reason a run failed).
+/// The last error it returned is kept (the error that ended a run is its
+/// reason; a model error in a rejected trial stage is replaced by the next).
 pub struct ModelRhs<'a> {
     pub p: &'a Params,
     pub ws: Workspace,
     pub last_error: Option<RhsError>,
-    /// Taken when the run started: [`cancel_running`] since then cancels it.
+    /// The run's call's token: cancelling it stops the run at its next
+    /// evaluation.
     cancel: CancelToken,
 }
 
 impl<'a> ModelRhs<'a> {
+    /// The model with a token nobody cancels.
     pub fn new(p: &'a Params) -> Self {
-        ModelRhs { p, ws: Workspace::new(p), last_error: None, cancel: CancelToken::new() }
+        Self::with_cancel(p, CancelToken::new())
+    }
+
+    pub fn with_cancel(p: &'a Params, cancel: CancelToken) -> Self {
+        ModelRhs { p, ws: Workspace::new(p), last_error: None, cancel }
     }
 }
 
 impl OdeRhs for ModelRhs<'_> {
     type Error = RhsError;
+    /// A state outside the model's domain ([`ModelError::is_outside_domain`]:
+    /// R_p <= 0, a density overflow, ...) at a trial stage says the step was
+    /// too long, not that the run is over: the solver rejects the step and
+    /// shrinks it. A coordinate singularity or a cancellation ends the run.
+    fn rejects_step(e: &RhsError) -> bool {
+        matches!(e, RhsError::Model(m) if m.is_outside_domain())
+    }
     fn rhs(&mut self, t: f64, y: &[f64], dydt: &mut [f64]) -> Result<(), RhsError> {
         let r = match self.cancel.check() {
             Err(c) => Err(RhsError::Cancelled(c)),
@@ -95,6 +108,8 @@ pub struct Run {
     pub model_error: Option<String>,
     /// With `t_eval`: the extremes over every accepted step.
     pub extrema: Option<StepExtrema>,
+    /// The run was stopped by its call's [`CancelToken`] (status -1).
+    pub cancelled: bool,
 }
 
 /// Integrate the model from `y0` over `t_span` with `events`, as
@@ -107,11 +122,13 @@ pub fn integrate(
     events: &[TetherEvent],
     t_eval: Option<&[f64]>,
 ) -> Result<Run, RunError> {
-    integrate_with(p, y0, t_span, opts, events, t_eval, None)
+    integrate_with(p, y0, t_span, opts, events, t_eval, None, &CancelToken::new())
 }
 
 /// [`integrate`] with the caller's functions for the
-/// [`TetherEvent::User`] entries of `events`.
+/// [`TetherEvent::User`] entries of `events`, and the call's cancel token
+/// (checked after the start checks and before every rhs evaluation).
+#[allow(clippy::too_many_arguments)]
 pub fn integrate_with<'a>(
     p: &'a Params,
     y0: &[f64],
@@ -120,6 +137,7 @@ pub fn integrate_with<'a>(
     events: &[TetherEvent],
     t_eval: Option<&[f64]>,
     user: Option<&'a mut UserEvents<'a>>,
+    cancel: &CancelToken,
 ) -> Result<Run, RunError> {
     if y0.len() != p.state_size() {
         return Err(RunError::StateLength {
@@ -127,14 +145,20 @@ pub fn integrate_with<'a>(
             got: y0.len(),
         });
     }
+    cancel.check().map_err(|_| RunError::Cancelled)?;
     start_check(p, t_span, y0, opts)?;
+    cancel.check().map_err(|_| RunError::Cancelled)?;
     let mut solver = Dop853::new(y0.len());
-    let mut model = ModelRhs::new(p);
+    let mut model = ModelRhs::with_cancel(p, cancel.clone());
     let mut ev = TetherEvents::new(p, events.to_vec());
     ev.user = user;
     ev.extrema = t_eval.map(|_| StepExtrema::new());
     let sol = solve_ivp(&mut solver, &mut model, &mut ev, t_span, y0, opts, t_eval)?;
+    if let Some(bytes) = sol.out_of_memory {
+        return Err(RunError::OutOfMemory { what: "the steps", bytes });
+    }
     let terminal = (sol.status == Status::TerminalEvent).then(|| terminal_event(&sol, t_span)).flatten();
+    let cancelled = sol.status == Status::Failed && matches!(model.last_error, Some(RhsError::Cancelled(_)));
     let model_error = if sol.status == Status::Failed {
         model.last_error.map(|e| e.to_string())
     } else {
@@ -148,6 +172,7 @@ pub fn integrate_with<'a>(
         terminal,
         sol,
         extrema: ev.extrema.take(),
+        cancelled,
     })
 }
 
@@ -286,7 +311,7 @@ mod tests {
         let mut f = |k: usize, t: f64, _y: &[f64]| -> Result<f64, String> {
             Ok(if k == 0 { t - 1.25 } else { (2.0 * std::f64::consts::PI * (t - 0.25)).sin() })
         };
-        let run = integrate_with(&p, &y0, (0.0, 5.0), &opts(), &ev, None, Some(&mut f)).unwrap();
+        let run = integrate_with(&p, &y0, (0.0, 5.0), &opts(), &ev, None, Some(&mut f), &CancelToken::new()).unwrap();
         assert_eq!(run.sol.status, Status::TerminalEvent);
         assert_eq!(run.terminal, Some(4));
         let (te0, te1) = (&run.sol.t_events[3], &run.sol.t_events[4]);
@@ -300,7 +325,7 @@ mod tests {
             if t > 0.7 { Err("boom".into()) } else { Ok(-1.0) }
         };
         let ev1 = vec![TetherEvent::User { index: 0, direction: 0.0, terminal: None }];
-        let run = integrate_with(&p, &y0, (0.0, 5.0), &opts(), &ev1, None, Some(&mut bad)).unwrap();
+        let run = integrate_with(&p, &y0, (0.0, 5.0), &opts(), &ev1, None, Some(&mut bad), &CancelToken::new()).unwrap();
         assert_eq!(run.sol.status, Status::Failed);
         assert!(run.sol.message.contains("boom"), "{}", run.sol.message);
         let t_kept = *run.sol.t.last().unwrap();

@@ -44,6 +44,26 @@ impl ModelError {
     pub fn param(field: impl Into<String>, message: impl Into<String>) -> Self {
         ModelError::Param { field: field.into(), message: message.into() }
     }
+
+    /// A state the model cannot evaluate because it lies far outside any
+    /// trajectory's reach: R_p <= 0, a non-finite entry or derivative, an
+    /// absurdly large entry, a body deep underground, a mass matrix that
+    /// cannot be factored there. Met at a solver's trial stage, it says the
+    /// step was too long (the solver rejects it and shrinks the step). Not
+    /// the coordinate singularities (a real trajectory can reach a pole or a
+    /// vertical axis: shrinking would only creep towards it) nor a
+    /// parameter's or a vector length's fault.
+    pub fn is_outside_domain(&self) -> bool {
+        matches!(
+            self,
+            ModelError::NonFinite { .. }
+                | ModelError::RadiusNotPositive { .. }
+                | ModelError::MassMatrix { .. }
+                | ModelError::NonFiniteResult { .. }
+                | ModelError::StateOutOfRange { .. }
+                | ModelError::Underground { .. }
+        )
+    }
 }
 
 impl fmt::Display for ModelError {

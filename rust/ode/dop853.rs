@@ -312,13 +312,21 @@ impl Dop853 {
         for i in 0..n {
             self.y_stage[i] = self.y[i] + hd * self.f[i];
         }
-        // f1 goes to `acc` (free at this point).
-        self.eval(rhs, self.t + hd, Buf::Stage, Buf::Acc)?;
-        for i in 0..n {
-            let scale = self.atol[i] + self.y[i].abs() * rtol;
-            self.err5[i] = (self.acc[i] - self.f[i]) / scale;
-        }
-        let d2 = dot_self(&self.err5).sqrt() / sqrt_n / h0;
+        // f1 goes to `acc` (free at this point). A trial state outside the
+        // model's domain (`rejects_step`) gives d2 = NaN, which the `py_max`
+        // below drops, as scipy's `max(d1, nan)` does when the model returns
+        // NaN there; the first step then rejects and shrinks itself.
+        let d2 = match self.eval(rhs, self.t + hd, Buf::Stage, Buf::Acc) {
+            Ok(()) => {
+                for i in 0..n {
+                    let scale = self.atol[i] + self.y[i].abs() * rtol;
+                    self.err5[i] = (self.acc[i] - self.f[i]) / scale;
+                }
+                dot_self(&self.err5).sqrt() / sqrt_n / h0
+            }
+            Err(e) if R::rejects_step(&e) => f64::NAN,
+            Err(e) => return Err(e),
+        };
         let h1 = if d1 <= 1e-15 && d2 <= 1e-15 {
             py_max(1e-6, h0 * 1e-3)
         } else {
@@ -376,7 +384,23 @@ impl Dop853 {
             h = t_new - t;
             h_abs = h.abs();
 
-            self.rk_step(rhs, t, h).map_err(StepError::Rhs)?;
+            match self.rk_step(rhs, t, h) {
+                Ok(()) => {}
+                Err(e) if R::rejects_step(&e) => {
+                    // a trial stage outside the model's domain: the step was
+                    // too long; shrink it by the largest factor a failed
+                    // error test allows, and report the domain error once the
+                    // step cannot shrink further
+                    h_abs *= MIN_FACTOR;
+                    step_rejected = true;
+                    self.n_rejected += 1;
+                    if h_abs < min_step {
+                        return Err(StepError::Rhs(e));
+                    }
+                    continue;
+                }
+                Err(e) => return Err(StepError::Rhs(e)),
+            }
             let error_norm = self.error_norm(h);
 
             if error_norm < 1.0 {

@@ -34,16 +34,29 @@ use std::fmt;
 ///
 /// `rhs` writes `f(t, y)` into `dydt` (same length as `y`, contents on entry
 /// unspecified). An `Err` stops the integration with status
-/// [`Status::Failed`]; everything computed before it is kept.
+/// [`Status::Failed`]; everything computed before it is kept — unless
+/// [`rejects_step`](Self::rejects_step) says the error is one of the trial
+/// state (outside the model's domain): a trial stage of a step then rejects
+/// the step and shrinks it, as a failed error test does, and only an error
+/// at an accepted state (or a step shrunk below the spacing of numbers)
+/// ends the run.
 pub trait OdeRhs {
     type Error: fmt::Display;
     fn rhs(&mut self, t: f64, y: &[f64], dydt: &mut [f64]) -> Result<(), Self::Error>;
+    /// Whether `e`, met at a trial stage, only rejects the step (default: no,
+    /// every error ends the run).
+    fn rejects_step(_e: &Self::Error) -> bool {
+        false
+    }
 }
 
 impl<T: OdeRhs + ?Sized> OdeRhs for &mut T {
     type Error = T::Error;
     fn rhs(&mut self, t: f64, y: &[f64], dydt: &mut [f64]) -> Result<(), Self::Error> {
         (**self).rhs(t, y, dydt)
+    }
+    fn rejects_step(e: &Self::Error) -> bool {
+        T::rejects_step(e)
     }
 }
 
@@ -177,6 +190,8 @@ pub enum SetupError {
     NonFiniteTime,
     TEvalOutsideSpan,
     TEvalNotSorted,
+    /// The output for `t_eval` (`bytes`) could not be allocated.
+    OutOfMemory { bytes: usize },
 }
 
 impl fmt::Display for SetupError {
@@ -203,6 +218,12 @@ impl fmt::Display for SetupError {
             SetupError::NonFiniteTime => write!(f, "`t_span` must be finite."),
             SetupError::TEvalOutsideSpan => write!(f, "Values in `t_eval` are not within `t_span`."),
             SetupError::TEvalNotSorted => write!(f, "Values in `t_eval` are not properly sorted."),
+            SetupError::OutOfMemory { bytes } => write!(
+                f,
+                "out of memory: the output for `t_eval` needs {bytes} bytes ({:.3} GB), which could \
+                 not be allocated; ask for fewer output times",
+                *bytes as f64 / 1e9
+            ),
         }
     }
 }

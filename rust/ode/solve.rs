@@ -17,8 +17,11 @@
 //!   is computed only for steps that need it (an event or a `t_eval` time),
 //!   exactly as scipy does.
 //!
-//! Allocation: buffers are sized once per call; the step loop only grows
-//! the output vectors.
+//! Allocation: buffers are sized once per call (with `t_eval`, the whole
+//! output too); the step loop only grows the output vectors of a run
+//! without `t_eval`. Every output allocation is fallible (`try_reserve`):
+//! one the allocator refuses is [`SetupError::OutOfMemory`] before the first
+//! step, or ends the run with `out_of_memory` set, never an abort.
 
 use super::brent::{brentq, BrentError};
 use super::dop853::{Dop853, Dop853Dense, StepError, StepStatus, TOO_SMALL_STEP};
@@ -69,6 +72,9 @@ pub struct Solution {
     pub t_events: Vec<Vec<f64>>,
     /// Per event: the states there, row by row like `y`.
     pub y_events: Vec<Vec<f64>>,
+    /// The output could not grow: the bytes the allocator refused (the run
+    /// then ended with [`Status::Failed`], the output before it kept).
+    pub out_of_memory: Option<usize>,
 }
 
 impl Solution {
@@ -86,6 +92,7 @@ impl Solution {
             message,
             t_events: vec![Vec::new(); ne],
             y_events: vec![Vec::new(); ne],
+            out_of_memory: None,
         }
     }
 
@@ -136,6 +143,17 @@ pub fn solve_ivp<R: OdeRhs, E: Events>(
     let n = y0.len();
     let ne = events.len();
     let mut sol = Solution::empty(n, ne, Status::Finished, String::new());
+    if let Some(te) = t_eval {
+        // the whole output at once, or a refusal before the first step
+        // (the allocator's failure is an error, never an abort)
+        let bytes = te.len().checked_mul(n).and_then(|k| k.checked_mul(8)).unwrap_or(usize::MAX);
+        if bytes == usize::MAX
+            || sol.t.try_reserve_exact(te.len()).is_err()
+            || sol.y.try_reserve_exact(te.len() * n).is_err()
+        {
+            return Err(SetupError::OutOfMemory { bytes: bytes.saturating_add(8 * te.len()) });
+        }
+    }
     if t_eval.is_none() {
         sol.t.push(t0);
         sol.y.extend_from_slice(y0);
@@ -236,6 +254,11 @@ pub fn solve_ivp<R: OdeRhs, E: Events>(
 
         match t_eval {
             None => {
+                if let Err(bytes) = reserve_state(&mut sol) {
+                    sol.out_of_memory = Some(bytes);
+                    sol.message = format!("out of memory: the output could not grow by {bytes} bytes after t = {t_old}");
+                    break Status::Failed;
+                }
                 sol.t.push(t);
                 sol.y.extend_from_slice(if y_is_tmp { &y_tmp } else { solver.y() });
             }
@@ -281,6 +304,19 @@ pub fn solve_ivp<R: OdeRhs, E: Events>(
     sol.n_accepted = solver.n_accepted();
     sol.n_rejected = solver.n_rejected();
     Ok(sol)
+}
+
+/// Room for one more output state (amortized growth, as `push` does), or
+/// the bytes the allocator refused.
+fn reserve_state(sol: &mut Solution) -> Result<(), usize> {
+    let need = |len: usize, extra: usize| len.saturating_add(extra).saturating_mul(8);
+    if sol.t.try_reserve(1).is_err() {
+        return Err(need(sol.t.len(), 1));
+    }
+    if sol.y.try_reserve(sol.n).is_err() {
+        return Err(need(sol.y.len(), sol.n));
+    }
+    Ok(())
 }
 
 /// The interpolant of the step just taken, or the message of a run whose

@@ -9,16 +9,18 @@ from typing import Any
 import numpy as np
 
 from aerotether import _core
-from aerotether.errors import IntegrationError, ModelError
+from aerotether.errors import IntegrationError, ModelError, RunInterrupted
 from aerotether.flight.events import atmosphere_top
 from aerotether.flight.options import (
     _FIRST_STEP_FIX,
     _TENSION_FIX,
     _TOP_FIX,
+    _check_above_surface,
     _check_atol,
     _check_max_step,
     _check_max_steps,
     _check_n_output,
+    _check_output_size,
     _check_rtol,
     _check_system,
     _check_t_span,
@@ -28,6 +30,7 @@ from aerotether.flight.options import (
     default_max_steps,
 )
 from aerotether.flight.progress import MemberProgress
+from aerotether.flight.reports import _interrupted
 from aerotether.flight.rust_engine import _rust_system, _rust_t_eval, _rust_trajectory
 from aerotether.flight.simulation import _output_grid
 from aerotether.flight.trajectory import Trajectory
@@ -55,7 +58,9 @@ def simulate_batch(
     n_threads: int | None = None,
     progress: bool = False,
     max_steps: int | None = None,
-) -> list[Trajectory | IntegrationError]:
+    max_output_bytes: float | None = None,
+    cancel=None,
+) -> list[Trajectory | IntegrationError | MemoryError | RunInterrupted]:
     """Integrate many systems at once in the Rust DOP853, in parallel.
 
     Member k is ``(systems[k], y0s[k])``; every member gets
@@ -78,7 +83,17 @@ def simulate_batch(
     same way (message names y0), and so does one that reaches ``max_steps``
     or is refused by the start checks (a mass matrix beyond working
     precision, rounding noise needing far more than max_steps steps: see
-    :func:`simulate`).
+    :func:`simulate`).  ``max_output_bytes`` bounds the samples of all
+    members together (see :func:`simulate`); a member whose output the
+    allocator refuses gets a MemoryError as its entry.
+
+    ``cancel``: an ``aerotether._core.CancelToken`` whose ``cancel()`` (from
+    another thread) stops this call's members — those in flight at their
+    next rhs evaluation, those not started at once; each of them is then a
+    :class:`~aerotether.errors.RunInterrupted` entry (``.trajectory`` what
+    it flew), never a failed member. Ctrl-C in the main thread cancels the
+    call's own token and raises KeyboardInterrupt; runs of other calls,
+    in other threads, fly on.
     """
     if method != "DOP853":
         raise ModelError(f"method: simulate_batch integrates with DOP853 only, got "
@@ -116,6 +131,9 @@ def simulate_batch(
     for member in systems:
         _check_system(member)
     params = [params_of(s) for s in systems]
+    for k, (v, p) in enumerate(zip(y0s, params)):
+        if v.size == 2 * n_coords(p):  # (a wrong length is that member's failure)
+            _check_above_surface(v, p, f"y0s[{k}]")
     if max_steps is None:  # one limit for the batch: that of its most rods
         max_steps = default_max_steps(max((n_rods(p) for p in params), default=0))
     cores = [_rust_system(s, p) for s, p in zip(systems, params)]
@@ -126,6 +144,7 @@ def simulate_batch(
         atols = [np.broadcast_to(np.asarray(atol, dtype=float), (2 * n_coords(p),)).tolist()
                  if np.ndim(atol) == 0 or len(atol) == 2 * n_coords(p) else list(atol)
                  for p in params]
+    _check_output_size(t_eval, n_output, [2 * n_coords(p) for p in params], max_output_bytes)
     grid = _output_grid(t_eval, n_output, t0, t1)
     y0_lists = [v.tolist() for v in y0s]
     if progress:
@@ -142,7 +161,7 @@ def simulate_batch(
                 cores[sl], y0_lists[sl], t0, t1, rtol=rtol, atol=atols[sl], max_step=max_step,
                 first_step=first_step, stop_on_exit=stop_on_exit, tension_limit=limits[sl],
                 atmosphere_top=tops[sl], n_threads=n_threads, t_eval=_rust_t_eval(grid, t0),
-                max_steps=max_steps)
+                max_steps=max_steps, cancel=cancel)
             bar.update(len(cores[sl]))
     finally:
         bar.close()
@@ -157,20 +176,29 @@ def simulate_batch(
                     "max_steps": max_steps}
         if y0.size != 2 * n_coords(p):
             res = dict(res, start_failed=True)
+        if res.get("memory_error"):
+            out.append(MemoryError(str(res["message"])))
+            continue
         try:
-            out.append(_rust_trajectory(res, sys_, p, y0, t0, grid, settings))
+            traj = _rust_trajectory(res, sys_, p, y0, t0, grid, settings)
         except IntegrationError as exc:
-            out.append(exc)
+            traj = exc
+        if res.get("cancelled"):  # stopped by the token: not a result of the member's
+            part = traj.trajectory if isinstance(traj, IntegrationError) else traj
+            traj = _interrupted(part)
+        out.append(traj)
     return out
 
 
-def simulate_scenarios(scenarios, *, n_threads: int | None = None
+def simulate_scenarios(scenarios, *, n_threads: int | None = None, cancel=None
                        ) -> list[Trajectory | BaseException]:
     """Fly scenarios as ``Scenario.run()`` would, the Rust-capable ones
     batched in :func:`simulate_batch` (grouped by their shared settings),
     the others (``simulation.engine = "scipy"``, another method, ``atol``
     of their own shape) one by one.  Returns one entry per scenario: its
-    Trajectory, or the exception its run raised."""
+    Trajectory, or the exception its run raised.  ``cancel``: as in
+    :func:`simulate_batch` (a scenario not yet started when it is cancelled
+    is a RunInterrupted entry)."""
     scenarios = list(scenarios)
     out: list[Any] = [None] * len(scenarios)
     groups: dict[str, list[int]] = {}
@@ -178,6 +206,9 @@ def simulate_scenarios(scenarios, *, n_threads: int | None = None
         sim = dict(sc.simulation)
         if sim.get("engine", "rust") not in ("rust", "auto", None) or sim.get(
                 "method", "DOP853") != "DOP853":
+            if cancel is not None and cancel.cancelled:
+                out[k] = RunInterrupted("interrupted before it started", None)
+                continue
             try:
                 out[k] = sc.run()
             except Exception as exc:  # noqa: BLE001 - one member's failure is its result
@@ -204,7 +235,7 @@ def simulate_scenarios(scenarios, *, n_threads: int | None = None
             res = simulate_batch(
                 [s for s, _ in members], [y for _, y in members], scenarios[ok[0]].t_span,
                 tension_limit=[scenarios[k].simulation.get("tension_limit") for k in ok],
-                n_threads=n_threads, **kw)
+                n_threads=n_threads, cancel=cancel, **kw)
         except Exception as exc:  # noqa: BLE001 - e.g. a bad atol: every member fails alike
             res = [exc] * len(ok)
         for k, r in zip(ok, res):

@@ -152,6 +152,42 @@ def _check_n_output(n_output, prefix: str = ""):
     return _whole_number(n_output, 2, prefix, "n_output", fix)
 
 
+#: The default of ``max_output_bytes``: the largest output (samples × 2n
+#: states × 8 bytes, summed over a batch's members) a run may ask for with
+#: ``n_output`` / ``t_eval`` before it is refused, so that a typo (10**9 for
+#: 10**4) is an error naming the setting instead of a process killed for
+#: lack of memory. Raise it per call (``max_output_bytes=``).
+MAX_OUTPUT_BYTES = 4 * 2**30
+
+
+def _check_output_size(t_eval, n_output, n2s, limit, prefix: str = "") -> None:
+    """Refuse, before any flight, an output grid whose samples would need
+    more than ``limit`` bytes (None: :data:`MAX_OUTPUT_BYTES`) over the
+    members' state sizes ``n2s``: a ModelError naming n_output or t_eval,
+    the size and the fix."""
+    if limit is None:
+        limit = MAX_OUTPUT_BYTES
+    elif isinstance(limit, bool) or not isinstance(limit, (int, float, np.integer, np.floating)) \
+            or not limit > 0:
+        raise ModelError(f"{prefix}max_output_bytes: {limit!r}; give a number of bytes > 0 "
+                         "(math.inf: no limit)")
+    if t_eval is not None:
+        k, name = int(np.size(t_eval)), "t_eval"
+    elif n_output is not None:
+        k, name = int(n_output), "n_output"
+    else:
+        return
+    per_sample = 8 * (1 + sum(int(n) for n in n2s) / max(1, len(n2s)))
+    need = float(k) * 8.0 * (len(n2s) + sum(int(n) for n in n2s))
+    if need > limit:
+        members = f" for {len(n2s)} members" if len(n2s) > 1 else ""
+        raise ModelError(
+            f"{prefix}{name}: {k:.6g} output samples{members} would need {need / 1e9:.3g} GB "
+            f"(about {per_sample:.0f} bytes a sample and member), over max_output_bytes = "
+            f"{float(limit) / 1e9:.3g} GB; ask for fewer samples, or raise max_output_bytes if "
+            "the machine has the memory")
+
+
 def _check_method_engine(method, engine, prefix: str = "") -> None:
     """method: a key of METHODS; engine: one of _ENGINES; "rust" only with DOP853."""
     if not isinstance(engine, str) or engine not in _ENGINES:
@@ -212,6 +248,17 @@ def _check_finite_state(y, nr: int, what: str = "y0") -> None:
         raise ModelError(f"{what}[{j}] ({state_labels(nr)[j]}) is not finite ({y[j]}); "
                          "every entry of the state must be a finite number "
                          "(docs/conventions.md §3 layout)")
+
+
+def _check_above_surface(y, params, what: str = "y0") -> None:
+    """ModelError for a start state whose probe is at or below the surface
+    (R_p <= planet.radius): such a run would only report an impact at once."""
+    radius = float(params["planet"]["radius"])
+    if y.size and float(y[0]) <= radius:
+        raise ModelError(f"{what}[0] (R_p) = {float(y[0]):.6g} m puts the probe "
+                         f"{radius - float(y[0]):.6g} m below the surface (planet.radius = "
+                         f"{radius:.6g} m); R_p is the distance from the planet centre, not an "
+                         "altitude: start above the surface")
 
 
 def _check_t_span(t_span) -> tuple[float, float]:

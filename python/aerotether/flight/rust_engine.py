@@ -100,6 +100,21 @@ def _rust_t_eval(grid, t0):
     return (grid[1:] if _grid_starts_at(grid, t0) else grid).tolist()
 
 
+def _framed(t, y, head, tail):
+    """``t``, ``y`` with the samples ``head`` before and ``tail`` after them,
+    in one new array each (no intermediate copy of the whole output)."""
+    k0, k = len(head), t.size
+    tt = np.empty(k0 + k + len(tail))
+    yy = np.empty((y.shape[0], tt.size))
+    tt[k0:k0 + k] = t
+    yy[:, k0:k0 + k] = y
+    for j, (tj, yj) in enumerate(head):
+        tt[j], yy[:, j] = tj, yj
+    for j, (tj, yj) in enumerate(tail):
+        tt[k0 + k + j], yy[:, k0 + k + j] = tj, yj
+    return tt, yy
+
+
 def _rust_trajectory(res, system, params, y0, t0, grid, settings):
     """The Trajectory of a ``_core`` result dict, exactly as the scipy engine
     builds it (output rules, events, status and message); raises
@@ -111,7 +126,8 @@ def _rust_trajectory(res, system, params, y0, t0, grid, settings):
         return a.reshape(k, n2) if a.size else np.zeros((k, n2)) if k == 0 else a
 
     t = np.asarray(res["t"], dtype=float)
-    y = rows(np.asarray(res["y"], dtype=float).T, t.size).T
+    y = rows(np.asarray(res["y"], dtype=float).T, t.size).T  # views of Rust's buffer
+    head, tail = [], []  # columns around it (one copy of the output at most)
     names = list(res["event_names"])
     t_events = [np.asarray(v, dtype=float) for v in res["t_events"]]
     y_events = [rows(v, te.size) for v, te in zip(res["y_events"], t_events)]
@@ -120,24 +136,24 @@ def _rust_trajectory(res, system, params, y0, t0, grid, settings):
         ("right-hand side failed at t =", "event function failed at t =")))  # (the Rust
     # driver's words for f(t0, y0) or an event function failing at t0)
     if _grid_starts_at(grid, t0) and y0.size == n2:  # y0 itself, as the scipy engine records it
-        t = np.concatenate([[t0], t])
-        y = np.column_stack([y0, y])
+        head.append((t0, y0))
     message = ""
+    t_end = t[-1] if t.size else None
     if status == 1:
         k = names.index(res["terminal_event"])
         t_stop = float(t_events[k][-1])
         message = f"terminal event '{names[k]}' at t = {t_stop:.9g} s"
-        if not t.size or t[-1] != t_stop:  # a grid: the event point is the last sample
-            t = np.append(t, t_stop)
-            y = np.column_stack([y, y_events[k][-1]])
+        if t_end is None or t_end != t_stop:  # a grid: the event point is the last sample
+            tail.append((t_stop, y_events[k][-1]))
     elif status == 0:
         message = "reached the end of t_span"
     else:
         t_last = float(res["t_last"])
-        if grid is not None and (not t.size or t[-1] != t_last) and not no_start:
-            t = np.append(t, t_last)
-            y = np.column_stack([y, np.asarray(res["y_last"], dtype=float)])
+        if grid is not None and (t_end is None or t_end != t_last) and not no_start:
+            tail.append((t_last, np.asarray(res["y_last"], dtype=float)))
         message = str(res["model_error"] or res["message"])
+    if head or tail:
+        t, y = _framed(t, y, head, tail)
     settings = dict(settings)
     settings.update(nfev=int(res["nfev"]), n_steps=int(res["n_accepted"]), njev=0, nlu=0)
     if res.get("step_extrema") is not None:  # a grid: extremes over every accepted step

@@ -6,7 +6,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from aerotether import _core
-from aerotether.errors import IntegrationError
+from aerotether.errors import IntegrationError, ModelError
 from aerotether.flight.events import _EventError
 from aerotether.flight.options import _EPS, _EXPLICIT, METHODS
 from aerotether.flight.progress import _Progress
@@ -49,19 +49,63 @@ class _Run:
         self.settings, self.n2 = settings, y0.size
         self.sgn = 1.0 if t1 >= t0 else -1.0
         self.solver, self.nfev, self.n_steps = None, 0, 0
+        # a state outside the model's domain (a ModelError with
+        # ``outside_domain``: R_p <= 0, ...) at a trial stage rejects the step
+        # (``fun`` returns NaN, which fails scipy's error test and shrinks the
+        # step by its smallest factor, as the Rust DOP853 does); it ends the
+        # run only at y0, in a dense output, or once the step cannot shrink
+        self.trial_error, self.strict = None, True
         self.ts, self.ys, self.gi = [], [], 0  # gi: the next grid index
+        # on a grid the samples go into one array sized once (no list of
+        # small arrays, no final copy); every accepted step otherwise
+        self.Y = np.empty((self.n2, grid.size)) if grid is not None else None
         if grid is None or (grid.size and grid[0] == t0):
             self.ts.append(t0)
-            self.ys.append(y0.copy())
             if grid is not None:
+                self.Y[:, 0] = y0
                 self.gi = 1
+            else:
+                self.ys.append(y0.copy())
         self.watch = _StepWatch(system, params) if grid is not None else None
         if self.watch is not None:
             self.watch.add(t0, y0)
 
     def fun(self, t, y):
         self.nfev += 1
-        return self.rhs(t, y)
+        try:
+            return self.rhs(t, y)
+        except ModelError as exc:
+            if (self.strict or not getattr(exc, "outside_domain", False)
+                    or (t == self.t0 and np.array_equal(y, self.y0))):
+                raise
+            self.trial_error = exc
+            return np.full(self.n2, np.nan)
+
+    def dense(self):
+        """The last step's dense output; its extra stages are not trials (a
+        domain error there ends the run)."""
+        strict, self.strict = self.strict, True
+        try:
+            return self.solver.dense_output()
+        finally:
+            self.strict = strict
+
+    def _samples(self):
+        """The output states as (2n, K)."""
+        if self.Y is not None:
+            return self.Y[:, :len(self.ts)]
+        return np.array(self.ys).T if self.ys else np.zeros((self.n2, 0))
+
+    def _add(self, t, y):
+        """Record one output sample."""
+        if self.Y is not None:
+            k = len(self.ts)
+            if k == self.Y.shape[1]:  # an event point or the last state after the grid
+                self.Y = np.concatenate([self.Y, np.empty((self.n2, 1))], axis=1)
+            self.Y[:, k] = y
+        else:
+            self.ys.append(np.array(y, dtype=float))
+        self.ts.append(t)
 
     def result(self, status, message) -> Trajectory:
         self.settings.update(nfev=self.nfev, n_steps=self.n_steps,
@@ -70,7 +114,7 @@ class _Run:
         if self.watch is not None:
             self.settings["step_extrema"] = self.watch.result()
         n2, evs = self.n2, self.evs
-        Y = np.array(self.ys).T if self.ys else np.zeros((n2, 0))
+        Y = self._samples()
         return Trajectory(
             t=np.array(self.ts), y=Y, params=plain_copy(self.params), settings=self.settings,
             status=status, message=message, events={e.name: np.array(e.times) for e in evs},
@@ -83,8 +127,7 @@ class _Run:
         Rust engine does)."""
         solver = self.solver
         if self.grid is not None and (not self.ts or self.ts[-1] != solver.t):
-            self.ts.append(solver.t)
-            self.ys.append(solver.y.copy())
+            self._add(solver.t, solver.y)
         if self.n_steps == 0:
             what += _first_step_hint(self.params)
         return IntegrationError(f"integration failed at t = {solver.t:.9g} s: {what}",
@@ -108,10 +151,12 @@ class _Run:
     def fly(self, method, rtol, atol, max_step, first_step, max_steps, bar):
         """Step to t1 or a terminal event: (status, message) of the Trajectory."""
         t0, y0, evs = self.t0, self.y0, self.evs
+        self.strict = method not in _EXPLICIT  # (an implicit method's Newton needs finite f)
         try:
-            self.solver = METHODS[method](self.fun, t0, y0, self.t1, rtol=rtol, atol=atol,
-                                          max_step=max_step, first_step=first_step)
-            g = np.array([e(t0, y0) for e in evs])
+            with np.errstate(invalid="ignore"):
+                self.solver = METHODS[method](self.fun, t0, y0, self.t1, rtol=rtol, atol=atol,
+                                              max_step=max_step, first_step=first_step)
+            g = np.array([e(t0, y0.copy()) for e in evs])
         except Exception as exc:
             raise IntegrationError(f"integration could not start at t = {t0} s: {exc}",
                                    self.result(-1, str(exc))) from exc
@@ -119,18 +164,25 @@ class _Run:
         status, message = None, ""
         while status is None:
             t_old = solver.t
+            self.trial_error = None
             try:
-                msg = solver.step()
+                with np.errstate(invalid="ignore"):
+                    msg = solver.step()
             except Exception as exc:
                 raise self.failed(f"{type(exc).__name__}: {exc}", str(exc)) from exc
             if solver.status == "failed":
+                if self.trial_error is not None:  # the step shrank to nothing on domain errors
+                    why = str(self.trial_error)
+                    raise self.failed(f"ModelError: {why}", why)
                 raise self.failed(msg, str(msg))
             self.n_steps += 1
             t_new = solver.t
             sol, t_stop = None, None
             if evs:
                 try:
-                    g_new = np.array([e(t_new, solver.y) for e in evs])
+                    # each function gets a copy: one that writes into its y
+                    # must not change the solver's state
+                    g_new = np.array([e(t_new, solver.y.copy()) for e in evs])
                 except _EventError as exc:
                     raise self.failed(exc, str(exc)) from exc
                 sol, t_stop, message = self._crossings(g, g_new, t_old, t_new)
@@ -157,7 +209,7 @@ class _Run:
         active = np.nonzero((up & (d > 0)) | (down & (d < 0)) | ((up | down) & (d == 0)))[0]
         if not active.size:
             return None, None, ""
-        sol = self.solver.dense_output()
+        sol = self.dense()
         roots = []
         for j in active:
             ev = evs[j]
@@ -188,26 +240,25 @@ class _Run:
         """Record the step just taken (to ``t_stop`` when a terminal event
         ends it): the samples and the step extrema. Returns the status: 1 at
         a terminal event, 0 at t1, else None."""
-        solver, grid, watch, ts, ys = self.solver, self.grid, self.watch, self.ts, self.ys
+        solver, grid, watch = self.solver, self.grid, self.watch
         if t_stop is not None:
             if grid is not None:
                 self._emit_grid(sol, t_stop, inclusive=False)
-            ts.append(t_stop)
-            ys.append(np.asarray(sol(t_stop), dtype=float))
+            y_stop = np.asarray(sol(t_stop), dtype=float)
+            self._add(t_stop, y_stop)
             if watch is not None:
-                watch.add(t_stop, ys[-1])
+                watch.add(t_stop, y_stop)
             return 1
         t_new, y_new = solver.t, solver.y
         if watch is not None:
             watch.add(t_new, y_new)
         if grid is not None:
             if sol is None and self.gi < grid.size and self.sgn * (grid[self.gi] - t_new) <= 0:
-                sol = solver.dense_output()
+                sol = self.dense()
             if sol is not None:
                 self._emit_grid(sol, t_new)
         else:
-            ts.append(t_new)
-            ys.append(y_new.copy())
+            self._add(t_new, y_new)
         return 0 if solver.status == "finished" else None
 
     def _emit_grid(self, sol, t_hi, inclusive=True):
@@ -215,8 +266,7 @@ class _Run:
         grid, sgn = self.grid, self.sgn
         while self.gi < grid.size and (sgn * (grid[self.gi] - t_hi) < 0 or
                                        (inclusive and grid[self.gi] == t_hi)):
-            self.ts.append(grid[self.gi])
-            self.ys.append(np.asarray(sol(grid[self.gi]), dtype=float))
+            self._add(grid[self.gi], sol(grid[self.gi]))
             self.gi += 1
 
 

@@ -37,11 +37,13 @@ from aerotether.flight.options import (
     _TENSION_FIX,
     _TOP_FIX,
     _check_atol,
+    _check_above_surface,
     _check_finite_state,
     _check_max_step,
     _check_max_steps,
     _check_method_engine,
     _check_n_output,
+    _check_output_size,
     _check_rtol,
     _check_system,
     _check_t_span,
@@ -80,6 +82,7 @@ def simulate(
     builtin_events: bool = True,
     first_step: float | None = None,
     max_steps: int | None = None,
+    max_output_bytes: float | None = None,
 ) -> Trajectory:
     """Integrate ``system.rhs`` from ``y0`` over ``t_span = (t0, t1)`` (s);
     ``t1 < t0`` integrates backward in time (as ``solve_ivp`` does).
@@ -117,6 +120,12 @@ def simulate(
         (explicit methods).  A run nothing stops early gets a RunWarning when
         its springs alone need more than max_steps explicit steps: at least
         |t1 - t0| ω / 6, ω = max sqrt(k_i / m_i).
+    max_output_bytes : the most memory (bytes) the ``n_output`` / ``t_eval``
+        samples may need (K × (2n + 1) × 8); a larger request is refused
+        with a ModelError before flying.  None:
+        :data:`~aerotether.flight.options.MAX_OUTPUT_BYTES` (4 GiB);
+        ``math.inf``: no limit.  An output the allocator refuses anyway
+        raises MemoryError (the process lives on).
 
     Returns a Trajectory, ``status`` 0 (reached t1) or 1 (terminal event),
     with the events (name → times, s; ``event_states`` → states).  Raises
@@ -146,11 +155,13 @@ def simulate(
     max_steps = default_max_steps(N) if max_steps is None else max_steps
     atol = _check_atol(atol, n2)
     y0 = _check_y0(y0, n2, N)
+    _check_above_surface(y0, params)
     t0, t1 = _check_t_span(t_span)
     atol = default_atol(params, rtol) if atol is None else atol
     top = atmosphere_top(params) if atmosphere_top_altitude is None else atmosphere_top_altitude
     evs = _events_and_warnings(params, y0, t0, t1, method, max_steps, events, builtin_events,
                                stop_on_exit, tension_limit, top)
+    _check_output_size(t_eval, n_output, [n2], max_output_bytes)
     grid = _output_grid(t_eval, n_output, t0, t1)
     settings = dict(method=method, rtol=rtol, atol=np.broadcast_to(atol, (n2,)).tolist(),
                     max_step=max_step if np.isfinite(max_step) else "inf", engine=engine,
