@@ -798,7 +798,10 @@ def test_cli_sweep_stops_on_sigterm_as_on_ctrl_c(tmp_path):
     proc.send_signal(signal.SIGTERM)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 143, err
-    assert "stopped;" in err and "--resume" in err and "terminated (SIGTERM)" in err, err
+    lines = [ln for ln in err.splitlines() if "terminated" in ln or "interrupted" in ln]
+    assert len(lines) == 1, err  # one line, saying what is kept and how to go on
+    assert re.search(r"terminated \(SIGTERM\): .*: \d+ of 40 members are saved in .*--resume",
+                     lines[0]), err
     time.sleep(1.0)
     assert not [w for w in workers if Path(f"/proc/{w}").exists()], "workers outlived it"
     done = subprocess.run(cmd + ["--resume"], capture_output=True, text=True, timeout=300)

@@ -194,13 +194,17 @@ def _cmd_sweep(args) -> int:
             seed=spec["seed"], checkpoint=out, overwrite=args.overwrite, workers=args.workers,
             chunk_size=args.chunk_size, progress=not args.no_progress, runner=runner,
             engine=args.engine)
-    except KeyboardInterrupt:
-        if parts.exists():
-            done = len(list(parts.glob("part-*.parquet")))
-            print(f"{PROG}: {out}: stopped; {done} finished chunks of members are saved in "
-                  f"{parts}: run the same command with --resume to finish the rest",
-                  file=sys.stderr)
-        raise
+    except KeyboardInterrupt as exc:  # one line: what is saved and how to go on
+        from aerotether.faces.cli.common import _by_sigterm
+
+        saved = getattr(exc, "members_saved", None)
+        total = getattr(exc, "members_total", None)
+        what = (f"{saved} of {total} members are saved in {parts}" if saved is not None
+                else f"the members finished are saved in {parts}")
+        how = "terminated (SIGTERM)" if _by_sigterm(exc) else "interrupted"
+        print(f"{PROG}: {how}: {out}: {what}; run the same command with --resume to finish "
+              "the rest", file=sys.stderr)
+        return 143 if _by_sigterm(exc) else 130
     counts = df["outcome"].value_counts()
     summary = ", ".join(f"{k} {counts.get(k, 0)}" for k in OUTCOMES
                         if k != "undecided" or counts.get(k, 0))

@@ -60,6 +60,11 @@ def _drive_executor(make_executor, chunks, on_rows, own: bool):
     it — is rerun afterwards member by member, one at a time on a fresh pool,
     so a crash implicates only the member that caused it; that member's row
     is ``error``.
+
+    A broken pool of our own is shut down in full (``wait=True``: its
+    manager thread and every worker are joined) before the next one starts:
+    one left behind with ``wait=False`` kept its manager thread spinning at
+    100 % CPU when the interpreter exited, so the sweep never ended.
     """
     ex = make_executor()
     suspects: list[Chunk] = []
@@ -74,7 +79,7 @@ def _drive_executor(make_executor, chunks, on_rows, own: bool):
         for chunk in suspects:
             for single in _singletons(chunk):
                 if own and _is_broken(ex):
-                    ex.shutdown(wait=False, cancel_futures=True)
+                    _shutdown_broken(ex)
                     ex = make_executor()
                 try:
                     rows = ex.submit(run_chunk, single).result()
@@ -83,11 +88,27 @@ def _drive_executor(make_executor, chunks, on_rows, own: bool):
                 on_rows(rows)
     finally:
         if own:
-            ex.shutdown(wait=True, cancel_futures=True)
+            if _is_broken(ex):
+                _shutdown_broken(ex)
+            else:
+                ex.shutdown(wait=True, cancel_futures=True)
 
 
 def _is_broken(ex) -> bool:
     return bool(getattr(ex, "_broken", False))
+
+
+def _shutdown_broken(ex) -> None:
+    """End a broken ProcessPoolExecutor for good: kill the workers still
+    alive (a broken pool's survivors have nothing left to do), then join
+    them and its manager thread."""
+    for proc in list((getattr(ex, "_processes", None) or {}).values()):
+        try:
+            if proc.is_alive():
+                proc.kill()
+        except (OSError, ValueError, AttributeError):  # already reaped
+            pass
+    ex.shutdown(wait=True, cancel_futures=True)
 
 
 def _drive_dask(client, chunks, on_rows):
@@ -292,6 +313,10 @@ def _sweep_run(plan, ckpt, workers, client, executor, runner, engine, chunk_size
         else:
             _drive_executor(_pool_factory(min(n_workers, len(chunks))), chunks, on_rows,
                             own=True)
+    except KeyboardInterrupt as exc:  # what the command line reports: members saved
+        exc.members_saved = len({int(r["member"]) for r in rows}) if ckpt is not None else 0
+        exc.members_total = len(plan)
+        raise
     finally:
         bar.close()
     df = _table(rows, plan)

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import contextlib
 import math
 import time
 from collections.abc import Callable, Mapping
@@ -168,11 +167,13 @@ def _prepare_native(chunk: Chunk) -> _Prepared:
     return _Prepared(time.perf_counter() - t0, rows, scns)
 
 
-def _fly_native(prep: _Prepared, batch, threads):
-    """(results, seconds) of the batch call, or the exception it raised."""
+def _fly_native(prep: _Prepared, batch, threads, cancel=None):
+    """(results, seconds) of the batch call, or the exception it raised
+    (``cancel``: the sweep's CancelToken, None for the call's own)."""
     t0 = time.perf_counter()
     try:
-        results = list(batch([s for _, _, s in prep.scns], n_threads=threads))
+        kw = {} if cancel is None else {"cancel": cancel}
+        results = list(batch([s for _, _, s in prep.scns], n_threads=threads, **kw))
         if len(results) != len(prep.scns):
             raise RuntimeError(f"batch returned {len(results)} results for {len(prep.scns)} "
                                "members")
@@ -201,18 +202,12 @@ def _finish_native(chunk: Chunk, prep: _Prepared, flown) -> list[dict]:
     return [rows[mid] for mid, _ in chunk.members]
 
 
-@contextlib.contextmanager
-def _cancel_flights_on_interrupt():
-    """On Ctrl-C in this (main) thread, stop the flights the helper threads
-    are running (signals never reach them), so the pool shuts down at once;
-    finished chunks are already handed on (and checkpointed)."""
-    try:
-        yield
-    except KeyboardInterrupt:
-        from aerotether import _core
-
-        _core.cancel_running()
-        raise
+def _was_cancelled(flown) -> bool:
+    """Whether a flight's results hold a member the sweep's token stopped
+    (RunInterrupted): such a member is not finished and is not saved."""
+    if isinstance(flown, BaseException):
+        return isinstance(flown, KeyboardInterrupt)
+    return any(isinstance(r, KeyboardInterrupt) for r in flown[0])
 
 
 def _drive_native_pipelined(chunks, on_rows, threads: int) -> None:
@@ -225,24 +220,52 @@ def _drive_native_pipelined(chunks, on_rows, threads: int) -> None:
 
     (Flying a whole chunk per batch call instead leaves a core idle while the
     chunk's last member finishes, up to one flight per chunk: 8-member chunks
-    on 2 cores run ~15 % over the ideal.)"""
+    on 2 cores run ~15 % over the ideal.)
+
+    Ctrl-C (KeyboardInterrupt in this thread) cancels this sweep's token
+    (one per call: flights of other sweeps, in other threads, fly on), so
+    the flights in progress stop at their next rhs evaluation and the queued
+    ones never start; every member that had landed is handed on (saved)
+    before the KeyboardInterrupt goes on, with ``.members_flown`` their
+    count."""
+    from aerotether import _core
+
     batch = native_batch()
+    token = _core.CancelToken()
+    open_flights: list = []  # flights not yet handed on, in order
 
     def finish(flights):  # [(single-member chunk, prepared, future), ...] of one chunk
         rows = []
         for single, prep, fut in flights:
             rows += _finish_native(single, prep, fut.result())
         on_rows(rows)
+        del open_flights[:len(flights)]
 
+    ex = ThreadPoolExecutor(max_workers=max(1, threads))
     pending = None
-    with ThreadPoolExecutor(max_workers=max(1, threads)) as ex, _cancel_flights_on_interrupt():
+    try:
         for c in chunks:
             flights = []
             for single in _singletons(c):
                 prep = _prepare_native(single)
-                flights.append((single, prep, ex.submit(_fly_native, prep, batch, 1)))
+                flight = (single, prep, ex.submit(_fly_native, prep, batch, 1, token))
+                flights.append(flight)
+                open_flights.append(flight)
             if pending is not None:
                 finish(pending)
             pending = flights
         if pending is not None:
             finish(pending)
+    except KeyboardInterrupt as exc:
+        token.cancel()
+        ex.shutdown(wait=True, cancel_futures=True)  # the flights stop at once
+        landed = []
+        for single, prep, fut in open_flights:
+            if fut.done() and not fut.cancelled() and not _was_cancelled(fut.result()):
+                landed += _finish_native(single, prep, fut.result())
+        if landed:
+            on_rows(landed)
+        exc.members_flown = len(landed)
+        raise
+    finally:
+        ex.shutdown(wait=True, cancel_futures=True)

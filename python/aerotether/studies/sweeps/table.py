@@ -21,6 +21,16 @@ __all__ = ["load_sweep", "sweep_dataset"]
 _META_KEY = b"aerotether.sweep"
 
 
+def _content_sha(table) -> str:
+    """SHA-256 of a pyarrow table's columns (names, order and values; not
+    its metadata): what a sweep file carries to prove it is whole and
+    unedited. Parquet keeps the arrow types, so the table read back hashes
+    the same."""
+    import hashlib
+
+    return hashlib.sha256(_stored_json(table.to_pydict()).encode()).hexdigest()
+
+
 def _write_table(df, path: Path, plan: SweepPlan) -> None:
     import pyarrow as pa
     import pyarrow.parquet as pq
@@ -29,7 +39,8 @@ def _write_table(df, path: Path, plan: SweepPlan) -> None:
     meta = dict(table.schema.metadata or {})
     meta[_META_KEY] = _stored_json({"digest": plan.digest, "definition": plan.definition,
                                     "grid": plan.grid, "columns": list(plan.columns),
-                                    "base_name": _base_name(plan)}).encode()
+                                    "base_name": _base_name(plan),
+                                    "sha256": _content_sha(table)}).encode()
     pq.write_table(table.replace_schema_metadata(meta), path)
 
 
