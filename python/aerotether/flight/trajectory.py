@@ -222,7 +222,15 @@ class Trajectory:
 
     # ------------------------------------------------------------------
     def save(self, path: str | Path) -> None:
-        """Write a self-describing NetCDF-3 file (module doc)."""
+        """Write a self-describing NetCDF-3 file (module doc), atomically: to
+        a temporary file in the same folder, flushed to disk, then renamed
+        over ``path``, so a kill or a full disk during the save leaves the
+        file that was there whole (or none), never a part of either."""
+        from aerotether.model.files import atomic_write
+
+        atomic_write(path, self._write_netcdf)
+
+    def _write_netcdf(self, path: Path) -> None:
         from scipy.io import netcdf_file
 
         from aerotether._core import __version__
@@ -269,7 +277,26 @@ class Trajectory:
 
     @classmethod
     def load(cls, path: str | Path) -> "Trajectory":
-        """Read a file written by :meth:`save`."""
+        """Read a file written by :meth:`save`. A missing path is a
+        ModelFileNotFound, a file that is not a whole trajectory file (cut
+        short, edited, another format) a ModelError naming it."""
+        from aerotether.model.files import readable_file
+
+        path = readable_file(path, "a trajectory file written by Trajectory.save")
+        try:
+            return cls._read_netcdf(path)
+        except (ValueError, KeyError, IndexError, TypeError, AttributeError, EOFError,
+                OverflowError, MemoryError, OSError) as exc:
+            from aerotether.errors import ModelError
+
+            if isinstance(exc, ModelError):
+                raise
+            raise ModelError(f"{path}: not a whole trajectory file written by Trajectory.save "
+                             f"({type(exc).__name__}: {exc}); it may be cut short or edited: "
+                             "save the trajectory again") from None
+
+    @classmethod
+    def _read_netcdf(cls, path: Path) -> "Trajectory":
         from scipy.io import netcdf_file
 
         with netcdf_file(str(path), "r", mmap=False) as f:

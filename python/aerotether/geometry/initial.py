@@ -29,7 +29,7 @@ from aerotether.errors import ModelError
 from aerotether.geometry.kinematics import ROD_POINT_FRACTIONS, Kinematics, kinematics
 from aerotether.geometry.rotations import cross3, euler_321, euler_321_angles
 from aerotether.model.layout import n_coords, n_rods, params_of
-from aerotether.geometry.orbits import Orbit
+from aerotether.geometry.orbits import LENGTH_MAX, Orbit
 
 __all__ = ["initial_state", "cartesian", "state_from_cartesian", "spin_stretch"]
 
@@ -326,6 +326,10 @@ def initial_state(
     """
     params = params_of(system_or_params)
     mu = float(params["planet"]["mu"])
+    if not (isinstance(r_cm, (int, float, np.integer, np.floating)) and abs(r_cm) < LENGTH_MAX):
+        raise ModelError(f"initial.r_cm: {r_cm!r}; give the c.m. distance from the planet "
+                         f"centre in m (below {LENGTH_MAX:.0e} m, where double precision "
+                         "overflows)")
     r_c, v_c = Orbit.from_dict(orbit).state_at_radius(mu, float(r_cm), inbound)
     rhat = r_c / np.linalg.norm(r_c)
     h = cross3(r_c, v_c)

@@ -40,6 +40,12 @@ from aerotether.errors import ModelError
 from aerotether.geometry.rotations import cross3
 from aerotether.model.checks import _number
 
+#: The largest orbit length (m) and speed (m/s) accepted: beyond 1e100 m the
+#: squares in the conic overflow double precision; a Newtonian conic
+#: faster than light is no orbit.
+LENGTH_MAX = 1e100
+SPEED_OF_LIGHT = 299_792_458.0
+
 __all__ = [
     "Elements",
     "Orbit",
@@ -318,6 +324,15 @@ class Orbit:
         if not isinstance(kind, str) or kind not in ("hyperbolic", "elliptic"):
             raise ModelError(f"orbit.kind: {kind!r}; use {_ORBIT_FIX['kind']}")
         vals = {key: _orbit_number(d[key], key) for key in known[1:] if d.get(key) is not None}
+        for key in ("r_periapsis", "a", "r_apoapsis"):  # squares and products must stay finite
+            if key in vals and not abs(vals[key]) < LENGTH_MAX:
+                raise ModelError(f"orbit.{key}: {vals[key]!r} m is beyond any orbit's scale "
+                                 f"(at most {LENGTH_MAX:.0e} m, where double precision "
+                                 f"overflows); give {_ORBIT_FIX[key]}")
+        if "v_inf" in vals and not abs(vals["v_inf"]) < SPEED_OF_LIGHT:
+            raise ModelError(f"orbit.v_inf: {vals['v_inf']!r} m/s is not below the speed of "
+                             f"light ({SPEED_OF_LIGHT:.6g} m/s; the model is Newtonian); give "
+                             f"{_ORBIT_FIX['v_inf']}")
         rp = vals["r_periapsis"]
         if not rp > 0:
             raise ModelError(f"orbit.r_periapsis: {rp!r} m must be > 0; "

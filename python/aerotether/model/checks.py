@@ -105,6 +105,26 @@ def plain_value(value):
     return value
 
 
+def same_plain(a, b) -> bool:
+    """Whether two structures of plain data are equal, numpy scalars and
+    arrays compared as the numbers and lists they hold (``==`` on dicts that
+    hold an array raises "truth value of an array is ambiguous")."""
+    if a is b:
+        return True
+    if isinstance(a, Mapping) and isinstance(b, Mapping):
+        return a.keys() == b.keys() and all(same_plain(a[k], b[k]) for k in a)
+    seq = (list, tuple, np.ndarray)
+    if isinstance(a, seq) or isinstance(b, seq):
+        a, b = plain_value(a), plain_value(b)
+        if not (isinstance(a, (list, tuple)) and isinstance(b, (list, tuple))):
+            return False
+        return len(a) == len(b) and all(same_plain(x, y) for x, y in zip(a, b))
+    try:
+        return bool(plain_value(a) == plain_value(b))
+    except (TypeError, ValueError):
+        return False
+
+
 _IMMUTABLE = (float, int, str, bool, type(None))
 
 

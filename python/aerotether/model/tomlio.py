@@ -25,26 +25,35 @@ except ModuleNotFoundError:  # pragma: no cover - Python 3.10
     import tomli as _toml  # type: ignore[no-redef]
 
 
-def load_toml(path: str | Path, kind: str = "a scenario .toml file") -> dict:
+#: The largest TOML file read (bytes): far above any scenario or sweep file,
+#: and a bound on what a wrong path (a log, a data file) makes us read.
+MAX_TOML_BYTES = 64 * 2**20
+
+
+def load_toml(path: str | Path, kind: str = "a scenario .toml file",
+              show_line: bool = True) -> dict:
     """Read a scenario TOML file and return its raw contents as a dict.
 
     Nothing is validated here: pass the model part to :func:`validate` (or
     ``System.from_dict``) after :func:`split_scenario`. Syntax errors raise
-    ModelError naming the file, the line number and showing the line; a
-    missing file, ModelFileNotFound asking for ``kind``.
+    ModelError naming the file, the line number and (``show_line``) showing
+    the line; a missing file, ModelFileNotFound asking for ``kind``; a
+    folder, FIFO or device, an oversized file, nesting too deep for the
+    parser, or an integer of more digits than Python converts, a ModelError
+    naming the file. A UTF-8 byte order mark is skipped.
     """
-    path = Path(path)
-    if not path.is_file():
-        from aerotether.errors import ModelFileNotFound
+    from aerotether.model.files import readable_file
 
-        what = "is a directory" if path.is_dir() else "no such file"
-        raise ModelFileNotFound(f"{path}: {what}; give the path of {kind} "
-                                f"(from {Path.cwd()})")
+    path = readable_file(path, kind)
+    if path.stat().st_size > MAX_TOML_BYTES:
+        raise ModelError(f"{path}: {path.stat().st_size} bytes, too large for {kind} (at most "
+                         f"{MAX_TOML_BYTES} bytes); is it the right file?")
     data = path.read_bytes()
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError as exc:
         raise ModelError(f"{path}: not UTF-8 text ({exc}); save the file as UTF-8") from None
+    text = text.removeprefix("\ufeff")  # a byte order mark some editors write
     try:
         return _toml.loads(text)
     except _toml.TOMLDecodeError as exc:
@@ -54,11 +63,18 @@ def load_toml(path: str | Path, kind: str = "a scenario .toml file") -> dict:
             lineno = int(m.group(1))
             lines = text.splitlines()
             shown = lines[lineno - 1] if 0 < lineno <= len(lines) else ""
+            shown = f"\n    {shown[:200]}" if show_line else ""
             raise ModelError(
-                f"{path}:{lineno}: TOML syntax error: {msg}\n    {shown}\n"
+                f"{path}:{lineno}: TOML syntax error: {msg}{shown}\n"
                 f"    fix the TOML syntax on line {lineno}"
             ) from None
         raise ModelError(f"{path}: TOML syntax error: {msg}; fix the TOML syntax") from None
+    except RecursionError:
+        raise ModelError(f"{path}: TOML nested too deep for the parser (arrays or inline "
+                         f"tables within each other); {kind} needs a few levels only") from None
+    except ValueError as exc:  # e.g. an integer past Python's int-string digit limit
+        raise ModelError(f"{path}: TOML value not readable ({exc}); write numbers with "
+                         "at most a few dozen digits (floats in e-notation)") from None
 
 
 def split_scenario(raw: Mapping) -> tuple[dict, dict]:

@@ -39,7 +39,7 @@ from typing import Any
 import numpy as np
 
 from aerotether.errors import ModelError
-from aerotether.model.checks import _bool, _number, plain_copy, plain_value
+from aerotether.model.checks import _bool, _number, plain_copy, plain_value, same_plain
 from aerotether.model.plausibility import warn_implausible
 from aerotether.model.schema import check_sections, validate
 from aerotether.model.tomlio import load_toml, split_scenario, to_toml, toml_value
@@ -294,8 +294,8 @@ class Scenario:
         """The sections are plain, editable dicts: if one was edited since it
         was validated, validate all again and drop the cached System and y0
         (kept, they would silently fly an edited r_periapsis on the old orbit)."""
-        if (self.params, self.orbit, self.initial, self.simulation) != self._seen:
-            self.__post_init__()
+        if not same_plain((self.params, self.orbit, self.initial, self.simulation), self._seen):
+            self.__post_init__()  # (numpy values in an edit compare as their plain values)
 
     # -- derived ----------------------------------------------------------
     @property

@@ -101,6 +101,8 @@ def _parser() -> argparse.ArgumentParser:
     scenario_args(r)
     r.add_argument("--out", metavar="FILE.nc",
                    help="trajectory file (default: <scenario name>.nc in the current directory)")
+    r.add_argument("--overwrite", action="store_true",
+                   help="replace an existing --out file (refused otherwise)")
     r.add_argument("--plots", metavar="DIR", help="also write the paper's figures into DIR")
     r.add_argument("--t-end", type=float, metavar="S", help="end time, s (overrides the file)")
     r.add_argument("--no-progress", action="store_true", help="no progress bar")

@@ -24,6 +24,10 @@ def _cmd_run(args) -> int:
                          "netCDF4 to export other formats)")
     if not out.parent.exists():
         raise UsageError(f"--out: directory {out.parent} does not exist")
+    if out.exists() and not getattr(args, "overwrite", False):  # as `sweep` does: never lose
+        raise UsageError(f"--out: {out} exists; give --overwrite to replace it (it is "  # a run
+                         "replaced only once the new trajectory is written whole), or another "
+                         "--out")
     if args.plots:
         from aerotether.faces.plots.style import _plt
 
@@ -50,7 +54,7 @@ def _cmd_run(args) -> int:
             return status
     run_time = time.perf_counter() - t0
     try:
-        traj.save(out)
+        traj.save(out)  # atomic: the old file stays whole until the new one is
     except OSError as exc:
         raise UsageError(f"--out: cannot write {out}: {exc.strerror or exc}") from None
     if traj.t.size:

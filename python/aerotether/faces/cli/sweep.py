@@ -125,7 +125,13 @@ def load_sweep_file(path) -> dict:
         file = (path.parent / base) if not Path(base).is_absolute() else Path(base)
         if not file.exists():
             raise ModelError(f"{path}: base: {file} does not exist (relative to the sweep file)")
-        scn = Scenario.from_toml(file)
+        if file.suffix.lower() != ".toml":  # not read: base may name any file
+            raise ModelError(f"{path}: base: {file} is not a .toml file; give \"mars\" or the "
+                             "path of a scenario TOML")
+        # a syntax error names the line but does not show it: the error text
+        # must not echo the contents of whatever file base names
+        scn = Scenario.from_dict(load_toml(file, kind="the scenario TOML of base",
+                                           show_line=False), name=file.stem)
     fixed = _flatten(raw.get("set", {}))
     if fixed:
         scn = member_scenario(scenario_spec(scn), fixed)

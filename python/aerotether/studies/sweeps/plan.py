@@ -151,6 +151,7 @@ def plan_sweep(base, grid=None, samples=None, *, n_samples=None, seed=None) -> S
         if isinstance(n_samples, bool) or int(n_samples) != n_samples or n_samples < 1:
             raise ModelError(f"n_samples: {n_samples!r}; give a whole number >= 1")
         n_samples = int(n_samples)
+        _check_size(axes, n_samples)
         if seed is None:
             seed = int(np.random.SeedSequence().entropy % (2**63))
         elif isinstance(seed, float) and seed.is_integer() and seed >= 0:
@@ -164,6 +165,8 @@ def plan_sweep(base, grid=None, samples=None, *, n_samples=None, seed=None) -> S
             _warn_linear_lognormal(parsed[p], how, spec)
     elif n_samples is not None:
         raise ModelError("n_samples: only with samples= (a Monte Carlo sweep)")
+    else:
+        _check_size(axes, 1)
     grid_points = list(itertools.product(*axes.values())) if axes else [()]
     members = []
     for g in grid_points:
@@ -192,6 +195,25 @@ def plan_sweep(base, grid=None, samples=None, *, n_samples=None, seed=None) -> S
                      samples=dict(samples), n_samples=definition["n_samples"],
                      seed=definition["seed"], members=tuple(members), definition=definition,
                      digest=digest)
+
+
+#: The most members a sweep may have: its plan holds every member's
+#: overrides in memory (a few hundred bytes each), so 5 million take ~2 GB.
+MAX_MEMBERS = 5_000_000
+
+
+def _check_size(axes: Mapping, n_samples: int) -> None:
+    """A ModelError, before anything is drawn or expanded, for a sweep of
+    more than :data:`MAX_MEMBERS` members (naming n_samples and the grid)."""
+    n = n_samples
+    for vals in axes.values():
+        n *= len(vals)
+    if n > MAX_MEMBERS:
+        shape = " x ".join([*(str(len(v)) for v in axes.values()),
+                            *([f"n_samples = {n_samples}"] if n_samples > 1 else [])])
+        raise ModelError(f"n_samples: the sweep would have {n:.6g} members ({shape}), more than "
+                         f"one plan holds in memory (at most {MAX_MEMBERS:.0e}, ~2 GB); split it "
+                         "into several sweeps (e.g. one per seed)")
 
 
 def _canonical_json(obj) -> str:
