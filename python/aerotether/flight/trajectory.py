@@ -239,7 +239,18 @@ class Trajectory:
 
     # ------------------------------------------------------------------
     def save(self, path: str | Path) -> None:
-        """Write a self-describing NetCDF-3 file (module doc)."""
+        """Write a self-describing NetCDF-3 file (module doc), atomically: to
+        a temporary file in the same folder, flushed to disk, then renamed
+        over ``path``, so a kill or a full disk during the save leaves the
+        file that was there whole (or none), never a part of either."""
+        from aerotether.model.files import atomic_write
+
+        for name, half in (self.halves or {}).items():  # a severed run: its halves first
+            half.save(_half_path(path, name))
+        files = {name: _half_path(path, name).name for name in self.halves or {}}
+        atomic_write(path, lambda tmp: self._write_netcdf(tmp, files))
+
+    def _write_netcdf(self, path: Path, half_files: dict | None = None) -> None:
         from scipy.io import netcdf_file
 
         from aerotether._core import __version__
@@ -261,8 +272,7 @@ class Trajectory:
             f.status = np.int32(self.status)
             f.message = self.message or " "
             if self.halves:
-                f.severed = json.dumps({**(self.severed or {}), "files": {
-                    name: _half_path(path, name).name for name in self.halves}})
+                f.severed = json.dumps({**(self.severed or {}), "files": half_files or {}})
             f.event_names = json.dumps(list(self.events))
             f.createDimension("time", self.t.size)
             v = f.createVariable("time", "d", ("time",))
@@ -287,13 +297,29 @@ class Trajectory:
                     v2[:] = self.event_states[name]
                     v2.units, v2.long_name = "SI (see state_labels)", f"states at event '{name}'"
 
-        for name, half in (self.halves or {}).items():
-            half.save(_half_path(path, name))
-
     @classmethod
     def load(cls, path: str | Path) -> "Trajectory":
         """Read a file written by :meth:`save` (a severed run's halves from
-        their files beside it)."""
+        their files beside it). A missing path is a
+        ModelFileNotFound, a file that is not a whole trajectory file (cut
+        short, edited, another format) a ModelError naming it."""
+        from aerotether.model.files import readable_file
+
+        path = readable_file(path, "a trajectory file written by Trajectory.save")
+        try:
+            return cls._read_netcdf(path)
+        except (ValueError, KeyError, IndexError, TypeError, AttributeError, EOFError,
+                OverflowError, MemoryError, OSError) as exc:
+            from aerotether.errors import ModelError
+
+            if isinstance(exc, ModelError):
+                raise
+            raise ModelError(f"{path}: not a whole trajectory file written by Trajectory.save "
+                             f"({type(exc).__name__}: {exc}); it may be cut short or edited: "
+                             "save the trajectory again") from None
+
+    @classmethod
+    def _read_netcdf(cls, path: Path) -> "Trajectory":
         from scipy.io import netcdf_file
 
         with netcdf_file(str(path), "r", mmap=False) as f:

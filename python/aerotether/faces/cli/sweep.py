@@ -125,7 +125,13 @@ def load_sweep_file(path) -> dict:
         file = (path.parent / base) if not Path(base).is_absolute() else Path(base)
         if not file.exists():
             raise ModelError(f"{path}: base: {file} does not exist (relative to the sweep file)")
-        scn = Scenario.from_toml(file)
+        if file.suffix.lower() != ".toml":  # not read: base may name any file
+            raise ModelError(f"{path}: base: {file} is not a .toml file; give \"mars\" or the "
+                             "path of a scenario TOML")
+        # a syntax error names the line but does not show it: the error text
+        # must not echo the contents of whatever file base names
+        scn = Scenario.from_dict(load_toml(file, kind="the scenario TOML of base",
+                                           show_line=False), name=file.stem)
     fixed = _flatten(raw.get("set", {}))
     if fixed:
         scn = member_scenario(scenario_spec(scn), fixed)
@@ -194,13 +200,17 @@ def _cmd_sweep(args) -> int:
             seed=spec["seed"], checkpoint=out, overwrite=args.overwrite, workers=args.workers,
             chunk_size=args.chunk_size, progress=not args.no_progress, runner=runner,
             engine=args.engine)
-    except KeyboardInterrupt:
-        if parts.exists():
-            done = len(list(parts.glob("part-*.parquet")))
-            print(f"{PROG}: {out}: stopped; {done} finished chunks of members are saved in "
-                  f"{parts}: run the same command with --resume to finish the rest",
-                  file=sys.stderr)
-        raise
+    except KeyboardInterrupt as exc:  # one line: what is saved and how to go on
+        from aerotether.faces.cli.common import _by_sigterm
+
+        saved = getattr(exc, "members_saved", None)
+        total = getattr(exc, "members_total", None)
+        what = (f"{saved} of {total} members are saved in {parts}" if saved is not None
+                else f"the members finished are saved in {parts}")
+        how = "terminated (SIGTERM)" if _by_sigterm(exc) else "interrupted"
+        print(f"{PROG}: {how}: {out}: {what}; run the same command with --resume to finish "
+              "the rest", file=sys.stderr)
+        return 143 if _by_sigterm(exc) else 130
     counts = df["outcome"].value_counts()
     summary = ", ".join(f"{k} {counts.get(k, 0)}" for k in OUTCOMES
                         if k != "undecided" or counts.get(k, 0))
