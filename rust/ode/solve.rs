@@ -564,4 +564,44 @@ mod tests {
         assert!(sol.message.contains("beyond 0.5"), "{}", sol.message);
         assert!(sol.t.len() >= 5 && *sol.t.last().unwrap() <= 0.5);
     }
+
+    /// An rhs defined only for y >= 0 (y' = -y, exact solution e^-t),
+    /// started with a first step so long that its trial stages reach y < 0:
+    /// with `rejects_step` the step is rejected and shrunk, and the run
+    /// ends at t = 30 on e^-30 to the tolerance; without it (the default) the
+    /// same trial error ends the run at t = 0.
+    #[test]
+    fn a_trial_stage_outside_the_domain_rejects_the_step() {
+        struct HalfLine(bool);
+        impl OdeRhs for HalfLine {
+            type Error = String;
+            fn rhs(&mut self, _t: f64, y: &[f64], d: &mut [f64]) -> Result<(), String> {
+                if y[0] < 0.0 {
+                    return Err(format!("y = {} < 0", y[0]));
+                }
+                d[0] = -y[0];
+                Ok(())
+            }
+            fn rejects_step(_e: &String) -> bool {
+                true
+            }
+        }
+        struct Strict;
+        impl OdeRhs for Strict {
+            type Error = String;
+            fn rhs(&mut self, t: f64, y: &[f64], d: &mut [f64]) -> Result<(), String> {
+                HalfLine(true).rhs(t, y, d)
+            }
+        }
+        let o = Options { first_step: Some(30.0), ..opts(1e-10, 1e-20) };
+        let mut s = Dop853::new(1);
+        let sol = solve_ivp(&mut s, &mut HalfLine(true), &mut NoEvents, (0.0, 30.0), &[1.0], &o, None).unwrap();
+        assert_eq!(sol.status, Status::Finished, "{}", sol.message);
+        assert!(sol.n_rejected >= 1);
+        let exact = (-30.0f64).exp();
+        assert!((sol.y_last()[0] / exact - 1.0).abs() < 1e-7, "{:?} vs {exact}", sol.y_last());
+        let sol = solve_ivp(&mut s, &mut Strict, &mut NoEvents, (0.0, 30.0), &[1.0], &o, None).unwrap();
+        assert_eq!(sol.status, Status::Failed);
+        assert_eq!(sol.t, vec![0.0], "the run ends where it started");
+    }
 }

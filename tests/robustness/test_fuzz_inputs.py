@@ -1140,3 +1140,92 @@ def test_fixed_singular_mass_matrix_is_refused():
             at.simulate(system, y0, (0.0, 1.0), engine=engine)
     res = simulate_batch([system], [y0], (0.0, 1.0))
     assert isinstance(res[0], IntegrationError) and "span too many orders" in str(res[0])
+
+
+# ---------------------------------------------------------------------------
+# 4. Scenario sections and scenario TOML files
+# ---------------------------------------------------------------------------
+#
+# ``Scenario.from_dict`` with a mutated orbit / initial / simulation section,
+# then its System, y0 and t_span; and ``Scenario.from_toml`` on mutated TOML
+# text (cut, spliced, deeply nested, huge numbers, a byte order mark).
+# Property: a Scenario whose y0 is finite, or a ModelError (never an
+# OverflowError, RecursionError, bare ValueError or a traceback of another
+# type).
+
+_EXTREME_VALUES = st.one_of(
+    st.sampled_from([1e308, -1e308, math.inf, -math.inf, math.nan, 0.0, -0.0, 1e-308, 5e-324,
+                     10**400, -(10**30), True, False, None, "", "mars", [], {}, [1.0, 2.0],
+                     {"x": 1}]),
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.integers(min_value=-(10**30), max_value=10**30),
+    st.text(max_size=8),
+)
+
+
+@functools.cache
+def _scenario_raw() -> dict:
+    import tomllib
+
+    return tomllib.loads(at.mars_aerocapture(2).to_toml())
+
+
+def _check_scenario(build) -> None:
+    try:
+        sc = build()
+        y0 = sc.y0
+        sc.t_span  # noqa: B018 - evaluated for its checks
+    except ModelError as exc:
+        assert str(exc), "a ModelError without a message"
+        return
+    except Exception as exc:  # noqa: BLE001 - the property under test
+        _fail_exc("scenario", exc)
+    assert np.all(np.isfinite(y0)), y0
+
+
+@_fuzz(150, deadline_ms=None)
+@given(section=st.sampled_from(["orbit", "initial", "simulation"]), data=st.data(),
+       value=_EXTREME_VALUES)
+def test_scenario_section_mutations(section, data, value):
+    raw = copy.deepcopy(_scenario_raw())
+    keys = sorted(raw[section]) + ["not_a_key"]
+    key = data.draw(st.sampled_from(keys), label="key")
+    raw[section][key] = value
+    note(f"{section}.{key} = {value!r}")
+    _check_scenario(lambda: at.Scenario.from_dict(raw))
+
+
+def _deep(k: int) -> str:
+    return "x = " + "[" * k + "]" * k + "\n"
+
+
+@_fuzz(120, deadline_ms=None)
+@given(data=st.data())
+def test_scenario_toml_mutations(data):
+    import tempfile
+
+    text = at.mars_aerocapture(2).to_toml()
+    how = data.draw(st.sampled_from(["cut", "splice", "deep", "digits", "bom", "junk"]),
+                    label="how")
+    if how == "cut":
+        a = data.draw(st.integers(0, len(text)), label="a")
+        text = text[:a] + text[a + data.draw(st.integers(0, 80), label="n"):]
+    elif how == "splice":
+        a = data.draw(st.integers(0, len(text)), label="a")
+        text = text[:a] + data.draw(st.text(alphabet="[]{}=\",.0123456789e+-\n #'xyz\\",
+                                            max_size=20), label="junk") + text[a:]
+    elif how == "deep":
+        text = _deep(data.draw(st.sampled_from([100, 1000, 50_000]), label="depth")) + text
+    elif how == "digits":
+        text = text.replace("r_cm = ", "r_cm = " + "9" * data.draw(
+            st.sampled_from([20, 400, 5000]), label="digits") + " # ", 1)
+    elif how == "bom":
+        text = "\ufeff" + text
+    else:
+        text = data.draw(st.text(max_size=200), label="text")
+    note(repr(text[:200]))
+    with tempfile.TemporaryDirectory() as d:
+        path = os.path.join(d, "s.toml")
+        with open(path, "w", encoding="utf-8") as f:
+            f.write(text)
+        _check_scenario(lambda: at.Scenario.from_toml(path))

@@ -48,6 +48,7 @@ class _Checkpoint:
             if overwrite:
                 self._clear()
             self._open()
+            self.saved = self.done_ids()  # members on disk, whole (append adds to it)
         except OSError as exc:
             self.close()
             raise _unwritable(self.path, exc) from None
@@ -248,7 +249,8 @@ class _Checkpoint:
         import pyarrow as pa
         import pyarrow.parquet as pq
 
-        if not rows:
+        rows = [r for r in rows if int(r["member"]) not in self.saved]  # (an interrupted
+        if not rows:  # driver may hand a row on twice)
             return
         ids = sorted(int(r["member"]) for r in rows)
         name = f"part-{ids[0]:09d}-{uuid.uuid4().hex[:8]}.parquet"
@@ -260,6 +262,7 @@ class _Checkpoint:
         pq.write_table(table.replace_schema_metadata(meta), tmp)
         _fsync(tmp)
         os.replace(tmp, self.parts / name)
+        self.saved.update(ids)
         _fsync_dir(self.parts)
 
     def consolidate(self, df) -> None:

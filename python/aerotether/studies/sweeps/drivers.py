@@ -68,8 +68,10 @@ def _drive_executor(make_executor, chunks, on_rows, own: bool):
     """
     ex = make_executor()
     suspects: list[Chunk] = []
+    workers: list = []
     try:
         pending = {ex.submit(run_chunk, c): c for c in chunks}
+        workers = _workers_of(ex)  # now, while the pool is whole: it forgets them when broken
         for fut in as_completed(list(pending)):
             chunk = pending.pop(fut)
             try:
@@ -79,17 +81,19 @@ def _drive_executor(make_executor, chunks, on_rows, own: bool):
         for chunk in suspects:
             for single in _singletons(chunk):
                 if own and _is_broken(ex):
-                    _shutdown_broken(ex)
+                    _shutdown_broken(ex, workers)
                     ex = make_executor()
                 try:
-                    rows = ex.submit(run_chunk, single).result()
+                    fut = ex.submit(run_chunk, single)
+                    workers = _workers_of(ex)
+                    rows = fut.result()
                 except Exception as exc:  # noqa: BLE001
                     rows = _broken_rows(single, exc)
                 on_rows(rows)
     finally:
         if own:
             if _is_broken(ex):
-                _shutdown_broken(ex)
+                _shutdown_broken(ex, workers)
             else:
                 ex.shutdown(wait=True, cancel_futures=True)
 
@@ -98,11 +102,18 @@ def _is_broken(ex) -> bool:
     return bool(getattr(ex, "_broken", False))
 
 
-def _shutdown_broken(ex) -> None:
+def _workers_of(ex) -> list:
+    """The worker processes of a ProcessPoolExecutor (none for another Executor)."""
+    return list((getattr(ex, "_processes", None) or {}).values())
+
+
+def _shutdown_broken(ex, workers=()) -> None:
     """End a broken ProcessPoolExecutor for good: kill the workers still
-    alive (a broken pool's survivors have nothing left to do), then join
-    them and its manager thread."""
-    for proc in list((getattr(ex, "_processes", None) or {}).values()):
+    alive (``workers``, taken while it was whole, and any it still lists: a
+    broken pool's survivors have nothing left to do, and one may wait
+    forever on a queue lock the dead worker held), then join them and its
+    manager thread (which waits for them)."""
+    for proc in [*workers, *_workers_of(ex)]:
         try:
             if proc.is_alive():
                 proc.kill()
@@ -314,7 +325,7 @@ def _sweep_run(plan, ckpt, workers, client, executor, runner, engine, chunk_size
             _drive_executor(_pool_factory(min(n_workers, len(chunks))), chunks, on_rows,
                             own=True)
     except KeyboardInterrupt as exc:  # what the command line reports: members saved
-        exc.members_saved = len({int(r["member"]) for r in rows}) if ckpt is not None else 0
+        exc.members_saved = len(ckpt.saved) if ckpt is not None else 0
         exc.members_total = len(plan)
         raise
     finally:
