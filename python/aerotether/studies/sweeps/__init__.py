@@ -67,12 +67,18 @@ Rows (units SI)
 Checkpoints
     ``checkpoint="sweep.parquet"`` keeps ``sweep.parquet.parts/``: a
     ``definition.json`` (the sweep's definition and its SHA-256) and one
-    parquet file per finished chunk, each written to a temporary name and
-    renamed, so a file there is always whole.  A rerun of the same call
-    reads them and runs only the missing members; a different definition is
-    refused (``overwrite=True`` starts afresh).  At the end the parts are
-    consolidated into ``sweep.parquet`` (definition in the schema metadata)
-    and the directory is removed.
+    parquet file per finished chunk, each written to a temporary name,
+    fsynced and renamed, so a file there is always whole.  Each part carries
+    its identity (the sweep's digest, its member ids, a SHA-256 of its
+    content).  A rerun of the same call reads them and runs only the missing
+    members; a part that is damaged, edited, of another sweep or holding ids
+    outside it (and an unreadable final table or ``definition.json``) is
+    named in a RunWarning, set aside as ``damaged-<name>`` and re-flown; a
+    whole checkpoint of a different definition is refused (``overwrite=True``
+    starts afresh).  Ctrl-C saves every member that finished and raises
+    KeyboardInterrupt with ``.members_saved``.  At the end the parts are
+    consolidated into ``sweep.parquet`` (definition and checksum in the
+    schema metadata) and the directory is removed (docs/reliability.md).
 
 Runners
     ``runner(scenario) -> mapping`` (or a Trajectory, measured here) is
