@@ -108,6 +108,8 @@ class _RunResult(_RunBase, total=False):
     cancelled: bool
     #: A batch member whose output could not be allocated.
     memory_error: bool
+    #: ``with_t0=True`` on a t_eval run: (t0, y0) is the output's first sample.
+    t0_included: bool
 
 _EventName: TypeAlias = Literal["impact_probe", "impact_orbiter", "impact_tether", "atmosphere_exit",
                      "tension_limit"]
@@ -149,6 +151,7 @@ def integrate_system(
     user_events: Sequence[tuple[Callable[[float, _F64], float], float, int | None]] | None = None,
     max_steps: int | None = None,
     cancel: CancelToken | None = None,
+    with_t0: bool = False,
 ) -> _RunResult:
     """The tether model in the Rust DOP853 with simulate's built-in events
     (events=None: impacts, then atmosphere_exit if atmosphere_top (m) is
@@ -181,6 +184,7 @@ def integrate_batch(
     t_eval: Sequence[float] | None = None,
     max_steps: int | None = None,
     cancel: CancelToken | None = None,
+    with_t0: bool = False,
 ) -> list[_RunResult]:
     """Members (systems[k], y0s[k]) in parallel (rayon; n_threads=None: all
     cores); one result per member, a failing member has status -1. Once

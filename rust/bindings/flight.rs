@@ -16,7 +16,8 @@
 //! error text when that ended the run, else None), `"step_extrema"` (with
 //! `t_eval`: {name: (value, t)} over every accepted step,
 //! `flight::StepExtrema`; else None), `"cancelled"` (stopped by its
-//! token). Ctrl-C raises KeyboardInterrupt with `.result`, this dict up to
+//! token), `"t0_included"` (`with_t0=True` with `t_eval`: (t0, y0) comes
+//! first in the output, as simulate's grid has it, without a copy). Ctrl-C raises KeyboardInterrupt with `.result`, this dict up to
 //! where the run stopped (no `.result` when the start checks were still
 //! running). A KeyboardInterrupt or SystemExit raised by a user event
 //! function propagates as itself. Events
@@ -231,6 +232,16 @@ fn run_dict<'py>(py: Python<'py>, run: Run) -> PyResult<Bound<'py, PyDict>> {
     Ok(d)
 }
 
+/// With `with_t0`: (t0, y0) put before the output of a run on `t_eval`
+/// (simulate's grid starts at t0, where the run computes nothing: the
+/// scipy engine records y0 itself). In place: the buffer grows by one state
+/// (a large allocation grows by remapping, not copying), so the output is
+/// never held twice; `"t0_included"` says it was done.
+fn prepend_t0(run: &mut Run, t0: f64, y0: &[f64]) {
+    run.sol.t.insert(0, t0);
+    run.sol.y.splice(0..0, y0.iter().copied());
+}
+
 /// A member that could not run: status -1 and the reason, no output,
 /// `"start_failed": True`.
 fn failed_dict<'py>(py: Python<'py>, err: &RunError, events: &[TetherEvent], y0: &[f64], t0: f64) -> PyResult<Bound<'py, PyDict>> {
@@ -261,7 +272,7 @@ fn failed_dict<'py>(py: Python<'py>, err: &RunError, events: &[TetherEvent], y0:
 #[pyfunction]
 #[pyo3(signature = (system, y0, t0, t1, *, rtol=1e-3, atol=AtolArg::Scalar(1e-6), max_step=f64::INFINITY,
                     first_step=None, t_eval=None, events=None, stop_on_exit=false, tension_limit=None,
-                    atmosphere_top=None, user_events=None, max_steps=None, cancel=None))]
+                    atmosphere_top=None, user_events=None, max_steps=None, cancel=None, with_t0=false))]
 fn integrate_system<'py>(
     py: Python<'py>,
     system: &Bound<'py, PySystem>,
@@ -280,8 +291,11 @@ fn integrate_system<'py>(
     user_events: Option<Vec<(Py<PyAny>, f64, Option<u32>)>>,
     max_steps: Option<usize>,
     cancel: Option<Bound<'py, PyCancelToken>>,
+    with_t0: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     let token = token_of(cancel);
+    let with_t0 = with_t0 && t_eval.is_some();
+    let y0_kept = if with_t0 { y0.clone() } else { Vec::new() };
     let sys: &PySystem = system.get();
     let user = user_events.unwrap_or_default();
     let p = sys.params();
@@ -358,7 +372,12 @@ fn integrate_system<'py>(
         run
     }
     .map_err(run_error)?;
+    let mut run = run;
+    if with_t0 {
+        prepend_t0(&mut run, t0, &y0_kept);
+    }
     let d = run_dict(py, run)?;
+    d.set_item("t0_included", with_t0)?;
     if let Some(stop) = interrupt {
         // Ctrl-C: the KeyboardInterrupt carries the run up to where it stopped
         if stop.is_instance_of::<pyo3::exceptions::PyKeyboardInterrupt>(py) {
@@ -411,7 +430,8 @@ impl PerMember {
 #[pyfunction]
 #[pyo3(signature = (systems, y0s, t0, t1, *, rtol=1e-3, atol=BatchAtol::Scalar(1e-6), max_step=f64::INFINITY,
                     first_step=None, stop_on_exit=false, tension_limit=PerMember::One(None),
-                    atmosphere_top=PerMember::One(None), n_threads=None, t_eval=None, max_steps=None, cancel=None))]
+                    atmosphere_top=PerMember::One(None), n_threads=None, t_eval=None, max_steps=None, cancel=None,
+                    with_t0=false))]
 fn integrate_batch<'py>(
     py: Python<'py>,
     systems: Vec<Bound<'py, PySystem>>,
@@ -429,8 +449,10 @@ fn integrate_batch<'py>(
     t_eval: Option<Vec<f64>>,
     max_steps: Option<usize>,
     cancel: Option<Bound<'py, PyCancelToken>>,
+    with_t0: bool,
 ) -> PyResult<Bound<'py, PyList>> {
     let token = token_of(cancel);
+    let with_t0 = with_t0 && t_eval.is_some();
     let m = systems.len();
     if y0s.len() != m {
         return Err(PyValueError::new_err(format!("{m} systems but {} initial states", y0s.len())));
@@ -474,7 +496,14 @@ fn integrate_batch<'py>(
     let out = PyList::empty(py);
     for (k, r) in results.into_iter().enumerate() {
         let d = match r {
-            Ok(run) => run_dict(py, run)?,
+            Ok(mut run) => {
+                if with_t0 {
+                    prepend_t0(&mut run, t0, &starts[k]);
+                }
+                let d = run_dict(py, run)?;
+                d.set_item("t0_included", with_t0)?;
+                d
+            }
             Err(e) => {
                 let d = failed_dict(py, &e, &events[k], &starts[k], t0)?;
                 d.set_item("cancelled", matches!(e, RunError::Cancelled))?;

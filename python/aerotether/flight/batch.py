@@ -31,7 +31,12 @@ from aerotether.flight.options import (
 )
 from aerotether.flight.progress import MemberProgress
 from aerotether.flight.reports import _interrupted
-from aerotether.flight.rust_engine import _rust_system, _rust_t_eval, _rust_trajectory
+from aerotether.flight.rust_engine import (
+    _grid_starts_at,
+    _rust_system,
+    _rust_t_eval,
+    _rust_trajectory,
+)
 from aerotether.flight.simulation import _output_grid
 from aerotether.flight.trajectory import Trajectory
 from aerotether.model.checks import _bool, check_cores
@@ -161,7 +166,7 @@ def simulate_batch(
                 cores[sl], y0_lists[sl], t0, t1, rtol=rtol, atol=atols[sl], max_step=max_step,
                 first_step=first_step, stop_on_exit=stop_on_exit, tension_limit=limits[sl],
                 atmosphere_top=tops[sl], n_threads=n_threads, t_eval=_rust_t_eval(grid, t0),
-                max_steps=max_steps, cancel=cancel)
+                max_steps=max_steps, cancel=cancel, with_t0=_grid_starts_at(grid, t0))
             bar.update(len(cores[sl]))
     finally:
         bar.close()

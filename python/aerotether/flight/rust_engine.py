@@ -31,7 +31,7 @@ def fly_rust(system, params, y0, t0, t1, evs, grid, settings, *, rtol, atol, max
                 t_eval=_rust_t_eval(grid, t0), events=names,
                 stop_on_exit=stop_on_exit, tension_limit=tension_limit, atmosphere_top=top,
                 user_events=[(e, e.direction, e.max_count or None) for e in user] or None,
-                max_steps=max_steps)
+                max_steps=max_steps, with_t0=_grid_starts_at(grid, t0))
             res["event_names"] = [e.name for e in evs]  # Rust calls user events "user"
             if res.get("terminal_index") is not None:
                 res["terminal_event"] = evs[int(res["terminal_index"])].name
@@ -135,7 +135,8 @@ def _rust_trajectory(res, system, params, y0, t0, grid, settings):
     no_start = status == -1 and bool(res.get("start_failed") or str(res["message"]).startswith(
         ("right-hand side failed at t =", "event function failed at t =")))  # (the Rust
     # driver's words for f(t0, y0) or an event function failing at t0)
-    if _grid_starts_at(grid, t0) and y0.size == n2:  # y0 itself, as the scipy engine records it
+    if _grid_starts_at(grid, t0) and y0.size == n2 and not res.get("t0_included"):
+        # y0 itself, as the scipy engine records it (Rust put it first, in place, otherwise)
         head.append((t0, y0))
     message = ""
     t_end = t[-1] if t.size else None
