@@ -477,11 +477,11 @@ def test_sweep_rows_equal_whichever_engine(monkeypatch):
     def counting():
         fn = real()
 
-        def batch(scs, n_threads=None):
+        def batch(scs, n_threads=None, **kw):  # (kw: the sweep's cancel token)
             calls.append(len(scs))
             threads.append(n_threads)
             t0 = time.perf_counter()
-            out = fn(scs, n_threads=n_threads)
+            out = fn(scs, n_threads=n_threads, **kw)
             spans.append((t0, time.perf_counter()))
             return out
 
@@ -524,8 +524,8 @@ def test_sweep_member_failure_in_the_batch_is_an_error_row(monkeypatch):
     base = mars(t_end=100.0)
     real = sweeps.native_batch()
 
-    def batch(scns, n_threads=None):  # the real batch, with member 0's flight failed
-        out = real(scns, n_threads=n_threads)
+    def batch(scns, n_threads=None, **kw):  # the real batch, with member 0's flight failed
+        out = real(scns, n_threads=n_threads, **kw)
         return [IntegrationError("integration failed at t = 1.5 s: boom")
                 if abs(sc.initial["alpha0"] - math.radians(279.0)) < 1e-12 else r
                 for sc, r in zip(scns, out)]

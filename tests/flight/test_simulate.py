@@ -732,19 +732,19 @@ def test_user_event_mistakes_are_named(engine):
 
 
 @pytest.mark.parametrize("engine", ["rust", "scipy"])
-def test_a_first_step_that_fails_on_a_far_too_stiff_tether_names_the_spring(mars, engine):
+def test_a_far_too_stiff_tether_rejects_its_overshooting_first_steps(mars, engine):
     """The carbon fibre's modulus typed as the stiffness (230e9 N/m for
-    55.8) fails at t = 0, where the bare symptom would be "R_p must be > 0,
-    got -2.9e7": the explicit method's trial stages overshoot a spring
-    ringing at 2 pi sqrt(21.49 kg / 230e9 N/m) = 6.07e-5 s. So the message
-    names the spring and its period; the preset's springs (3.9 s) add
-    nothing to a failure, and method='Radau', which the message suggests,
-    flies it."""
+    55.8) rings at 2 pi sqrt(21.49 kg / 230e9 N/m) = 6.07e-5 s: the explicit
+    method's first trial stages overshoot far outside the model's domain
+    (R_p < 0). Such a stage rejects the step and shrinks it (it ended the
+    run at t = 0 before), so the run flies at the spring's time scale and
+    ends where method='Radau' (implicit, stable at any step) does, to the
+    tolerance."""
     import copy
     import warnings
 
     from aerotether import Scenario
-    from aerotether.errors import IntegrationError, PlausibilityWarning
+    from aerotether.errors import PlausibilityWarning
 
     params = copy.deepcopy(mars.params)
     for seg in params["tether"]["segments"]:
@@ -752,15 +752,16 @@ def test_a_first_step_that_fails_on_a_far_too_stiff_tether_names_the_spring(mars
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", PlausibilityWarning)  # named at build, tested elsewhere
         sc = Scenario(params, mars.orbit, mars.initial, mars.simulation)
-        with pytest.raises(IntegrationError, match=r"tether\.segments\[0\] with stiffness "
-                           r"2\.3e\+11 N/m on 21\.49 kg, rings with a period of about "
-                           r"6\.07e-05 s") as exc:
-            sc.run(engine=engine, t_end=5.0)
-        assert "at t = 0 s" in str(exc.value)
-        assert sc.run(method="Radau", t_end=5.0, rtol=1e-6).status == 0
+        tr = sc.run(engine=engine, t_end=0.02, rtol=1e-8)
+        ref = sc.run(method="Radau", t_end=0.02, rtol=1e-8)
+    assert tr.status == 0 and tr.settings["n_steps"] > 50  # steps at the spring's scale
+    q = slice(0, 3)  # the probe's R_p and position angles: m and rad
+    assert np.allclose(tr.y[q, -1], ref.y[q, -1], rtol=1e-7, atol=1e-9)
     from aerotether.flight.reports import _first_step_hint
 
     assert 2 * np.pi * np.sqrt(21.49 / 230e9) == pytest.approx(6.07e-5, rel=1e-3)
+    assert "tether.segments[0] with stiffness 2.3e+11 N/m on 21.49 kg, rings with a period " \
+           "of about 6.07e-05 s" in _first_step_hint(params)
     assert _first_step_hint(mars.params) == ""  # 3.9 s springs: no hint
 
 
