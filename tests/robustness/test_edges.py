@@ -9,7 +9,6 @@ a file written before the test), never from the code under test alone.
 
 from __future__ import annotations
 
-import math
 import os
 import re
 import signal
@@ -18,10 +17,9 @@ import sys
 import textwrap
 from pathlib import Path
 
+import aerotether as at
 import numpy as np
 import pytest
-
-import aerotether as at
 from aerotether.errors import IntegrationError, ModelError
 
 LINUX = Path("/proc/self/statm").exists()
@@ -61,7 +59,7 @@ def test_an_output_past_the_address_space_is_a_memory_error_not_an_abort():
                 print(engine, "MemoryError:", exc)
         print("alive")
     """)
-    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+    r = subprocess.run([sys.executable, "-c", code], check=False, capture_output=True, text=True,
                        timeout=600)
     assert r.returncode == 0, r.stderr[-2000:]
     assert "rust MemoryError: out of memory" in r.stdout, r.stdout
@@ -77,7 +75,8 @@ def test_an_oversized_output_is_refused_before_flying_naming_n_output(mars2, n_o
 
     size = f"{float(n_output) * 8 * (mars2.y0.size + 1) / 1e9:.3g} GB"
     for engine in ("rust", "scipy"):
-        with pytest.raises(ModelError, match=rf"^n_output: .* would need {re.escape(size)}.*max_output_"):
+        with pytest.raises(ModelError,
+                           match=rf"^n_output: .* would need {re.escape(size)}.*max_output_"):
             at.simulate(mars2.system, mars2.y0, (0.0, 1.0), n_output=n_output, engine=engine)
     with pytest.raises(ModelError, match=r"^n_output: .* for 2 members would need"):
         simulate_batch([mars2.system] * 2, [mars2.y0] * 2, (0.0, 1.0), n_output=n_output)
@@ -121,9 +120,8 @@ def test_a_trial_stage_outside_the_domain_shrinks_the_step(n_rods):
     both engines reject that step, shrink it, fly the first 10 ms and agree
     there to the integration tolerance (before: the run ended at t = 0
     blaming y[0])."""
-    from scipy.integrate import DOP853
-
     from aerotether.flight import default_atol
+    from scipy.integrate import DOP853
 
     sc = at.mars_aerocapture(n_rods=n_rods)
     atol = default_atol(sc.params, 1e-9)
@@ -184,7 +182,7 @@ def test_ctrl_c_during_a_1000_rod_start_check_acts_promptly():
             os._exit(0)
         print("not interrupted", flush=True)
     """)
-    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+    r = subprocess.run([sys.executable, "-c", code], check=False, capture_output=True, text=True,
                        timeout=600)
     assert "interrupted after" in r.stdout, (r.stdout, r.stderr[-1000:])
     took = float(r.stdout.split("interrupted after")[1].split()[0])
@@ -232,7 +230,7 @@ def test_a_kill_during_save_leaves_the_old_file_whole(mars2, tmp_path):
         Trajectory._write_netcdf = half_then_die
         tr.save({str(out)!r})
     """)
-    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+    r = subprocess.run([sys.executable, "-c", code], check=False, capture_output=True, text=True,
                        timeout=300)
     assert r.returncode == -signal.SIGKILL, r.stderr
     back = at.Trajectory.load(out)
@@ -316,7 +314,7 @@ def test_overflowing_scenario_values_are_named(mars2, path, value, field):
     from aerotether.scenarios.paths import member_scenario, scenario_spec
 
     with pytest.raises(ModelError, match=rf"^{re.escape(field)}: "):
-        member_scenario(scenario_spec(mars2), {path: value}).y0
+        _ = member_scenario(scenario_spec(mars2), {path: value}).y0
 
 
 def _write(tmp_path, name, data: bytes | str) -> Path:

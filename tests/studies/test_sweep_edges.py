@@ -28,10 +28,10 @@ pq = pytest.importorskip("pyarrow.parquet")
 
 S = importlib.import_module("aerotether.studies.sweeps")
 CHECKPOINT = importlib.import_module("aerotether.studies.sweeps.checkpoint")
-from aerotether.errors import ModelError, RunWarning  # noqa: E402
+from aerotether.errors import ModelError, RunWarning
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from test_sweep import GRID, RHO0, FakeRunner, fake_metrics, never_called  # noqa: E402
+from test_sweep import GRID, RHO0, FakeRunner, fake_metrics, never_called
 
 LINUX = Path("/proc/self/task").is_dir()
 
@@ -196,7 +196,8 @@ def test_ctrl_c_on_a_native_sweep_saves_what_landed_and_says_so_once(tmp_path):
     saved = sorted(int(i) for f in parts.glob("part-*.parquet")
                    for i in pq.read_table(f).column("member").to_pylist())
     assert len(saved) == int(m.group(1)) < 48 and len(set(saved)) == len(saved)
-    done = subprocess.run(cmd + ["--resume"], capture_output=True, text=True, timeout=600)
+    done = subprocess.run(cmd + ["--resume"], check=False, capture_output=True, text=True,
+                          timeout=600)
     assert done.returncode == 0, done.stderr
     df = S.load_sweep(out)
     assert sorted(df["member"]) == list(range(48)) and (df["outcome"] != "error").all()
@@ -356,7 +357,7 @@ def test_a_damaged_or_deleted_definition_is_rewritten_and_the_parts_checked(mars
     resume does not fail (a JSONDecodeError traceback before); a damaged one
     is named; the parts are trusted only through their own identity (a
     foreign part among them is still refused), and nothing whole is re-flown."""
-    plan, path, parts = _checkpointed(mars, tmp_path)
+    _, path, parts = _checkpointed(mars, tmp_path)
     dfile = parts / "definition.json"
     if how == "garbage":
         dfile.write_bytes(b"{not json")
