@@ -116,6 +116,8 @@ class _RunResult(_RunBase, total=False):
     cancelled: bool
     #: A batch member whose output could not be allocated.
     memory_error: bool
+    #: ``with_t0=True`` on a t_eval run: (t0, y0) is the output's first sample.
+    t0_included: bool
 
 _EventName: TypeAlias = Literal["impact_probe", "impact_orbiter", "impact_tether", "atmosphere_exit",
                      "tension_limit", "transitions"]
@@ -158,6 +160,7 @@ def integrate_system(
     max_steps: int | None = None,
     tension_stop: bool = False,
     cancel: CancelToken | None = None,
+    with_t0: bool = False,
 ) -> _RunResult:
     """The tether model in the Rust DOP853 with simulate's built-in events
     (events=None: impacts, then atmosphere_exit if atmosphere_top (m) is
@@ -197,6 +200,7 @@ def integrate_batch(
     tension_stop: bool = False,
     builtin_events: bool = True,
     cancel: CancelToken | None = None,
+    with_t0: bool = False,
 ) -> list[_RunResult]:
     """Members (systems[k], y0s[k]) in parallel (rayon; n_threads=None: all
     cores), each with integrate_system's built-in events (none with
