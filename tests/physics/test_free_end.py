@@ -216,6 +216,8 @@ def test_free_chain_conserves_energy_and_angular_momentum(free_end):
     k = np.array([p["tether"]["segments"][i]["stiffness"] for i in range(len(xs))])
     exchange = np.ptp(0.5 * (k[:, None] * sol.y[xs] ** 2).sum(axis=0))
     assert exchange > 1.0, "the springs must exchange energy for the test to mean anything"
+    print(f"free {free_end}: energy drift {drift / abs(E[0]):.2e} of |E|, {drift / exchange:.2e} "
+          f"of the exchange")
     assert drift <= 1e-10 * abs(E[0]), f"relative energy drift {drift / abs(E[0]):.2e}"
     assert drift <= 1e-3 * exchange, f"drift {drift:.3e} J vs exchanged {exchange:.2f} J"
     # the chain librates: rod 1 swings through a range of angles
@@ -227,6 +229,8 @@ def test_free_chain_conserves_energy_and_angular_momentum(free_end):
     tether = np.array([d["tether"] for d in parts])
     dH = np.max(np.linalg.norm(H - H[0], axis=1))
     exchanged = np.max(np.linalg.norm(tether - tether[0], axis=1))
+    print(f"free {free_end}: ΔH {dH / np.linalg.norm(H[0]):.2e} of |H|, {dH / exchanged:.2e} of "
+          "the exchange")
     assert dH <= 1e-10 * np.linalg.norm(H[0]), f"relative ΔH {dH / np.linalg.norm(H[0]):.2e}"
     assert dH <= 1e-3 * exchanged, f"ΔH {dH:.3e} vs the tether's exchange {exchanged:.3e}"
     # the implementation's own energy agrees with the oracle's along the way
@@ -295,6 +299,7 @@ def test_a_lone_rigid_body_flies_the_kepler_orbit(free_end):
     for t, y in zip(sol.t, sol.y.T):
         r = body_motion(y)[0]
         err = max(err, np.linalg.norm(r - kepler(mu, r0, v0, t)) / np.linalg.norm(r0))
+    print(f"lone {name}: c.m. off Kepler's orbit by {err:.2e} of its radius")
     assert err <= 1e-8, f"c.m. off Kepler's orbit by {err:.2e} of its radius"
     # torque-free: the inertial angular momentum about the c.m. is constant
     inertia = np.asarray(p[name]["inertia"], dtype=float)
@@ -307,3 +312,65 @@ def test_a_lone_rigid_body_flies_the_kepler_orbit(free_end):
     assert np.linalg.norm(h0) > 0
     for y in sol.y.T:
         assert np.linalg.norm(spin_h(y) - h0) <= 1e-8 * np.linalg.norm(h0)
+
+
+# --------------------------------------------------------------------------
+# a rigid pendulum in orbit: a probe with one rod and a free top
+# --------------------------------------------------------------------------
+def _frequency(t, s):
+    """Angular frequency from the zero crossings of s - mid-range (linear
+    interpolation, least-squares line through the crossing times)."""
+    s = s - 0.5 * (s.max() + s.min())
+    i = np.nonzero(np.sign(s[:-1]) != np.sign(s[1:]))[0]
+    tc = t[i] - s[i] * (t[i + 1] - t[i]) / (s[i + 1] - s[i])
+    half = np.polyfit(np.arange(tc.size), tc, 1)[0]
+    return np.pi / half, tc.size
+
+
+def test_probe_with_a_free_rod_librates_at_root_3_n():
+    """free_end = "orbiter", N = 1, the rod hinged at the probe's c.m.
+    (attach 0): no spring is left, and the probe's own rotation decouples,
+    so the probe point and the rod are one rigid slender body. On a
+    circular orbit it librates in plane about the local vertical at √3 n
+    (the gravity-gradient pendulum, ω² = 3 n² (B − A)/C with A = 0, B = C;
+    n = √(μ/r³) of the c.m.), up to O(L/r) ≈ 3e-4 and O(amplitude²)."""
+    from aerotether.analysis.derived import rod_angles
+    from aerotether.geometry.cut import EndState, InertialChain, chain_state
+
+    mu, R = 3.986004418e14, 6.378137e6
+    m_p, m_r, L = 500.0, 50.0, 2000.0
+    p = {"planet": {"mu": mu, "radius": R, "rotation_rate": 0.0},
+         "probe": {"mass": m_p, "inertia": [10.0, 12.0, 14.0]},
+         "tether": {"cd": 2.2, "free_end": "orbiter", "segments": [
+             {"mass": m_r, "length": L, "diameter": 1e-3, "unstretched": 0.0,
+              "stiffness": 0.0, "damping": 0.0}]}}
+    S = System.from_dict(p)
+    r_cm = R + 400e3
+    n = np.sqrt(mu / r_cm**3)
+    amp = 0.01
+    rhat, that, hhat = np.eye(3)
+    rc, vc = r_cm * rhat, n * r_cm * that  # circular c.m. orbit
+    u = np.cos(amp) * rhat + np.sin(amp) * that
+    w = n * hhat  # turning with the local vertical
+    d = m_r * 0.5 * L / (m_p + m_r)  # probe c.m. to system c.m.
+    P = rc - d * u
+    def vel(r):
+        return vc + np.cross(w, r - rc)
+    A = np.column_stack([u, np.cross(hhat, u), hhat])
+    chain = InertialChain(
+        free_end="orbiter", probe=EndState(P, vel(P), A, w), orbiter=None,
+        points_r=np.array([P, P + L * u]), points_v=np.array([vel(P), vel(P + L * u)]),
+        axes=u[None], axes_rate=np.cross(w, u)[None], stretch=np.zeros(1),
+        stretch_rate=np.zeros(1))
+    y0 = chain_state(S, chain)
+    expect = np.sqrt(3.0) * n
+    T = 2.6 * 2 * np.pi / expect
+    sol = solve_ivp(S.rhs, (0.0, T), y0, method="DOP853", rtol=1e-10,
+                    atol=1e-10 * np.abs(y0) + 1e-14, t_eval=np.linspace(0.0, T, 3000))
+    assert sol.status == 0, sol.message
+    ip, _ = rod_angles(S, sol.y, sol.t)
+    assert np.max(np.abs(ip[0])) == pytest.approx(amp, rel=0.05)
+    freq, crossings = _frequency(sol.t, ip[0])
+    assert crossings >= 4
+    print(f"libration: w = {freq:.6e}, expected {expect:.6e}, rel err {freq / expect - 1:+.2e}")
+    assert freq == pytest.approx(expect, rel=2e-3), f"{freq / expect - 1:+.2e}"
