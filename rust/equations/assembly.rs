@@ -75,7 +75,11 @@ impl Workspace {
             diag: vec![0.0; n],
             chain: Cols::new(n),
             jt: Cols::new(n),
-            chain_work: ChainWork::new(p.n_rods()),
+            chain_work: {
+                let lay = p.layout();
+                let blocks = lay.n_rods + usize::from(lay.has_orbiter());
+                ChainWork::with_shape(blocks, lay.rods_start(), if lay.has_orbiter() { 3 } else { 2 })
+            },
             buf: vec![0.0; 2 * n],
             refine: vec![0.0; 2 * n],
         }
@@ -229,6 +233,9 @@ pub fn assemble(p: &Params, ws: &mut Workspace, t: f64, y: &[f64]) -> Result<(),
         //   Cᵀ(m E + S Δ) = Cᵀ[(m ℓc + S L) v | S b],
         //   m EᵀE + S ΔᵀΔ = (m ℓc² + S L²) vᵀv, S L vᵀb, S bᵀb.
         beyond -= seg.mass;
+        if !has_x {
+            beyond = 0.0; // nothing beyond the free top (not the sum's rounding residue)
+        }
         let w1 = seg.mass * lc + beyond * len;
         let w2 = seg.mass * lc * lc + beyond * len * len;
         if has_x {
@@ -260,7 +267,11 @@ pub fn assemble(p: &Params, ws: &mut Workspace, t: f64, y: &[f64]) -> Result<(),
             gen[*j] += w.dot(&pang);
         }
         if !has_x {
-            break; // the top rod of a chain without orbiter: nothing beyond it
+            // the top rod of a chain without orbiter, the last chain block:
+            // V = m U_own (its x column zero), U unused
+            let u_own = M3::from_columns(&[rr.ax.db[0] * lc, rr.ax.db[1] * lc, V3::zeros()]);
+            chain_work.gens[i] = (M3::zeros(), u_own * seg.mass);
+            break;
         }
         gen[k0 + 2] -= springs::tension(seg, x, xd);
         // generators of the chain coupling (chain_solve): U_i, V_i = S_i U_i + m_i U_i^own

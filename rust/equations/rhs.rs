@@ -13,7 +13,6 @@ use crate::linalg::ldlt::ldlt_factor_solve;
 use crate::linalg::residual;
 use crate::model::error::ModelError;
 use crate::model::params::Params;
-use crate::model::state;
 
 /// From this many rods on, `rhs_into` solves M q̈ = g by the O(N) chain
 /// elimination (`chain_solve`) instead of the dense O(n³) L D Lᵀ: where the
@@ -28,9 +27,7 @@ pub fn rhs_into(p: &Params, ws: &mut Workspace, t: f64, y: &[f64], dydt: &mut [f
         return Err(ModelError::Length { what: "dydt", expected: 2 * n, got: dydt.len(), rule: "2n" });
     }
     assemble(p, ws, t, y)?;
-    // the chain elimination is written for both end bodies (a 6-coordinate
-    // border and a closing orbiter block); a free-end chain uses the dense solve
-    let solved = if p.n_rods() >= CHAIN_SOLVE_MIN_RODS && p.free_end() == state::FreeEnd::None {
+    let solved = if p.n_rods() >= CHAIN_SOLVE_MIN_RODS {
         // the chain elimination, then one step of iterative refinement with the
         // residual of the assembled M (formulation.md §6: without it the
         // rounding of q̈ on badly scaled states defeats tight error control)

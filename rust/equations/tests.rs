@@ -138,6 +138,78 @@ fn chain_solve_matches_the_dense_factorization() {
 }
 
 #[test]
+fn chain_solve_handles_free_ends() {
+    // A chain without probe (3-coordinate border) or without orbiter (the
+    // last block rod N's two angles): the O(N) elimination against the dense
+    // L D Lᵀ on the same assembled M, to a backward error of a few ulps, and
+    // the generators reproduce every off-diagonal chain block.
+    use crate::model::params::testing::with_free_end;
+    use crate::model::state::FreeEnd;
+    let mut rng = Rng(31);
+    for free in [FreeEnd::Probe, FreeEnd::Orbiter] {
+        for nr in [0, 1, 2, 5, 9] {
+            let base = if nr == 0 {
+                let mut p = all_features(1);
+                p.tether.segments.clear();
+                p
+            } else {
+                all_features(nr)
+            };
+            let p = with_free_end(base, free);
+            let lay = p.layout();
+            let n = lay.n_coords();
+            for _ in 0..3 {
+                let mut y: Vec<f64> = (0..2 * n).map(|j| if j < n { 3.0 * rng.next() } else { 0.4 * rng.next() }).collect();
+                y[0] = 11.0 + rng.next();
+                y[2] = 1.2 * rng.next();
+                if lay.has_probe() {
+                    y[4] = 1.2 * rng.next();
+                }
+                if lay.has_orbiter() {
+                    y[lay.orbiter() + 1] = 1.2 * rng.next();
+                }
+                for i in 0..nr {
+                    y[lay.rod(i) + 1] = 1.2 * rng.next();
+                    if let Some(j) = lay.rod_x(i) {
+                        y[j] = 0.1 * rng.next();
+                    }
+                }
+                let mut ws = Workspace::new(&p);
+                assemble(&p, &mut ws, 0.3, &y).unwrap();
+                let m = ws.mass.clone();
+                let g = ws.gen.clone();
+                let at = |i: usize, j: usize| if i >= j { m[i * n + j] } else { m[j * n + i] };
+                let blocks = nr + usize::from(lay.has_orbiter());
+                let width = |c: usize| if c + 1 == blocks && !lay.has_orbiter() { 2 } else { 3 };
+                let r0 = lay.rods_start();
+                for a in 0..blocks {
+                    for c in a + 1..blocks {
+                        let blk = ws.chain_work.gens[a].0.transpose() * ws.chain_work.gens[c].1;
+                        let (sa, sc) = (r0 + 3 * a, r0 + 3 * c);
+                        for i in 0..3 {
+                            for j in 0..width(c) {
+                                let scale = (at(sa + i, sa + i) * at(sc + j, sc + j)).sqrt();
+                                let d = (blk[(i, j)] - at(sa + i, sc + j)).abs();
+                                assert!(d <= 1e-13 * scale, "{free:?} N={nr} block ({a},{c}) [{i},{j}]: {d:e}");
+                            }
+                        }
+                    }
+                }
+                let mut x1 = g.clone();
+                chain_solve::solve(&m, n, &mut ws.chain_work, &mut x1).unwrap();
+                let mut l = m.clone();
+                let mut inv = vec![0.0; n];
+                ldlt_in_place(&mut l, n, &mut inv).unwrap();
+                let mut x2 = g.clone();
+                ldlt_solve(&l, n, &inv, &mut x2);
+                let (e1, e2) = (backward_error(&m, n, &x1, &g), backward_error(&m, n, &x2, &g));
+                assert!(e1 < 1e-14 && e2 < 1e-14, "{free:?} N={nr}: backward errors {e1:e} {e2:e}");
+            }
+        }
+    }
+}
+
+#[test]
 fn mass_matrix_is_symmetric_positive_definite() {
     let mut rng = Rng(7);
     for nr in [1, 3] {

@@ -31,6 +31,13 @@
 //! refinement (formulation.md §6). Cost O(N) (the dense path is O(N³)); the
 //! pivots are Schur complements of the SPD M, hence SPD, and a failing one
 //! is reported as a mass-matrix error like the dense path's.
+//!
+//! A chain with a free end (docs/conventions.md §3) has a 3-coordinate
+//! border (R_f, φ1, φ2: no probe) or no orbiter block, its last block then
+//! rod N's two angles. Both are solved as the 6-border, 3-wide case with
+//! the missing coordinates padded as decoupled unit pivots (identity rows
+//! of M, zero right-hand side): the padded system's solution is the real
+//! one with zeros at the pads, and the pads are never read or written.
 
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
@@ -49,6 +56,10 @@ type V3 = Vector3<f64>;
 #[derive(Debug, Clone)]
 pub struct ChainWork {
     pub gens: Vec<(M3, M3)>,
+    /// Border coordinates present: 6, or 3 without a probe (the rest padded).
+    bw: usize,
+    /// Coordinates of the last block: 3, or 2 for rod N without an orbiter.
+    last_w: usize,
     /// D'_c⁻¹.
     dinv: Vec<M3>,
     /// V'_c.
@@ -64,9 +75,19 @@ pub struct ChainWork {
 }
 
 impl ChainWork {
+    /// For a chain with both end bodies: N rod blocks and the orbiter's.
     pub fn new(n_rods: usize) -> Self {
-        let k = n_rods + 1;
+        Self::with_shape(n_rods + 1, BORDER, 3)
+    }
+
+    /// For `k` chain blocks after a border of `border` coordinates (6, or 3
+    /// for a chain without probe), the last block `last` wide (3, or 2 for
+    /// rod N of a chain without orbiter; docs/conventions.md §3).
+    pub fn with_shape(k: usize, border: usize, last: usize) -> Self {
+        assert!(border <= BORDER && (2..=3).contains(&last), "ChainWork: bad shape {border}, {last}");
         ChainWork {
+            bw: border,
+            last_w: last,
             gens: vec![(M3::zeros(), M3::zeros()); k],
             dinv: vec![M3::zeros(); k],
             vp: vec![M3::zeros(); k],
@@ -144,16 +165,28 @@ pub fn solve(m: &[f64], n: usize, cw: &mut ChainWork, g: &mut [f64]) -> Result<(
 /// ```
 pub fn factor(m: &[f64], n: usize, cw: &mut ChainWork) -> Result<(), usize> {
     let k = cw.gens.len();
-    debug_assert_eq!(n, BORDER + 3 * k);
-    let start = |c: usize| BORDER + 3 * c;
-    let mut sch = M6::from_fn(|i, j| if i >= j { m[i * n + j] } else { m[j * n + i] });
+    let (bw, last_w) = (cw.bw, cw.last_w);
+    debug_assert_eq!(n, bw + 3 * k - (3 - last_w) * usize::from(k > 0));
+    let start = |c: usize| bw + 3 * c;
+    let width = |c: usize| if c + 1 == k { last_w } else { 3 };
+    // the border, padded to 6 with unit pivots where a probe is absent
+    let mut sch = M6::from_fn(|i, j| {
+        if i < bw && j < bw {
+            if i >= j { m[i * n + j] } else { m[j * n + i] }
+        } else if i == j {
+            1.0
+        } else {
+            0.0
+        }
+    });
     let mut pi = M3::zeros();
     let mut xi = B3::zeros();
     for c in (0..k).rev() {
         let s = start(c);
+        let w = width(c);
         let (u, v) = cw.gens[c];
-        let mut d = block3(m, n, s, s);
-        let mut b = B3::from_fn(|i, j| m[(s + i) * n + j]);
+        let mut d = if w == 3 { block3(m, n, s, s) } else { block2_padded(m, n, s) };
+        let mut b = B3::from_fn(|i, j| if i < w && j < bw { m[(s + i) * n + j] } else { 0.0 });
         let mut vp = v;
         if c + 1 < k {
             let piu = pi * u;
@@ -175,13 +208,21 @@ pub fn factor(m: &[f64], n: usize, cw: &mut ChainWork) -> Result<(), usize> {
         cw.yb[c] = yb;
     }
     let sch = 0.5 * (sch + sch.transpose());
-    for i in 0..BORDER {
+    for i in 0..bw {
         if !(sch[(i, i)] > 1e-14 * m[i * n + i]) || !sch[(i, i)].is_finite() {
             return Err(i);
         }
     }
     cw.border = Some(sch.cholesky().ok_or(0usize)?);
     Ok(())
+}
+
+/// The 2×2 block at (s, s) (rod N's angles without an orbiter) padded to
+/// 3×3 with a decoupled unit pivot.
+#[inline]
+fn block2_padded(m: &[f64], n: usize, s: usize) -> M3 {
+    let (a, b, c) = (m[s * n + s], m[(s + 1) * n + s], m[(s + 1) * n + s + 1]);
+    Matrix3::new(a, b, 0.0, b, c, 0.0, 0.0, 0.0, 1.0)
 }
 
 /// Solve `M x = g` in place with the factors of [`factor`] (O(N), 3-vectors
@@ -191,12 +232,15 @@ pub fn factor(m: &[f64], n: usize, cw: &mut ChainWork) -> Result<(), usize> {
 /// `x_c = y_c − D'_c⁻¹ B'_c x0 − D'_c⁻¹ V'_cᵀ σ`.
 pub fn solve_factored(cw: &mut ChainWork, g: &mut [f64]) {
     let k = cw.gens.len();
-    let start = |c: usize| BORDER + 3 * c;
-    let mut r0 = V6::from_fn(|i, _| g[i]);
+    let (bw, last_w) = (cw.bw, cw.last_w);
+    let start = |c: usize| bw + 3 * c;
+    let width = |c: usize| if c + 1 == k { last_w } else { 3 };
+    let mut r0 = V6::from_fn(|i, _| if i < bw { g[i] } else { 0.0 });
     let mut xi = V3::zeros();
     for c in (0..k).rev() {
         let s = start(c);
-        let mut gc = V3::new(g[s], g[s + 1], g[s + 2]);
+        let w = width(c);
+        let mut gc = V3::new(g[s], g[s + 1], if w == 3 { g[s + 2] } else { 0.0 });
         if c + 1 < k {
             gc -= cw.gens[c].0.transpose() * xi;
         }
@@ -208,10 +252,11 @@ pub fn solve_factored(cw: &mut ChainWork, g: &mut [f64]) {
         cw.yg[c] = y;
     }
     let x0 = cw.border.as_ref().expect("factor() before solve_factored()").solve(&r0);
-    g[..BORDER].copy_from_slice(x0.as_slice());
+    g[..bw].copy_from_slice(&x0.as_slice()[..bw]);
     let mut sigma = V3::zeros();
     for c in 0..k {
         let s = start(c);
+        let w = width(c);
         let mut xc = cw.yg[c] - cw.yb[c] * x0;
         if c > 0 {
             xc -= cw.dinv[c] * (cw.vp[c].transpose() * sigma);
@@ -219,6 +264,6 @@ pub fn solve_factored(cw: &mut ChainWork, g: &mut [f64]) {
         if c + 1 < k {
             sigma += cw.gens[c].0 * xc;
         }
-        g[s..s + 3].copy_from_slice(xc.as_slice());
+        g[s..s + w].copy_from_slice(&xc.as_slice()[..w]);
     }
 }

@@ -97,11 +97,11 @@ def _agree_qdd(fa, fb, params, t, y, what):
 
 
 @pytest.mark.parametrize("free_end", ["probe", "orbiter"])
-@pytest.mark.parametrize("N", [0, 1, 3])
-@pytest.mark.parametrize("features", ["all", "conservative"])
+@pytest.mark.parametrize("N, features", [(N, f) for N in (0, 1, 3) for f in ("all", "conservative")]
+                         + [(9, "all")])  # 9: the O(N) chain solve (CHAIN_SOLVE_MIN_RODS = 8)
 def test_rust_reference_and_oracle_agree(free_end, N, features):
     flags = {} if features == "all" else dict(atmosphere=False, moving=False, damping=False)
-    for seed in (3, 17):
+    for seed in (3, 17) if N < 9 else (5,):
         p, y = _case(free_end, N, seed, **flags)
         rust, refsys = System.from_dict(p), ref.System.from_dict(p)
         n = rust.n_coords
