@@ -139,7 +139,7 @@ pub fn assemble(p: &Params, ws: &mut Workspace, t: f64, y: &[f64]) -> Result<(),
     let e1 = V3::x();
     let e2 = V3::y();
     let fr = Frame::new(q[2], qd[1], qd[2], p.planet.rotation_rate);
-    check_cos(fr.w.z, || ModelError::ProbeOverPole { phi2: q[2] })?;
+    check_cos(fr.w.z, || ModelError::ProbeOverPole { phi2: q[2], foot: p.probe.is_none() })?;
     let atm = p.atmosphere.as_ref();
     let rpos = e1 * q[0];
     let rhod = e1 * qd[0];

@@ -12,7 +12,8 @@ use crate::model::state::{self, COS_MIN};
 pub fn check_state(p: &Params, t: f64, y: &[f64]) -> Result<(), ModelError> {
     check_values(p, t, y)?;
     let lay = p.layout();
-    check_cos(y[state::IDX_PHI + 1].cos(), || ModelError::ProbeOverPole { phi2: y[state::IDX_PHI + 1] })?;
+    let foot = !lay.has_probe();
+    check_cos(y[state::IDX_PHI + 1].cos(), || ModelError::ProbeOverPole { phi2: y[state::IDX_PHI + 1], foot })?;
     if lay.has_probe() {
         check_axis(y[state::IDX_AP + 1].cos(), "probe", y[state::IDX_AP + 1])?;
     }
@@ -58,7 +59,7 @@ pub(crate) fn check_values(p: &Params, t: f64, y: &[f64]) -> Result<(), ModelErr
         return Err(ModelError::NonFinite { what: format!("y[{j}] ({})", lay.state_label(j)), value: y[j] });
     }
     if !(y[state::IDX_R] > 0.0) {
-        return Err(ModelError::RadiusNotPositive { value: y[0] });
+        return Err(ModelError::RadiusNotPositive { value: y[0], foot: !lay.has_probe() });
     }
     Ok(())
 }

@@ -16,9 +16,11 @@ pub enum ModelError {
     /// A non-finite entry of a state vector or a non-finite time.
     NonFinite { what: String, value: f64 },
     /// `R_p <= 0`.
-    RadiusNotPositive { value: f64 },
+    /// `foot`: the chain has no probe, and y[0] is its free foot's R_f.
+    RadiusNotPositive { value: f64, foot: bool },
     /// `|cos phi2| < 1e-6`: the p frame is singular.
-    ProbeOverPole { phi2: f64 },
+    /// `foot`: the chain has no probe; the p frame is its free foot's.
+    ProbeOverPole { phi2: f64, foot: bool },
     /// `|cos alpha_k2| < 1e-6` for the named body ("probe", "rod 2", "orbiter").
     AxisVertical { body: String, alpha2: f64 },
     /// The L D Lᵀ factorization of M failed (pivot not positive) at the given coordinate.
@@ -56,14 +58,19 @@ impl fmt::Display for ModelError {
             ModelError::NonFinite { what, value } => {
                 write!(f, "{what} is not finite ({value})")
             }
-            ModelError::RadiusNotPositive { value } => write!(
+            ModelError::RadiusNotPositive { value, foot: false } => write!(
                 f,
                 "y[0] (R_p): the probe's distance from the planet centre must be > 0, got {value}"
             ),
-            ModelError::ProbeOverPole { phi2 } => write!(
+            ModelError::RadiusNotPositive { value, foot: true } => write!(
                 f,
-                "probe over a pole: |cos(phi2)| < 1e-6 (phi2 = {phi2}); the p frame is singular \
-                 there; use an orbit whose ground track avoids the poles"
+                "y[0] (R_f): the free foot's distance from the planet centre must be > 0, got {value}"
+            ),
+            ModelError::ProbeOverPole { phi2, foot } => write!(
+                f,
+                "{} over a pole: |cos(phi2)| < 1e-6 (phi2 = {phi2}); the p frame is singular \
+                 there; use an orbit whose ground track avoids the poles",
+                if *foot { "the chain's free foot" } else { "probe" }
             ),
             ModelError::AxisVertical { body, alpha2 } => write!(
                 f,

@@ -177,3 +177,17 @@ def test_initial_state_from_an_orbit_refuses_a_free_end():
 
     with pytest.raises(ModelError, match=r"^tether\.free_end = 'probe'"):
         initial_state(System.from_dict(_free("probe")), ORBIT, R_CM, 0.0, 0.0)
+
+
+def test_guards_name_the_free_foot():
+    s = System.from_dict(_free("probe", 2))
+    y = np.zeros(s.state_size)
+    y[0] = -1.0
+    with pytest.raises(ModelError, match=r"^y\[0\] \(R_f\): the free foot's distance"):
+        s.rhs(0.0, y)
+    y[0] = 7e6
+    y[2] = np.pi / 2
+    with pytest.raises(ModelError, match=r"^the chain's free foot over a pole"):
+        s.energy(y)
+    with pytest.raises(ModelError, match=r"^the chain's free foot over a pole"):
+        s.rhs(0.0, y)
