@@ -28,6 +28,8 @@ import sys
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))  # tests/: the oracle package
@@ -66,23 +68,24 @@ def _case(free_end, N, seed, **features):
 
 def _jitter(qdd, t, y):
     """The rounding noise of a q̈ implementation ``qdd(t, y)`` at y: the
-    largest change of its q̈ under three random relative perturbations of y
-    by 1e-15 (a change of the state far below any physical effect)."""
+    largest change of its q̈ under six random relative perturbations of y by
+    1e-15 (a change of the state far below any physical effect)."""
     base = qdd(t, y)
     rng = np.random.default_rng(7)
     return np.max([np.abs(qdd(t, y * (1 + 1e-15 * rng.standard_normal(y.size))) - base)
-                   for _ in range(3)], axis=0)
+                   for _ in range(6)], axis=0)
 
 
 def _agree_qdd(fa, fb, params, t, y, what):
     """q̈ of ``fa`` and ``fb`` agree to 1e-10 norm-wise, else componentwise
     within 1e-11 of the oracle's rounding scale s (the tolerances of
-    tests/physics/test_rust_vs_reference.py), else within that plus twice
-    the two implementations' measured rounding jitter: on some free-end
-    draws the reference's Eq. (14), with its large cancelling
-    intermediates, or the oracle's autodiff jitter by 3e-11 s and more
-    under a 1e-15 change of the state, while the Rust core's stays near
-    1e-14 s."""
+    tests/physics/test_rust_vs_reference.py), else within that plus three
+    times the two implementations' measured rounding jitter. The last is
+    needed on some free-end draws, where s underestimates the rounding of
+    the reference's Eq. (14) (large cancelling intermediates) and of the
+    oracle's autodiff: their q̈ jitter by up to 4e-10 s under a 1e-15
+    change of the state, the Rust core's by ~1e-14 s. A wrong term moves q̈
+    by far more than either (the negative control below: 1e-8 relative)."""
     a, b = fa(t, y), fb(t, y)
     rel = np.linalg.norm(a - b) / np.linalg.norm(b)
     if rel < 1e-10:
@@ -92,7 +95,7 @@ def _agree_qdd(fa, fb, params, t, y, what):
     if worst < 1e-11:
         return
     noise = _jitter(fa, t, y) + _jitter(fb, t, y)
-    worst = np.max((np.abs(a - b) - 2.0 * noise) / scale)
+    worst = np.max((np.abs(a - b) - 3.0 * noise) / scale)
     assert worst < 1e-11, f"{what}: q̈ differs, relative norm {rel:.3g}, {worst:.3g} of rounding"
 
 
@@ -140,6 +143,35 @@ def test_rust_reference_and_oracle_agree(free_end, N, features):
                 j = rust.index(f"x_{i + 1}")
                 want = segs[i]["stiffness"] * y[j] + segs[i]["damping"] * y[n + j]
                 assert ta[i] == pytest.approx(want, rel=1e-14, abs=1e-12)
+
+
+FEATURES = ("atmosphere", "rotating", "attach", "moving", "offdiag", "spheres", "plates",
+            "damping")
+
+
+@settings(max_examples=max(50, settings.default.max_examples))
+@given(
+    free_end=st.sampled_from(["probe", "orbiter"]),
+    N=st.sampled_from([0, 1, 2, 3]),
+    seed=st.integers(0, 2**31 - 1),
+    flags=st.fixed_dictionaries({f: st.booleans() for f in FEATURES}),
+    t=st.floats(-100.0, 100.0),
+)
+def test_rust_and_reference_agree_on_random_free_end_chains(free_end, N, seed, flags, t):
+    # every feature on or off at random (hypothesis), as tests/physics/
+    # test_rust_vs_reference.py does for both end bodies
+    p, y = _case(free_end, N, seed, **flags)
+    rust, refsys = System.from_dict(p), ref.System.from_dict(p)
+    n = rust.n_coords
+    _agree_qdd(lambda tt, yy: rust.rhs(tt, yy)[n:], lambda tt, yy: refsys.rhs(tt, yy)[n:],
+               p, t, y, "rust vs reference")
+    Ma, Mb = rust.mass_matrix(y, t), refsys.mass_matrix(y, t)
+    scale = np.sqrt(np.outer(np.diag(Mb), np.diag(Mb)))
+    assert np.max(np.abs(Ma - Mb) / scale) < 1e-12
+    Ea, Eb = rust.energy(y, t), refsys.energy(y, t)
+    assert abs(Ea - Eb) <= 1e-12 * abs(Eb)
+    np.testing.assert_allclose(rust.spring_tensions(y), refsys.spring_tensions(y),
+                               rtol=1e-13, atol=1e-9)
 
 
 def test_the_comparison_sees_a_wrong_free_end_term():
