@@ -37,7 +37,7 @@
 
 use crate::equations::atmosphere::density_of;
 use crate::equations::forces::{drag, gravity, springs};
-use crate::equations::guards::{check_axis, check_cos, check_values};
+use crate::equations::guards::{check_axis, check_chord, check_cos, check_values};
 use crate::geometry::kinematics::{inertia_p, EndAxes, Frame, RodRot, M3, ROD_POINTS, V3};
 use crate::linalg::chain_solve::ChainWork;
 use crate::linalg::cols::{add_cross_chain, add_cross_chain4, add_dense, add_dense_force, add_gram, add_sparse, fold_upper, Cols};
@@ -192,6 +192,9 @@ pub fn assemble(p: &Params, ws: &mut Workspace, t: f64, y: &[f64]) -> Result<(),
         let (x, xd) = if has_x { (q[k0 + 2], qd[k0 + 2]) } else { (0.0, 0.0) };
         let yl = seg.length;
         let len = yl + seg.unstretched + x;
+        if has_x {
+            check_chord(i, k0 + 2, seg, x)?;
+        }
         let (wb, e2b) = fr.phi_columns(&b);
         // J2 (partials of b, the vectors v below), sparse, increasing columns
         let j2 = [(1, wb), (2, e2b), (k0, rr.ax.db[0]), (k0 + 1, rr.ax.db[1])];
@@ -273,7 +276,7 @@ pub fn assemble(p: &Params, ws: &mut Workspace, t: f64, y: &[f64]) -> Result<(),
             chain_work.gens[i] = (M3::zeros(), u_own * seg.mass);
             break;
         }
-        gen[k0 + 2] -= springs::tension(seg, x, xd);
+        gen[k0 + 2] -= springs::tension(seg, x, xd, p.tether.compression);
         // generators of the chain coupling (chain_solve): U_i, V_i = S_i U_i + m_i U_i^own
         let u = M3::from_columns(&[rr.ax.db[0] * len, rr.ax.db[1] * len, b]);
         let u_own = M3::from_columns(&[rr.ax.db[0] * lc, rr.ax.db[1] * lc, V3::zeros()]);

@@ -95,7 +95,7 @@ pub fn energies(p: &Params, t: f64, y: &[f64]) -> Result<(f64, f64), ModelError>
                 pe += gravity::potential(mu, 0.5 * seg.mass, &(base + b * (s * seg.length)));
             }
             if let Some(x) = x {
-                pe += springs::potential(seg, x);
+                pe += springs::potential(seg, x, p.tether.compression);
             }
         }
     });
@@ -158,18 +158,26 @@ pub fn energy(p: &Params, t: f64, y: &[f64]) -> Result<f64, ModelError> {
     energies(p, t, y).map(|(a, b)| a + b)
 }
 
-/// Spring `i`'s tension `k x + c ẋ` (N) at state `y` (length 2n, unchecked);
-/// 0 for the unused spring at the free top of a chain without orbiter.
+/// Spring `i`'s tension (N) at state `y` (length 2n, unchecked), under the
+/// tether's compression law ([`springs::tension`]); 0 for the unused spring
+/// at the free top of a chain without orbiter.
 #[inline]
 pub fn spring_tension(p: &Params, y: &[f64], i: usize) -> f64 {
     match p.layout().rod_x(i) {
-        Some(k) => springs::tension(&p.tether.segments[i], y[k], y[p.n_coords() + k]),
+        Some(k) => springs::tension(&p.tether.segments[i], y[k], y[p.n_coords() + k], p.tether.compression),
         None => 0.0,
     }
 }
 
-/// Spring tensions `k_i x_i + c_i ẋ_i` (N) into `out` (length N; 0 for an
-/// absent spring, the top one of a chain without orbiter).
+/// [`springs::taut_margin`] of spring `i` at state `y` (length 2n,
+/// unchecked), N; `None` for a segment without a spring coordinate.
+#[inline]
+pub fn taut_margin(p: &Params, y: &[f64], i: usize) -> Option<f64> {
+    p.layout().rod_x(i).map(|k| springs::taut_margin(&p.tether.segments[i], y[k], y[p.n_coords() + k]))
+}
+
+/// Spring tensions (N) into `out` (length N; 0 for an absent spring, the
+/// top one of a chain without orbiter), under the compression law.
 pub fn spring_tensions(p: &Params, y: &[f64], out: &mut [f64]) -> Result<(), ModelError> {
     let n = p.n_coords();
     if y.len() != 2 * n {
@@ -181,7 +189,7 @@ pub fn spring_tensions(p: &Params, y: &[f64], out: &mut [f64]) -> Result<(), Mod
     let lay = p.layout();
     for (i, seg) in p.tether.segments.iter().enumerate() {
         out[i] = match lay.rod_x(i) {
-            Some(j) => springs::tension(seg, y[j], y[n + j]),
+            Some(j) => springs::tension(seg, y[j], y[n + j], p.tether.compression),
             None => 0.0,
         };
     }

@@ -4,7 +4,7 @@
 //! a body's second angle). Each failure is a [`ModelError`] naming the entry.
 
 use crate::model::error::ModelError;
-use crate::model::params::Params;
+use crate::model::params::{Params, Segment};
 use crate::model::state::{self, COS_MIN};
 
 /// Guards on (t, y) (formulation.md §5): length, finiteness, R_p > 0, the
@@ -17,6 +17,11 @@ pub fn check_state(p: &Params, t: f64, y: &[f64]) -> Result<(), ModelError> {
     if lay.has_probe() {
         check_axis(y[state::IDX_AP + 1].cos(), "probe", y[state::IDX_AP + 1])?;
     }
+    for (i, seg) in p.tether.segments.iter().enumerate() {
+        if let Some(j) = lay.rod_x(i) {
+            check_chord(i, j, seg, y[j])?;
+        }
+    }
     for i in 0..lay.n_rods {
         let a2 = y[lay.rod(i) + 1];
         check_cos(a2.cos(), || ModelError::AxisVertical { body: format!("rod {}", i + 1), alpha2: a2 })?;
@@ -25,6 +30,19 @@ pub fn check_state(p: &Params, t: f64, y: &[f64]) -> Result<(), ModelError> {
         check_axis(y[lay.orbiter() + 1].cos(), "orbiter", y[lay.orbiter() + 1])?;
     }
     Ok(())
+}
+
+/// Segment `i`'s chord `L = y + u + x` (m) must be positive: at L <= 0 the
+/// rod's top would fold onto (or through) its base, where a slack spring
+/// no longer keeps the chain apart and the mass matrix becomes singular.
+#[inline]
+pub(crate) fn check_chord(i: usize, index: usize, seg: &Segment, x: f64) -> Result<(), ModelError> {
+    let length = seg.length + seg.unstretched + x;
+    if length > 0.0 {
+        Ok(())
+    } else {
+        Err(ModelError::SegmentFolded { segment: i + 1, index, x, length })
+    }
 }
 
 /// The singularity guard on a cosine (|cos| < [`COS_MIN`] is an error).

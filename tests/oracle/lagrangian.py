@@ -69,6 +69,10 @@ class Model:
     orbiter: Body | None  # None: a free top
     tether_cd: float
     seg: list = field(default_factory=list)  # list of dicts (mass, length, ...)
+    # "linear" (V = ½ k x², damper −c ẋ) or "slack": a tension-only segment,
+    # T = k x + c ẋ where x > 0 and T > 0, else 0, split as V = ½ k max(x, 0)²
+    # plus the non-conservative rest, −(T − k max(x, 0)), in Q
+    compression: str = "linear"
 
     @property
     def N(self):
@@ -126,6 +130,7 @@ def model_from_params(p: dict) -> Model:
         orbiter=_body(p["orbiter"]) if "orbiter" in p else None,
         tether_cd=float(p["tether"]["cd"]),
         seg=[dict(s) for s in p["tether"]["segments"]],
+        compression=str(p["tether"].get("compression", "slack")),
     )
 
 
@@ -238,7 +243,10 @@ def _energies(m: Model, z):
         k += 9
     for (_, _, jx), s in zip(_indices(m)[1], m.seg):
         if jx is not None:
-            V = V + 0.5 * float(s["stiffness"]) * q[jx] * q[jx]
+            x = q[jx]
+            if m.compression == "slack":
+                x = anp.maximum(x, 0.0)
+            V = V + 0.5 * float(s["stiffness"]) * x * x
     return T, V
 
 
@@ -277,8 +285,15 @@ def generalized_forces(m: Model, t, q, qd, parts=("damper", "drag")):
     Q = np.zeros(n)
     if "damper" in parts:
         for (_, _, jx), s in zip(_indices(m)[1], m.seg):
-            if jx is not None:
-                Q[jx] -= float(s["damping"]) * qd[jx]
+            if jx is None:
+                continue
+            k, c = float(s["stiffness"]), float(s["damping"])
+            if m.compression == "slack":
+                x, xd = float(q[jx]), float(qd[jx])
+                total = k * x + c * xd if (x > 0.0 and k * x + c * xd > 0.0) else 0.0
+                Q[jx] -= total - k * max(x, 0.0)  # the spring part is in V
+            else:
+                Q[jx] -= c * qd[jx]
     if "drag" not in parts or m.atmosphere is None:
         return Q
     qt = np.concatenate([q, [t]])

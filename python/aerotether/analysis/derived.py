@@ -90,10 +90,12 @@ def altitudes(system_or_params: Any, y, t=0.0, *, kin: Kinematics | None = None)
 
 
 def spring_tensions(system_or_params: Any, y) -> np.ndarray:
-    """Tension k_i x_i + c_i ẋ_i (N) of each spring, (N,) or (N, K); spring N
-    is "the tether force at the orbiter" of the paper's Fig. 5.  Linear both
-    ways (negative = compression), as the model; 0 for the unused top spring
-    of a chain without orbiter (docs/conventions.md §3)."""
+    """Tension (N) of each spring, (N,) or (N, K); spring N is "the tether
+    force at the orbiter" of the paper's Fig. 5.  Under ``tether.compression
+    = "linear"`` T = k_i x_i + c_i ẋ_i both ways (negative = compression);
+    under ``"slack"`` the same where x_i > 0 and T > 0, else 0
+    (docs/conventions.md §1); 0 for the unused top spring of a chain without
+    orbiter (docs/conventions.md §3)."""
     params = params_of(system_or_params)
     lay = layout_of(params)
     n, N = lay.n_coords, lay.n_rods
@@ -106,8 +108,11 @@ def spring_tensions(system_or_params: Any, y) -> np.ndarray:
     idx = np.array([lay.rod_x(i) for i in have], dtype=int)
     x, xd = y[idx], y[n + idx]
     shape = (len(have),) + (1,) * (y.ndim - 1)
+    t = k.reshape(shape) * x + c.reshape(shape) * xd
+    if params["tether"].get("compression", "slack") == "slack":
+        t = np.where((x > 0.0) & (t > 0.0), t, 0.0)
     out = np.zeros((N,) + y.shape[1:])
-    out[have] = k.reshape(shape) * x + c.reshape(shape) * xd
+    out[have] = t
     return out
 
 

@@ -30,7 +30,7 @@ from typing import Any
 import numpy as np
 
 from aerotether.errors import ModelError
-from aerotether.flight.events import _builtin_events, _user_events, atmosphere_top
+from aerotether.flight.events import _builtin_events, _Transitions, _user_events, atmosphere_top
 from aerotether.flight.options import (
     _EXPLICIT,
     _FIRST_STEP_FIX,
@@ -55,9 +55,11 @@ from aerotether.flight.rust_engine import fly_rust
 from aerotether.flight.scipy_engine import fly_scipy
 from aerotether.flight.trajectory import Trajectory
 from aerotether.model.checks import _bool
-from aerotether.model.layout import n_coords, n_rods, params_of, state_labels
+from aerotether.analysis.outcome import broke
+from aerotether.model.layout import free_end, n_coords, n_rods, params_of, state_labels
+from aerotether.model.system import System
 
-__all__ = ["simulate"]
+__all__ = ["TENSION_ACTIONS", "simulate"]
 
 
 def simulate(
@@ -80,6 +82,7 @@ def simulate(
     builtin_events: bool = True,
     first_step: float | None = None,
     max_steps: int | None = None,
+    tension_action: str = "record",
 ) -> Trajectory:
     """Integrate ``system.rhs`` from ``y0`` over ``t_span = (t0, t1)`` (s);
     ``t1 < t0`` integrates backward in time (as ``solve_ivp`` does).
@@ -106,10 +109,20 @@ def simulate(
         Rust-backed system).
     progress : a progress bar (tqdm if installed, else a stderr line).
     stop_on_exit : make ``atmosphere_exit`` terminal.
-    tension_limit : N; records ``tension_limit`` events above it.
+    tension_limit : N, > 0: the ``tension_limit`` event where the largest
+        spring tension rises above it (the tether's breaking load).
+    tension_action : what that event does (:data:`TENSION_ACTIONS`):
+        ``"record"`` (default) records it; ``"stop"`` ends the run there
+        (status 1, terminal event ``tension_limit``: the tether broke);
+        ``"sever"`` cuts the segment that crossed the limit and flies the
+        two halves on (:func:`aerotether.flight.sever.fly_severed`).
     atmosphere_top_altitude : m, the ``atmosphere_exit`` threshold on the
         c.m. altitude; None → :func:`atmosphere_top` (density 1e-12 kg/m³).
-    builtin_events : False switches all built-in events off.
+    builtin_events : False switches all built-in events off (the slack
+        transitions too: under ``tether.compression = "slack"`` every
+        segment going slack or coming taut is located, recorded as the
+        ``slack`` / ``taut`` events and ``Trajectory.transitions``, and the
+        step restarted there, so that no step spans the kink in the force).
     max_steps : the most accepted steps (None: :func:`default_max_steps`);
         reaching it raises IntegrationError with the steps so far.  A
         Rust-backed system's run is also refused before its first step when
@@ -134,6 +147,7 @@ def simulate(
     stop_on_exit = _bool(stop_on_exit, "stop_on_exit", "True: stop at atmosphere exit")
     builtin_events = _bool(builtin_events, "builtin_events", "False: no built-in events")
     tension_limit = _check_threshold(tension_limit, "tension_limit", _TENSION_FIX)
+    tension_action = _check_tension_action(tension_action, tension_limit)
     atmosphere_top_altitude = _check_threshold(atmosphere_top_altitude,
                                                "atmosphere_top_altitude", _TOP_FIX, positive=False)
     first_step = _check_threshold(first_step, "first_step", _FIRST_STEP_FIX)
@@ -142,46 +156,111 @@ def simulate(
     n_output = _check_n_output(n_output)
     max_steps = _check_max_steps(max_steps)
     params = params_of(system)
-    n2, N = 2 * n_coords(params), n_rods(params)
+    n2, N, end = 2 * n_coords(params), n_rods(params), free_end(params)
     max_steps = default_max_steps(N) if max_steps is None else max_steps
     atol = _check_atol(atol, n2)
-    y0 = _check_y0(y0, n2, N)
+    y0 = _check_y0(y0, n2, N, end)
     t0, t1 = _check_t_span(t_span)
     atol = default_atol(params, rtol) if atol is None else atol
     top = atmosphere_top(params) if atmosphere_top_altitude is None else atmosphere_top_altitude
     evs = _events_and_warnings(params, y0, t0, t1, method, max_steps, events, builtin_events,
-                               stop_on_exit, tension_limit, top)
+                               stop_on_exit, tension_limit, top, tension_action != "record")
+    slack = builtin_events and params["tether"].get("compression", "slack") == "slack"
     grid = _output_grid(t_eval, n_output, t0, t1)
     settings = dict(method=method, rtol=rtol, atol=np.broadcast_to(atol, (n2,)).tolist(),
                     max_step=max_step if np.isfinite(max_step) else "inf", engine=engine,
                     t_span=[t0, t1], n_output=n_output, stop_on_exit=stop_on_exit,
                     tension_limit=tension_limit, atmosphere_top=top,
-                    events=[e.name for e in evs], state_labels=state_labels(N),
-                    max_steps=max_steps)
+                    events=[e.name for e in evs], state_labels=state_labels(N, end),
+                    max_steps=max_steps, tension_action=tension_action,
+                    slack_transitions=bool(slack))
     run = {"rtol": rtol, "atol": atol, "max_step": max_step, "first_step": first_step,
            "max_steps": max_steps, "progress": progress}
     if engine == "rust":
-        return fly_rust(system, params, y0, t0, t1, evs, grid, settings, **run,
-                        stop_on_exit=stop_on_exit, tension_limit=tension_limit, top=top)
-    return fly_scipy(system, params, y0, t0, t1, evs, grid, settings, method=method, **run)
+        traj = fly_rust(system, params, y0, t0, t1, evs, grid, settings, **run,
+                        stop_on_exit=stop_on_exit, tension_limit=tension_limit, top=top,
+                        transitions=slack, tension_stop=tension_action != "record")
+    else:
+        traj = fly_scipy(system, params, y0, t0, t1, evs, grid, settings, method=method, **run,
+                         transitions=_Transitions(params, y0) if slack else None)
+    if tension_action == "sever" and broke(traj):
+        half = dict(method=method, rtol=rtol, max_step=max_step, engine=engine,
+                    stop_on_exit=stop_on_exit, atmosphere_top_altitude=atmosphere_top_altitude,
+                    max_steps=max_steps)
+        traj = _fly_halves(system, params, traj, t1, grid, tension_limit, half)
+    return traj
 
 
-def _check_y0(y0, n2: int, N: int) -> np.ndarray:
+def _fly_halves(system, params, traj, t1, grid, limit, half) -> Trajectory:
+    """The severed run (:mod:`aerotether.flight.sever`): ``traj`` up to the
+    cut, with ``traj.halves`` = {"orbiter", "probe"}: each half flown from
+    the cut to ``t1`` (or its own terminal event) with the run's settings
+    (``half``), its own default atol, the built-in events and the grid's
+    times after the cut; its tension_limit only recorded (a half does not
+    break again). A half that fails keeps its partial trajectory, and the
+    run then raises IntegrationError holding both."""
+    from aerotether.errors import IntegrationError
+    from aerotether.flight.sever import HALVES, cut_at, severed_record
+
+    t_cut, y_cut = float(traj.t[-1]), traj.y[:, -1].copy()
+    i, halves = cut_at(params, t_cut, y_cut)
+    build = getattr(type(system), "from_dict", None) or System.from_dict
+    flown, failed = {}, []
+    for name in HALVES:
+        p_half, y_half = halves[name]
+        t_eval = None if grid is None else grid[(grid - t_cut) * np.sign(t1 - t_cut) > 0]
+        try:
+            flown[name] = simulate(build(p_half), y_half, (t_cut, t1), tension_limit=limit,
+                                   t_eval=t_eval, **half)
+        except IntegrationError as exc:
+            flown[name], _ = exc.trajectory, failed.append(f"{name} half: {exc}")
+    traj.halves = flown
+    traj.severed = severed_record(params, t_cut, y_cut, i, limit)
+    traj.settings["severed"] = dict(traj.severed)
+    traj.message = (f"tether severed at t = {t_cut:.9g} s (segment {i + 1}); "
+                    + "; ".join(f"{n} half: {flown[n].message}" for n in HALVES))
+    if failed:
+        raise IntegrationError("after the sever, " + "; ".join(failed), traj)
+    return traj
+
+
+
+#: What the ``tension_limit`` event does (``simulate(tension_action=...)``,
+#: ``simulation.tension_action``, ``aerotether run --tension-action``).
+TENSION_ACTIONS = ("record", "stop", "sever")
+
+
+def _check_tension_action(action, limit) -> str:
+    """``tension_action`` checked: one of :data:`TENSION_ACTIONS`, and
+    ``"stop"`` / ``"sever"`` only with a ``tension_limit`` (ModelError)."""
+    if not isinstance(action, str) or action not in TENSION_ACTIONS:
+        raise ModelError(f"tension_action: {action!r}; give one of "
+                         + ", ".join(repr(a) for a in TENSION_ACTIONS)
+                         + " (what the tension_limit event does)")
+    if action != "record" and limit is None:
+        raise ModelError(f"tension_action: {action!r} needs a tension_limit (N), the load at "
+                         "which the tether breaks; give tension_limit")
+    return action
+
+
+def _check_y0(y0, n2: int, N: int, end: str = "none") -> np.ndarray:
     """y0 as a float state of the system's ``n2`` entries, all finite (ModelError)."""
     y0 = _state_vector(y0)
     if y0.size != n2:
-        raise ModelError(f"y0: expected {n2} entries for N = {N} rods, got {y0.size}")
-    _check_finite_state(y0, N)
+        where = "" if end == "none" else f" and free_end = {end!r}"
+        raise ModelError(f"y0: expected {n2} entries for N = {N} rods{where}, got {y0.size}")
+    _check_finite_state(y0, N, free_end=end)
     return y0
 
 
 def _events_and_warnings(params, y0, t0, t1, method, max_steps, events, builtin_events,
-                         stop_on_exit, tension_limit, top) -> list:
+                         stop_on_exit, tension_limit, top, tension_stop=False) -> list:
     """The run's events, the built-in ones then the user's, after the
     warnings that precede a flight: a spring already past ``tension_limit``
     (N) at y0, and springs needing more than ``max_steps`` explicit steps in
     a run that no atmosphere exit at ``top`` (m) stops early."""
-    evs = _builtin_events(params, stop_on_exit, tension_limit, top) if builtin_events else []
+    evs = (_builtin_events(params, stop_on_exit, tension_limit, top, tension_stop)
+           if builtin_events else [])
     if builtin_events and tension_limit is not None:
         _warn_tension_at_start(params, y0, tension_limit)
     if method in _EXPLICIT and not (stop_on_exit and top is not None and builtin_events):
@@ -229,7 +308,10 @@ def _warn_tension_at_start(params, y0, limit: float) -> None:
     from aerotether.analysis.derived import spring_tensions
     from aerotether.errors import RunWarning, warn_user
 
-    peak = float(np.max(spring_tensions(params, y0)))
+    tensions = spring_tensions(params, y0)
+    if not tensions.size:  # a lone rigid body: no spring
+        return
+    peak = float(np.max(tensions))
     if peak > limit:
         warn_user(f"tension_limit: a spring is at {peak:,.1f} N at the start, already above "
                   f"the limit of {limit:,.1f} N; the tension_limit event records upward "
@@ -250,7 +332,8 @@ def _warn_steps_past_limit(params, t0: float, t1: float, max_steps: int) -> None
     the segments (the Mars preset's 1.6 rad/s). Only for a run that nothing
     stops early (no atmosphere exit that ends it): such a run would otherwise
     fly for minutes into a max_steps error (t_end = 1e9 s: 2.5 minutes)."""
-    omega = float(_spring_rates(params).max())  # 0 without springs: nothing to say
+    rates = _spring_rates(params)
+    omega = float(rates.max()) if rates.size else 0.0  # 0 without springs: nothing to say
     floor = abs(t1 - t0) * omega / _STABLE_OMEGA_H
     if floor > max_steps:
         from aerotether.errors import RunWarning, warn_user

@@ -43,6 +43,9 @@ Schema (docs/conventions.md §4)::
                                       segment 1 is at the probe
                 or, instead of cd and segments, uniform = {arguments of
                 :func:`uniform_tether`}, expanded into canonical segments.
+                compression = "slack" (default: tension only, T = k x + c x_dot
+                    while x > 0 and that is > 0, else 0) or "linear" (the
+                    paper's spring, which pushes when compressed)
                 free_end = "none" (default) | "probe" | "orbiter": the chain
                     end without a body (docs/conventions.md §3); that body's
                     section must then be absent. Kept in the canonical form
@@ -72,7 +75,12 @@ from aerotether.model.checks import (
     _vector,
 )
 from aerotether.model.layout import MAX_RODS
-from aerotether.model.uniform import _uniform_from_table
+from aerotether.model.uniform import (
+    _COMPRESSION_FIX,
+    COMPRESSION_LAWS,  # noqa: F401 - the schema's names for the law, re-exported
+    _uniform_from_table,
+    compression_law,
+)
 
 __all__ = ["FREE_END_CHOICES", "MODEL_SECTIONS", "SCENARIO_SECTIONS", "check_sections", "validate"]
 
@@ -152,6 +160,7 @@ _TETHER = {
 _TETHER_UNIFORM = {
     "uniform": "a table of uniform_tether() arguments instead of cd and segments",
 }
+_TETHER_OPTIONAL = {"compression": _COMPRESSION_FIX}
 _FREE_END_KEY = {
     "free_end": 'the chain end without a body: "none" (default), "probe" or "orbiter"',
 }
@@ -307,17 +316,25 @@ def _segment(sec: Any, path: str) -> dict:
 
 def _tether(sec: Any) -> dict:
     sec = _section(sec, "tether", "a table {cd, segments} or {uniform}")
+    law = compression_law(sec.get("compression", "slack"), "tether.compression")
     free_end = _free_end(sec)
     tail = {} if free_end == "none" else {"free_end": free_end}
     if "uniform" in sec:
         for key in sec:
-            if key not in ("uniform", "free_end"):
+            if key not in ("uniform", "free_end", *_TETHER_OPTIONAL):
                 raise ModelError(
                     f"tether.{key}: not allowed next to tether.uniform; put cd inside "
                     f"[tether.uniform] and give either uniform or segments, not both"
                 )
-        return {**_uniform_from_table(sec["uniform"], "tether.uniform"), **tail}
-    _check_keys(sec, "tether", _TETHER, {**_TETHER_UNIFORM, **_FREE_END_KEY})
+        out = _uniform_from_table(sec["uniform"], "tether.uniform")
+        inner = sec["uniform"].get("compression") if isinstance(sec["uniform"], Mapping) else None
+        if "compression" in sec and inner is not None and inner != law:
+            raise ModelError(f"tether.compression: {law!r} next to tether.uniform.compression = "
+                             f"{inner!r}; give the law once")
+        if "compression" in sec:
+            out["compression"] = law
+        return {**out, **tail}
+    _check_keys(sec, "tether", _TETHER, {**_TETHER_UNIFORM, **_TETHER_OPTIONAL, **_FREE_END_KEY})
     segs = sec["segments"]
     if isinstance(segs, Mapping) or not isinstance(segs, (list, tuple)):
         raise _fail(
@@ -334,6 +351,7 @@ def _tether(sec: Any) -> dict:
     return {
         "cd": _number(sec["cd"], "tether.cd", _TETHER["cd"], "nonneg"),
         "segments": [_segment(s, f"tether.segments[{i}]") for i, s in enumerate(segs)],
+        "compression": law,
         **tail,
     }
 

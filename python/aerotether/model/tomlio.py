@@ -116,6 +116,10 @@ def to_toml(params: Mapping) -> str:
             table(name, p[name])
     out.append("[tether]")
     out.append(f"cd = {toml_value(p['tether']['cd'])}")
+    law = p["tether"].get("compression", "slack")
+    out.append(f"compression = {toml_value(law)}  # " + (
+        "tension only: goes slack instead of pushing" if law == "slack" else
+        "the paper's spring: pushes when compressed"))
     if "free_end" in p["tether"]:
         out.append(f"free_end = {toml_value(p['tether']['free_end'])}")
     if not p["tether"]["segments"]:  # a lone rigid body (a free end, no rods)

@@ -95,6 +95,8 @@ class Model:
         self.probe = _end_body(params["probe"]) if self.free_end != "probe" else None
         self.orbiter = _end_body(params["orbiter"]) if self.free_end != "orbiter" else None
         self.tether_cd = float(th["cd"])
+        # "slack" (tension only) or "linear" (docs/conventions.md §1); absent: the schema's default
+        self.compression = str(th.get("compression", "slack"))
         self.segments = [
             Segment(
                 float(s["mass"]),

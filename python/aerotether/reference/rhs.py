@@ -66,6 +66,16 @@ class System:
                 "the model's spherical coordinates cannot represent this state"
             )
         lay = self.layout
+        for i, seg in enumerate(self.model.segments):
+            j = lay.rod_x(i)
+            if j is None:  # the free top rod of a chain without orbiter has no spring
+                continue
+            chord = seg.length + seg.unstretched + q[j]
+            if not chord > 0.0:
+                raise ModelError(
+                    f"y[{j}] (x_{i + 1}) = {q[j]} m: tether segment {i + 1} folded, its chord "
+                    f"y + u + x = {chord} m is not positive (the top of the rod reached its base)")
+        lay = self.layout
         bodies = [("probe", lay.probe_alpha[1])] if lay.has_probe else []
         bodies += [(f"rod {i + 1}", lay.rod_alpha(i)[1]) for i in range(self.n_rods)]
         if lay.has_orbiter:
@@ -126,6 +136,6 @@ class System:
         )
 
     def spring_tensions(self, y) -> np.ndarray:
-        """Tension k_i x_i + c_i ẋ_i (N) of each spring, (N,)."""
+        """Tension (N) of each spring under the compression law, (N,)."""
         q, qd = self._split(y)
         return springs.tensions(self.model, q, qd)

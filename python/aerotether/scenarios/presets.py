@@ -50,6 +50,8 @@ MARS_ASSUMPTIONS = {
     "tether.youngs_modulus": ("230e9 Pa", "carbon fibre; 1800 kg/m^3 implied by Table 1 (docs/conventions.md §8)"),
     "tether.strength": ("3.5e9 Pa", "carbon fibre (docs/conventions.md §8); breaking load = strength x area"),
     "tether.cd": ("2.2", "near free-molecular at 62 km (docs/conventions.md §8)"),
+    "tether.compression": ("linear", "the paper's spring, which pushes when compressed; its "
+                                     "tension stays above 1.3 kN, so slack would fly the same"),
     "tether.damping_ratio": ("0.05 of the fundamental axial mode",
                              "assumed light structural damping; the paper gives none"),
     "probe.sphere.cd": ("1.0", "docs/conventions.md §8 gives 1-2; only rho*cd matters and rho is calibrated"),
@@ -100,6 +102,9 @@ def mars_aerocapture(n_rods: int = 3, rho_ref: float | None = None,
         mass=MARS_TETHER["mass"], length=MARS_TETHER["length"],
         diameter=MARS_TETHER["diameter"], youngs_modulus=MARS_TETHER["youngs_modulus"],
         damping_ratio=0.05, n_rods=n_rods, cd=2.2, end_mass=(1000.0, 1000.0),
+        # the paper's spring pushes when compressed; its pass never comes near
+        # (the tension stays above 1.3 kN), so the law matters only off-design
+        compression="linear",
     )
     params = {
         "planet": {"mu": 4.2828e13, "radius": 3397.0e3, "rotation_rate": 7.0882e-5},

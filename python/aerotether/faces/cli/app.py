@@ -59,6 +59,7 @@ from aerotether.faces.cli.common import (
 from aerotether.faces.cli.scenario_file import PRESETS, load_scenario, scenario_toml
 from aerotether.faces.cli.summary import summarize
 from aerotether.faces.cli.sweep import add_commands
+from aerotether.flight.simulation import TENSION_ACTIONS
 
 # main is the console entry point; the others are kept importable from here
 # for scripts that drive the CLI's pieces.
@@ -103,6 +104,12 @@ def _parser() -> argparse.ArgumentParser:
                    help="trajectory file (default: <scenario name>.nc in the current directory)")
     r.add_argument("--plots", metavar="DIR", help="also write the paper's figures into DIR")
     r.add_argument("--t-end", type=float, metavar="S", help="end time, s (overrides the file)")
+    r.add_argument("--tension-limit", type=float, metavar="N",
+                   help="the tether's breaking load, N (overrides simulation.tension_limit)")
+    r.add_argument("--tension-action", choices=TENSION_ACTIONS,
+                   help="what reaching the tension limit does: record it (default), stop the "
+                        "run there (the tether broke), or sever the segment and fly the two "
+                        "halves on (overrides simulation.tension_action)")
     r.add_argument("--no-progress", action="store_true", help="no progress bar")
     r.set_defaults(func=_cmd_run)
 

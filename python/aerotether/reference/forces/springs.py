@@ -1,6 +1,11 @@
-"""Linear springs (Eqs. 13, 49) and dampers (Eq. 70) at the top of each rod.
+"""Springs (Eqs. 13, 49) and dampers (Eq. 70) at the top of each rod.
 
-Q_{x_i} = -k_i x_i - c_i ẋ_i ;  V_s = ½ k_i x_i²;  tension k_i x_i + c_i ẋ_i (N).
+Q_{x_i} = -T_i, with the tether's compression law (docs/conventions.md §1):
+
+* ``"linear"`` (the paper's): T = k x + c ẋ, V_s = ½ k x²;
+* ``"slack"`` (tension only): T = k x + c ẋ where x > 0 and that is > 0,
+  else 0; V_s = ½ k x² for x > 0, else 0.
+
 The top spring of a chain without orbiter has no coordinate (nothing lies
 beyond it): no force, no energy, tension 0.
 """
@@ -10,6 +15,14 @@ from __future__ import annotations
 import numpy as np
 
 from aerotether.reference import state
+
+
+def tension(seg, law: str, x: float, xd: float) -> float:
+    """One segment's tension (N) under ``law``."""
+    t = seg.stiffness * x + seg.damping * xd
+    if law == "slack" and not (x > 0.0 and t > 0.0):
+        return 0.0
+    return t
 
 
 def _springs(model):
@@ -24,16 +37,17 @@ def _springs(model):
 def generalized_force(model, q, qd) -> np.ndarray:
     Q = np.zeros(len(q))
     for _, seg, j in _springs(model):
-        Q[j] = -seg.stiffness * q[j] - seg.damping * qd[j]
+        Q[j] = -tension(seg, model.compression, q[j], qd[j])
     return Q
 
 
 def potential(model, q) -> float:
-    return sum(0.5 * seg.stiffness * q[j] ** 2 for _, seg, j in _springs(model))
+    return sum(0.5 * seg.stiffness * q[j] ** 2 for _, seg, j in _springs(model)
+               if model.compression == "linear" or q[j] > 0.0)
 
 
 def tensions(model, q, qd) -> np.ndarray:
     out = np.zeros(model.n_rods)
     for i, seg, j in _springs(model):
-        out[i] = seg.stiffness * q[j] + seg.damping * qd[j]
+        out[i] = tension(seg, model.compression, q[j], qd[j])
     return out

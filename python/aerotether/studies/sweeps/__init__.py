@@ -17,6 +17,7 @@ Members
     ``tether.segments[2].diameter``              one segment (0-based index)
     ``tether.segments[*].diameter``              every segment
     ``tether.n_rods``                            rebuild a uniform tether with N rods
+    ``tether.diameter``                          resize a uniform tether (m): same material
     ``orbit.r_periapsis``, ``orbit.v_inf``       the arrival conic (m, m/s, rad)
     ``initial.alpha0``, ``initial.alpha_dot0``   the initial tether state (rad, rad/s)
     ``simulation.rtol``, ``simulation.t_end``    run settings
@@ -30,9 +31,16 @@ Members
     per-segment damping as ``c_i ∝ N``: N dampers in series then keep the
     same whole-tether damping coefficient ``c_i / N`` (a Kelvin–Voigt
     material, and the fundamental-mode damping ratio the Mars preset uses).
-    It is applied before the other paths of a member.  A segment's
-    ``diameter`` sets its drag area only: ``stiffness`` and ``mass`` are
-    fields of their own, and ``simulation.tension_limit`` is not rescaled.
+    It is applied before the other paths of a member.  ``tether.diameter``
+    (applied next) keeps the material, length and rods: with the area ratio
+    a = (d / d_base)², every segment's mass, stiffness and damping scale by
+    a (a Kelvin–Voigt material), its drag diameter becomes d, and the base's
+    ``simulation.tension_limit`` scales by a (the same material's breaking
+    load, strength × area), so a sweep over it with ``simulation.
+    tension_action = "sever"`` shows where the tether survives.  A segment's
+    ``diameter`` (``tether.segments[*].diameter``) sets its drag area only:
+    ``stiffness`` and ``mass`` are fields of their own, and
+    ``simulation.tension_limit`` is not rescaled.
 
     ``grid={path: values}`` is the full Cartesian product (first path
     slowest); ``samples={path: ("lognormal", mean, sigma) | ("uniform", lo,
@@ -46,7 +54,8 @@ Members
 
 Rows (units SI)
     ``member``, one column per varied path (the value as given, e.g. degrees
-    for ``*_deg``), ``outcome`` (captured | escaped | impact | undecided | error),
+    for ``*_deg``), ``outcome`` (captured | captured, slack | escaped | broke |
+    severed | impact | undecided | error),
     ``message`` (the error text of a failed member, else ""), ``e_final``
     (c.m. osculating eccentricity at the end), ``delta_i`` (rad, final minus
     initial c.m. inclination), ``min_alt_probe``, ``min_alt_orbiter`` (m,
@@ -56,13 +65,22 @@ Rows (units SI)
     the output coarser (:func:`aerotether.analysis.extremes`), ``t_final`` (s),
     ``tension_ratio`` (``peak_tension`` / ``simulation.tension_limit``, the
     breaking load in the Mars preset: above 1 the tether would have broken,
-    whatever the outcome; NaN without a limit), ``run_time`` (s, wall clock
-    of the member); ``df.attrs["units"]`` gives these units by column.
-    Outcome: impact if a body reached the surface; else undecided if the
-    run ended before the pass was over (the c.m. still in the atmosphere,
-    or above it but still coming in: give a later ``simulation.t_end``);
-    else captured if e_final < 1, else escaped. Any exception is ``error``
-    and never stops the sweep.
+    whatever the outcome; NaN without a limit), ``n_slack`` (times a segment
+    went slack, ``tether.compression = "slack"``), ``t_sever`` (s, when a
+    ``simulation.tension_action = "sever"`` tether broke; NaN if it did
+    not), ``e_final_probe_half`` (the probe half's, after a sever; NaN
+    otherwise), ``run_time`` (s, wall clock of the member);
+    ``df.attrs["units"]`` gives these units by column. A severed member
+    also has ``orbiter_half`` and ``probe_half``: each half's fate
+    (captured, escaped, impact, undecided, error).
+    Outcome: severed if the tether broke and both halves flew on (the row's
+    ``e_final`` is then the orbiter half's); else impact if a body reached
+    the surface; else broke if the run stopped at its tension limit
+    (``tension_action = "stop"``); else undecided if the run ended before
+    the pass was over (the c.m. still in the atmosphere, or above it but
+    still coming in: give a later ``simulation.t_end``); else captured if
+    e_final < 1 (captured, slack when a segment went slack on the way),
+    else escaped. Any exception is ``error`` and never stops the sweep.
 
 Checkpoints
     ``checkpoint="sweep.parquet"`` keeps ``sweep.parquet.parts/``: a
