@@ -11,11 +11,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from oracle.scenarios import free_end_params, free_end_state, random_params, random_state
-
 from aerotether import System
 from aerotether.analysis import derived
 from aerotether.errors import ModelError
+from oracle.scenarios import free_end_params, free_end_state, random_params, random_state
 
 
 def _case(free_end, N=3, seed=4, K=5):

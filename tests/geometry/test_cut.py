@@ -14,14 +14,13 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from oracle import angular_momentum
-from oracle.lagrangian import _mass_points_flat, _point_masses, model_from_params
-from oracle.scenarios import free_end_params, free_end_state, random_params, random_state
-from autograd import make_jvp
-
 from aerotether import System
 from aerotether.errors import ModelError
 from aerotether.geometry.cut import chain_state, inertial_chain, split_chain, split_params
+from autograd import make_jvp
+from oracle import angular_momentum
+from oracle.lagrangian import _mass_points_flat, _point_masses, model_from_params
+from oracle.scenarios import free_end_params, free_end_state, random_params, random_state
 
 
 def _case(free_end, N, seed=3):

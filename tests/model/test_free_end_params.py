@@ -11,13 +11,11 @@ import warnings
 
 import numpy as np
 import pytest
-from builders import make_params
-
-from aerotether import System, validate
-from aerotether import _core
+from aerotether import System, _core, validate
 from aerotether.errors import ModelError
 from aerotether.model.layout import Layout, layout_of, state_labels
 from aerotether.model.tomlio import to_toml
+from builders import make_params
 
 
 def _free(free_end, N=2):

@@ -34,15 +34,26 @@ from scipy.integrate import solve_ivp
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))  # tests/: the oracle package
 
-from oracle import angular_momentum_parts, oracle_energy
-from autograd import make_jvp
-from oracle.lagrangian import (_mass_points_flat, model_from_params, oracle_mass_matrix,
-                               oracle_qdd, oracle_qdd_with_scale)
-from oracle.scenarios import (free_end_params, free_end_state, orbit_params, orbit_state,
-                              random_params, random_state, without)
-
 import aerotether.reference as ref
 from aerotether import System
+from autograd import make_jvp
+from oracle import angular_momentum_parts, oracle_energy
+from oracle.lagrangian import (
+    _mass_points_flat,
+    model_from_params,
+    oracle_mass_matrix,
+    oracle_qdd,
+    oracle_qdd_with_scale,
+)
+from oracle.scenarios import (
+    free_end_params,
+    free_end_state,
+    orbit_params,
+    orbit_state,
+    random_params,
+    random_state,
+    without,
+)
 
 RTOL = 1e-10
 
@@ -103,7 +114,7 @@ def _agree_qdd(fa, fb, params, t, y, what):
 @pytest.mark.parametrize("N, features", [(N, f) for N in (0, 1, 3) for f in ("all", "conservative")]
                          + [(9, "all")])  # 9: the O(N) chain solve (CHAIN_SOLVE_MIN_RODS = 8)
 def test_rust_reference_and_oracle_agree(free_end, N, features):
-    flags = {} if features == "all" else dict(atmosphere=False, moving=False, damping=False)
+    flags = {} if features == "all" else {"atmosphere": False, "moving": False, "damping": False}
     for seed in (3, 17) if N < 9 else (5,):
         p, y = _case(free_end, N, seed, **flags)
         rust, refsys = System.from_dict(p), ref.System.from_dict(p)
@@ -113,13 +124,13 @@ def test_rust_reference_and_oracle_agree(free_end, N, features):
         t = 0.37 * seed
         np.testing.assert_array_equal(rust.rhs(t, y)[:n], y[n:])
 
-        def f_rust(tt, yy):
+        def f_rust(tt, yy, rust=rust, n=n):
             return rust.rhs(tt, yy)[n:]
 
-        def f_ref(tt, yy):
+        def f_ref(tt, yy, refsys=refsys, n=n):
             return refsys.rhs(tt, yy)[n:]
 
-        def f_oracle(tt, yy):
+        def f_oracle(tt, yy, p=p):
             return oracle_qdd(p, tt, yy)
 
         _agree_qdd(f_rust, f_oracle, p, t, y, "rust vs oracle")

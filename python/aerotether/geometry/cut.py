@@ -38,8 +38,14 @@ from aerotether.geometry.kinematics import kinematics
 from aerotether.model.checks import plain_copy
 from aerotether.model.layout import layout_of, params_of
 
-__all__ = ["EndState", "InertialChain", "inertial_chain", "chain_state", "split_params",
-           "split_chain"]
+__all__ = [
+    "EndState",
+    "InertialChain",
+    "chain_state",
+    "inertial_chain",
+    "split_chain",
+    "split_params",
+]
 
 
 @dataclass(frozen=True)
