@@ -28,19 +28,32 @@ import sys
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))  # tests/: the oracle package
 
-from oracle import angular_momentum_parts, oracle_energy
-from autograd import make_jvp
-from oracle.lagrangian import (_mass_points_flat, model_from_params, oracle_mass_matrix,
-                               oracle_qdd, oracle_qdd_with_scale)
-from oracle.scenarios import (free_end_params, free_end_state, orbit_params, orbit_state,
-                              random_params, random_state, without)
-
 import aerotether.reference as ref
 from aerotether import System
+from autograd import make_jvp
+from oracle import angular_momentum_parts, oracle_energy
+from oracle.lagrangian import (
+    _mass_points_flat,
+    model_from_params,
+    oracle_mass_matrix,
+    oracle_qdd,
+    oracle_qdd_with_scale,
+)
+from oracle.scenarios import (
+    free_end_params,
+    free_end_state,
+    orbit_params,
+    orbit_state,
+    random_params,
+    random_state,
+    without,
+)
 
 RTOL = 1e-10
 
@@ -66,23 +79,24 @@ def _case(free_end, N, seed, **features):
 
 def _jitter(qdd, t, y):
     """The rounding noise of a q̈ implementation ``qdd(t, y)`` at y: the
-    largest change of its q̈ under three random relative perturbations of y
-    by 1e-15 (a change of the state far below any physical effect)."""
+    largest change of its q̈ under six random relative perturbations of y by
+    1e-15 (a change of the state far below any physical effect)."""
     base = qdd(t, y)
     rng = np.random.default_rng(7)
     return np.max([np.abs(qdd(t, y * (1 + 1e-15 * rng.standard_normal(y.size))) - base)
-                   for _ in range(3)], axis=0)
+                   for _ in range(6)], axis=0)
 
 
 def _agree_qdd(fa, fb, params, t, y, what):
     """q̈ of ``fa`` and ``fb`` agree to 1e-10 norm-wise, else componentwise
     within 1e-11 of the oracle's rounding scale s (the tolerances of
-    tests/physics/test_rust_vs_reference.py), else within that plus twice
-    the two implementations' measured rounding jitter: on some free-end
-    draws the reference's Eq. (14), with its large cancelling
-    intermediates, or the oracle's autodiff jitter by 3e-11 s and more
-    under a 1e-15 change of the state, while the Rust core's stays near
-    1e-14 s."""
+    tests/physics/test_rust_vs_reference.py), else within that plus three
+    times the two implementations' measured rounding jitter. The last is
+    needed on some free-end draws, where s underestimates the rounding of
+    the reference's Eq. (14) (large cancelling intermediates) and of the
+    oracle's autodiff: their q̈ jitter by up to 4e-10 s under a 1e-15
+    change of the state, the Rust core's by ~1e-14 s. A wrong term moves q̈
+    by far more than either (the negative control below: 1e-8 relative)."""
     a, b = fa(t, y), fb(t, y)
     rel = np.linalg.norm(a - b) / np.linalg.norm(b)
     if rel < 1e-10:
@@ -92,16 +106,16 @@ def _agree_qdd(fa, fb, params, t, y, what):
     if worst < 1e-11:
         return
     noise = _jitter(fa, t, y) + _jitter(fb, t, y)
-    worst = np.max((np.abs(a - b) - 2.0 * noise) / scale)
+    worst = np.max((np.abs(a - b) - 3.0 * noise) / scale)
     assert worst < 1e-11, f"{what}: q̈ differs, relative norm {rel:.3g}, {worst:.3g} of rounding"
 
 
 @pytest.mark.parametrize("free_end", ["probe", "orbiter"])
-@pytest.mark.parametrize("N", [0, 1, 3])
-@pytest.mark.parametrize("features", ["all", "conservative"])
+@pytest.mark.parametrize("N, features", [(N, f) for N in (0, 1, 3) for f in ("all", "conservative")]
+                         + [(9, "all")])  # 9: the O(N) chain solve (CHAIN_SOLVE_MIN_RODS = 8)
 def test_rust_reference_and_oracle_agree(free_end, N, features):
-    flags = {} if features == "all" else dict(atmosphere=False, moving=False, damping=False)
-    for seed in (3, 17):
+    flags = {} if features == "all" else {"atmosphere": False, "moving": False, "damping": False}
+    for seed in (3, 17) if N < 9 else (5,):
         p, y = _case(free_end, N, seed, **flags)
         rust, refsys = System.from_dict(p), ref.System.from_dict(p)
         n = rust.n_coords
@@ -110,13 +124,13 @@ def test_rust_reference_and_oracle_agree(free_end, N, features):
         t = 0.37 * seed
         np.testing.assert_array_equal(rust.rhs(t, y)[:n], y[n:])
 
-        def f_rust(tt, yy):
+        def f_rust(tt, yy, rust=rust, n=n):
             return rust.rhs(tt, yy)[n:]
 
-        def f_ref(tt, yy):
+        def f_ref(tt, yy, refsys=refsys, n=n):
             return refsys.rhs(tt, yy)[n:]
 
-        def f_oracle(tt, yy):
+        def f_oracle(tt, yy, p=p):
             return oracle_qdd(p, tt, yy)
 
         _agree_qdd(f_rust, f_oracle, p, t, y, "rust vs oracle")
@@ -140,6 +154,35 @@ def test_rust_reference_and_oracle_agree(free_end, N, features):
                 j = rust.index(f"x_{i + 1}")
                 want = segs[i]["stiffness"] * y[j] + segs[i]["damping"] * y[n + j]
                 assert ta[i] == pytest.approx(want, rel=1e-14, abs=1e-12)
+
+
+FEATURES = ("atmosphere", "rotating", "attach", "moving", "offdiag", "spheres", "plates",
+            "damping")
+
+
+@settings(max_examples=max(50, settings.default.max_examples))
+@given(
+    free_end=st.sampled_from(["probe", "orbiter"]),
+    N=st.sampled_from([0, 1, 2, 3]),
+    seed=st.integers(0, 2**31 - 1),
+    flags=st.fixed_dictionaries({f: st.booleans() for f in FEATURES}),
+    t=st.floats(-100.0, 100.0),
+)
+def test_rust_and_reference_agree_on_random_free_end_chains(free_end, N, seed, flags, t):
+    # every feature on or off at random (hypothesis), as tests/physics/
+    # test_rust_vs_reference.py does for both end bodies
+    p, y = _case(free_end, N, seed, **flags)
+    rust, refsys = System.from_dict(p), ref.System.from_dict(p)
+    n = rust.n_coords
+    _agree_qdd(lambda tt, yy: rust.rhs(tt, yy)[n:], lambda tt, yy: refsys.rhs(tt, yy)[n:],
+               p, t, y, "rust vs reference")
+    Ma, Mb = rust.mass_matrix(y, t), refsys.mass_matrix(y, t)
+    scale = np.sqrt(np.outer(np.diag(Mb), np.diag(Mb)))
+    assert np.max(np.abs(Ma - Mb) / scale) < 1e-12
+    Ea, Eb = rust.energy(y, t), refsys.energy(y, t)
+    assert abs(Ea - Eb) <= 1e-12 * abs(Eb)
+    np.testing.assert_allclose(rust.spring_tensions(y), refsys.spring_tensions(y),
+                               rtol=1e-13, atol=1e-9)
 
 
 def test_the_comparison_sees_a_wrong_free_end_term():
@@ -216,6 +259,8 @@ def test_free_chain_conserves_energy_and_angular_momentum(free_end):
     k = np.array([p["tether"]["segments"][i]["stiffness"] for i in range(len(xs))])
     exchange = np.ptp(0.5 * (k[:, None] * sol.y[xs] ** 2).sum(axis=0))
     assert exchange > 1.0, "the springs must exchange energy for the test to mean anything"
+    print(f"free {free_end}: energy drift {drift / abs(E[0]):.2e} of |E|, {drift / exchange:.2e} "
+          f"of the exchange")
     assert drift <= 1e-10 * abs(E[0]), f"relative energy drift {drift / abs(E[0]):.2e}"
     assert drift <= 1e-3 * exchange, f"drift {drift:.3e} J vs exchanged {exchange:.2f} J"
     # the chain librates: rod 1 swings through a range of angles
@@ -227,6 +272,8 @@ def test_free_chain_conserves_energy_and_angular_momentum(free_end):
     tether = np.array([d["tether"] for d in parts])
     dH = np.max(np.linalg.norm(H - H[0], axis=1))
     exchanged = np.max(np.linalg.norm(tether - tether[0], axis=1))
+    print(f"free {free_end}: ΔH {dH / np.linalg.norm(H[0]):.2e} of |H|, {dH / exchanged:.2e} of "
+          "the exchange")
     assert dH <= 1e-10 * np.linalg.norm(H[0]), f"relative ΔH {dH / np.linalg.norm(H[0]):.2e}"
     assert dH <= 1e-3 * exchanged, f"ΔH {dH:.3e} vs the tether's exchange {exchanged:.3e}"
     # the implementation's own energy agrees with the oracle's along the way
@@ -295,6 +342,7 @@ def test_a_lone_rigid_body_flies_the_kepler_orbit(free_end):
     for t, y in zip(sol.t, sol.y.T):
         r = body_motion(y)[0]
         err = max(err, np.linalg.norm(r - kepler(mu, r0, v0, t)) / np.linalg.norm(r0))
+    print(f"lone {name}: c.m. off Kepler's orbit by {err:.2e} of its radius")
     assert err <= 1e-8, f"c.m. off Kepler's orbit by {err:.2e} of its radius"
     # torque-free: the inertial angular momentum about the c.m. is constant
     inertia = np.asarray(p[name]["inertia"], dtype=float)
@@ -307,3 +355,65 @@ def test_a_lone_rigid_body_flies_the_kepler_orbit(free_end):
     assert np.linalg.norm(h0) > 0
     for y in sol.y.T:
         assert np.linalg.norm(spin_h(y) - h0) <= 1e-8 * np.linalg.norm(h0)
+
+
+# --------------------------------------------------------------------------
+# a rigid pendulum in orbit: a probe with one rod and a free top
+# --------------------------------------------------------------------------
+def _frequency(t, s):
+    """Angular frequency from the zero crossings of s - mid-range (linear
+    interpolation, least-squares line through the crossing times)."""
+    s = s - 0.5 * (s.max() + s.min())
+    i = np.nonzero(np.sign(s[:-1]) != np.sign(s[1:]))[0]
+    tc = t[i] - s[i] * (t[i + 1] - t[i]) / (s[i + 1] - s[i])
+    half = np.polyfit(np.arange(tc.size), tc, 1)[0]
+    return np.pi / half, tc.size
+
+
+def test_probe_with_a_free_rod_librates_at_root_3_n():
+    """free_end = "orbiter", N = 1, the rod hinged at the probe's c.m.
+    (attach 0): no spring is left, and the probe's own rotation decouples,
+    so the probe point and the rod are one rigid slender body. On a
+    circular orbit it librates in plane about the local vertical at √3 n
+    (the gravity-gradient pendulum, ω² = 3 n² (B − A)/C with A = 0, B = C;
+    n = √(μ/r³) of the c.m.), up to O(L/r) ≈ 3e-4 and O(amplitude²)."""
+    from aerotether.analysis.derived import rod_angles
+    from aerotether.geometry.cut import EndState, InertialChain, chain_state
+
+    mu, R = 3.986004418e14, 6.378137e6
+    m_p, m_r, L = 500.0, 50.0, 2000.0
+    p = {"planet": {"mu": mu, "radius": R, "rotation_rate": 0.0},
+         "probe": {"mass": m_p, "inertia": [10.0, 12.0, 14.0]},
+         "tether": {"cd": 2.2, "free_end": "orbiter", "segments": [
+             {"mass": m_r, "length": L, "diameter": 1e-3, "unstretched": 0.0,
+              "stiffness": 0.0, "damping": 0.0}]}}
+    S = System.from_dict(p)
+    r_cm = R + 400e3
+    n = np.sqrt(mu / r_cm**3)
+    amp = 0.01
+    rhat, that, hhat = np.eye(3)
+    rc, vc = r_cm * rhat, n * r_cm * that  # circular c.m. orbit
+    u = np.cos(amp) * rhat + np.sin(amp) * that
+    w = n * hhat  # turning with the local vertical
+    d = m_r * 0.5 * L / (m_p + m_r)  # probe c.m. to system c.m.
+    P = rc - d * u
+    def vel(r):
+        return vc + np.cross(w, r - rc)
+    A = np.column_stack([u, np.cross(hhat, u), hhat])
+    chain = InertialChain(
+        free_end="orbiter", probe=EndState(P, vel(P), A, w), orbiter=None,
+        points_r=np.array([P, P + L * u]), points_v=np.array([vel(P), vel(P + L * u)]),
+        axes=u[None], axes_rate=np.cross(w, u)[None], stretch=np.zeros(1),
+        stretch_rate=np.zeros(1))
+    y0 = chain_state(S, chain)
+    expect = np.sqrt(3.0) * n
+    T = 2.6 * 2 * np.pi / expect
+    sol = solve_ivp(S.rhs, (0.0, T), y0, method="DOP853", rtol=1e-10,
+                    atol=1e-10 * np.abs(y0) + 1e-14, t_eval=np.linspace(0.0, T, 3000))
+    assert sol.status == 0, sol.message
+    ip, _ = rod_angles(S, sol.y, sol.t)
+    assert np.max(np.abs(ip[0])) == pytest.approx(amp, rel=0.05)
+    freq, crossings = _frequency(sol.t, ip[0])
+    assert crossings >= 4
+    print(f"libration: w = {freq:.6e}, expected {expect:.6e}, rel err {freq / expect - 1:+.2e}")
+    assert freq == pytest.approx(expect, rel=2e-3), f"{freq / expect - 1:+.2e}"
