@@ -34,7 +34,7 @@ pytest.importorskip("pyarrow")
 
 # by module path: aerotether may export the function sweep under the same name
 S = importlib.import_module("aerotether.studies.sweeps")
-PATHS = importlib.import_module("aerotether.scenarios.paths")
+SCEN = importlib.import_module("aerotether.scenarios.scenario")
 TABLE = importlib.import_module("aerotether.studies.sweeps.table")
 CHECKPOINT = importlib.import_module("aerotether.studies.sweeps.checkpoint")
 from aerotether.faces.cli.sweep import load_sweep_file
@@ -149,7 +149,7 @@ def test_dotted_paths_reach_every_section(mars):
     assert out["orbit"]["r_periapsis"] == 3.48e6 and out["orbit"]["v_inf"] == 2500.0
     # a *_deg path is handed to the scenario in degrees (it converts and range-checks it)
     assert out["initial"]["alpha0_deg"] == 270.0 and "alpha0" not in out["initial"]
-    assert PATHS._spec_scenario(out).initial["alpha0"] == pytest.approx(math.radians(270.0),
+    assert SCEN._spec_scenario(out).initial["alpha0"] == pytest.approx(math.radians(270.0),
                                                                     rel=1e-15)
     assert out["initial"]["alpha_dot0"] == -0.02
     assert out["simulation"]["rtol"] == 1e-7

@@ -5,7 +5,6 @@ the presets (the paper's Mars aerocapture)."""
 from aerotether.scenarios.paths import (
     apply_overrides,
     axis_units,
-    member_scenario,
     parse_path,
     scenario_spec,
 )
@@ -16,7 +15,7 @@ from aerotether.scenarios.presets import (
     mars_aerocapture,
     mars_breaking_load,
 )
-from aerotether.scenarios.scenario import Scenario
+from aerotether.scenarios.scenario import Scenario, member_scenario
 
 __all__ = ["Scenario", "mars_aerocapture", "mars_breaking_load", "MARS_ASSUMPTIONS",
            "MARS_RHO_REF", "MARS_RHO_REF_INERTIAL", "scenario_spec", "parse_path",

@@ -1,4 +1,15 @@
-"""Scenario specs and the dotted paths that override one scenario field each."""
+"""Scenario specs and the dotted paths that override one scenario field each.
+
+A *spec* is a scenario as plain data (``params``, ``orbit``, ``initial``,
+``simulation``, ``name``: what a sweep ships to its workers).  A dotted
+path names one field of it: ``probe.mass``, ``tether.segments[*].diameter``
+(every segment), ``tether.segments[0].mass`` (0-based), ``orbit.r_periapsis``,
+``initial.alpha0_deg`` (the ``_deg`` form of an angle, in degrees), and
+``tether.n_rods`` (the same uniform tether cut into that many rods).
+:func:`apply_overrides` sets paths in a spec; ``Scenario.with_`` and the
+sweeps build their scenarios through it, so a path means one thing
+everywhere, with one set of messages.
+"""
 
 from __future__ import annotations
 
@@ -15,9 +26,11 @@ from aerotether.errors import ModelError
 from aerotether.model.checks import plain_copy, plain_value
 from aerotether.model.layout import MAX_RODS
 from aerotether.model.schema import MODEL_SECTIONS
-from aerotether.scenarios.scenario import _INITIAL_KEYS, _ORBIT_KEYS, _SIM_KEYS, Scenario
+from aerotether.scenarios.sections import INITIAL_KEYS as _INITIAL_KEYS
+from aerotether.scenarios.sections import ORBIT_KEYS as _ORBIT_KEYS
+from aerotether.scenarios.sections import SIM_KEYS as _SIM_KEYS
 
-__all__ = ["apply_overrides", "axis_units", "member_scenario", "parse_path", "scenario_spec"]
+__all__ = ["apply_overrides", "axis_units", "parse_path", "scenario_spec"]
 
 #: Angle paths that also take a ``_deg`` form (degrees; alpha_dot0_deg in deg/s).
 _ANGLE_PATHS = ("orbit.inclination", "orbit.raan", "orbit.arg_periapsis", "initial.alpha0",
@@ -65,15 +78,6 @@ def scenario_spec(scenario) -> dict:
         "simulation": plain_copy(scenario.simulation),
         "name": scenario.name,
     }
-
-
-def _spec_scenario(spec: Mapping, copy_spec: bool = True):
-    """The Scenario of a spec; ``copy_spec=False`` when the spec is a fresh
-    copy of the caller's own (it then becomes the Scenario's data)."""
-    dup = plain_copy if copy_spec else (lambda v: v)
-    return Scenario(params=dup(spec["params"]), orbit=dup(spec["orbit"]),
-                    initial=dup(spec["initial"]), simulation=dup(spec["simulation"]),
-                    name=spec.get("name", "member"))
 
 
 @dataclass(frozen=True)
@@ -319,12 +323,6 @@ def apply_overrides(spec: Mapping, overrides: Mapping[str, Any]) -> dict:
             if path.section == "orbit" and key in ("a", "r_apoapsis"):
                 sec.pop("r_apoapsis" if key == "a" else "a", None)
     return out
-
-
-def member_scenario(base, overrides: Mapping[str, Any]):
-    """The base Scenario (or spec dict) with ``overrides`` applied, as a new Scenario."""
-    spec = _base_spec(base)
-    return _spec_scenario(apply_overrides(spec, overrides), copy_spec=False)  # a fresh copy
 
 
 def axis_units(path: str) -> str:

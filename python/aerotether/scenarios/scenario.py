@@ -43,21 +43,15 @@ from aerotether.model.checks import _bool, _number, plain_copy, plain_value
 from aerotether.model.plausibility import warn_implausible
 from aerotether.model.schema import check_sections, validate
 from aerotether.model.tomlio import load_toml, split_scenario, to_toml, toml_value
+from aerotether.scenarios.paths import _base_spec, apply_overrides, scenario_spec
+from aerotether.scenarios.sections import INITIAL_KEYS, ORBIT_ANGLES, ORBIT_KEYS, SIM_KEYS
 
-__all__ = ["Scenario"]
+__all__ = ["Scenario", "member_scenario"]
 
-_ORBIT_ANGLES = ("inclination", "raan", "arg_periapsis")
-#: The keys of each scenario section, in the order messages and the dotted
-#: paths of :mod:`aerotether.scenarios.paths` list them.
-_ORBIT_KEYS = ("kind", "r_periapsis", "inclination", "raan", "arg_periapsis", "v_inf", "a",
-               "r_apoapsis")
 # The ranges of the *_deg forms (degrees); the radian forms are checked by
 # Orbit.from_dict: inclination in [0, pi], raan and arg_periapsis within +-2 pi.
 _ORBIT_DEG_LIMITS = {"inclination": (0.0, 180.0), "raan": (-360.0, 360.0),
                      "arg_periapsis": (-360.0, 360.0)}
-_INITIAL_KEYS = ("r_cm", "alpha0", "alpha_dot0", "rate", "inbound", "stretch")
-_SIM_KEYS = ("t_end", "t_start", "rtol", "atol", "stop_on_exit", "n_output", "tension_limit",
-             "method", "max_step", "max_steps", "engine")
 _SIM_DEFAULTS = {"t_start": 0.0, "t_end": 1000.0, "rtol": 1e-9, "stop_on_exit": True,
                  "method": "DOP853"}
 
@@ -132,8 +126,8 @@ def _orbit_section(orbit: Any, params: dict):
     from aerotether.geometry.orbits import Orbit
 
     sec = _mapping(orbit, "orbit", "a table {kind, r_periapsis, v_inf | a | r_apoapsis, ...}")
-    _check_section(sec, {*_ORBIT_KEYS, *(k + "_deg" for k in _ORBIT_ANGLES)}, "orbit")
-    sec = _degrees_to_radians(sec, _ORBIT_ANGLES, "orbit", _ORBIT_DEG_LIMITS)
+    _check_section(sec, {*ORBIT_KEYS, *(k + "_deg" for k in ORBIT_ANGLES)}, "orbit")
+    sec = _degrees_to_radians(sec, ORBIT_ANGLES, "orbit", _ORBIT_DEG_LIMITS)
     o = Orbit.from_dict(sec)
     radius = params["planet"]["radius"]
     if not o.r_periapsis > radius:
@@ -157,7 +151,7 @@ def _initial_section(initial: Any, orbit, params: dict) -> dict:
     """The checked [initial] table (alpha0 in rad, defaults filled in), on
     ``orbit`` (the scenario's :class:`~aerotether.Orbit`)."""
     sec = _mapping(initial, "initial", "a table {r_cm, alpha0 | alpha0_deg, alpha_dot0, ...}")
-    _check_section(sec, {*_INITIAL_KEYS, "alpha0_deg", "alpha_dot0_deg"}, "initial")
+    _check_section(sec, {*INITIAL_KEYS, "alpha0_deg", "alpha_dot0_deg"}, "initial")
     init = _degrees_to_radians(sec, ("alpha0",), "initial", {"alpha0": (-360.0, 360.0)})
     if "alpha_dot0_deg" in init:  # a rate: deg/s, no range
         if "alpha_dot0" in init:
@@ -213,7 +207,7 @@ def _simulation_section(simulation: Any, params: dict) -> dict:
     sim = dict(_SIM_DEFAULTS)
     if simulation is not None:
         sim.update(_mapping(simulation, "simulation", "a table {t_end, rtol, ...}"))
-    _check_section(sim, _SIM_KEYS, "simulation")
+    _check_section(sim, SIM_KEYS, "simulation")
     for key in ("t_start", "t_end"):
         _number(sim[key], f"simulation.{key}", _SIM_FIX[key])
         sim[key] = plain_value(sim[key])
@@ -247,7 +241,7 @@ def _simulation_section(simulation: Any, params: dict) -> dict:
     return sim
 
 
-@dataclass
+@dataclass(repr=False)
 class Scenario:
     """A model, an arrival orbit, an initial tether state and run settings (SI units).
 
@@ -289,6 +283,50 @@ class Scenario:
         self._system = None
         self._y0 = None
         self._seen = plain_copy((self.params, self.orbit, self.initial, self.simulation))
+
+    # -- display ------------------------------------------------------------
+    def _summary_rows(self) -> list[tuple[str, str, str]]:
+        """(what, value, units) rows: the model in brief and the run's setting."""
+        p, o, i, sim = self.params, self.orbit, self.initial, self.simulation
+        segs = p["tether"]["segments"]
+        length = sum(float(s["length"]) + float(s["unstretched"]) for s in segs)
+        atm = p.get("atmosphere")
+        rows = [("planet", f"mu {float(p['planet']['mu']):.6g}, radius "
+                           f"{float(p['planet']['radius']):.6g}", "m^3/s^2, m"),
+                ("atmosphere", "vacuum" if not atm else
+                 f"rho_ref {float(atm['rho_ref']):.4g} at h_ref {float(atm['h_ref']):.6g}, "
+                 f"H {float(atm['scale_height']):.6g}", "" if not atm else "kg/m^3, m, m"),
+                ("probe, orbiter", f"{float(p['probe']['mass']):.6g}, "
+                                   f"{float(p['orbiter']['mass']):.6g}", "kg"),
+                ("tether", f"{len(segs)} rods, {length:.6g} long, diameter "
+                           f"{float(segs[0]['diameter']):.4g}", "m"),
+                ("orbit", f"{o.get('kind')}, r_periapsis {float(o['r_periapsis']):.8g}"
+                          + (f", v_inf {float(o['v_inf']):.6g} m/s" if o.get("v_inf") is not None
+                             else "")
+                          + f", inclination {float(o.get('inclination', 0.0)):.6g} rad", "m"),
+                ("initial", f"r_cm {float(i['r_cm']):.8g} m, alpha0 {float(i['alpha0']):.6g} "
+                            f"rad, alpha_dot0 {float(i['alpha_dot0']):.4g} rad/s, "
+                            f"rate {i['rate']}", ""),
+                ("simulation", f"t {float(sim['t_start']):g} to {float(sim['t_end']):g}, rtol "
+                               f"{float(sim['rtol']):g}, engine {sim.get('engine') or 'scipy'}",
+                 "s")]
+        return rows
+
+    def __repr__(self) -> str:
+        segs = self.params["tether"]["segments"]
+        o = self.orbit
+        speed = (f", v_inf {float(o['v_inf']):.6g} m/s" if o.get("v_inf") is not None else "")
+        return (f"Scenario({self.name!r}: {len(segs)} rods, {o.get('kind')} orbit, r_periapsis "
+                f"{float(o['r_periapsis']):.8g} m{speed}, alpha0 "
+                f"{float(self.initial['alpha0']):.6g} rad, t_end "
+                f"{float(self.simulation['t_end']):g} s)")
+
+    def _repr_html_(self) -> str:
+        from aerotether.model.records import html_table
+
+        return html_table(f"Scenario {self.name!r} (SI; the full sections: .params, .orbit, "
+                          ".initial, .simulation)", self._summary_rows(),
+                          head=("section", "value", "units"))
 
     def _checked(self) -> None:
         """The sections are plain, editable dicts: if one was edited since it
@@ -332,8 +370,58 @@ class Scenario:
         self._checked()
         return (float(self.simulation["t_start"]), float(self.simulation["t_end"]))
 
+    def with_(self, overrides: Mapping[str, Any] | None = None, /, **keywords) -> "Scenario":
+        """A new scenario with each dotted path of ``overrides`` set to its value.
+
+        ::
+
+            sc.with_({"probe.mass": 900.0, "orbit.r_periapsis": 3470e3})
+            sc.with_({"tether.segments[*].diameter": 2e-3, "initial.alpha0_deg": 275.0})
+            sc.with_({"tether.n_rods": 10})        # the same uniform tether in 10 rods
+
+        The paths are a sweep's (:mod:`aerotether.scenarios.paths`): a model
+        field (``atmosphere.rho_ref``; ``[i]`` picks list entry i, 0-based,
+        ``[*]`` every entry), a key of ``orbit``/``initial``/``simulation``
+        (angles in rad, or their ``_deg`` form in degrees), or
+        ``tether.n_rods``.  Values are SI, as in the scenario file.  Every
+        other field, the name and the assumptions are kept; the new scenario
+        is checked as a whole, so a bad path or value raises
+        :class:`~aerotether.errors.ModelError` naming it
+        (``probe.mas: unknown key; did you mean 'probe.mass'?``) and ``self``
+        is unchanged.
+        """
+        if keywords:
+            raise ModelError(
+                f"with_: takes one dict of dotted paths, not keywords ({', '.join(keywords)}); "
+                "write sc.with_({\"probe.mass\": 900.0})")
+        if not isinstance(overrides, Mapping):
+            raise ModelError(f"with_: {type(overrides).__name__}; give a dict of dotted paths "
+                             "and values, e.g. sc.with_({\"probe.mass\": 900.0})")
+        self._checked()
+        spec = apply_overrides(scenario_spec(self), overrides)
+        return Scenario(params=spec["params"], orbit=spec["orbit"], initial=spec["initial"],
+                        simulation=spec["simulation"], name=self.name,
+                        assumptions=copy.deepcopy(self.assumptions))
+
     def replace(self, *, params=None, orbit=None, initial=None, simulation=None, name=None):
-        """A new scenario with some sections updated (dicts are merged shallowly)."""
+        """A new scenario with some sections updated.
+
+        ``params`` replaces the whole model (a complete parameter dict);
+        ``orbit``, ``initial`` and ``simulation`` are merged key by key into
+        the current sections.  To change one model value, use
+        :meth:`with_` (``sc.with_({"probe.mass": 900.0})``).
+        """
+        if isinstance(params, Mapping):
+            try:
+                params = validate(params)
+            except ModelError as exc:  # a part of a model, meant as a change: say how
+                lost = [k for k in self.params if k not in params]
+                if not lost:
+                    raise
+                raise ModelError(
+                    f"{exc}; replace(params=...) replaces the whole model, and this dict has "
+                    f"no {', '.join(lost)}: to change single values, use with_ and dotted "
+                    f"paths, e.g. sc.with_({{\"probe.mass\": 900.0}})") from None
         def merged(old, new):
             out = copy.deepcopy(old)
             if new:
@@ -378,15 +466,15 @@ class Scenario:
         sig = inspect.signature(simulate).parameters
         allowed = set(sig) - {"system", "y0", "t_span"}
         open_ = any(a.kind is inspect.Parameter.VAR_KEYWORD for a in sig.values())
-        section = {k: v for k, v in overrides.items() if k in _SIM_KEYS}
-        passed = {k: v for k, v in overrides.items() if k not in _SIM_KEYS}
+        section = {k: v for k, v in overrides.items() if k in SIM_KEYS}
+        passed = {k: v for k, v in overrides.items() if k not in SIM_KEYS}
         for key in passed:
             if key not in allowed and not open_:
                 import difflib
 
-                close = difflib.get_close_matches(key, sorted(allowed | set(_SIM_KEYS)), n=1)
+                close = difflib.get_close_matches(key, sorted(allowed | set(SIM_KEYS)), n=1)
                 hint = f"did you mean {close[0]!r}?" if close else (
-                    f"allowed: {', '.join(sorted(allowed | set(_SIM_KEYS)))}")
+                    f"allowed: {', '.join(sorted(allowed | set(SIM_KEYS)))}")
                 raise ModelError(f"run: unknown argument {key!r}; {hint}")
         sim = _simulation_section({**self.simulation, **section}, self.params) if section else (
             self.simulation)
@@ -451,3 +539,21 @@ class Scenario:
                 lines.append(f"{k} = {toml_value(v)}")
             lines.append("")
         return "\n".join(lines)
+
+
+def _spec_scenario(spec: Mapping, copy_spec: bool = True) -> Scenario:
+    """The Scenario of a spec (:func:`aerotether.scenarios.paths.scenario_spec`);
+    ``copy_spec=False`` when the spec is a fresh copy of the caller's own (it
+    then becomes the Scenario's data)."""
+    dup = plain_copy if copy_spec else (lambda v: v)
+    return Scenario(params=dup(spec["params"]), orbit=dup(spec["orbit"]),
+                    initial=dup(spec["initial"]), simulation=dup(spec["simulation"]),
+                    name=spec.get("name", "member"))
+
+
+def member_scenario(base, overrides: Mapping[str, Any]) -> Scenario:
+    """The base Scenario (or spec dict) with ``overrides`` applied, as a new
+    Scenario (a sweep's member; :meth:`Scenario.with_` also keeps the name and
+    the assumptions)."""
+    spec = _base_spec(base)
+    return _spec_scenario(apply_overrides(spec, overrides), copy_spec=False)  # a fresh copy

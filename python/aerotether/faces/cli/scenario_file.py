@@ -41,7 +41,7 @@ def load_scenario(name: str, rods: int | None = None, rate: str | None = None):
     scenario = Scenario.from_toml(path)
     name = scenario.name
     if rods is not None:
-        from aerotether.scenarios.paths import member_scenario
+        from aerotether.scenarios.scenario import member_scenario
 
         old = len(scenario.params["tether"]["segments"])
         scenario = member_scenario(scenario, {"tether.n_rods": int(rods)})

@@ -95,7 +95,8 @@ from aerotether.analysis.outcome import (
     measure,
     pass_undecided,
 )
-from aerotether.scenarios.paths import apply_overrides, member_scenario, scenario_spec
+from aerotether.scenarios.paths import apply_overrides, scenario_spec
+from aerotether.scenarios.scenario import member_scenario
 from aerotether.studies.sweeps.drivers import SWEEP_ENGINES, sweep
 from aerotether.studies.sweeps.plan import SweepPlan, plan_sweep
 from aerotether.studies.sweeps.run import ScenarioRunner, native_batch, run_chunk, run_member

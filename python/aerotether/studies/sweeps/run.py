@@ -12,7 +12,7 @@ from typing import Any
 
 from aerotether.analysis.outcome import METRICS, OUTCOMES, measure
 from aerotether.model.checks import plain_value
-from aerotether.scenarios.paths import member_scenario
+from aerotether.scenarios.scenario import member_scenario
 
 __all__ = ["Chunk", "ScenarioRunner", "native_batch", "run_chunk", "run_member"]
 
