@@ -13,21 +13,49 @@ Quick start::
     print(traj.analysis.elements.e[-1])        # final eccentricity
 """
 
-from aerotether import _core, scenarios
-from aerotether.errors import IntegrationError, ModelError, TargetingError
-from aerotether.flight.simulation import simulate
-from aerotether.flight.trajectory import Trajectory
-from aerotether.geometry.initial import cartesian, initial_state
-from aerotether.geometry.orbits import Orbit
-from aerotether.model.schema import validate
-from aerotether.model.tomlio import load_toml
-from aerotether.model.uniform import uniform_tether
-from aerotether.model.system import System
-from aerotether.scenarios.presets import mars_aerocapture
-from aerotether.scenarios.scenario import Scenario
-from aerotether.studies.calibration import calibrate_density
-from aerotether.studies.sweeps import load_sweep, sweep, sweep_dataset
-from aerotether.studies.targeting import target
+from typing import TYPE_CHECKING
+
+#: Where each public name lives.  ``import aerotether`` loads none of them
+#: (nor numpy, scipy or the extension): each is imported on first use, so
+#: that the command line's ``--help`` and a script's import are quick.
+_EXPORTS = {
+    "ModelError": "aerotether.errors",
+    "IntegrationError": "aerotether.errors",
+    "TargetingError": "aerotether.errors",
+    "System": "aerotether.model.system",
+    "validate": "aerotether.model.schema",
+    "uniform_tether": "aerotether.model.uniform",
+    "load_toml": "aerotether.model.tomlio",
+    "Orbit": "aerotether.geometry.orbits",
+    "initial_state": "aerotether.geometry.initial",
+    "cartesian": "aerotether.geometry.initial",
+    "simulate": "aerotether.flight.simulation",
+    "Trajectory": "aerotether.flight.trajectory",
+    "Scenario": "aerotether.scenarios.scenario",
+    "mars_aerocapture": "aerotether.scenarios.presets",
+    "target": "aerotether.studies.targeting",
+    "calibrate_density": "aerotether.studies.calibration",
+    "sweep": "aerotether.studies.sweeps",
+    "sweep_dataset": "aerotether.studies.sweeps",
+    "load_sweep": "aerotether.studies.sweeps",
+}
+
+if TYPE_CHECKING:  # what type checkers and editors see: the same names, eagerly
+    from aerotether import _core, scenarios
+    from aerotether.errors import IntegrationError, ModelError, TargetingError
+    from aerotether.flight.simulation import simulate
+    from aerotether.flight.trajectory import Trajectory
+    from aerotether.geometry.initial import cartesian, initial_state
+    from aerotether.geometry.orbits import Orbit
+    from aerotether.model.schema import validate
+    from aerotether.model.tomlio import load_toml
+    from aerotether.model.uniform import uniform_tether
+    from aerotether.model.system import System
+    from aerotether.scenarios.presets import mars_aerocapture
+    from aerotether.scenarios.scenario import Scenario
+    from aerotether.studies.calibration import calibrate_density
+    from aerotether.studies.sweeps import load_sweep, sweep, sweep_dataset
+    from aerotether.studies.targeting import target
 
 __all__ = [
     "ModelError",
@@ -51,10 +79,6 @@ __all__ = [
     "sweep_dataset",
     "load_sweep",
 ]
-#: The version of the compiled core, written once, in Cargo.toml (pyproject.toml
-#: takes it from there: ``dynamic = ["version"]``).
-__version__ = _core.__version__
-
 #: Modules read as attributes of the package on first use, so that
 #: ``aerotether.reference.System`` works after ``import aerotether`` alone (the
 #: numpy reference is not loaded until then).  The flat names on the right of
@@ -85,8 +109,21 @@ _LAZY_MODULES = {
 
 
 def __getattr__(name):
-    if name in _LAZY_MODULES:
-        import importlib
+    import importlib
 
-        return importlib.import_module(_LAZY_MODULES[name])
-    raise AttributeError(f"module 'aerotether' has no attribute {name!r}")
+    if name in _EXPORTS:
+        value = getattr(importlib.import_module(_EXPORTS[name]), name)
+    elif name == "__version__":
+        # The version of the compiled core, written once, in Cargo.toml
+        # (pyproject.toml takes it from there: ``dynamic = ["version"]``).
+        value = importlib.import_module("aerotether._core").__version__
+    elif name in _LAZY_MODULES or name in ("scenarios", "_core"):
+        value = importlib.import_module(_LAZY_MODULES.get(name, f"aerotether.{name}"))
+    else:
+        raise AttributeError(f"module 'aerotether' has no attribute {name!r}")
+    globals()[name] = value  # looked up once
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(__all__) | set(_LAZY_MODULES) | {"__version__"})

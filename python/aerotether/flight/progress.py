@@ -59,12 +59,16 @@ class MemberProgress:
 class _Progress:
     """Simulated time done of t_span: a tqdm bar, or without tqdm a stderr
     line (rewritten in place on a terminal; in 10 % steps, one line each,
-    into a file or pipe). A run that stops early (atmosphere exit, an event)
-    says so when it closes."""
+    into a file or pipe).  A run that ends at a terminal event (atmosphere
+    exit, impact: the pass is over) is complete: :meth:`finished` fills the
+    bar to 100 % and the closing line names the event.  A run that stops
+    otherwise (a failed step, Ctrl-C) keeps the bar where it stopped and
+    says that it stopped before t_end."""
 
     def __init__(self, enabled, t0, t1):
         self.bar, self.t0, self.span, self.last = None, t0, abs(t1 - t0) or 1.0, -1
         self.t1, self.t, self.enabled = t1, t0, enabled
+        self.ended_by = None  # the terminal event's message, once finished() says so
         if not enabled:
             return
         self.tty = bool(getattr(sys.stderr, "isatty", lambda: False)())
@@ -97,17 +101,36 @@ class _Progress:
                                  f"({pct:3d}%){'' if self.tty else chr(10)}")
                 sys.stderr.flush()
 
+    def finished(self, status: int, message: str) -> None:
+        """The run returned: ``status`` 1 (a terminal event ended it) marks
+        the run complete, whatever t it reached."""
+        if status == 1:
+            self.ended_by = message or "a terminal event"
+
     def close(self):
         if not self.enabled:
             return
         early = abs(self.t - self.t0) < self.span * (1 - 1e-9)
+        done = abs(self.t - self.t0)
         if self.bar is not None:
+            if early and self.ended_by is not None and done > 0:
+                self.bar.total = done  # complete: 100 % of the time this run needed
+                self.bar.update(done - self.pos)
+                self.bar.refresh()
             self.bar.close()
             if early:
-                sys.stderr.write(f"simulate: stopped at t = {self.t:.6g} s, before "
-                                 f"t_end = {self.t1:.6g} s\n")
+                sys.stderr.write(f"simulate: {self._closing_words()}\n")
         else:
-            end = (f", stopped before t_end = {self.t1:.6g} s" if early else "")
+            if self.ended_by is not None and self.tty:
+                sys.stderr.write(f"\rsimulate: t = {self.t:.6g} s (100%)")
+            end = f", {self._closing_words(line=True)}" if early else ""
             sys.stderr.write(f"{chr(13) if self.tty else ''}simulate: t = {self.t:.6g} s"
+                             f"{' (100%)' if early and self.ended_by else ''}"
                              f"{end}{' ' * 8 if self.tty else ''}\n")
         sys.stderr.flush()
+
+    def _closing_words(self, line: bool = False) -> str:
+        where = "" if line else f" at t = {self.t:.6g} s"
+        if self.ended_by is not None:
+            return f"done{where}, before t_end = {self.t1:.6g} s: {self.ended_by}"
+        return f"stopped{where} before t_end = {self.t1:.6g} s"

@@ -51,6 +51,7 @@ def fly_rust(system, params, y0, t0, t1, evs, grid, settings, *, rtol, atol, max
             raise _interrupted(traj) from None
         traj = _rust_trajectory(res, system, params, y0, t0, grid, settings)
         bar.update(traj.t[-1] if traj.t.size else t0)
+        bar.finished(traj.status, traj.message)
     finally:
         bar.close()
     return traj

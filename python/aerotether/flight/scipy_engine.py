@@ -28,6 +28,7 @@ def fly_scipy(system, params, y0, t0, t1, evs, grid, settings, *, method, rtol, 
     bar = _Progress(progress, t0, t1)
     try:
         status, message = run.fly(method, rtol, atol, max_step, first_step, max_steps, bar)
+        bar.finished(status, message)
     except KeyboardInterrupt:  # Ctrl-C: keep every step taken so far
         if run.solver is None:
             raise

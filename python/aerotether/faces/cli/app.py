@@ -24,6 +24,12 @@ Commands
         Parameter sweeps (:mod:`aerotether.faces.cli.sweep`).
     ``aerotether --version``
 
+Every command takes ``--no-progress`` (no progress bar), ``--quiet``
+(nothing but warnings, errors and the answer of a command that writes no
+file) and ``--strict`` (a plausibility warning is an error, exit 2); the
+scenario commands take ``--set PATH=VALUE`` (repeatable: one field each, by
+the dotted paths of a sweep, :meth:`aerotether.Scenario.with_`).
+
 Exit codes
     0 success; 1 the integration failed (its message is printed and the
     partial trajectory saved); 2 a usage error — a missing or unreadable
@@ -44,25 +50,62 @@ import argparse
 import sys
 from collections.abc import Sequence
 
-from aerotether.faces.cli.commands import _cmd_plot, _cmd_run, _cmd_show, _cmd_target
 from aerotether.faces.cli.common import (
+    PRESET_NAMES,
     PROG,
     UsageError,
     _by_sigterm,
     _one_line,
+    _output_flags,
     _Parser,
     _positive_float,
     _positive_int,
+    _set_pair,
     _sigterm_as_interrupt,
     _warnings_as_lines,
 )
-from aerotether.faces.cli.scenario_file import PRESETS, load_scenario, scenario_toml
-from aerotether.faces.cli.summary import summarize
-from aerotether.faces.cli.sweep import add_commands
 
 # main is the console entry point; the others are kept importable from here
-# for scripts that drive the CLI's pieces.
+# for scripts that drive the CLI's pieces (read on first use, below).
 __all__ = ["main", "load_scenario", "summarize", "scenario_toml", "PRESETS"]
+
+
+# Each command's module is imported when the command runs, not for the
+# parser: ``aerotether --help`` loads neither numpy nor scipy.
+def _run(args):
+    from aerotether.faces.cli.commands import _cmd_run
+
+    return _cmd_run(args)
+
+
+def _plot(args):
+    from aerotether.faces.cli.commands import _cmd_plot
+
+    return _cmd_plot(args)
+
+
+def _target(args):
+    from aerotether.faces.cli.commands import _cmd_target
+
+    return _cmd_target(args)
+
+
+def _show(args):
+    from aerotether.faces.cli.commands import _cmd_show
+
+    return _cmd_show(args)
+
+
+def __getattr__(name):
+    if name in ("load_scenario", "scenario_toml", "PRESETS"):
+        from aerotether.faces.cli import scenario_file
+
+        return getattr(scenario_file, name)
+    if name == "summarize":
+        from aerotether.faces.cli.summary import summarize
+
+        return summarize
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -84,7 +127,8 @@ def _parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", metavar="COMMAND", required=True)
 
     def scenario_args(q):
-        q.add_argument("scenario", help=f"a preset ({', '.join(PRESETS)}) or a scenario .toml")
+        q.add_argument("scenario", help=f"a preset ({', '.join(PRESET_NAMES)}) or a scenario "
+                                        ".toml")
         q.add_argument("--rods", type=_positive_int, metavar="N",
                        help="number of rods (default: the scenario's; mars: 3)")
         q.add_argument("--rate", choices=("relative", "inertial"),
@@ -93,6 +137,12 @@ def _parser() -> argparse.ArgumentParser:
                             "reading with its own calibrated density (both end at e 0.9992); "
                             "a file keeps its density. A changed reading is added to the run's "
                             "name (e.g. mars_aerocapture_3rods_inertial)")
+        q.add_argument("--set", dest="overrides", action="append", type=_set_pair, default=[],
+                       metavar="PATH=VALUE",
+                       help="change one scenario field, as a dotted path (those of a sweep "
+                            "file) and a TOML value, e.g. --set probe.mass=900 --set "
+                            "initial.alpha0_deg=275 --set 'tether.segments[*].diameter=2e-3' "
+                            "(repeatable; applied after --rods and --rate, in SI units)")
 
     r = sub.add_parser("run", help="fly a scenario, save the trajectory, print a summary",
                        description="Fly a preset or a scenario TOML, write the trajectory "
@@ -103,8 +153,8 @@ def _parser() -> argparse.ArgumentParser:
                    help="trajectory file (default: <scenario name>.nc in the current directory)")
     r.add_argument("--plots", metavar="DIR", help="also write the paper's figures into DIR")
     r.add_argument("--t-end", type=float, metavar="S", help="end time, s (overrides the file)")
-    r.add_argument("--no-progress", action="store_true", help="no progress bar")
-    r.set_defaults(func=_cmd_run)
+    _output_flags(r)
+    r.set_defaults(func=_run)
 
     q = sub.add_parser("plot", help="figures (paper Figs. 3-9 + overview) of a saved trajectory",
                        description="Write PNGs of the paper's Figs. 3-9 and an overview.")
@@ -113,7 +163,8 @@ def _parser() -> argparse.ArgumentParser:
                                                 "next to the file)")
     q.add_argument("--breaking-load", type=_positive_float, metavar="N",
                    help="breaking load line in Fig. 5, N (default: the run's tension_limit)")
-    q.set_defaults(func=_cmd_plot)
+    _output_flags(q)
+    q.set_defaults(func=_plot)
 
     t = sub.add_parser("target", help="root-solve one parameter for a final orbit",
                        description="Find the value of one scenario parameter (a dotted path, "
@@ -137,14 +188,17 @@ def _parser() -> argparse.ArgumentParser:
                            "centre")
     t.add_argument("--no-margin", action="store_true",
                    help="skip the second root solve for the escape boundary")
-    t.add_argument("--quiet", action="store_true", help="do not print each flight")
-    t.set_defaults(func=_cmd_target)
+    _output_flags(t, progress="do not print each flight as it starts and lands")
+    t.set_defaults(func=_target)
 
     s = sub.add_parser("show-scenario", help="print a scenario as an editable TOML file",
                        description="Print a preset (or a scenario file, normalised) as TOML.")
     scenario_args(s)
     s.add_argument("--out", metavar="FILE", help="write to FILE instead of stdout")
-    s.set_defaults(func=_cmd_show)
+    _output_flags(s)
+    s.set_defaults(func=_show)
+
+    from aerotether.faces.cli.sweep import add_commands
 
     add_commands(sub)  # sweep, plot-sweep (their extras are checked when they run)
     return p
@@ -154,11 +208,29 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit code (module doc)."""
     from aerotether.errors import ModelError, TargetingError
 
+    import contextlib
+    import os
+
     parser = _parser()
     args = parser.parse_args(argv)
+    from aerotether.errors import PlausibilityWarning
+
+    args.no_progress = args.no_progress or args.quiet
+    # --quiet: a command whose result is a file prints nothing but warnings
+    # and errors; target and show-scenario still print their answer
+    silent = args.quiet and args.command not in ("target", "show-scenario")
     try:
-        with _warnings_as_lines(), _sigterm_as_interrupt():
+        with contextlib.ExitStack() as stack:
+            stack.enter_context(_warnings_as_lines(strict=args.strict))
+            stack.enter_context(_sigterm_as_interrupt())
+            if silent:
+                sink = stack.enter_context(open(os.devnull, "w", encoding="utf-8"))
+                stack.enter_context(contextlib.redirect_stdout(sink))
             return int(args.func(args) or 0)
+    except PlausibilityWarning as exc:  # --strict: a unit slip stops the command
+        print(f"{PROG}: error: {_one_line(exc)} (--strict: plausibility warnings are errors)",
+              file=sys.stderr)
+        return 2
     except (UsageError, ModelError, TargetingError) as exc:
         print(f"{PROG}: error: {_one_line(exc)}", file=sys.stderr)
         return 2

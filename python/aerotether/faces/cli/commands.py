@@ -11,10 +11,24 @@ from aerotether.faces.cli.common import PROG, UsageError
 from aerotether.faces.cli.scenario_file import PRESETS, load_scenario, scenario_toml
 from aerotether.faces.cli.summary import summarize
 
+def _scenario(args):
+    """The command's scenario: the preset or file, ``--rods``, ``--rate``,
+    then each ``--set PATH=VALUE`` (:meth:`Scenario.with_`)."""
+    scenario = load_scenario(args.scenario, rods=args.rods, rate=args.rate)
+    pairs = getattr(args, "overrides", None) or []
+    seen = {}
+    for path, value in pairs:
+        if path in seen:
+            raise UsageError(f"--set: {path} given twice ({seen[path]!r} and {value!r}); "
+                             "give it once")
+        seen[path] = value
+    return scenario.with_(seen) if seen else scenario
+
+
 def _cmd_run(args) -> int:
     from aerotether.errors import IntegrationError, RunInterrupted
 
-    scenario = load_scenario(args.scenario, rods=args.rods, rate=args.rate)
+    scenario = _scenario(args)
     out = Path(args.out) if args.out else Path.cwd() / f"{scenario.name}.nc"
     if out.is_dir():
         raise UsageError(f"--out: {out} is a directory; give a file name such as run.nc")
@@ -96,16 +110,16 @@ def _cmd_plot(args) -> int:
 def _cmd_target(args) -> int:
     from aerotether.studies.targeting import target
 
-    scenario = load_scenario(args.scenario, rods=args.rods, rate=args.rate)
+    scenario = _scenario(args)
     res = target(scenario, args.path, (args.lo, args.hi), e_final=args.e_final,
                  r_apoapsis=args.r_apoapsis, margin=not args.no_margin,
-                 progress=not args.quiet)
+                 progress=not args.no_progress)
     print(res)
     return 0
 
 
 def _cmd_show(args) -> int:
-    scenario = load_scenario(args.scenario, rods=args.rods, rate=args.rate)
+    scenario = _scenario(args)
     preset = args.scenario.lower() in PRESETS and not Path(args.scenario).is_file()
     text = scenario_toml(scenario, source=PRESETS[args.scenario.lower()] if preset else None)
     if args.out:
@@ -113,7 +127,8 @@ def _cmd_show(args) -> int:
             Path(args.out).write_text(text, encoding="utf-8")
         except OSError as exc:
             raise UsageError(f"--out: cannot write {args.out}: {exc.strerror or exc}") from None
-        print(f"{PROG}: wrote {args.out}", file=sys.stderr)
+        if not args.quiet:
+            print(f"{PROG}: wrote {args.out}", file=sys.stderr)
     else:
         sys.stdout.write(text)
     return 0

@@ -1,5 +1,8 @@
 """What every command shares: the program name, one-line usage errors,
-argument types, and the handling of SIGTERM and of aerotether's warnings."""
+argument types, the output flags every command takes (``--no-progress``,
+``--quiet``, ``--strict``), and the handling of SIGTERM and of aerotether's
+warnings.  Imports nothing heavy: the parser is built, and ``--help``
+answered, without numpy or scipy."""
 
 from __future__ import annotations
 
@@ -9,6 +12,9 @@ import sys
 import warnings
 
 PROG = "aerotether"
+#: The presets a command takes instead of a scenario file (their scenarios
+#: are in aerotether.faces.cli.scenario_file.PRESETS, loaded on use).
+PRESET_NAMES = ("mars",)
 
 
 class UsageError(Exception):
@@ -40,6 +46,41 @@ def _positive_float(text: str) -> float:
     if not (v > 0 and v < float("inf")):
         raise argparse.ArgumentTypeError(f"{v}; give a force > 0 in N")
     return v
+
+
+def _set_pair(text: str):
+    """``PATH=VALUE`` of ``--set`` -> (path, value): the value read as a TOML
+    value (``900``, ``2.5e-3``, ``true``, ``[1, 2]``, ``"text"``), else as a
+    number, else as the bare text (``initial.rate=inertial``)."""
+    path, eq, raw = text.partition("=")
+    path, raw = path.strip(), raw.strip()
+    if not eq or not path or not raw:
+        raise argparse.ArgumentTypeError(
+            f"{text!r}; give PATH=VALUE, e.g. --set probe.mass=900")
+    try:
+        import tomllib
+    except ImportError:  # Python 3.10
+        import tomli as tomllib
+    try:
+        return path, tomllib.loads(f"v = {raw}")["v"]
+    except tomllib.TOMLDecodeError:
+        pass
+    try:
+        return path, float(raw)
+    except ValueError:
+        return path, raw
+
+
+def _output_flags(parser, progress: str = "no progress bar") -> None:
+    """The flags every command takes, with one meaning everywhere."""
+    parser.add_argument("--no-progress", action="store_true", help=progress)
+    parser.add_argument("-q", "--quiet", action="store_true",
+                        help="--no-progress, and no summary or notes: only warnings, errors "
+                             "and the answer of a command that writes no file (target's "
+                             "result, show-scenario's TOML); the files are written as usual")
+    parser.add_argument("--strict", action="store_true",
+                        help="plausibility warnings (a value no real system has: a unit slip, "
+                             "usually) are errors: exit 2 before flying")
 
 
 def _one_line(exc: BaseException) -> str:
@@ -88,10 +129,13 @@ def _sigterm_as_interrupt():
 
 
 @contextlib.contextmanager
-def _warnings_as_lines():
+def _warnings_as_lines(strict: bool = False):
     """aerotether's warnings (PlausibilityWarning: a unit mix-up, usually;
     RunWarning: a setting that will not do what it seems to) as
-    ``aerotether: warning: ...`` lines on stderr, once each."""
+    ``aerotether: warning: ...`` lines on stderr, once each; with
+    ``strict``, a PlausibilityWarning is raised as an exception instead (in
+    this process: a sweep member whose values are implausible is then an
+    ``error`` row)."""
     from aerotether.errors import PlausibilityWarning, RunWarning
 
     seen = set()
@@ -107,7 +151,7 @@ def _warnings_as_lines():
             previous(message, category, filename, lineno, file, line)
 
     with warnings.catch_warnings():
-        warnings.simplefilter("always", PlausibilityWarning)
+        warnings.simplefilter("error" if strict else "always", PlausibilityWarning)
         warnings.simplefilter("always", RunWarning)
         warnings.showwarning = show
         yield

@@ -73,8 +73,9 @@ def summarize(scenario, traj, out_path=None, run_time=None) -> str:
             note += _periapsis_ahead(traj)
     add("outcome", outcome + note)
     add("e_final", f"{_num(row['e_final'], 6)}   (from {_num(e0, 6)})")
-    di = math.degrees(row["delta_i"])
-    add(_delta_i_label(), f"{'+' if di >= 0 else '-'}{_num(abs(di), 4)} deg   "
+    # the sweep's delta_i (rad) first, the same number; degrees for reading
+    di = row["delta_i"]
+    add(_delta_i_label(), f"{di:+.4e} rad = {math.degrees(di):+.4f} deg   "
                           f"({math.degrees(inc[0]):.4f} -> {math.degrees(inc[-1]):.4f} deg)")
     add("lowest probe", f"{row['min_alt_probe'] / 1e3:.2f} km altitude at "
                         f"t = {ex['min_probe_radius'][1]:.1f} s")

@@ -42,14 +42,14 @@ from __future__ import annotations
 import argparse
 import importlib
 import math
+import re
 import sys
 import warnings
 from collections.abc import Mapping
 from pathlib import Path
 
 from aerotether.errors import ModelError
-from aerotether.faces.cli.common import PROG
-from aerotether.model.checks import _is_number  # a TOML integer or float (a bool is neither)
+from aerotether.faces.cli.common import PROG, _output_flags
 
 __all__ = ["add_commands", "load_sweep_file", "main"]
 
@@ -74,6 +74,8 @@ def _flatten(table: Mapping, prefix: str = "") -> dict:
 def _seed(value):
     """The file's ``seed``: None (not given) or a whole number >= 0, the
     PCG64 seed (1.5 is refused, not truncated; 2.0 is 2)."""
+    from aerotether.model.checks import _is_number  # a TOML integer or float (not a bool)
+
     if value is None:
         return None
     if not _is_number(value) or not math.isfinite(value) or not float(value).is_integer() \
@@ -84,6 +86,8 @@ def _seed(value):
 
 def _linspace(path: str, spec) -> list[float]:
     import numpy as np
+
+    from aerotether.model.checks import _is_number
 
     if not (isinstance(spec, list) and len(spec) == 3):
         raise ModelError(f"grid.linspace.{path}: give [start, stop, num], got {spec!r}")
@@ -100,9 +104,9 @@ def _linspace(path: str, spec) -> list[float]:
 def load_sweep_file(path) -> dict:
     """Read a sweep TOML: ``{"base": Scenario, "grid", "samples", "n_samples", "seed"}``."""
     from aerotether.model.tomlio import load_toml
-    from aerotether.scenarios.paths import member_scenario, scenario_spec
+    from aerotether.scenarios.paths import scenario_spec
     from aerotether.scenarios.presets import mars_aerocapture
-    from aerotether.scenarios.scenario import Scenario, _check_section
+    from aerotether.scenarios.scenario import Scenario, _check_section, member_scenario
 
     path = Path(path)
     raw = load_toml(path, kind="a sweep .toml file (base, [grid], [samples])")
@@ -250,15 +254,30 @@ def _cmd_plot(args) -> int:
     return 0
 
 
+#: ``--engine``'s choices: aerotether.studies.sweeps.drivers.SWEEP_ENGINES,
+#: written out so that the parser (and ``--help``) need not import the
+#: integrators (tests/faces/test_cli.py holds the two equal).
+SWEEP_ENGINES = ("auto", "native", "scipy", "rust")
+
+
+def sweep_file_grammar() -> str:
+    """The sweep file's grammar, as this module's docstring gives it (for
+    ``aerotether sweep --help``)."""
+    doc = __doc__ or ""
+    start = doc.index("A sweep file (TOML)::")
+    end = doc.index("Exit status:")
+    text = doc[start:end].replace("::", ":", 1).rstrip() + "\n"
+    return re.sub(r":\w+:`([^`]*)`", r"\1", text).replace("``", "")  # reST roles, literals
+
+
 def add_commands(subparsers) -> None:
     """Register ``sweep`` and ``plot-sweep`` on an argparse subparsers object."""
-    from aerotether.studies.sweeps.drivers import SWEEP_ENGINES
-
     p = subparsers.add_parser(
         "sweep", help="run a parameter sweep from a sweep TOML into a parquet table",
         description="Run every member of a grid / Monte Carlo sweep (aerotether.sweep); "
                     "finished members are checkpointed next to --out, so a killed run "
-                    "continues with --resume.")
+                    "continues with --resume.",
+        epilog=sweep_file_grammar(), formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("file", help="sweep TOML (base, [grid], [grid.linspace], [samples], ...)")
     p.add_argument("--out", help="parquet table to write (default: <FILE's name>.parquet in the "
                                  "current directory)")
@@ -274,7 +293,7 @@ def add_commands(subparsers) -> None:
                         "(the Rust batch or an error), scipy or rust (Scenario.run's engines, "
                         "member by member)")
     p.add_argument("--runner", default=None, help="module:attr of a custom member runner")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    _output_flags(p)
     p.set_defaults(func=_cmd_sweep)
 
     q = subparsers.add_parser(
@@ -287,6 +306,7 @@ def add_commands(subparsers) -> None:
                                  ".svg, ...; default: FILE with .png)")
     q.add_argument("--x", help="column on the x axis (default: first grid axis)")
     q.add_argument("--y", help="column on the y axis (default: second grid axis)")
+    _output_flags(q)
     q.set_defaults(func=_cmd_plot)
 
 
