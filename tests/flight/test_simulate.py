@@ -222,13 +222,16 @@ def test_save_load_round_trip(tmp_path):
         assert np.array_equal(back.event_states[name], tr.event_states[name])  # (2n, 0) too
         assert back.event_states[name].shape == tr.event_states[name].shape
     assert back.settings["rtol"] == 1e-10
-    # self-describing: units and long names on the variables
+    # self-describing: the state's labels and units beside it, units on the variables
     from scipy.io import netcdf_file
     with netcdf_file(str(path), "r", mmap=False) as f:
-        assert f.variables["R_p"].units == b"m"
-        assert f.variables["x_2_dot"].units == b"m/s"
-        assert b"stretch of spring 2" in f.variables["x_2_dot"].long_name
-        assert f.variables["time"].units == b"s"
+        chars = lambda name: [b"".join(row).decode().rstrip("\0")  # noqa: E731
+                              for row in f.variables[name][:]]
+        labels, units = chars("state"), chars("state_units")
+        assert labels == tr.state_labels
+        assert units[labels.index("R_p")] == "m" and units[labels.index("x_2_dot")] == "m/s"
+        assert b"stretch of spring 2" in f.variables["state"].long_names
+        assert f.variables["time"].units == b"s" and f.variables["tension"].units == b"N"
     df = pytest.importorskip("pandas") and tr.to_dataframe()
     assert list(df.index) == list(tr.t) and "alt_probe" in df and "tension_2" in df
     assert np.allclose(df["alt_probe"], tr.y[0] - MARS_R)

@@ -20,6 +20,14 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from aerotether.analysis.results import (
+    AeroLoads,
+    Altitudes,
+    Attitude,
+    Extreme,
+    Extremes,
+    RodAngles,
+)
 from aerotether.geometry.kinematics import Kinematics, _as_states, kinematics
 from aerotether.model.layout import n_coords, n_rods, params_of
 from aerotether.geometry.orbits import Elements, elements
@@ -41,6 +49,12 @@ __all__ = [
     "sample_extremes",
     "extremes",
     "atmosphere_top",
+    "Altitudes",
+    "RodAngles",
+    "Attitude",
+    "AeroLoads",
+    "Extreme",
+    "Extremes",
 ]
 
 
@@ -62,10 +76,10 @@ def elements_of(traj) -> Elements:
     return cm_elements(traj.params, traj.y, traj.t)
 
 
-def altitudes(system_or_params: Any, y, t=0.0, *, kin: Kinematics | None = None) -> dict:
+def altitudes(system_or_params: Any, y, t=0.0, *, kin: Kinematics | None = None) -> Altitudes:
     """Altitudes (m) above ``planet.radius`` of the probe c.m., the orbiter
-    c.m., the system c.m., and the lowest tether mass point (keys
-    ``probe, orbiter, cm, tether_min``)."""
+    c.m., the system c.m., and the lowest tether mass point: an
+    :class:`Altitudes` (``.probe``, or ``["probe"]`` as the dict it was)."""
     params = params_of(system_or_params)
     k = _kin(params, y, t, kin)
     R = float(params["planet"]["radius"])
@@ -76,7 +90,7 @@ def altitudes(system_or_params: Any, y, t=0.0, *, kin: Kinematics | None = None)
     }
     pts = np.linalg.norm(k.rod_points_r, axis=2)  # (N, 2[, K])
     out["tether_min"] = pts.reshape((-1,) + pts.shape[2:]).min(axis=0) - R
-    return out
+    return Altitudes(**out)
 
 
 def spring_tensions(system_or_params: Any, y) -> np.ndarray:
@@ -125,21 +139,23 @@ def rod_angles(system_or_params: Any, y, t=0.0, *, unwrap=False, kin: Kinematics
     t̂, in (-π, π] (or unwrapped along time).  Out-of-plane: elevation of
     the rod above that plane (towards ĥ), in [-π/2, π/2].
 
-    Returns ``(in_plane, out_of_plane)``, each (N,) or (N, K).
+    Returns a :class:`RodAngles` named tuple ``(in_plane, out_of_plane)``,
+    each (N,) or (N, K).
     """
     params = params_of(system_or_params)
     k = _kin(params, y, t, kin)
     frame = orbit_frame(k)
     ip, op = zip(*(_plane_angles(k.rod_axis[i], frame, unwrap) for i in range(k.rod_axis.shape[0])))
-    return np.array(ip), np.array(op)
+    return RodAngles(np.array(ip), np.array(op))
 
 
 def attitude(system_or_params: Any, y, t=0.0, body: str = "probe", *, unwrap=False,
-             kin: Kinematics | None = None) -> dict:
-    """Attitude of an end body (``"probe"`` or ``"orbiter"``), Fig. 6.
+             kin: Kinematics | None = None) -> Attitude:
+    """Attitude of an end body (``"probe"`` or ``"orbiter"``), Fig. 6: an
+    :class:`Attitude` (its fields also read as keys, ``att["alpha"]``).
 
-    Keys
-    ----
+    Fields
+    ------
     in_plane, out_of_plane : the body 1-axis against the c.m. orbit frame,
         as :func:`rod_angles` (rad).
     euler_321_orbit : (3[, K]) 3-2-1 angles (rad) of the body frame relative
@@ -166,7 +182,7 @@ def attitude(system_or_params: Any, y, t=0.0, body: str = "probe", *, unwrap=Fal
     N = n_rods(params)
     y = np.asarray(y, dtype=float)
     j = 3 if body == "probe" else 6 + 3 * N
-    return {"in_plane": ip, "out_of_plane": op, "euler_321_orbit": eul, "alpha": y[j : j + 3]}
+    return Attitude(in_plane=ip, out_of_plane=op, euler_321_orbit=eul, alpha=y[j : j + 3])
 
 
 def density(params: Mapping[str, Any], r) -> np.ndarray:
@@ -181,14 +197,15 @@ def density(params: Mapping[str, Any], r) -> np.ndarray:
         -(r - R - float(atm["h_ref"])) / float(atm["scale_height"]))
 
 
-def aero_loads(system_or_params: Any, y, t=0.0, *, kin: Kinematics | None = None) -> dict:
+def aero_loads(system_or_params: Any, y, t=0.0, *, kin: Kinematics | None = None) -> AeroLoads:
     """Density, wind speed, dynamic pressure and heat-rate proxy at the probe
     and the orbiter c.m.
 
     Wind (Eq. 51): ``v_w = v − Ω e3 × R`` (atmosphere co-rotating with the
     planet).  Keys ``{body}_rho`` (kg/m³), ``{body}_wind`` (m/s),
     ``{body}_q`` = ½ρ|v_w|² (Pa), ``{body}_rho_v3`` = ρ|v_w|³ (kg/s³, the
-    convective heat-rate proxy), for body in (probe, orbiter).
+    convective heat-rate proxy), for body in (probe, orbiter): an
+    :class:`AeroLoads` (each also read as a key, ``aero["probe_q"]``).
     """
     params = params_of(system_or_params)
     k = _kin(params, y, t, kin)
@@ -200,7 +217,7 @@ def aero_loads(system_or_params: Any, y, t=0.0, *, kin: Kinematics | None = None
         rho = density(params, np.linalg.norm(R, axis=0))
         out.update({f"{name}_rho": rho, f"{name}_wind": s, f"{name}_q": 0.5 * rho * s**2,
                     f"{name}_rho_v3": rho * s**3})
-    return out
+    return AeroLoads(**out)
 
 
 def energy_from_kinematics(params: Mapping[str, Any], kin: Kinematics, y) -> np.ndarray:
@@ -343,15 +360,17 @@ def fold_extremes(a: Mapping, b: Mapping | None) -> dict:
     return out
 
 
-def extremes(traj, *, core=None) -> dict:
-    """{name: (value, t)} of :data:`EXTREMES` over a trajectory: its samples
+def extremes(traj, *, core=None) -> Extremes:
+    """:class:`Extremes` (each an :class:`Extreme` ``(value, t)``; by name
+    too, ``ex["max_tension"]``) of :data:`EXTREMES` over a trajectory: its samples
     and, for a run with an output grid (``n_output``, ``t_eval``), whose
     samples can miss a peak between them, every accepted step
     (``traj.settings["step_extrema"]``, recorded by both engines)."""
     if core is None:
         core = getattr(getattr(traj, "system", None), "_core", None)
     got = sample_extremes(traj.params, traj.y, traj.t, core=core)
-    return fold_extremes(got, (getattr(traj, "settings", None) or {}).get("step_extrema"))
+    return Extremes.from_pairs(
+        fold_extremes(got, (getattr(traj, "settings", None) or {}).get("step_extrema")))
 
 
 #: density (kg/m³) below which the atmosphere is taken as negligible for the

@@ -6,22 +6,12 @@ settings, the solver status/message and the events (name -> times, s).
 ``.analysis`` gives the derived quantities of :mod:`aerotether.analysis`
 (computed on first use, cached).
 
-Files: NetCDF-3 (``scipy.io.netcdf_file``; no extra dependency, readable by
-ncdump, xarray, netCDF4).  Layout:
-
-* dimension ``time`` (K); variable ``time`` (s);
-* one variable per state entry, named by its label (``R_p``, ``phi1``, …,
-  ``x_1_dot``), each with ``units`` and ``long_name``;
-* per event k (its index in ``event_names``) that fired: ``event_<k>``
-  over dimension ``n_event_<k>`` (times, s; ``long_name`` names the event)
-  and ``event_<k>_state`` over (``state``, ``n_event_<k>``) (the states
-  there); events that never fired have no variables;
-* global attributes: ``title`` (with the scenario's name when there is
-  one), ``Conventions``, ``state_labels`` (JSON list), ``params`` /
-  ``settings`` / ``event_names`` (JSON), ``status``, ``message``,
-  ``aerotether_version``; for a trajectory flown from a Scenario also
-  ``scenario_name`` and ``scenario`` (JSON: the ``name``, ``orbit``,
-  ``initial`` and ``simulation`` sections it was flown with).
+Files: NetCDF (xarray's writer when installed, else scipy's NetCDF-3 one;
+readable by ncdump, xarray, netCDF4 without aerotether): the content of
+:meth:`Trajectory.to_xarray`, laid out in :mod:`aerotether.flight.labelled`
+(the state under a labelled ``state`` coordinate, the derived quantities
+with units, events by name).  :meth:`Trajectory.load` reads those files and
+aerotether 0.1's (one variable per state entry, events as ``event_<k>``).
 
 A file names everything needed to fly it again::
 
@@ -32,7 +22,6 @@ A file names everything needed to fly it again::
 from __future__ import annotations
 
 import json
-import re
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
@@ -47,38 +36,44 @@ from aerotether.model.layout import n_coords, n_rods, state_labels, state_units
 __all__ = ["Trajectory", "state_labels", "state_units"]
 
 
-_LONG = {
-    "R_p": "probe c.m. distance from the planet centre",
-    "phi1": "probe longitude angle phi1 (inertial)",
-    "phi2": "probe angle phi2 (= -latitude)",
-    "alpha_p": "probe 3-2-1 attitude angle {k} relative to the p frame",
-    "alpha_o": "orbiter 3-2-1 attitude angle {k} relative to the p frame",
-}
-
-
-def _long_name(label: str) -> str:
-    dot = label.endswith("_dot")
-    base = label[:-4] if dot else label
-    if base in _LONG:
-        s = _LONG[base]
-    elif m := re.fullmatch(r"alpha_([po])(\d)", base):
-        s = _LONG["alpha_" + m.group(1)].format(k=m.group(2))
-    elif m := re.fullmatch(r"alpha_(\d+)_(\d)", base):
-        s = f"rod {m.group(1)} angle alpha_{m.group(2)} relative to the p frame"
-    elif m := re.fullmatch(r"x_(\d+)", base):
-        s = f"stretch of spring {m.group(1)}"
-    else:  # pragma: no cover
-        s = base
-    return f"rate of {s}" if dot else s
-
-
 class _Analysis:
     """Derived quantities of a trajectory (see :mod:`aerotether.analysis`);
-    each computed once and cached.  Arrays have time on the last axis."""
+    each computed once and cached.  Arrays have time on the last axis.  Each
+    is a named type with its units (:mod:`aerotether.analysis.results`)."""
+
+    #: What the accessor offers: name -> (type, units) (for repr and docs).
+    QUANTITIES = {
+        "elements": ("Elements", "m, rad, J/kg"),
+        "altitudes": ("Altitudes", "m"),
+        "tensions": ("array (N, K)", "N"),
+        "rod_angles": ("RodAngles", "rad"),
+        "attitude(body)": ("Attitude", "rad"),
+        "aero": ("AeroLoads", "kg/m^3, m/s, Pa, kg/s^3"),
+        "extremes": ("Extremes", "m, Pa, N; t in s"),
+        "energy": ("array (K,)", "J"),
+        "kinematics": ("Kinematics", "m, m/s"),
+    }
 
     def __init__(self, traj: "Trajectory", system=None):
         self._t = traj
         self._system = system
+
+    def _computed(self) -> list[str]:
+        return [k for k in self.QUANTITIES if k in self.__dict__]
+
+    def __repr__(self) -> str:
+        done = self._computed()
+        return (f"<analysis of {self._t.n_rods}-rod trajectory, {self._t.t.size} samples: "
+                f"{', '.join(self.QUANTITIES)}"
+                + (f"; computed: {', '.join(done)}" if done else "") + ">")
+
+    def _repr_html_(self) -> str:
+        from aerotether.model.records import html_table
+
+        rows = [(k, typ + (" (computed)" if k in self.__dict__ else ""), u)
+                for k, (typ, u) in self.QUANTITIES.items()]
+        return html_table(f"traj.analysis ({self._t.n_rods} rods, {self._t.t.size} samples)",
+                          rows, head=("attribute", "type", "units"))
 
     @cached_property
     def kinematics(self):
@@ -90,12 +85,14 @@ class _Analysis:
 
     @cached_property
     def elements(self):
-        """Osculating elements of the system c.m. (m, rad, J/kg)."""
+        """Osculating elements of the system c.m.: an
+        :class:`~aerotether.geometry.orbits.Elements` (m, rad, J/kg)."""
         return _an.cm_elements(*self._args(), kin=self.kinematics)
 
     @cached_property
-    def altitudes(self) -> dict:
-        """Altitudes (m): probe, orbiter, cm, tether_min."""
+    def altitudes(self):
+        """:class:`~aerotether.analysis.results.Altitudes` (m): probe, orbiter,
+        cm, tether_min (``alt.probe`` or ``alt["probe"]``)."""
         return _an.altitudes(*self._args(), kin=self.kinematics)
 
     @property
@@ -115,22 +112,26 @@ class _Analysis:
 
     @cached_property
     def rod_angles(self):
-        """(in_plane, out_of_plane) (rad), (N, K), in-plane unwrapped in time."""
+        """:class:`~aerotether.analysis.results.RodAngles` ``(in_plane,
+        out_of_plane)`` (rad), each (N, K), in-plane unwrapped in time."""
         return _an.rod_angles(*self._args(), unwrap=True, kin=self.kinematics)
 
-    def attitude(self, body="probe") -> dict:
-        """Attitude angles of 'probe' or 'orbiter' (rad), unwrapped."""
+    def attitude(self, body="probe"):
+        """:class:`~aerotether.analysis.results.Attitude` of 'probe' or
+        'orbiter' (rad), unwrapped."""
         return _an.attitude(*self._args(), body=body, unwrap=True, kin=self.kinematics)
 
     @cached_property
-    def aero(self) -> dict:
-        """Density (kg/m³), wind (m/s), q (Pa), ρv³ (kg/s³) at probe and orbiter."""
+    def aero(self):
+        """:class:`~aerotether.analysis.results.AeroLoads`: density (kg/m³),
+        wind (m/s), q (Pa), ρv³ (kg/s³) at probe and orbiter."""
         return _an.aero_loads(*self._args(), kin=self.kinematics)
 
     @cached_property
-    def extremes(self) -> dict:
-        """{name: (value, t)} of :data:`aerotether.analysis.EXTREMES` (m, Pa,
-        N; t in s): over the samples and, for a run with an output grid, over
+    def extremes(self):
+        """:class:`~aerotether.analysis.results.Extremes`, each ``(value, t)``
+        of :data:`aerotether.analysis.EXTREMES` (m, Pa, N; t in s): over the
+        samples and, for a run with an output grid, over
         every accepted step (:func:`aerotether.analysis.extremes`)."""
         return _an.extremes(self._t)
 
@@ -148,6 +149,8 @@ class Trajectory:
     t : (K,) s.  y : (2n, K), docs/conventions.md §3 layout, SI.  params : canonical dict.
     settings : integrator settings (JSON-able).  status : 0 finished,
     1 stopped by a terminal event, -1 failed.  message : solver text.
+    As scipy's ``OdeResult`` also: ``success``, ``nfev``, ``njev``, ``nlu``,
+    ``t_events``, ``y_events`` and ``sol(t)`` (dense output).
     events : name -> array of times (s).  event_states : name -> (2n, m).
     system : the System it was flown with (None once loaded from a file).
     scenario : for a run of a Scenario (``Scenario.run``, the CLI), its
@@ -186,6 +189,69 @@ class Trajectory:
         return (f"Trajectory({self.n_rods} rods, {self.t.size} samples, {t}, status "
                 f"{self.status}: {self.message!r}, events {ev})")
 
+    def _repr_html_(self) -> str:
+        from aerotether.model.records import html_table
+
+        s = self.settings or {}
+        t = (f"{self.t[0]:.6g} to {self.t[-1]:.6g}" if self.t.size else "no samples")
+        rows = [("scenario", str((self.scenario or {}).get("name", "-")), ""),
+                ("rods", str(self.n_rods), ""), ("samples", str(self.t.size), ""),
+                ("t", t, "s"),
+                ("status", f"{self.status} ({'success' if self.success else 'failed'}): "
+                           f"{self.message or '-'}", ""),
+                ("engine, method", f"{s.get('engine', '-')}, {s.get('method', '-')}, rtol "
+                                   f"{s.get('rtol', '-')}", ""),
+                ("nfev, n_steps", f"{self.nfev}, {s.get('n_steps', '-')}", "")]
+        rows += [(f"event {k}", f"{v.size} at {', '.join(f'{x:.6g}' for x in v[:3])}"
+                                + (" ..." if v.size > 3 else ""), "s")
+                 for k, v in self.events.items() if v.size]
+        return html_table("Trajectory (traj.analysis for the derived quantities)", rows)
+
+    # -- as scipy's OdeResult ---------------------------------------------
+    @property
+    def success(self) -> bool:
+        """Whether the run reached t_end or a terminal event (``status >= 0``),
+        as ``OdeResult.success``."""
+        return self.status >= 0
+
+    @property
+    def nfev(self) -> int:
+        """Evaluations of the equations of motion (0 when not recorded)."""
+        return int((self.settings or {}).get("nfev", 0))
+
+    @property
+    def njev(self) -> int:
+        """Jacobian evaluations (implicit methods only; else 0)."""
+        return int((self.settings or {}).get("njev", 0))
+
+    @property
+    def nlu(self) -> int:
+        """LU decompositions (implicit methods only; else 0)."""
+        return int((self.settings or {}).get("nlu", 0))
+
+    @property
+    def t_events(self) -> list:
+        """The events' times (s), one array per event in ``events`` order, as
+        ``OdeResult.t_events``."""
+        return [self.events[k] for k in self.events]
+
+    @property
+    def y_events(self) -> list:
+        """The states at the events, one (m, 2n) array per event (each row a
+        state, as ``OdeResult.y_events``; ``event_states`` holds them (2n, m))."""
+        n2 = self.y.shape[0]
+        return [self.event_states.get(k, np.zeros((n2, 0))).T for k in self.events]
+
+    @cached_property
+    def sol(self):
+        """The state at any time the run covered: ``traj.sol(t)`` -> (2n,) or
+        (2n, m) for m times, as ``OdeResult.sol``
+        (:class:`aerotether.flight.dense.TrajectorySolution`: rebuilt from the
+        stored samples with the run's method and tolerances)."""
+        from aerotether.flight.dense import TrajectorySolution
+
+        return TrajectorySolution(self)
+
     # ------------------------------------------------------------------
     @property
     def n_rods(self) -> int:
@@ -222,58 +288,37 @@ class Trajectory:
 
     # ------------------------------------------------------------------
     def save(self, path: str | Path) -> None:
-        """Write a self-describing NetCDF-3 file (module doc)."""
-        from scipy.io import netcdf_file
+        """Write a self-describing NetCDF file: the state under a labelled
+        ``state`` coordinate, the derived quantities with their units, the
+        events by name (:mod:`aerotether.flight.labelled`, the same content
+        as :meth:`to_xarray`)."""
+        from aerotether.flight.labelled import write_netcdf
 
-        from aerotether._core import __version__
+        write_netcdf(self, path)
 
-        labels = self.state_labels
-        units = state_units(self.n_rods)
-        with netcdf_file(str(path), "w", version=2) as f:
-            name = (self.scenario or {}).get("name")
-            f.title = (f"aerotether trajectory{f' of {name}' if name else ''} (Biswell et al. "
-                       "1998 hinged-rod tether model)")
-            if self.scenario is not None:
-                f.scenario = json.dumps(self.scenario, default=_json_default)
-                f.scenario_name = str(name or " ")
-            f.Conventions = "CF-1.8"
-            f.aerotether_version = __version__
-            f.state_labels = json.dumps(labels)
-            f.params = json.dumps(self.params)
-            f.settings = json.dumps(self.settings, default=_json_default)
-            f.status = np.int32(self.status)
-            f.message = self.message or " "
-            f.event_names = json.dumps(list(self.events))
-            f.createDimension("time", self.t.size)
-            v = f.createVariable("time", "d", ("time",))
-            v[:] = self.t
-            v.units, v.long_name = "s", "time"
-            for j, (lab, u) in enumerate(zip(labels, units)):
-                v = f.createVariable(lab, "d", ("time",))
-                v[:] = self.y[j]
-                v.units, v.long_name = u, _long_name(lab)
-            for k, (name, times) in enumerate(self.events.items()):
-                if times.size == 0:  # a size-0 NetCDF-3 dimension would be the record one
-                    continue
-                dim = f"n_event_{k}"
-                f.createDimension(dim, times.size)
-                v = f.createVariable(f"event_{k}", "d", (dim,))
-                v[:] = times
-                v.units, v.long_name = "s", f"times of event '{name}'"
-                if name in self.event_states and times.size:
-                    if "state" not in f.dimensions:
-                        f.createDimension("state", len(labels))
-                    v2 = f.createVariable(f"event_{k}_state", "d", ("state", dim))
-                    v2[:] = self.event_states[name]
-                    v2.units, v2.long_name = "SI (see state_labels)", f"states at event '{name}'"
+    def to_xarray(self):
+        """The run as an ``xarray.Dataset``: ``y`` over (``state``, ``time``)
+        with the state labels as a coordinate, the derived quantities
+        (altitudes, radii, elements, tensions, rod angles, attitudes, dynamic
+        pressure, heating, energy) as variables with ``units``, and the
+        events by name (:mod:`aerotether.flight.labelled`). Needs xarray
+        (``pip install aerotether[data]``)."""
+        from aerotether.flight.labelled import to_xarray
+
+        return to_xarray(self)
 
     @classmethod
     def load(cls, path: str | Path) -> "Trajectory":
-        """Read a file written by :meth:`save`."""
+        """Read a file written by :meth:`save` (or by aerotether 0.1)."""
         from scipy.io import netcdf_file
 
         with netcdf_file(str(path), "r", mmap=False) as f:
             a = f._attributes
+            if "aerotether_format" in a:  # the labelled layout (aerotether.flight.labelled)
+                from aerotether.flight.labelled import read_netcdf
+
+                return cls(**read_netcdf(f))
+            # aerotether 0.1's layout: one variable per state entry, events by index
             text = lambda key: a[key].decode() if isinstance(a[key], bytes) else str(a[key])  # noqa: E731
             labels = json.loads(text("state_labels"))
             t = np.array(f.variables["time"][:], dtype=float)

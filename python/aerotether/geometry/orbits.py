@@ -30,7 +30,7 @@ are scalars or (K,).
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass, fields, replace
-from typing import Any, Mapping
+from typing import Any, ClassVar, Mapping
 
 import math
 
@@ -39,6 +39,7 @@ import numpy as np
 from aerotether.errors import ModelError
 from aerotether.geometry.rotations import cross3
 from aerotether.model.checks import _number
+from aerotether.model.records import Record
 
 __all__ = [
     "Elements",
@@ -55,16 +56,23 @@ __all__ = [
 _TOL = 1e-11
 
 
-@dataclass(frozen=True)
-class Elements:
-    """Osculating elements (scalars or (K,) arrays). Units: m, rad, J/kg.
+@dataclass(frozen=True, repr=False)
+class Elements(Record):
+    """Osculating two-body elements (scalars or (K,) arrays). Units: m, rad, J/kg.
 
     a : semi-major axis (m), negative for hyperbolas.
-    e : eccentricity.  i : inclination.  raan : Ω.  argp : ω.  nu : ν.
+    e : eccentricity (1).  i : inclination (rad).  raan : Ω (rad).  argp : ω (rad).
+    nu : true anomaly ν (rad).
     energy : specific orbital energy v²/2 - mu/r (J/kg).
     p : semi-latus rectum (m).  h : specific angular momentum magnitude (m²/s).
     r_periapsis, r_apoapsis : m (apoapsis inf when e >= 1).
+
+    Reads as a dict too (``el["e"]``; :class:`aerotether.model.records.Record`).
     """
+
+    UNITS: ClassVar[dict[str, str]] = {
+        "a": "m", "e": "1", "i": "rad", "raan": "rad", "argp": "rad", "nu": "rad",
+        "energy": "J/kg", "p": "m", "h": "m^2/s", "r_periapsis": "m", "r_apoapsis": "m"}
 
     a: Any
     e: Any

@@ -35,7 +35,7 @@ from aerotether.errors import TargetingError
 __all__ = ["TargetResult", "target", "final_orbit"]
 
 
-@dataclass
+@dataclass(repr=False)
 class TargetResult:
     """The outcome of :func:`target` (SI units; the parameter in its path's units)."""
 
@@ -82,6 +82,26 @@ class TargetResult:
         if self.margin_relative_to is not None and self.relative_margin is not None:
             size += f", {100 * self.relative_margin:.3g} % of {self.margin_relative_to}"
         return f"capture margin: {size} (escape at {escape})"
+
+    def __repr__(self) -> str:
+        units = f" {self.units}" if self.units else ""
+        margin = ("escape outside the bracket" if self.margin is None else
+                  f"margin {self.margin:.4g}{units}")
+        return (f"TargetResult({self.path} = {self.value:.8g}{units} -> e_final "
+                f"{self.e_final:.6f}, {margin}, {len(self.runs)} flights)")
+
+    def _repr_html_(self) -> str:
+        from aerotether.model.records import html_table
+
+        u = self.units
+        rows = [(self.path, f"{self.value:.8g}", u),
+                ("e_final", f"{self.e_final:.6f}", "1"),
+                ("r_apoapsis", f"{self.r_apoapsis:.6g}", "m"),
+                ("escape_value", "outside the bracket" if self.escape_value is None
+                 else f"{self.escape_value:.8g}", u),
+                ("margin", "-" if self.margin is None else f"{self.margin:.4g}", u),
+                ("flights", str(len(self.runs)), "")]
+        return html_table(f"TargetResult: {self.margin_text()}", rows)
 
     def __str__(self) -> str:
         value = f"{self.path} = {self.value:.8g}" + (f" {self.units}" if self.units else "")
@@ -279,7 +299,8 @@ def target(scenario, path: str, bracket, *, e_final: float | None = None,
     """
     from scipy.optimize import brentq
 
-    from aerotether.scenarios.paths import _base_spec, member_scenario
+    from aerotether.scenarios.paths import _base_spec
+    from aerotether.scenarios.scenario import member_scenario
 
     if (e_final is None) == (r_apoapsis is None):
         raise TargetingError("give exactly one of e_final= or r_apoapsis= as the target")

@@ -1,0 +1,155 @@
+"""The named types the analysis returns, each field with its units.
+
+Every one is a :class:`~aerotether.model.records.Record` (a dataclass that
+also reads as the dict it replaced: ``alt["probe"]``), except
+:class:`RodAngles` and :class:`Extreme`, which are named tuples (they
+replaced tuples: ``ip, op = rod_angles(...)`` and ``value, t =
+extremes["max_tension"]`` still unpack).  Arrays have time on the last axis:
+(K,) for one body, (N, K) for the rods, (3, K) for three angles.  Units SI
+(m, rad, kg/m³, m/s, Pa, N, s); no field is in degrees.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+from typing import Any, ClassVar, NamedTuple
+
+from aerotether.model.records import Record, describe, html_table
+
+__all__ = ["Altitudes", "RodAngles", "Attitude", "AeroLoads", "Extreme", "Extremes"]
+
+
+@dataclass(frozen=True, repr=False)
+class Altitudes(Record):
+    """Altitudes above ``planet.radius`` (m), each (K,) or a scalar.
+
+    probe, orbiter, cm : of the probe's, the orbiter's and the system's c.m. (m).
+    tether_min : of the lowest rod end point, probe and orbiter attachments
+        included (m).
+    """
+
+    probe: Any
+    orbiter: Any
+    cm: Any
+    tether_min: Any
+
+    UNITS: ClassVar[dict[str, str]] = {"probe": "m", "orbiter": "m", "cm": "m",
+                                       "tether_min": "m"}
+
+
+class RodAngles(NamedTuple):
+    """Every rod axis against the c.m.'s orbit frame (rad), each (N,) or (N, K).
+
+    in_plane : from the local vertical r̂, in the osculating orbit plane,
+        positive towards the motion (rad; in (-π, π] or unwrapped in time).
+    out_of_plane : elevation above that plane, towards ĥ (rad; [-π/2, π/2]).
+    """
+
+    in_plane: Any
+    out_of_plane: Any
+
+    UNITS = {"in_plane": "rad", "out_of_plane": "rad"}  # (not a field: no annotation)
+
+    def __repr__(self) -> str:
+        return (f"RodAngles(in_plane={describe(self.in_plane)} rad, "
+                f"out_of_plane={describe(self.out_of_plane)} rad)")
+
+    def _repr_html_(self) -> str:
+        return html_table("RodAngles: every rod axis against the orbit frame",
+                          [(k, describe(v), "rad") for k, v in zip(self._fields, self)])
+
+
+@dataclass(frozen=True, repr=False)
+class Attitude(Record):
+    """Attitude of an end body (probe or orbiter), Fig. 6 of the paper (rad).
+
+    in_plane, out_of_plane : the body's 1-axis against the c.m. orbit frame,
+        as :class:`RodAngles` (rad), each (K,).
+    euler_321_orbit : (3, K) 3-2-1 angles of the body frame relative to the
+        orbit frame (r̂, t̂, ĥ), ``C = Rz(a1) Ry(a2) Rx(a3)`` (rad).
+    alpha : (3, K) the state's own 3-2-1 angles α_b1..3 relative to the
+        probe's p frame (rad; docs/conventions.md §2).
+    """
+
+    in_plane: Any
+    out_of_plane: Any
+    euler_321_orbit: Any
+    alpha: Any
+
+    UNITS: ClassVar[dict[str, str]] = {"in_plane": "rad", "out_of_plane": "rad",
+                                       "euler_321_orbit": "rad", "alpha": "rad"}
+
+
+@dataclass(frozen=True, repr=False)
+class AeroLoads(Record):
+    """Density, wind speed, dynamic pressure and the heat-rate proxy at the
+    probe's and the orbiter's c.m., each (K,) or a scalar.
+
+    <body>_rho : density (kg/m³).
+    <body>_wind : speed relative to the co-rotating atmosphere, Eq. 51 (m/s).
+    <body>_q : dynamic pressure ½ρ|v_w|² (Pa).
+    <body>_rho_v3 : ρ|v_w|³, the convective heat-rate proxy (kg/s³).
+    """
+
+    probe_rho: Any
+    probe_wind: Any
+    probe_q: Any
+    probe_rho_v3: Any
+    orbiter_rho: Any
+    orbiter_wind: Any
+    orbiter_q: Any
+    orbiter_rho_v3: Any
+
+    UNITS: ClassVar[dict[str, str]] = {
+        f"{b}_{k}": u for b in ("probe", "orbiter")
+        for k, u in (("rho", "kg/m^3"), ("wind", "m/s"), ("q", "Pa"), ("rho_v3", "kg/s^3"))}
+
+
+class Extreme(NamedTuple):
+    """One extreme of a run: its ``value`` (in the quantity's units) and the
+    time ``t`` (s) it is reached."""
+
+    value: float
+    t: float
+
+
+@dataclass(frozen=True, repr=False)
+class Extremes(Record):
+    """The extremes of a run, each an :class:`Extreme` (value, t in s): over
+    the samples and, for a run with an output grid, over every accepted step.
+
+    min_probe_radius, min_orbiter_radius, min_cm_radius : lowest radii from
+        the planet centre (m).
+    max_probe_q, max_orbiter_q : peak dynamic pressures (Pa).
+    max_tension : the largest spring tension k x + c ẋ over all springs (N).
+    max_tension_orbiter : spring N's, at the orbiter (N; the paper's Fig. 5).
+    """
+
+    min_probe_radius: Extreme
+    min_orbiter_radius: Extreme
+    min_cm_radius: Extreme
+    max_probe_q: Extreme
+    max_orbiter_q: Extreme
+    max_tension: Extreme
+    max_tension_orbiter: Extreme
+
+    UNITS: ClassVar[dict[str, str]] = {
+        "min_probe_radius": "m", "min_orbiter_radius": "m", "min_cm_radius": "m",
+        "max_probe_q": "Pa", "max_orbiter_q": "Pa", "max_tension": "N",
+        "max_tension_orbiter": "N"}
+
+    @classmethod
+    def from_pairs(cls, pairs) -> "Extremes":
+        """From ``{name: (value, t)}`` (:func:`aerotether.analysis.sample_extremes`)."""
+        return cls(**{f.name: Extreme(float(pairs[f.name][0]), float(pairs[f.name][1]))
+                      for f in fields(cls)})
+
+    def __repr__(self) -> str:
+        return "Extremes(" + ", ".join(
+            f"{k}={v.value:.6g} {self.units_of(k)} at t={v.t:.6g} s" for k, v in self.items()
+        ) + ")"
+
+    def _repr_html_(self) -> str:
+        rows = [(k, f"{v.value:.6g} at t = {v.t:.6g} s", self.units_of(k))
+                for k, v in self.items()]
+        return html_table("Extremes: lowest radii and peak loads of the run", rows)
