@@ -1,6 +1,11 @@
-"""Two builds of the extension side by side: old and new, in alternating rounds.
+"""Builds of the extension side by side: old and new (or any number), in alternating rounds.
 
     python benches/compare_builds.py --old VENV_OLD/bin/python --new VENV_NEW/bin/python
+    python benches/compare_builds.py --build thin_cg1=V1/bin/python --build off_cg16=V2/bin/python ...
+
+With ``--build NAME=PYTHON`` (repeated) the first build is the baseline
+every ratio is taken against, and each round runs the builds in a rotated
+order.
 
 Each interpreter must have an ``aerotether`` wheel installed (e.g. ``pip
 install --no-deps`` into a ``--system-site-packages`` venv). The case, the
@@ -114,7 +119,10 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--old", help="interpreter with the old build")
     ap.add_argument("--new", help="interpreter with the new build")
-    ap.add_argument("--case-python", help="interpreter that records the case (default: --old)")
+    ap.add_argument("--build", action="append", default=[], metavar="NAME=PYTHON",
+                    help="a build to compare (repeatable; the first is the baseline)")
+    ap.add_argument("--case-python", help="interpreter that records the case (default: the "
+                                          "first build's)")
     ap.add_argument("--rounds", type=int, default=15)
     ap.add_argument("--worker", help=argparse.SUPPRESS)
     ap.add_argument("--record", help=argparse.SUPPRESS)
@@ -123,34 +131,48 @@ def main() -> None:
         return worker(a.worker)
     if a.record:
         return record_case(a.record)
-    if not (a.old and a.new):
-        ap.error("--old and --new are required")
+    builds = {}
+    if a.old or a.new:
+        if not (a.old and a.new):
+            ap.error("--old and --new go together")
+        builds = {"old": a.old, "new": a.new}
+    for item in a.build:
+        name, eq, exe = item.partition("=")
+        if not eq or not name or not exe:
+            ap.error(f"--build {item!r}: give NAME=PYTHON")
+        builds[name] = exe
+    if len(builds) < 2:
+        ap.error("give --old and --new, or two or more --build NAME=PYTHON")
+    names = list(builds)
     me = str(Path(__file__).resolve())
     with tempfile.TemporaryDirectory() as tmp:
         case = str(Path(tmp) / "case.pkl")
-        subprocess.run([a.case_python or a.old, me, "--record", case], check=True, cwd=tmp)
-        runs = {"old": [], "new": []}
+        subprocess.run([a.case_python or builds[names[0]], me, "--record", case], check=True,
+                       cwd=tmp)
+        runs = {w: [] for w in names}
         for r in range(a.rounds):
-            order = ("old", "new") if r % 2 == 0 else ("new", "old")
+            order = names[r % len(names):] + names[:r % len(names)]  # rotated each round
             for which in order:
-                exe = a.old if which == "old" else a.new
-                out = subprocess.run([exe, me, "--worker", case], check=True, cwd=tmp,
+                out = subprocess.run([builds[which], me, "--worker", case], check=True, cwd=tmp,
                                      capture_output=True, text=True).stdout
                 runs[which].append(json.loads(out))
             print(f"round {r + 1:2d}: " + "  ".join(
                 f"{w} rhs {runs[w][-1]['rhs'] * 1e6:.3f} µs mars {runs[w][-1]['mars'] * 1e3:.2f} ms"
-                for w in ("old", "new")), flush=True)
-    for w in ("old", "new"):
+                for w in names), flush=True)
+    for w in names:
         if {x["profile"] for x in runs[w]} != {"release"}:
             sys.exit(f"{w}: not a release build")
-    print(f"nfev: old {runs['old'][0]['nfev']}, new {runs['new'][0]['nfev']}")
+    print("nfev: " + ", ".join(f"{w} {runs[w][0]['nfev']}" for w in names))
+    base = names[0]
     for key, unit, scale in (("rhs", "µs", 1e6), ("mars", "ms", 1e3), ("mars_cpu", "ms", 1e3)):
-        old = np.array([x[key] for x in runs["old"]])
-        new = np.array([x[key] for x in runs["new"]])
-        q = np.percentile(new / old, [25, 75])
-        print(f"{key:8s} median old {np.median(old) * scale:8.3f} {unit}  new "
-              f"{np.median(new) * scale:8.3f} {unit}  new/old {np.median(new) / np.median(old):.3f} "
-              f"(per-round quartiles {q[0]:.3f}-{q[1]:.3f})")
+        ref = np.array([x[key] for x in runs[base]])
+        for w in names[1:]:
+            new = np.array([x[key] for x in runs[w]])
+            q = np.percentile(new / ref, [25, 75])
+            print(f"{key:8s} median {base} {np.median(ref) * scale:8.3f} {unit}  {w} "
+                  f"{np.median(new) * scale:8.3f} {unit}  {w}/{base} "
+                  f"{np.median(new) / np.median(ref):.3f} (per-round quartiles "
+                  f"{q[0]:.3f}-{q[1]:.3f})")
 
 
 if __name__ == "__main__":
