@@ -99,6 +99,13 @@ def test_sweep_help_gives_the_sweep_file_grammar(capsys):
     assert ":mod:" not in text and "``" not in text
 
 
+def test_the_parsers_preset_names_are_the_presets():
+    from aerotether.faces.cli.common import PRESET_NAMES
+    from aerotether.faces.cli.scenario_file import PRESETS
+
+    assert tuple(PRESETS) == PRESET_NAMES
+
+
 def test_the_parsers_engine_choices_are_the_sweeps():
     from aerotether.faces.cli.sweep import SWEEP_ENGINES as cli
     from aerotether.studies.sweeps.drivers import SWEEP_ENGINES

@@ -121,8 +121,6 @@ class _Progress:
             if early:
                 sys.stderr.write(f"simulate: {self._closing_words()}\n")
         else:
-            if self.ended_by is not None and self.tty:
-                sys.stderr.write(f"\rsimulate: t = {self.t:.6g} s (100%)")
             end = f", {self._closing_words(line=True)}" if early else ""
             sys.stderr.write(f"{chr(13) if self.tty else ''}simulate: t = {self.t:.6g} s"
                              f"{' (100%)' if early and self.ended_by else ''}"
