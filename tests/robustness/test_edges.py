@@ -391,8 +391,9 @@ def test_numpy_values_edited_into_params_keep_y0_working():
 
 def test_a_start_with_the_probe_below_the_surface_is_refused(mars2):
     """R_p below planet.radius at the start: a ModelError naming y0[0]
-    (R_p) and the depth, on both engines and per member of a batch (it flew
-    and reported a tether impact at 0.24 s before)."""
+    (R_p) and the depth, on both engines; in a batch that member's
+    IntegrationError, the others flown (it flew and reported a tether impact
+    at 0.24 s before)."""
     from aerotether.flight.batch import simulate_batch
 
     y = mars2.y0.copy()
@@ -401,5 +402,8 @@ def test_a_start_with_the_probe_below_the_surface_is_refused(mars2):
         with pytest.raises(ModelError, match=r"^y0\[0\] \(R_p\) = .* puts the probe 1000 m "
                                              "below the surface"):
             at.simulate(mars2.system, y, (0.0, 1.0), engine=engine)
-    with pytest.raises(ModelError, match=r"^y0s\[1\]\[0\] \(R_p\)"):
-        simulate_batch([mars2.system] * 2, [mars2.y0, y], (0.0, 1.0))
+    ok, refused = simulate_batch([mars2.system] * 2, [mars2.y0, y], (0.0, 1.0))
+    assert ok.status == 0  # the other member flies
+    assert isinstance(refused, IntegrationError)
+    assert re.search(r"could not start at t = 0.0 s: y0s\[1\]\[0\] \(R_p\) = .* 1000 m below",
+                     str(refused)), refused

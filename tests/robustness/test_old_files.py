@@ -73,3 +73,28 @@ def test_an_interrupted_sweep_resumes_from_its_old_checkpoint(tmp_path):
     assert np.degrees(flown).round(6).tolist() == [280.0, 281.0]
     assert list(df["member"]) == [0, 1, 2, 3]
     assert (df["outcome"] == "undecided").all()
+
+
+def test_old_parts_without_an_intact_definition_are_flown_again(tmp_path):
+    """Parts of aerotether 0.1 carry no identity of their own: with their
+    definition.json damaged nothing vouches for them, so each is named and
+    its member flown again (all four members flown, none trusted)."""
+    pytest.importorskip("pandas")
+    pytest.importorskip("pyarrow")
+    parts = tmp_path / "p.parquet.parts"
+    shutil.copytree(DATA / "partial_v0.1.parquet.parts", parts)
+    (parts / "definition.json").write_text("{damaged")
+    base = at.mars_aerocapture(3).replace(simulation={"t_end": 40.0, "n_output": 9},
+                                          name="mars_0.1_40s")
+    flown = []
+
+    def runner(scenario):
+        flown.append(scenario.initial["alpha0"])
+        return scenario.run(progress=False)
+
+    with pytest.warns(RunWarning, match="no intact definition.json vouches for it"):
+        df = at.sweep(base, grid={"initial.alpha0_deg": [278.0, 279.0, 280.0, 281.0]},
+                      checkpoint=tmp_path / "p.parquet", progress=False, workers=1,
+                      chunk_size=1, runner=runner)
+    assert sorted(np.degrees(flown).round(6).tolist()) == [278.0, 279.0, 280.0, 281.0]
+    assert list(df["member"]) == [0, 1, 2, 3]

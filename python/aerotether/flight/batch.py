@@ -32,6 +32,7 @@ from aerotether.flight.options import (
 from aerotether.flight.progress import MemberProgress
 from aerotether.flight.reports import _interrupted
 from aerotether.flight.rust_engine import (
+    _failed_start,
     _grid_starts_at,
     _rust_system,
     _rust_t_eval,
@@ -85,7 +86,8 @@ def simulate_batch(
     :class:`~aerotether.errors.IntegrationError` ``simulate`` would have
     raised (``.trajectory`` the partial result), so a failing member never
     stops the others.  A member whose y0 has the wrong length fails the
-    same way (message names y0), and so does one that reaches ``max_steps``
+    same way (message names y0), as does one whose probe starts below the
+    surface (R_p <= planet.radius), and so does one that reaches ``max_steps``
     or is refused by the start checks (a mass matrix beyond working
     precision, rounding noise needing far more than max_steps steps: see
     :func:`simulate`).  ``max_output_bytes`` bounds the samples of all
@@ -136,9 +138,13 @@ def simulate_batch(
     for member in systems:
         _check_system(member)
     params = [params_of(s) for s in systems]
+    refused = {}  # member -> why it cannot start: a probe below the surface
     for k, (v, p) in enumerate(zip(y0s, params)):
-        if v.size == 2 * n_coords(p):  # (a wrong length is that member's failure)
-            _check_above_surface(v, p, f"y0s[{k}]")
+        if v.size == 2 * n_coords(p) and np.all(np.isfinite(v)):  # (else: Rust says why)
+            try:
+                _check_above_surface(v, p, f"y0s[{k}]")
+            except ModelError as exc:
+                refused[k] = str(exc)
     if max_steps is None:  # one limit for the batch: that of its most rods
         max_steps = default_max_steps(max((n_rods(p) for p in params), default=0))
     cores = [_rust_system(s, p) for s, p in zip(systems, params)]
@@ -171,7 +177,8 @@ def simulate_batch(
     finally:
         bar.close()
     out: list[Trajectory | IntegrationError] = []
-    for sys_, p, y0, res, lim, top, a in zip(systems, params, y0s, results, limits, tops, atols):
+    for k, (sys_, p, y0, res, lim, top, a) in enumerate(
+            zip(systems, params, y0s, results, limits, tops, atols)):
         N = n_rods(p)
         settings = {"method": method, "rtol": rtol, "atol": a,
                     "max_step": max_step if np.isfinite(max_step) else "inf", "engine": "rust",
@@ -181,6 +188,8 @@ def simulate_batch(
                     "max_steps": max_steps}
         if y0.size != 2 * n_coords(p):
             res = dict(res, start_failed=True)
+        if k in refused:  # flown anyway in the batch (it stops at once), its result dropped
+            res = _failed_start(y0, t0, grid, list(res["event_names"]), refused[k])
         if res.get("memory_error"):
             out.append(MemoryError(str(res["message"])))
             continue

@@ -30,8 +30,10 @@ class _Checkpoint:
     sweep, edited or holding member ids outside the sweep is reported by
     name (RunWarning), set aside as ``damaged-<name>`` and its members are
     flown again; so is an unreadable final table or ``definition.json``.
-    Nothing on disk is trusted without its identity, and none of it is fatal
-    (a whole, valid file of a *different* sweep is still refused, to keep it).
+    Nothing on disk is trusted without an identity (a part of aerotether <=
+    0.1, which has none of its own, on the word of an intact definition.json
+    of this sweep), and none of it is fatal (a whole, valid file of a
+    *different* sweep is still refused, to keep it).
     """
 
     def __init__(self, path, plan: SweepPlan, overwrite: bool, flown_by: str = ""):
@@ -129,6 +131,9 @@ class _Checkpoint:
                 self._report(dfile, f"unreadable ({type(exc).__name__}); written again (each "
                              "part is checked against its own identity)")
                 stored = None
+        # parts of aerotether <= 0.1 carry no identity of their own: they are
+        # this sweep's only on the word of an intact definition.json
+        self._legacy_ok = stored is not None
         if stored is not None:
             if stored.get("digest") != self.plan.digest:
                 raise self._mismatch(self.parts, stored)
@@ -191,8 +196,12 @@ class _Checkpoint:
         except (pa.ArrowException, OSError) as exc:
             return None, f"unreadable or truncated ({type(exc).__name__})"
         raw = (table.schema.metadata or {}).get(_PART_KEY)
-        if raw is None:
-            return None, "it carries no identity (not written by this version of aerotether)"
+        if raw is None:  # a part of aerotether <= 0.1
+            if not self._legacy_ok:
+                return None, ("it carries no identity (written by aerotether <= 0.1) and no "
+                              "intact definition.json vouches for it")
+            rows = _table_rows(table)
+            return (None, why) if (why := self._bad_rows(rows, None)) else (rows, None)
         try:
             ident = json.loads(raw)
             members = [int(m) for m in ident["members"]]
