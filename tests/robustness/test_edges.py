@@ -116,7 +116,8 @@ def _stop_at(t_stop):
 @pytest.mark.parametrize("n_rods", DOMAIN_RODS)
 def test_a_trial_stage_outside_the_domain_shrinks_the_step(n_rods):
     """Plain scipy DOP853 on the model's raw rhs fails in its first step for
-    these rod counts (the trial stage's R_p < 0 raises: the case is real);
+    these rod counts (the trial stage is outside the domain, R_p < 0 or a
+    segment folded through itself, and raises: the case is real);
     both engines reject that step, shrink it, fly the first 10 ms and agree
     there to the integration tolerance (before: the run ended at t = 0
     blaming y[0])."""
@@ -126,7 +127,7 @@ def test_a_trial_stage_outside_the_domain_shrinks_the_step(n_rods):
     sc = at.mars_aerocapture(n_rods=n_rods)
     atol = default_atol(sc.params, 1e-9)
     raw = DOP853(sc.system.rhs, 0.0, sc.y0, 1200.0, rtol=1e-9, atol=atol)
-    with pytest.raises(ModelError, match=r"y\[0\] \(R_p\).* must be > 0"):
+    with pytest.raises(ModelError, match=r"y\[0\] \(R_p\).* must be > 0|segment \d+ folded"):
         raw.step()
     ends = []
     for engine in ("rust", "scipy"):
@@ -217,17 +218,17 @@ def test_a_kill_during_save_leaves_the_old_file_whole(mars2, tmp_path):
     code = textwrap.dedent(f"""
         import os, signal
         import aerotether as at
-        from aerotether.flight.trajectory import Trajectory
+        from aerotether.flight import labelled
         sc = at.mars_aerocapture(2)
         tr = at.simulate(sc.system, sc.y0, (0.0, 3.0), engine="rust")
-        original = Trajectory._write_netcdf
-        def half_then_die(self, path):
-            original(self, path)
+        original = labelled.write_netcdf
+        def half_then_die(traj, path, attrs=None):
+            original(traj, path, attrs)
             data = open(path, "rb").read()
             with open(path, "wb") as f:  # the write is cut half way
                 f.write(data[: len(data) // 2])
             os.kill(os.getpid(), signal.SIGKILL)
-        Trajectory._write_netcdf = half_then_die
+        labelled.write_netcdf = half_then_die
         tr.save({str(out)!r})
     """)
     r = subprocess.run([sys.executable, "-c", code], check=False, capture_output=True, text=True,

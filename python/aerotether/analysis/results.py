@@ -33,9 +33,9 @@ class Altitudes(Record):
         fields are None and left out of the dict view.
     """
 
-    cm: Any
     probe: Any = None
     orbiter: Any = None
+    cm: Any = None
     tether_min: Any = None
     free_foot: Any = None
     free_top: Any = None
