@@ -27,7 +27,10 @@ ROOT = Path(__file__).resolve().parents[2]
 
 
 def _schema_tables() -> dict:
-    """{table: {key: (description, required)}} of the model sections."""
+    """{table: {key: (description, required)}} of the model sections (the
+    sections' own ``_check_keys`` tables: required, then optional;
+    ``[atmosphere]`` is optional as a whole, its keys required within it;
+    ``[tether]`` takes ``cd`` and ``segments``, or ``uniform`` alone)."""
     from aerotether.model import schema, uniform
 
     req = lambda d: {k: (v, True) for k, v in d.items()}  # noqa: E731
@@ -35,11 +38,12 @@ def _schema_tables() -> dict:
     body = {**req(schema._BODY_REQUIRED), **opt(schema._BODY_OPTIONAL)}
     return {
         "planet": req(schema._PLANET),
-        "atmosphere": opt(schema._ATMOSPHERE),
+        "atmosphere": req(schema._ATMOSPHERE),
         "probe": body, "orbiter": body,
         "probe.sphere / orbiter.sphere": req(schema._SPHERE),
         "probe.plate / orbiter.plate": req(schema._PLATE),
-        "tether": opt(schema._TETHER) | opt(schema._TETHER_UNIFORM),
+        "tether": {k: (d, "yes, unless uniform") for k, d in schema._TETHER.items()}
+        | {k: (d, "instead of cd and segments") for k, d in schema._TETHER_UNIFORM.items()},
         "[[tether.segments]]": req(schema._SEGMENT),
         "tether.uniform": req(uniform._UNIFORM_REQUIRED) | opt(uniform._UNIFORM_OPTIONAL),
     }
@@ -73,7 +77,8 @@ def scenario_page() -> str:
     for table, keys in _schema_tables().items():
         lines += [f"### `[{table}]`" if not table.startswith("[") else f"### `{table}`", "",
                   "| key | required | what |", "|---|---|---|"]
-        lines += [f"| `{k}` | {'yes' if r else 'no'} | {d} |" for k, (d, r) in keys.items()]
+        lines += [f"| `{k}` | {r if isinstance(r, str) else ('yes' if r else 'no')} | {d} |"
+                  for k, (d, r) in keys.items()]
         lines.append("")
     lines += ["## The run", ""]
     for table, keys in _scenario_tables().items():
@@ -116,6 +121,7 @@ def json_schema() -> dict:
                                          model["probe.plate / orbiter.plate"].items()})
     seg = model["[[tether.segments]]"]
     tether = table({k: d for k, (d, _) in model["tether"].items()})
+    tether["oneOf"] = [{"required": ["cd", "segments"]}, {"required": ["uniform"]}]
     tether["properties"]["segments"] = {
         "type": "array", "minItems": 1, "items": table({k: d for k, (d, _) in seg.items()},
                                                        list(seg))}
@@ -125,7 +131,8 @@ def json_schema() -> dict:
     props = {"name": {"type": "string", "description": "the scenario's name"},
              "planet": table({k: d for k, (d, _) in model["planet"].items()},
                              list(model["planet"])),
-             "atmosphere": table({k: d for k, (d, _) in model["atmosphere"].items()}),
+             "atmosphere": table({k: d for k, (d, _) in model["atmosphere"].items()},
+                                 list(model["atmosphere"])),
              "probe": body, "orbiter": body, "tether": tether}
     for name, keys in _scenario_tables().items():
         props[name] = table(keys)
