@@ -183,7 +183,9 @@ def _derived(traj) -> tuple[dict, list[str]]:
     an = traj.analysis
     for group, build in _DERIVED.items():
         try:
-            v.update(build(traj, an))
+            # where the orbit frame is undefined (no angular momentum) angles are NaN
+            with np.errstate(invalid="ignore", divide="ignore"):
+                v.update(build(traj, an))
         except Exception as exc:  # noqa: BLE001 - the states are saved whatever fails here
             errors.append(f"{group}: {type(exc).__name__}: {exc}")
     return v, errors
