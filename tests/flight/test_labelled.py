@@ -123,6 +123,17 @@ def test_a_failing_derived_quantity_still_saves_the_rest(traj, tmp_path, monkeyp
         assert "cm_e" not in ds and "tension" in ds and "altitude_probe" in ds
 
 
+def test_a_file_without_the_derived_quantities(traj, tmp_path):
+    path = tmp_path / "lean.nc"
+    traj.save(path, derived=False)
+    with xr.open_dataset(path) as ds:
+        assert [v for v in ds.data_vars if not v.startswith("event_")] == ["y"]
+        assert "event_atmosphere_exit" in ds and "derived_errors" not in ds.attrs
+    back = Trajectory.load(path)
+    np.testing.assert_array_equal(back.y, traj.y)
+    np.testing.assert_allclose(back.analysis.tensions, traj.analysis.tensions, rtol=0, atol=0)
+
+
 def test_an_old_file_still_loads():
     from pathlib import Path
 

@@ -191,10 +191,11 @@ def _derived(traj) -> tuple[dict, list[str]]:
     return v, errors
 
 
-def contents(traj) -> dict:
+def contents(traj, derived: bool = True) -> dict:
     """The run as ``{"dims": {name: size}, "coords": {...}, "vars": {...},
     "attrs": {...}}``, each coordinate and variable ``(dims, values,
-    attrs)`` (module doc)."""
+    attrs)`` (module doc); ``derived=False`` leaves out the derived
+    quantities (the states, events and attributes only)."""
     from aerotether._core import __version__
     from aerotether.model.layout import state_units
 
@@ -214,9 +215,9 @@ def contents(traj) -> dict:
                {"units": "see state_units", "long_name": "state [q, q_dot] (SI: m, rad, m/s, "
                                                          "rad/s by entry)"})}
     errors = []
-    if K:
-        derived, errors = _derived(traj)
-        v.update(derived)
+    if K and derived:
+        found, errors = _derived(traj)
+        v.update(found)
     dims = {"time": K, "state": len(labels), "rod": N, "angle": 3}
     for name, times in traj.events.items():
         if times.size == 0:  # a size-0 NetCDF-3 dimension would be the record one
@@ -255,14 +256,14 @@ def contents(traj) -> dict:
     return {"dims": dims, "coords": coords, "vars": v, "attrs": attrs}
 
 
-def to_xarray(traj):
+def to_xarray(traj, derived: bool = True):
     """:meth:`Trajectory.to_xarray`: the run as an ``xarray.Dataset``."""
     try:
         import xarray as xr
     except ImportError as exc:
         raise ImportError("Trajectory.to_xarray needs xarray: pip install xarray "
                           "(or aerotether[data])") from exc
-    c = contents(traj)
+    c = contents(traj, derived)
     ds = xr.Dataset(
         data_vars={k: xr.Variable(d, np.asarray(val), attrs=dict(a))
                    for k, (d, val, a) in c["vars"].items()},
@@ -272,16 +273,16 @@ def to_xarray(traj):
     return ds
 
 
-def write_netcdf(traj, path) -> None:
+def write_netcdf(traj, path, derived: bool = True) -> None:
     """Write the run (module doc) to ``path``: xarray's NetCDF writer when
     xarray is installed (its scipy engine unless netCDF4 is there), else
     scipy's NetCDF-3 writer directly; the same names, units and values."""
     try:
         import xarray  # noqa: F401
     except ImportError:
-        _write_scipy(contents(traj), path)
+        _write_scipy(contents(traj, derived), path)
         return
-    to_xarray(traj).to_netcdf(str(path))
+    to_xarray(traj, derived).to_netcdf(str(path))
 
 
 def _write_scipy(c: dict, path) -> None:

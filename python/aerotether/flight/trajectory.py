@@ -287,16 +287,18 @@ class Trajectory:
         return _Analysis(self, self.system)
 
     # ------------------------------------------------------------------
-    def save(self, path: str | Path) -> None:
+    def save(self, path: str | Path, *, derived: bool = True) -> None:
         """Write a self-describing NetCDF file: the state under a labelled
         ``state`` coordinate, the derived quantities with their units, the
         events by name (:mod:`aerotether.flight.labelled`, the same content
-        as :meth:`to_xarray`)."""
+        as :meth:`to_xarray`).  ``derived=False`` writes the states, events
+        and attributes only: a smaller file, sooner, for long many-rod runs
+        (:meth:`load` reads both, and ``traj.analysis`` recomputes the rest)."""
         from aerotether.flight.labelled import write_netcdf
 
-        write_netcdf(self, path)
+        write_netcdf(self, path, derived=derived)
 
-    def to_xarray(self):
+    def to_xarray(self, *, derived: bool = True):
         """The run as an ``xarray.Dataset``: ``y`` over (``state``, ``time``)
         with the state labels as a coordinate, the derived quantities
         (altitudes, radii, elements, tensions, rod angles, attitudes, dynamic
@@ -305,7 +307,7 @@ class Trajectory:
         (``pip install aerotether[data]``)."""
         from aerotether.flight.labelled import to_xarray
 
-        return to_xarray(self)
+        return to_xarray(self, derived)
 
     @classmethod
     def load(cls, path: str | Path) -> "Trajectory":
