@@ -222,8 +222,8 @@ def test_a_kill_during_save_leaves_the_old_file_whole(mars2, tmp_path):
         sc = at.mars_aerocapture(2)
         tr = at.simulate(sc.system, sc.y0, (0.0, 3.0), engine="rust")
         original = labelled.write_netcdf
-        def half_then_die(traj, path, attrs=None):
-            original(traj, path, attrs)
+        def half_then_die(traj, path, *args, **kwargs):
+            original(traj, path, *args, **kwargs)
             data = open(path, "rb").read()
             with open(path, "wb") as f:  # the write is cut half way
                 f.write(data[: len(data) // 2])

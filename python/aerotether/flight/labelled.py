@@ -183,16 +183,19 @@ def _derived(traj) -> tuple[dict, list[str]]:
     an = traj.analysis
     for group, build in _DERIVED.items():
         try:
-            v.update(build(traj, an))
+            # where the orbit frame is undefined (no angular momentum) angles are NaN
+            with np.errstate(invalid="ignore", divide="ignore"):
+                v.update(build(traj, an))
         except Exception as exc:  # noqa: BLE001 - the states are saved whatever fails here
             errors.append(f"{group}: {type(exc).__name__}: {exc}")
     return v, errors
 
 
-def contents(traj) -> dict:
+def contents(traj, derived: bool = True) -> dict:
     """The run as ``{"dims": {name: size}, "coords": {...}, "vars": {...},
     "attrs": {...}}``, each coordinate and variable ``(dims, values,
-    attrs)`` (module doc)."""
+    attrs)`` (module doc); ``derived=False`` leaves out the derived
+    quantities (the states, events and attributes only)."""
     from aerotether._core import __version__
     from aerotether.model.layout import free_end, state_units
 
@@ -212,9 +215,9 @@ def contents(traj) -> dict:
                {"units": "see state_units", "long_name": "state [q, q_dot] (SI: m, rad, m/s, "
                                                          "rad/s by entry)"})}
     errors = []
-    if K:
-        derived, errors = _derived(traj)
-        v.update(derived)
+    if K and derived:
+        found, errors = _derived(traj)
+        v.update(found)
     dims = {"time": K, "state": len(labels), "rod": N, "angle": 3}
     for name, times in traj.events.items():
         if times.size == 0:  # a size-0 NetCDF-3 dimension would be the record one
@@ -253,14 +256,14 @@ def contents(traj) -> dict:
     return {"dims": dims, "coords": coords, "vars": v, "attrs": attrs}
 
 
-def to_xarray(traj):
+def to_xarray(traj, derived: bool = True):
     """:meth:`Trajectory.to_xarray`: the run as an ``xarray.Dataset``."""
     try:
         import xarray as xr
     except ImportError as exc:
         raise ImportError("Trajectory.to_xarray needs xarray: pip install xarray "
                           "(or aerotether[data])") from exc
-    c = contents(traj)
+    c = contents(traj, derived)
     ds = xr.Dataset(
         data_vars={k: xr.Variable(d, np.asarray(val), attrs=dict(a))
                    for k, (d, val, a) in c["vars"].items()},
@@ -270,19 +273,20 @@ def to_xarray(traj):
     return ds
 
 
-def write_netcdf(traj, path, attrs: dict | None = None) -> None:
+def write_netcdf(traj, path, attrs: dict | None = None, derived: bool = True) -> None:
     """Write the run (module doc) to ``path``, with ``attrs`` added to the
-    global attributes: xarray's NetCDF writer when xarray is installed (its
-    scipy engine unless netCDF4 is there), else scipy's NetCDF-3 writer
-    directly; the same names, units and values."""
+    global attributes (the derived quantities only with ``derived``):
+    xarray's NetCDF writer when xarray is installed (its scipy engine unless
+    netCDF4 is there), else scipy's NetCDF-3 writer directly; the same
+    names, units and values."""
     try:
         import xarray  # noqa: F401
     except ImportError:
-        c = contents(traj)
+        c = contents(traj, derived)
         c["attrs"].update(attrs or {})
         _write_scipy(c, path)
         return
-    ds = to_xarray(traj)
+    ds = to_xarray(traj, derived)
     ds.attrs.update(attrs or {})
     ds.to_netcdf(str(path))
 

@@ -304,29 +304,32 @@ class Trajectory:
         return _Analysis(self, self.system)
 
     # ------------------------------------------------------------------
-    def save(self, path: str | Path) -> None:
+    def save(self, path: str | Path, *, derived: bool = True) -> None:
         """Write a self-describing NetCDF file: the state under a labelled
         ``state`` coordinate, the derived quantities with their units, the
         events by name (:mod:`aerotether.flight.labelled`, the same content
-        as :meth:`to_xarray`). Atomically: to a temporary file in the same
-        folder, flushed to disk, then renamed over ``path``, so a kill or a
-        full disk during the save leaves the file that was there whole (or
-        none), never a part of either. A severed run's halves go beside it
-        (``run.nc`` -> ``run.orbiter_half.nc``, ``run.probe_half.nc``), named
-        in its ``severed`` attribute."""
+        as :meth:`to_xarray`).  ``derived=False`` writes the states, events
+        and attributes only: a smaller file, sooner, for long many-rod runs
+        (:meth:`load` reads both, and ``traj.analysis`` recomputes the rest).
+        Atomically: to a temporary file in the same folder, flushed to disk,
+        then renamed over ``path``, so a kill or a full disk during the save
+        leaves the file that was there whole (or none), never a part of
+        either. A severed run's halves go beside it (``run.nc`` ->
+        ``run.orbiter_half.nc``, ``run.probe_half.nc``), named in its
+        ``severed`` attribute."""
         from aerotether.flight.labelled import write_netcdf
         from aerotether.model.files import atomic_write
 
         extra = {}
         if self.halves:
             for name, half in self.halves.items():  # the halves first
-                half.save(_half_path(path, name))
+                half.save(_half_path(path, name), derived=derived)
             files = {name: _half_path(path, name).name for name in self.halves}
             extra["severed"] = json.dumps({**(self.severed or {}), "files": files},
                                           default=_json_default)
-        atomic_write(path, lambda tmp: write_netcdf(self, tmp, extra))
+        atomic_write(path, lambda tmp: write_netcdf(self, tmp, extra, derived=derived))
 
-    def to_xarray(self):
+    def to_xarray(self, *, derived: bool = True):
         """The run as an ``xarray.Dataset``: ``y`` over (``state``, ``time``)
         with the state labels as a coordinate, the derived quantities
         (altitudes, radii, elements, tensions, rod angles, attitudes, dynamic
@@ -335,7 +338,7 @@ class Trajectory:
         (``pip install aerotether[data]``)."""
         from aerotether.flight.labelled import to_xarray
 
-        return to_xarray(self)
+        return to_xarray(self, derived)
 
     @classmethod
     def load(cls, path: str | Path) -> "Trajectory":
