@@ -43,7 +43,8 @@ def _schema_tables() -> dict:
         "probe.sphere / orbiter.sphere": req(schema._SPHERE),
         "probe.plate / orbiter.plate": req(schema._PLATE),
         "tether": {k: (d, "yes, unless uniform") for k, d in schema._TETHER.items()}
-        | {k: (d, "instead of cd and segments") for k, d in schema._TETHER_UNIFORM.items()},
+        | {k: (d, "instead of cd and segments") for k, d in schema._TETHER_UNIFORM.items()}
+        | opt(schema._TETHER_OPTIONAL) | opt(schema._FREE_END_KEY),
         "[[tether.segments]]": req(schema._SEGMENT),
         "tether.uniform": req(uniform._UNIFORM_REQUIRED) | opt(uniform._UNIFORM_OPTIONAL),
     }

@@ -112,7 +112,7 @@ def test_cancelling_one_threads_batch_leaves_the_others_intact():
     from aerotether.errors import RunInterrupted
     from aerotether.flight.batch import simulate_batch
 
-    systems, y0s = _long_members(8)
+    systems, y0s = _long_members(24)  # ~1 s a thread: the cancel at 0.3 s lands mid-batch
     span = (0.0, 600.0)
     alone = simulate_batch(systems, y0s, span, n_threads=1)
     token = _core.CancelToken()
