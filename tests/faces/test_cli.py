@@ -114,8 +114,10 @@ def test_run_mars_end_to_end(tmp_path, capsys):
     rc, out, _ = run_main(capsys, "run", "mars", "--out", str(out_nc), "--no-progress")
     assert rc == 0
     e_final = float(summary_value(out, "e_final").split()[0])
-    assert 0.99 <= e_final < 1.0  # captured; the preset is calibrated to 0.9992
-    assert summary_value(out, "outcome").startswith("captured")
+    assert 0.99 <= e_final < 1.0  # bound; the preset is calibrated to 0.9992
+    # r_a = r_p (1 + e)/(1 - e) ~ 8.7e9 m, 15 times Mars's sphere of influence
+    assert summary_value(out, "outcome").startswith("bound beyond SOI")
+    assert "BEYOND" in summary_value(out, "final orbit")
     # the paper: the tension at the orbiter slightly exceeds the breaking strength
     assert "EXCEEDED" in summary_value(out, "breaking load")
     assert "scale heights" in summary_value(out, "clearance")

@@ -377,3 +377,36 @@ def test_corridor_map_title_names_the_base_scenario(tmp_path):
     df.attrs["sweep"].pop("base_name")  # an older file: no name, the plain title
     assert plots.corridor_map(df, tmp_path / "d.png").axes[0].get_title().startswith(
         "capture corridor: ")
+
+
+def test_corridor_map_draws_apoapsis_contours_and_the_capture_radius(tmp_path):
+    """Bound members carry r_apoapsis; the map draws log-spaced apoapsis
+    contours over them and the capture radius (the sweep's common
+    capture_radius) as one dashed contour at log10 of it, between the cells
+    inside (captured) and beyond it (bound beyond SOI)."""
+    from matplotlib.contour import ContourSet
+
+    pd = pytest.importorskip("pandas")
+    rps, a0s = [3460e3, 3470e3, 3480e3], [260.0, 280.0, 300.0]
+    soi = 5.77e8
+    rows = []
+    for i, rp in enumerate(rps):
+        for j, a0 in enumerate(a0s):
+            ra = 1e8 * 10.0 ** (0.5 * (i + j))  # 1e8 .. 1e10 m
+            rows.append({"member": len(rows), RP: rp, A0: a0, "e_final": 0.99,
+                         "outcome": "captured" if ra < soi else "bound beyond SOI",
+                         "r_apoapsis": ra, "capture_radius": soi})
+    df = pd.DataFrame(rows)
+    df.attrs["sweep"] = {"grid": {RP: rps, A0: a0s}, "columns": [RP, A0]}
+    ax = plots.corridor_map(df, tmp_path / "c.png").axes[0]
+    sets = [c for c in ax.collections if isinstance(c, ContourSet)]
+    dashed = [cs for cs in sets if list(cs.levels) == [pytest.approx(np.log10(soi))]]
+    assert len(dashed) == 1, [list(cs.levels) for cs in sets]
+    logs = [cs for cs in sets if cs not in dashed and all(8 < v < 10 for v in cs.levels)
+            and len(cs.levels) >= 2]
+    assert logs, [list(cs.levels) for cs in sets]
+    labels = [t.get_text() for t in ax.texts]
+    assert "r_a = SOI" in labels and any(t.startswith("r_a=") for t in labels)
+    legend = " ".join(t.get_text() for lg in [ax.get_legend(), *ax.figure.legends] if lg
+                      for t in lg.get_texts())
+    assert "apoapsis radius" in legend and "bound beyond SOI" in legend

@@ -48,7 +48,8 @@ def test_quick_start_runs_as_written_and_prints_what_its_comments_say(tmp_path, 
     assert (tmp_path / "mars.nc").stat().st_size > 0
     assert (tmp_path / "corridor.parquet").stat().st_size > 0
     df = ns["df"]
-    assert len(df) == 9 and set(df["outcome"]) <= {"captured", "escaped", "impact"}
+    assert len(df) == 9 and set(df["outcome"]) <= {"captured", "bound beyond SOI", "escaped",
+                                                "impact"}
     # the targeted alpha0 reaches the e_final the call asked for (its own tolerance)
     res = ns["res"]
     # xtol is 1e-10 of the 20° bracket and de/dα ≈ 1.3e-3 per degree: |Δe| ~ 1e-12

@@ -517,7 +517,8 @@ def test_alpha_dot0_deg_is_the_rate_in_degrees_per_second(mars):
         Scenario(mars.params, mars.orbit, {**mars.initial, "alpha_dot0_deg": -1.0})
     row = sweeps.sweep(mars, {"initial.alpha_dot0_deg": [math.degrees(rate)]},
                        progress=False).iloc[0]
-    assert row["outcome"] == "captured", row["message"]
+    # e = 0.9992, but an apoapsis ~15 times Mars's sphere of influence
+    assert row["outcome"] == "bound beyond SOI", row["message"]
 
 
 def test_a_v_inf_in_km_per_s_warns(mars):

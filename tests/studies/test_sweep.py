@@ -247,7 +247,8 @@ def test_tension_ratio_is_the_peak_over_the_tension_limit(mars):
     assert mars.simulation["tension_limit"] == mars_breaking_load()
     assert row["tension_ratio"] == pytest.approx(row["peak_tension"] / mars_breaking_load(),
                                                  rel=1e-15)
-    assert row["outcome"] == "captured" and row["tension_ratio"] > 1.0  # the paper: "slightly"
+    # bound (e = 0.9992) with its apoapsis past Mars's sphere of influence
+    assert row["outcome"] == "bound beyond SOI" and row["tension_ratio"] > 1.0  # the paper: "slightly"
     free = mars.replace(simulation={"tension_limit": None})
     assert math.isnan(S.sweep(free, {"initial.alpha0_deg": [280.7]},
                               progress=False).iloc[0]["tension_ratio"])
@@ -255,13 +256,15 @@ def test_tension_ratio_is_the_peak_over_the_tension_limit(mars):
 
 def test_cli_sweep_says_how_many_members_exceeded_the_tension_limit(tmp_path, capsys):
     """The preset's nominal member peaks at 6,320 N against the 5,956 N
-    breaking load (tension_ratio 1.061): captured, but the tether broke."""
+    breaking load (tension_ratio 1.061): bound (beyond the sphere of
+    influence), but the tether broke."""
     f = tmp_path / "s.toml"
     f.write_text('base = "mars"\n[grid]\n"initial.alpha0_deg" = [280.7]\n')
     assert cli_main(["sweep", str(f), "--out", str(tmp_path / "s.parquet"),
                      "--no-progress"]) == 0
     out = capsys.readouterr().out
-    assert "1 member (1 captured) exceeded simulation.tension_limit: peak tension up to " \
+    assert "1 member (0 captured, 1 bound beyond SOI) exceeded simulation.tension_limit: " \
+           "peak tension up to " \
            "1.06 times it" in out, out
 
 
@@ -377,7 +380,8 @@ def test_rust_summary_equals_the_python_kinematics(mars):
     assert fast.keys() == slow.keys()
     assert fast["outcome"] == slow["outcome"] == "undecided"  # 300 s: still in the pass
     for k in S.METRICS:
-        assert fast[k] == pytest.approx(slow[k], rel=1e-12, abs=1e-9), k
+        # nan_ok: t_sever and e_final_probe_half are NaN for an unbroken tether
+        assert fast[k] == pytest.approx(slow[k], rel=1e-12, abs=1e-9, nan_ok=True), k
     with pytest.raises(ModelError, match="shape"):
         sc.system._core.sample_summary(t, y[:-1])
 
@@ -446,10 +450,11 @@ def test_table_columns_dtypes_and_gaps(mars):
 def test_a_member_whose_pass_is_not_over_is_undecided(mars):
     """10 s into the Mars pass (exit near 571 s) the c.m. is still coming in:
     the hyperbolic e there is not the pass's outcome, so the member is
-    'undecided', not 'escaped'; flown to exit, the same member is captured
-    (the preset is calibrated to e = 0.9992)."""
+    'undecided', not 'escaped'; flown to exit, the same member is bound
+    (the preset is calibrated to e = 0.9992), its apoapsis beyond the
+    sphere of influence."""
     df = S.sweep(mars, {"simulation.t_end": [10.0, 1200.0]}, workers=1, progress=False)
-    assert list(df["outcome"]) == ["undecided", "captured"], df[["outcome", "e_final"]]
+    assert list(df["outcome"]) == ["undecided", "bound beyond SOI"], df[["outcome", "e_final"]]
     assert df["e_final"][0] > 1.0 > df["e_final"][1]
 
 

@@ -28,6 +28,7 @@ from aerotether.geometry.orbits import Elements, elements
 __all__ = [
     "cm_elements",
     "elements_of",
+    "final_orbit_size",
     "altitudes",
     "spring_tensions",
     "orbit_frame",
@@ -61,6 +62,19 @@ def elements_of(traj) -> Elements:
     """Osculating elements of the system c.m. along a Trajectory (anything
     with ``params``, ``y`` (2n, K) and ``t``)."""
     return cm_elements(traj.params, traj.y, traj.t)
+
+
+def final_orbit_size(system_or_params: Any, y, t=0.0, *, kin: Kinematics | None = None,
+                     el: Elements | None = None) -> dict:
+    """Apoapsis radius and altitude (m) and period (s) of the c.m.'s
+    osculating orbit at each sample: ``{"r_apoapsis", "alt_apoapsis",
+    "period"}``, ``inf`` where e >= 1 (:mod:`aerotether.analysis.capture`)."""
+    from aerotether.analysis.capture import apoapsis_period
+
+    params = params_of(system_or_params)
+    el = el if el is not None else cm_elements(params, y, t, kin=kin)
+    return apoapsis_period(el.a, el.e, float(params["planet"]["mu"]),
+                           float(params["planet"]["radius"]))
 
 
 def altitudes(system_or_params: Any, y, t=0.0, *, kin: Kinematics | None = None) -> dict:
@@ -193,15 +207,16 @@ def attitude(system_or_params: Any, y, t=0.0, body: str = "probe", *, unwrap=Fal
 
 
 def density(params: Mapping[str, Any], r) -> np.ndarray:
-    """Exponential density (kg/m³) at radius ``r`` (m), docs/conventions.md §4:
-    ``ρ_ref exp(-(r - radius - h_ref)/H)``; zero without an atmosphere."""
+    """Density (kg/m³) at radius ``r`` (m), docs/conventions.md §4: the
+    exponential ``ρ_ref exp(-(r - radius - h_ref)/H)`` or the table's
+    (:mod:`aerotether.model.density`); zero without an atmosphere."""
     atm = params.get("atmosphere")
     r = np.asarray(r, dtype=float)
     if not atm:
         return np.zeros_like(r)
-    R = float(params["planet"]["radius"])
-    return float(atm["rho_ref"]) * np.exp(
-        -(r - R - float(atm["h_ref"])) / float(atm["scale_height"]))
+    from aerotether.model.density import density_at
+
+    return density_at(atm, r - float(params["planet"]["radius"]))
 
 
 def aero_loads(system_or_params: Any, y, t=0.0, *, kin: Kinematics | None = None) -> dict:
@@ -401,12 +416,15 @@ RHO_NEGLIGIBLE = 1e-12
 
 
 def atmosphere_top(params, rho_negligible: float = RHO_NEGLIGIBLE) -> float | None:
-    """Altitude (m) where the exponential density falls to ``rho_negligible``
-    (kg/m³): ``h_ref + H ln(rho_ref / rho_negligible)``; None in vacuum,
+    """Altitude (m) where the density falls to ``rho_negligible`` (kg/m³):
+    ``h_ref + H ln(rho_ref / rho_negligible)`` for the exponential, the
+    highest such altitude of a table (its top layer continued above it);
+    None in vacuum,
     and for ``rho_ref = 0`` (an atmosphere of zero density: a vacuum run
     with the atmosphere section kept, e.g. a sweep's baseline member)."""
+    from aerotether.model.density import altitude_of_density
+
     atm = params_of(params).get("atmosphere")
-    if not atm or not float(atm["rho_ref"]) > 0.0:
+    if not atm:
         return None
-    return float(atm["h_ref"]) + float(atm["scale_height"]) * np.log(
-        float(atm["rho_ref"]) / rho_negligible)
+    return altitude_of_density(atm, rho_negligible)

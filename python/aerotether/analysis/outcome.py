@@ -1,4 +1,5 @@
-"""The outcome of a finished pass: its row metrics and captured, escaped, impact or undecided."""
+"""The outcome of a finished pass: its row metrics and captured, bound beyond SOI, escaped,
+impact or undecided."""
 
 from __future__ import annotations
 
@@ -7,10 +8,11 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from aerotether.analysis.capture import apoapsis_period, capture_radius, capture_verdict
 from aerotether.model.layout import n_coords
 
 __all__ = ["HALF_OUTCOMES", "METRICS", "NOT_THROUGH", "OUTCOMES", "UNITS", "broke",
-           "final_outcome", "half_fate", "measure", "pass_undecided", "slack_count"]
+           "final_orbit", "final_outcome", "half_fate", "measure", "pass_undecided", "slack_count"]
 
 #: Possible values of the ``outcome`` column: ``captured`` (e_final < 1),
 #: ``captured, slack`` (the same, with some segment slack at least once on
@@ -21,18 +23,26 @@ __all__ = ["HALF_OUTCOMES", "METRICS", "NOT_THROUGH", "OUTCOMES", "UNITS", "brok
 #: ``orbiter_half`` / ``probe_half`` columns give each half's fate and its
 #: ``e_final`` is the orbiter half's), ``impact``, ``undecided`` (the pass
 #: is not over at the end of the run), ``error``.
-OUTCOMES = ("captured", "captured, slack", "escaped", "broke", "severed", "impact", "undecided",
-            "error")
+#: ``bound beyond SOI`` is a bound final orbit (e_final < 1) whose apoapsis
+#: is at or past the capture radius (``capture_radius``: ``planet.soi_radius``
+#: or ``simulation.apoapsis_limit``, :mod:`aerotether.analysis.capture`).
+OUTCOMES = ("captured", "captured, slack", "bound beyond SOI", "escaped", "broke", "severed",
+            "impact", "undecided", "error")
 #: The fate of one half of a severed tether (``orbiter_half``, ``probe_half``).
-HALF_OUTCOMES = ("captured", "escaped", "impact", "undecided", "error")
+HALF_OUTCOMES = ("captured", "bound beyond SOI", "escaped", "impact", "undecided", "error")
 #: Numeric result columns, in table order (``run_time`` comes last).
 METRICS = ("e_final", "delta_i", "min_alt_probe", "min_alt_orbiter", "peak_tension",
            "peak_q_probe", "t_final", "tension_ratio", "n_slack", "t_sever",
-           "e_final_probe_half")
+           "e_final_probe_half", "r_apoapsis", "alt_apoapsis", "period", "capture_radius")
 #: Units of the result columns (also in ``df.attrs["units"]``).
 UNITS = {"e_final": "1", "delta_i": "rad", "min_alt_probe": "m", "min_alt_orbiter": "m",
          "peak_tension": "N", "peak_q_probe": "Pa", "t_final": "s", "tension_ratio": "1",
-         "n_slack": "1", "t_sever": "s", "e_final_probe_half": "1", "run_time": "s"}
+         "n_slack": "1", "t_sever": "s", "e_final_probe_half": "1", "r_apoapsis": "m", "alt_apoapsis": "m", "period": "s",
+         "capture_radius": "m", "run_time": "s"}
+# r_apoapsis, alt_apoapsis, period: of the c.m.'s final osculating orbit (the
+# orbiter half's for a severed run), inf for e_final >= 1, NaN without a final
+# state; capture_radius: the apoapsis limit the outcome used, NaN for none
+# (aerotether.analysis.capture)
 
 
 def measure(scenario, traj, *, extremes: Mapping | None = None) -> dict:
@@ -82,6 +92,8 @@ def measure(scenario, traj, *, extremes: Mapping | None = None) -> dict:
         "t_final": float(t[-1]),
         "tension_ratio": _tension_ratio(ex["max_tension"][0], scenario),
         "n_slack": float(slack_count(traj)),
+        **final_orbit(params, cm_r[:, -1], cm_v[:, -1]),
+        "capture_radius": capture_radius(params, getattr(scenario, "simulation", None)),
     }
     row["t_sever"] = row["e_final_probe_half"] = math.nan
     halves = getattr(traj, "halves", None)
@@ -91,6 +103,7 @@ def measure(scenario, traj, *, extremes: Mapping | None = None) -> dict:
                    orbiter_half=fates["orbiter"][0], probe_half=fates["probe"][0],
                    e_final=fates["orbiter"][1], e_final_probe_half=fates["probe"][1],
                    t_final=max(float(h.t[-1]) for h in halves.values() if h.t.size))
+        row.update(_half_final_orbit(halves["orbiter"]))
         radius = float(params["planet"]["radius"])
         for name, key in (("probe", "min_probe_radius"), ("orbiter", "min_orbiter_radius")):
             if halves[name].t.size:
@@ -126,7 +139,35 @@ def half_fate(half) -> tuple[str, float]:
         return "impact", e
     if pass_undecided(params, half, r, v):
         return "undecided", e
-    return ("captured" if e < 1.0 else "escaped"), e
+    orbit = final_orbit(params, r, v)
+    limit = capture_radius(params, (getattr(half, "scenario", None) or {}).get("simulation"))
+    return capture_verdict(e, orbit["r_apoapsis"], limit), e
+
+
+def final_orbit(params, r, v) -> dict:
+    """``{"r_apoapsis", "alt_apoapsis", "period"}`` (m, m, s) of the two-body
+    orbit through c.m. position ``r`` (m) and velocity ``v`` (m/s), by
+    vis-viva (:func:`aerotether.analysis.capture.apoapsis_period`); inf for
+    an open orbit."""
+    from aerotether.geometry.orbits import eccentricity_inclination
+
+    mu = float(params["planet"]["mu"])
+    r, v = np.asarray(r, dtype=float).reshape(3), np.asarray(v, dtype=float).reshape(3)
+    energy = 0.5 * float(v @ v) - mu / float(np.linalg.norm(r))
+    a = -mu / (2.0 * energy) if energy != 0.0 else math.inf
+    e, _ = eccentricity_inclination(r, v, mu)
+    return apoapsis_period(a, float(e), mu, float(params["planet"]["radius"]))
+
+
+def _half_final_orbit(half) -> dict:
+    """:func:`final_orbit` at the end of one half of a severed tether (NaN
+    when it has no state)."""
+    from aerotether.geometry.kinematics import kinematics
+
+    if not half.t.size:
+        return {"r_apoapsis": math.nan, "alt_apoapsis": math.nan, "period": math.nan}
+    kin = kinematics(half.params, half.y[:, -1], half.t[-1])
+    return final_orbit(half.params, kin.cm_r, kin.cm_v)
 
 
 def slack_count(traj) -> int:
@@ -142,15 +183,19 @@ def broke(traj) -> bool:
 
 def final_outcome(row: Mapping) -> str:
     """The outcome of a row whose ``outcome`` :func:`measure` left open:
-    ``impact`` for a body at or below the surface, else ``captured`` /
-    ``captured, slack`` for e_final < 1 (the latter when ``n_slack`` > 0),
-    else ``escaped``."""
+    ``impact`` for a body at or below the surface; else, for e_final < 1,
+    ``bound beyond SOI`` when ``r_apoapsis`` is at or past
+    ``capture_radius`` (when the row has both), otherwise ``captured`` /
+    ``captured, slack`` (the latter when ``n_slack`` > 0); else ``escaped``."""
     alts = [float(row[k]) for k in ("min_alt_probe", "min_alt_orbiter")]
     if any(a <= 0.0 for a in alts):
         return "impact"
-    if float(row["e_final"]) < 1.0:
-        return "captured, slack" if float(row.get("n_slack") or 0.0) > 0 else "captured"
-    return "escaped"
+    limit = row.get("capture_radius")
+    limit = math.nan if limit is None else float(limit)
+    verdict = capture_verdict(float(row["e_final"]), float(row.get("r_apoapsis", math.nan)), limit)
+    if verdict == "captured" and float(row.get("n_slack") or 0.0) > 0:
+        return "captured, slack"
+    return verdict
 
 
 def _tension_ratio(peak: float, scenario) -> float:

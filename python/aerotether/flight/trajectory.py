@@ -94,6 +94,12 @@ class _Analysis:
         return _an.cm_elements(*self._args(), kin=self.kinematics)
 
     @cached_property
+    def apoapsis(self) -> dict:
+        """Of the c.m.'s osculating orbit per sample: ``r_apoapsis`` and
+        ``alt_apoapsis`` (m), ``period`` (s); inf where e >= 1."""
+        return _an.final_orbit_size(*self._args(), el=self.elements)
+
+    @cached_property
     def altitudes(self) -> dict:
         """Altitudes (m): probe, orbiter, cm, tether_min."""
         return _an.altitudes(*self._args(), kin=self.kinematics)

@@ -94,7 +94,7 @@ def implausible(params: Mapping[str, Any]) -> list[str]:
                    f"density of {mean_density:.3g} kg/m^3, no planet's (700 to 5,500); radius "
                    "is in m (Mars: 3.397e6) and mu in m^3/s^2 (Mars: 4.2828e13)")
     atm = params.get("atmosphere")
-    if atm:
+    if atm and atm.get("kind", "exponential") == "exponential":
         h = float(atm["scale_height"])
         if not 1e-4 <= h / radius <= 0.1:
             out.append(f"atmosphere.scale_height: {h:.6g} m is {h / radius:.2g} of the planet "

@@ -18,10 +18,16 @@ what to give instead.
 Schema (docs/conventions.md §4)::
 
     planet      mu > 0 [m^3/s^2], radius > 0 [m], rotation_rate [rad/s about e3],
-                |rotation_rate| < sqrt(mu / radius^3) (below breakup)
+                |rotation_rate| < sqrt(mu / radius^3) (below breakup),
+                soi_radius > radius [m] (optional: the sphere of influence, which
+                only the capture outcome reads, never the dynamics)
     atmosphere  kind = "exponential", rho_ref >= 0 [kg/m^3], h_ref [m],
                 scale_height > 0 [m]
                 rho(r) = rho_ref exp(-(r - radius - h_ref) / scale_height)
+                or kind = "table", altitude [m] (strictly increasing, >= 2 rows),
+                density [kg/m^3] (> 0, one per altitude): log-linear between
+                rows, the end layers continued beyond them, the top one falling
+                (aerotether.model.density)
                 (section absent or None: vacuum)
     probe,      mass > 0 [kg]
     orbiter     inertia [kg m^2]: the 3x3 inertia about the c.m., body frame,
@@ -124,11 +130,21 @@ _PLANET = {
     "radius": "the planet's reference radius in m (Mars: 3397.0e3)",
     "rotation_rate": "the planet's spin rate about e3 in rad/s (0 for none; Mars: 7.0882e-5)",
 }
+_PLANET_OPTIONAL = {
+    "soi_radius": ("the planet's sphere of influence in m from its centre, above radius "
+                   "(Mars: 5.77e8; aerotether.analysis.capture.sphere_of_influence); only "
+                   "the outcome reads it"),
+}
 _ATMOSPHERE = {
-    "kind": 'the density model; only "exponential" exists',
+    "kind": 'the density model, "exponential" or "table"',
     "rho_ref": "the density at h_ref in kg/m^3 (>= 0)",
     "h_ref": "the reference altitude above radius in m",
     "scale_height": "the density scale height in m (Mars: 11.1e3)",
+}
+_ATMOSPHERE_TABLE = {
+    "kind": '"table": density rows, log-linear between them',
+    "altitude": "the rows' altitudes above radius in m, strictly increasing (>= 2 rows)",
+    "density": "the rows' densities in kg/m^3, each > 0",
 }
 _BODY_REQUIRED = {
     "mass": "the body's mass in kg",
@@ -228,7 +244,7 @@ def _inertia(value: Any, path: str) -> list[list[float]]:
 
 def _planet(sec: Any) -> dict:
     sec = _section(sec, "planet", "a table {mu, radius, rotation_rate}")
-    _check_keys(sec, "planet", _PLANET, {})
+    _check_keys(sec, "planet", _PLANET, _PLANET_OPTIONAL)
     out = {
         "mu": _number(sec["mu"], "planet.mu", _PLANET["mu"], "pos"),
         "radius": _number(sec["radius"], "planet.radius", _PLANET["radius"], "pos"),
@@ -236,6 +252,13 @@ def _planet(sec: Any) -> dict:
             sec["rotation_rate"], "planet.rotation_rate", _PLANET["rotation_rate"]
         ),
     }
+    if sec.get("soi_radius") is not None:  # kept only when given: not part of the dynamics
+        soi = _number(sec["soi_radius"], "planet.soi_radius", _PLANET_OPTIONAL["soi_radius"],
+                      "pos")
+        if not soi > out["radius"]:
+            raise _fail("planet.soi_radius", f"{soi!r} m is not above radius = "
+                        f"{out['radius']!r} m", _PLANET_OPTIONAL["soi_radius"])
+        out["soi_radius"] = soi
     # a planet cannot spin at or past breakup, where its equator would orbit
     # (and the rotating-frame terms of an absurd rate overflow the model)
     breakup = math.sqrt(out["mu"] / out["radius"]) / out["radius"]
@@ -251,10 +274,18 @@ def _planet(sec: Any) -> dict:
 
 def _atmosphere(sec: Any) -> dict:
     sec = _section(sec, "atmosphere", "a table {kind, rho_ref, h_ref, scale_height}")
+    kind = sec.get("kind")
+    if not isinstance(kind, str) or kind not in ("exponential", "table"):
+        if kind is None:
+            raise _fail("atmosphere.kind", "missing", _ATMOSPHERE["kind"])
+        raise _fail("atmosphere.kind", f"unknown model {kind!r}",
+                    'kind = "exponential" or "table"')
+    if kind == "table":
+        from aerotether.model.density import check_table
+
+        _check_keys(sec, "atmosphere", _ATMOSPHERE_TABLE, {})
+        return check_table(sec)
     _check_keys(sec, "atmosphere", _ATMOSPHERE, {})
-    kind = sec["kind"]
-    if not isinstance(kind, str) or kind != "exponential":
-        raise _fail("atmosphere.kind", f"unknown model {kind!r}", 'kind = "exponential"')
     return {
         "kind": "exponential",
         "rho_ref": _number(sec["rho_ref"], "atmosphere.rho_ref", _ATMOSPHERE["rho_ref"], "nonneg"),

@@ -28,14 +28,15 @@ _SECTION_UNITS = {
     "orbit": {"r_periapsis": "m", "a": "m", "r_apoapsis": "m", "v_inf": "m/s",
               "inclination": "rad", "raan": "rad", "arg_periapsis": "rad"},
     "initial": {"r_cm": "m", "alpha0": "rad", "alpha_dot0": "rad/s"},
-    "simulation": {"t_end": "s", "t_start": "s", "max_step": "s", "tension_limit": "N"},
+    "simulation": {"t_end": "s", "t_start": "s", "max_step": "s", "tension_limit": "N",
+                   "apoapsis_limit": "m"},
 }
 #: Units of the model's fields, by key (the schema of aerotether.model.schema).
 _PARAM_UNITS = {"mu": "m^3/s^2", "radius": "m", "rotation_rate": "rad/s", "rho_ref": "kg/m^3",
                 "h_ref": "m", "scale_height": "m", "mass": "kg", "inertia": "kg m^2",
                 "attach": "m", "attach_rate": "m/s", "area": "m^2", "center": "m",
                 "length": "m", "diameter": "m", "unstretched": "m", "stiffness": "N/m",
-                "damping": "N s/m"}
+                "damping": "N s/m", "soi_radius": "m", "altitude": "m", "density": "kg/m^3"}
 
 
 def _base_spec(base) -> Mapping:

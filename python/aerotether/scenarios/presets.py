@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import math
 
+from aerotether.analysis.capture import sphere_of_influence
 from aerotether.errors import ModelError
 from aerotether.model.uniform import uniform_tether
 from aerotether.scenarios.scenario import Scenario
@@ -18,6 +19,8 @@ __all__ = [
     "MARS_DESCRIPTION",
     "MARS_RHO_REF",
     "MARS_RHO_REF_INERTIAL",
+    "MARS_SOI",
+    "MARS_SOI_CONSTANTS",
     "MARS_TETHER",
 ]
 
@@ -40,10 +43,27 @@ MARS_RHO_REF = 1.4642445750104826e-05
 #: ``calibrate_density(mars_aerocapture(rate="inertial"))``, 15 flights.
 MARS_RHO_REF_INERTIAL = 1.3193573378546124e-05
 
+#: What Mars's sphere of influence is computed from (SI): its GM, the Sun's GM
+#: and Mars's orbital semi-major axis, from the NASA/NSSDC planetary fact
+#: sheets (Mars: GM 0.042828e6 km^3/s^2, semimajor axis 227.956e6 km; Sun:
+#: GM 132712e6 km^3/s^2, given to full precision as the IAU 2009 / JPL
+#: DE heliocentric constant 1.32712440018e20 m^3/s^2).
+MARS_SOI_CONSTANTS = {"mu_mars": 4.2828e13, "mu_sun": 1.32712440018e20,
+                      "a_mars": 227.956e9}
+
+#: Mars's sphere of influence (m), Laplace's a (m_Mars / m_Sun)^(2/5):
+#: 5.7727e8 m (textbooks give 577,000 km, e.g. Curtis, Orbital Mechanics for
+#: Engineering Students, Table A.2).  The preset's ``planet.soi_radius``.
+MARS_SOI = sphere_of_influence(MARS_SOI_CONSTANTS["mu_mars"], MARS_SOI_CONSTANTS["mu_sun"],
+                               MARS_SOI_CONSTANTS["a_mars"])
+
 MARS_ASSUMPTIONS = {
     "planet.mu": ("4.2828e13 m^3/s^2", "NSSDC Mars fact sheet (docs/conventions.md §8)"),
     "planet.radius": ("3397.0e3 m", "1990s equatorial radius (docs/conventions.md §8)"),
     "planet.rotation_rate": ("7.0882e-5 rad/s", "sidereal day 24.6229 h (docs/conventions.md §8)"),
+    "planet.soi_radius": ("5.7727e8 m", "Laplace sphere of influence from the NASA/NSSDC fact "
+                                        "sheets' GM of Mars and the Sun and Mars's semimajor "
+                                        "axis 227.956e6 km (MARS_SOI_CONSTANTS)"),
     "atmosphere.scale_height": ("11.1e3 m", "NSSDC; matches the paper's 1.8 scale heights = 20 km"),
     "atmosphere.h_ref": ("62e3 m", "the paper's lowest probe altitude, so rho_ref reads directly"),
     "atmosphere.rho_ref": ("calibrated", "root solve for e_final = 0.9992 (calibrate_density)"),
@@ -107,7 +127,8 @@ def mars_aerocapture(n_rods: int = 3, rho_ref: float | None = None,
         compression="linear",
     )
     params = {
-        "planet": {"mu": 4.2828e13, "radius": 3397.0e3, "rotation_rate": 7.0882e-5},
+        "planet": {"mu": 4.2828e13, "radius": 3397.0e3, "rotation_rate": 7.0882e-5,
+                   "soi_radius": MARS_SOI},
         "atmosphere": {"kind": "exponential",
                        "rho_ref": float(rho_ref),
                        "h_ref": 62.0e3, "scale_height": 11.1e3},

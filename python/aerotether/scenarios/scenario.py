@@ -13,7 +13,8 @@ integration settings.  It reads and writes one TOML file::
                   inbound = true, stretch = "spin" | "none"
     [simulation]  t_start = 0, t_end (s), rtol, atol, stop_on_exit = true,
                   n_output, tension_limit (N), tension_action = "record" | "stop" |
-                  "sever", method = "DOP853", max_step (s),
+                  "sever", method = "DOP853", max_step (s), apoapsis_limit (m: the
+                  largest apoapsis radius counted as captured; read by the outcome only),
                   max_steps (most accepted steps, default 1e6, x (N/50)^2 past 50 rods), engine = "scipy" | "rust"
 
 Every field is checked when the scenario is built (``Scenario(...)``,
@@ -58,7 +59,9 @@ _ORBIT_DEG_LIMITS = {"inclination": (0.0, 180.0), "raan": (-360.0, 360.0),
                      "arg_periapsis": (-360.0, 360.0)}
 _INITIAL_KEYS = ("r_cm", "alpha0", "alpha_dot0", "rate", "inbound", "stretch")
 _SIM_KEYS = ("t_end", "t_start", "rtol", "atol", "stop_on_exit", "n_output", "tension_limit",
-             "tension_action", "method", "max_step", "max_steps", "engine")
+             "tension_action", "method", "max_step", "max_steps", "engine", "apoapsis_limit")
+#: Keys of [simulation] that the outcome reads and the integrator does not.
+_OUTCOME_KEYS = ("apoapsis_limit",)
 _SIM_DEFAULTS = {"t_start": 0.0, "t_end": 1000.0, "rtol": 1e-9, "stop_on_exit": True,
                  "method": "DOP853"}
 
@@ -77,6 +80,9 @@ _SIM_FIX = {
     "t_end": "the end time in s, later than t_start",
     "tension_limit": "the tension in N at which the tension_limit event fires, the "
                      "breaking load (> 0; leave it out for none)",
+    "apoapsis_limit": "the largest apoapsis radius in m from the planet centre that counts as "
+                      "captured (a mission's limit, below planet.soi_radius; leave it out for "
+                      "the sphere of influence alone)",
 }
 
 
@@ -238,6 +244,12 @@ def _simulation_section(simulation: Any, params: dict) -> dict:
             raise ModelError(f"simulation.tension_limit: {lim!r} N must be > 0; give "
                              f"{_SIM_FIX['tension_limit']}")
         sim["tension_limit"] = plain_value(sim["tension_limit"])
+    if sim.get("apoapsis_limit") is not None:
+        lim = _number(sim["apoapsis_limit"], "simulation.apoapsis_limit", _SIM_FIX["apoapsis_limit"])
+        if not lim > float(params["planet"]["radius"]):
+            raise ModelError(f"simulation.apoapsis_limit: {lim!r} m is not above planet.radius; "
+                             f"give {_SIM_FIX['apoapsis_limit']}")
+        sim["apoapsis_limit"] = plain_value(sim["apoapsis_limit"])
     if sim.get("tension_action") is not None:
         from aerotether.flight.simulation import TENSION_ACTIONS
 
@@ -400,7 +412,7 @@ class Scenario:
         sim = _simulation_section({**self.simulation, **section}, self.params) if section else (
             self.simulation)
         kwargs = {k: v for k, v in sim.items()
-                  if k not in ("t_start", "t_end") and v is not None}
+                  if k not in ("t_start", "t_end", *_OUTCOME_KEYS) and v is not None}
         kwargs.update(passed)
         flown = self._flown(sim)
         try:

@@ -55,6 +55,7 @@ class TargetResult:
     # what relative_margin is a fraction of, where that is meaningful
     # ("the density", ...); None where it is not (angles, radii, offsets)
     margin_relative_to: str | None = None
+    period: float = math.nan  # s, of the final orbit at ``value``; inf when not captured
 
     def _altitude(self, radius_value: float) -> float | None:
         """``radius_value`` (m from the planet centre) as an altitude, m."""
@@ -91,6 +92,8 @@ class TargetResult:
         lines = [f"{value}  ->  e_final = {self.e_final:.6f}"]
         if math.isfinite(self.r_apoapsis):
             lines.append(f"apoapsis radius = {self.r_apoapsis / 1e3:.1f} km")
+        if math.isfinite(self.period):
+            lines.append(f"period = {self.period:.6g} s ({self.period / 3600.0:.4g} h)")
         lines.append(self.margin_text())
         lines.append(f"{len(self.runs)} flights")
         return "\n".join(lines)
@@ -239,12 +242,21 @@ def _check_apoapsis_target(r_apoapsis: float, spec, path: str, lo: float) -> Non
             f"planet centre, >= {r_p:.8g} m (not an altitude)")
 
 
+def _period_of(e: float, ra: float, mu: float) -> float:
+    """Period (s) of the orbit of eccentricity ``e`` and apoapsis radius
+    ``ra`` (m): 2 pi sqrt(a^3 / mu), a = ra / (1 + e); inf when open."""
+    if not (e < 1.0 and math.isfinite(ra)):
+        return math.inf
+    return 2.0 * math.pi * math.sqrt((ra / (1.0 + e)) ** 3 / mu)
+
+
 def _apoapsis_text(ra: float) -> str:
     return "inf (escaped)" if math.isinf(ra) else f"{ra:.7g} m"
 
 
 def target(scenario, path: str, bracket, *, e_final: float | None = None,
-           r_apoapsis: float | None = None, xtol: float | None = None,
+           r_apoapsis: float | None = None, period: float | None = None,
+           xtol: float | None = None,
            margin: bool = True, progress: bool = False, **run_kw) -> TargetResult:
     """Find the value of ``path`` in ``bracket`` that reaches the target orbit.
 
@@ -259,7 +271,10 @@ def target(scenario, path: str, bracket, *, e_final: float | None = None,
         the final orbits they give.
     e_final : target eccentricity (< 1 for a capture).  Or
     r_apoapsis : target apoapsis radius of the captured orbit, m from the
-        planet centre (above the planet's radius and the periapsis radius).
+        planet centre (above the planet's radius and the periapsis radius).  Or
+    period : target period of the captured orbit, s (longer than that of the
+        circular orbit at the periapsis radius is not checked before flying;
+        a period no bracket reaches is reported after the two end flights).
     xtol : absolute tolerance on the parameter (default 1e-10 of the bracket).
     margin : also locate the escape boundary (e_final = 1) for the margin.
     progress : print each flight as it starts (the value flown) and its
@@ -281,10 +296,13 @@ def target(scenario, path: str, bracket, *, e_final: float | None = None,
 
     from aerotether.scenarios.paths import _base_spec, member_scenario
 
-    if (e_final is None) == (r_apoapsis is None):
-        raise TargetingError("give exactly one of e_final= or r_apoapsis= as the target")
+    if sum(x is not None for x in (e_final, r_apoapsis, period)) != 1:
+        raise TargetingError("give exactly one of e_final=, r_apoapsis= or period= as the target")
     e_final = _real(e_final, "e_final")
     r_apoapsis = _real(r_apoapsis, "r_apoapsis")
+    period = _real(period, "period")
+    if period is not None and not period > 0:
+        raise TargetingError(f"period = {period}: give the orbit's period in s (> 0)")
     if e_final is not None and not (0.0 <= e_final < 1.0):
         raise TargetingError(f"e_final = {e_final}: a captured orbit has 0 <= e < 1")
     if r_apoapsis is not None and not r_apoapsis > 0:
@@ -334,10 +352,14 @@ def target(scenario, path: str, bracket, *, e_final: float | None = None,
         flown[x] = (e, ra)
         return e, ra
 
-    def miss(x):  # monotone through capture: 1/r_a is 0 at escape
+    mu = float(_base_spec(scenario)["params"]["planet"]["mu"])
+
+    def miss(x):  # monotone through capture: 1/r_a and 1/T are 0 at escape
         e, ra = fly(x)
         if e_final is not None:
             return e - e_final
+        if period is not None:
+            return 1.0 / period - 1.0 / _period_of(e, ra, mu)
         return 1.0 / r_apoapsis - (0.0 if math.isinf(ra) else 1.0 / ra)
 
     m_lo, m_hi = miss(lo), miss(hi)
@@ -351,6 +373,10 @@ def target(scenario, path: str, bracket, *, e_final: float | None = None,
         if e_final is not None:
             found = f"e_final = {e0:.6f} at {x0:.8g} and {e1:.6f} at {x1:.8g}"
             goal = f"e_final = {e_final}"
+        elif period is not None:
+            found = (f"period = {_period_of(e0, ra0, mu):.7g} s at {x0:.8g} and "
+                     f"{_period_of(e1, ra1, mu):.7g} s at {x1:.8g}")
+            goal = f"period = {period:.8g} s"
         else:
             found = (f"r_apoapsis = {_apoapsis_text(ra0)} at {x0:.8g} and "
                      f"{_apoapsis_text(ra1)} at {x1:.8g}")
@@ -371,4 +397,4 @@ def target(scenario, path: str, bracket, *, e_final: float | None = None,
                         margin=gap, relative_margin=relative,
                         runs=[(v, e, ra) for v, (e, ra) in flown.items()],
                         scenario=member_scenario(scenario, {path: x}), units=units,
-                        margin_relative_to=relative_to)
+                        margin_relative_to=relative_to, period=_period_of(e_x, ra_x, mu))

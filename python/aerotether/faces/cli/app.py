@@ -17,7 +17,7 @@ Commands
     ``aerotether show-scenario mars > mars.toml``
         A scenario as an editable TOML file (with the preset's assumptions
         as comments).
-    ``aerotether target SCENARIO PATH LO HI --e-final E | --r-apoapsis M``
+    ``aerotether target SCENARIO PATH LO HI --e-final E | --r-apoapsis M | --period S``
         Root-solve one parameter in [LO, HI] for a final orbit
         (:func:`aerotether.target`), with the capture margin.
     ``aerotether sweep`` / ``plot-sweep``
@@ -125,7 +125,7 @@ def _parser() -> argparse.ArgumentParser:
     t = sub.add_parser("target", help="root-solve one parameter for a final orbit",
                        description="Find the value of one scenario parameter (a dotted path, "
                                    "as in a sweep) in a bracket that ends the pass on a given "
-                                   "final eccentricity or apoapsis radius, with the capture "
+                                   "final eccentricity, apoapsis radius or period, with the capture "
                                    "margin to the escape boundary. Each evaluation is a whole "
                                    "flight (12 for the example below).",
                        epilog="example:\n  aerotether target mars initial.alpha0_deg 270 290 "
@@ -142,6 +142,8 @@ def _parser() -> argparse.ArgumentParser:
     goal.add_argument("--r-apoapsis", type=float, metavar="M",
                       help="target apoapsis radius of the captured orbit, m from the planet "
                            "centre")
+    goal.add_argument("--period", type=float, metavar="S",
+                      help="target period of the captured orbit, s")
     t.add_argument("--no-margin", action="store_true",
                    help="skip the second root solve for the escape boundary")
     t.add_argument("--quiet", action="store_true", help="do not print each flight")

@@ -105,7 +105,7 @@ def _cmd_target(args) -> int:
 
     scenario = load_scenario(args.scenario, rods=args.rods, rate=args.rate)
     res = target(scenario, args.path, (args.lo, args.hi), e_final=args.e_final,
-                 r_apoapsis=args.r_apoapsis, margin=not args.no_margin,
+                 r_apoapsis=args.r_apoapsis, period=args.period, margin=not args.no_margin,
                  progress=not args.quiet)
     print(res)
     return 0

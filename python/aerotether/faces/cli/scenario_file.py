@@ -75,7 +75,8 @@ _UNITS = {
                    "tension_action": '"record" (default), "stop" or "sever" at the limit',
                    "method": "scipy solver", "max_step": "s",
                    "max_steps": "most accepted steps (default 1e6)",
-                   "engine": '"scipy" (default) or "rust"'},
+                   "engine": '"scipy" (default) or "rust"',
+                   "apoapsis_limit": "m, largest apoapsis counted as captured"},
 }
 
 

@@ -114,6 +114,7 @@ def summarize(scenario, traj, out_path=None, run_time=None) -> str:
             note += _periapsis_ahead(traj)
     add("outcome", outcome + note)
     add("e_final", f"{_num(row['e_final'], 6)}   (from {_num(e0, 6)})")
+    add("final orbit", _final_orbit_text(row))
     di = math.degrees(row["delta_i"])
     add(_delta_i_label(), f"{'+' if di >= 0 else '-'}{_num(abs(di), 4)} deg   "
                           f"({math.degrees(inc[0]):.4f} -> {math.degrees(inc[-1]):.4f} deg)")
@@ -124,7 +125,10 @@ def summarize(scenario, traj, out_path=None, run_time=None) -> str:
     r_c, t_c = ex["min_cm_radius"]
     through_periapsis = t.size > 2 and t[0] < t_c < t[-1]  # the c.m.'s lowest point is inside
     if atm:
-        H = float(atm["scale_height"])
+        from aerotether.model.density import scale_height_at
+
+        # the table's layer at the probe's lowest point, the exponential's everywhere
+        H = float(scale_height_at(atm, row["min_alt_probe"]))
         gap = row["min_alt_orbiter"] - row["min_alt_probe"]
         partial = "" if through_periapsis else (
             "; the run ended before the c.m.'s periapsis, so these lowest points are not "
@@ -175,6 +179,28 @@ def summarize(scenario, traj, out_path=None, run_time=None) -> str:
     if out_path is not None:
         add("trajectory", str(out_path))
     return "\n".join(lines)
+
+
+def _final_orbit_text(row) -> str:
+    """Apoapsis radius, altitude and period of the final c.m. orbit, and the
+    apoapsis against the capture radius (the sphere of influence)."""
+    ra, alt, period, limit = (float(row.get(k, math.nan)) for k in (
+        "r_apoapsis", "alt_apoapsis", "period", "capture_radius"))
+    if math.isnan(ra):
+        return "-"
+    if math.isinf(ra):
+        text = "open (e >= 1): no apoapsis, period inf"
+    else:
+        days = period / 86400.0
+        when = f"{period / 3600.0:.3f} h" if days < 2 else f"{days:.2f} d"
+        text = (f"apoapsis radius {ra / 1e3:,.0f} km (altitude {alt / 1e3:,.0f} km), "
+                f"period {period:.5g} s ({when})")
+    if math.isfinite(limit) and math.isfinite(ra):
+        side = "inside" if ra < limit else "BEYOND"
+        text += f"; {ra / limit:.3g} x the capture radius {limit / 1e3:,.0f} km ({side})"
+    elif not math.isfinite(limit):
+        text += "; no capture radius (planet.soi_radius) set: any bound orbit counts as captured"
+    return text
 
 
 def _periapsis_ahead(traj) -> str:

@@ -210,8 +210,10 @@ def _cmd_sweep(args) -> int:
               f"({NOT_THROUGH}): give a later simulation.t_end")
     over = df[df["tension_ratio"] > 1.0] if "tension_ratio" in df.columns else df.iloc[:0]
     if len(over):
-        captured = int((over["outcome"] == "captured").sum())
-        print(f"  {len(over)} member{'s' if len(over) != 1 else ''} ({captured} captured) "
+        captured = int(over["outcome"].isin(("captured", "captured, slack")).sum())
+        bound = int((over["outcome"] == "bound beyond SOI").sum())
+        which = f"{captured} captured" + (f", {bound} bound beyond SOI" if bound else "")
+        print(f"  {len(over)} member{'s' if len(over) != 1 else ''} ({which}) "
               f"exceeded simulation.tension_limit: peak tension up to "
               f"{over['tension_ratio'].max():.3g} times it (column tension_ratio)")
     errors = df[df["outcome"] == "error"]

@@ -1,6 +1,8 @@
 """The capture-corridor map of a sweep (``aerotether plot-sweep``): the
 outcome of each member over two swept parameters, final eccentricity
-contours, and hatching where the peak tension passed ``tension_limit``."""
+contours, apoapsis-radius contours with the capture radius (the sphere of
+influence) drawn bold, and hatching where the peak tension passed
+``tension_limit``."""
 
 from __future__ import annotations
 
@@ -15,7 +17,8 @@ from aerotether.errors import ModelError
 from aerotether.faces.plots.style import _legend, _plt
 
 _OUTCOME_COLOURS = {"captured": "#2ca02c", "captured, slack": "#98df8a",
-                    "escaped": "#1f77b4", "broke": "#9467bd", "impact": "#d62728",
+                    "bound beyond SOI": "#bcbd22", "escaped": "#1f77b4", "broke": "#9467bd",
+                    "severed": "#8c564b", "impact": "#d62728",
                     "undecided": "#ff7f0e", "error": "#7f7f7f"}
 
 
@@ -35,7 +38,7 @@ RP_PATH = "orbit.r_periapsis"
 
 #: Outcomes whose e_final is the orbit after the pass (the others' is an
 #: osculating value in mid-pass: undecided, impact; or none: error).
-_FINAL_E = ("captured", "captured, slack", "escaped")
+_FINAL_E = ("captured", "captured, slack", "bound beyond SOI", "escaped")
 #: Outcomes that count as a capture in a cell's fraction.
 _CAPTURED = ("captured", "captured, slack")
 
@@ -106,6 +109,7 @@ def corridor_map(df, out, x: str | None = None, y: str | None = None):
     sx, sy = _SCALE.get(x, 1.0), _SCALE.get(y, 1.0)
     fig, ax = plt.subplots(figsize=(8.0, 5.5), constrained_layout=True)
     contours = None  # the legend's line for the e_final contours, if any are drawn
+    apo = None  # ... and for the apoapsis contours
     broken = None  # ... and the mark of members above simulation.tension_limit
     names = list(_OUTCOME_COLOURS)
     xs = np.sort(df[x].unique())
@@ -138,10 +142,12 @@ def corridor_map(df, out, x: str | None = None, y: str | None = None):
     elif is_grid:
         code = np.full((len(ys), len(xs)), np.nan)
         e = np.full((len(ys), len(xs)), np.nan)
+        ra = np.full((len(ys), len(xs)), np.nan)
         for _, r in cells.iterrows():
             code[iy[r[y]], ix[r[x]]] = names.index(r["outcome"])
             if r["outcome"] in _FINAL_E:  # others keep their outcome colour only
                 e[iy[r[y]], ix[r[x]]] = r["e_final"]
+                ra[iy[r[y]], ix[r[x]]] = float(r.get("r_apoapsis", np.nan))
         ax.pcolormesh(_edges(xs * sx), _edges(ys * sy), code,
                       cmap=ListedColormap([_OUTCOME_COLOURS[n] for n in names]),
                       vmin=-0.5, vmax=len(names) - 0.5, shading="flat", alpha=0.55)
@@ -157,6 +163,7 @@ def corridor_map(df, out, x: str | None = None, y: str | None = None):
             if levels or one:
                 contours = Line2D([], [], color="k", linewidth=0.8,
                                   label="e_final (captured,\nescaped members only)")
+            apo = _apoapsis_contours(ax, xs * sx, ys * sy, ra, _capture_radius(cells))
         gx, gy = np.meshgrid(xs * sx, ys * sy)
         ax.plot(gx.ravel(), gy.ravel(), "k.", ms=3, alpha=0.5)
         over = _over_limit(cells)
@@ -200,11 +207,52 @@ def corridor_map(df, out, x: str | None = None, y: str | None = None):
     if not fraction_map:  # outcome colours (a fraction map has its colour bar)
         handles = [Patch(color=_OUTCOME_COLOURS[n], label=f"{n} ({(df['outcome'] == n).sum()})")
                    for n in names if (df["outcome"] == n).any()]
-        _legend(ax, figure_level=right, handles=handles + [h for h in (contours, broken) if h])
+        extra = [h for h in (contours, apo, broken) if h]
+        _legend(ax, figure_level=right, handles=handles + extra)
     ax.set_title(title)
     fig.savefig(out, dpi=120)
     plt.close(fig)
     return fig
+
+
+def _capture_radius(df) -> float:
+    """The sweep's capture radius (m; NaN for none): the members' common
+    ``capture_radius`` when they share one."""
+    if "capture_radius" not in df.columns:
+        return float("nan")
+    vals = np.unique(df["capture_radius"].astype(float).dropna())
+    return float(vals[0]) if vals.size == 1 else float("nan")
+
+
+def _apoapsis_contours(ax, X, Y, ra, limit):
+    """Contours of the final apoapsis radius (km, log-spaced) over the
+    bound members, and the capture radius ``limit`` (m) bold and dashed;
+    the legend handle, or None when fewer than 4 cells are bound."""
+    from matplotlib.lines import Line2D
+    from matplotlib.ticker import MaxNLocator
+
+    bound = np.isfinite(ra) & (ra > 0)
+    if bound.sum() < 4:
+        return None
+    lg = np.ma.masked_invalid(np.where(bound, np.log10(np.where(bound, ra, 1.0)), np.nan))
+    lo, hi = float(lg.min()), float(lg.max())
+    drawn = False
+    if hi > lo:
+        levels = [v for v in MaxNLocator(nbins=5).tick_values(lo, hi) if lo < v < hi]
+        if levels:
+            cs = ax.contour(X, Y, lg, levels=levels, colors="tab:purple", linewidths=0.8,
+                            linestyles="dotted")
+            ax.clabel(cs, fmt=lambda v: f"r_a={10 ** v / 1e3:.3g} km", fontsize=7)
+            drawn = True
+        if np.isfinite(limit) and limit > 0 and lo < np.log10(limit) < hi:
+            cs = ax.contour(X, Y, lg, levels=[np.log10(limit)], colors="tab:purple",
+                            linewidths=2.0, linestyles="dashed")
+            ax.clabel(cs, fmt=lambda v: "r_a = SOI", fontsize=8)
+            drawn = True
+    if not drawn:
+        return None
+    return Line2D([], [], color="tab:purple", linestyle="dotted", linewidth=0.8,
+                  label="apoapsis radius\n(dashed: capture radius)")
 
 
 def _over_limit(df):
