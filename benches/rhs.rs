@@ -33,7 +33,7 @@ use aerotether_core::equations::assembly::{assemble, mass_matrix_into, Workspace
 use aerotether_core::equations::rhs::rhs_into;
 use aerotether_core::linalg::ldlt::{ldlt_in_place, ldlt_solve};
 use aerotether_core::model::params::{
-    Atmosphere, EndBody, Params, Planet, Plate, Segment, Sphere, Tether,
+    Atmosphere, Compression, DensityTable, EndBody, Exponential, Params, Planet, Plate, Segment, Sphere, Tether,
 };
 use aerotether_core::model::state::{orbiter, rod};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
@@ -82,22 +82,23 @@ fn mars_like(n_rods: usize) -> Params {
             radius: 3397.0e3,
             rotation_rate: 7.0882e-5,
         },
-        atmosphere: Some(Atmosphere {
+        atmosphere: Some(Atmosphere::Exponential(Exponential {
             rho_ref: 1.4642e-5,
             h_ref: 62.0e3,
             scale_height: 11.1e3,
-        }),
-        probe: body(
+        })),
+        probe: Some(body(
             Matrix3::new(
                 8000.0, 50.0, -30.0, 50.0, 8000.0, 20.0, -30.0, 20.0, 16000.0,
             ),
             20.0,
-        ),
-        orbiter: body(
+        )),
+        orbiter: Some(body(
             Matrix3::new(667.0, 5.0, 0.0, 5.0, 667.0, -3.0, 0.0, -3.0, 667.0),
             4.0,
-        ),
-        tether: Tether { cd: 2.2, segments },
+        )),
+        // the paper's spring, as the Mars preset
+        tether: Tether { cd: 2.2, segments, compression: Compression::Linear },
     }
     .validate()
     .expect("benchmark parameters are valid")
@@ -195,6 +196,33 @@ fn bench_size(c: &mut Criterion, nr: usize) {
     grp.finish();
 }
 
+/// The rhs with the exponential atmosphere and with that exponential sampled
+/// into a table every 2 km from -20 to 300 km (161 rows), side by side: what a
+/// table atmosphere costs (the layer search and a closed form per layer a
+/// rod crosses).
+fn bench_atmosphere(c: &mut Criterion, nr: usize) {
+    let exp = mars_like(nr);
+    let mut table = exp.clone();
+    let h: Vec<f64> = (0..=160).map(|i| -20e3 + 2e3 * i as f64).collect();
+    let rho = h.iter().map(|&h| 1.4642e-5 * (-(h - 62.0e3) / 11.1e3f64).exp()).collect();
+    table.atmosphere = Some(Atmosphere::Table(DensityTable::new(h, rho).unwrap()));
+    let n = exp.n_coords();
+    let y = state(&exp, &mut Rng(2026 + nr as u64));
+    let t = 12.5;
+    let mut grp = c.benchmark_group(format!("atmosphere/N={nr}"));
+    grp.measurement_time(Duration::from_secs(3));
+    grp.warm_up_time(Duration::from_secs(1));
+    for (name, p) in [("exponential", &exp), ("table_2km", &table)] {
+        let mut ws = Workspace::new(p);
+        let mut dydt = vec![0.0; 2 * n];
+        rhs_into(p, &mut ws, t, &y, &mut dydt).expect("the benchmark state is valid");
+        grp.bench_function(BenchmarkId::new(name, nr), |b| {
+            b.iter(|| rhs_into(p, &mut ws, black_box(t), black_box(&y), &mut dydt).unwrap())
+        });
+    }
+    grp.finish();
+}
+
 fn benches(c: &mut Criterion) {
     if cfg!(debug_assertions) {
         // STYLE habit 8: timings of a debug build mean nothing.
@@ -204,6 +232,7 @@ fn benches(c: &mut Criterion) {
     for nr in SIZES {
         bench_size(c, nr);
     }
+    bench_atmosphere(c, 3);
 }
 
 criterion_group!(rhs_benches, benches);

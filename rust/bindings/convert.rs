@@ -14,7 +14,7 @@ use pyo3::types::{PyBool, PyDict, PyFloat, PyList, PyString};
 
 use super::errors::ModelError;
 use crate::model::error::ModelError as CoreError;
-use crate::model::params::{end_bodies_for, parse_free_end, Atmosphere, Compression, EndBody, Params, Planet, Plate, Segment, Sphere, Tether};
+use crate::model::params::{end_bodies_for, parse_free_end, Atmosphere, DensityTable, Exponential, Compression, EndBody, Params, Planet, Plate, Segment, Sphere, Tether};
 use crate::model::state::FreeEnd;
 use crate::ode::{Atol, Solution};
 
@@ -150,17 +150,26 @@ pub(crate) fn params_from_dict(obj: &Bound<'_, PyAny>) -> Result<Params, CoreErr
     let atmosphere = match opt(&root, "", "atmosphere")? {
         Some(a) => {
             let a = as_dict(&a, "atmosphere")?;
-            if let Some(k) = opt(&a, "atmosphere", "kind")? {
-                match k.extract::<String>() {
-                    Ok(s) if s == "exponential" => {}
-                    _ => return Err(perr("atmosphere.kind", "expected \"exponential\"")),
+            let kind = match opt(&a, "atmosphere", "kind")? {
+                None => "exponential".to_string(),
+                Some(k) => k.extract::<String>().map_err(|_| perr("atmosphere.kind", "expected \"exponential\" or \"table\""))?,
+            };
+            match kind.as_str() {
+                "exponential" => Some(Atmosphere::Exponential(Exponential {
+                    rho_ref: num(&a, "atmosphere", "rho_ref")?,
+                    h_ref: num(&a, "atmosphere", "h_ref")?,
+                    scale_height: num(&a, "atmosphere", "scale_height")?,
+                })),
+                "table" => {
+                    let column = |key: &str| -> Result<Vec<f64>, CoreError> {
+                        let path = join("atmosphere", key);
+                        let v = req(&a, "atmosphere", key)?;
+                        v.extract::<Vec<f64>>().map_err(|_| perr(&path, "expected a list of numbers"))
+                    };
+                    Some(Atmosphere::Table(DensityTable::new(column("altitude")?, column("density")?)?))
                 }
+                _ => return Err(perr("atmosphere.kind", "expected \"exponential\" or \"table\"")),
             }
-            Some(Atmosphere {
-                rho_ref: num(&a, "atmosphere", "rho_ref")?,
-                h_ref: num(&a, "atmosphere", "h_ref")?,
-                scale_height: num(&a, "atmosphere", "scale_height")?,
-            })
         }
         None => None,
     };

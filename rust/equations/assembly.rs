@@ -35,7 +35,7 @@
 //!
 //! Units SI; vectors p components.
 
-use crate::equations::atmosphere::density_of;
+use crate::equations::atmosphere::{density_of, rod_moments};
 use crate::equations::forces::{drag, gravity, springs};
 use crate::equations::guards::{check_axis, check_chord, check_cos, check_values};
 use crate::geometry::kinematics::{inertia_p, EndAxes, Frame, RodRot, M3, ROD_POINTS, V3};
@@ -212,9 +212,8 @@ pub fn assemble(p: &Params, ws: &mut Workspace, t: f64, y: &[f64]) -> Result<(),
         if let Some(a) = atm {
             let d1 = fr.wind(&b_pos, &fr.velocity(&b_pos, &b_rhod));
             let d2 = rr.bdot + (fr.om - fr.om_pl).cross(&b);
-            let k_rho = a.rho_ref * ((a.h_ref + p.planet.radius - b_pos.norm()) / a.scale_height).exp();
-            let aa = b.x / a.scale_height;
-            let (f1, f2) = drag::rod(&d1, &d2, &b, k_rho, aa, p.tether.cd, seg.diameter, yl);
+            let moments = rod_moments(a, p.planet.radius, b_pos.norm(), b.x, yl);
+            let (f1, f2) = drag::rod(&d1, &d2, &b, &moments, p.tether.cd, seg.diameter, yl);
             pc += f1;
             p2 += f2 - f1 * lc;
         }

@@ -1,15 +1,36 @@
-//! Density of the exponential atmosphere (docs/conventions.md §4; section II of the paper
-//! with the sign of the exponent restored, docs/conventions.md §9):
+//! Density of the atmosphere (docs/conventions.md §4; section II of the paper
+//! with the sign of the exponent restored, docs/conventions.md §9), kg/m³ at
+//! distance r (m) from the planet's centre, altitude h = r − radius:
 //!
-//! `rho(r) = rho_ref exp(-(r - radius - h_ref) / H)`, r = distance from the
-//! planet's centre (m), rho in kg/m³. No atmosphere = vacuum (rho = 0).
+//! * exponential: `rho = rho_ref exp(-(r - radius - h_ref) / H)`;
+//! * table: rows (h_j, rho_j), log-linear between them, i.e. layer j is
+//!   exponential, `rho = rho_j exp(-(h - h_j) k_j)` with
+//!   `k_j = ln(rho_j / rho_j+1) / (h_j+1 - h_j)` (the inverse scale height);
+//!   below the first row the bottom layer's law continues, above the last row
+//!   the top layer's.
+//!
+//! No atmosphere = vacuum (rho = 0).
+//!
+//! [`rod_moments`] gives the rod-drag integrals `∫_0^y ξ^n rho(h0 + s ξ) dξ`
+//! (n = 0, 1, 2) along the paper's linearised altitude h0 + s ξ (Eqs. 61-63,
+//! s = cos α1 cos α2): one closed-form exponential [`rod_integrals`] for the
+//! exponential model, and for a table one per layer the rod crosses, each
+//! with its own scale height and shifted to the rod's base.
 
-use crate::model::params::{Atmosphere, Params};
+use crate::equations::forces::drag::rod_integrals;
+use crate::model::params::{Atmosphere, DensityTable, Params};
 
 /// Density at distance `r` from the planet's centre.
 #[inline]
 pub fn density(atm: &Atmosphere, radius: f64, r: f64) -> f64 {
-    atm.rho_ref * (-(r - radius - atm.h_ref) / atm.scale_height).exp()
+    match atm {
+        Atmosphere::Exponential(a) => a.rho_ref * (-(r - radius - a.h_ref) / a.scale_height).exp(),
+        Atmosphere::Table(t) => {
+            let h = r - radius;
+            let j = layer(t, h);
+            table_density(t, j, h)
+        }
+    }
 }
 
 /// Density at `r` for a parameter set (0 in vacuum).
@@ -21,14 +42,184 @@ pub fn density_of(p: &Params, r: f64) -> f64 {
     }
 }
 
+/// The layer of altitude `h`: j with h_j <= h < h_j+1, the bottom layer below
+/// the table and the top one above it.
+#[inline]
+fn layer(t: &DensityTable, h: f64) -> usize {
+    let rows = t.altitude();
+    let above = rows.partition_point(|&a| a <= h);
+    above.saturating_sub(1).min(rows.len() - 2)
+}
+
+/// Layer j's law at `h`.
+#[inline]
+fn table_density(t: &DensityTable, j: usize, h: f64) -> f64 {
+    (t.ln_rho()[j] - (h - t.altitude()[j]) * t.inv_h()[j]).exp()
+}
+
+/// `[∫_0^y ξ^n rho(h(ξ)) dξ]`, n = 0, 1, 2, with the altitude along the rod
+/// linearised as `h(ξ) = (r0 − radius) + s ξ` (the paper's Eqs. 61-63; `r0`
+/// the rod base's distance from the centre, `s` = cos α1 cos α2, the rod
+/// axis's component along the probe's vertical).
+///
+/// Exponential: `K [I0, I1, I2](s/H, y)` with K the density at the base,
+/// as the paper. Table: the rod is cut where h(ξ) crosses a row between two
+/// layers; on the piece [ξa, ξb] of layer j the density is
+/// `rho(h(ξa)) e^{−s k_j (ξ − ξa)}`, and with η = ξ − ξa, ℓ = ξb − ξa,
+/// `∫ ξ^n … = rho_a [I0, ξa I0 + I1, ξa² I0 + 2 ξa I1 + I2](s k_j, ℓ)`.
+#[inline]
+pub fn rod_moments(atm: &Atmosphere, radius: f64, r0: f64, s: f64, y: f64) -> [f64; 3] {
+    match atm {
+        Atmosphere::Exponential(a) => {
+            let k = a.rho_ref * ((a.h_ref + radius - r0) / a.scale_height).exp();
+            let [i0, i1, i2] = rod_integrals(s / a.scale_height, y);
+            [k * i0, k * i1, k * i2]
+        }
+        Atmosphere::Table(t) => table_moments(t, r0 - radius, s, y),
+    }
+}
+
+fn table_moments(t: &DensityTable, h0: f64, s: f64, y: f64) -> [f64; 3] {
+    let rows = t.altitude();
+    let top = rows.len() - 2; // the last layer
+    let mut j = layer(t, h0);
+    let mut out = [0.0; 3];
+    let mut xa = 0.0;
+    loop {
+        // the end of this piece: the next row between layers on the way, or the rod's end
+        let xb = if s > 0.0 && j < top {
+            ((rows[j + 1] - h0) / s).min(y)
+        } else if s < 0.0 && j > 0 {
+            ((rows[j] - h0) / s).min(y)
+        } else {
+            y
+        };
+        let xb = xb.max(xa);
+        let rho_a = table_density(t, j, h0 + s * xa);
+        let [i0, i1, i2] = rod_integrals(s * t.inv_h()[j], xb - xa);
+        out[0] += rho_a * i0;
+        out[1] += rho_a * (xa * i0 + i1);
+        out[2] += rho_a * (xa * (xa * i0 + 2.0 * i1) + i2);
+        if xb >= y {
+            return out;
+        }
+        xa = xb;
+        if s > 0.0 {
+            j += 1;
+        } else {
+            j -= 1;
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::model::params::Exponential;
+
+    fn exp_atm() -> Atmosphere {
+        Atmosphere::Exponential(Exponential { rho_ref: 2.0, h_ref: 10.0, scale_height: 5.0 })
+    }
+
+    /// The exponential above sampled every `dh` from `lo` to `hi` (altitudes).
+    fn sampled(lo: f64, hi: f64, dh: f64) -> Atmosphere {
+        let n = ((hi - lo) / dh).round() as usize;
+        let h: Vec<f64> = (0..=n).map(|i| lo + dh * i as f64).collect();
+        let rho = h.iter().map(|&h| 2.0 * (-(h - 10.0) / 5.0f64).exp()).collect();
+        Atmosphere::Table(DensityTable::new(h, rho).unwrap())
+    }
+
+    /// Composite Simpson of ξ^n rho(h0 + s ξ) on [0, y].
+    fn simpson(atm: &Atmosphere, n: i32, h0: f64, s: f64, y: f64, m: usize) -> f64 {
+        let hh = y / m as f64;
+        let f = |x: f64| x.powi(n) * density(atm, 0.0, h0 + s * x);
+        let mut acc = f(0.0) + f(y);
+        for i in 1..m {
+            let x = i as f64 * hh;
+            acc += if i % 2 == 1 { 4.0 * f(x) } else { 2.0 * f(x) };
+        }
+        acc * hh / 3.0
+    }
 
     #[test]
     fn one_scale_height_is_a_factor_e() {
-        let a = Atmosphere { rho_ref: 2.0, h_ref: 10.0, scale_height: 5.0 };
+        let a = exp_atm();
         assert!((density(&a, 100.0, 110.0) - 2.0).abs() < 1e-15);
         assert!((density(&a, 100.0, 115.0) - 2.0 / std::f64::consts::E).abs() < 1e-15);
+    }
+
+    #[test]
+    fn a_sampled_exponential_is_the_exponential_everywhere() {
+        // inside, below and above the rows (the end layers continued)
+        let (e, t) = (exp_atm(), sampled(0.0, 40.0, 2.5));
+        for &h in &[-20.0, 0.0, 1.3, 10.0, 17.77, 40.0, 55.0] {
+            let (a, b) = (density(&e, 0.0, h), density(&t, 0.0, h));
+            assert!((a - b).abs() <= 1e-13 * a, "h = {h}: {a} vs {b}");
+        }
+        for &(h0, s, y) in &[(3.0, 0.9, 20.0), (33.0, -0.7, 30.0), (12.0, 0.0, 4.0), (-5.0, 1.0, 60.0), (7.5, 0.3, 0.0)] {
+            let (a, b) = (rod_moments(&e, 0.0, h0, s, y), rod_moments(&t, 0.0, h0, s, y));
+            for n in 0..3 {
+                assert!((a[n] - b[n]).abs() <= 1e-12 * a[n].abs().max(1e-300), "n={n} at {h0},{s},{y}: {} vs {}", a[n], b[n]);
+            }
+        }
+    }
+
+    #[test]
+    fn layer_by_layer_moments_match_quadrature_of_the_table() {
+        // uneven rows with changing scale heights; rods crossing several
+        let t = Atmosphere::Table(
+            DensityTable::new(vec![0.0, 3.0, 4.0, 9.0, 20.0], vec![5.0, 2.0, 1.9, 0.3, 0.01]).unwrap(),
+        );
+        for &(h0, s, y) in &[(1.0, 0.8, 15.0), (18.0, -0.95, 19.0), (-2.0, 0.5, 50.0), (3.5, 0.01, 40.0), (8.0, 0.0, 2.0)] {
+            let got = rod_moments(&t, 0.0, h0, s, y);
+            // Simpson on each piece between the crossings, so the kinks are nodes
+            let mut cuts = vec![0.0, y];
+            if s != 0.0 {
+                for &h in &t_rows() {
+                    let x = (h - h0) / s;
+                    if x > 0.0 && x < y {
+                        cuts.push(x);
+                    }
+                }
+            }
+            cuts.sort_by(|a, b| a.total_cmp(b));
+            for n in 0..3 {
+                let mut want = 0.0;
+                for w in cuts.windows(2) {
+                    let hh = (w[1] - w[0]) / 4000.0;
+                    let f = |x: f64| x.powi(n as i32) * density(&t, 0.0, h0 + s * x);
+                    let mut acc = f(w[0]) + f(w[1]);
+                    for i in 1..4000 {
+                        let x = w[0] + i as f64 * hh;
+                        acc += if i % 2 == 1 { 4.0 * f(x) } else { 2.0 * f(x) };
+                    }
+                    want += acc * hh / 3.0;
+                }
+                let rel = (got[n] - want).abs() / want.abs();
+                assert!(rel < 1e-10, "n={n} at {h0},{s},{y}: {} vs {want} (rel {rel:e})", got[n]);
+            }
+        }
+        // the helper (uncut Simpson) agrees roughly, a check of the harness itself
+        let rough = simpson(&t, 0, 1.0, 0.8, 15.0, 200_000);
+        assert!((rough - rod_moments(&t, 0.0, 1.0, 0.8, 15.0)[0]).abs() / rough < 1e-6);
+    }
+
+    fn t_rows() -> Vec<f64> {
+        vec![0.0, 3.0, 4.0, 9.0, 20.0]
+    }
+
+    #[test]
+    fn bad_tables_name_the_row() {
+        let cases: [(Vec<f64>, Vec<f64>, &str); 5] = [
+            (vec![0.0], vec![1.0], "at least 2 rows"),
+            (vec![0.0, 1.0, 1.0], vec![1.0, 0.5, 0.2], "altitude[2]"),
+            (vec![0.0, 1.0], vec![1.0, -0.5], "density[1]"),
+            (vec![0.0, 1.0], vec![f64::NAN, 0.5], "density[0]"),
+            (vec![0.0, 1.0], vec![0.5, 0.6], "density[1]"),
+        ];
+        for (h, r, want) in cases {
+            let e = DensityTable::new(h, r).unwrap_err().to_string();
+            assert!(e.contains(want), "{e}");
+        }
     }
 }

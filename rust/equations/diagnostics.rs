@@ -8,7 +8,7 @@
 use crate::equations::atmosphere::density_of;
 use crate::geometry::kinematics::{body_radii, M3, V3};
 use crate::model::error::ModelError;
-use crate::model::params::Params;
+use crate::model::params::{Atmosphere, Params};
 use crate::model::state;
 
 /// How many times its natural scale a state entry may be before a failure
@@ -97,7 +97,7 @@ pub(crate) fn blame_state(p: &Params, t: f64, y: &[f64], cause: ModelError) -> M
     if let Some(blamed) = absurd_parameter(p, &cause) {
         return blamed;
     }
-    if let Some(a) = &p.atmosphere {
+    if p.atmosphere.is_some() {
         let r = body_radii(p, t, y);
         // without an end body its entry is the chain's free end there
         let (lo, hi) = (if p.probe.is_some() { "probe" } else { "tether" }, if p.orbiter.is_some() { "orbiter" } else { "tether" });
@@ -112,17 +112,21 @@ pub(crate) fn blame_state(p: &Params, t: f64, y: &[f64], cause: ModelError) -> M
             // overflows: no drag is computable
             let rho = density_of(p, radius);
             if !(rho * 1e16).is_finite() {
+                let h = radius - p.planet.radius;
                 return ModelError::param(
                     "atmosphere",
-                    format!(
-                        "its density rho_ref e^((h_ref - h) / scale_height) at the {body}'s altitude h = {:.4e} m \
-                         is {rho:e} kg/m^3 (rho_ref = {}, h_ref = {}, scale_height = {}), so the drag overflows \
-                         and the model fails ({cause}); check the three and their units (kg/m^3, m, m)",
-                        radius - p.planet.radius,
-                        a.rho_ref,
-                        a.h_ref,
-                        a.scale_height
-                    ),
+                    match p.atmosphere.as_ref() {
+                        Some(Atmosphere::Exponential(a)) => format!(
+                            "its density rho_ref e^((h_ref - h) / scale_height) at the {body}'s altitude h = {h:.4e} m \
+                             is {rho:e} kg/m^3 (rho_ref = {}, h_ref = {}, scale_height = {}), so the drag overflows \
+                             and the model fails ({cause}); check the three and their units (kg/m^3, m, m)",
+                            a.rho_ref, a.h_ref, a.scale_height
+                        ),
+                        _ => format!(
+                            "its table's density at the {body}'s altitude h = {h:.4e} m is {rho:e} kg/m^3, so the drag \
+                             overflows and the model fails ({cause}); check the table's rows and units (m, kg/m^3)"
+                        ),
+                    },
                 );
             }
             // a drag no atmosphere pass has: ABSURD_RATIO times the weight of
@@ -200,7 +204,7 @@ fn absurd_parameter(p: &Params, cause: &ModelError) -> Option<ModelError> {
             ));
         }
     }
-    if let Some(a) = &p.atmosphere {
+    if let Some(Atmosphere::Exponential(a)) = &p.atmosphere {
         if a.scale_height <= p.planet.radius / ABSURD_RATIO {
             return Some(ModelError::param(
                 "atmosphere.scale_height",

@@ -280,7 +280,6 @@ fn kinetic_energy_matches_finite_difference_velocities() {
 /// velocities, rod drag by Simpson quadrature of the same approximations.
 fn drag_power(p: &Params, t: f64, y: &[f64]) -> f64 {
     let n = p.n_coords();
-    let a = p.atmosphere.as_ref().unwrap();
     let ps = positions(p, t, &y[..n]);
     let om_pl = ps.te.transpose() * V3::z() * p.planet.rotation_rate;
     let wind = |r: &V3, v: &V3| v - om_pl.cross(r);
@@ -308,16 +307,15 @@ fn drag_power(p: &Params, t: f64, y: &[f64]) -> f64 {
         let d1 = wind(&bb, &vb);
         let d2 = bd - om_pl.cross(&ax);
         let vref = d1 + d2 * (0.5 * s.length);
-        let k = a.rho_ref * ((a.h_ref + p.planet.radius - bb.norm()) / a.scale_height).exp();
-        let c = -0.5 * p.tether.cd * k * s.diameter * vref.cross(&ax).norm();
-        let aa = ax.x / a.scale_height;
+        // the density along the paper's linearised altitude |B| − radius + b_x ξ
+        let c = -0.5 * p.tether.cd * s.diameter * vref.cross(&ax).norm();
         let m = 2000;
         let h = s.length / m as f64;
         let mut acc = 0.0;
         for j in 0..=m {
             let xi = j as f64 * h;
             let w = if j == 0 || j == m { 1.0 } else if j % 2 == 1 { 4.0 } else { 2.0 };
-            acc += w * (d1 + d2 * xi).dot(&(vb + bd * xi)) * (-aa * xi).exp();
+            acc += w * (d1 + d2 * xi).dot(&(vb + bd * xi)) * density_of(p, bb.norm() + ax.x * xi);
         }
         pw += c * acc * h / 3.0;
     }

@@ -15,12 +15,80 @@ pub struct Planet {
     pub rotation_rate: f64,
 }
 
+/// The density model (docs/conventions.md §4), kg/m³ at altitude h = r − radius (m).
+#[derive(Debug, Clone, PartialEq)]
+pub enum Atmosphere {
+    /// `rho = rho_ref exp(-(h - h_ref)/scale_height)`.
+    Exponential(Exponential),
+    /// Rows of (altitude, density), log-linear between them (`equations::atmosphere`).
+    Table(DensityTable),
+}
+
 /// Exponential atmosphere `rho(r) = rho_ref exp(-(r - radius - h_ref)/scale_height)` (kg/m³, m).
 #[derive(Debug, Clone, PartialEq)]
-pub struct Atmosphere {
+pub struct Exponential {
     pub rho_ref: f64,
     pub h_ref: f64,
     pub scale_height: f64,
+}
+
+/// A density table: altitudes (m, strictly increasing, at least 2 rows) and
+/// densities (kg/m³, > 0). Layer j, between rows j and j+1, is exponential
+/// with the inverse scale height `inv_h[j] = ln(rho_j / rho_j+1) / (h_j+1 − h_j)`;
+/// the bottom layer continues below the first row and the top layer above
+/// the last (whose density must fall with altitude, so it vanishes upwards).
+#[derive(Debug, Clone, PartialEq)]
+pub struct DensityTable {
+    altitude: Vec<f64>,
+    ln_rho: Vec<f64>,
+    inv_h: Vec<f64>,
+}
+
+impl DensityTable {
+    /// The table of `altitude` (m) and `density` (kg/m³) rows, checked; the
+    /// error names the first bad row (`atmosphere.altitude[i]`, `atmosphere.density[i]`).
+    pub fn new(altitude: Vec<f64>, density: Vec<f64>) -> Result<DensityTable, ModelError> {
+        let (alt, den) = ("atmosphere.altitude", "atmosphere.density");
+        if altitude.len() != density.len() {
+            return Err(ModelError::param(den, format!("{} densities for {} altitudes; give one per row", density.len(), altitude.len())));
+        }
+        if altitude.len() < 2 {
+            return Err(ModelError::param(alt, format!("needs at least 2 rows (altitude, density), got {}", altitude.len())));
+        }
+        for (i, (&h, &rho)) in altitude.iter().zip(&density).enumerate() {
+            if !h.is_finite() {
+                return Err(ModelError::param(format!("{alt}[{i}]"), format!("must be a finite number of m, got {h}")));
+            }
+            if !(rho.is_finite() && rho > 0.0) {
+                return Err(ModelError::param(format!("{den}[{i}]"), format!("must be a finite number > 0 kg/m^3 (log-linear interpolation), got {rho}")));
+            }
+            if i > 0 && !(h > altitude[i - 1]) {
+                return Err(ModelError::param(format!("{alt}[{i}]"), format!("{h} m is not above the previous row's {} m; give strictly increasing altitudes", altitude[i - 1])));
+            }
+        }
+        let ln_rho: Vec<f64> = density.iter().map(|r| r.ln()).collect();
+        let inv_h: Vec<f64> = (0..altitude.len() - 1).map(|j| (ln_rho[j] - ln_rho[j + 1]) / (altitude[j + 1] - altitude[j])).collect();
+        let m = altitude.len();
+        if !(inv_h[m - 2] > 0.0) {
+            return Err(ModelError::param(format!("{den}[{}]", m - 1), "must be below the previous row's: the top layer is continued upwards and must fall off".to_string()));
+        }
+        Ok(DensityTable { altitude, ln_rho, inv_h })
+    }
+
+    /// Row altitudes (m).
+    pub fn altitude(&self) -> &[f64] {
+        &self.altitude
+    }
+
+    /// ln of the row densities.
+    pub fn ln_rho(&self) -> &[f64] {
+        &self.ln_rho
+    }
+
+    /// Inverse scale height of each layer (1/m), one fewer than the rows.
+    pub fn inv_h(&self) -> &[f64] {
+        &self.inv_h
+    }
 }
 
 /// Sphere drag at the body's c.m. (Eq. 52): drag coefficient and area (m²).
@@ -268,7 +336,7 @@ impl Params {
                 ),
             ));
         }
-        if let Some(a) = &self.atmosphere {
+        if let Some(Atmosphere::Exponential(a)) = &self.atmosphere {
             nonneg("atmosphere.rho_ref", a.rho_ref)?;
             finite("atmosphere.h_ref", a.h_ref)?;
             positive("atmosphere.scale_height", a.scale_height)?;
@@ -384,7 +452,7 @@ pub(crate) mod testing {
             .collect();
         Params {
             planet: Planet { mu: 400.0, radius: 8.0, rotation_rate: 0.3 },
-            atmosphere: Some(Atmosphere { rho_ref: 0.9, h_ref: 1.5, scale_height: 1.7 }),
+            atmosphere: Some(Atmosphere::Exponential(Exponential { rho_ref: 0.9, h_ref: 1.5, scale_height: 1.7 })),
             probe: Some(body(2.0, 1.0)),
             orbiter: Some(body(3.0, 1.4)),
             tether: Tether { cd: 2.2, segments, compression: Compression::Linear },

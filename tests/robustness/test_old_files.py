@@ -59,6 +59,10 @@ def test_an_interrupted_sweep_resumes_from_its_old_checkpoint(tmp_path):
     shutil.copytree(DATA / "partial_v0.1.parquet.parts", tmp_path / "p.parquet.parts")
     base = at.mars_aerocapture(3).replace(simulation={"t_end": 40.0, "n_output": 9},
                                           name="mars_0.1_40s")
+    # the 0.1 preset had no planet.soi_radius (which decides captured against
+    # bound beyond SOI, so a checkpoint with another one is another sweep)
+    planet = {k: v for k, v in base.params["planet"].items() if k != "soi_radius"}
+    base = base.replace(params={**base.params, "planet": planet})
     flown = []
 
     def runner(scenario):

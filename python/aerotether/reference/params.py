@@ -53,6 +53,20 @@ class Atmosphere:
     scale_height: float  # m
 
 
+@dataclass
+class TableAtmosphere:
+    """Rows of altitude (m, increasing) and density (kg/m^3, > 0), log-linear
+    between them; the end layers continue beyond the table."""
+
+    altitude: np.ndarray  # m
+    density: np.ndarray  # kg/m^3
+
+    @property
+    def inv_scale_heights(self) -> np.ndarray:
+        """1/H of each layer (1/m): ln(rho_j / rho_j+1) / (h_j+1 - h_j)."""
+        return -np.diff(np.log(self.density)) / np.diff(self.altitude)
+
+
 def _end_body(d) -> EndBody:
     sphere = plate = None
     if "sphere" in d:
@@ -83,11 +97,14 @@ class Model:
         self.radius = float(pl["radius"])
         self.rotation_rate = float(pl.get("rotation_rate", 0.0))
         atm = params.get("atmosphere")
-        self.atmosphere = (
-            Atmosphere(float(atm["rho_ref"]), float(atm["h_ref"]), float(atm["scale_height"]))
-            if atm
-            else None
-        )
+        if not atm:
+            self.atmosphere = None
+        elif atm.get("kind", "exponential") == "table":
+            self.atmosphere = TableAtmosphere(np.asarray(atm["altitude"], dtype=float),
+                                              np.asarray(atm["density"], dtype=float))
+        else:
+            self.atmosphere = Atmosphere(float(atm["rho_ref"]), float(atm["h_ref"]),
+                                         float(atm["scale_height"]))
         th = params["tether"]
         #: "none", "probe" or "orbiter": the chain end without a body, whose
         #: EndBody is None (docs/conventions.md §3)

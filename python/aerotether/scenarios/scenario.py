@@ -379,6 +379,9 @@ class Scenario:
         params = copy.deepcopy(self.params)
         if "atmosphere" not in params:
             raise ModelError("atmosphere: this scenario is in vacuum; there is no rho_ref to set")
+        if params["atmosphere"].get("kind") == "table":
+            raise ModelError("atmosphere.kind: a table has no rho_ref to set; scale its density "
+                             "column instead")
         params["atmosphere"]["rho_ref"] = float(rho_ref)
         return self.replace(params=params)
 

@@ -23,6 +23,9 @@ def calibrate_density(scenario, target_e: float = 0.9992, bracket=(0.5, 2.0),
     """
     if "atmosphere" not in scenario.params:
         raise ModelError("atmosphere: this scenario is in vacuum; there is no density to calibrate")
+    if scenario.params["atmosphere"].get("kind") == "table":
+        raise ModelError("atmosphere.kind: a table has no rho_ref to calibrate; scale its density "
+                         "column instead (or calibrate an exponential atmosphere)")
     rho0 = scenario.params["atmosphere"]["rho_ref"]
     lo, hi = bracket
     return target(scenario, "atmosphere.rho_ref", (rho0 * lo, rho0 * hi), e_final=target_e,

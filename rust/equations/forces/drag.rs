@@ -6,9 +6,11 @@
 //! * Newtonian plate (Eqs. 55-57, C_D = 4 at normal incidence):
 //!   `F = −2 ρ A (v_w·n)|v_w·n| n`.
 //! * Rod (Eqs. 58-71): along the rod the wind is `D1 + D2 ξ` and the density
-//!   `K e^{−a ξ}`, ξ ∈ [0, y]; the generalized force is
-//!   `Q_j += c [D1·J1_j I0 + (D1·J2_j + D2·J1_j) I1 + D2·J2_j I2]`,
-//!   `c = −½ C_D K d |v_ref × b|`, with `I_n = ∫_0^y ξ^n e^{−aξ} dξ`.
+//!   `K e^{−a ξ}`, ξ ∈ [0, y] (exponential; a table's is that layer by
+//!   layer); the generalized force is
+//!   `Q_j += c [D1·J1_j M0 + (D1·J2_j + D2·J1_j) M1 + D2·J2_j M2]`,
+//!   `c = −½ C_D d |v_ref × b|`, with `M_n = ∫_0^y ξ^n rho dξ` (= K I_n,
+//!   `I_n = ∫_0^y ξ^n e^{−aξ} dξ`, for the exponential).
 
 use crate::geometry::kinematics::V3;
 
@@ -92,14 +94,16 @@ const fn series_coefficients() -> [[f64; 3]; SERIES_TERMS] {
 /// Rod drag as two conjugate vectors: `Q_j += F1·J1_j + F2·J2_j`, where J1
 /// are the partials of the rod's base B1 and J2 those of its axis b.
 ///
-/// `d1`, `d2`: wind at the base and its rate along the rod; `k_rho`: density
-/// at the base; `a`: `cos α1 cos α2 / H`; `b`: rod axis; `cd`, `diam`, `y`:
-/// drag coefficient, diameter and length.
+/// `d1`, `d2`: wind at the base and its rate along the rod; `moments`:
+/// `[∫_0^y ξ^n rho dξ]`, n = 0..2, the density along the rod weighted by
+/// ξ^n (`equations::atmosphere::rod_moments`: K I_n for the exponential
+/// model, summed layer by layer for a table); `b`: rod axis; `cd`, `diam`,
+/// `y`: drag coefficient, diameter and length.
 #[inline]
-pub fn rod(d1: &V3, d2: &V3, b: &V3, k_rho: f64, a: f64, cd: f64, diam: f64, y: f64) -> (V3, V3) {
+pub fn rod(d1: &V3, d2: &V3, b: &V3, moments: &[f64; 3], cd: f64, diam: f64, y: f64) -> (V3, V3) {
     let vref = d1 + d2 * (0.5 * y);
-    let c = -0.5 * cd * k_rho * diam * vref.cross(b).norm();
-    let [i0, i1, i2] = rod_integrals(a, y);
+    let c = -0.5 * cd * diam * vref.cross(b).norm();
+    let [i0, i1, i2] = *moments;
     ((d1 * i0 + d2 * i1) * c, (d1 * i1 + d2 * i2) * c)
 }
 

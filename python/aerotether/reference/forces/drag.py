@@ -12,7 +12,9 @@ paper's closed-form approximation:
     Q_j = ∫ dF · ∂R_ξ/∂q_j                                   (Eq. 68)
 
 with R_ξ = B1 + B2 ξ (Eq. 59), v_w(ξ) = D1 + D2 ξ (Eq. 60 as corrected in
-docs/conventions.md §9) and the integrals I_n = ∫_0^y ξ^n e^{-aξ} dξ (Eq. 71).  Forces in N,
+docs/conventions.md §9) and the integrals I_n = ∫_0^y ξ^n e^{-aξ} dξ (Eq. 71);
+a table atmosphere replaces K I_n by ∫_0^y ξ^n ρ dξ summed layer by layer
+(``atmosphere.rod_moments``).  Forces in N,
 densities in kg/m³, velocities in m/s.
 """
 
@@ -57,6 +59,33 @@ def rod_integrals(a: float, y: float) -> tuple[float, float, float]:
         (1.0 - e * (1.0 + z)) / a**2,
         (2.0 - e * (2.0 + 2.0 * z + z * z)) / a**3,
     )
+
+
+def rod_moments(model, r0: float, s: float, y: float) -> tuple[float, float, float]:
+    """``∫_0^y ξ^n ρ(r0 - R_pl + s ξ) dξ`` for n = 0, 1, 2 (kg/m^2, kg/m, kg):
+    ``r0`` the rod base's distance from the centre (m), ``s`` = cos α1 cos α2."""
+    atm = model.atmosphere
+    if not hasattr(atm, "altitude"):
+        K = atm.rho_ref * math.exp((atm.h_ref + model.radius - r0) / atm.scale_height)
+        return tuple(K * i for i in rod_integrals(s / atm.scale_height, y))
+    h0 = r0 - model.radius
+    rows, k = atm.altitude, atm.inv_scale_heights
+    # the pieces: cut at every row between two layers that the rod crosses
+    cuts = [0.0, y]
+    if s != 0.0:
+        cuts += [(h - h0) / s for h in rows[1:-1] if 0.0 < (h - h0) / s < y]
+    cuts = sorted(cuts)
+    m0 = m1 = m2 = 0.0
+    for xa, xb in zip(cuts[:-1], cuts[1:]):
+        mid = h0 + s * 0.5 * (xa + xb)  # each piece lies in one layer: pick it by its middle
+        j = int(np.clip(np.searchsorted(rows, mid, side="right") - 1, 0, rows.size - 2))
+        rho_a = float(atm.density[j] * math.exp(-(h0 + s * xa - rows[j]) * k[j]))
+        i0, i1, i2 = rod_integrals(s * k[j], xb - xa)
+        # ξ = xa + η: ξ^n expanded about the piece's start
+        m0 += rho_a * i0
+        m1 += rho_a * (xa * i0 + i1)
+        m2 += rho_a * (xa * xa * i0 + 2.0 * xa * i1 + i2)
+    return m0, m1, m2
 
 
 def _wind(kin, R, v):
@@ -104,10 +133,10 @@ def rod_force(model, kin, i: int) -> np.ndarray:
     D1 = _wind(kin, base.R, base.v)  # Eq. (60), docs/conventions.md §9
     D2 = eu.Tdot @ E1 + np.cross(fr.omega - fr.Omega_pl, B2)
     v_ref = D1 + 0.5 * seg.length * D2  # wind at the rod's c.m. (Eq. 65)
-    a = math.cos(eu.angles[0]) * math.cos(eu.angles[1]) / atm.scale_height
-    K = atm.rho_ref * math.exp((atm.h_ref + model.radius - np.linalg.norm(B1)) / atm.scale_height)
-    I0, I1, I2 = rod_integrals(a, seg.length)
-    c = -0.5 * model.tether_cd * K * seg.diameter * np.linalg.norm(np.cross(v_ref, b))
+    s = math.cos(eu.angles[0]) * math.cos(eu.angles[1])
+    # K I_n (exponential) or layer by layer (table): ∫ ξ^n ρ dξ
+    I0, I1, I2 = rod_moments(model, float(np.linalg.norm(B1)), s, seg.length)
+    c = -0.5 * model.tether_cd * seg.diameter * np.linalg.norm(np.cross(v_ref, b))
     # Partials of B1 (J1) and of B2 (J2): ∂R_ξ/∂q_j = J1_j + J2_j ξ (Eq. 69)
     J1 = base.P
     J2 = np.zeros((3, kin.n))
