@@ -11,6 +11,7 @@ random states (tests/physics/test_rust_vs_reference.py's comparison).
 """
 
 import copy
+import itertools
 import math
 
 import numpy as np
@@ -89,9 +90,9 @@ def test_layer_by_layer_rod_moments_equal_a_quadrature_of_the_table(h0, s, y):
     got = rod_moments(model, R + h0, s, y)
     cuts = sorted({0.0, y, *[(h - h0) / s for h in ROWS_H if s and 0 < (h - h0) / s < y]})
     for n in range(3):
-        want = sum(quad(lambda x: x**n * float(density_at(atm, h0 + s * x)), a, b,
+        want = sum(quad(lambda x, n=n: x**n * float(density_at(atm, h0 + s * x)), a, b,
                         epsabs=0, epsrel=1e-13, limit=200)[0]
-                   for a, b in zip(cuts[:-1], cuts[1:]))
+                   for a, b in itertools.pairwise(cuts))
         assert got[n] == pytest.approx(want, rel=1e-10), n
 
 

@@ -27,7 +27,7 @@ import numpy as np
 from aerotether.errors import ModelError
 from aerotether.model.checks import _fail, _number
 
-__all__ = ["check_table", "density_at", "scale_height_at", "altitude_of_density"]
+__all__ = ["altitude_of_density", "check_table", "density_at", "scale_height_at"]
 
 _FIX = {
     "altitude": "the rows' altitudes above planet.radius in m, strictly increasing (>= 2 rows)",

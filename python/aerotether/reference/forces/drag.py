@@ -20,6 +20,7 @@ densities in kg/m³, velocities in m/s.
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -76,7 +77,7 @@ def rod_moments(model, r0: float, s: float, y: float) -> tuple[float, float, flo
         cuts += [(h - h0) / s for h in rows[1:-1] if 0.0 < (h - h0) / s < y]
     cuts = sorted(cuts)
     m0 = m1 = m2 = 0.0
-    for xa, xb in zip(cuts[:-1], cuts[1:]):
+    for xa, xb in itertools.pairwise(cuts):
         mid = h0 + s * 0.5 * (xa + xb)  # each piece lies in one layer: pick it by its middle
         j = int(np.clip(np.searchsorted(rows, mid, side="right") - 1, 0, rows.size - 2))
         rho_a = float(atm.density[j] * math.exp(-(h0 + s * xa - rows[j]) * k[j]))
