@@ -22,8 +22,11 @@
 //!   is computed only for steps that need it (an event or a `t_eval` time),
 //!   exactly as scipy does.
 //!
-//! Allocation: buffers are sized once per call; the step loop only grows
-//! the output vectors.
+//! Allocation: buffers are sized once per call (with `t_eval`, the whole
+//! output too); the step loop only grows the output vectors of a run
+//! without `t_eval`. Every output allocation is fallible (`try_reserve`):
+//! one the allocator refuses is [`SetupError::OutOfMemory`] before the first
+//! step, or ends the run with `out_of_memory` set, never an abort.
 
 use super::brent::{brentq, BrentError};
 use super::dop853::{Dop853, Dop853Dense, StepError, StepStatus, TOO_SMALL_STEP};
@@ -74,6 +77,9 @@ pub struct Solution {
     pub t_events: Vec<Vec<f64>>,
     /// Per event: the states there, row by row like `y`.
     pub y_events: Vec<Vec<f64>>,
+    /// The output could not grow: the bytes the allocator refused (the run
+    /// then ended with [`Status::Failed`], the output before it kept).
+    pub out_of_memory: Option<usize>,
 }
 
 impl Solution {
@@ -91,6 +97,7 @@ impl Solution {
             message,
             t_events: vec![Vec::new(); ne],
             y_events: vec![Vec::new(); ne],
+            out_of_memory: None,
         }
     }
 
@@ -141,6 +148,17 @@ pub fn solve_ivp<R: OdeRhs, E: Events>(
     let n = y0.len();
     let ne = events.len();
     let mut sol = Solution::empty(n, ne, Status::Finished, String::new());
+    if let Some(te) = t_eval {
+        // the whole output at once, or a refusal before the first step
+        // (the allocator's failure is an error, never an abort)
+        let bytes = te.len().checked_mul(n).and_then(|k| k.checked_mul(8)).unwrap_or(usize::MAX);
+        if bytes == usize::MAX
+            || sol.t.try_reserve_exact(te.len()).is_err()
+            || sol.y.try_reserve_exact(te.len() * n).is_err()
+        {
+            return Err(SetupError::OutOfMemory { bytes: bytes.saturating_add(8 * te.len()) });
+        }
+    }
     if t_eval.is_none() {
         sol.t.push(t0);
         sol.y.extend_from_slice(y0);
@@ -261,6 +279,11 @@ pub fn solve_ivp<R: OdeRhs, E: Events>(
 
         match t_eval {
             None => {
+                if let Err(bytes) = reserve_state(&mut sol) {
+                    sol.out_of_memory = Some(bytes);
+                    sol.message = format!("out of memory: the output could not grow by {bytes} bytes after t = {t_old}");
+                    break Status::Failed;
+                }
                 sol.t.push(t);
                 sol.y.extend_from_slice(if y_is_tmp { &y_tmp } else { solver.y() });
             }
@@ -332,6 +355,19 @@ pub fn solve_ivp<R: OdeRhs, E: Events>(
     sol.n_accepted = acc0 + solver.n_accepted();
     sol.n_rejected = rej0 + solver.n_rejected();
     Ok(sol)
+}
+
+/// Room for one more output state (amortized growth, as `push` does), or
+/// the bytes the allocator refused.
+fn reserve_state(sol: &mut Solution) -> Result<(), usize> {
+    let need = |len: usize, extra: usize| len.saturating_add(extra).saturating_mul(8);
+    if sol.t.try_reserve(1).is_err() {
+        return Err(need(sol.t.len(), 1));
+    }
+    if sol.y.try_reserve(sol.n).is_err() {
+        return Err(need(sol.y.len(), sol.n));
+    }
+    Ok(())
 }
 
 /// The interpolant of the step just taken, or the message of a run whose
@@ -578,5 +614,45 @@ mod tests {
         assert_eq!(sol.status, Status::Failed);
         assert!(sol.message.contains("beyond 0.5"), "{}", sol.message);
         assert!(sol.t.len() >= 5 && *sol.t.last().unwrap() <= 0.5);
+    }
+
+    /// An rhs defined only for y >= 0 (y' = -y, exact solution e^-t),
+    /// started with a first step so long that its trial stages reach y < 0:
+    /// with `rejects_step` the step is rejected and shrunk, and the run
+    /// ends at t = 30 on e^-30 to the tolerance; without it (the default) the
+    /// same trial error ends the run at t = 0.
+    #[test]
+    fn a_trial_stage_outside_the_domain_rejects_the_step() {
+        struct HalfLine(bool);
+        impl OdeRhs for HalfLine {
+            type Error = String;
+            fn rhs(&mut self, _t: f64, y: &[f64], d: &mut [f64]) -> Result<(), String> {
+                if y[0] < 0.0 {
+                    return Err(format!("y = {} < 0", y[0]));
+                }
+                d[0] = -y[0];
+                Ok(())
+            }
+            fn rejects_step(_e: &String) -> bool {
+                true
+            }
+        }
+        struct Strict;
+        impl OdeRhs for Strict {
+            type Error = String;
+            fn rhs(&mut self, t: f64, y: &[f64], d: &mut [f64]) -> Result<(), String> {
+                HalfLine(true).rhs(t, y, d)
+            }
+        }
+        let o = Options { first_step: Some(30.0), ..opts(1e-10, 1e-20) };
+        let mut s = Dop853::new(1);
+        let sol = solve_ivp(&mut s, &mut HalfLine(true), &mut NoEvents, (0.0, 30.0), &[1.0], &o, None).unwrap();
+        assert_eq!(sol.status, Status::Finished, "{}", sol.message);
+        assert!(sol.n_rejected >= 1);
+        let exact = (-30.0f64).exp();
+        assert!((sol.y_last()[0] / exact - 1.0).abs() < 1e-7, "{:?} vs {exact}", sol.y_last());
+        let sol = solve_ivp(&mut s, &mut Strict, &mut NoEvents, (0.0, 30.0), &[1.0], &o, None).unwrap();
+        assert_eq!(sol.status, Status::Failed);
+        assert_eq!(sol.t, vec![0.0], "the run ends where it started");
     }
 }

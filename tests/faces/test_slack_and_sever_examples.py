@@ -57,3 +57,12 @@ def test_the_sever_example_breaks_where_the_limit_is_first_reached(tmp_path, cap
     orbiter_figs = {p.name for p in (tmp_path / "figs" / "orbiter_half").iterdir()}
     assert {"fig3_in_plane.png", "fig6_probe_attitude.png", "fig7_radius.png"} <= probe_figs
     assert orbiter_figs == {"fig7_radius.png", "fig8_inclination.png", "fig9_eccentricity.png"}
+
+
+def test_the_cli_offers_every_tension_action():
+    """``run --tension-action``'s choices are written out in the parser (which
+    loads no numerics); they must be simulate's."""
+    from aerotether.faces.cli.app import _TENSION_ACTIONS
+    from aerotether.flight.simulation import TENSION_ACTIONS
+
+    assert _TENSION_ACTIONS == TENSION_ACTIONS

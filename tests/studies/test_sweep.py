@@ -34,7 +34,7 @@ pytest.importorskip("pyarrow")
 
 # by module path: aerotether may export the function sweep under the same name
 S = importlib.import_module("aerotether.studies.sweeps")
-PATHS = importlib.import_module("aerotether.scenarios.paths")
+SCEN = importlib.import_module("aerotether.scenarios.scenario")
 TABLE = importlib.import_module("aerotether.studies.sweeps.table")
 CHECKPOINT = importlib.import_module("aerotether.studies.sweeps.checkpoint")
 from aerotether.faces.cli.sweep import load_sweep_file
@@ -149,7 +149,7 @@ def test_dotted_paths_reach_every_section(mars):
     assert out["orbit"]["r_periapsis"] == 3.48e6 and out["orbit"]["v_inf"] == 2500.0
     # a *_deg path is handed to the scenario in degrees (it converts and range-checks it)
     assert out["initial"]["alpha0_deg"] == 270.0 and "alpha0" not in out["initial"]
-    assert PATHS._spec_scenario(out).initial["alpha0"] == pytest.approx(math.radians(270.0),
+    assert SCEN._spec_scenario(out).initial["alpha0"] == pytest.approx(math.radians(270.0),
                                                                     rel=1e-15)
     assert out["initial"]["alpha_dot0"] == -0.02
     assert out["simulation"]["rtol"] == 1e-7
@@ -379,8 +379,7 @@ def test_rust_summary_equals_the_python_kinematics(mars):
     fast, slow = S.measure(sc, traj), S.measure(ref, traj)
     assert fast.keys() == slow.keys()
     assert fast["outcome"] == slow["outcome"] == "undecided"  # 300 s: still in the pass
-    for k in S.METRICS:
-        # nan_ok: t_sever and e_final_probe_half are NaN for an unbroken tether
+    for k in S.METRICS:  # (NaN for both: a metric this run has none of, e.g. t_sever)
         assert fast[k] == pytest.approx(slow[k], rel=1e-12, abs=1e-9, nan_ok=True), k
     with pytest.raises(ModelError, match="shape"):
         sc.system._core.sample_summary(t, y[:-1])
@@ -803,7 +802,10 @@ def test_cli_sweep_stops_on_sigterm_as_on_ctrl_c(tmp_path):
     proc.send_signal(signal.SIGTERM)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 143, err
-    assert "stopped;" in err and "--resume" in err and "terminated (SIGTERM)" in err, err
+    lines = [ln for ln in err.splitlines() if "terminated" in ln or "interrupted" in ln]
+    assert len(lines) == 1, err  # one line, saying what is kept and how to go on
+    assert re.search(r"terminated \(SIGTERM\): .*: \d+ of 40 members are saved in .*--resume",
+                     lines[0]), err
     time.sleep(1.0)
     assert not [w for w in workers if Path(f"/proc/{w}").exists()], "workers outlived it"
     done = subprocess.run(cmd + ["--resume"], capture_output=True, text=True, timeout=300)

@@ -21,6 +21,14 @@ from typing import Any, Mapping
 import numpy as np
 
 from aerotether.errors import ModelError
+from aerotether.analysis.results import (
+    AeroLoads,
+    Altitudes,
+    Attitude,
+    Extreme,
+    Extremes,
+    RodAngles,
+)
 from aerotether.geometry.kinematics import Kinematics, _as_states, kinematics
 from aerotether.model.layout import layout_of, params_of
 from aerotether.geometry.orbits import Elements, elements
@@ -43,6 +51,12 @@ __all__ = [
     "sample_extremes",
     "extremes",
     "atmosphere_top",
+    "Altitudes",
+    "RodAngles",
+    "Attitude",
+    "AeroLoads",
+    "Extreme",
+    "Extremes",
 ]
 
 
@@ -77,13 +91,13 @@ def final_orbit_size(system_or_params: Any, y, t=0.0, *, kin: Kinematics | None 
                            float(params["planet"]["radius"]))
 
 
-def altitudes(system_or_params: Any, y, t=0.0, *, kin: Kinematics | None = None) -> dict:
+def altitudes(system_or_params: Any, y, t=0.0, *, kin: Kinematics | None = None) -> Altitudes:
     """Altitudes (m) above ``planet.radius`` of the probe c.m., the orbiter
-    c.m., the system c.m., and the lowest tether mass point (keys
-    ``probe, orbiter, cm, tether_min``).  A chain with a free end has no key
-    for the absent body and, in its place, ``free_foot`` (B_1, without a
-    probe) or ``free_top`` (the tip of rod N, without an orbiter); a lone
-    body (no rods) has no ``tether_min``."""
+    c.m., the system c.m., and the lowest tether mass point: an
+    :class:`Altitudes` (``.probe``, or ``["probe"]`` as the dict it was).
+    A chain with a free end has no field for the absent body and, in its
+    place, ``free_foot`` (B_1, without a probe) or ``free_top`` (the tip of
+    rod N, without an orbiter); a lone body (no rods) has no ``tether_min``."""
     params = params_of(system_or_params)
     k = _kin(params, y, t, kin)
     R = float(params["planet"]["radius"])
@@ -100,7 +114,7 @@ def altitudes(system_or_params: Any, y, t=0.0, *, kin: Kinematics | None = None)
     if k.rod_points_r.shape[0]:
         pts = np.linalg.norm(k.rod_points_r, axis=2)  # (N, 2[, K])
         out["tether_min"] = pts.reshape((-1,) + pts.shape[2:]).min(axis=0) - R
-    return out
+    return Altitudes(**out)
 
 
 def spring_tensions(system_or_params: Any, y) -> np.ndarray:
@@ -159,21 +173,23 @@ def rod_angles(system_or_params: Any, y, t=0.0, *, unwrap=False, kin: Kinematics
     t̂, in (-π, π] (or unwrapped along time).  Out-of-plane: elevation of
     the rod above that plane (towards ĥ), in [-π/2, π/2].
 
-    Returns ``(in_plane, out_of_plane)``, each (N,) or (N, K).
+    Returns a :class:`RodAngles` named tuple ``(in_plane, out_of_plane)``,
+    each (N,) or (N, K).
     """
     params = params_of(system_or_params)
     k = _kin(params, y, t, kin)
     frame = orbit_frame(k)
     ip, op = zip(*(_plane_angles(k.rod_axis[i], frame, unwrap) for i in range(k.rod_axis.shape[0])))
-    return np.array(ip), np.array(op)
+    return RodAngles(np.array(ip), np.array(op))
 
 
 def attitude(system_or_params: Any, y, t=0.0, body: str = "probe", *, unwrap=False,
-             kin: Kinematics | None = None) -> dict:
-    """Attitude of an end body (``"probe"`` or ``"orbiter"``), Fig. 6.
+             kin: Kinematics | None = None) -> Attitude:
+    """Attitude of an end body (``"probe"`` or ``"orbiter"``), Fig. 6: an
+    :class:`Attitude` (its fields also read as keys, ``att["alpha"]``).
 
-    Keys
-    ----
+    Fields
+    ------
     in_plane, out_of_plane : the body 1-axis against the c.m. orbit frame,
         as :func:`rod_angles` (rad).
     euler_321_orbit : (3[, K]) 3-2-1 angles (rad) of the body frame relative
@@ -203,7 +219,7 @@ def attitude(system_or_params: Any, y, t=0.0, body: str = "probe", *, unwrap=Fal
         eul = np.unwrap(eul, axis=-1)
     y = np.asarray(y, dtype=float)
     j = (lay.probe_alpha if body == "probe" else lay.orbiter_alpha)[0]
-    return {"in_plane": ip, "out_of_plane": op, "euler_321_orbit": eul, "alpha": y[j : j + 3]}
+    return Attitude(in_plane=ip, out_of_plane=op, euler_321_orbit=eul, alpha=y[j : j + 3])
 
 
 def density(params: Mapping[str, Any], r) -> np.ndarray:
@@ -219,15 +235,16 @@ def density(params: Mapping[str, Any], r) -> np.ndarray:
     return density_at(atm, r - float(params["planet"]["radius"]))
 
 
-def aero_loads(system_or_params: Any, y, t=0.0, *, kin: Kinematics | None = None) -> dict:
+def aero_loads(system_or_params: Any, y, t=0.0, *, kin: Kinematics | None = None) -> AeroLoads:
     """Density, wind speed, dynamic pressure and heat-rate proxy at the probe
     and the orbiter c.m.
 
     Wind (Eq. 51): ``v_w = v − Ω e3 × R`` (atmosphere co-rotating with the
     planet).  Keys ``{body}_rho`` (kg/m³), ``{body}_wind`` (m/s),
     ``{body}_q`` = ½ρ|v_w|² (Pa), ``{body}_rho_v3`` = ρ|v_w|³ (kg/s³, the
-    convective heat-rate proxy), for body in (probe, orbiter): the bodies
-    present (a free end has no keys).
+    convective heat-rate proxy), for body in (probe, orbiter): an
+    :class:`AeroLoads` (each also read as a key, ``aero["probe_q"]``) of
+    the bodies present (a free end has no fields).
     """
     params = params_of(system_or_params)
     k = _kin(params, y, t, kin)
@@ -241,7 +258,7 @@ def aero_loads(system_or_params: Any, y, t=0.0, *, kin: Kinematics | None = None
         rho = density(params, np.linalg.norm(R, axis=0))
         out.update({f"{name}_rho": rho, f"{name}_wind": s, f"{name}_q": 0.5 * rho * s**2,
                     f"{name}_rho_v3": rho * s**3})
-    return out
+    return AeroLoads(**out)
 
 
 def energy_from_kinematics(params: Mapping[str, Any], kin: Kinematics, y) -> np.ndarray:
@@ -399,15 +416,17 @@ def fold_extremes(a: Mapping, b: Mapping | None) -> dict:
     return out
 
 
-def extremes(traj, *, core=None) -> dict:
-    """{name: (value, t)} of :data:`EXTREMES` over a trajectory: its samples
+def extremes(traj, *, core=None) -> Extremes:
+    """:class:`Extremes` (each an :class:`Extreme` ``(value, t)``; by name
+    too, ``ex["max_tension"]``) of :data:`EXTREMES` over a trajectory: its samples
     and, for a run with an output grid (``n_output``, ``t_eval``), whose
     samples can miss a peak between them, every accepted step
     (``traj.settings["step_extrema"]``, recorded by both engines)."""
     if core is None:
         core = getattr(getattr(traj, "system", None), "_core", None)
     got = sample_extremes(traj.params, traj.y, traj.t, core=core)
-    return fold_extremes(got, (getattr(traj, "settings", None) or {}).get("step_extrema"))
+    return Extremes.from_pairs(
+        fold_extremes(got, (getattr(traj, "settings", None) or {}).get("step_extrema")))
 
 
 #: density (kg/m³) below which the atmosphere is taken as negligible for the

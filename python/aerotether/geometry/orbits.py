@@ -30,7 +30,7 @@ are scalars or (K,).
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass, fields, replace
-from typing import Any, Mapping
+from typing import Any, ClassVar, Mapping
 
 import math
 
@@ -39,6 +39,13 @@ import numpy as np
 from aerotether.errors import ModelError
 from aerotether.geometry.rotations import cross3
 from aerotether.model.checks import _number
+from aerotether.model.records import Record
+
+#: The largest orbit length (m) and speed (m/s) accepted: beyond 1e100 m the
+#: squares in the conic overflow double precision; a Newtonian conic
+#: faster than light is no orbit.
+LENGTH_MAX = 1e100
+SPEED_OF_LIGHT = 299_792_458.0
 
 __all__ = [
     "Elements",
@@ -55,16 +62,23 @@ __all__ = [
 _TOL = 1e-11
 
 
-@dataclass(frozen=True)
-class Elements:
-    """Osculating elements (scalars or (K,) arrays). Units: m, rad, J/kg.
+@dataclass(frozen=True, repr=False)
+class Elements(Record):
+    """Osculating two-body elements (scalars or (K,) arrays). Units: m, rad, J/kg.
 
     a : semi-major axis (m), negative for hyperbolas.
-    e : eccentricity.  i : inclination.  raan : Ω.  argp : ω.  nu : ν.
+    e : eccentricity (1).  i : inclination (rad).  raan : Ω (rad).  argp : ω (rad).
+    nu : true anomaly ν (rad).
     energy : specific orbital energy v²/2 - mu/r (J/kg).
     p : semi-latus rectum (m).  h : specific angular momentum magnitude (m²/s).
     r_periapsis, r_apoapsis : m (apoapsis inf when e >= 1).
+
+    Reads as a dict too (``el["e"]``; :class:`aerotether.model.records.Record`).
     """
+
+    UNITS: ClassVar[dict[str, str]] = {
+        "a": "m", "e": "1", "i": "rad", "raan": "rad", "argp": "rad", "nu": "rad",
+        "energy": "J/kg", "p": "m", "h": "m^2/s", "r_periapsis": "m", "r_apoapsis": "m"}
 
     a: Any
     e: Any
@@ -318,6 +332,15 @@ class Orbit:
         if not isinstance(kind, str) or kind not in ("hyperbolic", "elliptic"):
             raise ModelError(f"orbit.kind: {kind!r}; use {_ORBIT_FIX['kind']}")
         vals = {key: _orbit_number(d[key], key) for key in known[1:] if d.get(key) is not None}
+        for key in ("r_periapsis", "a", "r_apoapsis"):  # squares and products must stay finite
+            if key in vals and not abs(vals[key]) < LENGTH_MAX:
+                raise ModelError(f"orbit.{key}: {vals[key]!r} m is beyond any orbit's scale "
+                                 f"(at most {LENGTH_MAX:.0e} m, where double precision "
+                                 f"overflows); give {_ORBIT_FIX[key]}")
+        if "v_inf" in vals and not abs(vals["v_inf"]) < SPEED_OF_LIGHT:
+            raise ModelError(f"orbit.v_inf: {vals['v_inf']!r} m/s is not below the speed of "
+                             f"light ({SPEED_OF_LIGHT:.6g} m/s; the model is Newtonian); give "
+                             f"{_ORBIT_FIX['v_inf']}")
         rp = vals["r_periapsis"]
         if not rp > 0:
             raise ModelError(f"orbit.r_periapsis: {rp!r} m must be > 0; "

@@ -11,10 +11,24 @@ from aerotether.faces.cli.common import PROG, UsageError
 from aerotether.faces.cli.scenario_file import PRESETS, load_scenario, scenario_toml
 from aerotether.faces.cli.summary import summarize
 
+def _scenario(args):
+    """The command's scenario: the preset or file, ``--rods``, ``--rate``,
+    then each ``--set PATH=VALUE`` (:meth:`Scenario.with_`)."""
+    scenario = load_scenario(args.scenario, rods=args.rods, rate=args.rate)
+    pairs = getattr(args, "overrides", None) or []
+    seen = {}
+    for path, value in pairs:
+        if path in seen:
+            raise UsageError(f"--set: {path} given twice ({seen[path]!r} and {value!r}); "
+                             "give it once")
+        seen[path] = value
+    return scenario.with_(seen) if seen else scenario
+
+
 def _cmd_run(args) -> int:
     from aerotether.errors import IntegrationError, RunInterrupted
 
-    scenario = load_scenario(args.scenario, rods=args.rods, rate=args.rate)
+    scenario = _scenario(args)
     out = Path(args.out) if args.out else Path.cwd() / f"{scenario.name}.nc"
     if out.is_dir():
         raise UsageError(f"--out: {out} is a directory; give a file name such as run.nc")
@@ -24,6 +38,10 @@ def _cmd_run(args) -> int:
                          "netCDF4 to export other formats)")
     if not out.parent.exists():
         raise UsageError(f"--out: directory {out.parent} does not exist")
+    if out.exists() and not getattr(args, "overwrite", False):  # as `sweep` does: never lose
+        raise UsageError(f"--out: {out} exists; give --overwrite to replace it (it is "  # a run
+                         "replaced only once the new trajectory is written whole), or another "
+                         "--out")
     if args.plots:
         from aerotether.faces.plots.style import _plt
 
@@ -54,7 +72,7 @@ def _cmd_run(args) -> int:
             return status
     run_time = time.perf_counter() - t0
     try:
-        traj.save(out)
+        traj.save(out)  # atomic: the old file stays whole until the new one is
     except OSError as exc:
         raise UsageError(f"--out: cannot write {out}: {exc.strerror or exc}") from None
     if traj.t.size:
@@ -103,16 +121,16 @@ def _cmd_plot(args) -> int:
 def _cmd_target(args) -> int:
     from aerotether.studies.targeting import target
 
-    scenario = load_scenario(args.scenario, rods=args.rods, rate=args.rate)
+    scenario = _scenario(args)
     res = target(scenario, args.path, (args.lo, args.hi), e_final=args.e_final,
                  r_apoapsis=args.r_apoapsis, period=args.period, margin=not args.no_margin,
-                 progress=not args.quiet)
+                 progress=not args.no_progress)
     print(res)
     return 0
 
 
 def _cmd_show(args) -> int:
-    scenario = load_scenario(args.scenario, rods=args.rods, rate=args.rate)
+    scenario = _scenario(args)
     preset = args.scenario.lower() in PRESETS and not Path(args.scenario).is_file()
     text = scenario_toml(scenario, source=PRESETS[args.scenario.lower()] if preset else None)
     if args.out:
@@ -120,7 +138,8 @@ def _cmd_show(args) -> int:
             Path(args.out).write_text(text, encoding="utf-8")
         except OSError as exc:
             raise UsageError(f"--out: cannot write {args.out}: {exc.strerror or exc}") from None
-        print(f"{PROG}: wrote {args.out}", file=sys.stderr)
+        if not args.quiet:
+            print(f"{PROG}: wrote {args.out}", file=sys.stderr)
     else:
         sys.stdout.write(text)
     return 0

@@ -42,14 +42,14 @@ from __future__ import annotations
 import argparse
 import importlib
 import math
+import re
 import sys
 import warnings
 from collections.abc import Mapping
 from pathlib import Path
 
 from aerotether.errors import ModelError
-from aerotether.faces.cli.common import PROG
-from aerotether.model.checks import _is_number  # a TOML integer or float (a bool is neither)
+from aerotether.faces.cli.common import PROG, _output_flags
 
 __all__ = ["add_commands", "load_sweep_file", "main"]
 
@@ -74,6 +74,8 @@ def _flatten(table: Mapping, prefix: str = "") -> dict:
 def _seed(value):
     """The file's ``seed``: None (not given) or a whole number >= 0, the
     PCG64 seed (1.5 is refused, not truncated; 2.0 is 2)."""
+    from aerotether.model.checks import _is_number  # a TOML integer or float (not a bool)
+
     if value is None:
         return None
     if not _is_number(value) or not math.isfinite(value) or not float(value).is_integer() \
@@ -84,6 +86,8 @@ def _seed(value):
 
 def _linspace(path: str, spec) -> list[float]:
     import numpy as np
+
+    from aerotether.model.checks import _is_number
 
     if not (isinstance(spec, list) and len(spec) == 3):
         raise ModelError(f"grid.linspace.{path}: give [start, stop, num], got {spec!r}")
@@ -100,9 +104,9 @@ def _linspace(path: str, spec) -> list[float]:
 def load_sweep_file(path) -> dict:
     """Read a sweep TOML: ``{"base": Scenario, "grid", "samples", "n_samples", "seed"}``."""
     from aerotether.model.tomlio import load_toml
-    from aerotether.scenarios.paths import member_scenario, scenario_spec
+    from aerotether.scenarios.paths import scenario_spec
     from aerotether.scenarios.presets import mars_aerocapture
-    from aerotether.scenarios.scenario import Scenario, _check_section
+    from aerotether.scenarios.scenario import Scenario, _check_section, member_scenario
 
     path = Path(path)
     raw = load_toml(path, kind="a sweep .toml file (base, [grid], [samples])")
@@ -125,7 +129,13 @@ def load_sweep_file(path) -> dict:
         file = (path.parent / base) if not Path(base).is_absolute() else Path(base)
         if not file.exists():
             raise ModelError(f"{path}: base: {file} does not exist (relative to the sweep file)")
-        scn = Scenario.from_toml(file)
+        if file.suffix.lower() != ".toml":  # not read: base may name any file
+            raise ModelError(f"{path}: base: {file} is not a .toml file; give \"mars\" or the "
+                             "path of a scenario TOML")
+        # a syntax error names the line but does not show it: the error text
+        # must not echo the contents of whatever file base names
+        scn = Scenario.from_dict(load_toml(file, kind="the scenario TOML of base",
+                                           show_line=False), name=file.stem)
     fixed = _flatten(raw.get("set", {}))
     if fixed:
         scn = member_scenario(scenario_spec(scn), fixed)
@@ -194,13 +204,17 @@ def _cmd_sweep(args) -> int:
             seed=spec["seed"], checkpoint=out, overwrite=args.overwrite, workers=args.workers,
             chunk_size=args.chunk_size, progress=not args.no_progress, runner=runner,
             engine=args.engine)
-    except KeyboardInterrupt:
-        if parts.exists():
-            done = len(list(parts.glob("part-*.parquet")))
-            print(f"{PROG}: {out}: stopped; {done} finished chunks of members are saved in "
-                  f"{parts}: run the same command with --resume to finish the rest",
-                  file=sys.stderr)
-        raise
+    except KeyboardInterrupt as exc:  # one line: what is saved and how to go on
+        from aerotether.faces.cli.common import _by_sigterm
+
+        saved = getattr(exc, "members_saved", None)
+        total = getattr(exc, "members_total", None)
+        what = (f"{saved} of {total} members are saved in {parts}" if saved is not None
+                else f"the members finished are saved in {parts}")
+        how = "terminated (SIGTERM)" if _by_sigterm(exc) else "interrupted"
+        print(f"{PROG}: {how}: {out}: {what}; run the same command with --resume to finish "
+              "the rest", file=sys.stderr)
+        return 143 if _by_sigterm(exc) else 130
     counts = df["outcome"].value_counts()
     summary = ", ".join(f"{k} {counts.get(k, 0)}" for k in OUTCOMES
                         if k != "undecided" or counts.get(k, 0))
@@ -252,15 +266,30 @@ def _cmd_plot(args) -> int:
     return 0
 
 
+#: ``--engine``'s choices: aerotether.studies.sweeps.drivers.SWEEP_ENGINES,
+#: written out so that the parser (and ``--help``) need not import the
+#: integrators (tests/faces/test_cli.py holds the two equal).
+SWEEP_ENGINES = ("auto", "native", "scipy", "rust")
+
+
+def sweep_file_grammar() -> str:
+    """The sweep file's grammar, as this module's docstring gives it (for
+    ``aerotether sweep --help``)."""
+    doc = __doc__ or ""
+    start = doc.index("A sweep file (TOML)::")
+    end = doc.index("Exit status:")
+    text = doc[start:end].replace("::", ":", 1).rstrip() + "\n"
+    return re.sub(r":\w+:`([^`]*)`", r"\1", text).replace("``", "")  # reST roles, literals
+
+
 def add_commands(subparsers) -> None:
     """Register ``sweep`` and ``plot-sweep`` on an argparse subparsers object."""
-    from aerotether.studies.sweeps.drivers import SWEEP_ENGINES
-
     p = subparsers.add_parser(
         "sweep", help="run a parameter sweep from a sweep TOML into a parquet table",
         description="Run every member of a grid / Monte Carlo sweep (aerotether.sweep); "
                     "finished members are checkpointed next to --out, so a killed run "
-                    "continues with --resume.")
+                    "continues with --resume.",
+        epilog=sweep_file_grammar(), formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("file", help="sweep TOML (base, [grid], [grid.linspace], [samples], ...)")
     p.add_argument("--out", help="parquet table to write (default: <FILE's name>.parquet in the "
                                  "current directory)")
@@ -276,7 +305,7 @@ def add_commands(subparsers) -> None:
                         "(the Rust batch or an error), scipy or rust (Scenario.run's engines, "
                         "member by member)")
     p.add_argument("--runner", default=None, help="module:attr of a custom member runner")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    _output_flags(p)
     p.set_defaults(func=_cmd_sweep)
 
     q = subparsers.add_parser(
@@ -289,6 +318,7 @@ def add_commands(subparsers) -> None:
                                  ".svg, ...; default: FILE with .png)")
     q.add_argument("--x", help="column on the x axis (default: first grid axis)")
     q.add_argument("--y", help="column on the y axis (default: second grid axis)")
+    _output_flags(q)
     q.set_defaults(func=_cmd_plot)
 
 

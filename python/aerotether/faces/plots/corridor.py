@@ -18,7 +18,7 @@ from aerotether.faces.plots.style import _legend, _plt
 
 _OUTCOME_COLOURS = {"captured": "#2ca02c", "captured, slack": "#98df8a",
                     "bound beyond SOI": "#bcbd22", "escaped": "#1f77b4", "broke": "#9467bd",
-                    "severed": "#8c564b", "impact": "#d62728",
+                    "severed": "#c5b0d5", "impact": "#d62728",
                     "undecided": "#ff7f0e", "error": "#7f7f7f"}
 
 
