@@ -217,6 +217,6 @@ def test_a_table_scenario_runs_from_the_command_line(tmp_path, capsys):
     params["atmosphere"] = _sampled(sc.params["atmosphere"], -20e3, 300e3, 10e3)
     f = tmp_path / "table.toml"
     f.write_text(scenario_toml(sc.replace(params=params)))
-    assert main(["run", str(f), "--no-progress"]) == 0
+    assert main(["run", str(f), "--no-progress", "--out", str(tmp_path / "table.nc")]) == 0
     out = capsys.readouterr().out
     assert "H = 11.10 km" in out and "bound beyond SOI" in out

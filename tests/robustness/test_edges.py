@@ -311,7 +311,8 @@ def test_loading_a_damaged_trajectory_file_is_a_named_error(mars2, tmp_path):
 def test_overflowing_scenario_values_are_named(mars2, path, value, field):
     """Values whose squares overflow double precision: ModelError naming the
     field (OverflowError, or an unrelated spin message, before)."""
-    from aerotether.scenarios.paths import member_scenario, scenario_spec
+    from aerotether.scenarios.paths import scenario_spec
+    from aerotether.scenarios.scenario import member_scenario
 
     with pytest.raises(ModelError, match=rf"^{re.escape(field)}: "):
         _ = member_scenario(scenario_spec(mars2), {path: value}).y0

@@ -18,7 +18,7 @@ import math
 import pytest
 
 import aerotether as at
-from aerotether.scenarios.paths import member_scenario
+from aerotether.scenarios.scenario import member_scenario
 from aerotether.scenarios.presets import MARS_TETHER, mars_breaking_load
 
 
