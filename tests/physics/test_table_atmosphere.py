@@ -220,3 +220,20 @@ def test_a_table_scenario_runs_from_the_command_line(tmp_path, capsys):
     assert main(["run", str(f), "--no-progress", "--out", str(tmp_path / "table.nc")]) == 0
     out = capsys.readouterr().out
     assert "H = 11.10 km" in out and "bound beyond SOI" in out
+
+
+def test_the_documented_example_table_is_the_presets_exponential():
+    """docs/conventions.md §4's example: the Mars preset's exponential sampled
+    every 20 km, given to 5 significant figures; a valid table."""
+    import re
+    import tomllib
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[2] / "docs" / "conventions.md").read_text()
+    block = re.search(r"```toml\n(\[atmosphere\]\nkind = \"table\".*?)```", text, re.S).group(1)
+    atm = tomllib.loads(block)["atmosphere"]
+    pre = aerotether.mars_aerocapture().params["atmosphere"]
+    h = np.asarray(atm["altitude"])
+    want = pre["rho_ref"] * np.exp(-(h - pre["h_ref"]) / pre["scale_height"])
+    np.testing.assert_allclose(atm["density"], want, rtol=5e-5)
+    assert validate({**random_params(1, 0), "atmosphere": atm})["atmosphere"]["kind"] == "table"
