@@ -123,7 +123,7 @@ def _cmd_target(args) -> int:
 
     scenario = _scenario(args)
     res = target(scenario, args.path, (args.lo, args.hi), e_final=args.e_final,
-                 r_apoapsis=args.r_apoapsis, margin=not args.no_margin,
+                 r_apoapsis=args.r_apoapsis, period=args.period, margin=not args.no_margin,
                  progress=not args.no_progress)
     print(res)
     return 0
