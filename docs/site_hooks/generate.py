@@ -37,7 +37,7 @@ def _schema_tables() -> dict:
     opt = lambda d: {k: (v, False) for k, v in d.items()}  # noqa: E731
     body = {**req(schema._BODY_REQUIRED), **opt(schema._BODY_OPTIONAL)}
     return {
-        "planet": req(schema._PLANET),
+        "planet": req(schema._PLANET) | opt(schema._PLANET_OPTIONAL),
         "atmosphere": req(schema._ATMOSPHERE),
         "probe": body, "orbiter": body,
         "probe.sphere / orbiter.sphere": req(schema._SPHERE),
@@ -131,7 +131,7 @@ def json_schema() -> dict:
                                             [k for k, (_, r) in uni.items() if r])
     props = {"name": {"type": "string", "description": "the scenario's name"},
              "planet": table({k: d for k, (d, _) in model["planet"].items()},
-                             list(model["planet"])),
+                             [k for k, (_, r) in model["planet"].items() if r]),
              "atmosphere": table({k: d for k, (d, _) in model["atmosphere"].items()},
                                  list(model["atmosphere"])),
              "probe": body, "orbiter": body, "tether": tether}
