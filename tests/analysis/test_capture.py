@@ -101,7 +101,7 @@ def test_the_capture_radius_is_the_smaller_limit_and_both_are_checked():
     with pytest.raises(ModelError, match=r"simulation\.apoapsis_limit"):
         sc.replace(simulation={**sc.simulation, "apoapsis_limit": 1e6})
     params = {**sc.params, "planet": {**sc.params["planet"], "soi_radius": 3e6}}
-    with pytest.raises(ModelError, match=r"planet\.soi_radius: .*not above radius"):
+    with pytest.raises(ModelError, match=r"planet: soi_radius = .*not above radius"):
         sc.replace(params=params)
     for key in ("r_apoapsis", "alt_apoapsis", "period", "capture_radius"):
         assert key in METRICS and UNITS[key] in ("m", "s")

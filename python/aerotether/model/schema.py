@@ -255,9 +255,11 @@ def _planet(sec: Any) -> dict:
     if sec.get("soi_radius") is not None:  # kept only when given: not part of the dynamics
         soi = _number(sec["soi_radius"], "planet.soi_radius", _PLANET_OPTIONAL["soi_radius"],
                       "pos")
-        if not soi > out["radius"]:
-            raise _fail("planet.soi_radius", f"{soi!r} m is not above radius = "
-                        f"{out['radius']!r} m", _PLANET_OPTIONAL["soi_radius"])
+        if not soi > out["radius"]:  # two fields disagree: the section is named
+            raise ModelError(f"planet: soi_radius = {soi!r} m is not above radius = "
+                             f"{out['radius']!r} m; check both and their units (the sphere of "
+                             "influence is measured from the planet's centre; Mars: radius "
+                             "3.397e6, soi_radius 5.77e8)")
         out["soi_radius"] = soi
     # a planet cannot spin at or past breakup, where its equator would orbit
     # (and the rotating-frame terms of an absurd rate overflow the model)
