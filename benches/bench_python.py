@@ -471,7 +471,7 @@ def bench_sweep(quick: bool) -> dict:
 
     # Rust-native integration alone, same members, each flown to atmosphere exit
     from aerotether.flight import default_atol
-    from aerotether.scenarios.paths import member_scenario
+    from aerotether.scenarios.scenario import member_scenario
 
     rtol = float(base.simulation["rtol"])
     scs = [member_scenario(base, {"initial.alpha0_deg": a}) for a in grid["initial.alpha0_deg"]]
