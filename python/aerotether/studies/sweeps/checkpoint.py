@@ -11,6 +11,7 @@ from pathlib import Path
 
 from aerotether.errors import ModelError
 from aerotether.model.checks import plain_value
+from aerotether.model.files import fsync_dir
 from aerotether.studies.sweeps.plan import SweepPlan, _stored_json
 from aerotether.studies.sweeps.table import _META_KEY, _content_sha, _write_table
 
@@ -272,35 +273,20 @@ class _Checkpoint:
         _fsync(tmp)
         os.replace(tmp, self.parts / name)
         self.saved.update(ids)
-        _fsync_dir(self.parts)
+        fsync_dir(self.parts)
 
     def consolidate(self, df) -> None:
         tmp = self.path.with_name(f".{self.path.name}.tmp-{uuid.uuid4().hex[:8]}")
         _write_table(df, tmp, self.plan)
         _fsync(tmp)
         os.replace(tmp, self.path)
-        _fsync_dir(self.path.parent)
+        fsync_dir(self.path.parent)
         shutil.rmtree(self.parts, ignore_errors=True)
 
 
 def _fsync(path: Path) -> None:
     with open(path, "rb") as f:
         os.fsync(f.fileno())
-
-
-def _fsync_dir(path: Path) -> None:
-    """Make a rename in ``path`` durable (POSIX; a no-op where a folder
-    cannot be opened)."""
-    try:
-        fd = os.open(path, os.O_RDONLY)
-    except OSError:
-        return
-    try:
-        os.fsync(fd)
-    except OSError:
-        pass
-    finally:
-        os.close(fd)
 
 
 def _atomic_write_text(path: Path, text: str) -> None:
